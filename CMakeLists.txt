@@ -1,0 +1,84 @@
+cmake_minimum_required(VERSION 3.20)
+
+# The version lives in one place, include/coopkin/config.hpp (so a plain copy of include/ knows it too).
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/include/coopkin/config.hpp" _coopkin_ver REGEX "#define COOPKIN_VERSION_")
+string(REGEX REPLACE ".*MAJOR ([0-9]+).*" "\\1" _maj "${_coopkin_ver}")
+string(REGEX REPLACE ".*MINOR ([0-9]+).*" "\\1" _min "${_coopkin_ver}")
+string(REGEX REPLACE ".*PATCH ([0-9]+).*" "\\1" _pat "${_coopkin_ver}")
+
+project(coopkin VERSION ${_maj}.${_min}.${_pat}
+        DESCRIPTION "Cooperative master/slave kinematics for two serial arms (header-only, Eigen 3.4)"
+        LANGUAGES CXX)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(COOPKIN_TOP_LEVEL ON)
+else()
+  set(COOPKIN_TOP_LEVEL OFF)
+endif()
+
+option(COOPKIN_BUILD_TESTS "Build coopkin's tests" ${COOPKIN_TOP_LEVEL})
+option(COOPKIN_BUILD_EXAMPLES "Build coopkin's examples" ${COOPKIN_TOP_LEVEL})
+option(COOPKIN_BUILD_BENCHMARKS "Build coopkin's benchmarks" ${COOPKIN_TOP_LEVEL})
+option(COOPKIN_WITH_URDF "Provide coopkin::urdf (needs urdfdom)" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# ---- core: coopkin::coopkin (Eigen only) -------------------------------------------------------------------------
+add_library(coopkin INTERFACE)
+add_library(coopkin::coopkin ALIAS coopkin)
+target_include_directories(coopkin INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(coopkin INTERFACE cxx_std_17)
+target_link_libraries(coopkin INTERFACE Eigen3::Eigen)
+set(_coopkin_targets coopkin)
+
+# ---- optional: coopkin::urdf (urdfdom loader) ----------------------------------------------------------------------
+set(COOPKIN_HAVE_URDF OFF)
+if(COOPKIN_WITH_URDF)
+  find_package(urdfdom QUIET)
+  if(urdfdom_FOUND)
+    set(COOPKIN_HAVE_URDF ON)
+    add_library(coopkin_urdf INTERFACE)
+    add_library(coopkin::urdf ALIAS coopkin_urdf)
+    set_target_properties(coopkin_urdf PROPERTIES EXPORT_NAME urdf)
+    target_link_libraries(coopkin_urdf INTERFACE coopkin urdfdom::urdfdom_model)
+    list(APPEND _coopkin_targets coopkin_urdf)
+  else()
+    message(STATUS "coopkin: urdfdom not found, coopkin::urdf not built")
+  endif()
+endif()
+
+# ---- install / package -------------------------------------------------------------------------------------------
+set(COOPKIN_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/coopkin)
+install(DIRECTORY include/coopkin DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS ${_coopkin_targets} EXPORT coopkinTargets)
+install(EXPORT coopkinTargets NAMESPACE coopkin:: DESTINATION ${COOPKIN_CMAKE_DIR})
+configure_package_config_file(cmake/coopkinConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/coopkinConfig.cmake
+  INSTALL_DESTINATION ${COOPKIN_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/coopkinConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
+configure_file(cmake/coopkin.pc.in ${CMAKE_CURRENT_BINARY_DIR}/coopkin.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coopkinConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/coopkinConfigVersion.cmake
+  DESTINATION ${COOPKIN_CMAKE_DIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coopkin.pc DESTINATION ${CMAKE_INSTALL_DATADIR}/pkgconfig)
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/coopkin/models)
+
+# ---- the project's own builds: tests, examples, benchmarks --------------------------------------------------------
+if(COOPKIN_TOP_LEVEL)
+  add_library(coopkin_warnings INTERFACE)
+  target_compile_options(coopkin_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
+endif()
+if(COOPKIN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(COOPKIN_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(COOPKIN_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
+  add_subdirectory(benchmarks)
+endif()

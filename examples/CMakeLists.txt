@@ -1,0 +1,9 @@
+function(coopkin_example name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings)
+endfunction()
+
+coopkin_example(01_slave_velocity 01_slave_velocity.cpp)
+if(COOPKIN_BUILD_TESTS)
+  add_test(NAME example_01_slave_velocity COMMAND 01_slave_velocity)
+endif()

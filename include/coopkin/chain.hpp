@@ -1,0 +1,256 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file chain.hpp
+/// The serial-chain model: joints with URDF origin semantics, a tool transform, and joint limits.
+/// A Chain is immutable once built (Pinocchio's Model idea): algorithms take it by const reference, so one chain
+/// can serve many threads. Storage is fixed-size (std::array) for compile-time N and std::vector for Eigen::Dynamic.
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+#include <vector>
+
+#include "config.hpp"
+#include "constants.hpp"
+#include "detail/so3.hpp"
+
+namespace coopkin {
+
+/// A rigid transform in the frame named by the context (Eigen isometry: rotation + translation).
+template <typename Scalar>
+using Pose = Eigen::Transform<Scalar, 3, Eigen::Isometry>;
+
+/// URDF roll-pitch-yaw: R = Rz(yaw) * Ry(pitch) * Rx(roll), angles in rad, fixed axes of the parent frame.
+template <typename Scalar>
+Eigen::Matrix<Scalar, 3, 3> rpy_to_rotation(Scalar roll, Scalar pitch, Scalar yaw) noexcept {
+  using V = Eigen::Matrix<Scalar, 3, 1>;
+  return (Eigen::AngleAxis<Scalar>(yaw, V::UnitZ()) * Eigen::AngleAxis<Scalar>(pitch, V::UnitY()) *
+          Eigen::AngleAxis<Scalar>(roll, V::UnitX()))
+      .toRotationMatrix();
+}
+
+/// Pose from a translation [m] and URDF roll-pitch-yaw [rad].
+template <typename Scalar>
+Pose<Scalar> make_pose(const Eigen::Matrix<Scalar, 3, 1>& xyz, const Eigen::Matrix<Scalar, 3, 1>& rpy) noexcept {
+  Pose<Scalar> T = Pose<Scalar>::Identity();
+  T.linear() = rpy_to_rotation(rpy.x(), rpy.y(), rpy.z());
+  T.translation() = xyz;
+  return T;
+}
+
+enum class JointType : std::uint8_t { revolute, prismatic };
+
+/// Joint limits: position [rad or m], speed [rad/s or m/s], acceleration [rad/s^2 or m/s^2].
+/// Unlimited is +-infinity (URDF "continuous" joints, or unknown speed limits).
+template <typename Scalar>
+struct JointLimits {
+  Scalar lower{-std::numeric_limits<Scalar>::infinity()};
+  Scalar upper{std::numeric_limits<Scalar>::infinity()};
+  Scalar velocity{std::numeric_limits<Scalar>::infinity()};
+  Scalar acceleration{std::numeric_limits<Scalar>::infinity()};
+};
+
+/// One joint. Frame convention (URDF): the joint frame sits at `origin` expressed in the previous joint frame (the
+/// chain base frame for joint 0); the joint moves its child about/along `axis`, a unit vector in the joint frame.
+/// Build joints with Joint::revolute / Joint::prismatic, which normalise the axis and precompute the fast paths.
+template <typename Scalar>
+class Joint {
+ public:
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
+
+  Joint() = default;
+
+  static Joint revolute(const Pose<Scalar>& origin, const Vector3& axis, const JointLimits<Scalar>& limits = {}) {
+    return Joint(JointType::revolute, origin.linear(), origin.translation(), axis, limits);
+  }
+  static Joint prismatic(const Pose<Scalar>& origin, const Vector3& axis, const JointLimits<Scalar>& limits = {}) {
+    return Joint(JointType::prismatic, origin.linear(), origin.translation(), axis, limits);
+  }
+  /// General constructor from a rotation and translation (origin of the joint frame in the parent joint frame).
+  Joint(JointType type, const Matrix3& origin_rotation, const Vector3& origin_translation, const Vector3& axis,
+        const JointLimits<Scalar>& limits)
+      : origin_rotation_(origin_rotation), origin_translation_(origin_translation), axis_(axis), limits_(limits),
+        type_(type) {
+    using std::sqrt;
+    const Scalar n = axis.norm();
+    if (n > Scalar(0)) axis_ = axis / n;
+    const Scalar snap = Constants<Scalar>::axis_snap();
+    for (int k = 0; k < 3; ++k) {
+      if ((axis_ - Vector3::Unit(k)).norm() <= snap) {
+        axis_index_ = static_cast<std::int8_t>(k);
+        axis_sign_ = 1;
+      } else if ((axis_ + Vector3::Unit(k)).norm() <= snap) {
+        axis_index_ = static_cast<std::int8_t>(k);
+        axis_sign_ = -1;
+      }
+    }
+    if (axis_index_ >= 0) axis_ = Scalar(axis_sign_) * Vector3::Unit(axis_index_);
+    origin_is_pure_translation_ = (origin_rotation_ - Matrix3::Identity()).cwiseAbs().maxCoeff() == Scalar(0);
+    valid_ = n > Scalar(0) && detail::all_finite(axis) && detail::is_rotation(origin_rotation_) &&
+             detail::all_finite(origin_translation_) && !(limits_.lower > limits_.upper) &&
+             !(limits_.velocity < Scalar(0)) && !(limits_.acceleration < Scalar(0)) && limits_.lower == limits_.lower &&
+             limits_.upper == limits_.upper && limits_.velocity == limits_.velocity &&
+             limits_.acceleration == limits_.acceleration;
+  }
+
+  JointType type() const noexcept { return type_; }
+  const Matrix3& origin_rotation() const noexcept { return origin_rotation_; }
+  const Vector3& origin_translation() const noexcept { return origin_translation_; }
+  Pose<Scalar> origin() const noexcept {
+    Pose<Scalar> T = Pose<Scalar>::Identity();
+    T.linear() = origin_rotation_;
+    T.translation() = origin_translation_;
+    return T;
+  }
+  /// Unit axis in the joint frame.
+  const Vector3& axis() const noexcept { return axis_; }
+  const JointLimits<Scalar>& limits() const noexcept { return limits_; }
+  /// False when the axis is zero or non-finite, the origin is not a rotation + finite translation, or the
+  /// limits are inconsistent (lower > upper, negative or NaN speed/acceleration).
+  bool valid() const noexcept { return valid_; }
+
+  /// Fast-path data: axis_index() is 0/1/2 when the axis is +-x/+-y/+-z (then axis_sign() is +-1), else -1.
+  int axis_index() const noexcept { return axis_index_; }
+  int axis_sign() const noexcept { return axis_sign_; }
+  bool origin_is_pure_translation() const noexcept { return origin_is_pure_translation_; }
+
+  template <typename NewScalar>
+  Joint<NewScalar> cast() const {
+    JointLimits<NewScalar> l{NewScalar(limits_.lower), NewScalar(limits_.upper), NewScalar(limits_.velocity),
+                             NewScalar(limits_.acceleration)};
+    return Joint<NewScalar>(type_, origin_rotation_.template cast<NewScalar>(),
+                            origin_translation_.template cast<NewScalar>(), axis_.template cast<NewScalar>(), l);
+  }
+
+ private:
+  Matrix3 origin_rotation_{Matrix3::Identity()};
+  Vector3 origin_translation_{Vector3::Zero()};
+  Vector3 axis_{Vector3::UnitZ()};
+  JointLimits<Scalar> limits_{};
+  JointType type_{JointType::revolute};
+  std::int8_t axis_index_{2};
+  std::int8_t axis_sign_{1};
+  bool origin_is_pure_translation_{true};
+  bool valid_{true};
+};
+
+/// A serial chain of N joints (N = Eigen::Dynamic for chains loaded at run time) with a fixed tool transform after
+/// the last joint. Frames: the chain base frame is joint 0's parent; `tool` is the tool frame expressed in the last
+/// joint's (moved) frame.
+template <typename Scalar_, int N>
+class Chain {
+ public:
+  using Scalar = Scalar_;
+  static constexpr int joints_at_compile_time = N;
+  using JointT = Joint<Scalar>;
+  using Joints = std::conditional_t<N == Eigen::Dynamic, std::vector<JointT>, std::array<JointT, (N > 0 ? N : 1)>>;
+  using Configuration = Eigen::Matrix<Scalar, N, 1>;
+  using JacobianMatrix = Eigen::Matrix<Scalar, 6, N>;
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
+
+  static_assert(N == Eigen::Dynamic || N > 0, "a chain needs at least one joint");
+
+  Chain() = default;
+
+  /// Build from joints and a tool pose (tool frame in the last joint frame).
+  explicit Chain(const Joints& joints, const Pose<Scalar>& tool = Pose<Scalar>::Identity())
+      : joints_(joints), tool_rotation_(tool.linear()), tool_translation_(tool.translation()) {
+    valid_ = size() > 0 && detail::is_rotation(tool_rotation_) && detail::all_finite(tool_translation_);
+    for (int i = 0; i < size(); ++i) valid_ = valid_ && joints_[static_cast<std::size_t>(i)].valid();
+  }
+
+  int size() const noexcept { return static_cast<int>(joints_.size()); }
+  const JointT& joint(int i) const noexcept {
+    COOPKIN_ASSERT(i >= 0 && i < size());
+    return joints_[static_cast<std::size_t>(i)];
+  }
+  const Joints& joints() const noexcept { return joints_; }
+  const Matrix3& tool_rotation() const noexcept { return tool_rotation_; }
+  const Vector3& tool_translation() const noexcept { return tool_translation_; }
+  Pose<Scalar> tool() const noexcept {
+    Pose<Scalar> T = Pose<Scalar>::Identity();
+    T.linear() = tool_rotation_;
+    T.translation() = tool_translation_;
+    return T;
+  }
+  /// False when any joint is invalid (see Joint::valid) or the tool pose is not a finite rigid transform. Every
+  /// solve checks this flag and answers Status::invalid_input for an invalid chain.
+  bool valid() const noexcept { return valid_; }
+  /// Index of the first invalid joint, size() if only the tool is invalid, -1 when the chain is valid.
+  int first_invalid_joint() const noexcept {
+    for (int i = 0; i < size(); ++i)
+      if (!joint(i).valid()) return i;
+    return valid_ ? -1 : size();
+  }
+
+  Configuration lower_limits() const { return limit_vector([](const JointLimits<Scalar>& l) { return l.lower; }); }
+  Configuration upper_limits() const { return limit_vector([](const JointLimits<Scalar>& l) { return l.upper; }); }
+  Configuration velocity_limits() const {
+    return limit_vector([](const JointLimits<Scalar>& l) { return l.velocity; });
+  }
+  Configuration acceleration_limits() const {
+    return limit_vector([](const JointLimits<Scalar>& l) { return l.acceleration; });
+  }
+
+  /// Bit i set when q(i) is outside [lower, upper] of joint i (NaN counts as outside). Chains longer than 32 joints
+  /// report only the first 32.
+  template <typename Derived>
+  std::uint32_t position_limit_mask(const Eigen::MatrixBase<Derived>& q) const noexcept {
+    COOPKIN_ASSERT(q.size() == size());
+    std::uint32_t mask = 0;
+    for (int i = 0; i < size() && i < 32; ++i) {
+      const auto& l = joint(i).limits();
+      if (!(q(i) >= l.lower && q(i) <= l.upper)) mask |= (1u << i);
+    }
+    return mask;
+  }
+  /// Bit i set when |qdot(i)| exceeds the speed limit of joint i.
+  template <typename Derived>
+  std::uint32_t velocity_limit_mask(const Eigen::MatrixBase<Derived>& qdot) const noexcept {
+    COOPKIN_ASSERT(qdot.size() == size());
+    using std::abs;
+    std::uint32_t mask = 0;
+    for (int i = 0; i < size() && i < 32; ++i)
+      if (!(abs(qdot(i)) <= joint(i).limits().velocity)) mask |= (1u << i);
+    return mask;
+  }
+
+  /// The same chain in another scalar type (float <-> double, or an autodiff scalar).
+  template <typename NewScalar>
+  Chain<NewScalar, N> cast() const {
+    typename Chain<NewScalar, N>::Joints out{};
+    if constexpr (N == Eigen::Dynamic) out.resize(joints_.size());
+    for (std::size_t i = 0; i < joints_.size(); ++i) out[i] = joints_[i].template cast<NewScalar>();
+    Pose<NewScalar> t = Pose<NewScalar>::Identity();
+    t.linear() = tool_rotation_.template cast<NewScalar>();
+    t.translation() = tool_translation_.template cast<NewScalar>();
+    return Chain<NewScalar, N>(out, t);
+  }
+
+ private:
+  template <typename F>
+  Configuration limit_vector(F f) const {
+    Configuration v(size());
+    for (int i = 0; i < size(); ++i) v(i) = f(joint(i).limits());
+    return v;
+  }
+
+  Joints joints_{};
+  Matrix3 tool_rotation_{Matrix3::Identity()};
+  Vector3 tool_translation_{Vector3::Zero()};
+  bool valid_{N != Eigen::Dynamic};
+};
+
+template <int N>
+using Chaind = Chain<double, N>;
+template <int N>
+using Chainf = Chain<float, N>;
+using ChainXd = Chain<double, Eigen::Dynamic>;
+using ChainXf = Chain<float, Eigen::Dynamic>;
+
+}  // namespace coopkin

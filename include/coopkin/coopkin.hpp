@@ -1,0 +1,14 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file coopkin.hpp
+/// Umbrella header of the core library (needs Eigen 3.4 only). The URDF loader (coopkin/urdf.hpp) is separate.
+
+#include "config.hpp"
+#include "constants.hpp"
+#include "status.hpp"
+#include "damping.hpp"
+#include "chain.hpp"
+#include "kinematics.hpp"
+#include "cooperation.hpp"
+#include "ik.hpp"

@@ -1,0 +1,162 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file detail/chain_pass.hpp
+/// The one forward pass every kinematic quantity comes from. Internal.
+///
+/// Walking from the base, for joint i it forms the joint frame in base coordinates (position p_i, axis z_i), then
+/// applies the joint motion. sin/cos once per joint; axes along +-x/y/z and pure-translation origins take a
+/// column-rotation fast path instead of 3x3 products. Velocity-level quantities are accumulated without forming J:
+///   omega = sum_rev qd_i z_i,  v(x) = omega x x - sum_rev qd_i (z_i x p_i) + sum_pri qd_i z_i   (any point x)
+/// and the time derivative of the geometric Jacobian times qdot (tool reference point, base axes) is
+///   d/dt J qd = [ sum_rev qd_i (zd_i x (p_e - p_i) + z_i x (v_e - pd_i)) + sum_pri qd_i zd_i ;  sum_rev qd_i zd_i ]
+/// with zd_i = omega_(i-1) x z_i and pd_i = v(p_i) from the joints before i, so it too is a sum of cross products.
+
+#include <cmath>
+
+#include "../chain.hpp"
+
+namespace coopkin {
+namespace detail {
+
+enum PassFlags : unsigned { kPose = 0u, kJacobian = 1u, kTwist = 2u, kBias = 4u, kAccel = 8u };
+
+template <typename Scalar, int N>
+struct PassOut {
+  Mat3<Scalar> R;                       ///< tool rotation in the base frame
+  Vec3<Scalar> p;                       ///< tool origin in the base frame
+  Eigen::Matrix<Scalar, 6, N> J;        ///< geometric Jacobian (kJacobian)
+  Vec6<Scalar> twist;                   ///< J qdot (kTwist or kBias)
+  Vec6<Scalar> bias;                    ///< Jdot qdot (kBias)
+  Vec6<Scalar> accel;                   ///< J qddot (kAccel); the caller adds bias
+};
+
+/// Rotate the columns of R in place by a joint rotation of angle (c, s) about coordinate axis k: R <- R * Rot_k.
+template <typename Scalar>
+inline void rotate_columns(Mat3<Scalar>& R, int k, Scalar c, Scalar s) noexcept {
+  const int a = (k + 1) % 3;
+  const int b = (k + 2) % 3;
+  const Vec3<Scalar> ca = R.col(a);
+  const Vec3<Scalar> cb = R.col(b);
+  R.col(a) = c * ca + s * cb;
+  R.col(b) = c * cb - s * ca;
+}
+
+template <unsigned Flags, typename Scalar, int N, typename DQ, typename DQd, typename DQdd>
+inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q, const Eigen::MatrixBase<DQd>& qd,
+                       const Eigen::MatrixBase<DQdd>& qdd, PassOut<Scalar, N>& out) noexcept {
+  using std::cos;
+  using std::sin;
+  constexpr bool want_jac = (Flags & kJacobian) != 0u;
+  constexpr bool want_bias = (Flags & kBias) != 0u;
+  constexpr bool want_twist = (Flags & kTwist) != 0u || want_bias;
+  constexpr bool want_acc = (Flags & kAccel) != 0u;
+  const int n = chain.size();
+  COOPKIN_ASSERT(q.size() == n);
+
+  Mat3<Scalar> R = Mat3<Scalar>::Identity();
+  Vec3<Scalar> p = Vec3<Scalar>::Zero();
+  // Velocity accumulators (see the file comment).
+  Vec3<Scalar> Sw = Vec3<Scalar>::Zero(), Sv = Vec3<Scalar>::Zero(), Pv = Vec3<Scalar>::Zero();
+  Vec3<Scalar> Aw = Vec3<Scalar>::Zero(), C1 = Vec3<Scalar>::Zero(), C2 = Vec3<Scalar>::Zero(),
+               Pb = Vec3<Scalar>::Zero();
+  Vec3<Scalar> Tw = Vec3<Scalar>::Zero(), Tv = Vec3<Scalar>::Zero(), Tp = Vec3<Scalar>::Zero();
+  if constexpr (want_jac) {
+    if constexpr (N == Eigen::Dynamic) out.J.resize(6, n);
+  }
+
+  for (int i = 0; i < n; ++i) {
+    const Joint<Scalar>& jt = chain.joint(i);
+    p.noalias() += R * jt.origin_translation();
+    if (!jt.origin_is_pure_translation()) R = R * jt.origin_rotation();
+    const int k = jt.axis_index();
+    Vec3<Scalar> z;
+    if (k >= 0) {
+      z = R.col(k);
+      if (jt.axis_sign() < 0) z = -z;
+    } else {
+      z.noalias() = R * jt.axis();
+    }
+    const Scalar qi = q(i);
+    if (jt.type() == JointType::revolute) {
+      if constexpr (want_jac) {
+        out.J.col(i).template head<3>() = p.cross(z);  // z x (p_e - p_i) = z x p_e + p_i x z; z x p_e added below
+        out.J.col(i).template tail<3>() = z;
+      }
+      if constexpr (want_twist) {
+        const Scalar qdi = qd(i);
+        const Vec3<Scalar> zxp = z.cross(p);
+        if constexpr (want_bias) {
+          const Vec3<Scalar> pd = Sw.cross(p) - Sv + Pv;  // velocity of p_i from the joints before i
+          const Vec3<Scalar> zd = Sw.cross(z);
+          Aw += qdi * zd;
+          C1 += qdi * zd.cross(p);
+          C2 += qdi * z.cross(pd);
+        }
+        Sw += qdi * z;
+        Sv += qdi * zxp;
+        if constexpr (want_acc) {
+          Tw += qdd(i) * z;
+          Tv += qdd(i) * zxp;
+        }
+      } else if constexpr (want_acc) {
+        Tw += qdd(i) * z;
+        Tv += qdd(i) * z.cross(p);
+      }
+      const Scalar c = cos(qi), s = sin(qi);
+      if (k >= 0) {
+        rotate_columns(R, k, c, jt.axis_sign() < 0 ? Scalar(-s) : s);
+      } else {
+        // Rodrigues: R <- R (c I + s [u]x + (1 - c) u u^T), u the joint-frame axis.
+        const Vec3<Scalar>& u = jt.axis();
+        Mat3<Scalar> K;
+        K << Scalar(0), -u.z(), u.y(), u.z(), Scalar(0), -u.x(), -u.y(), u.x(), Scalar(0);
+        const Mat3<Scalar> Rot = c * Mat3<Scalar>::Identity() + s * K + (Scalar(1) - c) * (u * u.transpose());
+        R = R * Rot;
+      }
+    } else {  // prismatic
+      if constexpr (want_jac) {
+        out.J.col(i).template head<3>() = z;
+        out.J.col(i).template tail<3>().setZero();
+      }
+      if constexpr (want_twist) {
+        if constexpr (want_bias) Pb += qd(i) * Sw.cross(z);
+        Pv += qd(i) * z;
+      }
+      if constexpr (want_acc) Tp += qdd(i) * z;
+      p += qi * z;
+    }
+  }
+  p.noalias() += R * chain.tool_translation();
+  out.R.noalias() = R * chain.tool_rotation();
+  out.p = p;
+  if constexpr (want_jac) {
+    for (int i = 0; i < n; ++i) {
+      if (chain.joint(i).type() == JointType::revolute) {
+        const Vec3<Scalar> z = out.J.col(i).template tail<3>();
+        out.J.col(i).template head<3>() += z.cross(p);
+      }
+    }
+  }
+  if constexpr (want_twist) {
+    const Vec3<Scalar> v = Sw.cross(p) - Sv + Pv;
+    out.twist.template head<3>() = v;
+    out.twist.template tail<3>() = Sw;
+    if constexpr (want_bias) {
+      out.bias.template head<3>() = Aw.cross(p) - C1 + Sw.cross(v) - C2 + Pb;
+      out.bias.template tail<3>() = Aw;
+    }
+  }
+  if constexpr (want_acc) {
+    out.accel.template head<3>() = Tw.cross(p) - Tv + Tp;
+    out.accel.template tail<3>() = Tw;
+  }
+}
+
+template <unsigned Flags, typename Scalar, int N, typename DQ>
+inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q, PassOut<Scalar, N>& out) noexcept {
+  chain_pass<Flags>(chain, q, q, q, out);
+}
+
+}  // namespace detail
+}  // namespace coopkin

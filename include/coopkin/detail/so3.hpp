@@ -1,0 +1,72 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file detail/so3.hpp
+/// Small SO(3) helpers: the rotation-vector log map and input checks. Internal.
+
+#include <cmath>
+
+#include "../config.hpp"
+#include "../constants.hpp"
+
+namespace coopkin {
+namespace detail {
+
+template <typename Scalar>
+using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
+template <typename Scalar>
+using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
+template <typename Scalar>
+using Vec6 = Eigen::Matrix<Scalar, 6, 1>;
+
+/// Rotation vector phi (axis * angle, angle in [0, pi]) with exp([phi]x) = R. Robust at 0 and pi: goes through
+/// Eigen's Shepperd quaternion conversion.
+template <typename Derived>
+Vec3<typename Derived::Scalar> log_so3(const Eigen::MatrixBase<Derived>& R) noexcept {
+  using Scalar = typename Derived::Scalar;
+  using std::atan2;
+  const Mat3<Scalar> Rm = R;
+  Eigen::Quaternion<Scalar> q(Rm);
+  Scalar w = q.w();
+  Vec3<Scalar> v = q.vec();
+  if (w < Scalar(0)) {
+    w = -w;
+    v = -v;
+  }
+  const Scalar n = v.norm();
+  Scalar scale;
+  if (n > Constants<Scalar>::small_angle()) {
+    scale = Scalar(2) * atan2(n, w) / n;
+  } else {
+    // angle/n = 2 atan(n/w)/n = (2/w)(1 - n^2/(3 w^2) + ...); w ~ 1 here.
+    scale = Scalar(2) / w * (Scalar(1) - n * n / (Scalar(3) * w * w));
+  }
+  return scale * v;
+}
+
+/// True when every coefficient is finite (no NaN, no Inf). Not valid under -ffast-math.
+template <typename Derived>
+bool all_finite(const Eigen::DenseBase<Derived>& m) noexcept {
+  using Scalar = typename Derived::Scalar;
+  for (Eigen::Index j = 0; j < m.cols(); ++j) {
+    for (Eigen::Index i = 0; i < m.rows(); ++i) {
+      const Scalar x = m.coeff(i, j);
+      if (!(x - x == Scalar(0))) return false;  // NaN and +-Inf give NaN here; works for autodiff scalars too
+    }
+  }
+  return true;
+}
+
+/// True when R is a proper rotation to the scalar's orthonormality tolerance.
+template <typename Derived>
+bool is_rotation(const Eigen::MatrixBase<Derived>& R) noexcept {
+  using Scalar = typename Derived::Scalar;
+  using std::abs;
+  if (!all_finite(R)) return false;
+  const Mat3<Scalar> E = R.transpose() * R - Mat3<Scalar>::Identity();
+  const Scalar tol = Constants<Scalar>::orthonormal_tolerance();
+  return E.cwiseAbs().maxCoeff() <= tol && abs(R.determinant() - Scalar(1)) <= tol;
+}
+
+}  // namespace detail
+}  // namespace coopkin

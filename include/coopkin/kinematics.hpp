@@ -1,0 +1,87 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file kinematics.hpp
+/// Forward kinematics, the geometric Jacobian and its time derivative for one serial chain.
+///
+/// Conventions for every function here: frames are the chain's base frame; the Jacobian is 6xN with base-frame
+/// axes and its reference point at the tool origin; rows 0-2 are linear velocity [m/s] (the paper's J_lambda) and
+/// rows 3-5 angular velocity [rad/s] (J_alpha). Joint values in rad (revolute) or m (prismatic). All functions are
+/// noexcept, allocation-free for fixed N, and do not check for NaN (they evaluate; the solves check).
+
+#include "chain.hpp"
+#include "detail/chain_pass.hpp"
+
+namespace coopkin {
+
+/// Tool pose and Jacobian from one pass.
+template <typename Scalar, int N>
+struct PoseJacobian {
+  Pose<Scalar> pose;                      ///< tool frame in the base frame
+  Eigen::Matrix<Scalar, 6, N> jacobian;   ///< 6xN, base axes, tool-origin reference point, [linear; angular]
+};
+
+/// Tool pose in the chain's base frame (base_T_tool), for joint values q (size N).
+template <typename Scalar, int N, typename Derived>
+Pose<Scalar> forward_kinematics(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
+  detail::PassOut<Scalar, N> out;
+  detail::chain_pass<detail::kPose>(chain, q, out);
+  Pose<Scalar> T = Pose<Scalar>::Identity();
+  T.linear() = out.R;
+  T.translation() = out.p;
+  return T;
+}
+
+/// Geometric Jacobian (6xN): base-frame axes, reference point at the tool origin, rows [linear (J_lambda);
+/// angular (J_alpha)]; column i is [z_i x (p_tool - p_i); z_i] for a revolute joint and [z_i; 0] for a prismatic one.
+template <typename Scalar, int N, typename Derived>
+Eigen::Matrix<Scalar, 6, N> jacobian(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
+  detail::PassOut<Scalar, N> out;
+  detail::chain_pass<detail::kJacobian>(chain, q, out);
+  return out.J;
+}
+
+/// Tool pose (base frame) and Jacobian (as jacobian()) from a single pass.
+template <typename Scalar, int N, typename Derived>
+PoseJacobian<Scalar, N> pose_and_jacobian(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
+  detail::PassOut<Scalar, N> out;
+  detail::chain_pass<detail::kJacobian>(chain, q, out);
+  PoseJacobian<Scalar, N> r{Pose<Scalar>::Identity(), out.J};
+  r.pose.linear() = out.R;
+  r.pose.translation() = out.p;
+  return r;
+}
+
+/// Tool twist J(q) qdot: [linear velocity of the tool origin; angular velocity], base-frame axes. Computed without
+/// forming J.
+template <typename Scalar, int N, typename DQ, typename DQd>
+Eigen::Matrix<Scalar, 6, 1> tool_twist(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+                                       const Eigen::MatrixBase<DQd>& qdot) noexcept {
+  detail::PassOut<Scalar, N> out;
+  detail::chain_pass<detail::kTwist>(chain, q, qdot, qdot, out);
+  return out.twist;
+}
+
+/// dJ/dt(q, qdot) * qdot: the tool's classical acceleration [linear; angular] when qddot = 0, in the same
+/// convention as jacobian() (base axes, tool-origin reference point). Equals KDL's ChainJntToJacDotSolver (HYBRID)
+/// times qdot.
+template <typename Scalar, int N, typename DQ, typename DQd>
+Eigen::Matrix<Scalar, 6, 1> jacobian_dot_times_qdot(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+                                                    const Eigen::MatrixBase<DQd>& qdot) noexcept {
+  detail::PassOut<Scalar, N> out;
+  detail::chain_pass<detail::kBias>(chain, q, qdot, qdot, out);
+  return out.bias;
+}
+
+/// Tool classical acceleration J qddot + Jdot qdot: [linear acceleration of the tool origin; angular acceleration],
+/// base-frame axes.
+template <typename Scalar, int N, typename DQ, typename DQd, typename DQdd>
+Eigen::Matrix<Scalar, 6, 1> tool_acceleration(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+                                              const Eigen::MatrixBase<DQd>& qdot,
+                                              const Eigen::MatrixBase<DQdd>& qddot) noexcept {
+  detail::PassOut<Scalar, N> out;
+  detail::chain_pass<detail::kBias | detail::kAccel>(chain, q, qdot, qddot, out);
+  return out.accel + out.bias;
+}
+
+}  // namespace coopkin

@@ -1,0 +1,74 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file models/powercube.hpp
+/// The paper's arm: a 6-DOF PowerCube modular robot (PR090, PR090, PR070, PR070, PW070 pan-tilt) assembled as an
+/// anthropomorphic arm, and the paper's two-arm cell. Sources and assumptions of every number: docs/powercube.md.
+///
+/// Frames: the base frame origin is the shoulder point (j1 and j2 intersect there), z up. At q = 0 the arm is
+/// stretched along +y: shoulder -> elbow 0.260 m, elbow -> wrist centre 0.310 m, wrist centre -> tool point
+/// 0.258 m (reach 0.828 m). Axes at q = 0: j1 yaw +z, j2 shoulder pitch +x, j3 elbow pitch +x, j4 forearm roll +y,
+/// j5 wrist pitch +x, j6 wrist roll +y; j4, j5, j6 intersect at the wrist centre (spherical wrist). Tool frame:
+/// origin at the tool point, z along the approach direction (+y at q = 0), x along base +x at q = 0.
+/// No I/O, no heap: usable in firmware.
+
+#include "../chain.hpp"
+#include "../cooperation.hpp"
+
+namespace coopkin {
+namespace models {
+
+/// Link lengths [m] of the PowerCube arm (docs/powercube.md).
+template <typename Scalar>
+struct PowerCubeGeometry {
+  static constexpr Scalar shoulder_to_elbow() noexcept { return Scalar(0.260); }
+  static constexpr Scalar elbow_to_wrist() noexcept { return Scalar(0.310); }
+  static constexpr Scalar wrist_to_tool() noexcept { return Scalar(0.258); }
+  static constexpr Scalar reach() noexcept { return Scalar(0.828); }
+};
+
+/// The PowerCube 6-DOF arm as a Chain<Scalar, 6> (frames above). Limits: position +-266 deg (j1, j2, j4, j6),
+/// +-118 deg (j3, PR070 pitch), +-107 deg (j5, PW070 tilt); speed 2.6 rad/s (j1-j4), 4.1 rad/s (j5), 2 pi rad/s
+/// (j6); acceleration 1.3 rad/s^2 (all, assumed; see docs/powercube.md).
+template <typename Scalar>
+Chain<Scalar, 6> powercube6() {
+  using V = Eigen::Matrix<Scalar, 3, 1>;
+  using G = PowerCubeGeometry<Scalar>;
+  const Scalar deg = Scalar(3.14159265358979323846) / Scalar(180);
+  const Scalar two_pi = Scalar(2) * Scalar(3.14159265358979323846);
+  auto lim = [&](Scalar range_deg, Scalar vel) {
+    return JointLimits<Scalar>{-range_deg * deg, range_deg * deg, vel, Scalar(1.3)};
+  };
+  auto at = [](const V& t) {
+    Pose<Scalar> T = Pose<Scalar>::Identity();
+    T.translation() = t;
+    return T;
+  };
+  typename Chain<Scalar, 6>::Joints j{
+      Joint<Scalar>::revolute(at(V::Zero()), V::UnitZ(), lim(Scalar(266), Scalar(2.6))),                     // j1 PR090
+      Joint<Scalar>::revolute(at(V::Zero()), V::UnitX(), lim(Scalar(266), Scalar(2.6))),                     // j2 PR090
+      Joint<Scalar>::revolute(at(V(0, G::shoulder_to_elbow(), 0)), V::UnitX(), lim(Scalar(118), Scalar(2.6))),  // j3
+      Joint<Scalar>::revolute(at(V(0, G::elbow_to_wrist(), 0)), V::UnitY(), lim(Scalar(266), Scalar(2.6))),  // j4 PR070
+      Joint<Scalar>::revolute(at(V::Zero()), V::UnitX(), lim(Scalar(107), Scalar(4.1))),                     // j5 PW070
+      Joint<Scalar>::revolute(at(V::Zero()), V::UnitY(), lim(Scalar(266), two_pi)),                          // j6 PW070
+  };
+  Pose<Scalar> tool = Pose<Scalar>::Identity();
+  tool.linear() = Eigen::AngleAxis<Scalar>(-Scalar(3.14159265358979323846) / Scalar(2), V::UnitX()).toRotationMatrix();
+  tool.translation() = V(0, G::wrist_to_tool(), 0);
+  return Chain<Scalar, 6>(j, tool);
+}
+
+/// The paper's cell: master base = reference frame O2 at the origin; slave base O1 1.000 m along +y, rotated
+/// 180 deg about z, so the arms face each other along y (both stretched at q = 0 would meet tool to tool at
+/// y = 0.828 and 0.172). Both arms are powercube6().
+template <typename Scalar>
+CooperativePair<Scalar, 6, 6> powercube_cell() {
+  using V = Eigen::Matrix<Scalar, 3, 1>;
+  Pose<Scalar> base = Pose<Scalar>::Identity();
+  base.linear() = Eigen::AngleAxis<Scalar>(Scalar(3.14159265358979323846), V::UnitZ()).toRotationMatrix();
+  base.translation() = V(0, 1, 0);
+  return CooperativePair<Scalar, 6, 6>(powercube6<Scalar>(), powercube6<Scalar>(), base);
+}
+
+}  // namespace models
+}  // namespace coopkin

@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Shared dependency step of the Quick start commands: installs the Debian 12 packages a command needs, as root,
+# only when something is missing (so a machine that has them needs no network).
+#   bash scripts/deps.sh example   compiler, cmake, Eigen
+#   bash scripts/deps.sh test      + GoogleTest, Google Benchmark, urdfdom, KDL, clang, the Cortex-M toolchain, QEMU
+set -euo pipefail
+set_name=${1:-test}
+pkgs=(cmake make g++ libeigen3-dev)
+if [ "$set_name" = test ]; then
+  pkgs+=(clang libgtest-dev libbenchmark-dev liburdfdom-dev liborocos-kdl-dev
+         gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi binutils-arm-none-eabi
+         qemu-system-arm valgrind libclang-rt-14-dev)
+fi
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "deps: missing ${missing[*]}; run as root (or install them with sudo apt-get install)" >&2
+    exit 1
+  fi
+  echo "deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi

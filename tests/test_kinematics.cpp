@@ -1,0 +1,129 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Forward kinematics, Jacobian, Jdot*qdot and tool acceleration against an independent FK product and against
+// central finite differences, for several chains, in float and double.
+#include "support.hpp"
+
+#include <unsupported/Eigen/AutoDiff>
+
+namespace coopkin {
+namespace test {
+namespace {
+
+template <typename S>
+class Kinematics : public ::testing::Test {};
+using Scalars = ::testing::Types<double, float>;
+TYPED_TEST_SUITE(Kinematics, Scalars);
+
+template <typename S, int N>
+void check_chain(const Chain<S, N>& c, unsigned seed) {
+  std::mt19937 rng(seed);
+  const S h = Tol<S>::fd_step;
+  for (int trial = 0; trial < 200; ++trial) {
+    const auto q = random_q(c, rng);
+    const auto qd = random_vec<S, N>(c.size(), rng, 1.0);
+    const auto qdd = random_vec<S, N>(c.size(), rng, 1.0);
+
+    // FK against the plain transform product.
+    const Pose<S> T = forward_kinematics(c, q);
+    const Pose<S> Tn = naive_fk(c, q);
+    ASSERT_LT(rel_err(T.matrix(), Tn.matrix()), Tol<S>::fk_exact) << "trial " << trial;
+
+    // Jacobian: each column against FK differences; pose_and_jacobian equals the separate calls.
+    const auto J = jacobian(c, q);
+    Eigen::Matrix<S, 6, N> Jfd(6, c.size());
+    for (int i = 0; i < c.size(); ++i) {
+      Eigen::Matrix<S, N, 1> e = Eigen::Matrix<S, N, 1>::Zero(c.size());
+      e(i) = S(1);
+      Jfd.col(i) = fd_twist(c, q, e, h);
+    }
+    ASSERT_LT(rel_err(J, Jfd), Tol<S>::jacobian) << "trial " << trial << "\n" << J << "\n\n" << Jfd;
+    const auto pj = pose_and_jacobian(c, q);
+    ASSERT_EQ(pj.jacobian, J);
+    ASSERT_TRUE(pj.pose.matrix() == T.matrix());
+
+    // Twist without forming J.
+    ASSERT_LT(rel_err(tool_twist(c, q, qd), J * qd), 10 * Tol<S>::fk_exact);
+
+    // Jdot qdot = d/dt (J(q + t qd)) qd.
+    const Eigen::Matrix<S, N, 1> qp = q + h * qd, qm = q - h * qd;
+    const Vec6<S> jdqd_fd = (jacobian(c, qp) - jacobian(c, qm)) / (S(2) * h) * qd;
+    ASSERT_LT(rel_err(jacobian_dot_times_qdot(c, q, qd), jdqd_fd), Tol<S>::jacobian) << "trial " << trial;
+
+    // Tool acceleration = d/dt (J(q(t)) qdot(t)) along q(t) = q + t qd + t^2/2 qdd.
+    auto twist_at = [&](S t) {
+      const Eigen::Matrix<S, N, 1> qt = q + t * qd + S(0.5) * t * t * qdd;
+      const Eigen::Matrix<S, N, 1> qdt = qd + t * qdd;
+      return Vec6<S>(jacobian(c, qt) * qdt);
+    };
+    const Vec6<S> acc_fd = (twist_at(h) - twist_at(-h)) / (S(2) * h);
+    ASSERT_LT(rel_err(tool_acceleration(c, q, qd, qdd), acc_fd), Tol<S>::jacobian) << "trial " << trial;
+  }
+}
+
+TYPED_TEST(Kinematics, SkewSixR) { check_chain(skew_6r<TypeParam>(), 1u); }
+TYPED_TEST(Kinematics, WithPrismatic) { check_chain(mixed_6<TypeParam>(), 2u); }
+TYPED_TEST(Kinematics, SevenR) { check_chain(arm_7r<TypeParam>(), 3u); }
+TYPED_TEST(Kinematics, PowerCube) { check_chain(models::powercube6<TypeParam>(), 4u); }
+
+TYPED_TEST(Kinematics, DynamicSizeMatchesFixed) {
+  using S = TypeParam;
+  const auto c = skew_6r<S>();
+  typename Chain<S, Eigen::Dynamic>::Joints js(c.joints().begin(), c.joints().end());
+  const Chain<S, Eigen::Dynamic> d(js, c.tool());
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto q = random_q(c, rng);
+    const auto qd = random_vec<S, 6>(6, rng, 1.0);
+    const Eigen::Matrix<S, Eigen::Dynamic, 1> qx = q, qdx = qd;
+    EXPECT_TRUE(forward_kinematics(d, qx).matrix() == forward_kinematics(c, q).matrix());
+    EXPECT_TRUE(jacobian(d, qx) == jacobian(c, q));
+    EXPECT_TRUE(jacobian_dot_times_qdot(d, qx, qdx) == jacobian_dot_times_qdot(c, q, qd));
+  }
+}
+
+TYPED_TEST(Kinematics, ValidityFlags) {
+  using S = TypeParam;
+  EXPECT_TRUE(skew_6r<S>().valid());
+  JointLimits<S> bad{S(1), S(-1), S(1), S(1)};
+  auto j_bad_limits = Joint<S>::revolute(Pose<S>::Identity(), Vec3<S>::UnitZ(), bad);
+  EXPECT_FALSE(j_bad_limits.valid());
+  auto j_zero_axis = Joint<S>::revolute(Pose<S>::Identity(), Vec3<S>::Zero());
+  EXPECT_FALSE(j_zero_axis.valid());
+  Pose<S> skewed = Pose<S>::Identity();
+  skewed.linear()(0, 1) = S(0.3);
+  auto j_bad_origin = Joint<S>::revolute(skewed, Vec3<S>::UnitZ());
+  EXPECT_FALSE(j_bad_origin.valid());
+  auto j_nan = Joint<S>::prismatic(Pose<S>::Identity(), Vec3<S>(std::numeric_limits<S>::quiet_NaN(), 0, 1));
+  EXPECT_FALSE(j_nan.valid());
+  auto c = skew_6r<S>();
+  auto js = c.joints();
+  js[3] = j_zero_axis;
+  Chain<S, 6> broken(js, c.tool());
+  EXPECT_FALSE(broken.valid());
+  EXPECT_EQ(broken.first_invalid_joint(), 3);
+}
+
+// Eigen::AutoDiffScalar compiles through forward_kinematics and jacobian, and its derivatives of the FK position
+// equal the linear rows of jacobian() (an independent check of those rows).
+TEST(AutoDiff, ForwardKinematicsAndJacobian) {
+  using AD = Eigen::AutoDiffScalar<Eigen::Matrix<double, 6, 1>>;
+  const auto c = skew_6r<double>();
+  const Chain<AD, 6> cad = c.template cast<AD>();
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto q = random_q(c, rng);
+    Eigen::Matrix<AD, 6, 1> qa;
+    for (int i = 0; i < 6; ++i) qa(i) = AD(q(i), 6, i);
+    const Pose<AD> T = forward_kinematics(cad, qa);
+    const Eigen::Matrix<AD, 6, 6> Jad = jacobian(cad, qa);
+    const auto J = jacobian(c, q);
+    for (int r = 0; r < 3; ++r)
+      for (int i = 0; i < 6; ++i) EXPECT_NEAR(T.translation()(r).derivatives()(i), J(r, i), 1e-12);
+    for (int r = 0; r < 6; ++r)
+      for (int i = 0; i < 6; ++i) EXPECT_NEAR(Jad(r, i).value(), J(r, i), 1e-14);
+  }
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace coopkin
