@@ -38,3 +38,4 @@ target_link_libraries(header_standalone PRIVATE coopkin::coopkin coopkin_warning
 if(COOPKIN_HAVE_URDF)
   target_link_libraries(header_standalone PRIVATE coopkin::urdf)
 endif()
+coopkin_test(test_powercube test_powercube.cpp)

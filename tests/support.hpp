@@ -10,6 +10,7 @@
 
 #include "coopkin/coopkin.hpp"
 #include "coopkin/models/powercube.hpp"
+#include "coopkin/models/powercube_ik.hpp"
 
 namespace coopkin {
 namespace test {

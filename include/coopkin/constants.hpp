@@ -24,6 +24,9 @@ struct Constants<double> {
   static constexpr double axis_snap() noexcept { return 1e-15; }
   /// Smallest angle treated as non-zero in the SO(3) log/exp series switch.
   static constexpr double small_angle() noexcept { return 1e-8; }
+  /// Closed-form IK: |sin| of a wrist/elbow angle, or a shoulder-axis distance [m], below which the pose counts as
+  /// singular (one joint pair no longer determined).
+  static constexpr double analytic_singular() noexcept { return 1e-9; }
 };
 
 template <>
@@ -34,6 +37,7 @@ struct Constants<float> {
   static constexpr float orthonormal_tolerance() noexcept { return 1e-4f; }
   static constexpr float axis_snap() noexcept { return 1e-7f; }
   static constexpr float small_angle() noexcept { return 1e-4f; }
+  static constexpr float analytic_singular() noexcept { return 1e-5f; }
 };
 
 /// Fallback for other scalar types (e.g. Eigen::AutoDiffScalar, ceres::Jet): double's values, converted.
@@ -45,6 +49,7 @@ struct Constants {
   static Scalar orthonormal_tolerance() noexcept { return Scalar(Constants<double>::orthonormal_tolerance()); }
   static Scalar axis_snap() noexcept { return Scalar(Constants<double>::axis_snap()); }
   static Scalar small_angle() noexcept { return Scalar(Constants<double>::small_angle()); }
+  static Scalar analytic_singular() noexcept { return Scalar(Constants<double>::analytic_singular()); }
 };
 
 }  // namespace coopkin

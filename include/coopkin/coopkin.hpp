@@ -12,3 +12,5 @@
 #include "kinematics.hpp"
 #include "cooperation.hpp"
 #include "ik.hpp"
+#include "models/powercube.hpp"
+#include "models/powercube_ik.hpp"

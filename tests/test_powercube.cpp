@@ -1,0 +1,156 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The PowerCube model and its closed-form IK: 10,000 random in-limit configurations (fixed seed), every branch
+// verified by forward kinematics, the nearest branch equal to the generating configuration away from
+// singularities, and the unreachable / singular / malformed cases.
+#include "support.hpp"
+
+namespace coopkin {
+namespace test {
+namespace {
+
+template <typename S>
+class PowerCube : public ::testing::Test {};
+using Scalars = ::testing::Types<double, float>;
+TYPED_TEST_SUITE(PowerCube, Scalars);
+
+template <typename S>
+struct IkTol;
+template <>
+struct IkTol<double> {
+  static constexpr double pos = 1e-9, rot = 1e-9, q = 1e-7;
+};
+template <>
+struct IkTol<float> {
+  static constexpr float pos = 2e-5f, rot = 2e-4f, q = 2e-3f;
+};
+
+TYPED_TEST(PowerCube, ModelGeometry) {
+  using S = TypeParam;
+  const auto arm = models::powercube6<S>();
+  EXPECT_TRUE(arm.valid());
+  const Pose<S> T0 = forward_kinematics(arm, Eigen::Matrix<S, 6, 1>::Zero());
+  EXPECT_LT(rel_err(T0.translation(), Vec3<S>(0, S(0.828), 0)), S(1e-6));  // stretched along +y
+  EXPECT_LT(rel_err(Vec3<S>(T0.linear().col(2)), Vec3<S>::UnitY()), S(1e-6));  // tool z along +y
+  const auto cell = models::powercube_cell<S>();
+  EXPECT_LT(rel_err(cell.slave_base().translation(), Vec3<S>(0, 1, 0)), S(1e-6));
+  // Both arms stretched: the tools face each other along y, 1 - 2 * 0.828 m apart (overlapping by 0.656 m).
+  const Pose<S> Ts = cell.slave_base() * forward_kinematics(cell.slave(), Eigen::Matrix<S, 6, 1>::Zero());
+  EXPECT_LT(rel_err(Ts.translation(), Vec3<S>(0, S(0.172), 0)), S(1e-6));
+  EXPECT_LT(rel_err(Vec3<S>(Ts.linear().col(2)), Vec3<S>(-Vec3<S>::UnitY())), S(1e-6));
+  // Reach 0.828 m straight up too (yaw-pitch shoulder), unlike the alternating assembly (0.568 m).
+  Eigen::Matrix<S, 6, 1> up = Eigen::Matrix<S, 6, 1>::Zero();
+  up(1) = S(M_PI / 2);
+  EXPECT_NEAR(forward_kinematics(arm, up).translation().z(), S(0.828), S(1e-6));
+}
+
+TYPED_TEST(PowerCube, TenThousandRandomPoses) {
+  using S = TypeParam;
+  const auto arm = models::powercube6<S>();
+  std::mt19937 rng(2024);
+  int solved = 0, nearest_equal = 0, nearest_checked = 0, branches = 0;
+  for (int k = 0; k < 10000; ++k) {
+    const auto q = random_q(arm, rng, 0.01);
+    const Pose<S> T = forward_kinematics(arm, q);
+    const auto all = models::powercube_ik_all(arm, T, q);
+    ASSERT_TRUE(all.status == Status::ok || all.status == Status::singular) << to_string(all.status);
+    ASSERT_GE(all.count, 1);
+    ++solved;
+    for (int b = 0; b < all.count; ++b) {
+      const auto& s = all.solutions[static_cast<std::size_t>(b)];
+      const Pose<S> Tb = forward_kinematics(arm, s.q);
+      ASSERT_LE((Tb.translation() - T.translation()).norm(), IkTol<S>::pos) << "pose " << k << " branch " << b;
+      ASSERT_LE(detail::log_so3(Tb.linear() * T.linear().transpose()).norm(), IkTol<S>::rot)
+          << "pose " << k << " branch " << b;
+      ASSERT_EQ(s.within_limits, arm.position_limit_mask(s.q) == 0u);
+      ++branches;
+    }
+    // Away from singularities, the branch nearest the generating configuration is that configuration.
+    const Vec3<S> c = T.translation() - S(0.258) * T.linear().col(2);
+    using std::abs;
+    using std::hypot;
+    using std::sin;
+    if (abs(sin(q(4))) > S(0.05) && abs(sin(q(2))) > S(0.05) && hypot(c.x(), c.y()) > S(0.05)) {
+      ++nearest_checked;
+      const auto r = models::powercube_ik_nearest(arm, T, Eigen::Matrix<S, 6, 1>(q + Eigen::Matrix<S, 6, 1>::Constant(S(0.01))));
+      EXPECT_EQ(r.status, Status::ok);
+      if ((r.q - q).cwiseAbs().maxCoeff() <= IkTol<S>::q) ++nearest_equal;
+    }
+  }
+  EXPECT_EQ(solved, 10000);
+  EXPECT_EQ(nearest_equal, nearest_checked);
+  std::printf("[ powercube ik ] %d poses solved, %d branches verified by FK, nearest == generating in %d of %d\n",
+              solved, branches, nearest_equal, nearest_checked);
+}
+
+TYPED_TEST(PowerCube, UnreachableAndSingularPoses) {
+  using S = TypeParam;
+  const auto arm = models::powercube6<S>();
+  Pose<S> far = Pose<S>::Identity();
+  far.translation() = Vec3<S>(S(0.3), S(1.2), S(0.2));
+  const auto a = models::powercube_ik_all(arm, far);
+  EXPECT_EQ(a.status, Status::unreachable);
+  EXPECT_EQ(a.count, 0);
+  const auto n = models::powercube_ik_nearest(arm, far, Eigen::Matrix<S, 6, 1>(Eigen::Matrix<S, 6, 1>::Zero()));
+  EXPECT_EQ(n.status, Status::unreachable);
+  EXPECT_TRUE(detail::all_finite(n.q));
+  EXPECT_FALSE(n.ok());
+
+  // Wrist singular: q5 = 0. Exact solutions, status singular, q4 taken from the reference.
+  Eigen::Matrix<S, 6, 1> q;
+  q << S(0.3), S(0.5), S(-1.0), S(0.7), S(0), S(-0.4);
+  const Pose<S> T = forward_kinematics(arm, q);
+  const auto s = models::powercube_ik_nearest(arm, T, q);
+  EXPECT_EQ(s.status, Status::singular);
+  EXPECT_TRUE(detail::all_finite(s.q));
+  EXPECT_LT(s.diagnostics.residual_norm, S(10) * IkTol<S>::pos);
+  EXPECT_NEAR(s.q(3), q(3), IkTol<S>::q);
+
+  // Malformed and non-finite targets.
+  Pose<S> bad = T;
+  bad.linear()(1, 1) = S(3);
+  EXPECT_EQ(models::powercube_ik_all(arm, bad).status, Status::invalid_input);
+  Pose<S> nan = T;
+  nan.translation()(0) = std::numeric_limits<S>::quiet_NaN();
+  const auto rn = models::powercube_ik_nearest(arm, nan, q);
+  EXPECT_EQ(rn.status, Status::non_finite_input);
+  EXPECT_TRUE(detail::all_finite(rn.q));
+}
+
+TYPED_TEST(PowerCube, OutOfLimitBranchesAreFlagged) {
+  using S = TypeParam;
+  // The stock limits are symmetric and the roll joints span more than 2 pi, so every branch of an in-limit pose
+  // fits. Restrict the elbow to [-118 deg, 0] and the wrist tilt to [0, 107 deg]: then half the branches cannot.
+  const auto stock = models::powercube6<S>();
+  auto js = stock.joints();
+  auto restrict = [&](int i, S lo, S hi) {
+    JointLimits<S> l = js[static_cast<std::size_t>(i)].limits();
+    l.lower = lo;
+    l.upper = hi;
+    js[static_cast<std::size_t>(i)] = Joint<S>::revolute(js[static_cast<std::size_t>(i)].origin(),
+                                                        js[static_cast<std::size_t>(i)].axis(), l);
+  };
+  restrict(2, S(-2.059), S(0));
+  restrict(4, S(0), S(1.867));
+  const Chain<S, 6> arm(js, stock.tool());
+  Eigen::Matrix<S, 6, 1> q;
+  q << S(0.3), S(0.5), S(-1.2), S(0.7), S(1.1), S(-0.4);
+  const auto all = models::powercube_ik_all(arm, forward_kinematics(arm, q), q);
+  ASSERT_EQ(all.status, Status::ok);
+  ASSERT_EQ(all.count, 8);
+  int in = 0;
+  for (int b = 0; b < all.count; ++b) {
+    const auto& s = all.solutions[static_cast<std::size_t>(b)];
+    EXPECT_EQ(s.within_limits, arm.position_limit_mask(s.q) == 0u);
+    EXPECT_EQ(s.within_limits, s.limit_mask == 0u);
+    in += s.within_limits ? 1 : 0;
+  }
+  EXPECT_GE(in, 1);
+  EXPECT_LT(in, 8);
+  const auto n = models::powercube_ik_nearest(arm, forward_kinematics(arm, q), q);
+  EXPECT_EQ(n.status, Status::ok);
+  EXPECT_LT((n.q - q).cwiseAbs().maxCoeff(), IkTol<S>::q);
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace coopkin
