@@ -39,3 +39,25 @@ if(COOPKIN_HAVE_URDF)
   target_link_libraries(header_standalone PRIVATE coopkin::urdf)
 endif()
 coopkin_test(test_powercube test_powercube.cpp)
+if(COOPKIN_HAVE_URDF)
+  coopkin_test(test_urdf test_urdf.cpp)
+  target_link_libraries(test_urdf PRIVATE coopkin::urdf)
+  target_compile_definitions(test_urdf PRIVATE COOPKIN_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                               COOPKIN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+endif()
+
+# libFuzzer target for the URDF loader (clang only), run for a bounded time on the seed corpus.
+set(COOPKIN_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs in the test suite")
+if(COOPKIN_HAVE_URDF AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  add_executable(fuzz_urdf fuzz/fuzz_urdf.cpp)
+  target_link_libraries(fuzz_urdf PRIVATE coopkin::urdf coopkin_warnings)
+  target_compile_options(fuzz_urdf PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1)
+  target_link_options(fuzz_urdf PRIVATE -fsanitize=fuzzer,address,undefined)
+  add_test(NAME fuzz_urdf
+    COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
+            $<TARGET_FILE:fuzz_urdf> -max_total_time=${COOPKIN_FUZZ_SECONDS} -max_len=4096 -timeout=10
+            -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz_urdf_ ${CMAKE_CURRENT_BINARY_DIR}/fuzz_urdf_corpus
+            ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus_urdf)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fuzz_urdf_corpus)
+endif()
+coopkin_test(test_workspace test_workspace.cpp)

@@ -14,3 +14,4 @@
 #include "ik.hpp"
 #include "models/powercube.hpp"
 #include "models/powercube_ik.hpp"
+#include "workspace.hpp"

@@ -25,6 +25,7 @@ struct IkOptions {
   Scalar initial_damping{Scalar(1e-2)};  ///< LM parameter mu, relative to diag(J^T J)
   Scalar max_step{Scalar(0.5)};          ///< largest joint step per iteration (inf-norm) [rad or m]
   bool respect_limits{true};             ///< project every iterate onto [lower, upper]
+  bool position_only{false};             ///< solve for the tool position only (orientation free)
 };
 
 /// Result of inverse_kinematics. residual = [p_target - p; log(R_target R^T)] at the returned q (base frame);
@@ -101,11 +102,16 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
       detail::chain_pass<detail::kJacobian>(chain, x, pass);
     else
       detail::chain_pass<detail::kPose>(chain, x, pass);
-    return detail::pose_difference<Scalar>(pass.R, pass.p, Rt, pt);
+    Vec6 err = detail::pose_difference<Scalar>(pass.R, pass.p, Rt, pt);
+    if (options.position_only) {
+      err.template tail<3>().setZero();
+      if (with_jacobian) pass.J.template bottomRows<3>().setZero();
+    }
+    return err;
   };
   auto converged = [&](const Vec6& e) {
     return e.template head<3>().norm() <= options.position_tolerance &&
-           e.template tail<3>().norm() <= options.rotation_tolerance;
+           (options.position_only || e.template tail<3>().norm() <= options.rotation_tolerance);
   };
 
   Vec6 e = error_at(q, true);
