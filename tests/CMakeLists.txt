@@ -55,9 +55,11 @@ if(COOPKIN_HAVE_URDF AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   target_link_options(fuzz_urdf PRIVATE -fsanitize=fuzzer,address,undefined)
   add_test(NAME fuzz_urdf
     COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
+            LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/lsan.supp
             $<TARGET_FILE:fuzz_urdf> -max_total_time=${COOPKIN_FUZZ_SECONDS} -max_len=4096 -timeout=10
             -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz_urdf_ ${CMAKE_CURRENT_BINARY_DIR}/fuzz_urdf_corpus
             ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus_urdf)
   file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fuzz_urdf_corpus)
 endif()
 coopkin_test(test_workspace test_workspace.cpp)
+coopkin_test(test_adjustment test_adjustment.cpp)

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <string>
+#include <type_traits>
 
 #include <gtest/gtest.h>
 
@@ -14,6 +16,15 @@
 
 namespace coopkin {
 namespace test {
+
+/// Names typed tests by scalar ("Suite/double", "Suite/float").
+struct ScalarName {
+  template <typename T>
+  static std::string GetName(int) {
+    return std::is_same<T, double>::value ? "double" : "float";
+  }
+};
+using Scalars = ::testing::Types<double, float>;
 
 template <typename S>
 using Vec3 = Eigen::Matrix<S, 3, 1>;

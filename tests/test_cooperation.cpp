@@ -10,8 +10,7 @@ namespace {
 
 template <typename S>
 class Cooperation : public ::testing::Test {};
-using Scalars = ::testing::Types<double, float>;
-TYPED_TEST_SUITE(Cooperation, Scalars);
+TYPED_TEST_SUITE(Cooperation, Scalars, ScalarName);
 
 /// A master trajectory and a grasp trajectory, smooth, with r and theta both changing.
 template <typename S, int NM>

@@ -9,8 +9,7 @@ namespace {
 
 template <typename S>
 class Ik : public ::testing::Test {};
-using Scalars = ::testing::Types<double, float>;
-TYPED_TEST_SUITE(Ik, Scalars);
+TYPED_TEST_SUITE(Ik, Scalars, ScalarName);
 
 template <typename S, int N>
 void reachable_from_nearby_seeds(const Chain<S, N>& c, unsigned seed, int trials, double seed_offset) {

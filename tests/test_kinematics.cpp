@@ -11,8 +11,7 @@ namespace {
 
 template <typename S>
 class Kinematics : public ::testing::Test {};
-using Scalars = ::testing::Types<double, float>;
-TYPED_TEST_SUITE(Kinematics, Scalars);
+TYPED_TEST_SUITE(Kinematics, Scalars, ScalarName);
 
 template <typename S, int N>
 void check_chain(const Chain<S, N>& c, unsigned seed) {

@@ -10,8 +10,7 @@ namespace {
 
 template <typename S>
 class NoMalloc : public ::testing::Test {};
-using Scalars = ::testing::Types<double, float>;
-TYPED_TEST_SUITE(NoMalloc, Scalars);
+TYPED_TEST_SUITE(NoMalloc, Scalars, ScalarName);
 
 TYPED_TEST(NoMalloc, RealTimePaths) {
   using S = TypeParam;

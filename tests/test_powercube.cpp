@@ -10,8 +10,7 @@ namespace {
 
 template <typename S>
 class PowerCube : public ::testing::Test {};
-using Scalars = ::testing::Types<double, float>;
-TYPED_TEST_SUITE(PowerCube, Scalars);
+TYPED_TEST_SUITE(PowerCube, Scalars, ScalarName);
 
 template <typename S>
 struct IkTol;

@@ -1,0 +1,55 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file alignment.hpp
+/// Bolt/nut axis misalignment (eq 19, generalised) and the clearance test (eq 20).
+
+#include <cmath>
+
+#include "chain.hpp"
+
+namespace coopkin {
+
+/// Misalignment of the nut axis against the bolt axis. All lengths in m, angles in rad.
+template <typename Scalar>
+struct AxisMisalignment {
+  Scalar offset{0};     ///< distance of the nut centre from the bolt axis line (eq 19's delta_x, generalised)
+  Scalar angle{0};      ///< angle between the bolt axis and the (reversed) nut axis; 0 when they face exactly
+  Scalar axial_gap{0};  ///< nut centre's distance along the bolt axis from the bolt tool point
+  /// Eq 20: the parts can engage when the offset is within the clearance (0.6 mm in the paper) and, if given,
+  /// the angle within max_angle.
+  bool fits(Scalar clearance, Scalar max_angle = Scalar(3.14159265358979323846)) const noexcept {
+    return offset <= clearance && angle <= max_angle;
+  }
+};
+
+/// Eq 19 generalised to any screw axis: bolt axis = line through the master tool origin along its axis
+/// `axis_in_tool` (default the tool z axis), nut axis = line through the slave tool origin along its own
+/// `axis_in_tool` (which faces the bolt: opposite direction when aligned, as eq 7's R(theta) implies). Both poses
+/// in one frame (the reference frame O2).
+template <typename Scalar>
+AxisMisalignment<Scalar> axis_misalignment(const Pose<Scalar>& bolt_tool, const Pose<Scalar>& nut_tool,
+                                           const Eigen::Matrix<Scalar, 3, 1>& axis_in_tool =
+                                               Eigen::Matrix<Scalar, 3, 1>::UnitZ()) noexcept {
+  using std::acos;
+  using std::atan2;
+  AxisMisalignment<Scalar> m;
+  const Eigen::Matrix<Scalar, 3, 1> a = (bolt_tool.linear() * axis_in_tool).normalized();
+  const Eigen::Matrix<Scalar, 3, 1> b = -(nut_tool.linear() * axis_in_tool).normalized();
+  const Eigen::Matrix<Scalar, 3, 1> d = nut_tool.translation() - bolt_tool.translation();
+  m.axial_gap = d.dot(a);
+  m.offset = (d - m.axial_gap * a).norm();
+  m.angle = atan2(a.cross(b).norm(), a.dot(b));
+  return m;
+}
+
+/// Eq 19 as printed: both axes along the reference Y, delta_x = sqrt((x1 - x2)^2 + (z1 - z2)^2) for the two grasp
+/// centres p1 (slave, nut) and p2 (master, bolt).
+template <typename Scalar>
+Scalar axis_misalignment_y(const Eigen::Matrix<Scalar, 3, 1>& p1, const Eigen::Matrix<Scalar, 3, 1>& p2) noexcept {
+  using std::sqrt;
+  const Scalar dx = p1.x() - p2.x(), dz = p1.z() - p2.z();
+  return sqrt(dx * dx + dz * dz);
+}
+
+}  // namespace coopkin

@@ -1,0 +1,116 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file feedback.hpp
+/// Optical feedback math: rigid-body pose from >= 3 markers (Kabsch / Horn with an SVD), the marker offset on a
+/// tool, and registration of the tracker frame to a robot base from >= 3 point pairs, each with its RMS fit error.
+/// Fixed capacities (K markers at compile time, unused or missing ones masked), no heap.
+
+#include <cmath>
+#include <cstdint>
+
+#include <Eigen/SVD>
+
+#include "chain.hpp"
+#include "detail/so3.hpp"
+#include "status.hpp"
+
+namespace coopkin {
+
+/// A rigid transform fitted to point pairs. pose maps "from" coordinates into "to" coordinates.
+template <typename Scalar>
+struct RigidFit {
+  Status status{Status::invalid_input};  ///< ok; invalid_input (fewer than 3 usable points, or collinear); non_finite_input
+  Pose<Scalar> pose{Pose<Scalar>::Identity()};
+  Scalar rms_error{0};  ///< sqrt(mean |to_i - pose * from_i|^2) over the used points [m]
+  int points_used{0};
+  bool ok() const noexcept { return status == Status::ok; }
+};
+
+/// Least-squares rigid transform T (rotation + translation, no scale) with to_i ~ T from_i, over the columns i
+/// whose bit is set in `mask` and whose coordinates are finite (a missing marker can be NaN). Kabsch: centre both
+/// sets, SVD of the 3x3 cross-covariance H = sum (from_i - cf)(to_i - ct)^T = U S V^T, R = V diag(1, 1, det(V U^T))
+/// U^T. Rejects fewer than 3 points and (near-)collinear sets: the second singular value of the centred "from" set
+/// must exceed collinear_tolerance times its largest (default 1e-3).
+template <typename Scalar, int K>
+RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, const Eigen::Matrix<Scalar, 3, K>& to,
+                                     std::uint32_t mask = 0xffffffffu,
+                                     Scalar collinear_tolerance = Scalar(1e-3)) noexcept {
+  static_assert(K != Eigen::Dynamic && K <= 32, "fixed marker capacity, at most 32");
+  RigidFit<Scalar> fit;
+  Eigen::Matrix<Scalar, 3, 1> cf = Eigen::Matrix<Scalar, 3, 1>::Zero(), ct = Eigen::Matrix<Scalar, 3, 1>::Zero();
+  std::uint32_t used = 0;
+  int n = 0;
+  for (int i = 0; i < K; ++i) {
+    if (!(mask & (1u << i))) continue;
+    if (!detail::all_finite(from.col(i)) || !detail::all_finite(to.col(i))) continue;
+    used |= (1u << i);
+    cf += from.col(i);
+    ct += to.col(i);
+    ++n;
+  }
+  fit.points_used = n;
+  if (n < 3) return fit;
+  cf /= Scalar(n);
+  ct /= Scalar(n);
+  Eigen::Matrix<Scalar, 3, 3> H = Eigen::Matrix<Scalar, 3, 3>::Zero();
+  Eigen::Matrix<Scalar, 3, 3> C = Eigen::Matrix<Scalar, 3, 3>::Zero();  // spread of the "from" set
+  for (int i = 0; i < K; ++i) {
+    if (!(used & (1u << i))) continue;
+    const Eigen::Matrix<Scalar, 3, 1> a = from.col(i) - cf, b = to.col(i) - ct;
+    H.noalias() += a * b.transpose();
+    C.noalias() += a * a.transpose();
+  }
+  Eigen::JacobiSVD<Eigen::Matrix<Scalar, 3, 3>> spread(C);
+  const auto sv = spread.singularValues();  // eigenvalues of C = squared spreads, descending
+  using std::sqrt;
+  if (!(sv(0) > Scalar(0)) || !(sqrt(sv(1) / sv(0)) > collinear_tolerance)) return fit;
+  Eigen::JacobiSVD<Eigen::Matrix<Scalar, 3, 3>> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix<Scalar, 3, 3> U = svd.matrixU(), V = svd.matrixV();
+  Eigen::Matrix<Scalar, 3, 3> D = Eigen::Matrix<Scalar, 3, 3>::Identity();
+  D(2, 2) = (V * U.transpose()).determinant() < Scalar(0) ? Scalar(-1) : Scalar(1);
+  const Eigen::Matrix<Scalar, 3, 3> R = V * D * U.transpose();
+  fit.pose.linear() = R;
+  fit.pose.translation() = ct - R * cf;
+  Scalar sq = 0;
+  for (int i = 0; i < K; ++i) {
+    if (!(used & (1u << i))) continue;
+    sq += (to.col(i) - fit.pose * Eigen::Matrix<Scalar, 3, 1>(from.col(i))).squaredNorm();
+  }
+  fit.rms_error = sqrt(sq / Scalar(n));
+  fit.status = detail::all_finite(fit.pose.matrix()) ? Status::ok : Status::non_finite_input;
+  return fit;
+}
+
+/// Rigid-body pose of a marker body: body_points are the markers in the body (tool) frame, measured the same markers
+/// in the tracker frame; returns tracker_T_body. Missing markers: clear their mask bit or leave them NaN.
+template <typename Scalar, int K>
+RigidFit<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>& body_points,
+                                        const Eigen::Matrix<Scalar, 3, K>& measured, std::uint32_t mask = 0xffffffffu) noexcept {
+  return fit_rigid_transform(body_points, measured, mask);
+}
+
+/// Registration of the tracker frame to a robot base: tracker_points[i] and base_points[i] are the same physical
+/// point (e.g. a marker on the tool at several commanded poses); returns base_T_tracker and the RMS fit error.
+template <typename Scalar, int K>
+RigidFit<Scalar> register_tracker(const Eigen::Matrix<Scalar, 3, K>& tracker_points,
+                                  const Eigen::Matrix<Scalar, 3, K>& base_points, std::uint32_t mask = 0xffffffffu) noexcept {
+  return fit_rigid_transform(tracker_points, base_points, mask);
+}
+
+/// Where a marker fixed at `marker_in_tool` (tool frame; the paper's (33, -34, -4) mm) is, for a tool pose.
+template <typename Scalar>
+Eigen::Matrix<Scalar, 3, 1> marker_position(const Pose<Scalar>& tool, const Eigen::Matrix<Scalar, 3, 1>& marker_in_tool) noexcept {
+  return tool * marker_in_tool;
+}
+
+/// Tool origin from a measured marker position and a known tool orientation: p_tool = p_marker - R_tool m. (The paper
+/// plots marker tracks, which sit (33, -34, -4) mm off the tool origin, hence its (66.957, 334.145, 453.763) start.)
+template <typename Scalar>
+Eigen::Matrix<Scalar, 3, 1> tool_origin_from_marker(const Eigen::Matrix<Scalar, 3, 1>& marker,
+                                                    const Eigen::Matrix<Scalar, 3, 3>& R_tool,
+                                                    const Eigen::Matrix<Scalar, 3, 1>& marker_in_tool) noexcept {
+  return marker - R_tool * marker_in_tool;
+}
+
+}  // namespace coopkin

@@ -1,0 +1,166 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file rmrc.hpp
+/// Resolved motion rate control, the paper's position-and-pose adjustment layer (eqs 14-15): dq = J(q)^-1 dX,
+/// as a singularity-robust damped least-squares step with a gain, a per-joint step bound and joint-limit clamping,
+/// and a loop helper that iterates measure -> step with the history of errors (the paper's L3 in Figs 6-7).
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+#include "chain.hpp"
+#include "damping.hpp"
+#include "detail/chain_pass.hpp"
+#include "detail/dls.hpp"
+#include "status.hpp"
+
+namespace coopkin {
+
+template <typename Scalar>
+struct RmrcOptions {
+  DampingOptions<Scalar> damping{};
+  Scalar gain{Scalar(1)};              ///< fraction of the error removed per step (1 = full Newton step)
+  Scalar max_joint_step{Scalar(0.05)}; ///< [rad or m] bound on |dq_i|; a longer step is scaled down as a whole
+  bool clamp_to_limits{true};          ///< keep q + dq inside the joint limits (each clamp reported)
+};
+
+/// Result of one RMRC step. dq is the increment actually commanded (after scaling and clamping), q_next = q + dq.
+template <typename Scalar, int N>
+struct RmrcStep {
+  Status status{Status::ok};  ///< ok, damped, singular, joint_limit (a position limit clamped the step), invalid/non-finite input
+  Eigen::Matrix<Scalar, N, 1> dq;
+  Eigen::Matrix<Scalar, N, 1> q_next;
+  Diagnostics<Scalar> diagnostics{};  ///< limit_mask: joints clamped at a position limit
+  std::uint32_t step_bound_mask{0};   ///< joints whose unscaled step exceeded max_joint_step
+  Scalar step_scale{Scalar(1)};       ///< factor applied to the whole step to respect max_joint_step
+  bool ok() const noexcept { return usable(status); }
+};
+
+/// Eq 15: one RMRC increment for a pose error `error` = [dp; dphi] (m, rad) expressed in the chain's base frame
+/// (use pose_error and express_error to build it; dphi is a rotation vector, not Euler differences). The damped
+/// inverse is the one of slave_velocity (docs/math.md): exact when well-conditioned, damped near singularities.
+/// No allocation for fixed N.
+template <typename Scalar, int N, typename DQ>
+RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+                              const Eigen::Matrix<Scalar, 6, 1>& error, const RmrcOptions<Scalar>& options = {}) noexcept {
+  using std::abs;
+  RmrcStep<Scalar, N> res;
+  const int n = chain.size();
+  res.dq.setZero(n);
+  res.q_next = Eigen::Matrix<Scalar, N, 1>::Zero(n);
+  if (!chain.valid() || q.size() != n || n < 6) {
+    res.status = Status::invalid_input;
+    return res;
+  }
+  if (!detail::all_finite(q) || !detail::all_finite(error)) {
+    res.status = Status::non_finite_input;
+    if (detail::all_finite(q)) res.q_next = q;
+    return res;
+  }
+  detail::PassOut<Scalar, N> pass;
+  detail::chain_pass<detail::kJacobian>(chain, q, pass);
+  detail::DampedInverse<Scalar, N> inv;
+  Status st = inv.compute(pass.J, options.damping);
+  Eigen::Matrix<Scalar, N, 1> dq = options.gain * inv.solve(error);
+  res.diagnostics.min_singular_value = inv.min_singular_value();
+  res.diagnostics.damping = inv.damping();
+  res.diagnostics.residual_norm = (pass.J * dq - options.gain * error).norm();
+  if (!detail::all_finite(dq)) {
+    res.status = Status::singular;
+    res.q_next = q;
+    return res;
+  }
+  // Per-joint step bound: scale the whole step (keeps its direction), and say which joints asked for more.
+  Scalar scale = Scalar(1);
+  for (int i = 0; i < n && i < 32; ++i) {
+    const Scalar a = abs(dq(i));
+    if (a > options.max_joint_step) {
+      res.step_bound_mask |= (1u << i);
+      const Scalar s = options.max_joint_step / a;
+      if (s < scale) scale = s;
+    }
+  }
+  dq *= scale;
+  res.step_scale = scale;
+  Eigen::Matrix<Scalar, N, 1> qn = q + dq;
+  if (options.clamp_to_limits) {
+    for (int i = 0; i < n; ++i) {
+      const auto& l = chain.joint(i).limits();
+      if (qn(i) < l.lower || qn(i) > l.upper) {
+        qn(i) = qn(i) < l.lower ? l.lower : l.upper;
+        if (i < 32) res.diagnostics.limit_mask |= (1u << i);
+      }
+    }
+    if (res.diagnostics.limit_mask != 0u && usable(st)) st = Status::joint_limit;
+  }
+  res.q_next = qn;
+  res.dq = qn - q;
+  res.status = st;
+  return res;
+}
+
+template <typename Scalar>
+struct RmrcLoopOptions {
+  RmrcOptions<Scalar> step{};
+  int max_iterations{20};
+  Scalar position_tolerance{Scalar(5e-5)};   ///< [m] stop when |dp| is below this ...
+  Scalar rotation_tolerance{Scalar(1e-3)};   ///< [rad] ... and |dphi| below this
+};
+
+/// One entry of the loop history: the measured error before the step of that iteration.
+template <typename Scalar>
+struct RmrcHistoryEntry {
+  Scalar position_error{0};  ///< |dp| [m]
+  Scalar rotation_error{0};  ///< |dphi| [rad]
+};
+
+/// Result of rmrc_loop. history[0 .. count) holds the error measured before each step, and history[count - 1]
+/// the final measurement (Capacity bounds the iterations that are recorded; later ones still run).
+template <typename Scalar, int N, int Capacity = 64>
+struct RmrcLoopResult {
+  Status status{Status::not_converged};  ///< ok (tolerances met), not_converged (bound hit), or the failing step's
+  Eigen::Matrix<Scalar, N, 1> q;
+  int iterations{0};
+  std::array<RmrcHistoryEntry<Scalar>, Capacity> history{};
+  int count{0};
+  bool ok() const noexcept { return status == Status::ok; }
+};
+
+/// Iterate measure -> rmrc_step -> command. `measure(q)` returns the pose error [dp; dphi] in the chain base frame
+/// after the arm was commanded to q (in a real cell: wait for the servo, read the tracker, convert). Stops at the
+/// tolerances, at max_iterations, or when a step is not usable (singular, invalid). A clamped step (joint_limit)
+/// still moves and the loop goes on; if it cannot make progress the iteration bound ends it.
+template <int Capacity = 64, typename Scalar, int N, typename DQ, typename Measure>
+RmrcLoopResult<Scalar, N, Capacity> rmrc_loop(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q0,
+                                              Measure&& measure, const RmrcLoopOptions<Scalar>& options = {}) {
+  RmrcLoopResult<Scalar, N, Capacity> res;
+  res.q = q0;
+  for (int it = 0;; ++it) {
+    const Eigen::Matrix<Scalar, 6, 1> e = measure(static_cast<const Eigen::Matrix<Scalar, N, 1>&>(res.q));
+    const Scalar ep = e.template head<3>().norm(), er = e.template tail<3>().norm();
+    if (res.count < Capacity) res.history[static_cast<std::size_t>(res.count++)] = {ep, er};
+    if (!detail::all_finite(e)) {
+      res.status = Status::non_finite_input;
+      return res;
+    }
+    if (ep <= options.position_tolerance && er <= options.rotation_tolerance) {
+      res.status = Status::ok;
+      return res;
+    }
+    if (it >= options.max_iterations) {
+      res.status = Status::not_converged;
+      return res;
+    }
+    const auto step = rmrc_step(chain, res.q, e, options.step);
+    if (!step.ok() && step.status != Status::joint_limit) {
+      res.status = step.status;
+      return res;
+    }
+    res.q = step.q_next;
+    res.iterations = it + 1;
+  }
+}
+
+}  // namespace coopkin

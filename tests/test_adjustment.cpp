@@ -1,0 +1,299 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The position-and-pose adjustment layer and the assembly math: pose_error (and the Euler-rate mapping), rmrc_step
+// and rmrc_loop (eqs 14-15), the screw coupling and Stage-4 profile (eqs 16-18), axis misalignment (eqs 19-20),
+// and the marker feedback math (Kabsch, registration, marker offset).
+#include "support.hpp"
+
+namespace coopkin {
+namespace test {
+namespace {
+
+template <typename S>
+class Adjustment : public ::testing::Test {};
+TYPED_TEST_SUITE(Adjustment, Scalars, ScalarName);
+
+template <typename S>
+Eigen::Matrix<S, 6, 1> bolt_pose_q() {
+  Eigen::Matrix<S, 6, 1> q;  // master tool at (0.10, 0.40, 0.45) m, tool z along +y
+  q << S(-0.613556), S(1.82229), S(-1.12872), S(0.833694), S(-0.890901), S(-0.605725);
+  return q;
+}
+
+template <typename S>
+Pose<S> perturbed(const Pose<S>& T, S dist, S angle) {
+  Pose<S> D = T;
+  D.translation() += dist * Vec3<S>(S(0.6), S(-0.48), S(0.64));  // unit direction
+  D.linear() = Eigen::AngleAxis<S>(angle, Vec3<S>(S(0.36), S(0.48), S(0.8))) * T.linear();
+  return D;
+}
+
+TYPED_TEST(Adjustment, PoseErrorIsRotationVectorAndChangesFrame) {
+  using S = TypeParam;
+  const auto arm = models::powercube6<S>();
+  const Pose<S> T = forward_kinematics(arm, bolt_pose_q<S>());
+  const Pose<S> D = perturbed(T, S(0.0067), S(2 * M_PI / 180));
+  const auto e = pose_error(T, D);
+  EXPECT_NEAR(e.template head<3>().norm(), S(0.0067), S(1e-6));
+  EXPECT_NEAR(e.template tail<3>().norm(), S(2 * M_PI / 180), S(1e-5));
+  // exp(e_phi) R_current = R_desired
+  const Eigen::Matrix<S, 3, 3> Rr = Eigen::AngleAxis<S>(e.template tail<3>().norm(), e.template tail<3>().normalized()) * T.linear();
+  EXPECT_LT(rel_err(Rr, D.linear()), S(1e-5));
+  // An error measured in a tool frame A, expressed in the base: the same as measuring in the base.
+  const Eigen::Matrix<S, 3, 3> R_B_A = T.linear();
+  const Pose<S> TA = T.inverse() * T, DA = T.inverse() * D;  // poses in frame A
+  const auto eA = pose_error(TA, DA);
+  EXPECT_LT(rel_err(express_error(R_B_A, eA), e), S(1e-5));
+}
+
+TYPED_TEST(Adjustment, EulerErrorMapsThroughTheRateMatrix) {
+  using S = TypeParam;
+  const Vec3<S> rpy(S(0.3), S(-0.5), S(1.1));
+  const Vec3<S> d(S(2e-3), S(-1e-3), S(1.5e-3));
+  const Eigen::Matrix<S, 3, 3> R0 = rpy_to_rotation(rpy.x(), rpy.y(), rpy.z());
+  const Eigen::Matrix<S, 3, 3> R1 = rpy_to_rotation(S(rpy.x() + d.x()), S(rpy.y() + d.y()), S(rpy.z() + d.z()));
+  const Vec3<S> phi = detail::log_so3(R1 * R0.transpose());
+  const Vec3<S> mapped = euler_rpy_error_to_rotation_vector(rpy, d);
+  EXPECT_LT((mapped - phi).norm(), S(2e-5));                 // second order in |d| ~ 3e-3
+  EXPECT_GT((d - phi).norm(), S(5e-4));                      // raw differences are not the rotation vector
+}
+
+// rmrc converges from a 6.7 mm, 2 deg error to below 0.05 mm on the PowerCube model in a bounded number of steps,
+// also when the "real" arm differs from the model whose Jacobian the steps use.
+TYPED_TEST(Adjustment, RmrcConvergesFromThePapersError) {
+  using S = TypeParam;
+  const auto model = models::powercube6<S>();
+  auto js = model.joints();
+  // The real arm: 1 mm longer upper arm, 0.5 mm shorter forearm (joint zero offsets are tested in the example).
+  js[2] = Joint<S>::revolute(make_pose<S>(Vec3<S>(0, S(0.261), 0), Vec3<S>::Zero()), js[2].axis(), js[2].limits());
+  js[3] = Joint<S>::revolute(make_pose<S>(Vec3<S>(0, S(0.3095), 0), Vec3<S>::Zero()), js[3].axis(), js[3].limits());
+  const Chain<S, 6> real(js, model.tool());
+  const Eigen::Matrix<S, 6, 1> q0 = bolt_pose_q<S>();
+  for (const Chain<S, 6>* plant : {&model, &real}) {
+    const Pose<S> desired = perturbed(forward_kinematics(*plant, q0), S(0.0067), S(2 * M_PI / 180));
+    RmrcLoopOptions<S> o;
+    o.position_tolerance = S(5e-5);
+    o.rotation_tolerance = S(1e-3);
+    o.max_iterations = 20;
+    const auto r = rmrc_loop(model, q0, [&](const Eigen::Matrix<S, 6, 1>& q) {
+      return pose_error(forward_kinematics(*plant, q), desired);
+    }, o);
+    EXPECT_EQ(r.status, Status::ok);
+    EXPECT_LE(r.iterations, 10);
+    ASSERT_GE(r.count, 2);
+    EXPECT_NEAR(r.history[0].position_error, S(0.0067), S(1e-4));
+    EXPECT_LT(r.history[static_cast<std::size_t>(r.count - 1)].position_error, S(5e-5));
+    for (int k = 1; k < r.count; ++k)
+      EXPECT_LT(r.history[static_cast<std::size_t>(k)].position_error,
+                r.history[static_cast<std::size_t>(k - 1)].position_error);
+  }
+}
+
+TYPED_TEST(Adjustment, RmrcReportsDampingBoundsAndClamps) {
+  using S = TypeParam;
+  const auto arm = models::powercube6<S>();
+  Eigen::Matrix<S, 6, 1> q;
+  q << S(0.1), S(0.3), S(-0.8), S(0.2), S(0), S(0.1);  // wrist singular
+  Eigen::Matrix<S, 6, 1> e;
+  e << S(0.002), S(-0.001), S(0.001), S(0.01), S(0.02), S(-0.01);
+  const auto s = rmrc_step(arm, q, e);
+  EXPECT_TRUE(s.status == Status::damped || s.status == Status::singular) << to_string(s.status);
+  EXPECT_TRUE(detail::all_finite(s.dq));
+  EXPECT_GT(s.diagnostics.damping, S(0));
+  // Step bound: a large error is scaled as a whole and the bounded joints are named.
+  q(4) = S(0.8);
+  e << S(0.1), S(0.1), S(-0.1), S(0.3), S(0.2), S(0.1);
+  RmrcOptions<S> o;
+  o.max_joint_step = S(0.02);
+  const auto b = rmrc_step(arm, q, e, o);
+  EXPECT_NE(b.step_bound_mask, 0u);
+  EXPECT_LT(b.step_scale, S(1));
+  EXPECT_LE(b.dq.cwiseAbs().maxCoeff(), S(0.02) * (S(1) + S(1e-5)));
+  // Joint-limit clamp: start on j3's upper limit and ask to go further.
+  Eigen::Matrix<S, 6, 1> ql = q;
+  ql(2) = arm.joint(2).limits().upper;
+  const auto J = jacobian(arm, ql);
+  const Eigen::Matrix<S, 6, 1> push = S(0.01) * J.col(2);
+  const auto c = rmrc_step(arm, ql, push);
+  EXPECT_EQ(c.status, Status::joint_limit);
+  EXPECT_TRUE(c.diagnostics.limit_mask & (1u << 2));
+  EXPECT_LE(c.q_next(2), arm.joint(2).limits().upper);
+  // Non-finite error.
+  e(1) = std::numeric_limits<S>::quiet_NaN();
+  const auto nf = rmrc_step(arm, q, e);
+  EXPECT_EQ(nf.status, Status::non_finite_input);
+  EXPECT_TRUE(detail::all_finite(nf.q_next));
+}
+
+TYPED_TEST(Adjustment, ScrewCouplingArithmetic) {
+  using S = TypeParam;
+  const ScrewCoupling<S> c(S(0.002));
+  EXPECT_NEAR(c.spin_rate(S(0.001)), S(M_PI), S(1e-6));     // eq 18: pi rad/s
+  EXPECT_NEAR(c.feed_distance(S(3)), S(0.006), S(1e-9));    // three turns take 6 mm
+  EXPECT_NEAR(c.turns(S(0.006)), S(3), S(1e-6));
+  EXPECT_NEAR(c.feed_speed(S(M_PI)), S(0.001), S(1e-9));
+  EXPECT_LT(c.theta_dot_for(S(-0.001)), S(0));  // right hand: nut advancing (r_z decreasing) turns negatively
+  const ScrewCoupling<S> l(S(0.002), Handedness::left);
+  EXPECT_NEAR(l.theta_dot_for(S(-0.001)), -c.theta_dot_for(S(-0.001)), S(1e-6));
+  // The paper's 0.6 pi rad/s quote would need 0.6 mm/s at 2 mm pitch.
+  EXPECT_NEAR(c.feed_speed(S(0.6 * M_PI)), S(0.0006), S(1e-9));
+}
+
+TYPED_TEST(Adjustment, FeedProfileIsPitchMatchedAndStops) {
+  using S = TypeParam;
+  const ScrewCoupling<S> c(S(0.002));
+  Grasp<S> g0;
+  g0.r = Vec3<S>(0, 0, S(0.05));
+  for (S ramp : {S(0), S(0.5)}) {
+    const ScrewFeedProfile<S> p(c, g0, S(0.01), S(0.001), ramp);
+    EXPECT_NEAR(p.duration(), S(10) + ramp, S(1e-5));
+    const S T = p.duration();
+    for (S t : {S(0.2), S(1), S(5), S(T - S(0.2))}) {
+      const auto g = p.grasp(t);
+      // theta follows the feed at every instant (eq 18), including the ramps.
+      EXPECT_NEAR(g.theta - g0.theta, c.theta_dot_for(g.r.z() - g0.r.z()), S(1e-5));
+      EXPECT_NEAR(g.theta_dot, c.theta_dot_for(g.r_dot.z()), S(1e-5));
+      // derivatives are derivatives
+      const S h = S(1e-3);
+      EXPECT_NEAR(g.r_dot.z(), (p.grasp(t + h).r.z() - p.grasp(t - h).r.z()) / (S(2) * h), S(2e-5));
+    }
+    const auto end = p.grasp(T + S(1));
+    EXPECT_TRUE(p.done(T));
+    EXPECT_NEAR(end.r.z(), S(0.04), S(1e-7));
+    EXPECT_EQ(end.theta_dot, S(0));
+    EXPECT_EQ(end.r_dot.z(), S(0));
+    EXPECT_NEAR(std::abs(end.theta - g0.theta), S(5 * 2 * M_PI), S(1e-3));  // 10 mm / 2 mm = 5 turns
+  }
+}
+
+// The Stage-4 grasp fed through slave_velocity and integrated keeps the closed-chain residual at rounding level
+// (only the wrist roll moves, at a constant rate); with the paper's -theta_dot it drifts by 2 theta_dot t.
+TEST(AdjustmentStage4, ClosedChainStaysClosedWithTheCorrectSign) {
+  using S = double;
+  const auto cell = models::powercube_cell<S>();
+  const ScrewCoupling<S> c(0.002);
+  Grasp<S> g0;
+  g0.r = Vec3<S>(0, 0, 0.05);
+  const ScrewFeedProfile<S> p(c, g0, 0.01, 0.001);
+  Eigen::Matrix<S, 6, 1> qm = bolt_pose_q<S>();
+  Eigen::Matrix<S, 6, 1> seed;
+  seed << 0.2, 1.2, -1.5, 0.0, 0.3, 0.0;
+  const auto s0 = slave_position(cell, qm, g0, seed);
+  ASSERT_TRUE(s0.ok());
+  const Pose<S> T0 = forward_kinematics(cell.master(), qm);
+  for (bool paper_sign : {false, true}) {
+    Eigen::Matrix<S, 6, 1> q2 = qm, q1 = s0.q;
+    const S dt = 0.01;
+    S worst = 0;
+    for (int k = 0; k * dt < p.duration(); ++k) {
+      const S t = k * dt;
+      // The master feeds exactly along its tool axis: q2(t) by IK of the straight line, q2dot = J^-1 (v o; 0).
+      Pose<S> T2 = T0;
+      T2.translation() += p.fed(t) * T0.linear().col(2);
+      q2 = inverse_kinematics(cell.master(), T2, q2).q;
+      Eigen::Matrix<S, 6, 1> tw = Eigen::Matrix<S, 6, 1>::Zero();
+      tw.head<3>() = p.master_feed_speed(t) * T0.linear().col(2);
+      const Eigen::Matrix<S, 6, 1> q2dot = jacobian(cell.master(), q2).partialPivLu().solve(tw);
+      Grasp<S> g = p.grasp(t);
+      if (paper_sign) g.theta_dot = -g.theta_dot;
+      const auto v = slave_velocity(cell, q2, q2dot, q1, g);
+      ASSERT_TRUE(v.ok());
+      worst = std::max(worst, constraint_residual(cell, q2, q1, p.grasp(t)).norm());
+      q1 += dt * v.qdot;
+    }
+    if (paper_sign)
+      EXPECT_GT(worst, 1.0) << "the -theta_dot variant must break eq 6";
+    else
+      EXPECT_LT(worst, 1e-9);
+    std::printf("[ stage 4 ] %s sign: max closed-chain residual %.3g over the 10 s feed\n",
+                paper_sign ? "paper's -theta_dot" : "+theta_dot", worst);
+  }
+}
+
+TYPED_TEST(Adjustment, AxisMisalignmentGeneralisesEq19) {
+  using S = TypeParam;
+  // Bolt along +y at p2, nut facing it along -y at p1: the generalised offset is eq 19's delta_x.
+  Pose<S> bolt = Pose<S>::Identity(), nut = Pose<S>::Identity();
+  bolt.linear() = Eigen::AngleAxis<S>(S(-M_PI / 2), Vec3<S>::UnitX()).toRotationMatrix();  // z -> +y
+  nut.linear() = Eigen::AngleAxis<S>(S(M_PI / 2), Vec3<S>::UnitX()).toRotationMatrix();    // z -> -y
+  bolt.translation() = Vec3<S>(S(0.1), S(0.4), S(0.45));
+  nut.translation() = Vec3<S>(S(0.1033), S(0.45), S(0.4442));
+  const auto m = axis_misalignment(bolt, nut);
+  EXPECT_NEAR(m.offset, axis_misalignment_y<S>(nut.translation(), bolt.translation()), S(1e-7));
+  EXPECT_NEAR(m.offset, std::sqrt(S(0.0033 * 0.0033 + 0.0058 * 0.0058)), S(1e-6));
+  EXPECT_NEAR(m.axial_gap, S(0.05), S(1e-7));
+  EXPECT_NEAR(m.angle, S(0), S(1e-6));
+  EXPECT_FALSE(m.fits(S(0.0006)));
+  nut.translation() = Vec3<S>(S(0.1002), S(0.45), S(0.4501));
+  EXPECT_TRUE(axis_misalignment(bolt, nut).fits(S(0.0006)));
+  // Any axis direction: rotate the whole scene; offset and angle are unchanged.
+  const Eigen::Matrix<S, 3, 3> Q = rpy_to_rotation(S(0.3), S(-0.7), S(1.2));
+  Pose<S> W = Pose<S>::Identity();
+  W.linear() = Q;
+  W.translation() = Vec3<S>(S(0.2), S(-0.1), S(0.3));
+  const auto mr = axis_misalignment(Pose<S>(W * bolt), Pose<S>(W * nut));
+  EXPECT_NEAR(mr.offset, axis_misalignment(bolt, nut).offset, S(1e-6));
+  // A tilted nut shows as an angle.
+  nut.linear() = Eigen::AngleAxis<S>(S(0.05), Vec3<S>::UnitZ()) * nut.linear();
+  EXPECT_NEAR(axis_misalignment(bolt, nut).angle, S(0.05), S(1e-5));
+  EXPECT_FALSE(axis_misalignment(bolt, nut).fits(S(0.0006), S(0.01)));
+}
+
+TYPED_TEST(Adjustment, KabschRecoversPoseFromNoisyMarkers) {
+  using S = TypeParam;
+  Eigen::Matrix<S, 3, 4> body;
+  body << S(0.033), S(-0.02), S(0.01), S(0.0), S(-0.034), S(0.03), S(0.02), S(-0.03), S(-0.004), S(0.01),
+      S(0.04), S(0.02);
+  Pose<S> truth = make_pose<S>(Vec3<S>(S(0.1), S(0.4), S(0.45)), Vec3<S>(S(0.2), S(-0.4), S(1.0)));
+  std::mt19937 rng(31);
+  std::normal_distribution<double> noise(0.0, 1e-4);  // 0.1 mm RMS per coordinate
+  Eigen::Matrix<S, 3, 4> meas;
+  for (int i = 0; i < 4; ++i) meas.col(i) = truth * Vec3<S>(body.col(i));
+  const Eigen::Matrix<S, 3, 4> exact = meas;
+  for (int i = 0; i < 4; ++i)
+    for (int r = 0; r < 3; ++r) meas(r, i) += S(noise(rng));
+  const auto fit = body_pose_from_markers(body, meas);
+  ASSERT_EQ(fit.status, Status::ok);
+  EXPECT_LT((fit.pose.translation() - truth.translation()).norm(), S(3e-4));
+  EXPECT_GT(fit.rms_error, S(2e-5));
+  EXPECT_LT(fit.rms_error, S(3e-4));
+  const auto fit_exact = body_pose_from_markers(body, exact);
+  EXPECT_LT(rel_err(fit_exact.pose.matrix(), truth.matrix()), S(1e-5));
+  // A missing marker (NaN, as NDI's BAD_FLOAT maps) is skipped; three remain.
+  Eigen::Matrix<S, 3, 4> missing = exact;
+  missing.col(1).setConstant(std::numeric_limits<S>::quiet_NaN());
+  const auto fm = body_pose_from_markers(body, missing);
+  EXPECT_EQ(fm.status, Status::ok);
+  EXPECT_EQ(fm.points_used, 3);
+  // Two markers, or collinear markers: rejected.
+  EXPECT_EQ(body_pose_from_markers(body, exact, 0x3u).status, Status::invalid_input);
+  Eigen::Matrix<S, 3, 4> line;
+  for (int i = 0; i < 4; ++i) line.col(i) = Vec3<S>(S(0.01) * S(i), S(0.02) * S(i), S(-0.01) * S(i));
+  Eigen::Matrix<S, 3, 4> line_meas;
+  for (int i = 0; i < 4; ++i) line_meas.col(i) = truth * Vec3<S>(line.col(i));
+  EXPECT_EQ(body_pose_from_markers(line, line_meas).status, Status::invalid_input);
+}
+
+TYPED_TEST(Adjustment, TrackerRegistrationAndMarkerOffset) {
+  using S = TypeParam;
+  // The tracker frame is somewhere; the tool marker is touched at 6 commanded poses of the arm.
+  const Pose<S> base_T_tracker = make_pose<S>(Vec3<S>(S(1.2), S(-0.3), S(0.8)), Vec3<S>(S(0.1), S(0.2), S(2.5)));
+  const auto arm = models::powercube6<S>();
+  const Vec3<S> marker(S(0.033), S(-0.034), S(-0.004));
+  std::mt19937 rng(41);
+  Eigen::Matrix<S, 3, 6> in_base, in_tracker;
+  for (int i = 0; i < 6; ++i) {
+    const auto q = random_q(arm, rng, 0.5);
+    const Pose<S> T = forward_kinematics(arm, q);
+    in_base.col(i) = marker_position(T, marker);
+    in_tracker.col(i) = base_T_tracker.inverse() * Vec3<S>(in_base.col(i));
+    EXPECT_LT((tool_origin_from_marker(Vec3<S>(in_base.col(i)), Eigen::Matrix<S, 3, 3>(T.linear()), marker) - T.translation()).norm(), S(1e-6));
+  }
+  const auto reg = register_tracker(in_tracker, in_base);
+  ASSERT_EQ(reg.status, Status::ok);
+  EXPECT_LT(rel_err(reg.pose.matrix(), base_T_tracker.matrix()), S(1e-5));
+  EXPECT_LT(reg.rms_error, S(1e-5));
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace coopkin
