@@ -1,0 +1,66 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file sim_optotrak.hpp
+/// A simulated Optotrak: frames at a fixed rate, a latency, Gaussian noise (default 0.1 mm RMS, the paper's
+/// stated precision, as the 3D RMS of the error vector), random dropouts (reported exactly as NDI's BAD_FLOAT
+/// would be, through from_ndi), and a camera frame that is not the robot's (camera_T_world), so a program must
+/// register it before use.
+
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include <Eigen/Geometry>
+
+#include "optotrak.hpp"
+
+namespace coopkin {
+namespace adapters {
+namespace optotrak {
+
+struct SimulatorOptions {
+  double noise_rms{1e-4};          ///< [m] 3D RMS of the position error of each marker
+  double frame_rate{100.0};        ///< [Hz]
+  double latency{0.01};            ///< [s] from capture to availability
+  double dropout{0.0};             ///< probability that a marker is missing in a frame
+  Eigen::Isometry3d camera_T_world{Eigen::Isometry3d::Identity()};  ///< where the camera really is
+  unsigned seed{1u};
+};
+
+class SimulatedOptotrak : public MarkerSource {
+ public:
+  /// scene(t, out) writes the true world positions of the markers at time t and returns their number.
+  using Scene = std::function<int(double t, std::array<Eigen::Vector3d, kMaxMarkers>& out)>;
+
+  SimulatedOptotrak(Scene scene, const SimulatorOptions& o = {}) : scene_(std::move(scene)), o_(o), rng_(o.seed) {}
+
+  bool latest(double now, MarkerFrame& out) override {
+    const double t_avail = now - o_.latency;
+    if (t_avail < 0) return false;
+    const auto frame = static_cast<std::uint32_t>(std::floor(t_avail * o_.frame_rate));
+    const double t_capture = double(frame) / o_.frame_rate;
+    std::array<Eigen::Vector3d, kMaxMarkers> truth;
+    const int n = scene_(t_capture, truth);
+    float raw[3 * kMaxMarkers];
+    std::normal_distribution<double> g(0.0, o_.noise_rms / std::sqrt(3.0));
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int i = 0; i < n && i < kMaxMarkers; ++i) {
+      const Eigen::Vector3d c = o_.camera_T_world * truth[static_cast<std::size_t>(i)];
+      const bool drop = o_.dropout > 0 && u(rng_) < o_.dropout;
+      for (int k = 0; k < 3; ++k) raw[3 * i + k] = drop ? kBadFloat : float((c(k) + g(rng_)) * 1e3);
+    }
+    out = from_ndi(raw, n, frame, t_capture);
+    return true;
+  }
+  const SimulatorOptions& options() const noexcept { return o_; }
+
+ private:
+  Scene scene_;
+  SimulatorOptions o_;
+  std::mt19937 rng_;
+};
+
+}  // namespace optotrak
+}  // namespace adapters
+}  // namespace coopkin

@@ -1,0 +1,268 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file sim_powercube.hpp
+/// A simulated CAN bus with simulated PowerCube modules, for tests and the bolt-nut example. Each module answers
+/// the frames of powercube_can.hpp as the protocol table says: set -> [cmd][param][0x64], get -> [0x0A][param][value],
+/// extended motion -> [0x0B][motion][position][short state][dio]. Motion obeys the module's limits: FRAMP/FSTEP
+/// targets outside [min_pos, max_pos] are refused (BEYOND_SOFT + ERROR), speeds are limited to max_vel and
+/// accelerations to max_acc; a halted or un-homed module refuses motion until reset/home.
+
+#include <cmath>
+#include <cstdint>
+#include <deque>
+#include <vector>
+
+#include "powercube_can.hpp"
+
+namespace coopkin {
+namespace adapters {
+namespace powercube {
+
+class SimulatedModule {
+ public:
+  SimulatedModule(int id, float min_pos, float max_pos, float max_vel, float max_acc)
+      : id_(id), min_pos_(min_pos), max_pos_(max_pos), max_vel_(max_vel), max_acc_(max_acc) {}
+
+  int id() const noexcept { return id_; }
+  float position() const noexcept { return pos_; }
+  float velocity() const noexcept { return vel_; }
+  std::uint32_t state() const noexcept { return state_; }
+
+  /// Handle one host frame addressed to this module (or broadcast); append replies.
+  void handle(const CanFrame& f, std::vector<CanFrame>& replies) {
+    if (f.dlc < 1 || f.dlc > 8) return;  // a real module ignores malformed frames
+    const auto cmd = static_cast<Command>(f.data[0]);
+    if (f.id == kBroadcast) {
+      if (cmd == Command::halt) halt();
+      if (cmd == Command::reset) reset();
+      return;
+    }
+    if (f.id == kGetBase + std::uint32_t(id_)) {
+      if (f.dlc < 2 || cmd != Command::get_extended) return;
+      replies.push_back(get_reply(static_cast<Param>(f.data[1])));
+      return;
+    }
+    if (f.id != kCommandBase + std::uint32_t(id_)) return;
+    switch (cmd) {
+      case Command::reset:
+        reset();
+        replies.push_back(simple_ack(f.data[0]));
+        return;
+      case Command::home:
+        state_ |= state_home_ok;
+        pos_ = 0.0f;
+        vel_ = 0.0f;
+        mode_ = Mode::idle;
+        replies.push_back(simple_ack(f.data[0]));
+        return;
+      case Command::halt:
+        halt();
+        replies.push_back(simple_ack(f.data[0]));
+        return;
+      case Command::set_extended:
+        if (f.dlc < 6) return;
+        set_param(static_cast<Param>(f.data[1]), get_f32(f.data + 2));
+        replies.push_back(set_ack(f.data[0], f.data[1]));
+        return;
+      case Command::set_motion:
+        motion(f, replies);
+        return;
+      default:
+        return;
+    }
+  }
+
+  /// Advance the module's motion by dt seconds (trapezoidal ramps under max_vel / max_acc).
+  void step(float dt) noexcept {
+    if (mode_ == Mode::velocity) {
+      const float dv = target_vel_ - vel_;
+      const float lim = max_acc_ * dt;
+      vel_ += dv > lim ? lim : (dv < -lim ? -lim : dv);
+      pos_ += vel_ * dt;
+      if (pos_ < min_pos_ || pos_ > max_pos_) {
+        pos_ = pos_ < min_pos_ ? min_pos_ : max_pos_;
+        vel_ = 0.0f;
+        mode_ = Mode::idle;
+        state_ |= state_beyond_soft | state_error;
+      }
+    } else if (mode_ == Mode::ramp) {
+      const float d = target_pos_ - pos_;
+      // Braking distance at the current speed: decelerate when it reaches the remaining distance.
+      const float vmax = std::sqrt(2.0f * max_acc_ * std::fabs(d));
+      float vdes = d > 0 ? std::fmin(ramp_vel_, vmax) : -std::fmin(ramp_vel_, vmax);
+      const float dv = vdes - vel_;
+      const float lim = max_acc_ * dt;
+      vel_ += dv > lim ? lim : (dv < -lim ? -lim : dv);
+      pos_ += vel_ * dt;
+      if (std::fabs(target_pos_ - pos_) < 1e-6f || (d > 0) != (target_pos_ - pos_ > 0)) {
+        pos_ = target_pos_;
+        vel_ = 0.0f;
+        mode_ = Mode::idle;
+      }
+    }
+    if (mode_ == Mode::idle) {
+      state_ &= ~std::uint32_t(state_motion);
+      state_ |= state_ramp_end;
+    } else {
+      state_ |= state_motion;
+      state_ &= ~std::uint32_t(state_ramp_end);
+    }
+  }
+
+ private:
+  enum class Mode { idle, ramp, velocity };
+
+  void reset() noexcept {
+    state_ &= ~std::uint32_t(state_error | state_halted | state_beyond_soft);
+    vel_ = 0.0f;
+    mode_ = Mode::idle;
+  }
+  void halt() noexcept {
+    state_ |= state_halted;
+    vel_ = 0.0f;
+    mode_ = Mode::idle;
+  }
+  bool may_move() const noexcept {
+    return (state_ & state_home_ok) && !(state_ & (state_halted | state_error));
+  }
+  std::uint8_t short_state() const noexcept {
+    std::uint8_t s = 0;
+    if ((state_ & state_error) || !(state_ & state_home_ok) || (state_ & state_halted)) s |= short_not_ok;
+    if (state_ & state_motion) s |= short_motion;
+    if (state_ & state_ramp_end) s |= short_ramp_end;
+    return s;
+  }
+  CanFrame simple_ack(std::uint8_t cmd) const noexcept {
+    CanFrame r;
+    r.id = kAckBase + std::uint32_t(id_);
+    r.dlc = 2;
+    r.data[0] = cmd;
+    r.data[1] = kSetAck;
+    return r;
+  }
+  CanFrame set_ack(std::uint8_t cmd, std::uint8_t param) const noexcept {
+    CanFrame r;
+    r.id = kAckBase + std::uint32_t(id_);
+    r.dlc = 3;
+    r.data[0] = cmd;
+    r.data[1] = param;
+    r.data[2] = kSetAck;
+    return r;
+  }
+  CanFrame get_reply(Param p) const noexcept {
+    CanFrame r;
+    r.id = kAckBase + std::uint32_t(id_);
+    r.dlc = 6;
+    r.data[0] = static_cast<std::uint8_t>(Command::get_extended);
+    r.data[1] = static_cast<std::uint8_t>(p);
+    switch (p) {
+      case Param::cube_state: put_u32(r.data + 2, state_); break;
+      case Param::act_pos: put_f32(r.data + 2, pos_); break;
+      case Param::act_vel: put_f32(r.data + 2, vel_); break;
+      case Param::min_pos: case Param::def_min_pos: put_f32(r.data + 2, min_pos_); break;
+      case Param::max_pos: case Param::def_max_pos: put_f32(r.data + 2, max_pos_); break;
+      case Param::max_vel: case Param::def_max_vel: put_f32(r.data + 2, max_vel_); break;
+      case Param::max_acc: case Param::def_max_acc: put_f32(r.data + 2, max_acc_); break;
+      case Param::target_vel: put_f32(r.data + 2, ramp_vel_); break;
+      default: put_u32(r.data + 2, 0); break;
+    }
+    return r;
+  }
+  void set_param(Param p, float v) noexcept {
+    switch (p) {
+      case Param::min_pos: min_pos_ = v; break;
+      case Param::max_pos: max_pos_ = v; break;
+      case Param::max_vel: max_vel_ = std::fabs(v); break;
+      case Param::max_acc: max_acc_ = std::fabs(v); break;
+      case Param::target_vel: ramp_vel_ = std::fmin(std::fabs(v), max_vel_); break;
+      case Param::target_acc: break;
+      default: break;
+    }
+  }
+  void motion(const CanFrame& f, std::vector<CanFrame>& replies) {
+    if (f.dlc < 6) return;
+    const auto m = static_cast<Motion>(f.data[1]);
+    const float v = get_f32(f.data + 2);
+    const bool ext = m == Motion::framp_ack || m == Motion::fstep_ack || m == Motion::fvel_ack;
+    if (may_move()) {
+      if (m == Motion::framp || m == Motion::framp_ack || m == Motion::fstep || m == Motion::fstep_ack) {
+        if (v < min_pos_ || v > max_pos_ || !std::isfinite(v)) {
+          state_ |= state_beyond_soft | state_error;
+          mode_ = Mode::idle;
+          vel_ = 0.0f;
+        } else {
+          target_pos_ = v;
+          mode_ = Mode::ramp;
+          if ((m == Motion::fstep || m == Motion::fstep_ack) && f.dlc >= 8) {
+            const float t = float(get_u16(f.data + 6)) * 1e-3f;
+            const float need = t > 0.0f ? std::fabs(v - pos_) / t : max_vel_;
+            ramp_vel_ = std::fmin(need, max_vel_);
+          }
+          if (ramp_vel_ <= 0.0f) ramp_vel_ = max_vel_;
+        }
+      } else if (m == Motion::fvel || m == Motion::fvel_ack) {
+        target_vel_ = std::isfinite(v) ? (v > max_vel_ ? max_vel_ : (v < -max_vel_ ? -max_vel_ : v)) : 0.0f;
+        mode_ = Mode::velocity;
+      }
+    }
+    if (ext) {
+      CanFrame r;
+      r.id = kAckBase + std::uint32_t(id_);
+      r.dlc = 8;
+      r.data[0] = static_cast<std::uint8_t>(Command::set_motion);
+      r.data[1] = f.data[1];
+      put_f32(r.data + 2, pos_);
+      r.data[6] = short_state();
+      r.data[7] = 0;
+      replies.push_back(r);
+    } else {
+      replies.push_back(set_ack(f.data[0], f.data[1]));
+    }
+  }
+
+  int id_;
+  float min_pos_, max_pos_, max_vel_, max_acc_;
+  float pos_{0}, vel_{0}, target_pos_{0}, target_vel_{0}, ramp_vel_{0};
+  std::uint32_t state_{0};
+  Mode mode_{Mode::idle};
+};
+
+/// A bus with simulated modules: send() delivers a frame to every module (as CAN does) and queues their replies;
+/// receive() pops the oldest reply. step() advances all modules. Counts frames for bus-load estimates.
+class SimulatedBus {
+ public:
+  void add(const SimulatedModule& m) { modules_.push_back(m); }
+  SimulatedModule* module(int id) {
+    for (auto& m : modules_)
+      if (m.id() == id) return &m;
+    return nullptr;
+  }
+  void send(const CanFrame& f) {
+    ++sent_;
+    std::vector<CanFrame> out;
+    for (auto& m : modules_) m.handle(f, out);
+    for (const auto& r : out) queue_.push_back(r);
+  }
+  bool receive(CanFrame& f) {
+    if (queue_.empty()) return false;
+    f = queue_.front();
+    queue_.pop_front();
+    ++received_;
+    return true;
+  }
+  void step(float dt) {
+    for (auto& m : modules_) m.step(dt);
+  }
+  long frames_sent() const noexcept { return sent_; }
+  long frames_received() const noexcept { return received_; }
+
+ private:
+  std::vector<SimulatedModule> modules_;
+  std::deque<CanFrame> queue_;
+  long sent_{0}, received_{0};
+};
+
+}  // namespace powercube
+}  // namespace adapters
+}  // namespace coopkin

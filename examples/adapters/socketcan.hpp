@@ -1,0 +1,97 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file socketcan.hpp
+/// A Linux SocketCAN transport for powercube_can.hpp frames (raw CAN_RAW socket, 11-bit identifiers). Thin: open,
+/// send, receive with a timeout, and errors as messages. Linux only.
+
+#include <cerrno>
+#include <cstring>
+#include <string>
+
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <poll.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "powercube_can.hpp"
+
+namespace coopkin {
+namespace adapters {
+namespace powercube {
+
+class SocketCanBus {
+ public:
+  SocketCanBus() = default;
+  SocketCanBus(const SocketCanBus&) = delete;
+  SocketCanBus& operator=(const SocketCanBus&) = delete;
+  ~SocketCanBus() { close(); }
+
+  /// Open interface `ifname` (e.g. "can0", "vcan0"). False with error() set on failure.
+  bool open(const std::string& ifname) {
+    close();
+    if (ifname.size() >= IFNAMSIZ) return fail("interface name too long: " + ifname);
+    fd_ = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
+    if (fd_ < 0) return fail(std::string("socket(PF_CAN): ") + std::strerror(errno));
+    ifreq ifr{};
+    std::strncpy(ifr.ifr_name, ifname.c_str(), IFNAMSIZ - 1);
+    if (::ioctl(fd_, SIOCGIFINDEX, &ifr) < 0) return fail("no CAN interface '" + ifname + "': " + std::strerror(errno));
+    sockaddr_can addr{};
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = ifr.ifr_ifindex;
+    if (::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) < 0)
+      return fail("bind to '" + ifname + "': " + std::strerror(errno));
+    return true;
+  }
+  void close() {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+  }
+  bool is_open() const noexcept { return fd_ >= 0; }
+  const std::string& error() const noexcept { return error_; }
+
+  bool send(const CanFrame& f) {
+    if (fd_ < 0) return fail("not open");
+    if (f.dlc > 8) return fail("dlc > 8");
+    can_frame cf{};
+    cf.can_id = f.id & CAN_SFF_MASK;
+    cf.can_dlc = f.dlc;
+    std::memcpy(cf.data, f.data, f.dlc);
+    if (::write(fd_, &cf, sizeof(cf)) != static_cast<ssize_t>(sizeof(cf)))
+      return fail(std::string("write: ") + std::strerror(errno));
+    return true;
+  }
+  /// Wait up to timeout_ms for a frame. False on timeout (error() empty) or failure (error() set).
+  bool receive(CanFrame& f, int timeout_ms) {
+    error_.clear();
+    if (fd_ < 0) return fail("not open");
+    pollfd p{fd_, POLLIN, 0};
+    const int r = ::poll(&p, 1, timeout_ms);
+    if (r == 0) return false;
+    if (r < 0) return fail(std::string("poll: ") + std::strerror(errno));
+    can_frame cf{};
+    if (::read(fd_, &cf, sizeof(cf)) != static_cast<ssize_t>(sizeof(cf)))
+      return fail(std::string("read: ") + std::strerror(errno));
+    if ((cf.can_id & CAN_EFF_FLAG) || (cf.can_id & CAN_RTR_FLAG) || cf.can_dlc > 8)
+      return fail("not a standard data frame");
+    f.id = cf.can_id & CAN_SFF_MASK;
+    f.dlc = cf.can_dlc;
+    std::memcpy(f.data, cf.data, cf.can_dlc);
+    return true;
+  }
+
+ private:
+  bool fail(const std::string& e) {
+    error_ = e;
+    return false;
+  }
+  int fd_{-1};
+  std::string error_;
+};
+
+}  // namespace powercube
+}  // namespace adapters
+}  // namespace coopkin
