@@ -7,3 +7,6 @@ coopkin_example(01_slave_velocity 01_slave_velocity.cpp)
 if(COOPKIN_BUILD_TESTS)
   add_test(NAME example_01_slave_velocity COMMAND 01_slave_velocity)
 endif()
+
+coopkin_example(bolt_nut bolt_nut/bolt_nut.cpp)
+target_include_directories(bolt_nut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

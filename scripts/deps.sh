@@ -7,7 +7,7 @@ set -euo pipefail
 set_name=${1:-test}
 pkgs=(cmake make g++ libeigen3-dev)
 if [ "$set_name" = test ]; then
-  pkgs+=(clang libgtest-dev libbenchmark-dev liburdfdom-dev liborocos-kdl-dev
+  pkgs+=(clang libgtest-dev libbenchmark-dev liburdfdom-dev libtinyxml-dev liborocos-kdl-dev
          gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi binutils-arm-none-eabi
          qemu-system-arm valgrind libclang-rt-14-dev)
 fi

@@ -6,7 +6,9 @@
 /// the frames of powercube_can.hpp as the protocol table says: set -> [cmd][param][0x64], get -> [0x0A][param][value],
 /// extended motion -> [0x0B][motion][position][short state][dio]. Motion obeys the module's limits: FRAMP/FSTEP
 /// targets outside [min_pos, max_pos] are refused (BEYOND_SOFT + ERROR), speeds are limited to max_vel and
-/// accelerations to max_acc; a halted or un-homed module refuses motion until reset/home.
+/// accelerations to max_acc; a halted or un-homed module refuses motion until reset/home. FRAMP is point to point
+/// (accelerate, cruise at target_vel, brake); FSTEP streams: it moves at (target - pos) / time, acceleration
+/// limited, so a host that sends one FSTEP per control period gets a continuous motion (how IPA's driver uses it).
 
 #include <cmath>
 #include <cstdint>
@@ -21,8 +23,8 @@ namespace powercube {
 
 class SimulatedModule {
  public:
-  SimulatedModule(int id, float min_pos, float max_pos, float max_vel, float max_acc)
-      : id_(id), min_pos_(min_pos), max_pos_(max_pos), max_vel_(max_vel), max_acc_(max_acc) {}
+  SimulatedModule(int id, float min_pos, float max_pos, float max_vel, float max_acc, float initial_pos = 0.0f)
+      : id_(id), min_pos_(min_pos), max_pos_(max_pos), max_vel_(max_vel), max_acc_(max_acc), pos_(initial_pos) {}
 
   int id() const noexcept { return id_; }
   float position() const noexcept { return pos_; }
@@ -49,9 +51,8 @@ class SimulatedModule {
         reset();
         replies.push_back(simple_ack(f.data[0]));
         return;
-      case Command::home:
+      case Command::home:  // the simulated encoder is absolute: homing keeps the position
         state_ |= state_home_ok;
-        pos_ = 0.0f;
         vel_ = 0.0f;
         mode_ = Mode::idle;
         replies.push_back(simple_ack(f.data[0]));
@@ -86,6 +87,21 @@ class SimulatedModule {
         mode_ = Mode::idle;
         state_ |= state_beyond_soft | state_error;
       }
+    } else if (mode_ == Mode::step) {
+      const float remaining = step_time_ > dt ? step_time_ : dt;
+      float vdes = (target_pos_ - pos_) / remaining;
+      // never faster than the speed from which the module can still stop at the target
+      const float vcap = std::fmin(max_vel_, std::sqrt(2.0f * max_acc_ * std::fabs(target_pos_ - pos_)));
+      vdes = vdes > vcap ? vcap : (vdes < -vcap ? -vcap : vdes);
+      const float dv = vdes - vel_;
+      const float lim = max_acc_ * dt;
+      vel_ += dv > lim ? lim : (dv < -lim ? -lim : dv);
+      pos_ += vel_ * dt;
+      step_time_ -= dt;
+      if (step_time_ <= 0.0f) {
+        step_time_ = 0.0f;
+        if (std::fabs(target_pos_ - pos_) < 1e-7f) mode_ = Mode::idle;
+      }
     } else if (mode_ == Mode::ramp) {
       const float d = target_pos_ - pos_;
       // Braking distance at the current speed: decelerate when it reaches the remaining distance.
@@ -111,7 +127,7 @@ class SimulatedModule {
   }
 
  private:
-  enum class Mode { idle, ramp, velocity };
+  enum class Mode { idle, ramp, step, velocity };
 
   void reset() noexcept {
     state_ &= ~std::uint32_t(state_error | state_halted | state_beyond_soft);
@@ -193,13 +209,13 @@ class SimulatedModule {
           vel_ = 0.0f;
         } else {
           target_pos_ = v;
-          mode_ = Mode::ramp;
           if ((m == Motion::fstep || m == Motion::fstep_ack) && f.dlc >= 8) {
-            const float t = float(get_u16(f.data + 6)) * 1e-3f;
-            const float need = t > 0.0f ? std::fabs(v - pos_) / t : max_vel_;
-            ramp_vel_ = std::fmin(need, max_vel_);
+            mode_ = Mode::step;
+            step_time_ = float(get_u16(f.data + 6)) * 1e-3f;
+          } else {
+            mode_ = Mode::ramp;
+            if (ramp_vel_ <= 0.0f) ramp_vel_ = max_vel_;
           }
-          if (ramp_vel_ <= 0.0f) ramp_vel_ = max_vel_;
         }
       } else if (m == Motion::fvel || m == Motion::fvel_ack) {
         target_vel_ = std::isfinite(v) ? (v > max_vel_ ? max_vel_ : (v < -max_vel_ ? -max_vel_ : v)) : 0.0f;
@@ -223,7 +239,7 @@ class SimulatedModule {
 
   int id_;
   float min_pos_, max_pos_, max_vel_, max_acc_;
-  float pos_{0}, vel_{0}, target_pos_{0}, target_vel_{0}, ramp_vel_{0};
+  float pos_{0}, vel_{0}, target_pos_{0}, target_vel_{0}, ramp_vel_{0}, step_time_{0};
   std::uint32_t state_{0};
   Mode mode_{Mode::idle};
 };

@@ -93,7 +93,7 @@ class ScrewFeedProfile {
   Scalar feed_acceleration(Scalar t) const noexcept {
     if (ramp_ <= Scalar(0) || t < Scalar(0) || t >= duration_) return Scalar(0);
     if (t < ramp_) return speed_ / ramp_;
-    if (t > duration_ - ramp_) return -speed_ / ramp_;
+    if (t >= duration_ - ramp_) return -speed_ / ramp_;  // intervals closed on the left, like the speed
     return Scalar(0);
   }
   /// Grasp at time t: r = start.r - fed(t) z, theta = start.theta + theta_dot_for(-fed(t)) (eq 18 at every t).

@@ -29,28 +29,30 @@ struct PowerCubeGeometry {
 
 /// The PowerCube 6-DOF arm as a Chain<Scalar, 6> (frames above). Limits: position +-266 deg (j1, j2, j4, j6),
 /// +-118 deg (j3, PR070 pitch), +-107 deg (j5, PW070 tilt); speed 2.6 rad/s (j1-j4), 4.1 rad/s (j5), 2 pi rad/s
-/// (j6); acceleration 1.3 rad/s^2 (all, assumed; see docs/powercube.md).
+/// (j6); acceleration 1.3 rad/s^2 (j1-j4, assumed) and 16.755 rad/s^2 (PW070 wrist, its lower quoted spec); see
+/// docs/powercube.md.
 template <typename Scalar>
 Chain<Scalar, 6> powercube6() {
   using V = Eigen::Matrix<Scalar, 3, 1>;
   using G = PowerCubeGeometry<Scalar>;
   const Scalar deg = Scalar(3.14159265358979323846) / Scalar(180);
   const Scalar two_pi = Scalar(2) * Scalar(3.14159265358979323846);
-  auto lim = [&](Scalar range_deg, Scalar vel) {
-    return JointLimits<Scalar>{-range_deg * deg, range_deg * deg, vel, Scalar(1.3)};
+  auto lim = [&](Scalar range_deg, Scalar vel, Scalar acc) {
+    return JointLimits<Scalar>{-range_deg * deg, range_deg * deg, vel, acc};
   };
+  const Scalar a_arm = Scalar(1.3), a_wrist = Scalar(16.755);
   auto at = [](const V& t) {
     Pose<Scalar> T = Pose<Scalar>::Identity();
     T.translation() = t;
     return T;
   };
   typename Chain<Scalar, 6>::Joints j{
-      Joint<Scalar>::revolute(at(V::Zero()), V::UnitZ(), lim(Scalar(266), Scalar(2.6))),                     // j1 PR090
-      Joint<Scalar>::revolute(at(V::Zero()), V::UnitX(), lim(Scalar(266), Scalar(2.6))),                     // j2 PR090
-      Joint<Scalar>::revolute(at(V(0, G::shoulder_to_elbow(), 0)), V::UnitX(), lim(Scalar(118), Scalar(2.6))),  // j3
-      Joint<Scalar>::revolute(at(V(0, G::elbow_to_wrist(), 0)), V::UnitY(), lim(Scalar(266), Scalar(2.6))),  // j4 PR070
-      Joint<Scalar>::revolute(at(V::Zero()), V::UnitX(), lim(Scalar(107), Scalar(4.1))),                     // j5 PW070
-      Joint<Scalar>::revolute(at(V::Zero()), V::UnitY(), lim(Scalar(266), two_pi)),                          // j6 PW070
+      Joint<Scalar>::revolute(at(V::Zero()), V::UnitZ(), lim(Scalar(266), Scalar(2.6), a_arm)),              // j1 PR090
+      Joint<Scalar>::revolute(at(V::Zero()), V::UnitX(), lim(Scalar(266), Scalar(2.6), a_arm)),              // j2 PR090
+      Joint<Scalar>::revolute(at(V(0, G::shoulder_to_elbow(), 0)), V::UnitX(), lim(Scalar(118), Scalar(2.6), a_arm)),  // j3
+      Joint<Scalar>::revolute(at(V(0, G::elbow_to_wrist(), 0)), V::UnitY(), lim(Scalar(266), Scalar(2.6), a_arm)),  // j4 PR070
+      Joint<Scalar>::revolute(at(V::Zero()), V::UnitX(), lim(Scalar(107), Scalar(4.1), a_wrist)),            // j5 PW070
+      Joint<Scalar>::revolute(at(V::Zero()), V::UnitY(), lim(Scalar(266), two_pi, a_wrist)),                 // j6 PW070
   };
   Pose<Scalar> tool = Pose<Scalar>::Identity();
   tool.linear() = Eigen::AngleAxis<Scalar>(-Scalar(3.14159265358979323846) / Scalar(2), V::UnitX()).toRotationMatrix();
