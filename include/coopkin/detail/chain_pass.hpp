@@ -31,15 +31,24 @@ struct PassOut {
   Vec6<Scalar> accel;                   ///< J qddot (kAccel); the caller adds bias
 };
 
+/// R <- R * Rot_k(angle) for the coordinate axis k whose other two columns are A, B (x: 1,2; y: 2,0; z: 0,1).
+template <int A, int B, typename Scalar>
+inline void rotate_columns_ab(Mat3<Scalar>& R, Scalar c, Scalar s) noexcept {
+  for (int r = 0; r < 3; ++r) {
+    const Scalar a = R(r, A), b = R(r, B);
+    R(r, A) = c * a + s * b;
+    R(r, B) = c * b - s * a;
+  }
+}
+
 /// Rotate the columns of R in place by a joint rotation of angle (c, s) about coordinate axis k: R <- R * Rot_k.
 template <typename Scalar>
 inline void rotate_columns(Mat3<Scalar>& R, int k, Scalar c, Scalar s) noexcept {
-  const int a = (k + 1) % 3;
-  const int b = (k + 2) % 3;
-  const Vec3<Scalar> ca = R.col(a);
-  const Vec3<Scalar> cb = R.col(b);
-  R.col(a) = c * ca + s * cb;
-  R.col(b) = c * cb - s * ca;
+  switch (k) {
+    case 0: rotate_columns_ab<1, 2>(R, c, s); break;
+    case 1: rotate_columns_ab<2, 0>(R, c, s); break;
+    default: rotate_columns_ab<0, 1>(R, c, s); break;
+  }
 }
 
 template <unsigned Flags, typename Scalar, int N, typename DQ, typename DQd, typename DQdd>

@@ -4,7 +4,7 @@
 /// \file detail/dls.hpp
 /// Singularity-robust inverse of a 6xN Jacobian (N >= 6). Internal.
 ///
-/// Fast path (the common, well-conditioned case): N == 6 uses a partial-pivot LU of J and its explicit inverse;
+/// Fast path (the common, well-conditioned case): N == 6 inverts J by Gauss-Jordan with partial pivoting;
 /// N > 6 the minimum-norm right inverse J^T (J J^T)^-1. The Frobenius norm of that inverse brackets the smallest
 /// singular value: 1/||J^-1||_F <= sigma_min <= sqrt(6)/||J^-1||_F. When the certified lower bound clears the
 /// damping threshold the exact inverse is kept; otherwise a Jacobi SVD gives the exact sigma_min and the damped
@@ -28,6 +28,48 @@
 namespace coopkin {
 namespace detail {
 
+/// In-place Gauss-Jordan inverse of a small fixed-size square matrix with partial pivoting (row swaps tracked and
+/// undone as column swaps). For 6x6 this is several times fewer instructions than Eigen's generic blocked
+/// triangular solves behind PartialPivLU::inverse(). Returns false on a zero or non-finite pivot.
+template <typename Scalar, int M>
+bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A) noexcept {
+  using std::abs;
+  int perm[M];
+  for (int i = 0; i < M; ++i) perm[i] = i;
+  for (int c = 0; c < M; ++c) {
+    int p = c;
+    Scalar best = abs(A(c, c));
+    for (int r = c + 1; r < M; ++r) {
+      const Scalar v = abs(A(r, c));
+      if (v > best) {
+        best = v;
+        p = r;
+      }
+    }
+    if (!(best > Scalar(0)) || !(best - best == Scalar(0))) return false;
+    if (p != c) {
+      A.row(p).swap(A.row(c));
+      const int t = perm[p];
+      perm[p] = perm[c];
+      perm[c] = t;
+    }
+    const Scalar inv = Scalar(1) / A(c, c);
+    A(c, c) = Scalar(1);
+    A.row(c) *= inv;
+    for (int r = 0; r < M; ++r) {
+      if (r == c) continue;
+      const Scalar f = A(r, c);
+      A(r, c) = Scalar(0);
+      A.row(r) -= f * A.row(c);
+    }
+  }
+  // Undo the row permutation of the input as a column permutation of the inverse.
+  Eigen::Matrix<Scalar, M, M> out;
+  for (int i = 0; i < M; ++i) out.col(perm[i]) = A.col(i);
+  A = out;
+  return true;
+}
+
 template <typename Scalar, int N>
 class DampedInverse {
  public:
@@ -42,19 +84,19 @@ class DampedInverse {
     lambda_ = Scalar(0);
     bool fast_ok = false;
     if constexpr (N == 6) {
-      Eigen::PartialPivLU<Eigen::Matrix<Scalar, 6, 6>> lu(J);
-      inverse_ = lu.inverse();
-      const Scalar f = inverse_.norm();
-      if (all_finite(inverse_) && f > Scalar(0)) {
-        sigma_min_ = Scalar(1) / f;
-        fast_ok = sigma_min_ >= opt.damping_threshold;
+      inverse_ = J;
+      if (gauss_jordan_inverse(inverse_)) {
+        const Scalar f = inverse_.norm();
+        if (all_finite(inverse_) && f > Scalar(0)) {
+          sigma_min_ = Scalar(1) / f;
+          fast_ok = sigma_min_ >= opt.damping_threshold;
+        }
       }
     } else if constexpr (N != Eigen::Dynamic) {
-      const Eigen::Matrix<Scalar, 6, 6> A = J * J.transpose();
-      Eigen::PartialPivLU<Eigen::Matrix<Scalar, 6, 6>> lu(A);
-      const Eigen::Matrix<Scalar, 6, 6> Ainv = lu.inverse();
-      const Scalar f = Ainv.norm();
-      if (all_finite(Ainv) && f > Scalar(0)) {
+      Eigen::Matrix<Scalar, 6, 6> Ainv = J * J.transpose();
+      const bool inverted = gauss_jordan_inverse(Ainv);
+      const Scalar f = inverted ? Ainv.norm() : Scalar(0);
+      if (inverted && all_finite(Ainv) && f > Scalar(0)) {
         sigma_min_ = Scalar(1) / sqrt(f);
         fast_ok = sigma_min_ >= opt.damping_threshold;
         if (fast_ok) inverse_.noalias() = J.transpose() * Ainv;

@@ -1,0 +1,31 @@
+find_package(benchmark QUIET)
+if(NOT benchmark_FOUND)
+  message(STATUS "coopkin: Google Benchmark not found, benchmarks not built")
+  return()
+endif()
+find_package(orocos_kdl QUIET)
+
+# bench_coopkin:        -O2, with KDL side by side (when found)
+# bench_coopkin_native: -O3 -march=native with KDL; EIGEN_MAX_ALIGN_BYTES=16 because Debian's KDL is built for
+#                       baseline x86-64 and shares Eigen objects with this binary
+# bench_coopkin_native_only: -O3 -march=native, coopkin alone, no alignment define (coopkin's own best case)
+function(coopkin_bench name with_kdl)
+  add_executable(${name} bench_coopkin.cpp)
+  target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings benchmark::benchmark)
+  target_compile_options(${name} PRIVATE ${ARGN})
+  if(with_kdl AND orocos_kdl_FOUND)
+    target_compile_definitions(${name} PRIVATE COOPKIN_BENCH_WITH_KDL)
+    target_include_directories(${name} SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+    target_link_libraries(${name} PRIVATE ${orocos_kdl_LIBRARIES})
+  endif()
+endfunction()
+coopkin_bench(bench_coopkin ON -O2)
+# GCC 12 reports false -Wmaybe-uninitialized inside its own avx512fintrin.h when Eigen's AVX-512 kernels are
+# inlined at -march=native: silenced for these two binaries only.
+coopkin_bench(bench_coopkin_native ON -O3 -march=native -DEIGEN_MAX_ALIGN_BYTES=16 -Wno-maybe-uninitialized)
+coopkin_bench(bench_coopkin_native_only OFF -O3 -march=native -Wno-maybe-uninitialized)
+
+if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
+  add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)
+  add_test(NAME bench_smoke COMMAND bench_coopkin --benchmark_min_time=0.001 --benchmark_filter=double)
+endif()

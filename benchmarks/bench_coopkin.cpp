@@ -1,0 +1,497 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Solve-rate benchmarks of coopkin on the paper's PowerCube pair, in double and float, and the same operations
+// composed with Orocos KDL (when built with COOPKIN_BENCH_WITH_KDL) in the same binary, so every ratio is measured
+// side by side in one run. Inputs come from a ring of precomputed random configurations (no constant folding, no
+// solver caching); results go through benchmark::DoNotOptimize. Run `bench_coopkin --check` to verify first that
+// coopkin and KDL give the same numbers on these inputs. benchmarks/compare runs everything and prints the table.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "coopkin/coopkin.hpp"
+
+#ifdef COOPKIN_BENCH_WITH_KDL
+#include <kdl/chain.hpp>
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainiksolverpos_lma.hpp>
+#include <kdl/chainjnttojacdotsolver.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
+#include <kdl/frames.hpp>
+#include <Eigen/LU>
+#endif
+
+using namespace coopkin;
+
+namespace {
+
+constexpr int kRing = 64;
+
+/// Inputs shared by all benchmarks of one scalar: closed master/slave configurations of the paper's cell, away
+/// from singularities, with velocities, accelerations, grasps and IK targets.
+template <typename S>
+struct Inputs {
+  using Q = Eigen::Matrix<S, 6, 1>;
+  CooperativePair<S, 6, 6> cell = models::powercube_cell<S>();
+  std::vector<Q> qm, qs, qdm, qddm, qds, seed;
+  std::vector<Grasp<S>> grasp;
+  std::vector<Pose<S>> target;
+  std::vector<Eigen::Matrix<S, 6, 1>> err;
+  Inputs() {
+    const auto cd = models::powercube_cell<double>();
+    std::mt19937 rng(77);
+    std::uniform_real_distribution<double> u(-1, 1);
+    Eigen::Matrix<double, 6, 1> base_m;
+    base_m << -0.613556, 1.82229, -1.12872, 0.833694, -0.890901, -0.605725;
+    Eigen::Matrix<double, 6, 1> base_s;
+    base_s << 0.2, 1.2, -1.5, 0.0, 0.3, 0.0;
+    while (int(qm.size()) < kRing) {
+      Eigen::Matrix<double, 6, 1> m = base_m;
+      for (int i = 0; i < 6; ++i) m(i) += 0.15 * u(rng);
+      Grasp<double> g;
+      g.r = Eigen::Vector3d(0.005 * u(rng), 0.005 * u(rng), 0.05 + 0.01 * u(rng));
+      g.r_dot = Eigen::Vector3d(0.001 * u(rng), 0.001 * u(rng), -0.001);
+      g.r_ddot = Eigen::Vector3d(0.001 * u(rng), 0.0, 0.0);
+      g.theta = u(rng);
+      g.theta_dot = 3.14159 * u(rng);
+      g.theta_ddot = u(rng);
+      const auto s = models::powercube_ik_nearest(cd.slave(), slave_target(cd, m, g), base_s);
+      if (s.status != Status::ok) continue;
+      const auto v = slave_velocity(cd, m, Eigen::Matrix<double, 6, 1>::Zero(), s.q, g);
+      if (v.diagnostics.min_singular_value < 0.05) continue;
+      Eigen::Matrix<double, 6, 1> qd, qdd, qsd;
+      for (int i = 0; i < 6; ++i) {
+        qd(i) = 0.3 * u(rng);
+        qdd(i) = 0.5 * u(rng);
+        qsd(i) = 0.3 * u(rng);
+      }
+      qm.push_back(m.cast<S>());
+      qs.push_back(s.q.cast<S>());
+      qdm.push_back(qd.cast<S>());
+      qddm.push_back(qdd.cast<S>());
+      qds.push_back(qsd.cast<S>());
+      Eigen::Matrix<double, 6, 1> sd = s.q;
+      for (int i = 0; i < 6; ++i) sd(i) += (i % 2 ? -0.1 : 0.1);  // 0.1 rad away
+      seed.push_back(sd.cast<S>());
+      Grasp<S> gs;
+      gs.r = g.r.cast<S>();
+      gs.r_dot = g.r_dot.cast<S>();
+      gs.r_ddot = g.r_ddot.cast<S>();
+      gs.theta = S(g.theta);
+      gs.theta_dot = S(g.theta_dot);
+      gs.theta_ddot = S(g.theta_ddot);
+      grasp.push_back(gs);
+      target.push_back(forward_kinematics(cd.slave(), s.q).template cast<S>());
+      Eigen::Matrix<double, 6, 1> e;
+      for (int i = 0; i < 6; ++i) e(i) = (i < 3 ? 0.004 : 0.02) * u(rng);
+      err.push_back(e.cast<S>());
+    }
+  }
+  static const Inputs& get() {
+    static const Inputs in;
+    return in;
+  }
+};
+
+#define RING_LOOP(in)                      \
+  std::size_t k = 0;                       \
+  for (auto _ : state)                     \
+    for (bool once = true; once; once = false, k = (k + 1) % kRing)
+
+template <typename S>
+void BM_forward_kinematics(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) { benchmark::DoNotOptimize(forward_kinematics(in.cell.master(), in.qm[k])); }
+}
+template <typename S>
+void BM_jacobian(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) { benchmark::DoNotOptimize(jacobian(in.cell.master(), in.qm[k])); }
+}
+template <typename S>
+void BM_pose_and_jacobian(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) { benchmark::DoNotOptimize(pose_and_jacobian(in.cell.master(), in.qm[k])); }
+}
+template <typename S>
+void BM_jacobian_dot_times_qdot(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) { benchmark::DoNotOptimize(jacobian_dot_times_qdot(in.cell.master(), in.qm[k], in.qdm[k])); }
+}
+template <typename S>
+void BM_slave_velocity(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) { benchmark::DoNotOptimize(slave_velocity(in.cell, in.qm[k], in.qdm[k], in.qs[k], in.grasp[k])); }
+}
+template <typename S>
+void BM_slave_acceleration(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) {
+    benchmark::DoNotOptimize(
+        slave_acceleration(in.cell, in.qm[k], in.qdm[k], in.qddm[k], in.qs[k], in.qds[k], in.grasp[k]));
+  }
+}
+template <typename S>
+void BM_constraint_residual(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) { benchmark::DoNotOptimize(constraint_residual(in.cell, in.qm[k], in.qs[k], in.grasp[k])); }
+}
+template <typename S>
+void BM_powercube_ik(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) { benchmark::DoNotOptimize(models::powercube_ik_nearest(in.cell.slave(), in.target[k], in.seed[k])); }
+}
+template <typename S>
+void BM_inverse_kinematics(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  long iters = 0;
+  RING_LOOP(in) {
+    const auto r = inverse_kinematics(in.cell.slave(), in.target[k], in.seed[k]);
+    iters += r.diagnostics.iterations;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["iterations"] = benchmark::Counter(double(iters), benchmark::Counter::kAvgIterations);
+}
+template <typename S>
+void BM_rmrc_step(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) { benchmark::DoNotOptimize(rmrc_step(in.cell.master(), in.qm[k], in.err[k])); }
+}
+/// One cooperation-layer tick of the bolt-nut controller: master joints from the closed-form IK of its planned
+/// pose, then the slave's velocity and acceleration with residual feedback (both use the closed-chain residual).
+template <typename S>
+void BM_cooperation_tick(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  CooperationOptions<S> co;
+  co.pose_gain = S(20);
+  co.accel_stiffness = S(100);
+  co.accel_damping = S(20);
+  RING_LOOP(in) {
+    const Pose<S> Tm = forward_kinematics(in.cell.master(), in.qm[k]);  // the planned master pose of this tick
+    const auto m = models::powercube_ik_nearest(in.cell.master(), Tm, in.qm[(k + 1) % kRing]);
+    const auto v = slave_velocity(in.cell, m.q, in.qdm[k], in.qs[k], in.grasp[k], co);
+    const auto a = slave_acceleration(in.cell, m.q, in.qdm[k], in.qddm[k], in.qs[k], v.qdot, in.grasp[k], co);
+    benchmark::DoNotOptimize(a);
+  }
+}
+
+/// Worst case: time every call (steady_clock) and report median and max over the run.
+template <typename S, int Which>
+void BM_latency(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  std::vector<double> t;
+  t.reserve(1 << 20);
+  CooperationOptions<S> co;
+  co.pose_gain = S(20);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (Which == 0) {
+      benchmark::DoNotOptimize(slave_velocity(in.cell, in.qm[k], in.qdm[k], in.qs[k], in.grasp[k], co));
+    } else {
+      const Pose<S> Tm = forward_kinematics(in.cell.master(), in.qm[k]);
+      const auto m = models::powercube_ik_nearest(in.cell.master(), Tm, in.qm[(k + 1) % kRing]);
+      const auto v = slave_velocity(in.cell, m.q, in.qdm[k], in.qs[k], in.grasp[k], co);
+      benchmark::DoNotOptimize(slave_acceleration(in.cell, m.q, in.qdm[k], in.qddm[k], in.qs[k], v.qdot, in.grasp[k], co));
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    if (t.size() < t.capacity()) t.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+    k = (k + 1) % kRing;
+  }
+  std::sort(t.begin(), t.end());
+  if (!t.empty()) {
+    state.counters["median_ns"] = t[t.size() / 2];
+    state.counters["p99.9_ns"] = t[std::min(t.size() - 1, t.size() * 999 / 1000)];
+    state.counters["max_ns"] = t.back();
+  }
+}
+
+#define COOPKIN_BENCH(fn)                                 \
+  BENCHMARK_TEMPLATE(fn, double)->Name(#fn "/double");   \
+  BENCHMARK_TEMPLATE(fn, float)->Name(#fn "/float");
+COOPKIN_BENCH(BM_forward_kinematics)
+COOPKIN_BENCH(BM_jacobian)
+COOPKIN_BENCH(BM_pose_and_jacobian)
+COOPKIN_BENCH(BM_jacobian_dot_times_qdot)
+COOPKIN_BENCH(BM_slave_velocity)
+COOPKIN_BENCH(BM_slave_acceleration)
+COOPKIN_BENCH(BM_constraint_residual)
+COOPKIN_BENCH(BM_powercube_ik)
+COOPKIN_BENCH(BM_inverse_kinematics)
+COOPKIN_BENCH(BM_rmrc_step)
+COOPKIN_BENCH(BM_cooperation_tick)
+BENCHMARK_TEMPLATE(BM_latency, double, 0)->Name("BM_latency_slave_velocity/double");
+BENCHMARK_TEMPLATE(BM_latency, double, 1)->Name("BM_latency_cooperation_tick/double");
+
+#ifdef COOPKIN_BENCH_WITH_KDL
+// ---- the same operations as a KDL user composes them ------------------------------------------------------------
+KDL::Frame to_kdl(const Pose<double>& T) {
+  KDL::Rotation R(T(0, 0), T(0, 1), T(0, 2), T(1, 0), T(1, 1), T(1, 2), T(2, 0), T(2, 1), T(2, 2));
+  return KDL::Frame(R, KDL::Vector(T(0, 3), T(1, 3), T(2, 3)));
+}
+/// KDL chain from the same joint data, as kdl_parser builds it from URDF: one segment per joint, whose Joint rotates
+/// about origin.M * axis through origin.p and whose tip frame is the joint origin; a fixed segment for the tool.
+KDL::Chain kdl_chain(const Chain<double, 6>& c) {
+  KDL::Chain k;
+  for (int i = 0; i < 6; ++i) {
+    const KDL::Frame o = to_kdl(c.joint(i).origin());
+    const auto& a = c.joint(i).axis();
+    const KDL::Vector axis = o.M * KDL::Vector(a.x(), a.y(), a.z());
+    k.addSegment(KDL::Segment(KDL::Joint(o.p, axis, KDL::Joint::RotAxis), o));
+  }
+  k.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::None), to_kdl(c.tool())));
+  return k;
+}
+
+struct Kdl {
+  KDL::Chain master, slave;
+  KDL::Frame base;  // slave base in the master base
+  KDL::ChainFkSolverPos_recursive fk_m, fk_s;
+  KDL::ChainJntToJacSolver jac_m, jac_s;
+  KDL::ChainJntToJacDotSolver jd_m, jd_s;
+  KDL::ChainIkSolverPos_LMA lma;
+  std::vector<KDL::JntArray> qm, qs, qdm, qddm, qds, seed;
+  Kdl(const Inputs<double>& in)
+      : master(kdl_chain(in.cell.master())), slave(kdl_chain(in.cell.slave())), base(to_kdl(in.cell.slave_base())),
+        fk_m(master), fk_s(slave), jac_m(master), jac_s(slave), jd_m(master), jd_s(slave),
+        lma(slave, (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 1, 1, 1).finished(), 1e-24, 500, 1e-15) {
+    jd_m.setHybridRepresentation();
+    jd_s.setHybridRepresentation();
+    auto conv = [](const Eigen::Matrix<double, 6, 1>& v) {
+      KDL::JntArray a(6);
+      a.data = v;
+      return a;
+    };
+    for (int k = 0; k < kRing; ++k) {
+      qm.push_back(conv(in.qm[std::size_t(k)]));
+      qs.push_back(conv(in.qs[std::size_t(k)]));
+      qdm.push_back(conv(in.qdm[std::size_t(k)]));
+      qddm.push_back(conv(in.qddm[std::size_t(k)]));
+      qds.push_back(conv(in.qds[std::size_t(k)]));
+      seed.push_back(conv(in.seed[std::size_t(k)]));
+    }
+  }
+  static Kdl& get() {
+    static Kdl k(Inputs<double>::get());
+    return k;
+  }
+  static Eigen::Vector3d v(const KDL::Vector& x) { return Eigen::Vector3d(x.x(), x.y(), x.z()); }
+
+  /// Slave velocity composed from KDL pieces: master FK + Jacobian, slave FK (in O1) + Jacobian, Eigen 6x6 LU.
+  Eigen::Matrix<double, 6, 1> slave_velocity(std::size_t k, const Grasp<double>& g) {
+    KDL::Frame Tm, Ts;
+    KDL::Jacobian Jm(6), Js(6);
+    fk_m.JntToCart(qm[k], Tm);
+    jac_m.JntToJac(qm[k], Jm);
+    fk_s.JntToCart(qs[k], Ts);
+    jac_s.JntToJac(qs[k], Js);
+    const Eigen::Matrix<double, 6, 1> tw = Jm.data * qdm[k].data;
+    const Eigen::Matrix3d R2 = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(Tm.M.data);
+    const Eigen::Vector3d w = R2 * g.r, om = tw.tail<3>();
+    Eigen::Matrix<double, 6, 1> b;
+    b.head<3>() = tw.head<3>() + om.cross(w) + R2 * g.r_dot;
+    b.tail<3>() = om + g.theta_dot * R2.col(2);
+    const Eigen::Matrix3d Rb = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(base.M.data);
+    Eigen::Matrix<double, 6, 1> b1;
+    b1.head<3>() = Rb.transpose() * b.head<3>();
+    b1.tail<3>() = Rb.transpose() * b.tail<3>();
+    (void)Ts;
+    return Eigen::Matrix<double, 6, 6>(Js.data).partialPivLu().solve(b1);
+  }
+  Eigen::Matrix<double, 6, 1> slave_acceleration(std::size_t k, const Grasp<double>& g) {
+    KDL::Frame Tm, Ts;
+    KDL::Jacobian Jm(6), Js(6);
+    KDL::Twist jdm, jds;
+    fk_m.JntToCart(qm[k], Tm);
+    jac_m.JntToJac(qm[k], Jm);
+    jd_m.JntToJacDot(KDL::JntArrayVel(qm[k], qdm[k]), jdm);
+    fk_s.JntToCart(qs[k], Ts);
+    jac_s.JntToJac(qs[k], Js);
+    jd_s.JntToJacDot(KDL::JntArrayVel(qs[k], qds[k]), jds);
+    const Eigen::Matrix<double, 6, 1> tw = Jm.data * qdm[k].data;
+    Eigen::Matrix<double, 6, 1> acc = Jm.data * qddm[k].data;
+    acc.head<3>() += v(jdm.vel);
+    acc.tail<3>() += v(jdm.rot);
+    const Eigen::Matrix3d R2 = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(Tm.M.data);
+    const Eigen::Vector3d w = R2 * g.r, wd = R2 * g.r_dot, om = tw.tail<3>(), o = R2.col(2);
+    const Eigen::Vector3d a2 = acc.head<3>(), al = acc.tail<3>();
+    Eigen::Matrix<double, 6, 1> b;
+    b.head<3>() = a2 + al.cross(w) + om.cross(om.cross(w)) + 2 * om.cross(wd) + R2 * g.r_ddot;
+    b.tail<3>() = al + g.theta_ddot * o + g.theta_dot * om.cross(o);
+    const Eigen::Matrix3d Rb = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(base.M.data);
+    Eigen::Matrix<double, 6, 1> b1;
+    b1.head<3>() = Rb.transpose() * b.head<3>() - v(jds.vel);
+    b1.tail<3>() = Rb.transpose() * b.tail<3>() - v(jds.rot);
+    (void)Ts;
+    return Eigen::Matrix<double, 6, 6>(Js.data).partialPivLu().solve(b1);
+  }
+};
+
+void BM_kdl_forward_kinematics(benchmark::State& state) {
+  auto& K = Kdl::get();
+  KDL::Frame T;
+  RING_LOOP(K) {
+    K.fk_m.JntToCart(K.qm[k], T);
+    benchmark::DoNotOptimize(T);
+  }
+}
+void BM_kdl_jacobian(benchmark::State& state) {
+  auto& K = Kdl::get();
+  KDL::Jacobian J(6);
+  RING_LOOP(K) {
+    K.jac_m.JntToJac(K.qm[k], J);
+    benchmark::DoNotOptimize(J.data);
+  }
+}
+void BM_kdl_pose_and_jacobian(benchmark::State& state) {
+  auto& K = Kdl::get();
+  KDL::Frame T;
+  KDL::Jacobian J(6);
+  RING_LOOP(K) {
+    K.fk_m.JntToCart(K.qm[k], T);
+    K.jac_m.JntToJac(K.qm[k], J);
+    benchmark::DoNotOptimize(T);
+    benchmark::DoNotOptimize(J.data);
+  }
+}
+void BM_kdl_jacobian_dot_times_qdot(benchmark::State& state) {
+  auto& K = Kdl::get();
+  KDL::Twist t;
+  RING_LOOP(K) {
+    K.jd_m.JntToJacDot(KDL::JntArrayVel(K.qm[k], K.qdm[k]), t);
+    benchmark::DoNotOptimize(t);
+  }
+}
+void BM_kdl_slave_velocity(benchmark::State& state) {
+  auto& K = Kdl::get();
+  const auto& in = Inputs<double>::get();
+  RING_LOOP(K) { benchmark::DoNotOptimize(K.slave_velocity(k, in.grasp[k])); }
+}
+void BM_kdl_slave_acceleration(benchmark::State& state) {
+  auto& K = Kdl::get();
+  const auto& in = Inputs<double>::get();
+  RING_LOOP(K) { benchmark::DoNotOptimize(K.slave_acceleration(k, in.grasp[k])); }
+}
+void BM_kdl_constraint_residual(benchmark::State& state) {
+  auto& K = Kdl::get();
+  const auto& in = Inputs<double>::get();
+  KDL::Frame Tm, Ts;
+  RING_LOOP(K) {
+    K.fk_m.JntToCart(K.qm[k], Tm);
+    K.fk_s.JntToCart(K.qs[k], Ts);
+    const auto& g = in.grasp[k];
+    const KDL::Frame rel(KDL::Rotation::RotZ(g.theta + M_PI) * KDL::Rotation::RotX(M_PI),
+                         KDL::Vector(g.r.x(), g.r.y(), g.r.z()));
+    benchmark::DoNotOptimize(KDL::diff(K.base * Ts, Tm * rel));
+  }
+}
+void BM_kdl_ik_lma(benchmark::State& state) {
+  auto& K = Kdl::get();
+  const auto& in = Inputs<double>::get();
+  KDL::JntArray out(6);
+  RING_LOOP(K) {
+    benchmark::DoNotOptimize(K.lma.CartToJnt(K.seed[k], to_kdl(in.target[k]), out));
+    benchmark::DoNotOptimize(out.data);
+  }
+}
+void BM_kdl_rmrc_step(benchmark::State& state) {
+  auto& K = Kdl::get();
+  const auto& in = Inputs<double>::get();
+  KDL::Jacobian J(6);
+  RING_LOOP(K) {
+    K.jac_m.JntToJac(K.qm[k], J);
+    benchmark::DoNotOptimize(Eigen::Matrix<double, 6, 6>(J.data).partialPivLu().solve(in.err[k]));
+  }
+}
+void BM_kdl_cooperation_tick(benchmark::State& state) {
+  auto& K = Kdl::get();
+  const auto& in = Inputs<double>::get();
+  KDL::Frame T;
+  KDL::JntArray out(6);
+  RING_LOOP(K) {
+    // master IK by LMA from the previous tick's joints, then the slave velocity and acceleration
+    K.fk_m.JntToCart(K.qm[k], T);
+    KDL::ChainIkSolverPos_LMA& lma = K.lma;  // same chain geometry for both arms
+    benchmark::DoNotOptimize(lma.CartToJnt(K.qm[(k + 1) % kRing], T, out));
+    benchmark::DoNotOptimize(K.slave_velocity(k, in.grasp[k]));
+    benchmark::DoNotOptimize(K.slave_acceleration(k, in.grasp[k]));
+  }
+}
+BENCHMARK(BM_kdl_forward_kinematics)->Name("BM_forward_kinematics/kdl");
+BENCHMARK(BM_kdl_jacobian)->Name("BM_jacobian/kdl");
+BENCHMARK(BM_kdl_pose_and_jacobian)->Name("BM_pose_and_jacobian/kdl");
+BENCHMARK(BM_kdl_jacobian_dot_times_qdot)->Name("BM_jacobian_dot_times_qdot/kdl");
+BENCHMARK(BM_kdl_slave_velocity)->Name("BM_slave_velocity/kdl");
+BENCHMARK(BM_kdl_slave_acceleration)->Name("BM_slave_acceleration/kdl");
+BENCHMARK(BM_kdl_constraint_residual)->Name("BM_constraint_residual/kdl");
+BENCHMARK(BM_kdl_ik_lma)->Name("BM_powercube_ik/kdl");
+BENCHMARK(BM_kdl_ik_lma)->Name("BM_inverse_kinematics/kdl");
+BENCHMARK(BM_kdl_rmrc_step)->Name("BM_rmrc_step/kdl");
+BENCHMARK(BM_kdl_cooperation_tick)->Name("BM_cooperation_tick/kdl");
+
+/// Both libraries give the same numbers on the benchmark inputs.
+int check() {
+  auto& K = Kdl::get();
+  const auto& in = Inputs<double>::get();
+  double e_fk = 0, e_j = 0, e_jd = 0, e_v = 0, e_a = 0, e_ik = 0, e_ik_res = 0, e_ik_res_kdl = 0;
+  for (std::size_t k = 0; k < kRing; ++k) {
+    KDL::Frame T;
+    K.fk_m.JntToCart(K.qm[k], T);
+    const Pose<double> P = forward_kinematics(in.cell.master(), in.qm[k]);
+    for (int r = 0; r < 3; ++r) {
+      e_fk = std::max(e_fk, std::fabs(T.p(r) - P(r, 3)));
+      for (int c = 0; c < 3; ++c) e_fk = std::max(e_fk, std::fabs(T.M(r, c) - P(r, c)));
+    }
+    KDL::Jacobian J(6);
+    K.jac_m.JntToJac(K.qm[k], J);
+    e_j = std::max(e_j, (J.data - jacobian(in.cell.master(), in.qm[k])).cwiseAbs().maxCoeff());
+    KDL::Twist t;
+    K.jd_m.JntToJacDot(KDL::JntArrayVel(K.qm[k], K.qdm[k]), t);
+    const auto jd = jacobian_dot_times_qdot(in.cell.master(), in.qm[k], in.qdm[k]);
+    for (int r = 0; r < 3; ++r) e_jd = std::max({e_jd, std::fabs(t.vel(r) - jd(r)), std::fabs(t.rot(r) - jd(3 + r))});
+    e_v = std::max(e_v, (K.slave_velocity(k, in.grasp[k]) -
+                         slave_velocity(in.cell, in.qm[k], in.qdm[k], in.qs[k], in.grasp[k]).qdot).cwiseAbs().maxCoeff());
+    e_a = std::max(e_a, (K.slave_acceleration(k, in.grasp[k]) -
+                         slave_acceleration(in.cell, in.qm[k], in.qdm[k], in.qddm[k], in.qs[k], in.qds[k], in.grasp[k])
+                             .qddot).cwiseAbs().maxCoeff());
+    KDL::JntArray out(6);
+    K.lma.CartToJnt(K.seed[k], to_kdl(in.target[k]), out);
+    const Eigen::Matrix<double, 6, 1> q_kdl = out.data;
+    const auto ours = models::powercube_ik_nearest(in.cell.slave(), in.target[k], in.seed[k]);
+    e_ik = std::max(e_ik, (q_kdl - ours.q).cwiseAbs().maxCoeff());
+    e_ik_res_kdl = std::max(e_ik_res_kdl,
+                            pose_error(forward_kinematics(in.cell.slave(), q_kdl), in.target[k]).norm());
+    e_ik_res = std::max(e_ik_res, ours.diagnostics.residual_norm);
+  }
+  std::printf("coopkin vs KDL on the %d benchmark inputs (max abs difference): FK %.1e, Jacobian %.1e, Jdot*qdot %.1e, "
+              "slave velocity %.1e, slave acceleration %.1e, IK joints (LMA vs closed form) %.1e; IK pose residual "
+              "closed form %.1e, KDL LMA %.1e\n",
+              kRing, e_fk, e_j, e_jd, e_v, e_a, e_ik, e_ik_res, e_ik_res_kdl);
+  const bool ok = e_fk < 1e-12 && e_j < 1e-12 && e_jd < 1e-11 && e_v < 1e-9 && e_a < 1e-8 && e_ik < 1e-4 &&
+                  e_ik_res < 1e-12 && e_ik_res_kdl < 1e-5;
+  std::printf("check: %s\n", ok ? "1 passed, 0 failed" : "0 passed, 1 failed");
+  return ok ? 0 : 1;
+}
+#else
+int check() {
+  std::printf("check: built without KDL, nothing to compare\n");
+  return 0;
+}
+#endif
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    if (std::strcmp(argv[i], "--check") == 0) return check();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
