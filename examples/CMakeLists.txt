@@ -10,3 +10,9 @@ endif()
 
 coopkin_example(bolt_nut bolt_nut/bolt_nut.cpp)
 target_include_directories(bolt_nut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_subdirectory(firmware)
+set(COOPKIN_FIRMWARE_ELF ${COOPKIN_FIRMWARE_ELF} PARENT_SCOPE)
+set(COOPKIN_QEMU_ARM ${COOPKIN_QEMU_ARM} PARENT_SCOPE)
+set(COOPKIN_ARM_NM ${COOPKIN_ARM_NM} PARENT_SCOPE)
+set(COOPKIN_ARM_SIZE ${COOPKIN_ARM_SIZE} PARENT_SCOPE)

@@ -1,0 +1,76 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Bare-metal Cortex-M4F program: a plain copy of include/coopkin, the PowerCube pair in float, and the four
+// real-time solves (slave_velocity, slave_acceleration, the closed-form IK, rmrc_step) on fixed inputs. Results are
+// printed over ARM semihosting as IEEE-754 bit patterns (exact, no printf/float formatting code on the target), then
+// the program exits with its status through SYS_EXIT_EXTENDED. Each solve also runs REPEAT times between two
+// markers, so a QEMU instruction trace can count instructions per solve.
+#include <cstdint>
+#include <cstring>
+
+#include "inputs.hpp"
+
+#ifndef REPEAT
+#define REPEAT 10
+#endif
+
+extern "C" int semihost(int op, const void* arg);
+
+namespace {
+
+void put(const char* s) { semihost(0x04, s); }  // SYS_WRITE0
+
+void put_hex(std::uint32_t v) {
+  char b[10];
+  for (int i = 0; i < 8; ++i) {
+    const unsigned d = (v >> (28 - 4 * i)) & 0xFu;
+    b[i] = char(d < 10 ? '0' + d : 'a' + d - 10);
+  }
+  b[8] = ' ';
+  b[9] = 0;
+  put(b);
+}
+
+void put_vec(const char* name, const Eigen::Matrix<float, 6, 1>& v) {
+  put(name);
+  put(" ");
+  for (int i = 0; i < 6; ++i) {
+    std::uint32_t u;
+    const float f = v(i);
+    std::memcpy(&u, &f, 4);
+    put_hex(u);
+  }
+  put("\n");
+}
+
+volatile float g_sink;
+
+}  // namespace
+
+extern "C" int fw_main() {
+  const auto cell = coopkin::models::powercube_cell<float>();
+  const fw::Inputs<float> in;
+  const fw::Results<float> r = fw::solve(cell, in);
+  put("coopkin firmware: PowerCube pair, float\n");
+  put_vec("qdot", r.qdot);
+  put_vec("qddot", r.qddot);
+  put_vec("q_ik", r.q_ik);
+  put_vec("dq", r.dq);
+  put("status ");
+  for (int s : r.status) put_hex(std::uint32_t(s));
+  put("\n");
+  // Instruction-count sections: REPEAT calls of each solve between markers.
+  put("mark slave_velocity\n");
+  for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::slave_velocity(cell, in.qm, in.qdm, in.qs, in.grasp).qdot(0);
+  put("mark slave_acceleration\n");
+  for (int i = 0; i < REPEAT; ++i)
+    g_sink = coopkin::slave_acceleration(cell, in.qm, in.qdm, in.qddm, in.qs, in.qds, in.grasp).qddot(0);
+  put("mark powercube_ik\n");
+  for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::models::powercube_ik_nearest(cell.slave(), in.ik_target, in.qs).q(0);
+  put("mark rmrc_step\n");
+  for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::rmrc_step(cell.master(), in.qm, in.err).dq(0);
+  put("mark end\n");
+  bool ok = true;
+  for (int s : r.status) ok = ok && s <= int(coopkin::Status::damped);
+  put(ok ? "firmware: done\n" : "firmware: a solve failed\n");
+  return ok ? 0 : 1;
+}
