@@ -32,8 +32,9 @@ namespace detail {
 /// undone as column swaps). For 6x6 this is several times fewer instructions than Eigen's generic blocked
 /// triangular solves behind PartialPivLU::inverse(). Returns false on a zero or non-finite pivot.
 template <typename Scalar, int M>
-bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A) noexcept {
+bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A_io) noexcept {
   using std::abs;
+  Eigen::Matrix<Scalar, M, M, Eigen::RowMajor> A = A_io;  // row operations on contiguous rows
   int perm[M];
   for (int i = 0; i < M; ++i) perm[i] = i;
   for (int c = 0; c < M; ++c) {
@@ -64,9 +65,7 @@ bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A) noexcept {
     }
   }
   // Undo the row permutation of the input as a column permutation of the inverse.
-  Eigen::Matrix<Scalar, M, M> out;
-  for (int i = 0; i < M; ++i) out.col(perm[i]) = A.col(i);
-  A = out;
+  for (int i = 0; i < M; ++i) A_io.col(perm[i]) = A.col(i);
   return true;
 }
 

@@ -51,12 +51,12 @@ struct PowerCubeIkAll {
 };
 
 namespace detail_pc {
+/// a wrapped into [-pi, pi) by arithmetic (no trigonometry).
 template <typename Scalar>
 Scalar wrap_pi(Scalar a) noexcept {
-  using std::atan2;
-  using std::cos;
-  using std::sin;
-  return atan2(sin(a), cos(a));
+  using std::floor;
+  const Scalar pi = Scalar(3.14159265358979323846), two_pi = Scalar(2) * pi;
+  return a - two_pi * floor((a + pi) / two_pi);
 }
 /// The 2 pi equivalent of a that lies in [lo, hi] and is nearest to ref; returns false if none lies there.
 template <typename Scalar>
@@ -136,8 +136,9 @@ PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<
     const Scalar q1 = sb ? q1_front + pi : q1_front;
     const Scalar rho = sb ? -rho_abs : rho_abs;
     for (int eb = 0; eb < 2; ++eb) {
-      const Scalar q3 = eb ? -acos(Dc) : acos(Dc);
-      const Scalar q2 = atan2(h, rho) - atan2(L2 * sin(q3), L1 + L2 * cos(q3));
+      const Scalar s3 = (eb ? Scalar(-1) : Scalar(1)) * sqrt(Scalar(1) - Dc * Dc);  // sin q3; cos q3 = Dc
+      const Scalar q3 = atan2(s3, Dc);
+      const Scalar q2 = atan2(h, rho) - atan2(L2 * s3, L1 + L2 * Dc);
       // R_03 = Rz(q1) Rx(q2 + q3)
       const Mat3 R03 = (Eigen::AngleAxis<Scalar>(q1, Vec3::UnitZ()) * Eigen::AngleAxis<Scalar>(q2 + q3, Vec3::UnitX()))
                            .toRotationMatrix();
@@ -149,10 +150,11 @@ PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<
       for (int wb = 0; wb < 2; ++wb) {
         Scalar q4, q5, q6;
         if (!wrist_singular) {
-          q5 = atan2(wb ? -sb_abs : sb_abs, cb);
-          const Scalar s5 = sin(q5);
-          q4 = atan2(M(0, 1) / s5, M(2, 1) / s5);
-          q6 = atan2(M(1, 0) / s5, -M(1, 2) / s5);
+          // sin q5 = +-sb_abs: only its sign enters q4 and q6.
+          const Scalar sg = wb ? Scalar(-1) : Scalar(1);
+          q5 = atan2(sg * sb_abs, cb);
+          q4 = atan2(sg * M(0, 1), sg * M(2, 1));
+          q6 = atan2(sg * M(1, 0), -sg * M(1, 2));
         } else {
           if (wb) continue;  // the flip is the same family at a singularity
           // M = Ry(q4 +- q6) (q5 = 0 or pi): keep q4 from the reference.
