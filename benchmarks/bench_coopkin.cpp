@@ -144,18 +144,26 @@ void BM_constraint_residual(benchmark::State& state) {
 template <typename S>
 void BM_powercube_ik(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
-  RING_LOOP(in) { benchmark::DoNotOptimize(models::powercube_ik_nearest(in.cell.slave(), in.target[k], in.seed[k])); }
+  long ok = 0;
+  RING_LOOP(in) {
+    const auto r = models::powercube_ik_nearest(in.cell.slave(), in.target[k], in.seed[k]);
+    ok += r.ok() ? 1 : 0;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["success"] = benchmark::Counter(double(ok), benchmark::Counter::kAvgIterations);
 }
 template <typename S>
 void BM_inverse_kinematics(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
-  long iters = 0;
+  long iters = 0, ok = 0;
   RING_LOOP(in) {
     const auto r = inverse_kinematics(in.cell.slave(), in.target[k], in.seed[k]);
     iters += r.diagnostics.iterations;
+    ok += r.ok() ? 1 : 0;
     benchmark::DoNotOptimize(r);
   }
   state.counters["iterations"] = benchmark::Counter(double(iters), benchmark::Counter::kAvgIterations);
+  state.counters["success"] = benchmark::Counter(double(ok), benchmark::Counter::kAvgIterations);
 }
 template <typename S>
 void BM_rmrc_step(benchmark::State& state) {
@@ -259,7 +267,7 @@ struct Kdl {
   Kdl(const Inputs<double>& in)
       : master(kdl_chain(in.cell.master())), slave(kdl_chain(in.cell.slave())), base(to_kdl(in.cell.slave_base())),
         fk_m(master), fk_s(slave), jac_m(master), jac_s(slave), jd_m(master), jd_s(slave),
-        lma(slave, (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 1, 1, 1).finished(), 1e-24, 500, 1e-15) {
+        lma(slave, (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 1, 1, 1).finished(), 1e-5, 500, 1e-15) {
     jd_m.setHybridRepresentation();
     jd_s.setHybridRepresentation();
     auto conv = [](const Eigen::Matrix<double, 6, 1>& v) {
@@ -394,10 +402,13 @@ void BM_kdl_ik_lma(benchmark::State& state) {
   auto& K = Kdl::get();
   const auto& in = Inputs<double>::get();
   KDL::JntArray out(6);
+  long ok = 0;
   RING_LOOP(K) {
-    benchmark::DoNotOptimize(K.lma.CartToJnt(K.seed[k], to_kdl(in.target[k]), out));
+    const int rc = K.lma.CartToJnt(K.seed[k], to_kdl(in.target[k]), out);
+    ok += rc >= 0 ? 1 : 0;
     benchmark::DoNotOptimize(out.data);
   }
+  state.counters["success"] = benchmark::Counter(double(ok), benchmark::Counter::kAvgIterations);
 }
 void BM_kdl_rmrc_step(benchmark::State& state) {
   auto& K = Kdl::get();

@@ -47,7 +47,8 @@ inline double nice_step(double range) {
 /// Write an SVG plot; returns false when the file cannot be written.
 inline bool write_svg_plot(const std::string& path, const std::string& title, const std::string& xlabel,
                            const std::string& ylabel, const std::vector<Series>& series,
-                           const std::vector<Band>& bands = {}, const std::vector<HLine>& hlines = {}) {
+                           const std::vector<Band>& bands = {}, const std::vector<HLine>& hlines = {},
+                           bool integer_x = false) {
   double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
   for (const auto& s : series)
     for (std::size_t i = 0; i < s.x.size(); ++i) {
@@ -87,13 +88,16 @@ inline bool write_svg_plot(const std::string& path, const std::string& title, co
   std::fprintf(f, "<g class=\"axes\" stroke=\"black\"><line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\"/>"
                   "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\"/></g>\n",
                L, H - B, W - R, H - B, L, T, L, H - B);
-  const double xs = nice_step(xmax - xmin), ys = nice_step(ymax - ymin);
+  const double xs = integer_x ? std::max(1.0, std::round(nice_step(xmax - xmin))) : nice_step(xmax - xmin);
+  const double ys = nice_step(ymax - ymin);
+  auto clean = [](double v, double step) { return std::fabs(v) < 1e-9 * step ? 0.0 : v; };
   for (double x = std::ceil(xmin / xs) * xs; x <= xmax + 1e-9; x += xs)
     std::fprintf(f, "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\" stroke=\"black\"/><text x=\"%.2f\" "
-                    "y=\"%g\" text-anchor=\"middle\">%g</text>\n", X(x), H - B, X(x), H - B + 5, X(x), H - B + 18, x);
+                    "y=\"%g\" text-anchor=\"middle\">%g</text>\n", X(x), H - B, X(x), H - B + 5, X(x), H - B + 18,
+                 clean(x, xs));
   for (double y = std::ceil(ymin / ys) * ys; y <= ymax + 1e-9; y += ys)
     std::fprintf(f, "<line x1=\"%g\" y1=\"%.2f\" x2=\"%g\" y2=\"%.2f\" stroke=\"#ddd\"/><text x=\"%g\" y=\"%.2f\" "
-                    "text-anchor=\"end\">%g</text>\n", L, Y(y), W - R, Y(y), L - 6, Y(y) + 4, y);
+                    "text-anchor=\"end\">%g</text>\n", L, Y(y), W - R, Y(y), L - 6, Y(y) + 4, clean(y, ys));
   std::fprintf(f, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">%s</text>\n", 0.5 * (L + W - R), H - 15,
                xml_escape(xlabel).c_str());
   std::fprintf(f, "<text x=\"18\" y=\"%g\" text-anchor=\"middle\" transform=\"rotate(-90 18 %g)\">%s</text>\n",

@@ -108,6 +108,13 @@ TYPED_TEST(Adjustment, RmrcReportsDampingBoundsAndClamps) {
   EXPECT_NE(b.step_bound_mask, 0u);
   EXPECT_LT(b.step_scale, S(1));
   EXPECT_LE(b.dq.cwiseAbs().maxCoeff(), S(0.02) * (S(1) + S(1e-5)));
+  // Per-joint bounds from the speed limits: over 10 ms no joint may move more than its limit allows.
+  RmrcOptions<S> op;
+  op.period = S(0.01);
+  const auto pj = rmrc_step(arm, q, e, op);
+  for (int i = 0; i < 6; ++i)
+    EXPECT_LE(std::abs(pj.dq(i)), arm.joint(i).limits().velocity * S(0.01) * (S(1) + S(1e-5))) << i;
+  EXPECT_NE(pj.step_bound_mask, 0u);
   // Joint-limit clamp: start on j3's upper limit and ask to go further.
   Eigen::Matrix<S, 6, 1> ql = q;
   ql(2) = arm.joint(2).limits().upper;

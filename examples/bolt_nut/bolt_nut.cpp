@@ -859,15 +859,17 @@ int main(int argc, char** argv) {
     std::vector<Band> bands;
     const char* colors[] = {"#e8e8e8", "#d6ecff", "#ffe9c7", "#dff5d8", "#f0dcf5"};
     const char* labels[] = {"1 (L1)", "2 (L2)", "3 (L3)", "4 screw", "5"};
+    const double t0 = stages.empty() ? 0.0 : stages[0].t0;  // plots start with stage 1 (after registration)
     for (std::size_t i = 0; i < stages.size(); ++i)
-      bands.push_back({stages[i].t0, stages[i].t1, labels[i], colors[i]});
+      bands.push_back({stages[i].t0 - t0, stages[i].t1 - t0, labels[i], colors[i]});
     for (int arm_i = 0; arm_i < 2; ++arm_i) {
       Series sx{"X", "#c0392b", {}, {}}, sy{"Y", "#27ae60", {}, {}}, sz{"Z", "#2c3e80", {}, {}};
       for (const auto& k : cell.ticks()) {
+        if (k.stage < 1) continue;
         const Vec3& p = arm_i == 0 ? k.master_marker : k.slave_marker;
-        sx.x.push_back(k.t);
-        sy.x.push_back(k.t);
-        sz.x.push_back(k.t);
+        sx.x.push_back(k.t - t0);
+        sy.x.push_back(k.t - t0);
+        sz.x.push_back(k.t - t0);
         sx.y.push_back(1e3 * p.x());
         sy.y.push_back(1e3 * p.y());
         sz.y.push_back(1e3 * p.z());
@@ -875,7 +877,7 @@ int main(int argc, char** argv) {
       const std::string file = o.svg + (arm_i == 0 ? "/fig6_master.svg" : "/fig7_slave.svg");
       const std::string title = arm_i == 0 ? "Master (bolt) marker position, Optotrak (cf. paper Fig. 6)"
                                            : "Slave (nut) marker position, Optotrak (cf. paper Fig. 7)";
-      if (!write_svg_plot(file, title, "time [s]", "position [mm]", {sx, sy, sz}, bands)) {
+      if (!write_svg_plot(file, title, "time since stage 1 started [s]", "position [mm]", {sx, sy, sz}, bands)) {
         std::fprintf(stderr, "bolt_nut: cannot write %s (does the directory exist?)\n", file.c_str());
         return 1;
       }
@@ -888,7 +890,8 @@ int main(int argc, char** argv) {
     if (!write_svg_plot(o.svg + "/rmrc.svg", "Bolt/nut axis misalignment per RMRC iteration (eq 19)", "RMRC iteration",
                         "misalignment [mm]", {m}, std::vector<Band>{},
                         std::vector<HLine>{HLine{o.clearance_mm, "clearance (eq 20)", "#c0392b"},
-                                           HLine{o.target_mm, "target", "#27ae60"}})) {
+                                           HLine{o.target_mm, "target", "#27ae60"}},
+                        true)) {
       std::fprintf(stderr, "bolt_nut: cannot write %s/rmrc.svg\n", o.svg.c_str());
       return 1;
     }

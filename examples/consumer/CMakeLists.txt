@@ -1,6 +1,11 @@
-# A separate project that uses the installed coopkin package.
+# A separate project that uses coopkin: the installed package (default), or the source tree through
+# add_subdirectory when COOPKIN_SOURCE_DIR is given.
 cmake_minimum_required(VERSION 3.20)
 project(coopkin_consumer LANGUAGES CXX)
-find_package(coopkin 0.1 CONFIG REQUIRED)
+if(COOPKIN_SOURCE_DIR)
+  add_subdirectory(${COOPKIN_SOURCE_DIR} coopkin)
+else()
+  find_package(coopkin 0.1 CONFIG REQUIRED)
+endif()
 add_executable(consumer main.cpp)
 target_link_libraries(consumer PRIVATE coopkin::coopkin)

@@ -23,6 +23,9 @@ struct RmrcOptions {
   DampingOptions<Scalar> damping{};
   Scalar gain{Scalar(1)};              ///< fraction of the error removed per step (1 = full Newton step)
   Scalar max_joint_step{Scalar(0.05)}; ///< [rad or m] bound on |dq_i|; a longer step is scaled down as a whole
+  /// [s] when > 0, joint i's step is also bounded by its speed limit times this period (per-joint bounds that let
+  /// the servo finish the step within one period)
+  Scalar period{Scalar(0)};
   bool clamp_to_limits{true};          ///< keep q + dq inside the joint limits (each clamp reported)
 };
 
@@ -76,9 +79,14 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
   Scalar scale = Scalar(1);
   for (int i = 0; i < n && i < 32; ++i) {
     const Scalar a = abs(dq(i));
-    if (a > options.max_joint_step) {
+    Scalar bound = options.max_joint_step;
+    if (options.period > Scalar(0)) {
+      const Scalar v = chain.joint(i).limits().velocity * options.period;
+      if (v < bound) bound = v;
+    }
+    if (a > bound) {
       res.step_bound_mask |= (1u << i);
-      const Scalar s = options.max_joint_step / a;
+      const Scalar s = bound / a;
       if (s < scale) scale = s;
     }
   }
