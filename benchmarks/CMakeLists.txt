@@ -22,8 +22,9 @@ endfunction()
 coopkin_bench(bench_coopkin ON -O2)
 # GCC 12 reports false -Wmaybe-uninitialized inside its own avx512fintrin.h when Eigen's AVX-512 kernels are
 # inlined at -march=native: silenced for these two binaries only.
-coopkin_bench(bench_coopkin_native ON -O3 -march=native -DEIGEN_MAX_ALIGN_BYTES=16 -Wno-maybe-uninitialized)
-coopkin_bench(bench_coopkin_native_only OFF -O3 -march=native -Wno-maybe-uninitialized)
+set(_gcc_only $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+coopkin_bench(bench_coopkin_native ON -O3 -march=native -DEIGEN_MAX_ALIGN_BYTES=16 ${_gcc_only})
+coopkin_bench(bench_coopkin_native_only OFF -O3 -march=native ${_gcc_only})
 
 if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
   add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)
