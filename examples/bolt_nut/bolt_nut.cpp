@@ -181,19 +181,16 @@ Pose3 facing(const Vec3& p, double dir) {
 
 /// Link segments of an arm (shoulder-elbow, elbow-wrist, wrist-tool) in the reference frame.
 void segments(const Chain<double, 6>& arm, const Pose3& base, const Q& q, Vec3 pts[4]) {
-  Pose3 T = base;
   pts[0] = base.translation();
   // elbow = after joint 3's origin, wrist = joint 4's origin
-  Q qq = q;
   Pose3 acc = base;
   for (int i = 0; i < 6; ++i) {
     acc = acc * arm.joint(i).origin();
     if (i == 2) pts[1] = acc.translation();
     if (i == 3) pts[2] = acc.translation();
-    acc = acc * Eigen::AngleAxisd(qq(i), arm.joint(i).axis());
+    acc = acc * Eigen::AngleAxisd(q(i), arm.joint(i).axis());
   }
   pts[3] = (acc * arm.tool()).translation();
-  (void)T;
 }
 
 double segment_distance(const Vec3& p1, const Vec3& q1, const Vec3& p2, const Vec3& q2) {
@@ -593,7 +590,7 @@ int main(int argc, char** argv) {
 
   // ---- Stage 2: cooperative approach, master +100 mm along y in 10 s, gap 400 -> 50 mm -----------------------------
   const double t_s2 = cell.time();
-  Q qm = ikm.q, qs = iks.q, qdm = Q::Zero(), qds = Q::Zero();
+  Q qm = ikm.q, qs = iks.q, qds = Q::Zero();
   StageInfo s2{"2 cooperative approach", t_s2, 0};
   {
     const double T = 10.0;
@@ -603,12 +600,6 @@ int main(int argc, char** argv) {
       const double sp = quintic(s), spd = quintic_d(s, T), spdd = quintic_dd(s, T);
       const Pose3 Tm = facing(Vec3(0.100, 0.300 + 0.100 * sp, 0.450), 1.0);
       const auto ik = models::powercube_ik_nearest(arm, Tm, qm);
-      const auto pj = pose_and_jacobian(arm, ik.q);
-      Vec6 tw = Vec6::Zero(), acc = Vec6::Zero();
-      tw(1) = 0.100 * spd;
-      acc(1) = 0.100 * spdd;
-      const Q qdm_new = pj.jacobian.partialPivLu().solve(tw);
-      const Q qddm = pj.jacobian.partialPivLu().solve(Vec6(acc - jacobian_dot_times_qdot(arm, ik.q, qdm_new)));
       Grasp<double> gk;
       gk.r = Vec3(0, 0, 0.400 - 0.350 * sp);
       gk.r_dot = Vec3(0, 0, -0.350 * spd);
@@ -635,8 +626,6 @@ int main(int argc, char** argv) {
         break;
       }
       qm = ik.q;
-      qdm = qdm_new;
-      (void)qddm;
       cell.servo(qm, qs);
       cell.record(2, &gk);
       s2.max_residual = std::max(s2.max_residual, cell.ticks().back().residual);
@@ -718,7 +707,6 @@ int main(int argc, char** argv) {
   double max_feed_mis = 0, max_feed_true = 0;
   bool jam = false;
   std::vector<double> recent;
-  qdm.setZero();
   qds.setZero();
   {
     const int n = int(std::ceil(feed.duration() / dt - 1e-9));
@@ -767,7 +755,7 @@ int main(int argc, char** argv) {
   s4.max_misalignment = max_feed_mis;
   stages.push_back(s4);
   const Grasp<double> gend = feed.grasp(feed.duration());
-  const double fed_mm = jam ? 1e3 * (gap.r.z() - cell.ticks().back().t * 0) : 1e3 * (gap.r.z() - gend.r.z());
+  const double fed_mm = 1e3 * (gap.r.z() - gend.r.z());  // printed only when the feed completed
   const double turns = std::fabs(gend.theta - gap.theta) / (2 * M_PI);
   progress(4, "screw-in", t_s4, cell.time(),
            fmt("fed %.2f mm", jam ? 0.0 : fed_mm) + fmt(", %.2f turns", jam ? 0.0 : turns) +
