@@ -68,9 +68,19 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coopkin.pc DESTINATION ${CMAKE_INSTALL
 install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/coopkin/models)
 
 # ---- the project's own builds: tests, examples, benchmarks --------------------------------------------------------
+# COOPKIN_SANITIZE: "address,undefined" or "thread" instruments every test, example and benchmark of this build
+# (UBSan without recovery, so any report fails the test that triggered it). Benchmarks and the malloc-interposing
+# allocation counter are left out of sanitized builds.
+set(COOPKIN_SANITIZE "" CACHE STRING "Sanitizers for the project's own targets: empty, address,undefined or thread")
 if(COOPKIN_TOP_LEVEL)
   add_library(coopkin_warnings INTERFACE)
   target_compile_options(coopkin_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
+  if(COOPKIN_SANITIZE)
+    target_compile_options(coopkin_warnings INTERFACE -fsanitize=${COOPKIN_SANITIZE} -fno-sanitize-recover=all
+                           -fno-omit-frame-pointer -O1 -g1)
+    target_link_options(coopkin_warnings INTERFACE -fsanitize=${COOPKIN_SANITIZE})
+    set(COOPKIN_BUILD_BENCHMARKS OFF)
+  endif()
 endif()
 if(COOPKIN_BUILD_TESTS)
   enable_testing()
@@ -80,6 +90,17 @@ if(COOPKIN_BUILD_EXAMPLES)
 endif()
 if(COOPKIN_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+# ---- API reference: `cmake --build <dir> --target docs` (Doxygen, every warning an error) --------------------------
+if(COOPKIN_TOP_LEVEL)
+  find_package(Doxygen QUIET)
+  if(DOXYGEN_FOUND)
+    set(COOPKIN_DOCS_OUT ${CMAKE_CURRENT_BINARY_DIR}/docs)
+    configure_file(docs/Doxyfile.in ${COOPKIN_DOCS_OUT}/Doxyfile @ONLY)
+    add_custom_target(docs COMMAND ${DOXYGEN_EXECUTABLE} ${COOPKIN_DOCS_OUT}/Doxyfile
+                      WORKING_DIRECTORY ${COOPKIN_DOCS_OUT}
+                      COMMENT "Doxygen API reference -> ${COOPKIN_DOCS_OUT}/html/index.html" VERBATIM)
+  endif()
 endif()
 if(COOPKIN_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
   add_subdirectory(benchmarks)

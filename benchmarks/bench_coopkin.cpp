@@ -78,14 +78,7 @@ struct Inputs {
       Eigen::Matrix<double, 6, 1> sd = s.q;
       for (int i = 0; i < 6; ++i) sd(i) += (i % 2 ? -0.1 : 0.1);  // 0.1 rad away
       seed.push_back(sd.cast<S>());
-      Grasp<S> gs;
-      gs.r = g.r.cast<S>();
-      gs.r_dot = g.r_dot.cast<S>();
-      gs.r_ddot = g.r_ddot.cast<S>();
-      gs.theta = S(g.theta);
-      gs.theta_dot = S(g.theta_dot);
-      gs.theta_ddot = S(g.theta_ddot);
-      grasp.push_back(gs);
+      grasp.push_back(g.template cast<S>());
       target.push_back(forward_kinematics(cd.slave(), s.q).template cast<S>());
       Eigen::Matrix<double, 6, 1> e;
       for (int i = 0; i < 6; ++i) e(i) = (i < 3 ? 0.004 : 0.02) * u(rng);

@@ -46,21 +46,70 @@ if(COOPKIN_HAVE_URDF)
                                                COOPKIN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 endif()
 
-# libFuzzer target for the URDF loader (clang only), run for a bounded time on the seed corpus.
+# libFuzzer targets (clang only), each run for a bounded time on its seed corpus (tests/fuzz/corpus_*); a crash
+# leaves fuzz_<name>_crash-* in the build tree: add it to tests/fuzz/regressions_<name>/ (replayed by
+# fuzz_<name>_regressions). (Sanitized builds skip them: the fuzzers carry their own ASan + UBSan.)
 set(COOPKIN_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs in the test suite")
-if(COOPKIN_HAVE_URDF AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  add_executable(fuzz_urdf fuzz/fuzz_urdf.cpp)
-  target_link_libraries(fuzz_urdf PRIVATE coopkin::urdf coopkin_warnings)
-  target_compile_options(fuzz_urdf PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1)
-  target_link_options(fuzz_urdf PRIVATE -fsanitize=fuzzer,address,undefined)
-  add_test(NAME fuzz_urdf
-    COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
-            LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/lsan.supp
-            $<TARGET_FILE:fuzz_urdf> -max_total_time=${COOPKIN_FUZZ_SECONDS} -max_len=4096 -timeout=10
-            -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz_urdf_ ${CMAKE_CURRENT_BINARY_DIR}/fuzz_urdf_corpus
-            ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus_urdf)
-  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fuzz_urdf_corpus)
+function(coopkin_fuzz name source corpus max_len)
+  add_executable(fuzz_${name} ${source})
+  target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  set(_env ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/lsan.supp)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fuzz_${name}_corpus)
+  add_test(NAME fuzz_${name}
+    COMMAND ${CMAKE_COMMAND} -E env ${_env}
+            $<TARGET_FILE:fuzz_${name}> -max_total_time=${COOPKIN_FUZZ_SECONDS} -max_len=${max_len} -timeout=10
+            -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz_${name}_ ${CMAKE_CURRENT_BINARY_DIR}/fuzz_${name}_corpus
+            ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${corpus})
+  file(GLOB _regressions ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions_${name}/*)
+  if(_regressions)
+    add_test(NAME fuzz_${name}_regressions COMMAND ${CMAKE_COMMAND} -E env ${_env} $<TARGET_FILE:fuzz_${name}>
+             ${_regressions})
+  endif()
+endfunction()
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND NOT COOPKIN_SANITIZE)
+  if(COOPKIN_HAVE_URDF)
+    coopkin_fuzz(urdf fuzz/fuzz_urdf.cpp corpus_urdf 4096)
+    target_link_libraries(fuzz_urdf PRIVATE coopkin::urdf coopkin_warnings)
+  endif()
+  coopkin_fuzz(can fuzz/fuzz_can.cpp corpus_can 32)
+  target_link_libraries(fuzz_can PRIVATE coopkin::coopkin coopkin_warnings)
+  target_include_directories(fuzz_can PRIVATE ${PROJECT_SOURCE_DIR}/examples/adapters)
 endif()
+find_package(Threads REQUIRED)
+coopkin_test(test_threads test_threads.cpp)
+target_link_libraries(test_threads PRIVATE Threads::Threads)
+# Deliberate defects that the sanitizers (and valgrind, below) must report: these tests pass only when it fails.
+add_executable(sanitizer_selfcheck sanitizer_selfcheck.cpp)
+target_link_libraries(sanitizer_selfcheck PRIVATE coopkin_warnings Threads::Threads)
+if(COOPKIN_SANITIZE)
+  if(COOPKIN_SANITIZE MATCHES "thread")
+    set(_selfchecks race)
+  else()
+    set(_selfchecks overflow shift)
+  endif()
+  foreach(mode ${_selfchecks})
+    add_test(NAME sanitizer_selfcheck_${mode} COMMAND sanitizer_selfcheck ${mode})
+    set_tests_properties(sanitizer_selfcheck_${mode} PROPERTIES WILL_FAIL TRUE)
+  endforeach()
+endif()
+coopkin_test(test_adversarial test_adversarial.cpp)
+# Asserts on (eigen_assert, COOPKIN_ASSERT) in every build type: adversarial input must not trip one either.
+target_compile_options(test_adversarial PRIVATE -UNDEBUG)
+# Randomized property suite (10^6 cases by default; COOPKIN_PROPERTY_COUNT / _SEED or --count / --seed override).
+if(COOPKIN_HAVE_URDF)
+  set(COOPKIN_PROPERTY_COUNT 1000000 CACHE STRING "Cases of the randomized property suite")
+  add_executable(test_property test_property.cpp)
+  target_link_libraries(test_property PRIVATE coopkin::urdf coopkin_warnings)
+  target_compile_definitions(test_property PRIVATE COOPKIN_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  add_test(NAME property COMMAND test_property --count ${COOPKIN_PROPERTY_COUNT})
+  set_tests_properties(property PROPERTIES TIMEOUT 2400)
+endif()
+# The documentation contract of every public function (Frames/Units/Sizes/Pre/Status/Eq labels).
+add_executable(doc_contracts doc_contracts.cpp)
+target_link_libraries(doc_contracts PRIVATE coopkin_warnings)
+target_compile_features(doc_contracts PRIVATE cxx_std_17)
+add_test(NAME doc_contracts COMMAND doc_contracts ${PROJECT_SOURCE_DIR}/include/coopkin)
 coopkin_test(test_workspace test_workspace.cpp)
 coopkin_test(test_adjustment test_adjustment.cpp)
 coopkin_test(test_adapters test_adapters.cpp)
@@ -77,13 +126,29 @@ if(COOPKIN_BUILD_EXAMPLES AND COOPKIN_HAVE_URDF)
     add_dependencies(test_bolt_nut bolt_nut)
   endif()
 endif()
-add_executable(test_alloc_count test_alloc_count.cpp)
-target_link_libraries(test_alloc_count PRIVATE coopkin::coopkin coopkin_warnings)
-add_test(NAME alloc_count COMMAND test_alloc_count)
+if(NOT COOPKIN_SANITIZE)  # it interposes malloc/new, as the sanitizers' runtimes do
+  add_executable(test_alloc_count test_alloc_count.cpp)
+  target_link_libraries(test_alloc_count PRIVATE coopkin::coopkin coopkin_warnings)
+  add_test(NAME alloc_count COMMAND test_alloc_count)
+endif()
 if(COOPKIN_FIRMWARE_ELF)
   coopkin_test(test_firmware test_firmware.cpp)
   target_include_directories(test_firmware PRIVATE ${PROJECT_SOURCE_DIR}/examples/firmware)
   target_compile_definitions(test_firmware PRIVATE COOPKIN_FIRMWARE_ELF="${COOPKIN_FIRMWARE_ELF}"
     COOPKIN_QEMU_ARM="${COOPKIN_QEMU_ARM}" COOPKIN_ARM_NM="${COOPKIN_ARM_NM}" COOPKIN_ARM_SIZE="${COOPKIN_ARM_SIZE}")
   add_dependencies(test_firmware coopkin_firmware)
+endif()
+
+# Valgrind memcheck of the bolt-nut example and of one test binary: any error or definite/indirect leak fails.
+find_program(VALGRIND valgrind)
+if(VALGRIND AND NOT COOPKIN_SANITIZE)
+  set(_memcheck ${VALGRIND} --tool=memcheck --error-exitcode=9 --leak-check=full
+                --errors-for-leak-kinds=definite,indirect --track-origins=yes -q)
+  if(TARGET bolt_nut)
+    add_test(NAME valgrind_bolt_nut COMMAND ${_memcheck} $<TARGET_FILE:bolt_nut> --csv /dev/null)
+  endif()
+  add_test(NAME valgrind_test_cooperation COMMAND ${_memcheck} $<TARGET_FILE:test_cooperation>)
+  set_tests_properties(valgrind_test_cooperation PROPERTIES TIMEOUT 600)
+  add_test(NAME valgrind_selfcheck COMMAND ${_memcheck} $<TARGET_FILE:sanitizer_selfcheck> overflow)
+  set_tests_properties(valgrind_selfcheck PROPERTIES WILL_FAIL TRUE)
 endif()

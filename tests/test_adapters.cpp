@@ -88,6 +88,15 @@ TEST(PowerCubeProtocol, DecodersRoundTripAndRejectBadFrames) {
   z.id = 0x0A7;
   z.dlc = 0;
   EXPECT_EQ(pc::decode_any_reply(z, any), pc::DecodeError::bad_length);
+  // Found by fuzz_can (tests/fuzz/regressions_can/module_id_0_reply): 0x0A0 is no module's reply, and module ids
+  // outside 1..31 never match, even when the frame is otherwise a well-formed motion ack.
+  pc::CanFrame m0 = m;
+  m0.id = pc::kAckBase;
+  m0.dlc = 8;
+  EXPECT_EQ(pc::decode_motion_ack(m0, 0, pc::Motion::framp_ack, ack), pc::DecodeError::wrong_id);
+  EXPECT_EQ(pc::decode_any_reply(m0, any), pc::DecodeError::wrong_id);
+  m0.id = pc::kAckBase + 32;
+  EXPECT_EQ(pc::decode_motion_ack(m0, 32, pc::Motion::framp_ack, ack), pc::DecodeError::wrong_id);
 }
 
 TEST(PowerCubeProtocol, SimulatedModuleAnswersAsTheTableSays) {

@@ -220,7 +220,10 @@ inline CanFrame encode_fstep(int n, float target, std::uint16_t time_ms, bool ex
 
 // ---- decoders (module -> host) -----------------------------------------------------------------------------------
 
-inline bool is_reply_of(const CanFrame& f, int n) noexcept { return f.id == kAckBase + std::uint32_t(n); }
+/// True for a reply of module n (0x0A0+n); false for module ids outside 1..31 (0x0A0 itself is no module's).
+inline bool is_reply_of(const CanFrame& f, int n) noexcept {
+  return n >= kMinModuleId && n <= kMaxModuleId && f.id == kAckBase + std::uint32_t(n);
+}
 
 /// Module id of a reply frame (0x0A0+n), or 0.
 inline int reply_module(const CanFrame& f) noexcept {
@@ -228,40 +231,43 @@ inline int reply_module(const CanFrame& f) noexcept {
   return (n >= kMinModuleId && n <= kMaxModuleId) ? n : 0;
 }
 
+/// The checks every decoder starts with: a reply of module n (0x0A0+n), dlc in [min_dlc, max_dlc] (max <= 8), and
+/// byte 0 equal to the echoed command; byte 1 too when param >= 0.
+inline DecodeError check_reply(const CanFrame& f, int n, int min_dlc, int max_dlc, std::uint8_t cmd,
+                               int param = -1) noexcept {
+  if (!is_reply_of(f, n)) return DecodeError::wrong_id;
+  if (f.dlc > max_dlc || f.dlc < min_dlc || f.dlc > 8) return DecodeError::bad_length;
+  if (f.data[0] != cmd || (param >= 0 && f.data[1] != std::uint8_t(param))) return DecodeError::wrong_command;
+  return DecodeError::none;
+}
+
 /// "Set" acknowledgement [cmd][param][0x64] of module n for (cmd, param).
 inline DecodeError decode_set_ack(const CanFrame& f, int n, Command cmd, std::uint8_t param) noexcept {
-  if (!is_reply_of(f, n)) return DecodeError::wrong_id;
-  if (f.dlc > 8 || f.dlc < 3) return DecodeError::bad_length;
-  if (f.data[0] != static_cast<std::uint8_t>(cmd) || f.data[1] != param) return DecodeError::wrong_command;
+  if (const DecodeError e = check_reply(f, n, 3, 8, static_cast<std::uint8_t>(cmd), param); e != DecodeError::none)
+    return e;
   if (f.data[2] != kSetAck) return DecodeError::not_acknowledged;
   return DecodeError::none;
 }
 
 /// Acknowledgement [cmd][0x64] of a one-byte command (reset, home, halt) of module n.
 inline DecodeError decode_command_ack(const CanFrame& f, int n, Command cmd) noexcept {
-  if (!is_reply_of(f, n)) return DecodeError::wrong_id;
-  if (f.dlc > 8 || f.dlc < 2) return DecodeError::bad_length;
-  if (f.data[0] != static_cast<std::uint8_t>(cmd)) return DecodeError::wrong_command;
+  if (const DecodeError e = check_reply(f, n, 2, 8, static_cast<std::uint8_t>(cmd)); e != DecodeError::none) return e;
   if (f.data[1] != kSetAck) return DecodeError::not_acknowledged;
   return DecodeError::none;
 }
 
 /// Reply to GetExtended carrying a float [0x0A][param][f32] (DLC >= 6).
 inline DecodeError decode_get_float(const CanFrame& f, int n, Param p, float& out) noexcept {
-  if (!is_reply_of(f, n)) return DecodeError::wrong_id;
-  if (f.dlc > 8 || f.dlc < 6) return DecodeError::bad_length;
-  if (f.data[0] != static_cast<std::uint8_t>(Command::get_extended) || f.data[1] != static_cast<std::uint8_t>(p))
-    return DecodeError::wrong_command;
+  const auto get = static_cast<std::uint8_t>(Command::get_extended);
+  if (const DecodeError e = check_reply(f, n, 6, 8, get, static_cast<std::uint8_t>(p)); e != DecodeError::none) return e;
   out = get_f32(f.data + 2);
   return DecodeError::none;
 }
 
 /// Reply to GetExtended carrying a uint32 [0x0A][param][u32] (DLC >= 6), e.g. CubeState.
 inline DecodeError decode_get_u32(const CanFrame& f, int n, Param p, std::uint32_t& out) noexcept {
-  if (!is_reply_of(f, n)) return DecodeError::wrong_id;
-  if (f.dlc > 8 || f.dlc < 6) return DecodeError::bad_length;
-  if (f.data[0] != static_cast<std::uint8_t>(Command::get_extended) || f.data[1] != static_cast<std::uint8_t>(p))
-    return DecodeError::wrong_command;
+  const auto get = static_cast<std::uint8_t>(Command::get_extended);
+  if (const DecodeError e = check_reply(f, n, 6, 8, get, static_cast<std::uint8_t>(p)); e != DecodeError::none) return e;
   out = get_u32(f.data + 2);
   return DecodeError::none;
 }
@@ -273,10 +279,9 @@ struct MotionAck {
   std::uint8_t dio{0};
 };
 inline DecodeError decode_motion_ack(const CanFrame& f, int n, Motion m, MotionAck& out) noexcept {
-  if (!is_reply_of(f, n)) return DecodeError::wrong_id;
-  if (f.dlc != 8) return DecodeError::bad_length;
-  if (f.data[0] != static_cast<std::uint8_t>(Command::set_motion) || f.data[1] != static_cast<std::uint8_t>(m))
-    return DecodeError::wrong_command;
+  const auto set_motion = static_cast<std::uint8_t>(Command::set_motion);
+  if (const DecodeError e = check_reply(f, n, 8, 8, set_motion, static_cast<std::uint8_t>(m)); e != DecodeError::none)
+    return e;
   out.position = get_f32(f.data + 2);
   out.short_state = f.data[6];
   out.dio = f.data[7];

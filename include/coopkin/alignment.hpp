@@ -7,19 +7,23 @@
 #include <cmath>
 
 #include "chain.hpp"
+#include "status.hpp"
 
 namespace coopkin {
 
 /// Misalignment of the nut axis against the bolt axis. All lengths in m, angles in rad.
 template <typename Scalar>
 struct AxisMisalignment {
+  /// ok; non_finite_input (a pose held NaN/Inf); invalid_input (a rotation is not orthonormal, or the axis is zero
+  /// or not finite). When not ok the lengths and angle are 0 and fits() is false.
+  Status status{Status::ok};
   Scalar offset{0};     ///< distance of the nut centre from the bolt axis line (eq 19's delta_x, generalised)
   Scalar angle{0};      ///< angle between the bolt axis and the (reversed) nut axis; 0 when they face exactly
   Scalar axial_gap{0};  ///< nut centre's distance along the bolt axis from the bolt tool point
   /// Eq 20: the parts can engage when the offset is within the clearance (0.6 mm in the paper) and, if given,
   /// the angle within max_angle.
   bool fits(Scalar clearance, Scalar max_angle = Scalar(3.14159265358979323846)) const noexcept {
-    return offset <= clearance && angle <= max_angle;
+    return status == Status::ok && offset <= clearance && angle <= max_angle;
   }
 };
 
@@ -27,6 +31,12 @@ struct AxisMisalignment {
 /// `axis_in_tool` (default the tool z axis), nut axis = line through the slave tool origin along its own
 /// `axis_in_tool` (which faces the bolt: opposite direction when aligned, as eq 7's R(theta) implies). Both poses
 /// in one frame (the reference frame O2).
+/// - Frames: bolt_tool and nut_tool in one common frame (O2); axis_in_tool in each tool frame.
+/// - Units: offset and axial_gap m, angle rad.
+/// - Sizes: 3-vectors and poses.
+/// - Pre: none; finiteness, orthonormal rotations and a non-zero axis are checked.
+/// - Status: in the result: ok, non_finite_input, invalid_input (then fits() is false).
+/// - Eq: 19-20 (generalised from the printed Y-axis form).
 template <typename Scalar>
 AxisMisalignment<Scalar> axis_misalignment(const Pose<Scalar>& bolt_tool, const Pose<Scalar>& nut_tool,
                                            const Eigen::Matrix<Scalar, 3, 1>& axis_in_tool =
@@ -34,17 +44,32 @@ AxisMisalignment<Scalar> axis_misalignment(const Pose<Scalar>& bolt_tool, const 
   using std::acos;
   using std::atan2;
   AxisMisalignment<Scalar> m;
+  if (!detail::all_finite(bolt_tool.matrix()) || !detail::all_finite(nut_tool.matrix())) {
+    m.status = Status::non_finite_input;
+    return m;
+  }
+  if (!detail::is_rotation(bolt_tool.linear()) || !detail::is_rotation(nut_tool.linear()) ||
+      !detail::all_finite(axis_in_tool) || !(axis_in_tool.norm() > Scalar(0))) {
+    m.status = Status::invalid_input;
+    return m;
+  }
   const Eigen::Matrix<Scalar, 3, 1> a = (bolt_tool.linear() * axis_in_tool).normalized();
   const Eigen::Matrix<Scalar, 3, 1> b = -(nut_tool.linear() * axis_in_tool).normalized();
   const Eigen::Matrix<Scalar, 3, 1> d = nut_tool.translation() - bolt_tool.translation();
   m.axial_gap = d.dot(a);
-  m.offset = (d - m.axial_gap * a).norm();
+  m.offset = detail::safe_norm(d - m.axial_gap * a);
   m.angle = atan2(a.cross(b).norm(), a.dot(b));
   return m;
 }
 
 /// Eq 19 as printed: both axes along the reference Y, delta_x = sqrt((x1 - x2)^2 + (z1 - z2)^2) for the two grasp
 /// centres p1 (slave, nut) and p2 (master, bolt).
+/// - Frames: p1, p2 in the reference frame whose Y axis is the bolt axis (the paper's setup).
+/// - Units: m.
+/// - Sizes: 3-vectors.
+/// - Pre: finite inputs (NaN in, NaN out: an evaluation).
+/// - Status: none (an evaluation).
+/// - Eq: 19 as printed.
 template <typename Scalar>
 Scalar axis_misalignment_y(const Eigen::Matrix<Scalar, 3, 1>& p1, const Eigen::Matrix<Scalar, 3, 1>& p2) noexcept {
   using std::sqrt;

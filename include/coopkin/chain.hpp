@@ -24,6 +24,12 @@ template <typename Scalar>
 using Pose = Eigen::Transform<Scalar, 3, Eigen::Isometry>;
 
 /// URDF roll-pitch-yaw: R = Rz(yaw) * Ry(pitch) * Rx(roll), angles in rad, fixed axes of the parent frame.
+/// - Frames: parent_R_child for URDF's fixed-axis roll-pitch-yaw.
+/// - Units: rad.
+/// - Sizes: 3 x 3.
+/// - Pre: finite angles (an evaluation).
+/// - Status: none.
+/// - Eq: none (URDF convention).
 template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 3> rpy_to_rotation(Scalar roll, Scalar pitch, Scalar yaw) noexcept {
   using V = Eigen::Matrix<Scalar, 3, 1>;
@@ -33,6 +39,12 @@ Eigen::Matrix<Scalar, 3, 3> rpy_to_rotation(Scalar roll, Scalar pitch, Scalar ya
 }
 
 /// Pose from a translation [m] and URDF roll-pitch-yaw [rad].
+/// - Frames: parent_T_child.
+/// - Units: m, rad.
+/// - Sizes: 3-vectors.
+/// - Pre: finite inputs (an evaluation).
+/// - Status: none.
+/// - Eq: none (URDF origin).
 template <typename Scalar>
 Pose<Scalar> make_pose(const Eigen::Matrix<Scalar, 3, 1>& xyz, const Eigen::Matrix<Scalar, 3, 1>& rpy) noexcept {
   Pose<Scalar> T = Pose<Scalar>::Identity();
@@ -41,16 +53,17 @@ Pose<Scalar> make_pose(const Eigen::Matrix<Scalar, 3, 1>& xyz, const Eigen::Matr
   return T;
 }
 
+/// Kind of a joint: revolute (value in rad, rotation about the axis) or prismatic (value in m, along the axis).
 enum class JointType : std::uint8_t { revolute, prismatic };
 
 /// Joint limits: position [rad or m], speed [rad/s or m/s], acceleration [rad/s^2 or m/s^2].
 /// Unlimited is +-infinity (URDF "continuous" joints, or unknown speed limits).
 template <typename Scalar>
 struct JointLimits {
-  Scalar lower{-std::numeric_limits<Scalar>::infinity()};
-  Scalar upper{std::numeric_limits<Scalar>::infinity()};
-  Scalar velocity{std::numeric_limits<Scalar>::infinity()};
-  Scalar acceleration{std::numeric_limits<Scalar>::infinity()};
+  Scalar lower{-std::numeric_limits<Scalar>::infinity()};        ///< lowest position [rad or m]
+  Scalar upper{std::numeric_limits<Scalar>::infinity()};         ///< highest position [rad or m], >= lower
+  Scalar velocity{std::numeric_limits<Scalar>::infinity()};      ///< speed bound [rad/s or m/s], >= 0
+  Scalar acceleration{std::numeric_limits<Scalar>::infinity()};  ///< acceleration bound [rad/s^2 or m/s^2], >= 0
 };
 
 /// One joint. Frame convention (URDF): the joint frame sits at `origin` expressed in the previous joint frame (the
@@ -59,14 +72,18 @@ struct JointLimits {
 template <typename Scalar>
 class Joint {
  public:
-  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
-  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;  ///< 3-vector of the joint's scalar
+  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;  ///< 3x3 matrix of the joint's scalar
 
+  /// A revolute joint about +z with zero origin and no limits.
   Joint() = default;
 
+  /// Revolute joint: `origin` = parent_T_joint (the URDF origin element), `axis` in the joint frame (normalised here; a zero
+  /// or non-finite axis makes the joint invalid), limits in rad, rad/s, rad/s^2.
   static Joint revolute(const Pose<Scalar>& origin, const Vector3& axis, const JointLimits<Scalar>& limits = {}) {
     return Joint(JointType::revolute, origin.linear(), origin.translation(), axis, limits);
   }
+  /// Prismatic joint: as revolute, with limits in m, m/s, m/s^2.
   static Joint prismatic(const Pose<Scalar>& origin, const Vector3& axis, const JointLimits<Scalar>& limits = {}) {
     return Joint(JointType::prismatic, origin.linear(), origin.translation(), axis, limits);
   }
@@ -97,9 +114,13 @@ class Joint {
              limits_.acceleration == limits_.acceleration;
   }
 
+  /// Revolute or prismatic.
   JointType type() const noexcept { return type_; }
+  /// Rotation of the joint frame in the parent joint frame.
   const Matrix3& origin_rotation() const noexcept { return origin_rotation_; }
+  /// Origin of the joint frame in the parent joint frame [m].
   const Vector3& origin_translation() const noexcept { return origin_translation_; }
+  /// parent_T_joint at zero joint value.
   Pose<Scalar> origin() const noexcept {
     Pose<Scalar> T = Pose<Scalar>::Identity();
     T.linear() = origin_rotation_;
@@ -108,6 +129,7 @@ class Joint {
   }
   /// Unit axis in the joint frame.
   const Vector3& axis() const noexcept { return axis_; }
+  /// Position, speed and acceleration limits.
   const JointLimits<Scalar>& limits() const noexcept { return limits_; }
   /// False when the axis is zero or non-finite, the origin is not a rotation + finite translation, or the
   /// limits are inconsistent (lower > upper, negative or NaN speed/acceleration).
@@ -115,9 +137,12 @@ class Joint {
 
   /// Fast-path data: axis_index() is 0/1/2 when the axis is +-x/+-y/+-z (then axis_sign() is +-1), else -1.
   int axis_index() const noexcept { return axis_index_; }
+  /// +1 or -1 along the coordinate axis of axis_index() (meaningless when that is -1).
   int axis_sign() const noexcept { return axis_sign_; }
+  /// True when the origin rotation is exactly the identity (fast path).
   bool origin_is_pure_translation() const noexcept { return origin_is_pure_translation_; }
 
+  /// The same joint in another scalar type.
   template <typename NewScalar>
   Joint<NewScalar> cast() const {
     JointLimits<NewScalar> l{NewScalar(limits_.lower), NewScalar(limits_.upper), NewScalar(limits_.velocity),
@@ -144,14 +169,15 @@ class Joint {
 template <typename Scalar_, int N>
 class Chain {
  public:
-  using Scalar = Scalar_;
-  static constexpr int joints_at_compile_time = N;
-  using JointT = Joint<Scalar>;
+  using Scalar = Scalar_;                         ///< float, double or an autodiff scalar
+  static constexpr int joints_at_compile_time = N;  ///< N, or Eigen::Dynamic
+  using JointT = Joint<Scalar>;                    ///< the joint type
+  /// Joint storage: std::array for fixed N (no heap), std::vector for Eigen::Dynamic.
   using Joints = std::conditional_t<N == Eigen::Dynamic, std::vector<JointT>, std::array<JointT, (N > 0 ? N : 1)>>;
-  using Configuration = Eigen::Matrix<Scalar, N, 1>;
-  using JacobianMatrix = Eigen::Matrix<Scalar, 6, N>;
-  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
-  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
+  using Configuration = Eigen::Matrix<Scalar, N, 1>;  ///< joint vector (size N)
+  using JacobianMatrix = Eigen::Matrix<Scalar, 6, N>; ///< 6xN Jacobian
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;        ///< 3-vector
+  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;        ///< 3x3 matrix
 
   static_assert(N == Eigen::Dynamic || N > 0, "a chain needs at least one joint");
 
@@ -162,16 +188,31 @@ class Chain {
       : joints_(joints), tool_rotation_(tool.linear()), tool_translation_(tool.translation()) {
     valid_ = size() > 0 && detail::is_rotation(tool_rotation_) && detail::all_finite(tool_translation_);
     for (int i = 0; i < size(); ++i) valid_ = valid_ && joints_[static_cast<std::size_t>(i)].valid();
+    using std::abs;
+    reach_ = tool_translation_.norm();
+    for (const JointT& j : joints_) {
+      reach_ += j.origin_translation().norm();
+      if (j.type() == JointType::prismatic) {
+        const Scalar lo = abs(j.limits().lower), hi = abs(j.limits().upper);
+        reach_ += lo > hi ? lo : hi;
+      }
+    }
   }
 
+  /// Number of joints.
   int size() const noexcept { return static_cast<int>(joints_.size()); }
+  /// Joint i (0 <= i < size(), asserted in debug builds).
   const JointT& joint(int i) const noexcept {
     COOPKIN_ASSERT(i >= 0 && i < size());
     return joints_[static_cast<std::size_t>(i)];
   }
+  /// All joints, base to tip.
   const Joints& joints() const noexcept { return joints_; }
+  /// Rotation of the tool frame in the last joint frame.
   const Matrix3& tool_rotation() const noexcept { return tool_rotation_; }
+  /// Tool origin in the last joint frame [m].
   const Vector3& tool_translation() const noexcept { return tool_translation_; }
+  /// lastjoint_T_tool.
   Pose<Scalar> tool() const noexcept {
     Pose<Scalar> T = Pose<Scalar>::Identity();
     T.linear() = tool_rotation_;
@@ -181,6 +222,10 @@ class Chain {
   /// False when any joint is invalid (see Joint::valid) or the tool pose is not a finite rigid transform. Every
   /// solve checks this flag and answers Status::invalid_input for an invalid chain.
   bool valid() const noexcept { return valid_; }
+  /// Upper bound [m] on the distance of the tool origin from the base origin over all joint values within the
+  /// limits: the sum of the link offsets (joint origins and tool) plus the prismatic travel. Infinite for an
+  /// unlimited prismatic joint. inverse_kinematics answers Status::unreachable at once for targets beyond it.
+  Scalar reach() const noexcept { return reach_; }
   /// Index of the first invalid joint, size() if only the tool is invalid, -1 when the chain is valid.
   int first_invalid_joint() const noexcept {
     for (int i = 0; i < size(); ++i)
@@ -188,11 +233,15 @@ class Chain {
     return valid_ ? -1 : size();
   }
 
+  /// Lower position limits [rad or m] (-inf where unlimited).
   Configuration lower_limits() const { return limit_vector([](const JointLimits<Scalar>& l) { return l.lower; }); }
+  /// Upper position limits [rad or m] (+inf where unlimited).
   Configuration upper_limits() const { return limit_vector([](const JointLimits<Scalar>& l) { return l.upper; }); }
+  /// Speed limits [rad/s or m/s].
   Configuration velocity_limits() const {
     return limit_vector([](const JointLimits<Scalar>& l) { return l.velocity; });
   }
+  /// Acceleration limits [rad/s^2 or m/s^2].
   Configuration acceleration_limits() const {
     return limit_vector([](const JointLimits<Scalar>& l) { return l.acceleration; });
   }
@@ -244,13 +293,16 @@ class Chain {
   Matrix3 tool_rotation_{Matrix3::Identity()};
   Vector3 tool_translation_{Vector3::Zero()};
   bool valid_{N != Eigen::Dynamic};
+  Scalar reach_{0};
 };
 
+/// Chain of N joints in double.
 template <int N>
 using Chaind = Chain<double, N>;
+/// Chain of N joints in float (firmware).
 template <int N>
 using Chainf = Chain<float, N>;
-using ChainXd = Chain<double, Eigen::Dynamic>;
-using ChainXf = Chain<float, Eigen::Dynamic>;
+using ChainXd = Chain<double, Eigen::Dynamic>;  ///< run-time-sized chain in double (what load_urdf returns)
+using ChainXf = Chain<float, Eigen::Dynamic>;   ///< run-time-sized chain in float
 
 }  // namespace coopkin

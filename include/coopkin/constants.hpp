@@ -12,6 +12,7 @@ namespace coopkin {
 template <typename Scalar>
 struct Constants;  // defined below for double and float; other scalars (autodiff) use double's values
 
+/// \cond COOPKIN_SPECIALISATIONS (documented once, on the generic template below)
 template <>
 struct Constants<double> {
   static constexpr double epsilon() noexcept { return std::numeric_limits<double>::epsilon(); }
@@ -39,16 +40,25 @@ struct Constants<float> {
   static constexpr float small_angle() noexcept { return 1e-4f; }
   static constexpr float analytic_singular() noexcept { return 1e-5f; }
 };
+/// \endcond
 
-/// Fallback for other scalar types (e.g. Eigen::AutoDiffScalar, ceres::Jet): double's values, converted.
+/// Per-scalar tolerances. Specialised for double (values below in parentheses) and float [in brackets]; any other
+/// scalar type (e.g. Eigen::AutoDiffScalar, ceres::Jet) gets double's values, converted.
 template <typename Scalar>
 struct Constants {
+  /// Machine epsilon of the scalar.
   static Scalar epsilon() noexcept { return Scalar(Constants<double>::epsilon()); }
+  /// IK convergence on the position error [m] (1e-12) [1e-5].
   static Scalar ik_position_tolerance() noexcept { return Scalar(Constants<double>::ik_position_tolerance()); }
+  /// IK convergence on the rotation error [rad] (1e-12) [1e-5].
   static Scalar ik_rotation_tolerance() noexcept { return Scalar(Constants<double>::ik_rotation_tolerance()); }
+  /// "Is this a rotation" check on input poses, on ||R^T R - I||_max and |det R - 1| (1e-6) [1e-4].
   static Scalar orthonormal_tolerance() noexcept { return Scalar(Constants<double>::orthonormal_tolerance()); }
+  /// A unit axis this close to a coordinate axis takes the coordinate fast path (1e-15) [1e-7].
   static Scalar axis_snap() noexcept { return Scalar(Constants<double>::axis_snap()); }
+  /// Series switch of the SO(3) log/exp [rad] (1e-8) [1e-4].
   static Scalar small_angle() noexcept { return Scalar(Constants<double>::small_angle()); }
+  /// Closed-form IK singularity threshold on |sin| or a distance [m] (1e-9) [1e-5].
   static Scalar analytic_singular() noexcept { return Scalar(Constants<double>::analytic_singular()); }
 };
 

@@ -27,22 +27,42 @@ namespace coopkin {
 /// theta [rad] spin about Z_T2 with theta_dot [rad/s], theta_ddot [rad/s^2].
 template <typename Scalar>
 struct Grasp {
-  Eigen::Matrix<Scalar, 3, 1> r{Eigen::Matrix<Scalar, 3, 1>::Zero()};
-  Eigen::Matrix<Scalar, 3, 1> r_dot{Eigen::Matrix<Scalar, 3, 1>::Zero()};
-  Eigen::Matrix<Scalar, 3, 1> r_ddot{Eigen::Matrix<Scalar, 3, 1>::Zero()};
-  Scalar theta{0};
-  Scalar theta_dot{0};
-  Scalar theta_ddot{0};
+  Eigen::Matrix<Scalar, 3, 1> r{Eigen::Matrix<Scalar, 3, 1>::Zero()};       ///< T1 origin in T2 coordinates [m]
+  Eigen::Matrix<Scalar, 3, 1> r_dot{Eigen::Matrix<Scalar, 3, 1>::Zero()};   ///< d/dt of r in T2 [m/s]
+  Eigen::Matrix<Scalar, 3, 1> r_ddot{Eigen::Matrix<Scalar, 3, 1>::Zero()};  ///< d2/dt2 of r in T2 [m/s^2]
+  Scalar theta{0};       ///< spin of T1 about Z_T2, eq 7 [rad]
+  Scalar theta_dot{0};   ///< [rad/s]
+  Scalar theta_ddot{0};  ///< [rad/s^2]
 
+  /// The same grasp in another scalar type (e.g. double -> float for firmware).
+  template <typename NewScalar>
+  Grasp<NewScalar> cast() const noexcept {
+    Grasp<NewScalar> g;
+    g.r = r.template cast<NewScalar>();
+    g.r_dot = r_dot.template cast<NewScalar>();
+    g.r_ddot = r_ddot.template cast<NewScalar>();
+    g.theta = NewScalar(theta);
+    g.theta_dot = NewScalar(theta_dot);
+    g.theta_ddot = NewScalar(theta_ddot);
+    return g;
+  }
+
+  /// True when every field is finite.
   bool finite() const noexcept {
     const Eigen::Matrix<Scalar, 3, 1> t(theta, theta_dot, theta_ddot);
     return detail::all_finite(r) && detail::all_finite(r_dot) && detail::all_finite(r_ddot) && detail::all_finite(t);
   }
 };
-using Graspd = Grasp<double>;
-using Graspf = Grasp<float>;
+using Graspd = Grasp<double>;  ///< Grasp in double
+using Graspf = Grasp<float>;   ///< Grasp in float
 
 /// Eq 7: rotation of T1 relative to T2, R(theta) = [[-c, -s, 0], [-s, c, 0], [0, 0, -1]] = Rz(theta + pi) Rx(pi).
+/// - Frames: T2_R_T1, the slave tool's axes in master tool coordinates.
+/// - Units: theta in rad.
+/// - Sizes: 3 x 3.
+/// - Pre: theta finite (else NaN entries).
+/// - Status: none (an evaluation).
+/// - Eq: 7.
 template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 3> relative_rotation(Scalar theta) noexcept {
   using std::cos;
@@ -58,16 +78,20 @@ Eigen::Matrix<Scalar, 3, 3> relative_rotation(Scalar theta) noexcept {
 template <typename Scalar_, int NM, int NS>
 class CooperativePair {
  public:
-  using Scalar = Scalar_;
-  using Master = Chain<Scalar, NM>;
-  using Slave = Chain<Scalar, NS>;
+  using Scalar = Scalar_;            ///< the scalar of both chains
+  using Master = Chain<Scalar, NM>;  ///< master chain type (base frame O2)
+  using Slave = Chain<Scalar, NS>;   ///< slave chain type (base frame O1)
   static_assert(NS == Eigen::Dynamic || NS >= 6, "the slave needs at least 6 joints to follow a 6-D constraint");
 
+  /// Two default chains at a coincident base (valid only for fixed sizes).
   CooperativePair() = default;
+  /// master (base O2 = reference frame), slave (base O1), slave_base = O2_T_O1. Check valid() after building.
   CooperativePair(const Master& master, const Slave& slave, const Pose<Scalar>& slave_base)
       : master_(master), slave_(slave), base_rotation_(slave_base.linear()), base_translation_(slave_base.translation()) {}
 
+  /// The master chain (base frame O2).
   const Master& master() const noexcept { return master_; }
+  /// The slave chain (base frame O1).
   const Slave& slave() const noexcept { return slave_; }
   /// O2_T_O1: the slave base frame in the master base (reference) frame.
   Pose<Scalar> slave_base() const noexcept {
@@ -76,7 +100,9 @@ class CooperativePair {
     T.translation() = base_translation_;
     return T;
   }
+  /// O2_R_O1.
   const Eigen::Matrix<Scalar, 3, 3>& slave_base_rotation() const noexcept { return base_rotation_; }
+  /// Origin of O1 in O2 [m].
   const Eigen::Matrix<Scalar, 3, 1>& slave_base_translation() const noexcept { return base_translation_; }
   /// Both chains valid, the slave has >= 6 joints, and the base pose is a finite rigid transform.
   bool valid() const noexcept {
@@ -84,6 +110,7 @@ class CooperativePair {
            detail::all_finite(base_translation_);
   }
 
+  /// The same pair in another scalar type.
   template <typename NewScalar>
   CooperativePair<NewScalar, NM, NS> cast() const {
     return CooperativePair<NewScalar, NM, NS>(master_.template cast<NewScalar>(), slave_.template cast<NewScalar>(),
@@ -100,33 +127,41 @@ class CooperativePair {
 /// Options of the constraint solves.
 template <typename Scalar>
 struct CooperationOptions {
-  DampingOptions<Scalar> damping{};
+  DampingOptions<Scalar> damping{};  ///< singularity handling of the J_s inversion (damping.hpp)
   /// Closed-loop correction of the velocity solve [1/s]: adds pose_gain * constraint_residual to the demanded slave
   /// twist, so integration drift and measurement offsets decay as exp(-pose_gain t). 0 = pure eq 11.
   Scalar pose_gain{0};
   /// Closed-loop correction of the acceleration solve: stiffness [1/s^2] on the pose residual and damping [1/s] on
   /// the twist residual (demanded minus actual slave tool twist). 0 = pure eqs 12-13.
-  Scalar accel_stiffness{0};
-  Scalar accel_damping{0};
+  Scalar accel_stiffness{0};  ///< [1/s^2] on the pose residual
+  Scalar accel_damping{0};    ///< [1/s] on the twist residual
   /// Report (never clamp) joint speed/acceleration limit violations as Status::joint_limit.
   bool check_limits{true};
+  /// Damping valid and the gains finite and >= 0 (the solves answer Status::invalid_input otherwise).
+  bool valid() const noexcept {
+    using std::isfinite;
+    return damping.valid() && isfinite(pose_gain) && isfinite(accel_stiffness) && isfinite(accel_damping) &&
+           pose_gain >= Scalar(0) && accel_stiffness >= Scalar(0) && accel_damping >= Scalar(0);
+  }
 };
 
 /// Result of slave_velocity.
 template <typename Scalar, int N>
 struct VelocityResult {
-  Status status{Status::ok};
+  Status status{Status::ok};  ///< see slave_velocity
   Eigen::Matrix<Scalar, N, 1> qdot;  ///< slave joint velocities [rad/s or m/s]
   Diagnostics<Scalar> diagnostics{};  ///< limit_mask: joints whose |qdot| exceeds the speed limit
+  /// usable(status): ok or damped.
   bool ok() const noexcept { return usable(status); }
 };
 
 /// Result of slave_acceleration.
 template <typename Scalar, int N>
 struct AccelerationResult {
-  Status status{Status::ok};
+  Status status{Status::ok};  ///< see slave_acceleration
   Eigen::Matrix<Scalar, N, 1> qddot;  ///< slave joint accelerations [rad/s^2 or m/s^2]
   Diagnostics<Scalar> diagnostics{};   ///< limit_mask: joints whose |qddot| exceeds the acceleration limit
+  /// usable(status): ok or damped.
   bool ok() const noexcept { return usable(status); }
 };
 
@@ -154,6 +189,12 @@ Vec6<Scalar> pose_difference(const Mat3<Scalar>& R_actual, const Vec3<Scalar>& p
 
 /// Eqs 5-6: the slave tool pose O1_T_T1 (in the slave base frame) that closes the chain for master joints q_master
 /// and grasp (r, theta): O1_T_T1 = B^-1 * FK_master(q2) * [R(theta), r]. An evaluation: inputs are assumed finite.
+/// - Frames: returns O1_T_T1 (slave tool in the slave base frame); q_master in the master's joint space; grasp in T2.
+/// - Units: m, rad.
+/// - Sizes: q_master has pair.master().size() entries.
+/// - Pre: pair.valid() and finite inputs (not checked: an evaluation; slave_position checks them).
+/// - Status: none (an evaluation).
+/// - Eq: 5-6 (with eq 7's R(theta)).
 template <typename Scalar, int NM, int NS, typename DM>
 Pose<Scalar> slave_target(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
                           const Grasp<Scalar>& grasp) noexcept {
@@ -171,6 +212,12 @@ Pose<Scalar> slave_target(const CooperativePair<Scalar, NM, NS>& pair, const Eig
 /// tool pose eqs 5-6 demand. Position part [m] is eq 5's left side; orientation part [rad] is the rotation vector
 /// taking the actual slave tool to the demanded one (eq 6). Zero when the chain is closed. An evaluation: inputs
 /// are assumed finite.
+/// - Frames: reference frame O2 axes; position part at the slave tool origin.
+/// - Units: m (rows 0-2), rad (rows 3-5).
+/// - Sizes: q_master and q_slave have the sizes of the pair's chains; the result is a 6-vector.
+/// - Pre: pair.valid() and finite inputs (not checked: an evaluation).
+/// - Status: none (an evaluation).
+/// - Eq: 5-6 (their residual).
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
 Eigen::Matrix<Scalar, 6, 1> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair,
                                                 const Eigen::MatrixBase<DM>& q_master,
@@ -192,9 +239,18 @@ Eigen::Matrix<Scalar, 6, 1> constraint_residual(const CooperativePair<Scalar, NM
 ///   J_s(q1) q1dot = [ v2 + omega2 x (R2 r) + R2 r_dot ;  omega2 + theta_dot o ],  o = R2 (0,0,1)^T,
 /// with (v2, omega2) = J_m(q2) q2dot the master tool twist, all in O2 (solved in O1 coordinates). With
 /// options.pose_gain > 0 the right side gains pose_gain * constraint_residual (drift correction).
-/// Status: non_finite_input / invalid_input (qdot = 0), singular (finite, damped), joint_limit (a speed limit
-/// exceeded; values not clamped, see diagnostics.limit_mask), damped, ok. Diagnostics: sigma_min of J_s,
-/// damping, residual_norm = ||J_s qdot - rhs||. No allocation for fixed sizes.
+/// Diagnostics: sigma_min of J_s, damping, residual_norm = ||J_s qdot - rhs||. No allocation for fixed sizes.
+/// - Frames: q, qdot in joint space; grasp in T2 (r, r_dot in T2 coordinates); the constraint is formed in O2 and
+/// - solved in O1 coordinates.
+/// - Units: q rad/m, qdot rad/s or m/s, r m, r_dot m/s, theta_dot rad/s, pose_gain 1/s.
+/// - Sizes: q_master and qdot_master have pair.master().size() entries, q_slave and the result pair.slave().size()
+/// - (>= 6; more joints: damped least-squares / minimum-norm solution).
+/// - Pre: none enforced by assertion; pair.valid(), options.valid(), matching sizes and finite inputs are checked.
+/// - Status: ok; damped (usable, near a singularity); singular (sigma_min below options.damping.singular_threshold:
+/// - finite but dominated by damping); joint_limit (a speed limit exceeded, values not clamped, see limit_mask);
+/// - invalid_input (invalid pair or options, size mismatch, or finite inputs so large the demanded twist overflows:
+/// - qdot = 0); non_finite_input (NaN/Inf in an input: qdot = 0).
+/// - Eq: 8-11 (eq 11 with +theta_dot, docs/math.md erratum).
 template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DS>
 VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair,
                                           const Eigen::MatrixBase<DM>& q_master,
@@ -205,8 +261,8 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
   using detail::Vec6;
   VelocityResult<Scalar, NS> res;
   res.qdot.setZero(pair.slave().size());
-  if (!pair.valid() || q_master.size() != pair.master().size() || qdot_master.size() != pair.master().size() ||
-      q_slave.size() != pair.slave().size()) {
+  if (!pair.valid() || !options.valid() || q_master.size() != pair.master().size() ||
+      qdot_master.size() != pair.master().size() || q_slave.size() != pair.slave().size()) {
     res.status = Status::invalid_input;
     return res;
   }
@@ -235,13 +291,17 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
   Vec6<Scalar> b1;  // right side in O1 coordinates, where J_s lives
   b1.template head<3>().noalias() = Rb.transpose() * b.template head<3>();
   b1.template tail<3>().noalias() = Rb.transpose() * b.template tail<3>();
+  if (!detail::all_finite(b1) || !detail::all_finite(s.J)) {  // finite inputs so large that the twist overflowed
+    res.status = Status::invalid_input;
+    return res;
+  }
 
   detail::DampedInverse<Scalar, NS> inv;
   Status st = inv.compute(s.J, options.damping);
   res.qdot.noalias() = inv.solve(b1);
   res.diagnostics.min_singular_value = inv.min_singular_value();
   res.diagnostics.damping = inv.damping();
-  res.diagnostics.residual_norm = (s.J * res.qdot - b1).norm();
+  res.diagnostics.residual_norm = detail::safe_norm(s.J * res.qdot - b1);
   if (!detail::all_finite(res.qdot)) {
     res.qdot.setZero();
     res.status = Status::singular;
@@ -261,8 +321,15 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
 ///   omega1dot = alpha2 + theta_ddot o + theta_dot (omega2 x o)
 ///   q1ddot    = J_s^-1 [ (p1ddot; omega1dot) - Jdot_s q1dot ]
 /// (a2, alpha2) = J_m q2ddot + Jdot_m q2dot, classical accelerations in O2. With accel_stiffness/accel_damping > 0
-/// a PD correction on the pose and twist residuals is added. Status and diagnostics as slave_velocity (limit_mask
-/// against acceleration limits).
+/// a PD correction on the pose and twist residuals is added. Diagnostics as slave_velocity (limit_mask against
+/// acceleration limits).
+/// - Frames: as slave_velocity; accelerations are classical (d/dt of the twists), formed in O2, solved in O1.
+/// - Units: qddot rad/s^2 or m/s^2, r_ddot m/s^2, theta_ddot rad/s^2, accel_stiffness 1/s^2, accel_damping 1/s.
+/// - Sizes: master vectors pair.master().size(), slave vectors and the result pair.slave().size().
+/// - Pre: none enforced by assertion; validity, sizes and finiteness are checked as in slave_velocity.
+/// - Status: ok, damped, singular, joint_limit (an acceleration limit exceeded, not clamped), invalid_input,
+/// - non_finite_input: as slave_velocity (qddot = 0 when not computed).
+/// - Eq: 12-13 (correctly differentiated: docs/math.md errata 7-8).
 template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DMdd, typename DS, typename DSd>
 AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, NM, NS>& pair,
                                                   const Eigen::MatrixBase<DM>& q_master,
@@ -276,8 +343,8 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
   AccelerationResult<Scalar, NS> res;
   res.qddot.setZero(pair.slave().size());
   const int nm = pair.master().size(), ns = pair.slave().size();
-  if (!pair.valid() || q_master.size() != nm || qdot_master.size() != nm || qddot_master.size() != nm ||
-      q_slave.size() != ns || qdot_slave.size() != ns) {
+  if (!pair.valid() || !options.valid() || q_master.size() != nm || qdot_master.size() != nm ||
+      qddot_master.size() != nm || q_slave.size() != ns || qdot_slave.size() != ns) {
     res.status = Status::invalid_input;
     return res;
   }
@@ -321,13 +388,17 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
   b1.template head<3>().noalias() = Rb.transpose() * acc.template head<3>();
   b1.template tail<3>().noalias() = Rb.transpose() * acc.template tail<3>();
   b1 -= s.bias;
+  if (!detail::all_finite(b1) || !detail::all_finite(s.J)) {  // finite inputs so large that a term overflowed
+    res.status = Status::invalid_input;
+    return res;
+  }
 
   detail::DampedInverse<Scalar, NS> inv;
   Status st = inv.compute(s.J, options.damping);
   res.qddot.noalias() = inv.solve(b1);
   res.diagnostics.min_singular_value = inv.min_singular_value();
   res.diagnostics.damping = inv.damping();
-  res.diagnostics.residual_norm = (s.J * res.qddot - b1).norm();
+  res.diagnostics.residual_norm = detail::safe_norm(s.J * res.qddot - b1);
   if (!detail::all_finite(res.qddot)) {
     res.qddot.setZero();
     res.status = Status::singular;

@@ -20,10 +20,13 @@ namespace coopkin {
 /// A rigid transform fitted to point pairs. pose maps "from" coordinates into "to" coordinates.
 template <typename Scalar>
 struct RigidFit {
-  Status status{Status::invalid_input};  ///< ok; invalid_input (fewer than 3 usable points, or collinear); non_finite_input
-  Pose<Scalar> pose{Pose<Scalar>::Identity()};
+  /// ok; invalid_input (fewer than 3 usable points, collinear, or coordinates so large the fit overflows: pose is
+  /// then the identity and rms_error 0)
+  Status status{Status::invalid_input};
+  Pose<Scalar> pose{Pose<Scalar>::Identity()};  ///< to_T_from (identity unless ok)
   Scalar rms_error{0};  ///< sqrt(mean |to_i - pose * from_i|^2) over the used points [m]
-  int points_used{0};
+  int points_used{0};   ///< points that were selected by the mask and finite
+  /// status == ok.
   bool ok() const noexcept { return status == Status::ok; }
 };
 
@@ -32,6 +35,12 @@ struct RigidFit {
 /// sets, SVD of the 3x3 cross-covariance H = sum (from_i - cf)(to_i - ct)^T = U S V^T, R = V diag(1, 1, det(V U^T))
 /// U^T. Rejects fewer than 3 points and (near-)collinear sets: the second singular value of the centred "from" set
 /// must exceed collinear_tolerance times its largest (default 1e-3).
+/// - Frames: from and to are the same points in two frames A and B; pose = B_T_A.
+/// - Units: m (rms_error m).
+/// - Sizes: K columns (fixed, <= 32), mask bit i selects column i.
+/// - Pre: none; non-finite columns are skipped, degenerate sets refused.
+/// - Status: ok; invalid_input (fewer than 3 usable points, collinear, or overflow).
+/// - Eq: none (the tracker side of the paper's Optotrak feedback loop).
 template <typename Scalar, int K>
 RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, const Eigen::Matrix<Scalar, 3, K>& to,
                                      std::uint32_t mask = 0xffffffffu,
@@ -78,12 +87,24 @@ RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, co
     sq += (to.col(i) - fit.pose * Eigen::Matrix<Scalar, 3, 1>(from.col(i))).squaredNorm();
   }
   fit.rms_error = sqrt(sq / Scalar(n));
-  fit.status = detail::all_finite(fit.pose.matrix()) ? Status::ok : Status::non_finite_input;
+  using std::isfinite;
+  if (!detail::all_finite(fit.pose.matrix()) || !isfinite(fit.rms_error)) {  // finite inputs that overflowed
+    fit.pose.setIdentity();
+    fit.rms_error = Scalar(0);
+    return fit;
+  }
+  fit.status = Status::ok;
   return fit;
 }
 
 /// Rigid-body pose of a marker body: body_points are the markers in the body (tool) frame, measured the same markers
 /// in the tracker frame; returns tracker_T_body. Missing markers: clear their mask bit or leave them NaN.
+/// - Frames: body_points in the body (tool) frame, measured in the tracker frame; returns tracker_T_body.
+/// - Units: m.
+/// - Sizes: K marker columns.
+/// - Pre: as fit_rigid_transform.
+/// - Status: as fit_rigid_transform.
+/// - Eq: none (marker pose for the position-and-pose adjustment layer, eqs 14-15 input).
 template <typename Scalar, int K>
 RigidFit<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>& body_points,
                                         const Eigen::Matrix<Scalar, 3, K>& measured, std::uint32_t mask = 0xffffffffu) noexcept {
@@ -92,6 +113,12 @@ RigidFit<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>& body_
 
 /// Registration of the tracker frame to a robot base: tracker_points[i] and base_points[i] are the same physical
 /// point (e.g. a marker on the tool at several commanded poses); returns base_T_tracker and the RMS fit error.
+/// - Frames: tracker_points in the tracker frame, base_points in the robot base frame; returns base_T_tracker.
+/// - Units: m.
+/// - Sizes: K point columns.
+/// - Pre: as fit_rigid_transform.
+/// - Status: as fit_rigid_transform.
+/// - Eq: none (the registration the paper's Optotrak setup assumes).
 template <typename Scalar, int K>
 RigidFit<Scalar> register_tracker(const Eigen::Matrix<Scalar, 3, K>& tracker_points,
                                   const Eigen::Matrix<Scalar, 3, K>& base_points, std::uint32_t mask = 0xffffffffu) noexcept {
@@ -99,6 +126,12 @@ RigidFit<Scalar> register_tracker(const Eigen::Matrix<Scalar, 3, K>& tracker_poi
 }
 
 /// Where a marker fixed at `marker_in_tool` (tool frame; the paper's (33, -34, -4) mm) is, for a tool pose.
+/// - Frames: tool = base_T_tool, marker_in_tool in the tool frame; result in the base frame.
+/// - Units: m.
+/// - Sizes: 3-vectors.
+/// - Pre: finite inputs (an evaluation).
+/// - Status: none (an evaluation).
+/// - Eq: none (the paper's marker offset (33, -34, -4) mm).
 template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 1> marker_position(const Pose<Scalar>& tool, const Eigen::Matrix<Scalar, 3, 1>& marker_in_tool) noexcept {
   return tool * marker_in_tool;
@@ -106,6 +139,12 @@ Eigen::Matrix<Scalar, 3, 1> marker_position(const Pose<Scalar>& tool, const Eige
 
 /// Tool origin from a measured marker position and a known tool orientation: p_tool = p_marker - R_tool m. (The paper
 /// plots marker tracks, which sit (33, -34, -4) mm off the tool origin, hence its (66.957, 334.145, 453.763) start.)
+/// - Frames: marker and result in the tracker/base frame; R_tool = base_R_tool; marker_in_tool in the tool frame.
+/// - Units: m.
+/// - Sizes: 3-vectors, 3 x 3 rotation.
+/// - Pre: finite inputs, R_tool a rotation (an evaluation).
+/// - Status: none (an evaluation).
+/// - Eq: none (converts the paper's marker tracks to tool origins).
 template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 1> tool_origin_from_marker(const Eigen::Matrix<Scalar, 3, 1>& marker,
                                                     const Eigen::Matrix<Scalar, 3, 3>& R_tool,

@@ -17,25 +17,35 @@
 
 namespace coopkin {
 
+/// Options of inverse_kinematics (and of slave_position, workspace queries).
 template <typename Scalar>
 struct IkOptions {
-  int max_iterations{100};
+  int max_iterations{100};  ///< bound on Jacobian evaluations / LM solves
   Scalar position_tolerance{Constants<Scalar>::ik_position_tolerance()};  ///< [m]
   Scalar rotation_tolerance{Constants<Scalar>::ik_rotation_tolerance()};  ///< [rad]
   Scalar initial_damping{Scalar(1e-2)};  ///< LM parameter mu, relative to diag(J^T J)
   Scalar max_step{Scalar(0.5)};          ///< largest joint step per iteration (inf-norm) [rad or m]
   bool respect_limits{true};             ///< project every iterate onto [lower, upper]
   bool position_only{false};             ///< solve for the tool position only (orientation free)
+  /// max_iterations >= 0 (0 = evaluate the seed only), tolerances finite and > 0, initial_damping finite and
+  /// >= 0, max_step > 0 (infinite = no bound). inverse_kinematics answers Status::invalid_input otherwise.
+  bool valid() const noexcept {
+    using std::isfinite;
+    return max_iterations >= 0 && isfinite(position_tolerance) && position_tolerance > Scalar(0) &&
+           isfinite(rotation_tolerance) && rotation_tolerance > Scalar(0) && isfinite(initial_damping) &&
+           initial_damping >= Scalar(0) && max_step > Scalar(0);
+  }
 };
 
 /// Result of inverse_kinematics. residual = [p_target - p; log(R_target R^T)] at the returned q (base frame);
 /// diagnostics.residual_norm = its norm, iterations, damping = final mu; limit_mask = joints resting on a limit.
 template <typename Scalar, int N>
 struct IkResult {
-  Status status{Status::not_converged};
-  Eigen::Matrix<Scalar, N, 1> q;
-  Eigen::Matrix<Scalar, 6, 1> residual{Eigen::Matrix<Scalar, 6, 1>::Zero()};
-  Diagnostics<Scalar> diagnostics{};
+  Status status{Status::not_converged};  ///< see inverse_kinematics
+  Eigen::Matrix<Scalar, N, 1> q;          ///< joint values [rad or m], always finite
+  Eigen::Matrix<Scalar, 6, 1> residual{Eigen::Matrix<Scalar, 6, 1>::Zero()};  ///< [m; rad] at q, base frame
+  Diagnostics<Scalar> diagnostics{};      ///< iterations, final damping, residual norm, limit mask
+  /// usable(status): ok or damped.
   bool ok() const noexcept { return usable(status); }
 };
 
@@ -63,10 +73,17 @@ std::uint32_t at_limit_mask(const Chain<Scalar, N>& chain, const Eigen::Matrix<S
 /// Levenberg-Marquardt on e = [p_target - p(q); log(R_target R(q)^T)] (base frame, m and rad unweighted):
 ///   (J^T J + mu diag(J^T J + I)) dq = J^T e, accepted when |e| decreases (mu /= 10), else mu *= 10;
 /// with respect_limits each iterate is projected onto the joint limits (a seed outside them is projected too).
-/// Status: ok (both tolerances met), not_converged (iteration bound hit), unreachable (the iteration stalled with
-/// the error above tolerance: target out of reach or behind a joint limit, or a local minimum; try another seed),
-/// invalid_input (invalid chain, or target rotation not orthonormal), non_finite_input (q = clamped zeros).
 /// Bounded: at most max_iterations Jacobian evaluations and solves. No allocation for fixed N.
+/// - Frames: target_pose = base_T_tool in the chain's base frame; the residual is in that frame.
+/// - Units: m and rad (tolerances too); seed and q in rad/m.
+/// - Sizes: seed and q have chain.size() entries; residual is a 6-vector.
+/// - Pre: none enforced by assertion; chain.valid(), options.valid(), seed size, finiteness and an orthonormal target
+/// - rotation are checked.
+/// - Status: ok (both tolerances met); not_converged (iteration bound hit); unreachable (beyond chain.reach() at once,
+/// - or the iteration stalled above tolerance: out of reach, behind a joint limit, or a local minimum: try another
+/// - seed); invalid_input (invalid chain or options, size mismatch, target rotation not orthonormal: q = 0);
+/// - non_finite_input (NaN/Inf in target or seed: q = zeros projected onto the limits).
+/// - Eq: 5-6 solved for one chain (the slave's closed-chain pose).
 template <typename Scalar, int N, typename DSeed>
 IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose,
                                        const Eigen::MatrixBase<DSeed>& seed,
@@ -91,12 +108,30 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
     if (options.respect_limits) detail::clamp_to_limits(chain, res.q);
     return res;
   }
+  if (!options.valid()) {
+    res.status = Status::invalid_input;
+    return res;
+  }
   const detail::Mat3<Scalar> Rt = target_pose.linear();
   const detail::Vec3<Scalar> pt = target_pose.translation();
 
   Vec q = seed;
   if (options.respect_limits) detail::clamp_to_limits(chain, q);
   detail::PassOut<Scalar, N> pass;
+  // Beyond the chain's reach no iteration can help: answer at once (this also keeps huge targets from overflowing
+  // the squared error). The residual is the error at the (projected) seed.
+  if (detail::safe_norm(pt) > chain.reach() * (Scalar(1) + Scalar(16) * Constants<Scalar>::epsilon()) +
+                                  options.position_tolerance) {
+    detail::chain_pass<detail::kPose>(chain, q, pass);
+    res.q = q;
+    res.residual = detail::pose_difference<Scalar>(pass.R, pass.p, Rt, pt);
+    if (options.position_only) res.residual.template tail<3>().setZero();
+    res.status = Status::unreachable;
+    res.diagnostics.residual_norm = detail::safe_norm(res.residual);
+    res.diagnostics.damping = options.initial_damping;
+    res.diagnostics.limit_mask = options.respect_limits ? detail::at_limit_mask(chain, q) : 0u;
+    return res;
+  }
   auto error_at = [&](const Vec& x, bool with_jacobian) {
     if (with_jacobian)
       detail::chain_pass<detail::kJacobian>(chain, x, pass);
@@ -193,22 +228,38 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
     }
   }
   if (status == Status::not_converged && converged(e)) status = Status::ok;
+  if (!detail::all_finite(e)) {  // cannot happen for finite inputs within reach; never hand out NaN
+    e.setZero();
+    status = Status::not_converged;
+  }
   res.q = q;
   res.residual = e;
   res.status = status;
   res.diagnostics.iterations = it;
   res.diagnostics.damping = mu;
-  res.diagnostics.residual_norm = e.norm();
+  res.diagnostics.residual_norm = detail::safe_norm(e);
   res.diagnostics.limit_mask = options.respect_limits ? detail::at_limit_mask(chain, q) : 0u;
   return res;
 }
 
 /// Slave joint values closing the chain for master joints q_master and grasp (eqs 5-6 solved by
 /// inverse_kinematics on the slave, from seed). Same status and diagnostics as inverse_kinematics.
+/// - Frames: q_master in the master's joint space, grasp in T2; the slave target is formed in O2 and solved in O1.
+/// - Units: m, rad.
+/// - Sizes: q_master has pair.master().size() entries; seed and q pair.slave().size().
+/// - Pre: none enforced by assertion; pair validity, sizes and finiteness are checked.
+/// - Status: as inverse_kinematics; invalid_input also for an invalid pair or a q_master/seed size mismatch.
+/// - Eq: 5-6.
 template <typename Scalar, int NM, int NS, typename DM, typename DSeed>
 IkResult<Scalar, NS> slave_position(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
                                     const Grasp<Scalar>& grasp, const Eigen::MatrixBase<DSeed>& seed,
                                     const IkOptions<Scalar>& options = {}) noexcept {
+  if (!pair.valid() || q_master.size() != pair.master().size() || seed.size() != pair.slave().size()) {
+    IkResult<Scalar, NS> res;
+    res.q.setZero(pair.slave().size());
+    res.status = Status::invalid_input;
+    return res;
+  }
   if (!detail::all_finite(q_master) || !grasp.finite()) {
     IkResult<Scalar, NS> res;
     res.q.setZero(pair.slave().size());

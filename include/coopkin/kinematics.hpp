@@ -22,6 +22,13 @@ struct PoseJacobian {
 };
 
 /// Tool pose in the chain's base frame (base_T_tool), for joint values q (size N).
+/// - Frames: returns base_T_tool, the tool frame in the chain's base frame.
+/// - Units: q in rad (revolute) / m (prismatic); translation in m.
+/// - Sizes: q has chain.size() entries.
+/// - Pre: chain.valid() (not checked here: an evaluation); q finite, else the result is NaN. Debug builds assert the
+///   sizes.
+/// - Status: none (an evaluation; use the solves for checked input).
+/// - Eq: the forward map behind eqs 5-6 (p_T2 and R_T2 of the master, p_T1 and R_T1 of the slave).
 template <typename Scalar, int N, typename Derived>
 Pose<Scalar> forward_kinematics(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
   detail::PassOut<Scalar, N> out;
@@ -34,6 +41,13 @@ Pose<Scalar> forward_kinematics(const Chain<Scalar, N>& chain, const Eigen::Matr
 
 /// Geometric Jacobian (6xN): base-frame axes, reference point at the tool origin, rows [linear (J_lambda);
 /// angular (J_alpha)]; column i is [z_i x (p_tool - p_i); z_i] for a revolute joint and [z_i; 0] for a prismatic one.
+/// - Frames: base-frame axes, reference point at the tool origin.
+/// - Units: linear rows m/rad (revolute) or m/m (prismatic); angular rows rad/rad or 0.
+/// - Sizes: q has N = chain.size() entries; the result is 6 x N.
+/// - Pre: chain.valid() (not checked here: an evaluation); q finite, else the result is NaN. Debug builds assert the
+///   sizes.
+/// - Status: none (an evaluation).
+/// - Eq: J = [J_lambda; J_alpha] of eqs 8-11 and eq 15.
 template <typename Scalar, int N, typename Derived>
 Eigen::Matrix<Scalar, 6, N> jacobian(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
   detail::PassOut<Scalar, N> out;
@@ -42,6 +56,13 @@ Eigen::Matrix<Scalar, 6, N> jacobian(const Chain<Scalar, N>& chain, const Eigen:
 }
 
 /// Tool pose (base frame) and Jacobian (as jacobian()) from a single pass.
+/// - Frames: as forward_kinematics and jacobian.
+/// - Units: as forward_kinematics and jacobian.
+/// - Sizes: q has N = chain.size() entries; jacobian is 6 x N.
+/// - Pre: chain.valid() (not checked here: an evaluation); q finite, else the result is NaN. Debug builds assert the
+///   sizes.
+/// - Status: none (an evaluation).
+/// - Eq: as forward_kinematics and jacobian (eqs 5-6, 8-11).
 template <typename Scalar, int N, typename Derived>
 PoseJacobian<Scalar, N> pose_and_jacobian(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
   detail::PassOut<Scalar, N> out;
@@ -54,6 +75,13 @@ PoseJacobian<Scalar, N> pose_and_jacobian(const Chain<Scalar, N>& chain, const E
 
 /// Tool twist J(q) qdot: [linear velocity of the tool origin; angular velocity], base-frame axes. Computed without
 /// forming J.
+/// - Frames: base-frame axes; the linear part is the velocity of the tool origin.
+/// - Units: q in rad/m, qdot in rad/s or m/s; twist in m/s and rad/s.
+/// - Sizes: q and qdot have chain.size() entries; the result is a 6-vector.
+/// - Pre: chain.valid() (not checked here: an evaluation); q and qdot finite, else the result is NaN. Debug builds
+///   assert the sizes.
+/// - Status: none (an evaluation).
+/// - Eq: (v, omega) = J(q) qdot, the left sides of eqs 8-9.
 template <typename Scalar, int N, typename DQ, typename DQd>
 Eigen::Matrix<Scalar, 6, 1> tool_twist(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                                        const Eigen::MatrixBase<DQd>& qdot) noexcept {
@@ -65,6 +93,13 @@ Eigen::Matrix<Scalar, 6, 1> tool_twist(const Chain<Scalar, N>& chain, const Eige
 /// dJ/dt(q, qdot) * qdot: the tool's classical acceleration [linear; angular] when qddot = 0, in the same
 /// convention as jacobian() (base axes, tool-origin reference point). Equals KDL's ChainJntToJacDotSolver (HYBRID)
 /// times qdot.
+/// - Frames: base-frame axes, tool-origin reference point (classical acceleration).
+/// - Units: m/s^2 and rad/s^2.
+/// - Sizes: q and qdot have chain.size() entries; the result is a 6-vector.
+/// - Pre: chain.valid() (not checked here: an evaluation); q and qdot finite, else the result is NaN. Debug builds
+///   assert the sizes.
+/// - Status: none (an evaluation).
+/// - Eq: the Jdot qdot term of eqs 12-13.
 template <typename Scalar, int N, typename DQ, typename DQd>
 Eigen::Matrix<Scalar, 6, 1> jacobian_dot_times_qdot(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                                                     const Eigen::MatrixBase<DQd>& qdot) noexcept {
@@ -75,6 +110,13 @@ Eigen::Matrix<Scalar, 6, 1> jacobian_dot_times_qdot(const Chain<Scalar, N>& chai
 
 /// Tool classical acceleration J qddot + Jdot qdot: [linear acceleration of the tool origin; angular acceleration],
 /// base-frame axes.
+/// - Frames: base-frame axes; the linear part is the acceleration of the tool origin.
+/// - Units: m/s^2 and rad/s^2 (qddot in rad/s^2 or m/s^2).
+/// - Sizes: q, qdot and qddot have chain.size() entries; the result is a 6-vector.
+/// - Pre: chain.valid() (not checked here: an evaluation); q, qdot and qddot finite, else the result is NaN. Debug
+///   builds assert the sizes.
+/// - Status: none (an evaluation).
+/// - Eq: the left side of eqs 12-13, J qddot + Jdot qdot.
 template <typename Scalar, int N, typename DQ, typename DQd, typename DQdd>
 Eigen::Matrix<Scalar, 6, 1> tool_acceleration(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                                               const Eigen::MatrixBase<DQd>& qdot,

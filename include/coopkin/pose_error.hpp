@@ -19,6 +19,12 @@ namespace coopkin {
 
 /// [p_desired - p_current; log(R_desired R_current^T)] (6-vector: m, rad). Both poses and the result are expressed
 /// in the same frame F (e.g. the chain base frame for rmrc_step).
+/// - Frames: current, desired and the result in one frame F.
+/// - Units: m (rows 0-2), rad (rows 3-5).
+/// - Sizes: 6-vector.
+/// - Pre: finite poses with rotation matrices (an evaluation).
+/// - Status: none (an evaluation).
+/// - Eq: 14 (the paper's dX, as a rotation vector instead of Euler differences: erratum in docs/math.md).
 template <typename Scalar>
 Eigen::Matrix<Scalar, 6, 1> pose_error(const Pose<Scalar>& current, const Pose<Scalar>& desired) noexcept {
   Eigen::Matrix<Scalar, 6, 1> e;
@@ -30,6 +36,12 @@ Eigen::Matrix<Scalar, 6, 1> pose_error(const Pose<Scalar>& current, const Pose<S
 /// Re-express a pose error (or any [linear; angular] free vector pair) given in frame A in frame B:
 /// [B_R_A e_p; B_R_A e_phi]. E.g. the paper measures the master tool relative to the slave tool frame T1 and must
 /// express it in the master base O2 before eq 15: e_O2 = express_error(O2_R_T1, e_T1).
+/// - Frames: e given in frame A, returned in frame B; R_B_A = B_R_A.
+/// - Units: as the input.
+/// - Sizes: 3 x 3 rotation, 6-vectors.
+/// - Pre: R_B_A a rotation (an evaluation).
+/// - Status: none (an evaluation).
+/// - Eq: 14-15 (error measured in T1, expressed in O2 before eq 15).
 template <typename Scalar>
 Eigen::Matrix<Scalar, 6, 1> express_error(const Eigen::Matrix<Scalar, 3, 3>& R_B_A,
                                           const Eigen::Matrix<Scalar, 6, 1>& error_in_A) noexcept {
@@ -42,6 +54,12 @@ Eigen::Matrix<Scalar, 6, 1> express_error(const Eigen::Matrix<Scalar, 3, 3>& R_B
 /// Euler rate matrix of URDF roll-pitch-yaw (R = Rz(yaw) Ry(pitch) Rx(roll), fixed axes):
 /// omega = E(pitch, yaw) * (roll_dot, pitch_dot, yaw_dot), omega in the frame the angles are measured in.
 /// Singular at pitch = +-pi/2 (gimbal lock).
+/// - Frames: omega in the frame the angles are measured in (fixed axes).
+/// - Units: rad; E is dimensionless.
+/// - Sizes: 3 x 3.
+/// - Pre: finite angles; singular at pitch = +-pi/2.
+/// - Status: none (an evaluation).
+/// - Eq: none (maps the paper's (alpha, beta, gamma) error of eq 14 to a rotation vector).
 template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 3> euler_rpy_rate_matrix(Scalar pitch, Scalar yaw) noexcept {
   using std::cos;
@@ -55,6 +73,12 @@ Eigen::Matrix<Scalar, 3, 3> euler_rpy_rate_matrix(Scalar pitch, Scalar yaw) noex
 /// First-order conversion of a small roll-pitch-yaw error (d_roll, d_pitch, d_yaw) measured at angles
 /// (roll, pitch, yaw) into a rotation vector usable as the angular part of pose_error: E(pitch, yaw) * d_angles.
 /// Accurate to second order in the error size; meaningless near gimbal lock.
+/// - Frames: as euler_rpy_rate_matrix.
+/// - Units: rad.
+/// - Sizes: 3-vectors.
+/// - Pre: small errors away from gimbal lock.
+/// - Status: none (an evaluation).
+/// - Eq: 14 (Euler-angle error of the paper converted for eq 15).
 template <typename Scalar>
 Eigen::Matrix<Scalar, 3, 1> euler_rpy_error_to_rotation_vector(const Eigen::Matrix<Scalar, 3, 1>& rpy,
                                                                const Eigen::Matrix<Scalar, 3, 1>& d_rpy) noexcept {

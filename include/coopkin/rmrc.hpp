@@ -7,6 +7,7 @@
 /// and a loop helper that iterates measure -> step with the history of errors (the paper's L3 in Figs 6-7).
 
 #include <array>
+#include <limits>
 #include <cmath>
 #include <cstdint>
 
@@ -18,26 +19,34 @@
 
 namespace coopkin {
 
+/// Options of rmrc_step.
 template <typename Scalar>
 struct RmrcOptions {
-  DampingOptions<Scalar> damping{};
+  DampingOptions<Scalar> damping{};  ///< singularity handling of the J inversion
   Scalar gain{Scalar(1)};              ///< fraction of the error removed per step (1 = full Newton step)
   Scalar max_joint_step{Scalar(0.05)}; ///< [rad or m] bound on |dq_i|; a longer step is scaled down as a whole
   /// [s] when > 0, joint i's step is also bounded by its speed limit times this period (per-joint bounds that let
   /// the servo finish the step within one period)
   Scalar period{Scalar(0)};
   bool clamp_to_limits{true};          ///< keep q + dq inside the joint limits (each clamp reported)
+  /// Damping valid, gain finite and >= 0, max_joint_step > 0 (infinite = no bound), period finite and >= 0.
+  bool valid() const noexcept {
+    using std::isfinite;
+    return damping.valid() && isfinite(gain) && gain >= Scalar(0) && max_joint_step > Scalar(0) &&
+           isfinite(period) && period >= Scalar(0);
+  }
 };
 
 /// Result of one RMRC step. dq is the increment actually commanded (after scaling and clamping), q_next = q + dq.
 template <typename Scalar, int N>
 struct RmrcStep {
   Status status{Status::ok};  ///< ok, damped, singular, joint_limit (a position limit clamped the step), invalid/non-finite input
-  Eigen::Matrix<Scalar, N, 1> dq;
-  Eigen::Matrix<Scalar, N, 1> q_next;
+  Eigen::Matrix<Scalar, N, 1> dq;      ///< commanded increment [rad or m], always finite
+  Eigen::Matrix<Scalar, N, 1> q_next;  ///< q + dq [rad or m], always finite
   Diagnostics<Scalar> diagnostics{};  ///< limit_mask: joints clamped at a position limit
   std::uint32_t step_bound_mask{0};   ///< joints whose unscaled step exceeded max_joint_step
   Scalar step_scale{Scalar(1)};       ///< factor applied to the whole step to respect max_joint_step
+  /// usable(status): ok or damped (joint_limit steps are not "ok" but still move).
   bool ok() const noexcept { return usable(status); }
 };
 
@@ -45,6 +54,14 @@ struct RmrcStep {
 /// (use pose_error and express_error to build it; dphi is a rotation vector, not Euler differences). The damped
 /// inverse is the one of slave_velocity (docs/math.md): exact when well-conditioned, damped near singularities.
 /// No allocation for fixed N.
+/// - Frames: error [dp; dphi] in the chain's base frame (dp at the tool origin); q in joint space.
+/// - Units: dp m, dphi rad (rotation vector); dq and q_next rad/m; options.period s.
+/// - Sizes: q, dq and q_next have chain.size() (>= 6) entries; error is a 6-vector.
+/// - Pre: none enforced by assertion; chain and options validity, size and finiteness are checked.
+/// - Status: ok; damped; singular (q_next = q); joint_limit (a position limit clamped the step, see limit_mask; the
+/// - step still moves); invalid_input (invalid chain/options, size, or an overflowing unbounded step: dq = 0);
+/// - non_finite_input (dq = 0, q_next = q if finite).
+/// - Eq: 14-15 (dq = J^-1 dX, damped).
 template <typename Scalar, int N, typename DQ>
 RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                               const Eigen::Matrix<Scalar, 6, 1>& error, const RmrcOptions<Scalar>& options = {}) noexcept {
@@ -53,7 +70,7 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
   const int n = chain.size();
   res.dq.setZero(n);
   res.q_next = Eigen::Matrix<Scalar, N, 1>::Zero(n);
-  if (!chain.valid() || q.size() != n || n < 6) {
+  if (!chain.valid() || !options.valid() || q.size() != n || n < 6) {
     res.status = Status::invalid_input;
     return res;
   }
@@ -66,32 +83,45 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
   detail::chain_pass<detail::kJacobian>(chain, q, pass);
   detail::DampedInverse<Scalar, N> inv;
   Status st = inv.compute(pass.J, options.damping);
-  Eigen::Matrix<Scalar, N, 1> dq = options.gain * inv.solve(error);
+  // The step is solved as direction * magnitude: dq = gain * e_max * J^+ (error / e_max), so that a huge (finite)
+  // error cannot overflow before the step bound below shortens it (equal to gain J^+ error up to rounding otherwise).
+  using std::isfinite;
+  const Scalar e_max = error.cwiseAbs().maxCoeff();
+  const Scalar magnitude = e_max > Scalar(1) ? e_max : Scalar(1);
+  Eigen::Matrix<Scalar, N, 1> dir = inv.solve(Eigen::Matrix<Scalar, 6, 1>(error / magnitude));
   res.diagnostics.min_singular_value = inv.min_singular_value();
   res.diagnostics.damping = inv.damping();
-  res.diagnostics.residual_norm = (pass.J * dq - options.gain * error).norm();
-  if (!detail::all_finite(dq)) {
+  if (!detail::all_finite(dir)) {
     res.status = Status::singular;
     res.q_next = q;
     return res;
   }
+  const Scalar full = options.gain * magnitude;  // the full step is full * dir (may be huge, is finite)
+  res.diagnostics.residual_norm =
+      detail::safe_norm(pass.J * dir - Eigen::Matrix<Scalar, 6, 1>(error / magnitude)) * full;
+  if (!isfinite(res.diagnostics.residual_norm)) res.diagnostics.residual_norm = std::numeric_limits<Scalar>::max();
   // Per-joint step bound: scale the whole step (keeps its direction), and say which joints asked for more.
   Scalar scale = Scalar(1);
   for (int i = 0; i < n && i < 32; ++i) {
-    const Scalar a = abs(dq(i));
+    const Scalar a = abs(dir(i));
     Scalar bound = options.max_joint_step;
     if (options.period > Scalar(0)) {
       const Scalar v = chain.joint(i).limits().velocity * options.period;
       if (v < bound) bound = v;
     }
-    if (a > bound) {
+    if (a > Scalar(0) && bound / full < a) {  // |full * dir_i| > bound, without forming the product
       res.step_bound_mask |= (1u << i);
-      const Scalar s = bound / a;
+      const Scalar s = (bound / full) / a;
       if (s < scale) scale = s;
     }
   }
-  dq *= scale;
+  Eigen::Matrix<Scalar, N, 1> dq = dir * (full * scale);
   res.step_scale = scale;
+  if (!detail::all_finite(dq)) {  // only with an unbounded step (max_joint_step = inf) and a huge error
+    res.status = Status::invalid_input;
+    res.q_next = q;
+    return res;
+  }
   Eigen::Matrix<Scalar, N, 1> qn = q + dq;
   if (options.clamp_to_limits) {
     for (int i = 0; i < n; ++i) {
@@ -109,12 +139,19 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
   return res;
 }
 
+/// Options of rmrc_loop.
 template <typename Scalar>
 struct RmrcLoopOptions {
-  RmrcOptions<Scalar> step{};
-  int max_iterations{20};
+  RmrcOptions<Scalar> step{};  ///< options of every step
+  int max_iterations{20};      ///< bound on the steps (measurements: max_iterations + 1)
   Scalar position_tolerance{Scalar(5e-5)};   ///< [m] stop when |dp| is below this ...
   Scalar rotation_tolerance{Scalar(1e-3)};   ///< [rad] ... and |dphi| below this
+  /// Step options valid, max_iterations >= 0, tolerances finite and > 0.
+  bool valid() const noexcept {
+    using std::isfinite;
+    return step.valid() && max_iterations >= 0 && isfinite(position_tolerance) && position_tolerance > Scalar(0) &&
+           isfinite(rotation_tolerance) && rotation_tolerance > Scalar(0);
+  }
 };
 
 /// One entry of the loop history: the measured error before the step of that iteration.
@@ -129,10 +166,11 @@ struct RmrcHistoryEntry {
 template <typename Scalar, int N, int Capacity = 64>
 struct RmrcLoopResult {
   Status status{Status::not_converged};  ///< ok (tolerances met), not_converged (bound hit), or the failing step's
-  Eigen::Matrix<Scalar, N, 1> q;
-  int iterations{0};
-  std::array<RmrcHistoryEntry<Scalar>, Capacity> history{};
-  int count{0};
+  Eigen::Matrix<Scalar, N, 1> q;  ///< last commanded configuration [rad or m]
+  int iterations{0};              ///< steps taken
+  std::array<RmrcHistoryEntry<Scalar>, Capacity> history{};  ///< finite measured errors, oldest first
+  int count{0};                   ///< entries of history in use
+  /// True when the tolerances were met.
   bool ok() const noexcept { return status == Status::ok; }
 };
 
@@ -140,19 +178,37 @@ struct RmrcLoopResult {
 /// after the arm was commanded to q (in a real cell: wait for the servo, read the tracker, convert). Stops at the
 /// tolerances, at max_iterations, or when a step is not usable (singular, invalid). A clamped step (joint_limit)
 /// still moves and the loop goes on; if it cannot make progress the iteration bound ends it.
+/// - Frames: measure(q) returns [dp; dphi] in the chain's base frame, as rmrc_step.
+/// - Units: as rmrc_step; tolerances m and rad.
+/// - Sizes: q0 and q have chain.size() entries; history holds up to Capacity entries.
+/// - Pre: measure must be callable with the configuration and return a 6-vector; options.valid() is checked.
+/// - Status: ok (tolerances met); not_converged (max_iterations steps); the failing step's status (singular,
+/// - invalid_input, ...); non_finite_input (a measurement or q0 held NaN/Inf; not recorded in history);
+/// - invalid_input (invalid options or q0 size).
+/// - Eq: 14-15 iterated (the paper's L3 loop, Figs 6-7).
 template <int Capacity = 64, typename Scalar, int N, typename DQ, typename Measure>
 RmrcLoopResult<Scalar, N, Capacity> rmrc_loop(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q0,
                                               Measure&& measure, const RmrcLoopOptions<Scalar>& options = {}) {
   RmrcLoopResult<Scalar, N, Capacity> res;
+  res.q.setZero(chain.size());
+  if (!options.valid() || q0.size() != chain.size()) {
+    res.status = Status::invalid_input;
+    return res;
+  }
   res.q = q0;
+  if (!detail::all_finite(q0)) {
+    res.q.setZero(chain.size());
+    res.status = Status::non_finite_input;
+    return res;
+  }
   for (int it = 0;; ++it) {
     const Eigen::Matrix<Scalar, 6, 1> e = measure(static_cast<const Eigen::Matrix<Scalar, N, 1>&>(res.q));
-    const Scalar ep = e.template head<3>().norm(), er = e.template tail<3>().norm();
-    if (res.count < Capacity) res.history[static_cast<std::size_t>(res.count++)] = {ep, er};
-    if (!detail::all_finite(e)) {
+    if (!detail::all_finite(e)) {  // not recorded: the history holds finite measurements only
       res.status = Status::non_finite_input;
       return res;
     }
+    const Scalar ep = detail::safe_norm(e.template head<3>()), er = detail::safe_norm(e.template tail<3>());
+    if (res.count < Capacity) res.history[static_cast<std::size_t>(res.count++)] = {ep, er};
     if (ep <= options.position_tolerance && er <= options.rotation_tolerance) {
       res.status = Status::ok;
       return res;

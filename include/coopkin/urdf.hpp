@@ -154,6 +154,12 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
 
 /// Chain from base_link to tip_link of the URDF text `xml`. Throws UrdfError (malformed XML, link not found, no
 /// path, unsupported joint, zero axis, non-finite origin, inconsistent limits).
+/// - Frames: the chain's base frame is base_link's frame; the tool frame is tip_link's frame.
+/// - Units: URDF's (m, rad, rad/s or m/s).
+/// - Sizes: one Joint per revolute/continuous/prismatic joint on the path.
+/// - Pre: none (throws on every malformed input; not for a real-time path: allocates).
+/// - Status: none: success returns the chain, failure throws UrdfError naming the element and the reason.
+/// - Eq: none (model input).
 inline ChainXd load_urdf_string(const std::string& xml, const std::string& base_link, const std::string& tip_link,
                                 const std::string& where = "URDF string") {
   urdf::ModelInterfaceSharedPtr model;
@@ -173,6 +179,12 @@ inline ChainXd load_urdf_string(const std::string& xml, const std::string& base_
 
 /// Chain from base_link to tip_link of the URDF file at `path`. Throws UrdfError (file missing or unreadable, and
 /// everything load_urdf_string reports).
+/// - Frames: as load_urdf_string.
+/// - Units: as load_urdf_string.
+/// - Sizes: as load_urdf_string.
+/// - Pre: none (throws UrdfError; allocates).
+/// - Status: none: throws UrdfError.
+/// - Eq: none (model input).
 inline ChainXd load_urdf(const std::string& path, const std::string& base_link, const std::string& tip_link) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw UrdfError("'" + path + "': cannot open file");
@@ -182,6 +194,12 @@ inline ChainXd load_urdf(const std::string& path, const std::string& base_link, 
 }
 
 /// Fixed-size copy of a run-time-sized chain; false (and `out` untouched) when the joint count is not N.
+/// - Frames: unchanged.
+/// - Units: unchanged.
+/// - Sizes: chain.size() must equal N.
+/// - Pre: none.
+/// - Status: the bool result (false on a size mismatch).
+/// - Eq: none.
 template <int N>
 bool to_fixed(const ChainXd& chain, Chain<double, N>& out) noexcept {
   static_assert(N > 0, "N must be a fixed joint count");
@@ -193,6 +211,12 @@ bool to_fixed(const ChainXd& chain, Chain<double, N>& out) noexcept {
 }
 
 /// Fixed-size copy of a run-time-sized chain; throws UrdfError naming both counts on a mismatch.
+/// - Frames: unchanged.
+/// - Units: unchanged.
+/// - Sizes: chain.size() must equal N.
+/// - Pre: none.
+/// - Status: none: throws UrdfError on a size mismatch.
+/// - Eq: none.
 template <int N>
 Chain<double, N> to_fixed(const ChainXd& chain) {
   Chain<double, N> out;

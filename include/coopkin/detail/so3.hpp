@@ -5,6 +5,7 @@
 /// Small SO(3) helpers: the rotation-vector log map and input checks. Internal.
 
 #include <cmath>
+#include <limits>
 
 #include "../config.hpp"
 #include "../constants.hpp"
@@ -55,6 +56,20 @@ bool all_finite(const Eigen::DenseBase<Derived>& m) noexcept {
     }
   }
   return true;
+}
+
+/// Euclidean norm that does not overflow for finite entries: the plain norm, and only when that overflowed the
+/// norm rescaled by the largest magnitude. Never NaN; the largest finite value at worst (non-finite entries).
+template <typename Derived>
+typename Derived::Scalar safe_norm(const Eigen::MatrixBase<Derived>& v) noexcept {
+  using Scalar = typename Derived::Scalar;
+  using std::isfinite;
+  const Scalar n = v.norm();
+  if (isfinite(n)) return n;
+  if (!all_finite(v)) return std::numeric_limits<Scalar>::max();
+  const Scalar m = v.cwiseAbs().maxCoeff();
+  const Scalar r = m * (v / m).norm();
+  return isfinite(r) ? r : std::numeric_limits<Scalar>::max();
 }
 
 /// True when R is a proper rotation to the scalar's orthonormality tolerance.

@@ -21,16 +21,22 @@ namespace models {
 /// Link lengths [m] of the PowerCube arm (docs/powercube.md).
 template <typename Scalar>
 struct PowerCubeGeometry {
-  static constexpr Scalar shoulder_to_elbow() noexcept { return Scalar(0.260); }
-  static constexpr Scalar elbow_to_wrist() noexcept { return Scalar(0.310); }
-  static constexpr Scalar wrist_to_tool() noexcept { return Scalar(0.258); }
-  static constexpr Scalar reach() noexcept { return Scalar(0.828); }
+  static constexpr Scalar shoulder_to_elbow() noexcept { return Scalar(0.260); }  ///< L1 [m]
+  static constexpr Scalar elbow_to_wrist() noexcept { return Scalar(0.310); }     ///< L2 [m]
+  static constexpr Scalar wrist_to_tool() noexcept { return Scalar(0.258); }      ///< L3 [m]
+  static constexpr Scalar reach() noexcept { return Scalar(0.828); }              ///< L1 + L2 + L3 [m]
 };
 
 /// The PowerCube 6-DOF arm as a Chain<Scalar, 6> (frames above). Limits: position +-266 deg (j1, j2, j4, j6),
 /// +-118 deg (j3, PR070 pitch), +-107 deg (j5, PW070 tilt); speed 2.6 rad/s (j1-j4), 4.1 rad/s (j5), 2 pi rad/s
 /// (j6); acceleration 1.3 rad/s^2 (j1-j4, assumed) and 16.755 rad/s^2 (PW070 wrist, its lower quoted spec); see
 /// docs/powercube.md.
+/// - Frames: as the file comment (base at the shoulder, z up, stretched along +y at q = 0).
+/// - Units: m, rad, rad/s, rad/s^2.
+/// - Sizes: 6 joints.
+/// - Pre: none.
+/// - Status: none (a model; the chain is valid).
+/// - Eq: none (the paper's Fig. 2 arm, lengths from docs/powercube.md).
 template <typename Scalar>
 Chain<Scalar, 6> powercube6() {
   using V = Eigen::Matrix<Scalar, 3, 1>;
@@ -63,6 +69,12 @@ Chain<Scalar, 6> powercube6() {
 /// The paper's cell: master base = reference frame O2 at the origin; slave base O1 1.000 m along +y, rotated
 /// 180 deg about z, so the arms face each other along y (both stretched at q = 0 would meet tool to tool at
 /// y = 0.828 and 0.172). Both arms are powercube6().
+/// - Frames: O2 = master base = reference frame; O1 = slave base, slave_base() = O2_T_O1.
+/// - Units: m, rad.
+/// - Sizes: two 6-joint chains.
+/// - Pre: none.
+/// - Status: none (a model; the pair is valid).
+/// - Eq: none (the paper's two-arm cell; base offset assumed, docs/powercube.md).
 template <typename Scalar>
 CooperativePair<Scalar, 6, 6> powercube_cell() {
   using V = Eigen::Matrix<Scalar, 3, 1>;

@@ -32,21 +32,23 @@ enum PowerCubeBranch : std::uint8_t {
   wrist_flip = 4u,     ///< q5 -> -q5 (q4, q6 turned by pi)
 };
 
+/// One closed-form solution (branch) of the PowerCube IK.
 template <typename Scalar>
 struct PowerCubeIkSolution {
-  Eigen::Matrix<Scalar, 6, 1> q{Eigen::Matrix<Scalar, 6, 1>::Zero()};
+  Eigen::Matrix<Scalar, 6, 1> q{Eigen::Matrix<Scalar, 6, 1>::Zero()};  ///< joint values [rad]
   std::uint8_t branch{0};      ///< PowerCubeBranch bits
   bool within_limits{false};   ///< every joint inside [lower, upper] (roll joints use the 2 pi equivalent that fits)
   std::uint32_t limit_mask{0}; ///< joints with no in-limit equivalent
 };
 
-/// All branches. status: ok; singular (wrist singular, q5 = 0 or the wrist centre on the j1 axis: exact solutions,
-/// but the free joint pair is taken from q_reference); unreachable (wrist centre out of the arm's reach: solutions
+/// All branches. status: ok; singular (wrist singular, q5 = 0, the wrist centre on the j1 axis, or the elbow
+/// stretched/folded, q3 = 0 or pi: exact solutions, but branches merge and a free joint pair is taken from
+/// q_reference); unreachable (wrist centre out of the arm's reach: solutions
 /// hold the nearest stretched/folded arm, finite, count = 0); non_finite_input / invalid_input (count = 0).
 template <typename Scalar>
 struct PowerCubeIkAll {
-  Status status{Status::unreachable};
-  std::array<PowerCubeIkSolution<Scalar>, 8> solutions{};
+  Status status{Status::unreachable};                      ///< see above
+  std::array<PowerCubeIkSolution<Scalar>, 8> solutions{};  ///< the branches, finite in every case
   int count{0};  ///< solutions[0 .. count) are exact (distinct branches; 4 when a singularity merges branches)
 };
 
@@ -87,6 +89,14 @@ bool nearest_equivalent(Scalar a, Scalar ref, Scalar lo, Scalar hi, Scalar& out)
 /// All closed-form solutions for the tool pose `target` (base frame of `arm`). `arm` must be powercube6() (its link
 /// lengths and tool offset are read from it; its limits flag the branches). q_reference picks the 2 pi equivalents of
 /// the roll joints (nearest to it) and the free joints at a singularity.
+/// - Frames: target = base_T_tool in the arm's base frame.
+/// - Units: m, rad.
+/// - Sizes: up to 8 solutions of 6 joints; q_reference has 6 entries.
+/// - Pre: arm is powercube6() (possibly with other limits); validity, finiteness and an orthonormal rotation are
+/// - checked.
+/// - Status: ok; singular (exact solutions at a wrist/shoulder singularity); unreachable (count = 0, solutions[0] the
+/// - nearest stretched/folded arm); invalid_input (invalid arm or rotation); non_finite_input.
+/// - Eq: 5-6 solved in closed form for the slave (the paper solves them numerically).
 template <typename Scalar>
 PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target,
                                         const Eigen::Matrix<Scalar, 6, 1>& q_reference =
@@ -130,7 +140,7 @@ PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<
   const Scalar q1_front = shoulder_singular ? q_reference(0) : atan2(-c.x(), c.y());
   const Mat3 Rtool_t = arm.tool_rotation().transpose();
 
-  bool any_wrist_singular = false;
+  bool any_wrist_singular = false, elbow_singular = false;
   int n = 0;
   for (int sb = 0; sb < 2; ++sb) {
     const Scalar q1 = sb ? q1_front + pi : q1_front;
@@ -154,7 +164,11 @@ PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<
           const Scalar sg = wb ? Scalar(-1) : Scalar(1);
           q5 = atan2(sg * sb_abs, cb);
           q4 = atan2(sg * M(0, 1), sg * M(2, 1));
-          q6 = atan2(sg * M(1, 0), -sg * M(1, 2));
+          // q6 from what remains, N = (Ry(q4) Rx(q5))^T M = Ry(q6), rather than from M's row 1: near the singularity
+          // q4 and q6 are each ill-determined, but so taken their errors cancel in the pose (backward stable).
+          // The first column of Ry(q4) Rx(q5) is (c4, 0, -s4): N(0,0) and N(0,2) are it dotted with M's columns.
+          const Scalar c4 = cos(q4), s4 = sin(q4);
+          q6 = atan2(c4 * M(0, 2) - s4 * M(2, 2), c4 * M(0, 0) - s4 * M(2, 0));
         } else {
           if (wb) continue;  // the flip is the same family at a singularity
           // M = Ry(q4 +- q6) (q5 = 0 or pi): keep q4 from the reference.
@@ -185,13 +199,16 @@ PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<
         }
         out.solutions[static_cast<std::size_t>(n++)] = s;
       }
-      if (D > Scalar(1) - sing || D < Scalar(-1) + sing) break;  // q3 = 0 or pi: elbow branches coincide
+      if (D > Scalar(1) - sing || D < Scalar(-1) + sing) {  // q3 = 0 or pi: elbow branches coincide
+        elbow_singular = true;
+        break;
+      }
     }
   }
   out.count = reachable ? n : 0;
   if (!reachable)
     out.status = Status::unreachable;
-  else if (any_wrist_singular || shoulder_singular)
+  else if (any_wrist_singular || shoulder_singular || elbow_singular)
     out.status = Status::singular;
   else
     out.status = Status::ok;
@@ -204,6 +221,12 @@ PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<
 /// from q_reference: usable with care, ok() is false); joint_limit (solutions exist, none within limits; q = the
 /// nearest anyway, limit_mask set); unreachable (q = nearest stretched/folded configuration, finite);
 /// non_finite_input / invalid_input (q = q_reference if finite, else 0).
+/// - Frames: as powercube_ik_all.
+/// - Units: m, rad.
+/// - Sizes: 6 joints.
+/// - Pre: as powercube_ik_all.
+/// - Status: ok, singular, joint_limit, unreachable, invalid_input, non_finite_input as stated above.
+/// - Eq: 5-6 (slave position for the master's pose, branch continuity for the controller).
 template <typename Scalar>
 IkResult<Scalar, 6> powercube_ik_nearest(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target,
                                          const Eigen::Matrix<Scalar, 6, 1>& q_reference) noexcept {
@@ -233,7 +256,7 @@ IkResult<Scalar, 6> powercube_ik_nearest(const Chain<Scalar, 6>& arm, const Pose
   detail::PassOut<Scalar, 6> pass;
   detail::chain_pass<detail::kPose>(arm, res.q, pass);
   res.residual = detail::pose_difference<Scalar>(pass.R, pass.p, target.linear(), target.translation());
-  res.diagnostics.residual_norm = res.residual.norm();
+  res.diagnostics.residual_norm = detail::safe_norm(res.residual);
   return res;
 }
 
