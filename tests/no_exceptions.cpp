@@ -5,6 +5,7 @@
 
 #include "coopkin/coopkin.hpp"
 #include "coopkin/models/powercube.hpp"
+#include "coopkin/models/powercube_ik.hpp"
 
 namespace {
 int passed = 0, failed = 0;
@@ -22,20 +23,25 @@ void run() {
   using namespace coopkin;
   const auto pair = models::powercube_cell<S>();
   Eigen::Matrix<S, 6, 1> qm, qs, qd;
-  qm << S(0.1), S(0.3), S(-0.8), S(0.2), S(0.9), S(0.1);
-  qs << S(-0.2), S(0.4), S(-0.9), S(0.3), S(0.7), S(0.2);
-  qd.setConstant(S(0.1));
+  qm << S(-0.613556), S(1.82229), S(-1.12872), S(0.833694), S(-0.890901), S(-0.605725);  // a reachable grasp
+  qs << S(0.329947), S(1.29054), S(-0.588701), S(-0.487702), S(-0.763439), S(0.365961);
+  qd.setConstant(S(0.02));  // slow enough for the slave's 1.3 rad/s^2 acceleration limits here
   Grasp<S> g;
   g.r = Eigen::Matrix<S, 3, 1>(0, 0, S(0.05));
+  const auto closed = models::powercube_ik_nearest(pair.slave(), slave_target(pair, qm, g), qs);
+  check(closed.status == Status::ok, "powercube_ik_nearest");
+  qs = closed.q;
   check(forward_kinematics(pair.master(), qm).translation().allFinite(), "forward_kinematics");
   check(pose_and_jacobian(pair.master(), qm).jacobian.allFinite(), "pose_and_jacobian");
   check(jacobian_dot_times_qdot(pair.master(), qm, qd).allFinite(), "jacobian_dot_times_qdot");
-  const auto ik = slave_position(pair, qm, g, qs);
-  check(ik.status == Status::ok || ik.status == Status::unreachable, "slave_position status");
+  const auto ik = slave_position(pair, qm, g, Eigen::Matrix<S, 6, 1>(qs + qd));
+  check(ik.status == Status::ok, "slave_position from a nearby seed");
   const Pose<S> T = forward_kinematics(pair.slave(), qs);
   check(inverse_kinematics(pair.slave(), T, Eigen::Matrix<S, 6, 1>(qs + qd)).ok(), "inverse_kinematics");
   check(slave_velocity(pair, qm, qd, qs, g).ok(), "slave_velocity");
-  check(slave_acceleration(pair, qm, qd, qd, qs, qd, g).ok(), "slave_acceleration");
+  const auto v = slave_velocity(pair, qm, qd, qs, g);
+  const Eigen::Matrix<S, 6, 1> qdd = Eigen::Matrix<S, 6, 1>::Constant(S(0.01));  // within the 1.3 rad/s^2 limits
+  check(slave_acceleration(pair, qm, qd, qdd, qs, v.qdot, g).ok(), "slave_acceleration");
   check(constraint_residual(pair, qm, qs, g).allFinite(), "constraint_residual");
   qs(0) = S(0) / S(0);
   check(slave_velocity(pair, qm, qd, qs, g).status == Status::non_finite_input, "non-finite input");
