@@ -338,7 +338,6 @@ void case_float(Report& rep, std::uint64_t idx, const CooperativePair<double, 6,
   const Grasp<double> g = random_grasp(rng);
   const CooperativePair<double, 6, 6> pair(cell.master(), cell.slave(), closing_base(cell.master(), cell.slave(), qm, qs, g));
   const CooperativePair<float, 6, 6> pair_f = pair.cast<float>();
-  rep.position.add(Status::ok);
   const V6 qmd = rng.vec<6>(6, 0.5), qmdd = rng.vec<6>(6, 1.0);
   const auto v = slave_velocity(pair, qm, qmd, qs, g);
   const auto a = slave_acceleration(pair, qm, qmd, qmdd, qs, v.qdot, g);
