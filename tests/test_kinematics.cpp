@@ -102,6 +102,35 @@ TYPED_TEST(Kinematics, ValidityFlags) {
   EXPECT_EQ(broken.first_invalid_joint(), 3);
 }
 
+// Regression (issue 11): a joint axis that is not +-x/+-y/+-z was silently replaced by +z (the fast-path index
+// started at 2 and was never reset), and naive_fk above shared the mistake because it reads joint.axis(). Checked
+// here against the axis the user passed in, not the stored one.
+TYPED_TEST(Kinematics, SkewAxisIsNotReplacedByZ) {
+  using S = TypeParam;
+  const Vec3<S> given(S(0.2), S(1), S(-0.1));
+  const auto j = Joint<S>::revolute(pose_xyz_rpy<S>(0.1, 0.2, 0.3, 0.1, 0.2, 0.3), given);
+  EXPECT_EQ(j.axis_index(), -1);
+  EXPECT_LT(rel_err(j.axis(), Vec3<S>(given.normalized())), 4 * Constants<S>::epsilon());
+  typename Chain<S, 1>::Joints js{j};
+  const Chain<S, 1> c(js);
+  const S q = S(0.7);
+  const Pose<S> T = forward_kinematics(c, Eigen::Matrix<S, 1, 1>(q));
+  const Eigen::Matrix<S, 3, 3> R_expected =
+      rpy_to_rotation(S(0.1), S(0.2), S(0.3)) * Eigen::AngleAxis<S>(q, given.normalized()).toRotationMatrix();
+  EXPECT_LT(rel_err(T.linear(), R_expected), Tol<S>::fk_exact);
+  // Coordinate axes (either sign) still take the fast path, and a huge finite axis normalises instead of
+  // overflowing to a zero axis.
+  EXPECT_EQ(Joint<S>::revolute(Pose<S>::Identity(), Vec3<S>(0, -3, 0)).axis_index(), 1);
+  EXPECT_EQ(Joint<S>::revolute(Pose<S>::Identity(), Vec3<S>(0, -3, 0)).axis_sign(), -1);
+  const S huge = std::numeric_limits<S>::max() / S(4);
+  const auto jh = Joint<S>::revolute(Pose<S>::Identity(), Vec3<S>(huge, huge, 0));
+  EXPECT_TRUE(jh.valid());
+  EXPECT_LT(rel_err(jh.axis(), Vec3<S>(Vec3<S>(1, 1, 0).normalized())), 4 * Constants<S>::epsilon());
+  const S tiny = std::numeric_limits<S>::denorm_min();
+  EXPECT_TRUE(Joint<S>::revolute(Pose<S>::Identity(), Vec3<S>(0, 0, tiny)).valid());
+  EXPECT_EQ(Joint<S>::revolute(Pose<S>::Identity(), Vec3<S>(0, 0, tiny)).axis_index(), 2);
+}
+
 // Eigen::AutoDiffScalar compiles through forward_kinematics and jacobian, and its derivatives of the FK position
 // equal the linear rows of jacobian() (an independent check of those rows).
 TEST(AutoDiff, ForwardKinematicsAndJacobian) {

@@ -93,8 +93,13 @@ class Joint {
       : origin_rotation_(origin_rotation), origin_translation_(origin_translation), axis_(axis), limits_(limits),
         type_(type) {
     using std::sqrt;
-    const Scalar n = axis.norm();
-    if (n > Scalar(0)) axis_ = axis / n;
+    // Scale by the largest component before normalising, so that a huge finite axis (|a| ~ 1e200) neither
+    // overflows to a zero axis nor a tiny one underflows.
+    const Scalar amax = detail::all_finite(axis) ? axis.cwiseAbs().maxCoeff() : Scalar(0);
+    const Scalar n = amax > Scalar(0) ? (axis / amax).norm() : Scalar(0);
+    if (n > Scalar(0)) axis_ = (axis / amax) / n;
+    axis_index_ = -1;  // general axis unless it snaps to a coordinate axis below
+    axis_sign_ = 1;
     const Scalar snap = Constants<Scalar>::axis_snap();
     for (int k = 0; k < 3; ++k) {
       if ((axis_ - Vector3::Unit(k)).norm() <= snap) {
