@@ -34,8 +34,8 @@ int main() {
   if (!ik.ok()) return 1;                                    // ik.status says why (to_string(ik.status))
   // Slave joint velocities that keep it closed (eq 11).
   const auto v = slave_velocity(cell, q_master, qdot_master, ik.q, grasp);
-  if (!v.ok()) return 1;                                     // singular, joint_limit, ...: never NaN
-  // v.qdot: slave joint rates [rad/s]; v.diagnostics.min_singular_value, .residual_norm, .limit_mask
+  if (!v.ok()) return 1;                                     // singular, or a limit flagged: never NaN
+  // v.qdot: slave joint rates [rad/s]; v.limits (joints over a limit), v.diagnostics.min_singular_value
   std::printf("slave qdot = [%s] rad/s, status %s\n", fmt(v.qdot).c_str(), to_string(v.status));
   return 0;
 }

@@ -105,7 +105,7 @@ TYPED_TEST(Adjustment, RmrcReportsDampingBoundsAndClamps) {
   RmrcOptions<S> o;
   o.max_joint_step = S(0.02);
   const auto b = rmrc_step(arm, q, e, o);
-  EXPECT_NE(b.step_bound_mask, 0u);
+  EXPECT_TRUE(b.limits.any(Limit::step));
   EXPECT_LT(b.step_scale, S(1));
   EXPECT_LE(b.dq.cwiseAbs().maxCoeff(), S(0.02) * (S(1) + S(1e-5)));
   // Per-joint bounds from the speed limits: over 10 ms no joint may move more than its limit allows.
@@ -114,15 +114,16 @@ TYPED_TEST(Adjustment, RmrcReportsDampingBoundsAndClamps) {
   const auto pj = rmrc_step(arm, q, e, op);
   for (int i = 0; i < 6; ++i)
     EXPECT_LE(std::abs(pj.dq(i)), arm.joint(i).limits().velocity * S(0.01) * (S(1) + S(1e-5))) << i;
-  EXPECT_NE(pj.step_bound_mask, 0u);
+  EXPECT_TRUE(pj.limits.any(Limit::velocity));
   // Joint-limit clamp: start on j3's upper limit and ask to go further.
   Eigen::Matrix<S, 6, 1> ql = q;
   ql(2) = arm.joint(2).limits().upper;
   const auto J = jacobian(arm, ql);
   const Eigen::Matrix<S, 6, 1> push = S(0.01) * J.col(2);
   const auto c = rmrc_step(arm, ql, push);
-  EXPECT_EQ(c.status, Status::joint_limit);
-  EXPECT_TRUE(c.diagnostics.limit_mask & (1u << 2));
+  EXPECT_TRUE(usable(c.status)) << to_string(c.status);
+  EXPECT_FALSE(c.ok());
+  EXPECT_TRUE(c.limits.has(2, Limit::position));
   EXPECT_LE(c.q_next(2), arm.joint(2).limits().upper);
   // Non-finite error.
   e(1) = std::numeric_limits<S>::quiet_NaN();
@@ -202,8 +203,12 @@ TEST(AdjustmentStage4, ClosedChainStaysClosedWithTheCorrectSign) {
       const Eigen::Matrix<S, 6, 1> q2dot = jacobian(cell.master(), q2).partialPivLu().solve(tw);
       Grasp<S> g = p.grasp(t);
       if (paper_sign) g.theta_dot = -g.theta_dot;
-      const auto v = slave_velocity(cell, q2, q2dot, q1, g);
-      ASSERT_TRUE(v.ok());
+      // The 10 s feed rolls the slave wrist (j6) past its +-266 deg range at t ~ 1.3 s: this test is about the
+      // sign of eq 11, so limits are not checked here (with them, `limits` flags j6, Limit::position).
+      CooperationOptions<S> no_limits;
+      no_limits.check_limits = false;
+      const auto v = slave_velocity(cell, q2, q2dot, q1, g, no_limits);
+      ASSERT_TRUE(v.ok()) << to_string(v.status) << " t " << t;
       worst = std::max(worst, constraint_residual(cell, q2, q1, p.grasp(t)).norm());
       q1 += dt * v.qdot;
     }

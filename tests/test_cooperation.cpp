@@ -172,7 +172,7 @@ TEST(CooperationIntegration, DriftOrderAndFeedback) {
     for (int k = 0; k < steps; ++k) {
       const S t = k * dt;
       const auto v = slave_velocity(pair, sc.q(t), sc.qd(t), q1, sc.grasp(t), opt);
-      EXPECT_TRUE(v.ok()) << to_string(v.status) << " t=" << t << " sigma " << v.diagnostics.min_singular_value << " mask " << v.diagnostics.limit_mask << " " << v.qdot.transpose();
+      EXPECT_TRUE(v.ok()) << to_string(v.status) << " t=" << t << " sigma " << v.diagnostics.min_singular_value << " limits " << to_string(v.limits.kinds()) << " " << v.qdot.transpose();
       q1 += dt * v.qdot;
       worst = std::max(worst, constraint_residual(pair, sc.q(t + dt), q1, sc.grasp(t + dt)).norm());
     }
@@ -256,8 +256,9 @@ TYPED_TEST(Cooperation, SpeedLimitsAreReportedNotClamped) {
   g.r = Vec3<S>(0, 0, S(0.05));
   g.theta_dot = S(40);  // far beyond any wrist speed
   const auto v = slave_velocity(pair, qm, Eigen::Matrix<S, 6, 1>::Zero(), qs, g);
-  EXPECT_EQ(v.status, Status::joint_limit);
-  EXPECT_NE(v.diagnostics.limit_mask, 0u);
+  EXPECT_EQ(v.status, Status::ok);  // numerically exact ...
+  EXPECT_TRUE(v.limits.any(Limit::velocity));  // ... and over a speed limit: both facts are reported
+  EXPECT_FALSE(v.ok());
   EXPECT_GT(v.qdot.cwiseAbs().maxCoeff(), S(6.3));  // not clamped
   CooperationOptions<S> o;
   o.check_limits = false;
@@ -274,6 +275,240 @@ TYPED_TEST(Cooperation, InvalidModelIsReported) {
   const auto v = slave_velocity(pair, q, q, q, Grasp<S>{});
   EXPECT_EQ(v.status, Status::invalid_input);
   EXPECT_TRUE(detail::all_finite(v.qdot));
+}
+
+// ---- Regressions of issue 11: statuses that never lie -----------------------------------------------------------
+
+// A damped (inexact) solution over a speed limit used to report only joint_limit. Now the status says how exact the
+// numbers are and `limits` which limits they break, in every combination.
+TYPED_TEST(Cooperation, DampedOverSpeedLimitReportsBoth) {
+  using S = TypeParam;
+  const auto pair = models::powercube_cell<S>();
+  Eigen::Matrix<S, 6, 1> qm, qs;
+  qm << S(0.1), S(0.3), S(-0.8), S(0.2), S(0.9), S(0.1);
+  qs << S(-0.2), S(0.4), S(-0.9), S(0.3), S(0.7), S(0.2);
+  const Eigen::Matrix<S, 6, 1> zero = Eigen::Matrix<S, 6, 1>::Zero();
+  Grasp<S> slow, fast;
+  slow.r = fast.r = Vec3<S>(0, 0, S(0.05));
+  slow.theta_dot = S(0.1);
+  fast.theta_dot = S(40);  // far beyond the wrist's 2 pi rad/s
+  struct Case {
+    S q5;
+    const Grasp<S>* g;
+    Status status;
+    bool over_speed;
+  };
+  const Case cases[] = {{S(0.7), &slow, Status::ok, false},
+                        {S(0.7), &fast, Status::ok, true},
+                        {S(0.015), &slow, Status::damped, false},
+                        {S(0.015), &fast, Status::damped, true},
+                        {S(1e-9), &slow, Status::singular, false}};
+  for (const Case& c : cases) {
+    Eigen::Matrix<S, 6, 1> q = qs;
+    q(4) = c.q5;
+    const auto v = slave_velocity(pair, qm, zero, q, *c.g);
+    EXPECT_EQ(v.status, c.status) << "q5 " << c.q5 << " theta_dot " << c.g->theta_dot;
+    EXPECT_EQ(v.limits.any(Limit::velocity), c.over_speed) << "q5 " << c.q5 << " theta_dot " << c.g->theta_dot;
+    EXPECT_EQ(v.ok(), usable(c.status) && !c.over_speed);
+    EXPECT_TRUE(detail::all_finite(v.qdot));
+    if (c.over_speed) {  // the joint named is the one over its limit, and the values are not clamped
+      const int j = v.limits.first();
+      ASSERT_GE(j, 0);
+      EXPECT_GT(std::abs(v.qdot(j)), pair.slave().joint(j).limits().velocity);
+    }
+    // The acceleration solve reports the same way: an acceleration over its limit, and the state's speed.
+    Grasp<S> ga = *c.g;
+    ga.theta_ddot = c.over_speed ? S(1e3) : S(0);
+    const auto a = slave_acceleration(pair, qm, zero, zero, q, v.qdot, ga);
+    EXPECT_EQ(a.status, c.status);
+    EXPECT_EQ(a.limits.any(Limit::acceleration), c.over_speed);
+    EXPECT_EQ(a.limits.any(Limit::velocity), c.over_speed);
+  }
+  // Position limits at velocity level: a joint heading for its bound is flagged within the look-ahead horizon.
+  Eigen::Matrix<S, 6, 1> q = qs;
+  const auto v0 = slave_velocity(pair, qm, zero, q, fast);
+  int j = 0;
+  for (int i = 1; i < 6; ++i)
+    if (std::abs(v0.qdot(i)) > std::abs(v0.qdot(j))) j = i;
+  const S room = std::abs(v0.qdot(j)) * S(0.05);  // reached after 50 ms at this speed
+  auto js = pair.slave().joints();
+  JointLimits<S> l = js[static_cast<std::size_t>(j)].limits();
+  if (v0.qdot(j) > 0) l.upper = q(j) + room; else l.lower = q(j) - room;
+  js[static_cast<std::size_t>(j)] = Joint<S>::revolute(js[static_cast<std::size_t>(j)].origin(),
+                                                       js[static_cast<std::size_t>(j)].axis(), l);
+  const CooperativePair<S, 6, 6> tight(pair.master(), Chain<S, 6>(js, pair.slave().tool()), pair.slave_base());
+  CooperationOptions<S> o;
+  o.limit_horizon = S(0.1);
+  EXPECT_TRUE(slave_velocity(tight, qm, zero, q, fast, o).limits.has(j, Limit::position));
+  o.limit_horizon = S(0.01);
+  EXPECT_FALSE(slave_velocity(tight, qm, zero, q, fast, o).limits.has(j, Limit::position));
+  o.limit_horizon = S(-1);
+  EXPECT_EQ(slave_velocity(tight, qm, zero, q, fast, o).status, Status::invalid_input);
+  o.limit_horizon = std::numeric_limits<S>::quiet_NaN();
+  EXPECT_EQ(slave_velocity(tight, qm, zero, q, fast, o).status, Status::invalid_input);
+}
+
+// With damping_threshold = 0 (valid) the fast path never compared with singular_threshold: a PowerCube wrist at
+// q5 = 1e-9 returned ok with ~1e8 rad/s, and rmrc_step moved instead of holding.
+TYPED_TEST(Cooperation, SingularWithZeroDampingThresholdIsSingularOnEveryPath) {
+  using S = TypeParam;
+  const auto pair = models::powercube_cell<S>();
+  Eigen::Matrix<S, 6, 1> qm, qs;
+  qm << S(0.1), S(0.3), S(-0.8), S(0.2), S(0.9), S(0.1);
+  qs << S(-0.2), S(0.4), S(-0.9), S(0.3), S(1e-9), S(0.2);
+  const Eigen::Matrix<S, 6, 1> qdm = Eigen::Matrix<S, 6, 1>::Constant(S(0.1));
+  Grasp<S> g;
+  g.r = Vec3<S>(0, 0, S(0.05));
+  g.theta_dot = S(0.3);
+  CooperationOptions<S> o;
+  o.damping.damping_threshold = S(0);
+  ASSERT_TRUE(o.valid());
+  const auto v = slave_velocity(pair, qm, qdm, qs, g, o);
+  EXPECT_EQ(v.status, Status::singular) << "qdot " << v.qdot.transpose();
+  EXPECT_TRUE(detail::all_finite(v.qdot));
+  const auto a = slave_acceleration(pair, qm, qdm, qdm, qs, v.qdot, g, o);
+  EXPECT_EQ(a.status, Status::singular);
+  // The same pair with run-time sized chains agrees.
+  typename Chain<S, Eigen::Dynamic>::Joints jm(pair.master().joints().begin(), pair.master().joints().end());
+  typename Chain<S, Eigen::Dynamic>::Joints jsl(pair.slave().joints().begin(), pair.slave().joints().end());
+  const CooperativePair<S, Eigen::Dynamic, Eigen::Dynamic> dyn(Chain<S, Eigen::Dynamic>(jm, pair.master().tool()),
+                                                               Chain<S, Eigen::Dynamic>(jsl, pair.slave().tool()),
+                                                               pair.slave_base());
+  const Eigen::Matrix<S, Eigen::Dynamic, 1> qmx = qm, qdmx = qdm, qsx = qs;
+  EXPECT_EQ(slave_velocity(dyn, qmx, qdmx, qsx, g, o).status, Status::singular);
+  // rmrc_step holds still at a singularity, on the fast path too.
+  RmrcOptions<S> ro;
+  ro.damping.damping_threshold = S(0);
+  Eigen::Matrix<S, 6, 1> e;
+  e << S(0.001), S(0.002), S(-0.001), S(0.01), S(-0.02), S(0.01);
+  const auto st = rmrc_step(pair.slave(), qs, e, ro);
+  EXPECT_EQ(st.status, Status::singular);
+  EXPECT_EQ(st.dq, (Eigen::Matrix<S, 6, 1>::Zero()));
+  EXPECT_EQ(st.q_next, qs);
+}
+
+/// A 40-joint serial chain (axes cycling z, x, y, short links): for the "every joint is checked" regressions.
+template <typename S>
+Chain<S, Eigen::Dynamic> long_chain(int n, JointLimits<S> lim) {
+  typename Chain<S, Eigen::Dynamic>::Joints js;
+  const Vec3<S> axes[3] = {Vec3<S>::UnitZ(), Vec3<S>::UnitX(), Vec3<S>::UnitY()};
+  for (int i = 0; i < n; ++i)
+    js.push_back(Joint<S>::revolute(pose_xyz_rpy<S>(0, 0, 0.04, 0, 0, 0), axes[i % 3], lim));
+  return Chain<S, Eigen::Dynamic>(js, pose_xyz_rpy<S>(0, 0, 0.05, 0, 0, 0));
+}
+
+// Chains over 32 joints: limit checks, rmrc_step's step bound and clamp reports stopped at joint 31 (a 40-joint
+// slave over its speed limit on joint 35 said ok).
+TYPED_TEST(Cooperation, FortyJointChainReportsJoint35) {
+  using S = TypeParam;
+  using VecX = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+  const int n = 40, j = 35;
+  JointLimits<S> lim{S(-3), S(3), S(2), S(10)};
+  auto chain = long_chain<S>(n, lim);
+  std::mt19937 rng(11);
+  const VecX q = random_q(chain, rng, 0.5) * S(0.3);
+  // A master that moves; the slave solved from it.
+  const auto master = models::powercube6<S>();
+  Eigen::Matrix<S, 6, 1> qm, qdm;
+  qm << S(0.1), S(0.3), S(-0.8), S(0.2), S(0.9), S(0.1);
+  qdm << S(0.2), S(-0.1), S(0.1), S(0.3), S(0.2), S(-0.2);
+  Grasp<S> g;
+  const Pose<S> base = forward_kinematics(master, qm) * forward_kinematics(chain, q).inverse();
+  // Joint 35 gets a speed limit the min-norm solution must exceed.
+  const CooperativePair<S, 6, Eigen::Dynamic> free_pair(master, chain, base);
+  const auto v_free = slave_velocity(free_pair, qm, qdm, q, g);
+  ASSERT_TRUE(usable(v_free.status)) << to_string(v_free.status);
+  ASSERT_TRUE(v_free.limits.none());
+  ASSERT_GT(std::abs(v_free.qdot(j)), S(1e-4));
+  auto js = chain.joints();
+  JointLimits<S> slow = lim;
+  slow.velocity = std::abs(v_free.qdot(j)) / S(2);
+  js[j] = Joint<S>::revolute(js[j].origin(), js[j].axis(), slow);
+  const Chain<S, Eigen::Dynamic> limited(js, chain.tool());
+  const CooperativePair<S, 6, Eigen::Dynamic> pair(master, limited, base);
+  const auto v = slave_velocity(pair, qm, qdm, q, g);
+  EXPECT_EQ(v.status, v_free.status);
+  EXPECT_FALSE(v.ok());
+  EXPECT_EQ(v.limits.size(), n);
+  EXPECT_EQ(v.limits.count(), 1);
+  EXPECT_EQ(v.limits.first(), j);
+  EXPECT_TRUE(v.limits.has(j, Limit::velocity));
+  // rmrc_step: the speed-limit step bound and the position clamp both name joint 35.
+  const Eigen::Matrix<S, 6, Eigen::Dynamic> J = jacobian(limited, q);
+  const Vec6<S> push = S(0.02) * J.col(j);  // min-norm step has a positive component on joint 35
+  RmrcOptions<S> ro;
+  ro.period = S(0.01);
+  ro.max_joint_step = S(1);
+  const auto b = rmrc_step(limited, q, push, ro);
+  EXPECT_TRUE(b.limits.has(j, Limit::velocity)) << to_string(b.limits[j]);
+  EXPECT_LE(std::abs(b.dq(j)), slow.velocity * ro.period * (S(1) + S(1e-4)));
+  js[j] = Joint<S>::revolute(js[j].origin(), js[j].axis(), JointLimits<S>{S(-3), q(j), S(2), S(10)});
+  const Chain<S, Eigen::Dynamic> at_upper(js, chain.tool());
+  const auto c = rmrc_step(at_upper, q, push);
+  EXPECT_TRUE(c.limits.has(j, Limit::position)) << to_string(c.limits[j]);
+  EXPECT_FALSE(c.ok());
+  EXPECT_LE(c.q_next(j), q(j));
+}
+
+// For a 7-DOF slave, slave_acceleration was not the time derivative of slave_velocity's minimum-norm solution
+// (median 7-9 % off, all in the null space). Integrating qddot for 1 s at 1 ms (RK4) from qdot(0) must reproduce
+// slave_velocity at 1 s, and the chain must stay closed.
+TEST(CooperationRedundant, AccelerationIntegratesToTheVelocitySolution) {
+  using S = double;
+  using V7 = Eigen::Matrix<S, 7, 1>;
+  const auto sc = scenario_6<S>();
+  V7 q1_0;
+  q1_0 << 0.3, 0.6, -0.4, -1.4, 0.5, 0.8, -0.2;
+  const auto pair = closed_pair(models::powercube6<S>(), arm_7r<S>(), sc, q1_0);
+  CooperationOptions<S> o;
+  o.check_limits = false;
+  auto accel = [&](S t, const V7& q, const V7& qd) {
+    const auto a = slave_acceleration(pair, sc.q(t), sc.qd(t), sc.qdd(t), q, qd, sc.grasp(t), o);
+    EXPECT_EQ(a.status, Status::ok) << "t " << t;
+    return V7(a.qddot);
+  };
+  V7 q = q1_0;
+  V7 qd = slave_velocity(pair, sc.q(0), sc.qd(0), q, sc.grasp(0), o).qdot;
+  const S dt = 1e-3;
+  S worst_residual = 0;
+  for (int k = 0; k < 1000; ++k) {
+    const S t = k * dt;
+    const V7 k1v = qd, k1a = accel(t, q, qd);
+    const V7 k2v = qd + 0.5 * dt * k1a, k2a = accel(t + 0.5 * dt, q + 0.5 * dt * k1v, k2v);
+    const V7 k3v = qd + 0.5 * dt * k2a, k3a = accel(t + 0.5 * dt, q + 0.5 * dt * k2v, k3v);
+    const V7 k4v = qd + dt * k3a, k4a = accel(t + dt, q + dt * k3v, k4v);
+    q += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    qd += dt / 6 * (k1a + 2 * k2a + 2 * k3a + k4a);
+    worst_residual = std::max(worst_residual, constraint_residual(pair, sc.q(t + dt), q, sc.grasp(t + dt)).norm());
+  }
+  const auto v1 = slave_velocity(pair, sc.q(1.0), sc.qd(1.0), q, sc.grasp(1.0), o);
+  ASSERT_EQ(v1.status, Status::ok);
+  const S rel = (qd - v1.qdot).norm() / v1.qdot.norm();
+  std::printf("[ redundant ] integrated qdot vs slave_velocity at 1 s: %.3g relative; max residual %.3g\n", rel,
+              worst_residual);
+  EXPECT_LT(rel, 1e-3);
+  EXPECT_LT(worst_residual, 1e-6);
+}
+
+// inverse_kinematics never returned with IkOptions::initial_damping = 0 once a step was rejected (mu *= 10 of 0).
+TYPED_TEST(Cooperation, IkWithZeroInitialDampingTerminates) {
+  using S = TypeParam;
+  const auto arm = skew_6r<S>();
+  IkOptions<S> o;
+  o.initial_damping = S(0);
+  o.max_iterations = 200;
+  ASSERT_TRUE(o.valid());
+  std::mt19937 rng(3);
+  int finished = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const auto q_goal = random_q(arm, rng);
+    const auto seed = random_q(arm, rng);  // far seeds: Gauss-Newton steps get rejected
+    const auto r = inverse_kinematics(arm, forward_kinematics(arm, q_goal), seed, o);
+    EXPECT_LE(r.diagnostics.iterations, o.max_iterations);
+    EXPECT_TRUE(detail::all_finite(r.q));
+    ++finished;
+  }
+  EXPECT_EQ(finished, 50);
 }
 
 }  // namespace

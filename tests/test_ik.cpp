@@ -25,7 +25,7 @@ void reachable_from_nearby_seeds(const Chain<S, N>& c, unsigned seed, int trials
       const Pose<S> Tr = forward_kinematics(c, r.q);
       EXPECT_LE((Tr.translation() - T.translation()).norm(), Constants<S>::ik_position_tolerance());
       EXPECT_LE(detail::log_so3(Tr.linear() * T.linear().transpose()).norm(), Constants<S>::ik_rotation_tolerance());
-      EXPECT_EQ(c.position_limit_mask(r.q), 0u);
+      EXPECT_TRUE(c.within_position_limits(r.q));
       EXPECT_LE(r.diagnostics.iterations, IkOptions<S>{}.max_iterations);
     }
   }
@@ -47,7 +47,7 @@ TYPED_TEST(Ik, UnreachableTargetSaysSo) {
   EXPECT_TRUE(r.status == Status::unreachable || r.status == Status::not_converged) << to_string(r.status);
   EXPECT_TRUE(detail::all_finite(r.q));
   EXPECT_GT(r.diagnostics.residual_norm, S(0.5));
-  EXPECT_EQ(c.position_limit_mask(r.q), 0u);
+  EXPECT_TRUE(c.within_position_limits(r.q));
 }
 
 TYPED_TEST(Ik, MalformedTargetIsRejected) {
@@ -74,7 +74,7 @@ TYPED_TEST(Ik, SeedOutsideLimitsIsProjectedAndReported) {
   seed(2) = S(2.5);  // outside the limit
   const auto r = inverse_kinematics(c, T, seed);
   EXPECT_TRUE(r.ok()) << to_string(r.status);
-  EXPECT_EQ(c.position_limit_mask(r.q), 0u);
+  EXPECT_TRUE(c.within_position_limits(r.q));
 }
 
 TYPED_TEST(Ik, BoundedIterations) {

@@ -47,6 +47,11 @@ void check_chain(const Chain<S, N>& c, unsigned seed) {
     const Eigen::Matrix<S, N, 1> qp = q + h * qd, qm = q - h * qd;
     const Vec6<S> jdqd_fd = (jacobian(c, qp) - jacobian(c, qm)) / (S(2) * h) * qd;
     ASSERT_LT(rel_err(jacobian_dot_times_qdot(c, q, qd), jdqd_fd), Tol<S>::jacobian) << "trial " << trial;
+    // The full dJ/dt matrix, column by column, and its product with qdot.
+    const Eigen::Matrix<S, 6, N> Jd_fd = (jacobian(c, qp) - jacobian(c, qm)) / (S(2) * h);
+    const Eigen::Matrix<S, 6, N> Jd = jacobian_derivative(c, q, qd);
+    ASSERT_LT(rel_err(Jd, Jd_fd), Tol<S>::jacobian) << "trial " << trial;
+    ASSERT_LT(rel_err(Vec6<S>(Jd * qd), jacobian_dot_times_qdot(c, q, qd)), 10 * Tol<S>::fk_exact);
 
     // Tool acceleration = d/dt (J(q(t)) qdot(t)) along q(t) = q + t qd + t^2/2 qdd.
     auto twist_at = [&](S t) {

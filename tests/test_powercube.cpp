@@ -60,7 +60,7 @@ TYPED_TEST(PowerCube, TenThousandRandomPoses) {
       ASSERT_LE((Tb.translation() - T.translation()).norm(), IkTol<S>::pos) << "pose " << k << " branch " << b;
       ASSERT_LE(detail::log_so3(Tb.linear() * T.linear().transpose()).norm(), IkTol<S>::rot)
           << "pose " << k << " branch " << b;
-      ASSERT_EQ(s.within_limits, arm.position_limit_mask(s.q) == 0u);
+      ASSERT_EQ(s.within_limits, arm.within_position_limits(s.q));
       ++branches;
     }
     // Away from singularities, the branch nearest the generating configuration is that configuration.
@@ -139,7 +139,7 @@ TYPED_TEST(PowerCube, OutOfLimitBranchesAreFlagged) {
   int in = 0;
   for (int b = 0; b < all.count; ++b) {
     const auto& s = all.solutions[static_cast<std::size_t>(b)];
-    EXPECT_EQ(s.within_limits, arm.position_limit_mask(s.q) == 0u);
+    EXPECT_EQ(s.within_limits, arm.within_position_limits(s.q));
     EXPECT_EQ(s.within_limits, s.limit_mask == 0u);
     in += s.within_limits ? 1 : 0;
   }

@@ -14,7 +14,7 @@
 //  - closure: residual of the solved slave configuration at rounding level (FK only);
 //  - velocity and acceleration: along qm(t) = qm + t qmd + t^2/2 qmdd, the grasp's own Taylor expansion and
 //    qs(t) = qs + t qsd + t^2/2 qsdd, the closure error e(t) (FK only) must have e'(0) = 0 and e''(0) = 0: central
-//    first and second differences at h = 1 ms / (1 + fastest rate) and h/2, Richardson-combined, wherever the solve reported ok (or joint_limit: values unclamped);
+//    first and second differences at h = 1 ms / (1 + fastest rate) and h/2, Richardson-combined, wherever the solve reported ok (limit flags or not: values unclamped);
 //  - status honesty: with sigma_min of the slave Jacobian from an independent SVD, ok/undamped exactly when sigma_min
 //    is above the damping threshold, singular when below the singular threshold; outputs finite in every case.
 // The output reports the status counts of each solve and the largest errors seen.
@@ -87,7 +87,13 @@ Grasp<double> random_grasp(Rng& rng) {
 // ---- bookkeeping -------------------------------------------------------------------------------------------------
 struct Counts {
   long n[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  long limited = 0;  // results with a limit flag (any status)
   void add(Status s) { ++n[static_cast<int>(s)]; }
+  template <int N>
+  void add(Status s, const JointFlags<N>& f) {
+    add(s);
+    if (f.any()) ++limited;
+  }
   long total() const {
     long t = 0;
     for (long x : n) t += x;
@@ -212,16 +218,18 @@ void check_rates(Report& rep, std::uint64_t idx, const char* kind, const Coopera
   const Eigen::Matrix<double, NM, 1> qmd = rng.vec<NM>(nm, 0.5), qmdd = rng.vec<NM>(nm, 1.0);
   const CooperationOptions<double> opt;
   const auto v = slave_velocity(pair, qm, qmd, qs, g, opt);
-  rep.velocity.add(v.status);
+  rep.velocity.add(v.status, v.limits);
   if (!v.qdot.allFinite() || !std::isfinite(v.diagnostics.residual_norm)) rep.fail(idx, kind, "velocity not finite");
   const double sigma = sigma_min_svd(jacobian(pair.slave(), qs));
   check_status(rep, idx, kind, v, sigma, opt.damping, "slave_velocity");
   const auto a = slave_acceleration(pair, qm, qmd, qmdd, qs, v.qdot, g, opt);
-  rep.acceleration.add(a.status);
+  rep.acceleration.add(a.status, a.limits);
   if (!a.qddot.allFinite()) rep.fail(idx, kind, "acceleration not finite");
   check_status(rep, idx, kind, a, sigma, opt.damping, "slave_acceleration");
-  const bool exact_v = v.status == Status::ok || (v.status == Status::joint_limit && v.diagnostics.damping == 0);
-  const bool exact_a = a.status == Status::ok || (a.status == Status::joint_limit && a.diagnostics.damping == 0);
+  // Limit flags are a separate fact: an ok status means exact whatever the flags say (and a damped solution over
+  // a limit must still say damped: check_status above).
+  const bool exact_v = v.status == Status::ok && v.diagnostics.damping == 0;
+  const bool exact_a = a.status == Status::ok && a.diagnostics.damping == 0;
   if (!exact_v) return;
   const auto err = trajectory_errors(pair, qm, qmd, qmdd, qs, v.qdot, a.qddot, g);
   ++rep.velocity_checked;
@@ -356,7 +364,7 @@ void case_float(Report& rep, std::uint64_t idx, const CooperativePair<double, 6,
     if (!((T.translation() - tf.translation()).norm() <= 5e-5f)) rep.fail(idx, "F", "float closed-form branch off");
   }
   const double sigma = sigma_min_svd(jacobian(pair.slave(), qs));
-  const auto exact = [](Status st, double damping) { return (st == Status::ok || st == Status::joint_limit) && damping == 0; };
+  const auto exact = [](Status st, double damping) { return st == Status::ok && damping == 0; };
   if (sigma < 0.05 || !exact(v.status, v.diagnostics.damping) || !exact(a.status, a.diagnostics.damping) ||
       !exact(vf.status, vf.diagnostics.damping) || !exact(af.status, af.diagnostics.damping))
     return;  // float vs double only where both are undamped and well-conditioned
@@ -373,7 +381,7 @@ void print_counts(const char* name, const Counts& c) {
   std::printf("  %-20s", name);
   for (int s = 0; s < 8; ++s)
     if (c.n[s]) std::printf(" %s %ld,", to_string(static_cast<Status>(s)), c.n[s]);
-  std::printf(" (total %ld)\n", c.total());
+  std::printf(" (total %ld; %ld with a limit flag)\n", c.total(), c.limited);
 }
 
 }  // namespace

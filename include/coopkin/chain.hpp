@@ -251,27 +251,15 @@ class Chain {
     return limit_vector([](const JointLimits<Scalar>& l) { return l.acceleration; });
   }
 
-  /// Bit i set when q(i) is outside [lower, upper] of joint i (NaN counts as outside). Chains longer than 32 joints
-  /// report only the first 32.
+  /// True when every q(i) is inside [lower, upper] of joint i (NaN counts as outside), for any number of joints.
   template <typename Derived>
-  std::uint32_t position_limit_mask(const Eigen::MatrixBase<Derived>& q) const noexcept {
+  bool within_position_limits(const Eigen::MatrixBase<Derived>& q) const noexcept {
     COOPKIN_ASSERT(q.size() == size());
-    std::uint32_t mask = 0;
-    for (int i = 0; i < size() && i < 32; ++i) {
+    for (int i = 0; i < size(); ++i) {
       const auto& l = joint(i).limits();
-      if (!(q(i) >= l.lower && q(i) <= l.upper)) mask |= (1u << i);
+      if (!(q(i) >= l.lower && q(i) <= l.upper)) return false;
     }
-    return mask;
-  }
-  /// Bit i set when |qdot(i)| exceeds the speed limit of joint i.
-  template <typename Derived>
-  std::uint32_t velocity_limit_mask(const Eigen::MatrixBase<Derived>& qdot) const noexcept {
-    COOPKIN_ASSERT(qdot.size() == size());
-    using std::abs;
-    std::uint32_t mask = 0;
-    for (int i = 0; i < size() && i < 32; ++i)
-      if (!(abs(qdot(i)) <= joint(i).limits().velocity)) mask |= (1u << i);
-    return mask;
+    return true;
   }
 
   /// The same chain in another scalar type (float <-> double, or an autodiff scalar).

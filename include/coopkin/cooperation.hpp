@@ -135,34 +135,48 @@ struct CooperationOptions {
   /// the twist residual (demanded minus actual slave tool twist). 0 = pure eqs 12-13.
   Scalar accel_stiffness{0};  ///< [1/s^2] on the pose residual
   Scalar accel_damping{0};    ///< [1/s] on the twist residual
-  /// Report (never clamp) joint speed/acceleration limit violations as Status::joint_limit.
+  /// Report (never clamp) the joint limits a result breaks, in its `limits` flags (see VelocityResult and
+  /// AccelerationResult for what is checked).
   bool check_limits{true};
-  /// Damping valid and the gains finite and >= 0 (the solves answer Status::invalid_input otherwise).
+  /// Look-ahead [s] of the position (and, at acceleration level, speed) limit checks: slave_velocity flags joint i
+  /// when q_i + qdot_i * limit_horizon leaves [lower, upper]; slave_acceleration when
+  /// q_i + qdot_i h + qddot_i h^2 / 2 does, or |qdot_i + qddot_i h| exceeds the speed limit. 0 checks the current
+  /// state only. Set it to the time your controller needs to stop or react (one or a few ticks).
+  Scalar limit_horizon{Scalar(0.1)};
+  /// Damping valid, the gains finite and >= 0, limit_horizon finite and >= 0 (the solves answer
+  /// Status::invalid_input otherwise).
   bool valid() const noexcept {
     using std::isfinite;
     return damping.valid() && isfinite(pose_gain) && isfinite(accel_stiffness) && isfinite(accel_damping) &&
-           pose_gain >= Scalar(0) && accel_stiffness >= Scalar(0) && accel_damping >= Scalar(0);
+           pose_gain >= Scalar(0) && accel_stiffness >= Scalar(0) && accel_damping >= Scalar(0) &&
+           isfinite(limit_horizon) && limit_horizon >= Scalar(0);
   }
 };
 
-/// Result of slave_velocity.
+/// Result of slave_velocity. Two independent facts: `status` says how exact qdot is (ok, damped, or why there is
+/// none); `limits` says which joints it would drive over a limit (Limit::velocity: |qdot_i| above the speed limit;
+/// Limit::position: q_i + qdot_i * options.limit_horizon outside [lower, upper]). Values are never clamped.
 template <typename Scalar, int N>
 struct VelocityResult {
-  Status status{Status::ok};  ///< see slave_velocity
-  Eigen::Matrix<Scalar, N, 1> qdot;  ///< slave joint velocities [rad/s or m/s]
-  Diagnostics<Scalar> diagnostics{};  ///< limit_mask: joints whose |qdot| exceeds the speed limit
-  /// usable(status): ok or damped.
-  bool ok() const noexcept { return usable(status); }
+  Status status{Status::ok};          ///< numerical outcome, see slave_velocity
+  Eigen::Matrix<Scalar, N, 1> qdot;   ///< slave joint velocities [rad/s or m/s]
+  JointFlags<N> limits{};             ///< limits the solution breaks, per joint (empty when check_limits is off)
+  Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping, residual
+  /// The solution may be commanded as is: usable(status) and no limit flag.
+  bool ok() const noexcept { return usable(status) && limits.none(); }
 };
 
-/// Result of slave_acceleration.
+/// Result of slave_acceleration: `status` as VelocityResult; `limits` per joint: Limit::acceleration (|qddot_i|
+/// above the acceleration limit), Limit::velocity (|qdot_i + qddot_i h| above the speed limit) and Limit::position
+/// (q_i + qdot_i h + qddot_i h^2 / 2 outside [lower, upper]), h = options.limit_horizon.
 template <typename Scalar, int N>
 struct AccelerationResult {
-  Status status{Status::ok};  ///< see slave_acceleration
+  Status status{Status::ok};          ///< numerical outcome, see slave_acceleration
   Eigen::Matrix<Scalar, N, 1> qddot;  ///< slave joint accelerations [rad/s^2 or m/s^2]
-  Diagnostics<Scalar> diagnostics{};   ///< limit_mask: joints whose |qddot| exceeds the acceleration limit
-  /// usable(status): ok or damped.
-  bool ok() const noexcept { return usable(status); }
+  JointFlags<N> limits{};             ///< limits the solution breaks, per joint (empty when check_limits is off)
+  Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping, residual
+  /// The solution may be commanded as is: usable(status) and no limit flag.
+  bool ok() const noexcept { return usable(status) && limits.none(); }
 };
 
 namespace detail {
@@ -173,6 +187,34 @@ Pose<Scalar> slave_target_in_reference(const Mat3<Scalar>& R2, const Vec3<Scalar
   T.linear().noalias() = R2 * relative_rotation(g.theta);
   T.translation() = p2 + R2 * g.r;
   return T;
+}
+
+/// Flags of slave_velocity: speed limits, and position limits looked ahead by h [s].
+template <typename Scalar, int N, typename DQ, typename DV>
+void flag_velocity_limits(const Chain<Scalar, N>& c, const Eigen::MatrixBase<DQ>& q, const Eigen::MatrixBase<DV>& qd,
+                          Scalar h, JointFlags<N>& f) noexcept {
+  using std::abs;
+  for (int i = 0; i < c.size(); ++i) {
+    const JointLimits<Scalar>& l = c.joint(i).limits();
+    if (!(abs(qd(i)) <= l.velocity)) f.set(i, Limit::velocity);
+    const Scalar x = q(i) + qd(i) * h;
+    if (!(x >= l.lower && x <= l.upper)) f.set(i, Limit::position);
+  }
+}
+
+/// Flags of slave_acceleration: acceleration limits, and speed and position limits looked ahead by h [s].
+template <typename Scalar, int N, typename DQ, typename DV, typename DA>
+void flag_acceleration_limits(const Chain<Scalar, N>& c, const Eigen::MatrixBase<DQ>& q,
+                              const Eigen::MatrixBase<DV>& qd, const Eigen::MatrixBase<DA>& qdd, Scalar h,
+                              JointFlags<N>& f) noexcept {
+  using std::abs;
+  for (int i = 0; i < c.size(); ++i) {
+    const JointLimits<Scalar>& l = c.joint(i).limits();
+    if (!(abs(qdd(i)) <= l.acceleration)) f.set(i, Limit::acceleration);
+    if (!(abs(qd(i) + qdd(i) * h) <= l.velocity)) f.set(i, Limit::velocity);
+    const Scalar x = q(i) + (qd(i) + Scalar(0.5) * qdd(i) * h) * h;
+    if (!(x >= l.lower && x <= l.upper)) f.set(i, Limit::position);
+  }
 }
 
 /// [p_target - p_actual; log(R_target R_actual^T)] in the reference frame.
@@ -246,10 +288,10 @@ Eigen::Matrix<Scalar, 6, 1> constraint_residual(const CooperativePair<Scalar, NM
 /// - Sizes: q_master and qdot_master have pair.master().size() entries, q_slave and the result pair.slave().size()
 /// - (>= 6; more joints: damped least-squares / minimum-norm solution).
 /// - Pre: none enforced by assertion; pair.valid(), options.valid(), matching sizes and finite inputs are checked.
-/// - Status: ok; damped (usable, near a singularity); singular (sigma_min below options.damping.singular_threshold:
-/// - finite but dominated by damping); joint_limit (a speed limit exceeded, values not clamped, see limit_mask);
-/// - invalid_input (invalid pair or options, size mismatch, or finite inputs so large the demanded twist overflows:
-/// - qdot = 0); non_finite_input (NaN/Inf in an input: qdot = 0).
+/// - Status: ok; damped (usable, near a singularity); singular (sigma_min below options.damping.singular_threshold,
+/// - on every path: finite but dominated by damping); invalid_input (invalid pair or options, size mismatch, or finite inputs so large the demanded twist overflows:
+/// - qdot = 0); non_finite_input (NaN/Inf in an input: qdot = 0). Independently of the status, `limits` flags each
+/// - joint whose speed limit qdot exceeds or whose position q + qdot * limit_horizon leaves its range (never clamped).
 /// - Eq: 8-11 (eq 11 with +theta_dot, docs/math.md erratum).
 template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DS>
 VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair,
@@ -261,6 +303,7 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
   using detail::Vec6;
   VelocityResult<Scalar, NS> res;
   res.qdot.setZero(pair.slave().size());
+  res.limits.reset(pair.slave().size());
   if (!pair.valid() || !options.valid() || q_master.size() != pair.master().size() ||
       qdot_master.size() != pair.master().size() || q_slave.size() != pair.slave().size()) {
     res.status = Status::invalid_input;
@@ -307,10 +350,7 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
     res.status = Status::singular;
     return res;
   }
-  if (options.check_limits) {
-    res.diagnostics.limit_mask = pair.slave().velocity_limit_mask(res.qdot);
-    if (res.diagnostics.limit_mask != 0u && usable(st)) st = Status::joint_limit;
-  }
+  if (options.check_limits) detail::flag_velocity_limits(pair.slave(), q_slave, res.qdot, options.limit_horizon, res.limits);
   res.status = st;
   return res;
 }
@@ -320,15 +360,16 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
 ///   p1ddot    = a2 + alpha2 x w + omega2 x (omega2 x w) + 2 omega2 x (R2 r_dot) + R2 r_ddot,   w = R2 r
 ///   omega1dot = alpha2 + theta_ddot o + theta_dot (omega2 x o)
 ///   q1ddot    = J_s^-1 [ (p1ddot; omega1dot) - Jdot_s q1dot ]
+/// and, for a redundant slave (N > 6), + (I - J_s^+ J_s) Jdot_s^T J_s^+T q1dot: the time derivative of
+/// slave_velocity's minimum-norm solution (docs/math.md), so integrating q1ddot reproduces slave_velocity.
 /// (a2, alpha2) = J_m q2ddot + Jdot_m q2dot, classical accelerations in O2. With accel_stiffness/accel_damping > 0
-/// a PD correction on the pose and twist residuals is added. Diagnostics as slave_velocity (limit_mask against
-/// acceleration limits).
+/// a PD correction on the pose and twist residuals is added. Diagnostics as slave_velocity.
 /// - Frames: as slave_velocity; accelerations are classical (d/dt of the twists), formed in O2, solved in O1.
 /// - Units: qddot rad/s^2 or m/s^2, r_ddot m/s^2, theta_ddot rad/s^2, accel_stiffness 1/s^2, accel_damping 1/s.
 /// - Sizes: master vectors pair.master().size(), slave vectors and the result pair.slave().size().
 /// - Pre: none enforced by assertion; validity, sizes and finiteness are checked as in slave_velocity.
-/// - Status: ok, damped, singular, joint_limit (an acceleration limit exceeded, not clamped), invalid_input,
-/// - non_finite_input: as slave_velocity (qddot = 0 when not computed).
+/// - Status: ok, damped, singular, invalid_input, non_finite_input: as slave_velocity (qddot = 0 when not computed).
+/// - `limits` flags acceleration limits, and speed/position limits looked ahead by limit_horizon (AccelerationResult).
 /// - Eq: 12-13 (correctly differentiated: docs/math.md errata 7-8).
 template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DMdd, typename DS, typename DSd>
 AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, NM, NS>& pair,
@@ -342,6 +383,7 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
   using detail::Vec6;
   AccelerationResult<Scalar, NS> res;
   res.qddot.setZero(pair.slave().size());
+  res.limits.reset(pair.slave().size());
   const int nm = pair.master().size(), ns = pair.slave().size();
   if (!pair.valid() || !options.valid() || q_master.size() != nm || qdot_master.size() != nm ||
       qddot_master.size() != nm || q_slave.size() != ns || qdot_slave.size() != ns) {
@@ -356,7 +398,9 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
   detail::PassOut<Scalar, NM> m;
   detail::chain_pass<detail::kBias | detail::kAccel>(pair.master(), q_master, qdot_master, qddot_master, m);
   detail::PassOut<Scalar, NS> s;
-  detail::chain_pass<detail::kJacobian | detail::kBias>(pair.slave(), q_slave, qdot_slave, qdot_slave, s);
+  // A redundant slave also needs dJ/dt itself for the null-space term of the consistent acceleration (below).
+  constexpr unsigned slave_flags = NS == 6 ? (detail::kJacobian | detail::kBias) : unsigned(detail::kJdot);
+  detail::chain_pass<slave_flags>(pair.slave(), q_slave, qdot_slave, qdot_slave, s);
 
   const Vec3<Scalar> omega2 = m.twist.template tail<3>();
   const Vec3<Scalar> a2 = m.accel.template head<3>() + m.bias.template head<3>();
@@ -396,6 +440,19 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
   detail::DampedInverse<Scalar, NS> inv;
   Status st = inv.compute(s.J, options.damping);
   res.qddot.noalias() = inv.solve(b1);
+  if constexpr (NS != 6) {
+    // Redundant slave (docs/math.md, "Redundant slaves"): slave_velocity returns qdot = J^+ b with
+    // J^+ = J^T (J J^T)^-1, whose time derivative is qddot = J^+ (bdot - Jdot qdot) + (I - J^+ J) Jdot^T y,
+    // y = (J J^T)^-1 b = J^+T qdot. The second term lives in the null space of J: without it the accelerations
+    // integrate to self-motion that slave_velocity never commands.
+    if (ns > 6) {
+      const detail::Vec6<Scalar> y = inv.inverse().transpose() * qdot_slave;
+      Eigen::Matrix<Scalar, NS, 1> u = s.Jd.transpose() * y;
+      const detail::Vec6<Scalar> Ju = s.J * u;
+      u.noalias() -= inv.inverse() * Ju;
+      res.qddot += u;
+    }
+  }
   res.diagnostics.min_singular_value = inv.min_singular_value();
   res.diagnostics.damping = inv.damping();
   res.diagnostics.residual_norm = detail::safe_norm(s.J * res.qddot - b1);
@@ -404,14 +461,8 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
     res.status = Status::singular;
     return res;
   }
-  if (options.check_limits) {
-    std::uint32_t mask = 0;
-    using std::abs;
-    for (int i = 0; i < ns && i < 32; ++i)
-      if (!(abs(res.qddot(i)) <= pair.slave().joint(i).limits().acceleration)) mask |= (1u << i);
-    res.diagnostics.limit_mask = mask;
-    if (mask != 0u && usable(st)) st = Status::joint_limit;
-  }
+  if (options.check_limits)
+    detail::flag_acceleration_limits(pair.slave(), q_slave, qdot_slave, res.qddot, options.limit_horizon, res.limits);
   res.status = st;
   return res;
 }

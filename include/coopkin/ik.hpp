@@ -38,15 +38,21 @@ struct IkOptions {
 };
 
 /// Result of inverse_kinematics. residual = [p_target - p; log(R_target R^T)] at the returned q (base frame);
-/// diagnostics.residual_norm = its norm, iterations, damping = final mu; limit_mask = joints resting on a limit.
+/// diagnostics.residual_norm = its norm, iterations, damping = final mu.
 template <typename Scalar, int N>
 struct IkResult {
   Status status{Status::not_converged};  ///< see inverse_kinematics
   Eigen::Matrix<Scalar, N, 1> q;          ///< joint values [rad or m], always finite
   Eigen::Matrix<Scalar, 6, 1> residual{Eigen::Matrix<Scalar, 6, 1>::Zero()};  ///< [m; rad] at q, base frame
-  Diagnostics<Scalar> diagnostics{};      ///< iterations, final damping, residual norm, limit mask
-  /// usable(status): ok or damped.
-  bool ok() const noexcept { return usable(status); }
+  /// Limit::position for each joint of q outside [lower, upper] (only possible with respect_limits off, or for a
+  /// joint_limit answer of the closed-form IK).
+  JointFlags<N> limits{};
+  /// Limit::position for each joint of q resting on (or beyond) a position limit: with respect_limits, the joints
+  /// an unreachable answer may be stuck against.
+  JointFlags<N> at_limit{};
+  Diagnostics<Scalar> diagnostics{};      ///< iterations, final damping, residual norm
+  /// q may be commanded: usable(status) and no joint outside its limits.
+  bool ok() const noexcept { return usable(status) && limits.none(); }
 };
 
 namespace detail {
@@ -58,14 +64,17 @@ void clamp_to_limits(const Chain<Scalar, N>& chain, Eigen::Matrix<Scalar, N, 1>&
     if (q(i) > l.upper) q(i) = l.upper;
   }
 }
+/// Fill res.limits (q outside its range) and res.at_limit (q on or beyond a bound) for any number of joints.
 template <typename Scalar, int N>
-std::uint32_t at_limit_mask(const Chain<Scalar, N>& chain, const Eigen::Matrix<Scalar, N, 1>& q) noexcept {
-  std::uint32_t mask = 0;
-  for (int i = 0; i < chain.size() && i < 32; ++i) {
+void flag_ik_limits(const Chain<Scalar, N>& chain, IkResult<Scalar, N>& res) noexcept {
+  res.limits.reset(chain.size());
+  res.at_limit.reset(chain.size());
+  for (int i = 0; i < chain.size(); ++i) {
     const auto& l = chain.joint(i).limits();
-    if (q(i) <= l.lower || q(i) >= l.upper) mask |= (1u << i);
+    const Scalar x = res.q(i);
+    if (!(x >= l.lower && x <= l.upper)) res.limits.set(i, Limit::position);
+    if (!(x > l.lower && x < l.upper)) res.at_limit.set(i, Limit::position);
   }
-  return mask;
 }
 }  // namespace detail
 
@@ -94,6 +103,8 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
   IkResult<Scalar, N> res;
   const int n = chain.size();
   res.q.setZero(n);
+  res.limits.reset(n);
+  res.at_limit.reset(n);
   if (!chain.valid() || seed.size() != n || !detail::all_finite(target_pose.translation()) ||
       !detail::all_finite(target_pose.linear())) {
     res.status = (chain.valid() && seed.size() == n) ? Status::non_finite_input : Status::invalid_input;
@@ -129,7 +140,7 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
     res.status = Status::unreachable;
     res.diagnostics.residual_norm = detail::safe_norm(res.residual);
     res.diagnostics.damping = options.initial_damping;
-    res.diagnostics.limit_mask = options.respect_limits ? detail::at_limit_mask(chain, q) : 0u;
+    detail::flag_ik_limits(chain, res);
     return res;
   }
   auto error_at = [&](const Vec& x, bool with_jacobian) {
@@ -170,13 +181,15 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
       // Active set: a joint resting on a limit whose step points outward is frozen and the step re-solved, so
       // the other joints still make progress (plain clamping would stall there).
       Vec dq;
-      std::uint32_t frozen = 0;
-      for (int pass_i = 0; pass_i <= n && pass_i < 33; ++pass_i) {
+      // frozen(j) != 0: joint j is held this iteration (any number of joints; each pass freezes at least one
+      // more joint or ends, so at most n + 1 passes).
+      Eigen::Matrix<std::uint8_t, N, 1> frozen = Eigen::Matrix<std::uint8_t, N, 1>::Zero(n);
+      for (int pass_i = 0; pass_i <= n; ++pass_i) {
         Mat A = H;
         A.diagonal().array() += mu * (H.diagonal().array() + Scalar(1));
         Vec gg = g;
-        for (int j = 0; j < n && j < 32; ++j) {
-          if (frozen & (1u << j)) {
+        for (int j = 0; j < n; ++j) {
+          if (frozen(j) != 0u) {
             A.row(j).setZero();
             A.col(j).setZero();
             A(j, j) = Scalar(1);
@@ -186,14 +199,15 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
         const Eigen::LDLT<Mat> ldlt(A);
         dq = ldlt.solve(gg);
         if (!options.respect_limits) break;
-        std::uint32_t more = 0;
-        for (int j = 0; j < n && j < 32; ++j) {
+        bool more = false;
+        for (int j = 0; j < n; ++j) {
           const auto& l = chain.joint(j).limits();
-          if (!(frozen & (1u << j)) && ((q(j) <= l.lower && dq(j) < Scalar(0)) || (q(j) >= l.upper && dq(j) > Scalar(0))))
-            more |= (1u << j);
+          if (frozen(j) == 0u && ((q(j) <= l.lower && dq(j) < Scalar(0)) || (q(j) >= l.upper && dq(j) > Scalar(0)))) {
+            frozen(j) = 1u;
+            more = true;
+          }
         }
-        if (more == 0u) break;
-        frozen |= more;
+        if (!more) break;
       }
       const Scalar dmax = dq.cwiseAbs().maxCoeff();
       if (dmax > options.max_step) dq *= options.max_step / dmax;
@@ -213,7 +227,9 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
         if (mu < eps) mu = eps;
         accepted = true;
       } else {
-        mu *= Scalar(10);
+        // mu = 0 (a valid initial_damping: plain Gauss-Newton first) must still grow on rejection, or this
+        // loop would never end: start the growth at eps.
+        mu = mu > eps ? mu * Scalar(10) : Scalar(10) * eps;
         if (mu > Scalar(1) / eps) {
           stalled = true;
           break;
@@ -238,7 +254,7 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
   res.diagnostics.iterations = it;
   res.diagnostics.damping = mu;
   res.diagnostics.residual_norm = detail::safe_norm(e);
-  res.diagnostics.limit_mask = options.respect_limits ? detail::at_limit_mask(chain, q) : 0u;
+  detail::flag_ik_limits(chain, res);
   return res;
 }
 
@@ -257,12 +273,16 @@ IkResult<Scalar, NS> slave_position(const CooperativePair<Scalar, NM, NS>& pair,
   if (!pair.valid() || q_master.size() != pair.master().size() || seed.size() != pair.slave().size()) {
     IkResult<Scalar, NS> res;
     res.q.setZero(pair.slave().size());
+    res.limits.reset(pair.slave().size());
+    res.at_limit.reset(pair.slave().size());
     res.status = Status::invalid_input;
     return res;
   }
   if (!detail::all_finite(q_master) || !grasp.finite()) {
     IkResult<Scalar, NS> res;
     res.q.setZero(pair.slave().size());
+    res.limits.reset(pair.slave().size());
+    res.at_limit.reset(pair.slave().size());
     res.status = Status::non_finite_input;
     return res;
   }

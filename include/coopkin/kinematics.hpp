@@ -108,6 +108,24 @@ Eigen::Matrix<Scalar, 6, 1> jacobian_dot_times_qdot(const Chain<Scalar, N>& chai
   return out.bias;
 }
 
+/// dJ/dt(q, qdot): the time derivative of jacobian() along the motion qdot, as a 6xN matrix (column i is d/dt of
+/// column i). jacobian_derivative(c, q, qd) * qd == jacobian_dot_times_qdot(c, q, qd). Equals KDL's
+/// ChainJntToJacDotSolver::JntToJacDot (HYBRID representation).
+/// - Frames: base-frame axes, tool-origin reference point (as jacobian()).
+/// - Units: linear rows m/(rad s) or m/(m s), angular rows rad/(rad s) or 0.
+/// - Sizes: q and qdot have chain.size() entries; the result is 6 x N.
+/// - Pre: chain.valid() (not checked here: an evaluation); q and qdot finite, else the result is NaN. Debug builds
+///   assert the sizes.
+/// - Status: none (an evaluation).
+/// - Eq: the Jdot of eqs 12-13 (and of the redundant slave's consistent acceleration, docs/math.md).
+template <typename Scalar, int N, typename DQ, typename DQd>
+Eigen::Matrix<Scalar, 6, N> jacobian_derivative(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+                                                const Eigen::MatrixBase<DQd>& qdot) noexcept {
+  detail::PassOut<Scalar, N> out;
+  detail::chain_pass<detail::kJdot>(chain, q, qdot, qdot, out);
+  return out.Jd;
+}
+
 /// Tool classical acceleration J qddot + Jdot qdot: [linear acceleration of the tool origin; angular acceleration],
 /// base-frame axes.
 /// - Frames: base-frame axes; the linear part is the acceleration of the tool origin.

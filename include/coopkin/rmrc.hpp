@@ -40,14 +40,17 @@ struct RmrcOptions {
 /// Result of one RMRC step. dq is the increment actually commanded (after scaling and clamping), q_next = q + dq.
 template <typename Scalar, int N>
 struct RmrcStep {
-  Status status{Status::ok};  ///< ok, damped, singular, joint_limit (a position limit clamped the step), invalid/non-finite input
+  Status status{Status::ok};  ///< numerical outcome: ok, damped, singular (no move), invalid/non-finite input
   Eigen::Matrix<Scalar, N, 1> dq;      ///< commanded increment [rad or m], always finite
   Eigen::Matrix<Scalar, N, 1> q_next;  ///< q + dq [rad or m], always finite
-  Diagnostics<Scalar> diagnostics{};  ///< limit_mask: joints clamped at a position limit
-  std::uint32_t step_bound_mask{0};   ///< joints whose unscaled step exceeded max_joint_step
-  Scalar step_scale{Scalar(1)};       ///< factor applied to the whole step to respect max_joint_step
-  /// usable(status): ok or damped (joint_limit steps are not "ok" but still move).
-  bool ok() const noexcept { return usable(status); }
+  /// Per joint, what shaped the step: Limit::step (its unscaled step exceeded max_joint_step), Limit::velocity (it
+  /// exceeded speed limit * period), Limit::position (q + dq was clamped onto a position limit).
+  JointFlags<N> limits{};
+  Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping, residual
+  Scalar step_scale{Scalar(1)};       ///< factor applied to the whole step to respect the step bounds
+  /// The step moved as solved: usable(status) and no joint clamped at a position limit (a step only scaled by
+  /// the step bounds keeps its direction and is ok).
+  bool ok() const noexcept { return usable(status) && !limits.any(Limit::position); }
 };
 
 /// Eq 15: one RMRC increment for a pose error `error` = [dp; dphi] (m, rad) expressed in the chain's base frame
@@ -58,9 +61,9 @@ struct RmrcStep {
 /// - Units: dp m, dphi rad (rotation vector); dq and q_next rad/m; options.period s.
 /// - Sizes: q, dq and q_next have chain.size() (>= 6) entries; error is a 6-vector.
 /// - Pre: none enforced by assertion; chain and options validity, size and finiteness are checked.
-/// - Status: ok; damped; singular (q_next = q); joint_limit (a position limit clamped the step, see limit_mask; the
-/// - step still moves); invalid_input (invalid chain/options, size, or an overflowing unbounded step: dq = 0);
-/// - non_finite_input (dq = 0, q_next = q if finite).
+/// - Status: ok; damped; singular (the arm holds: dq = 0, q_next = q, on every path); invalid_input (invalid chain/options, size, or an overflowing unbounded step: dq = 0);
+/// - non_finite_input (dq = 0, q_next = q if finite). `limits` reports step bounds and position clamps per joint
+/// - (any number of joints); a clamped step still moves (ok() is false).
 /// - Eq: 14-15 (dq = J^-1 dX, damped).
 template <typename Scalar, int N, typename DQ>
 RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
@@ -70,6 +73,7 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
   const int n = chain.size();
   res.dq.setZero(n);
   res.q_next = Eigen::Matrix<Scalar, N, 1>::Zero(n);
+  res.limits.reset(n);
   if (!chain.valid() || !options.valid() || q.size() != n || n < 6) {
     res.status = Status::invalid_input;
     return res;
@@ -91,7 +95,7 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
   Eigen::Matrix<Scalar, N, 1> dir = inv.solve(Eigen::Matrix<Scalar, 6, 1>(error / magnitude));
   res.diagnostics.min_singular_value = inv.min_singular_value();
   res.diagnostics.damping = inv.damping();
-  if (!detail::all_finite(dir)) {
+  if (!detail::all_finite(dir) || st == Status::singular) {  // singular: hold, whatever path found it
     res.status = Status::singular;
     res.q_next = q;
     return res;
@@ -102,15 +106,17 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
   if (!isfinite(res.diagnostics.residual_norm)) res.diagnostics.residual_norm = std::numeric_limits<Scalar>::max();
   // Per-joint step bound: scale the whole step (keeps its direction), and say which joints asked for more.
   Scalar scale = Scalar(1);
-  for (int i = 0; i < n && i < 32; ++i) {
+  for (int i = 0; i < n; ++i) {
     const Scalar a = abs(dir(i));
+    if (!(a > Scalar(0))) continue;
     Scalar bound = options.max_joint_step;
+    if (bound / full < a) res.limits.set(i, Limit::step);  // |full * dir_i| > bound, without forming the product
     if (options.period > Scalar(0)) {
       const Scalar v = chain.joint(i).limits().velocity * options.period;
+      if (v / full < a) res.limits.set(i, Limit::velocity);
       if (v < bound) bound = v;
     }
-    if (a > Scalar(0) && bound / full < a) {  // |full * dir_i| > bound, without forming the product
-      res.step_bound_mask |= (1u << i);
+    if (bound / full < a) {
       const Scalar s = (bound / full) / a;
       if (s < scale) scale = s;
     }
@@ -128,10 +134,9 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
       const auto& l = chain.joint(i).limits();
       if (qn(i) < l.lower || qn(i) > l.upper) {
         qn(i) = qn(i) < l.lower ? l.lower : l.upper;
-        if (i < 32) res.diagnostics.limit_mask |= (1u << i);
+        res.limits.set(i, Limit::position);
       }
     }
-    if (res.diagnostics.limit_mask != 0u && usable(st)) st = Status::joint_limit;
   }
   res.q_next = qn;
   res.dq = qn - q;
@@ -176,7 +181,7 @@ struct RmrcLoopResult {
 
 /// Iterate measure -> rmrc_step -> command. `measure(q)` returns the pose error [dp; dphi] in the chain base frame
 /// after the arm was commanded to q (in a real cell: wait for the servo, read the tracker, convert). Stops at the
-/// tolerances, at max_iterations, or when a step is not usable (singular, invalid). A clamped step (joint_limit)
+/// tolerances, at max_iterations, or when a step is not usable (singular, invalid). A clamped step (Limit::position)
 /// still moves and the loop goes on; if it cannot make progress the iteration bound ends it.
 /// - Frames: measure(q) returns [dp; dphi] in the chain's base frame, as rmrc_step.
 /// - Units: as rmrc_step; tolerances m and rad.
@@ -218,7 +223,7 @@ RmrcLoopResult<Scalar, N, Capacity> rmrc_loop(const Chain<Scalar, N>& chain, con
       return res;
     }
     const auto step = rmrc_step(chain, res.q, e, options.step);
-    if (!step.ok() && step.status != Status::joint_limit) {
+    if (!usable(step.status)) {
       res.status = step.status;
       return res;
     }

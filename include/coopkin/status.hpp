@@ -6,21 +6,26 @@
 
 #include <cstdint>
 
+#include "config.hpp"
+
 namespace coopkin {
 
-/// Outcome of a solve. Ordered by severity: a solve reports the most severe condition it met.
+/// Outcome of a solve: how exact the numbers are, or why there are none. Ordered by severity: a solve reports the
+/// most severe condition it met. Which joint limits a result breaks is a separate fact, reported beside the status
+/// in the result's JointFlags (`limits`, `clamped`, ...): a damped solution over a speed limit says `damped` AND
+/// sets the velocity flag of that joint, so neither fact hides the other (docs/frames.md, "Status and limits").
 enum class Status : std::uint8_t {
   ok = 0,            ///< exact solution (to rounding), no damping used
   damped,            ///< usable: near a singularity, a damped (slightly inexact) solution was returned
   singular,          ///< not usable: the Jacobian is singular to working precision; outputs are finite but damped
   not_converged,     ///< not usable: the iteration bound was hit before the tolerance
   unreachable,       ///< not usable: the target is outside the workspace (or the iteration stalled far from it)
-  joint_limit,       ///< not usable as is: a joint position or velocity limit would be exceeded (see limit_mask)
+  joint_limit,       ///< not usable as is (IK only): solutions exist, but none inside the joint position limits
   invalid_input,     ///< not usable: an argument is malformed (non-orthonormal rotation, bad model, wrong size)
   non_finite_input,  ///< not usable: an input held NaN or Inf; outputs are zero
 };
 
-/// True when the result may be used by a controller (ok or damped).
+/// True when the numbers may be used by a controller (ok or damped). Limits are checked separately (JointFlags).
 constexpr bool usable(Status s) noexcept { return s == Status::ok || s == Status::damped; }
 
 /// A stable lower-case name for logs ("ok", "damped", "singular", ...).
@@ -41,6 +46,98 @@ constexpr const char* to_string(Status s) noexcept {
 /// Keep the more severe of two statuses.
 constexpr Status worst(Status a, Status b) noexcept { return static_cast<std::uint8_t>(a) >= static_cast<std::uint8_t>(b) ? a : b; }
 
+/// Kinds of joint limit, as bit flags of one joint's entry in JointFlags.
+enum class Limit : std::uint8_t {
+  none = 0,
+  position = 1u << 0,      ///< position [lower, upper] (at velocity level: with the solve's look-ahead horizon)
+  velocity = 1u << 1,      ///< speed limit |qdot| <= velocity
+  acceleration = 1u << 2,  ///< acceleration limit |qddot| <= acceleration
+  step = 1u << 3,          ///< rmrc_step: the per-joint step bound max_joint_step
+};
+/// Union of two flag sets.
+constexpr Limit operator|(Limit a, Limit b) noexcept {
+  return static_cast<Limit>(static_cast<std::uint8_t>(a) | static_cast<std::uint8_t>(b));
+}
+/// Intersection of two flag sets.
+constexpr Limit operator&(Limit a, Limit b) noexcept {
+  return static_cast<Limit>(static_cast<std::uint8_t>(a) & static_cast<std::uint8_t>(b));
+}
+/// True when the set holds any flag.
+constexpr bool any(Limit a) noexcept { return a != Limit::none; }
+/// "position|velocity" etc. for logs; "none" for the empty set (static storage, no allocation).
+constexpr const char* to_string(Limit a) noexcept {
+  constexpr const char* names[16] = {"none",
+                                     "position",
+                                     "velocity",
+                                     "position|velocity",
+                                     "acceleration",
+                                     "position|acceleration",
+                                     "velocity|acceleration",
+                                     "position|velocity|acceleration",
+                                     "step",
+                                     "position|step",
+                                     "velocity|step",
+                                     "position|velocity|step",
+                                     "acceleration|step",
+                                     "position|acceleration|step",
+                                     "velocity|acceleration|step",
+                                     "position|velocity|acceleration|step"};
+  return names[static_cast<std::uint8_t>(a) & 15u];
+}
+
+/// Per-joint limit flags of one result, for any number of joints: fixed N stores them inline (no heap);
+/// Eigen::Dynamic holds one byte per joint, sized with the result's joint vectors. Summaries (any(), count(),
+/// first(), kinds()) are kept up to date by set().
+template <int N>
+class JointFlags {
+ public:
+  JointFlags() noexcept { reset(N == Eigen::Dynamic ? 0 : N); }
+  /// n joints, no flag set.
+  void reset(int n) {
+    flags_.setZero(n);
+    kinds_ = Limit::none;
+    count_ = 0;
+    first_ = -1;
+  }
+  /// Add flag(s) f to joint i (0 <= i < size()).
+  void set(int i, Limit f) noexcept {
+    COOPKIN_ASSERT(i >= 0 && i < size());
+    if (!coopkin::any(f)) return;
+    std::uint8_t& b = flags_(i);
+    if (b == 0u) {
+      ++count_;
+      if (first_ < 0 || i < first_) first_ = i;
+    }
+    b = static_cast<std::uint8_t>(b | static_cast<std::uint8_t>(f));
+    kinds_ = kinds_ | f;
+  }
+  /// Flags of joint i.
+  Limit operator[](int i) const noexcept {
+    COOPKIN_ASSERT(i >= 0 && i < size());
+    return static_cast<Limit>(flags_(i));
+  }
+  /// True when joint i has any of the flags in f (any flag at all for the default).
+  bool has(int i, Limit f = static_cast<Limit>(0xFF)) const noexcept { return any((*this)[i] & f); }
+  /// Number of joints covered.
+  int size() const noexcept { return static_cast<int>(flags_.size()); }
+  /// True when some joint has a flag (of the kinds in f, by default any kind).
+  bool any(Limit f = static_cast<Limit>(0xFF)) const noexcept { return coopkin::any(kinds_ & f); }
+  /// True when no joint has a flag.
+  bool none() const noexcept { return count_ == 0; }
+  /// Number of joints with at least one flag.
+  int count() const noexcept { return count_; }
+  /// Lowest flagged joint index, -1 when none.
+  int first() const noexcept { return first_; }
+  /// Union of the flags over all joints.
+  Limit kinds() const noexcept { return kinds_; }
+
+ private:
+  Eigen::Matrix<std::uint8_t, N, 1> flags_;
+  Limit kinds_{Limit::none};
+  int count_{0};
+  int first_{-1};
+};
+
 /// What a solve measured on the way, for logging and for deciding what to do next.
 template <typename Scalar>
 struct Diagnostics {
@@ -51,7 +148,6 @@ struct Diagnostics {
   Scalar damping{0};        ///< damping lambda used (0 when undamped)
   Scalar residual_norm{0};  ///< ||J x - b||: how far the returned solution is from solving the equations exactly
   int iterations{0};        ///< iterations used (iterative solves only)
-  std::uint32_t limit_mask{0};  ///< bit i set: joint i would exceed a limit (position or velocity, see the solve)
 };
 
 }  // namespace coopkin

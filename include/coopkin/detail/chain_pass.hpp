@@ -19,7 +19,8 @@
 namespace coopkin {
 namespace detail {
 
-enum PassFlags : unsigned { kPose = 0u, kJacobian = 1u, kTwist = 2u, kBias = 4u, kAccel = 8u };
+/// kJdot: the full time derivative of the Jacobian (6xN, same convention as J; implies kJacobian and kBias).
+enum PassFlags : unsigned { kPose = 0u, kJacobian = 1u, kTwist = 2u, kBias = 4u, kAccel = 8u, kJdot = 16u };
 
 template <typename Scalar, int N>
 struct PassOut {
@@ -29,6 +30,7 @@ struct PassOut {
   Vec6<Scalar> twist;                   ///< J qdot (kTwist or kBias)
   Vec6<Scalar> bias;                    ///< Jdot qdot (kBias)
   Vec6<Scalar> accel;                   ///< J qddot (kAccel); the caller adds bias
+  Eigen::Matrix<Scalar, 6, N> Jd;       ///< dJ/dt (kJdot): column i is d/dt of J's column i
 };
 
 /// R <- R * Rot_k(angle) for the coordinate axis k whose other two columns are A, B (x: 1,2; y: 2,0; z: 0,1).
@@ -56,8 +58,9 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
                        const Eigen::MatrixBase<DQdd>& qdd, PassOut<Scalar, N>& out) noexcept {
   using std::cos;
   using std::sin;
-  constexpr bool want_jac = (Flags & kJacobian) != 0u;
-  constexpr bool want_bias = (Flags & kBias) != 0u;
+  constexpr bool want_jd = (Flags & kJdot) != 0u;
+  constexpr bool want_jac = (Flags & kJacobian) != 0u || want_jd;
+  constexpr bool want_bias = (Flags & kBias) != 0u || want_jd;
   constexpr bool want_twist = (Flags & kTwist) != 0u || want_bias;
   constexpr bool want_acc = (Flags & kAccel) != 0u;
   const int n = chain.size();
@@ -72,6 +75,9 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
   Vec3<Scalar> Tw = Vec3<Scalar>::Zero(), Tv = Vec3<Scalar>::Zero(), Tp = Vec3<Scalar>::Zero();
   if constexpr (want_jac) {
     if constexpr (N == Eigen::Dynamic) out.J.resize(6, n);
+  }
+  if constexpr (want_jd) {
+    if constexpr (N == Eigen::Dynamic) out.Jd.resize(6, n);
   }
 
   for (int i = 0; i < n; ++i) {
@@ -98,6 +104,11 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
         if constexpr (want_bias) {
           const Vec3<Scalar> pd = Sw.cross(p) - Sv + Pv;  // velocity of p_i from the joints before i
           const Vec3<Scalar> zd = Sw.cross(z);
+          if constexpr (want_jd) {
+            // d/dt [z x (p_e - p_i); z] = [zd x (p_e - p_i) + z x (v_e - pd); zd]; the p_e, v_e terms added below
+            out.Jd.col(i).template head<3>() = p.cross(zd) + pd.cross(z);
+            out.Jd.col(i).template tail<3>() = zd;
+          }
           Aw += qdi * zd;
           C1 += qdi * zd.cross(p);
           C2 += qdi * z.cross(pd);
@@ -130,6 +141,10 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
       }
       if constexpr (want_twist) {
         if constexpr (want_bias) Pb += qd(i) * Sw.cross(z);
+        if constexpr (want_jd) {
+          out.Jd.col(i).template head<3>() = Sw.cross(z);
+          out.Jd.col(i).template tail<3>().setZero();
+        }
         Pv += qd(i) * z;
       }
       if constexpr (want_acc) Tp += qdd(i) * z;
@@ -154,6 +169,15 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
     if constexpr (want_bias) {
       out.bias.template head<3>() = Aw.cross(p) - C1 + Sw.cross(v) - C2 + Pb;
       out.bias.template tail<3>() = Aw;
+    }
+    if constexpr (want_jd) {
+      for (int i = 0; i < n; ++i) {
+        if (chain.joint(i).type() == JointType::revolute) {
+          const Vec3<Scalar> zd = out.Jd.col(i).template tail<3>();
+          const Vec3<Scalar> z = out.J.col(i).template tail<3>();
+          out.Jd.col(i).template head<3>() += zd.cross(p) + z.cross(v);
+        }
+      }
     }
   }
   if constexpr (want_acc) {

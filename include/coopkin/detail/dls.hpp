@@ -88,7 +88,7 @@ class DampedInverse {
         const Scalar f = inverse_.norm();
         if (all_finite(inverse_) && f > Scalar(0)) {
           sigma_min_ = Scalar(1) / f;
-          fast_ok = sigma_min_ >= opt.damping_threshold;
+          fast_ok = certified(sigma_min_, opt);
         }
       }
     } else if constexpr (N != Eigen::Dynamic) {
@@ -97,7 +97,7 @@ class DampedInverse {
       const Scalar f = inverted ? Ainv.norm() : Scalar(0);
       if (inverted && all_finite(Ainv) && f > Scalar(0)) {
         sigma_min_ = Scalar(1) / sqrt(f);
-        fast_ok = sigma_min_ >= opt.damping_threshold;
+        fast_ok = certified(sigma_min_, opt);
         if (fast_ok) inverse_.noalias() = J.transpose() * Ainv;
       }
     }
@@ -123,6 +123,13 @@ class DampedInverse {
     inverse_.noalias() = svd.matrixV().template leftCols<6>() * w.asDiagonal() * svd.matrixU().transpose();
     if (sigma_min_ < opt.singular_threshold) return status_ = Status::singular;
     return status_ = (lambda_ > Scalar(0) ? Status::damped : Status::ok);
+  }
+
+  /// The fast path's lower bound on sigma_min may stand only when it clears both thresholds: below
+  /// damping_threshold the solve must be damped, below singular_threshold it must say singular (with
+  /// damping_threshold = 0 the second test is the only one, and it must still run).
+  static bool certified(Scalar sigma_lower_bound, const DampingOptions<Scalar>& opt) noexcept {
+    return sigma_lower_bound >= opt.damping_threshold && sigma_lower_bound >= opt.singular_threshold;
   }
 
   /// x = J^+ b (damped as computed).

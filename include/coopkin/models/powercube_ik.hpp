@@ -219,7 +219,7 @@ PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<
 /// branches within limits: what a controller needs for continuity. Returns an IkResult (residual from one FK
 /// evaluation, iterations = 0). status: ok; singular (an exact solution at a wrist/shoulder singularity, free joint
 /// from q_reference: usable with care, ok() is false); joint_limit (solutions exist, none within limits; q = the
-/// nearest anyway, limit_mask set); unreachable (q = nearest stretched/folded configuration, finite);
+/// nearest anyway, res.limits flags the joints outside); unreachable (q = nearest stretched/folded configuration, finite);
 /// non_finite_input / invalid_input (q = q_reference if finite, else 0).
 /// - Frames: as powercube_ik_all.
 /// - Units: m, rad.
@@ -250,7 +250,7 @@ IkResult<Scalar, 6> powercube_ik_nearest(const Chain<Scalar, 6>& arm, const Pose
   }
   const auto& s = all.solutions[static_cast<std::size_t>(best)];
   res.q = s.q;
-  res.diagnostics.limit_mask = s.limit_mask;
+  detail::flag_ik_limits(arm, res);
   if (usable(all.status) && !best_in) res.status = Status::joint_limit;
   if (all.status == Status::singular && !best_in) res.status = Status::joint_limit;
   detail::PassOut<Scalar, 6> pass;
