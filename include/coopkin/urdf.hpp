@@ -11,12 +11,40 @@
 /// mimic joints (a mimic couples two joints, which a serial Chain of independent joints cannot represent).
 /// Errors throw coopkin::UrdfError with a message that names the file, element and reason. Loading allocates and
 /// may throw: do it before the real-time loop.
+///
+/// Limits are taken literally, as the URDF spec defines them: `<limit velocity="v">` is the speed bound v, and
+/// `velocity="0"` is a speed bound of 0 (the joint may not move: every solve that moves it reports the limit; a
+/// joint that never moves is better written as type="fixed"). urdfdom requires the velocity attribute, so no value
+/// is read as "unlimited"; only a continuous joint without a <limit> element has no speed bound. Missing
+/// lower/upper attributes are 0 (urdfdom's and the spec's default), so such a revolute joint may not move either.
+///
+/// Bounds checked before urdfdom/TinyXML see the text (TinyXML parses nested elements recursively, about 200
+/// bytes of stack per level, and overflows an 8 MiB stack at 40,000 levels): at most urdf_max_document_bytes,
+/// UTF-8 text without NUL or other control bytes, elements nested at most urdf_max_nesting_depth deep. The
+/// pre-scan reads the markup the way TinyXML 2.6 does (comments, CDATA, processing instructions and <!...>
+/// declarations end where TinyXML ends them, quoted attribute values, self-closing tags), so it cannot count a
+/// shallower document than the parser then recurses into; an `<?xml ...?>` declaration is accepted only with plain
+/// values (letters, digits, `_.:/+-`).
+///
+/// Thread safety: load_urdf and load_urdf_string may be called from any number of threads at once. urdfdom reports
+/// its errors through console_bridge's process-wide output handler; the loader installs its own handler only while
+/// urdfdom parses, under one process-wide mutex (so the parses themselves run one at a time; the checks before and
+/// the chain building after run in parallel), and puts the messages of each call into that call's UrdfError.
+/// console_bridge messages other threads log meanwhile are passed on to the handler that was installed before.
+/// Code that swaps console_bridge's handler itself while a load runs may have its choice undone when the load ends.
 
 #include <cmath>
+#include <cstddef>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <system_error>
+#include <thread>
+#include <unordered_set>
 #include <vector>
 
 #include <console_bridge/console.h>
@@ -32,27 +60,253 @@ class UrdfError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Largest URDF text the loader accepts [bytes] (64 MiB; a 100,001-joint chain is about 18 MB).
+inline constexpr std::size_t urdf_max_document_bytes = std::size_t(64) << 20;
+/// Deepest element nesting the loader accepts (the <robot> element is level 1; real URDFs use fewer than 10).
+inline constexpr int urdf_max_nesting_depth = 256;
+
 namespace detail {
 
-/// Collects urdfdom's console_bridge messages while it parses, so they can go into the exception text.
-class UrdfLogCapture : public console_bridge::OutputHandler {
+/// Serialises urdfdom parses (the console_bridge handler is process-wide). One per program (inline function).
+inline std::mutex& urdf_parse_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+/// The console_bridge handler installed while urdfdom parses. Immortal (never destroyed): console_bridge keeps the
+/// previous handler for restorePreviousOutputHandler(), and that may be this one long after a load ended. Messages
+/// of the loading thread go into its sink; messages of other threads go on to the handler that was installed.
+class UrdfLogRouter final : public console_bridge::OutputHandler {
  public:
-  UrdfLogCapture() : previous_(console_bridge::getOutputHandler()) { console_bridge::useOutputHandler(this); }
-  ~UrdfLogCapture() override { console_bridge::useOutputHandler(previous_); }
+  static UrdfLogRouter& instance() {
+    static UrdfLogRouter* const router = new UrdfLogRouter();  // deliberately never deleted
+    return *router;
+  }
+  void log(const std::string& text, console_bridge::LogLevel level, const char* file, int line) override {
+    console_bridge::OutputHandler* forward = nullptr;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (sink_ != nullptr && std::this_thread::get_id() == owner_) {
+        if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) {
+          if (!sink_->empty()) *sink_ += "; ";
+          *sink_ += text;
+        }
+        return;
+      }
+      forward = forward_;
+    }
+    if (forward != nullptr) forward->log(text, level, file, line);
+  }
+  /// Start capturing the calling thread's messages into *sink; returns the handler to restore. Call with
+  /// urdf_parse_mutex() held.
+  console_bridge::OutputHandler* begin(std::string* sink) {
+    console_bridge::OutputHandler* previous = console_bridge::getOutputHandler();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      sink_ = sink;
+      owner_ = std::this_thread::get_id();
+      if (previous != this) forward_ = previous;
+    }
+    console_bridge::useOutputHandler(this);
+    return previous;
+  }
+  void end(console_bridge::OutputHandler* previous) {
+    console_bridge::useOutputHandler(previous);
+    std::lock_guard<std::mutex> lock(mutex_);
+    sink_ = nullptr;
+    owner_ = std::thread::id();
+  }
+
+ private:
+  UrdfLogRouter() = default;
+  std::mutex mutex_;
+  std::string* sink_{nullptr};
+  std::thread::id owner_{};
+  console_bridge::OutputHandler* forward_{nullptr};
+};
+
+/// Collects urdfdom's console_bridge messages (warnings and errors) while it parses, for the exception text.
+/// Holds urdf_parse_mutex() for its lifetime.
+class UrdfLogCapture {
+ public:
+  UrdfLogCapture() : lock_(urdf_parse_mutex()), previous_(UrdfLogRouter::instance().begin(&text_)) {}
+  ~UrdfLogCapture() { UrdfLogRouter::instance().end(previous_); }
   UrdfLogCapture(const UrdfLogCapture&) = delete;
   UrdfLogCapture& operator=(const UrdfLogCapture&) = delete;
-  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
-    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) {
-      if (!text_.empty()) text_ += "; ";
-      text_ += text;
-    }
-  }
+  /// The captured text; read it before the capture ends (the owning thread only).
   const std::string& text() const { return text_; }
 
  private:
+  std::lock_guard<std::mutex> lock_;
+  std::string text_;  // declared before previous_: begin() gets its address during construction
   console_bridge::OutputHandler* previous_;
-  std::string text_;
 };
+
+/// 1-based line of byte offset `pos`.
+inline std::size_t urdf_line_of(const std::string& xml, std::size_t pos) {
+  std::size_t line = 1;
+  for (std::size_t i = 0; i < pos && i < xml.size(); ++i) line += xml[i] == '\n' ? 1u : 0u;
+  return line;
+}
+
+inline std::string urdf_hex_byte(unsigned char c) {
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "0x%02X", static_cast<unsigned>(c));
+  return buf;
+}
+
+inline bool urdf_starts_with(const std::string& s, std::size_t i, const char* p, bool ignore_case = false) {
+  for (std::size_t k = 0; p[k] != '\0'; ++k) {
+    if (i + k >= s.size()) return false;
+    char a = s[i + k];
+    char b = p[k];
+    if (ignore_case) {
+      if (a >= 'A' && a <= 'Z') a = static_cast<char>(a - 'A' + 'a');
+      if (b >= 'A' && b <= 'Z') b = static_cast<char>(b - 'A' + 'a');
+    }
+    if (a != b) return false;
+  }
+  return true;
+}
+
+inline bool urdf_ascii_alpha(unsigned char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); }
+inline bool urdf_ascii_digit(unsigned char c) { return c >= '0' && c <= '9'; }
+inline bool urdf_name_char(unsigned char c) {
+  return urdf_ascii_alpha(c) || urdf_ascii_digit(c) || c == '_' || c == '.' || c == ':' || c == '-';
+}
+inline bool urdf_space(unsigned char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
+
+/// End (one past the closing '>') of the `<?xml` declaration at i, or npos when it is not in the plain form
+/// `<?xml` [name chars] (ws name ws* = ws* "value" | 'value')* ws* [?] `>`, values of [A-Za-z0-9_.:/+-]. In that
+/// form TinyXML 2.6 ends it at its first '>' too, whichever attributes it honours quotes for (version, encoding,
+/// standalone) and whichever it reads over (up to the next white space or '>').
+inline std::size_t urdf_plain_declaration_end(const std::string& s, std::size_t i) {
+  const std::size_t n = s.size();
+  std::size_t j = i + 5;
+  while (j < n && urdf_name_char(static_cast<unsigned char>(s[j]))) ++j;  // <?xml-stylesheet ...
+  for (;;) {
+    const std::size_t ws = j;
+    while (j < n && urdf_space(static_cast<unsigned char>(s[j]))) ++j;
+    if (j < n && s[j] == '>') return j + 1;
+    if (j + 1 < n && s[j] == '?' && s[j + 1] == '>') return j + 2;
+    if (j == ws || j >= n) return std::string::npos;  // attributes need white space before them
+    const unsigned char c0 = static_cast<unsigned char>(s[j]);
+    if (!(urdf_ascii_alpha(c0) || c0 == '_')) return std::string::npos;
+    while (j < n && urdf_name_char(static_cast<unsigned char>(s[j]))) ++j;
+    while (j < n && urdf_space(static_cast<unsigned char>(s[j]))) ++j;
+    if (j >= n || s[j] != '=') return std::string::npos;
+    ++j;
+    while (j < n && urdf_space(static_cast<unsigned char>(s[j]))) ++j;
+    if (j >= n || (s[j] != '"' && s[j] != '\'')) return std::string::npos;
+    const char quote = s[j++];
+    while (j < n && s[j] != quote) {
+      const unsigned char c = static_cast<unsigned char>(s[j]);
+      if (!(urdf_ascii_alpha(c) || urdf_ascii_digit(c) || c == '_' || c == '.' || c == ':' || c == '/' || c == '+' ||
+            c == '-'))
+        return std::string::npos;
+      ++j;
+    }
+    if (j >= n) return std::string::npos;
+    ++j;  // closing quote
+  }
+}
+
+/// The checks before urdfdom sees the text (see the file comment): size, text (not binary, UTF-8), nesting depth.
+/// `noun` is "file" or "string" for the messages.
+inline void urdf_prescan(const std::string& xml, const std::string& where, const char* noun) {
+  const std::size_t n = xml.size();
+  if (n > urdf_max_document_bytes)
+    throw UrdfError(where + ": " + std::to_string(n) + " bytes, more than the loader's limit of " +
+                    std::to_string(urdf_max_document_bytes) + " bytes (urdf_max_document_bytes)");
+  std::size_t first = 0;
+  while (first < n && urdf_space(static_cast<unsigned char>(xml[first]))) ++first;
+  if (first == n) throw UrdfError(where + ": is empty" + (n > 0 ? " (only white space)" : std::string()));
+  if (n >= 2 && ((static_cast<unsigned char>(xml[0]) == 0xFF && static_cast<unsigned char>(xml[1]) == 0xFE) ||
+                 (static_cast<unsigned char>(xml[0]) == 0xFE && static_cast<unsigned char>(xml[1]) == 0xFF)))
+    throw UrdfError(where + ": is UTF-16 text (byte-order mark " + urdf_hex_byte(static_cast<unsigned char>(xml[0])) +
+                    " " + urdf_hex_byte(static_cast<unsigned char>(xml[1])) +
+                    "); URDF is read as UTF-8: convert it (e.g. iconv -f UTF-16 -t UTF-8)");
+  const std::string binary = std::string(": is ") + (noun[0] == 'f' ? "a binary file" : "binary data") +
+                             ", not URDF XML";
+  const std::size_t nul = xml.find('\0');
+  if (nul != std::string::npos)
+    throw UrdfError(where + binary + " (NUL byte at offset " + std::to_string(nul) + ", line " +
+                    std::to_string(urdf_line_of(xml, nul)) + ")");
+  // Control bytes and UTF-8. Valid UTF-8 matters beyond politeness: TinyXML in UTF-8 mode copies a lead byte's
+  // whole sequence without looking at it, so a stray lead byte could swallow the '<' or quote the scan below sees.
+  for (std::size_t i = 0; i < n; ++i) {
+    const unsigned char c = static_cast<unsigned char>(xml[i]);
+    if (c < 0x20 && c != '\t' && c != '\n' && c != '\r')
+      throw UrdfError(where + binary + " (control byte " + urdf_hex_byte(c) + " at offset " + std::to_string(i) +
+                      ", line " + std::to_string(urdf_line_of(xml, i)) + ")");
+    if (c < 0x80) continue;
+    const int more = c >= 0xC2 && c <= 0xDF ? 1 : c >= 0xE0 && c <= 0xEF ? 2 : c >= 0xF0 && c <= 0xF4 ? 3 : -1;
+    bool ok = more > 0 && i + static_cast<std::size_t>(more) < n;
+    for (int k = 1; ok && k <= more; ++k) {
+      const unsigned char d = static_cast<unsigned char>(xml[i + static_cast<std::size_t>(k)]);
+      ok = d >= 0x80 && d <= 0xBF;
+    }
+    if (!ok)
+      throw UrdfError(where + ": line " + std::to_string(urdf_line_of(xml, i)) + ": byte " + urdf_hex_byte(c) +
+                      " at offset " + std::to_string(i) + " is not UTF-8 (URDF text is read as UTF-8)");
+    i += static_cast<std::size_t>(more);
+  }
+  // Nesting depth, reading the markup as TinyXML 2.6's Identify()/Parse() do.
+  int depth = 0;
+  std::size_t i = 0;
+  while (i < n) {
+    if (xml[i] != '<') {  // text runs to the next '<' (entities cannot contain one)
+      ++i;
+      continue;
+    }
+    std::size_t end = std::string::npos;
+    if (urdf_starts_with(xml, i, "<?xml", true)) {
+      end = urdf_plain_declaration_end(xml, i);
+      if (end == std::string::npos)
+        throw UrdfError(where + ": line " + std::to_string(urdf_line_of(xml, i)) +
+                        ": XML declaration not in the plain form <?xml version=\"1.0\" encoding=\"UTF-8\"?> (values "
+                        "of letters, digits and _.:/+- only)");
+    } else if (urdf_starts_with(xml, i, "<!--")) {
+      end = xml.find("-->", i + 4);
+      if (end != std::string::npos) end += 3;
+    } else if (urdf_starts_with(xml, i, "<![CDATA[")) {
+      end = xml.find("]]>", i + 9);
+      if (end != std::string::npos) end += 3;
+    } else if (urdf_starts_with(xml, i, "</")) {  // an end tag: TinyXML accepts only '</name' ws* '>'
+      if (depth > 0) --depth;
+      end = xml.find('>', i + 2);
+      if (end != std::string::npos) end += 1;
+    } else if (i + 1 < n && (urdf_ascii_alpha(static_cast<unsigned char>(xml[i + 1])) || xml[i + 1] == '_' ||
+                             static_cast<unsigned char>(xml[i + 1]) >= 127)) {
+      // A start tag: '>' outside quoted attribute values ends it; "/>" makes it empty. (TinyXML stops with an error
+      // at a quote anywhere else in a tag, and at a '/' not directly before the '>'.)
+      char quote = 0;
+      bool slash = false;
+      for (std::size_t j = i + 1; j < n; ++j) {
+        const char c = xml[j];
+        if (quote != 0) {
+          if (c == quote) quote = 0;
+        } else if (c == '"' || c == '\'') {
+          quote = c;
+          slash = false;
+        } else if (c == '>') {
+          end = j + 1;
+          break;
+        } else {
+          slash = c == '/';
+        }
+      }
+      if (end != std::string::npos && !slash && ++depth > urdf_max_nesting_depth)
+        throw UrdfError(where + ": line " + std::to_string(urdf_line_of(xml, i)) + ": elements nested deeper than " +
+                        std::to_string(urdf_max_nesting_depth) + " levels (urdf_max_nesting_depth)");
+    } else {  // <!DOCTYPE ...>, <?target ...>, "< x": TinyXML reads an "unknown" node up to the first '>'
+      end = xml.find('>', i + 1);
+      if (end != std::string::npos) end += 1;
+    }
+    if (end == std::string::npos) return;  // unterminated: TinyXML stops there with an error, no deeper
+    i = end;
+  }
+}
 
 inline Pose<double> urdf_pose(const urdf::Pose& p) {
   Pose<double> T = Pose<double>::Identity();
@@ -89,12 +343,16 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
   const auto tip = model.getLink(tip_link);
   if (!tip) throw UrdfError(where + ": tip link '" + tip_link + "' not found in robot '" + model.getName() + "'");
 
-  // Walk from the tip up to the base.
+  // Walk from the tip up to the base. urdfdom checks that the model has one root, not that every link reaches it:
+  // links in a loop apart from the root tree (b -> c -> b) are accepted, so a visited set finds loops exactly
+  // (no step bound: a chain of any length below urdf_max_document_bytes is walked).
   std::vector<urdf::JointConstSharedPtr> path;
+  std::unordered_set<const urdf::Link*> visited;
   urdf::LinkConstSharedPtr link = tip;
-  std::size_t guard = 0;
   while (link && link->name != base_link) {
-    if (++guard > 100000) throw UrdfError(where + ": link tree too deep (cycle?) above '" + tip_link + "'");
+    if (!visited.insert(link.get()).second)
+      throw UrdfError(where + ": kinematic loop: link '" + link->name + "' is its own ancestor (walking up from tip link '" +
+                      tip_link + "'); a serial chain needs a tree");
     if (!link->parent_joint)
       throw UrdfError(where + ": no path from base link '" + base_link + "' to tip link '" + tip_link +
                       "' (reached root link '" + link->name + "' first)");
@@ -131,7 +389,7 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
         lim.lower = j.limits->lower;
         lim.upper = j.limits->upper;
       }
-      if (j.limits->velocity > 0) lim.velocity = j.limits->velocity;
+      lim.velocity = j.limits->velocity;  // literal: velocity="0" is a speed bound of 0 (see the file comment)
       if (!std::isfinite(j.limits->lower) || !std::isfinite(j.limits->upper) || !std::isfinite(j.limits->velocity))
         throw UrdfError(where + ": " + jname + ": <limit> has a non-finite value");
       if (j.type != urdf::Joint::CONTINUOUS && lim.lower > lim.upper) {
@@ -152,20 +410,15 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
 
 }  // namespace detail
 
-/// Chain from base_link to tip_link of the URDF text `xml`. Throws UrdfError (malformed XML, link not found, no
-/// path, unsupported joint, zero axis, non-finite origin, inconsistent limits).
-/// - Frames: the chain's base frame is base_link's frame; the tool frame is tip_link's frame.
-/// - Units: URDF's (m, rad, rad/s or m/s).
-/// - Sizes: one Joint per revolute/continuous/prismatic joint on the path.
-/// - Pre: none (throws on every malformed input; not for a real-time path: allocates).
-/// - Status: none: success returns the chain, failure throws UrdfError naming the element and the reason.
-/// - Eq: none (model input).
-inline ChainXd load_urdf_string(const std::string& xml, const std::string& base_link, const std::string& tip_link,
-                                const std::string& where = "URDF string") {
+namespace detail {
+
+inline ChainXd load_urdf_text(const std::string& xml, const std::string& base_link, const std::string& tip_link,
+                              const std::string& where, const char* noun) {
+  urdf_prescan(xml, where, noun);
   urdf::ModelInterfaceSharedPtr model;
   std::string log;
   {
-    detail::UrdfLogCapture capture;
+    UrdfLogCapture capture;
     try {
       model = urdf::parseURDF(xml);
     } catch (const std::exception& e) {
@@ -174,11 +427,28 @@ inline ChainXd load_urdf_string(const std::string& xml, const std::string& base_
     log = capture.text();
   }
   if (!model) throw UrdfError(where + ": not a valid URDF" + (log.empty() ? std::string() : ": " + log));
-  return detail::chain_from_urdf_model(*model, base_link, tip_link, where);
+  return chain_from_urdf_model(*model, base_link, tip_link, where);
 }
 
-/// Chain from base_link to tip_link of the URDF file at `path`. Throws UrdfError (file missing or unreadable, and
-/// everything load_urdf_string reports).
+}  // namespace detail
+
+/// Chain from base_link to tip_link of the URDF text `xml`. Throws UrdfError (text too large, binary or not UTF-8,
+/// nested deeper than urdf_max_nesting_depth, malformed XML, link not found, no path, kinematic loop, unsupported
+/// joint, zero axis, non-finite origin, inconsistent limits). Safe to call from several threads at once.
+/// - Frames: the chain's base frame is base_link's frame; the tool frame is tip_link's frame.
+/// - Units: URDF's (m, rad, rad/s or m/s); velocity="0" is a speed bound of 0, not "unlimited".
+/// - Sizes: one Joint per revolute/continuous/prismatic joint on the path.
+/// - Pre: none (throws on every malformed input; not for a real-time path: allocates).
+/// - Status: none: success returns the chain, failure throws UrdfError naming the element and the reason.
+/// - Eq: none (model input).
+inline ChainXd load_urdf_string(const std::string& xml, const std::string& base_link, const std::string& tip_link,
+                                const std::string& where = "URDF string") {
+  return detail::load_urdf_text(xml, base_link, tip_link, where, "string");
+}
+
+/// Chain from base_link to tip_link of the URDF file at `path`. Throws UrdfError (file missing, a directory,
+/// unreadable, larger than urdf_max_document_bytes, a binary file, and everything load_urdf_string reports).
+/// Safe to call from several threads at once.
 /// - Frames: as load_urdf_string.
 /// - Units: as load_urdf_string.
 /// - Sizes: as load_urdf_string.
@@ -186,11 +456,25 @@ inline ChainXd load_urdf_string(const std::string& xml, const std::string& base_
 /// - Status: none: throws UrdfError.
 /// - Eq: none (model input).
 inline ChainXd load_urdf(const std::string& path, const std::string& base_link, const std::string& tip_link) {
+  const std::string where = "'" + path + "'";
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw UrdfError(where + ": is a directory, not a URDF file");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw UrdfError("'" + path + "': cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return load_urdf_string(ss.str(), base_link, tip_link, "'" + path + "'");
+  if (!in) throw UrdfError(where + ": cannot open file");
+  // Read at most one byte more than the limit (a FIFO or /dev/zero never ends).
+  std::string text;
+  std::vector<char> buf(std::size_t(1) << 16);
+  while (text.size() <= urdf_max_document_bytes) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    const std::streamsize got = in.gcount();
+    if (got > 0) text.append(buf.data(), static_cast<std::size_t>(got));
+    if (!in) break;
+  }
+  if (in.bad()) throw UrdfError(where + ": read error");
+  if (text.size() > urdf_max_document_bytes)
+    throw UrdfError(where + ": larger than the loader's limit of " + std::to_string(urdf_max_document_bytes) +
+                    " bytes (urdf_max_document_bytes)");
+  return detail::load_urdf_text(text, base_link, tip_link, where, "file");
 }
 
 /// Fixed-size copy of a run-time-sized chain; false (and `out` untouched) when the joint count is not N.

@@ -1,0 +1,3 @@
+<robot name="t">
+  <link name="café"/>
+</robot>
