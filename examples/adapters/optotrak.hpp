@@ -58,7 +58,8 @@ inline MarkerFrame from_ndi(const float* xyz_mm, int n_markers, std::uint32_t fr
 class MarkerSource {
  public:
   virtual ~MarkerSource() = default;
-  /// The newest frame available at host time `now` [s]; false when none is available yet.
+  /// The newest frame available at host time `now` [s]; false when none is available yet, and false (never undefined
+  /// behaviour) for a `now` the source has no frame for (NaN, infinite, beyond its frame counter).
   virtual bool latest(double now, MarkerFrame& out) = 0;
 };
 

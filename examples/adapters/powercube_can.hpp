@@ -11,7 +11,8 @@
 /// parameter or motion id, then data; floats are IEEE-754 float32 little-endian (the drivers memcpy host order on
 /// x86; these encoders write little-endian explicitly, so they are right on any host). Every decoder checks the
 /// identifier, the data length (0..8, and long enough for what it reads) and the echoed command bytes; it never
-/// reads past dlc.
+/// reads past dlc. Every encoder for one module refuses module ids outside 1..31 (EncodeError::bad_module_id, no
+/// frame): 0x0E0 + 32 is the broadcast 0x100.
 
 #include <cstdint>
 #include <cstring>
@@ -165,57 +166,120 @@ inline std::uint16_t get_u16(const std::uint8_t* p) noexcept {
 
 // ---- encoders (host -> module) -----------------------------------------------------------------------------------
 
-/// A one-byte command (reset, home, halt, ...) to module n on 0x0E0+n.
-inline CanFrame encode_command(int n, Command c) noexcept {
-  CanFrame f;
-  f.id = kCommandBase + std::uint32_t(n);
-  f.dlc = 1;
-  f.data[0] = static_cast<std::uint8_t>(c);
-  return f;
+/// The data length a host -> module frame needs for what its first bytes say (the simulator and a careful driver
+/// check it before acting): 2 for GetExtended, 6 for SetExtended and float motions, 8 for FSTEP / FSTEP_ACK
+/// (target + time), 1 for every other command byte (the one-byte commands). With dlc 0 (no command byte) it is 1; a
+/// SetMotion's length depends on byte 1, so with dlc 1 it is 2 (the motion id is missing).
+inline int required_dlc(const CanFrame& f) noexcept {
+  if (f.dlc < 1) return 1;
+  switch (static_cast<Command>(f.data[0])) {
+    case Command::get_extended: return 2;
+    case Command::set_extended: return 6;
+    case Command::set_motion: {
+      if (f.dlc < 2) return 2;
+      const auto m = static_cast<Motion>(f.data[1]);
+      return (m == Motion::fstep || m == Motion::fstep_ack) ? 8 : 6;
+    }
+    default: return 1;
+  }
 }
-/// Broadcast command on 0x100 (e.g. start_move for a synchronous start, watchdog_refresh).
-inline CanFrame encode_broadcast(Command c) noexcept {
+
+/// Why an encoder refused to build a frame.
+enum class EncodeError : std::uint8_t {
+  none = 0,
+  bad_module_id,  ///< module id outside kMinModuleId..kMaxModuleId (1..31)
+  wrong_encoder,  ///< the command / motion needs more bytes than this encoder writes (a truncated frame)
+};
+
+constexpr const char* to_string(EncodeError e) noexcept {
+  switch (e) {
+    case EncodeError::none: return "none";
+    case EncodeError::bad_module_id: return "bad_module_id (module ids are 1..31)";
+    case EncodeError::wrong_encoder: return "wrong_encoder (the command needs a longer frame than this encoder's)";
+  }
+  return "unknown";
+}
+
+/// A frame an encoder built, or why it built none. Module ids outside 1..31 are refused: 0x0E0+n for n = 32 is the
+/// broadcast id 0x100 (a halt to "module 32" would halt every module), n = 0 or n < 0 land on other modules' or
+/// other services' identifiers. On error `frame` is all zero (id 0, dlc 0) and must not be sent; the buses'
+/// send(const Encoded&) refuse it.
+struct Encoded {
+  EncodeError error{EncodeError::bad_module_id};
+  CanFrame frame{};
+  bool ok() const noexcept { return error == EncodeError::none; }
+};
+
+/// True for a module id the protocol can address individually (1..31).
+constexpr bool valid_module_id(int n) noexcept { return n >= kMinModuleId && n <= kMaxModuleId; }
+
+namespace detail {
+inline Encoded module_frame(int n, std::uint32_t base, std::uint8_t dlc, std::uint8_t byte0) noexcept {
+  Encoded e;
+  if (!valid_module_id(n)) return e;
+  e.error = EncodeError::none;
+  e.frame.id = base + std::uint32_t(n);
+  e.frame.dlc = dlc;
+  e.frame.data[0] = byte0;
+  return e;
+}
+}  // namespace detail
+
+/// A one-byte command (reset, home, halt, ...) to module n (1..31) on 0x0E0+n; bad_module_id otherwise, and
+/// wrong_encoder for the commands that need more bytes (get_extended, set_extended, set_motion).
+[[nodiscard]] inline Encoded encode_command(int n, Command c) noexcept {
+  Encoded e = detail::module_frame(n, kCommandBase, 1, static_cast<std::uint8_t>(c));
+  if (e.ok() && required_dlc(e.frame) > 1) return Encoded{EncodeError::wrong_encoder, CanFrame{}};
+  return e;
+}
+/// Broadcast command on 0x100 (e.g. start_move for a synchronous start, watchdog_refresh). The only way to address
+/// every module.
+[[nodiscard]] inline CanFrame encode_broadcast(Command c) noexcept {
   CanFrame f;
   f.id = kBroadcast;
   f.dlc = 1;
   f.data[0] = static_cast<std::uint8_t>(c);
   return f;
 }
-/// SetExtended: parameter = float value (DLC 6).
-inline CanFrame encode_set_float(int n, Param p, float v) noexcept {
-  CanFrame f;
-  f.id = kCommandBase + std::uint32_t(n);
-  f.dlc = 6;
-  f.data[0] = static_cast<std::uint8_t>(Command::set_extended);
-  f.data[1] = static_cast<std::uint8_t>(p);
-  put_f32(f.data + 2, v);
-  return f;
+/// SetExtended: parameter = float value (DLC 6) to module n (1..31); bad_module_id otherwise.
+[[nodiscard]] inline Encoded encode_set_float(int n, Param p, float v) noexcept {
+  Encoded e = detail::module_frame(n, kCommandBase, 6, static_cast<std::uint8_t>(Command::set_extended));
+  if (!e.ok()) return e;
+  e.frame.data[1] = static_cast<std::uint8_t>(p);
+  put_f32(e.frame.data + 2, v);
+  return e;
 }
-/// GetExtended: request a parameter (0x0C0+n, DLC 2).
-inline CanFrame encode_get(int n, Param p) noexcept {
-  CanFrame f;
-  f.id = kGetBase + std::uint32_t(n);
-  f.dlc = 2;
-  f.data[0] = static_cast<std::uint8_t>(Command::get_extended);
-  f.data[1] = static_cast<std::uint8_t>(p);
-  return f;
+/// GetExtended: request a parameter (0x0C0+n, DLC 2) of module n (1..31); bad_module_id otherwise.
+[[nodiscard]] inline Encoded encode_get(int n, Param p) noexcept {
+  Encoded e = detail::module_frame(n, kGetBase, 2, static_cast<std::uint8_t>(Command::get_extended));
+  if (!e.ok()) return e;
+  e.frame.data[1] = static_cast<std::uint8_t>(p);
+  return e;
 }
-/// SetMotion with a float argument (FRAMP target, FVEL velocity, FCUR current; plain or _ack variants), DLC 6.
-inline CanFrame encode_motion(int n, Motion m, float v) noexcept {
-  CanFrame f;
-  f.id = kCommandBase + std::uint32_t(n);
-  f.dlc = 6;
-  f.data[0] = static_cast<std::uint8_t>(Command::set_motion);
-  f.data[1] = static_cast<std::uint8_t>(m);
-  put_f32(f.data + 2, v);
-  return f;
+namespace detail {
+inline Encoded motion_frame(int n, Motion m, float v, std::uint8_t dlc) noexcept {
+  Encoded e = module_frame(n, kCommandBase, dlc, static_cast<std::uint8_t>(Command::set_motion));
+  if (!e.ok()) return e;
+  e.frame.data[1] = static_cast<std::uint8_t>(m);
+  put_f32(e.frame.data + 2, v);
+  return e;
 }
-/// SetMotion FSTEP / FSTEP_ACK: float target + uint16 time [ms], DLC 8.
-inline CanFrame encode_fstep(int n, float target, std::uint16_t time_ms, bool extended_ack = true) noexcept {
-  CanFrame f = encode_motion(n, extended_ack ? Motion::fstep_ack : Motion::fstep, target);
-  f.dlc = 8;
-  put_u16(f.data + 6, time_ms);
-  return f;
+}  // namespace detail
+
+/// SetMotion with a float argument (FRAMP target, FVEL velocity, FCUR current; plain or _ack variants), DLC 6, to
+/// module n (1..31); bad_module_id otherwise, and wrong_encoder for FSTEP / FSTEP_ACK (they need the time too: a
+/// 6-byte FSTEP is a truncated frame; use encode_fstep).
+[[nodiscard]] inline Encoded encode_motion(int n, Motion m, float v) noexcept {
+  Encoded e = detail::motion_frame(n, m, v, 6);
+  if (e.ok() && required_dlc(e.frame) > 6) return Encoded{EncodeError::wrong_encoder, CanFrame{}};
+  return e;
+}
+/// SetMotion FSTEP / FSTEP_ACK: float target + uint16 time [ms], DLC 8, to module n (1..31); bad_module_id otherwise.
+[[nodiscard]] inline Encoded encode_fstep(int n, float target, std::uint16_t time_ms, bool extended_ack = true) noexcept {
+  Encoded e = detail::motion_frame(n, extended_ack ? Motion::fstep_ack : Motion::fstep, target, 8);
+  if (!e.ok()) return e;
+  put_u16(e.frame.data + 6, time_ms);
+  return e;
 }
 
 // ---- decoders (module -> host) -----------------------------------------------------------------------------------
@@ -225,10 +289,12 @@ inline bool is_reply_of(const CanFrame& f, int n) noexcept {
   return n >= kMinModuleId && n <= kMaxModuleId && f.id == kAckBase + std::uint32_t(n);
 }
 
-/// Module id of a reply frame (0x0A0+n), or 0.
+/// Module id of a reply frame (0x0A0+n, n in 1..31), or 0 for any other identifier, including ids with SocketCAN's
+/// flag bits (extended 0x80000000, RTR 0x40000000, error 0x20000000) set. Computed in unsigned arithmetic: no
+/// identifier value can overflow it.
 inline int reply_module(const CanFrame& f) noexcept {
-  const int n = int(f.id) - int(kAckBase);
-  return (n >= kMinModuleId && n <= kMaxModuleId) ? n : 0;
+  if (f.id < kAckBase + std::uint32_t(kMinModuleId) || f.id > kAckBase + std::uint32_t(kMaxModuleId)) return 0;
+  return int(f.id - kAckBase);
 }
 
 /// The checks every decoder starts with: a reply of module n (0x0A0+n), dlc in [min_dlc, max_dlc] (max <= 8), and

@@ -32,13 +32,26 @@ class SimulatedOptotrak : public MarkerSource {
  public:
   /// scene(t, out) writes the true world positions of the markers at time t and returns their number.
   using Scene = std::function<int(double t, std::array<Eigen::Vector3d, kMaxMarkers>& out)>;
+  /// The largest frame number (the frame counter is 32 bits).
+  static constexpr std::uint32_t kMaxFrame = 0xFFFFFFFFu;
 
   SimulatedOptotrak(Scene scene, const SimulatorOptions& o = {}) : scene_(std::move(scene)), o_(o), rng_(o.seed) {}
 
+  /// The newest frame captured at or before now - latency. False, with `out` untouched, when there is none: before
+  /// the first frame is available, for a `now` that is NaN or infinite, when the frame number would not fit the
+  /// 32-bit frame counter (frames are numbered 0 .. kMaxFrame = 2^32 - 1; at 100 Hz that is 497 days, so the
+  /// simulated run ends there and `now` beyond it has no frame), and for a frame_rate or latency that is not a finite
+  /// number (frame_rate > 0, latency >= 0). Every conversion is range-checked first: no input reaches an undefined
+  /// float -> integer cast.
   bool latest(double now, MarkerFrame& out) override {
+    if (!std::isfinite(now) || !std::isfinite(o_.frame_rate) || !(o_.frame_rate > 0) || !std::isfinite(o_.latency) ||
+        !(o_.latency >= 0))
+      return false;
     const double t_avail = now - o_.latency;
-    if (t_avail < 0) return false;
-    const auto frame = static_cast<std::uint32_t>(std::floor(t_avail * o_.frame_rate));
+    if (!(t_avail >= 0)) return false;
+    const double index = std::floor(t_avail * o_.frame_rate);
+    if (!(index <= double(kMaxFrame))) return false;  // also false for an overflow to +inf
+    const auto frame = static_cast<std::uint32_t>(index);
     const double t_capture = double(frame) / o_.frame_rate;
     std::array<Eigen::Vector3d, kMaxMarkers> truth;
     const int n = scene_(t_capture, truth);

@@ -30,22 +30,37 @@ class SimulatedModule {
   float position() const noexcept { return pos_; }
   float velocity() const noexcept { return vel_; }
   std::uint32_t state() const noexcept { return state_; }
+  /// Frames addressed to this module that it refused as malformed (see handle()).
+  long rejected_frames() const noexcept { return rejected_; }
 
-  /// Handle one host frame addressed to this module (or broadcast); append replies.
+  /// Handle one host frame addressed to this module (or broadcast); append replies. A frame for this module that is
+  /// malformed is refused without a reply or any effect and counted in rejected_frames(): dlc > 8, dlc shorter than
+  /// the command needs (required_dlc: a truncated FSTEP of dlc 6-7 lacks its time and is not run as a ramp), or a
+  /// GetExtended identifier carrying another command. (The protocol sources do not say what a real module answers
+  /// to a short frame; the simulator ignores it, as CAN modules do with frames they cannot parse.)
   void handle(const CanFrame& f, std::vector<CanFrame>& replies) {
-    if (f.dlc < 1 || f.dlc > 8) return;  // a real module ignores malformed frames
+    const bool broadcast = f.id == kBroadcast;
+    const bool get = f.id == kGetBase + std::uint32_t(id_);
+    const bool command = f.id == kCommandBase + std::uint32_t(id_);
+    if (!broadcast && !get && !command) return;  // not for this module
+    if (f.dlc > 8 || f.dlc < required_dlc(f)) {
+      ++rejected_;
+      return;
+    }
     const auto cmd = static_cast<Command>(f.data[0]);
-    if (f.id == kBroadcast) {
+    if (broadcast) {
       if (cmd == Command::halt) halt();
       if (cmd == Command::reset) reset();
       return;
     }
-    if (f.id == kGetBase + std::uint32_t(id_)) {
-      if (f.dlc < 2 || cmd != Command::get_extended) return;
+    if (get) {
+      if (cmd != Command::get_extended) {
+        ++rejected_;
+        return;
+      }
       replies.push_back(get_reply(static_cast<Param>(f.data[1])));
       return;
     }
-    if (f.id != kCommandBase + std::uint32_t(id_)) return;
     switch (cmd) {
       case Command::reset:
         reset();
@@ -62,7 +77,6 @@ class SimulatedModule {
         replies.push_back(simple_ack(f.data[0]));
         return;
       case Command::set_extended:
-        if (f.dlc < 6) return;
         set_param(static_cast<Param>(f.data[1]), get_f32(f.data + 2));
         replies.push_back(set_ack(f.data[0], f.data[1]));
         return;
@@ -196,8 +210,7 @@ class SimulatedModule {
       default: break;
     }
   }
-  void motion(const CanFrame& f, std::vector<CanFrame>& replies) {
-    if (f.dlc < 6) return;
+  void motion(const CanFrame& f, std::vector<CanFrame>& replies) {  // handle() checked dlc >= required_dlc(f)
     const auto m = static_cast<Motion>(f.data[1]);
     const float v = get_f32(f.data + 2);
     const bool ext = m == Motion::framp_ack || m == Motion::fstep_ack || m == Motion::fvel_ack;
@@ -209,7 +222,7 @@ class SimulatedModule {
           vel_ = 0.0f;
         } else {
           target_pos_ = v;
-          if ((m == Motion::fstep || m == Motion::fstep_ack) && f.dlc >= 8) {
+          if (m == Motion::fstep || m == Motion::fstep_ack) {
             mode_ = Mode::step;
             step_time_ = float(get_u16(f.data + 6)) * 1e-3f;
           } else {
@@ -242,6 +255,7 @@ class SimulatedModule {
   float pos_{0}, vel_{0}, target_pos_{0}, target_vel_{0}, ramp_vel_{0}, step_time_{0};
   std::uint32_t state_{0};
   Mode mode_{Mode::idle};
+  long rejected_{0};
 };
 
 /// A bus with simulated modules: send() delivers a frame to every module (as CAN does) and queues their replies;
@@ -260,6 +274,15 @@ class SimulatedBus {
     for (auto& m : modules_) m.handle(f, out);
     for (const auto& r : out) queue_.push_back(r);
   }
+  /// Send what an encoder built; an encoder's refusal (bad module id) is not sent: false, counted in refused().
+  bool send(const Encoded& e) {
+    if (!e.ok()) {
+      ++refused_;
+      return false;
+    }
+    send(e.frame);
+    return true;
+  }
   bool receive(CanFrame& f) {
     if (queue_.empty()) return false;
     f = queue_.front();
@@ -272,11 +295,19 @@ class SimulatedBus {
   }
   long frames_sent() const noexcept { return sent_; }
   long frames_received() const noexcept { return received_; }
+  /// Encoder refusals handed to send(const Encoded&) (never put on the bus).
+  long refused() const noexcept { return refused_; }
+  /// Malformed frames the modules refused (sum of SimulatedModule::rejected_frames()).
+  long rejected_frames() const noexcept {
+    long n = 0;
+    for (const auto& m : modules_) n += m.rejected_frames();
+    return n;
+  }
 
  private:
   std::vector<SimulatedModule> modules_;
   std::deque<CanFrame> queue_;
-  long sent_{0}, received_{0};
+  long sent_{0}, received_{0}, refused_{0};
 };
 
 }  // namespace powercube

@@ -53,9 +53,12 @@ class SocketCanBus {
   bool is_open() const noexcept { return fd_ >= 0; }
   const std::string& error() const noexcept { return error_; }
 
+  /// Send one standard data frame. Refused (false, error() set): not open, dlc > 8, or an identifier beyond 11 bits
+  /// (it is not masked into another, meaningful identifier).
   bool send(const CanFrame& f) {
     if (fd_ < 0) return fail("not open");
     if (f.dlc > 8) return fail("dlc > 8");
+    if (f.id > CAN_SFF_MASK) return fail("identifier beyond 11 bits");
     can_frame cf{};
     cf.can_id = f.id & CAN_SFF_MASK;
     cf.can_dlc = f.dlc;
@@ -63,6 +66,11 @@ class SocketCanBus {
     if (::write(fd_, &cf, sizeof(cf)) != static_cast<ssize_t>(sizeof(cf)))
       return fail(std::string("write: ") + std::strerror(errno));
     return true;
+  }
+  /// Send what an encoder built; an encoder's refusal is not sent (false, error() names it).
+  bool send(const Encoded& e) {
+    if (!e.ok()) return fail(std::string("encoder refused the frame: ") + to_string(e.error));
+    return send(e.frame);
   }
   /// Wait up to timeout_ms for a frame. False on timeout (error() empty) or failure (error() set).
   bool receive(CanFrame& f, int timeout_ms) {
