@@ -44,7 +44,8 @@ inline double nice_step(double range) {
   return mag * (f < 1.5 ? 1 : f < 3 ? 2 : f < 7 ? 5 : 10);
 }
 
-/// Write an SVG plot; returns false when the file cannot be written.
+/// Write an SVG plot; returns false when the file cannot be opened, a write fails (e.g. a full disk) or closing it
+/// fails (errno then says why).
 inline bool write_svg_plot(const std::string& path, const std::string& title, const std::string& xlabel,
                            const std::string& ylabel, const std::vector<Series>& series,
                            const std::vector<Band>& bands = {}, const std::vector<HLine>& hlines = {},
@@ -126,7 +127,8 @@ inline bool write_svg_plot(const std::string& path, const std::string& title, co
     ++k;
   }
   std::fprintf(f, "</svg>\n");
-  return std::fclose(f) == 0;
+  const bool written = !std::ferror(f);
+  return std::fclose(f) == 0 && written;
 }
 
 }  // namespace examples

@@ -2,7 +2,8 @@
 // End-to-end runs of examples/bolt_nut: three seeds complete within the clearance (adjusted misalignment <= the
 // target, closed-chain residual <= 1e-6 during cooperation, turns = feed / pitch); without adjustment the feed
 // jams and the program exits non-zero; the SVG plots parse as XML and hold the expected series; the CSV has
-// every tick.
+// every tick. The issue-11 regressions: marker dropout never hides a jam, every flag is range-checked (exit 2, a
+// message naming the flag and its range), and a failed output file or stdout fails the program.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -26,8 +27,7 @@ struct Outcome {
   std::string out;
 };
 
-Outcome run(const std::string& args) {
-  const std::string cmd = std::string(BOLT_NUT_EXE) + " " + args + " 2>&1";
+Outcome run_shell(const std::string& cmd) {
   FILE* p = popen(cmd.c_str(), "r");
   Outcome r{-1, {}};
   if (!p) return r;
@@ -38,6 +38,8 @@ Outcome run(const std::string& args) {
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
 }
+
+Outcome run(const std::string& args) { return run_shell(std::string(BOLT_NUT_EXE) + " " + args + " 2>&1"); }
 
 double last_number_after(const std::string& text, const std::string& label) {
   const std::regex re(label + R"(\s+([0-9.eE+-]+))");
@@ -130,6 +132,117 @@ TEST(BoltNutOutputs, SvgParsesAndCsvHasEveryTick) {
   int rows = 0;
   while (std::getline(in, line)) ++rows;
   EXPECT_GT(rows, 3000);
+}
+
+// Issue 11 section 3: a tick whose markers were not visible had a NaN misalignment; one NaN made the 10-tick
+// average NaN and "NaN > clearance" is false, so with 30 % dropout and --clearance 0.08 the run printed ASSEMBLED
+// where the same run without dropout jams. Unmeasured ticks are now skipped; too few measured ones fail the stage.
+TEST(BoltNutDropout, NanMarkerFramesAreSkippedSoDropoutNeverHidesAJam) {
+  const Outcome clean = run("--clearance 0.08");
+  EXPECT_EQ(clean.status, 3) << clean.out;
+  EXPECT_NE(clean.out.find("JAM"), std::string::npos) << clean.out;
+  const Outcome drop = run("--dropout 0.3 --clearance 0.08");
+  EXPECT_EQ(drop.status, 3) << drop.out;
+  EXPECT_NE(drop.out.find("NOT ASSEMBLED"), std::string::npos) << drop.out;
+  EXPECT_TRUE(drop.out.find("JAM") != std::string::npos ||
+              drop.out.find("too few valid marker frames") != std::string::npos)
+      << drop.out;
+  EXPECT_EQ(drop.out.find("nan"), std::string::npos) << "no NaN reaches the report: " << drop.out;
+}
+
+TEST(BoltNutDropout, TooFewValidMarkerFramesSaySoAndFailTheStage) {
+  const Outcome r = run("--dropout 0.3");  // both tools need 3 of 4 markers: P(measured) = (0.7^4 + 4 0.3 0.7^3)^2 = 0.42
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_NE(r.out.find("stage 4: too few valid marker frames"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("NOT ASSEMBLED"), std::string::npos) << r.out;
+  // A moderate dropout is measured around: the default run still assembles within the clearance.
+  const Outcome ok = run("--dropout 0.1");
+  EXPECT_EQ(ok.status, 0) << ok.out;
+  EXPECT_NEAR(last_number_after(ok.out, "turns made"), 5.0, 1e-3) << ok.out;
+}
+
+// Issue 11 section 3: --ramp -1 "assembled" with 0 mm fed.
+TEST(BoltNutFlags, NegativeRampIsRefusedNotAssembledWithZeroFeed) {
+  const Outcome r = run("--ramp -1");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--ramp: '-1' is out of range; valid: [0, 60] s"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("ASSEMBLED"), std::string::npos) << r.out;
+}
+
+// Issue 11 section 3: --feed 1e9, --feed-speed 1e-300, --ramp 1e9 overflowed the stage-4 tick count (UB) and
+// skipped stage 4 with exit 0.
+TEST(BoltNutFlags, HugeFeedTinySpeedOrHugeRampIsRefusedNotATickCountOverflow) {
+  for (const char* a : {"--feed 1e9", "--feed-speed 1e-300", "--ramp 1e9"}) {
+    const Outcome r = run(a);
+    EXPECT_EQ(r.status, 2) << a << "\n" << r.out;
+    const std::string flag = std::string(a).substr(0, std::string(a).find(' '));
+    EXPECT_NE(r.out.find("bolt_nut: " + flag + ": "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("out of range; valid: "), std::string::npos) << r.out;
+  }
+  // In range one by one, but the feed would last longer than the longest stage the program runs (600 s).
+  const Outcome r = run("--feed 40 --feed-speed 0.01");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("exceeds the longest stage, 600 s"), std::string::npos) << r.out;
+}
+
+// Issue 11 section 3: --seed -1 / 1e20 / 1.5 were accepted (cast to unsigned).
+TEST(BoltNutFlags, SeedMustBeAnUnsigned32BitInteger) {
+  for (const char* v : {"-1", "1e20", "1.5", "4294967296", "", "0x10", "+3", " 7"}) {
+    const Outcome r = run(std::string("--seed '") + v + "'");
+    EXPECT_EQ(r.status, 2) << v << "\n" << r.out;
+    EXPECT_NE(r.out.find("--seed: '" + std::string(v) + "' is not an integer in [0, 4294967295]"), std::string::npos)
+        << r.out;
+  }
+}
+
+// Issue 11 section 3: --error-scale -1 was accepted.
+TEST(BoltNutFlags, NegativeErrorScaleIsRefused) {
+  const Outcome r = run("--error-scale -1");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--error-scale: '-1' is out of range; valid: [0, 10]"), std::string::npos) << r.out;
+}
+
+// Every numeric flag: below, above and not a number are usage errors naming the flag and its valid range.
+TEST(BoltNutFlags, EveryNumericFlagIsRangeCheckedWithItsRangeInTheMessage) {
+  struct Case {
+    const char* flag;
+    const char* below;
+    const char* above;
+    const char* range;
+  };
+  for (const Case& c : {Case{"--noise", "-0.01", "10.5", "[0, 10] mm"}, Case{"--dropout", "-0.1", "0.95", "[0, 0.9]"},
+                        Case{"--pitch", "0.05", "11", "[0.1, 10] mm"},
+                        Case{"--feed-speed", "0.001", "101", "[0.01, 100] mm/s"},
+                        Case{"--feed", "0", "41", "(0, 40] mm"}, Case{"--clearance", "0", "11", "(0, 10] mm"},
+                        Case{"--target", "-1", "11", "(0, 10] mm"}, Case{"--period", "0.5", "101", "[1, 100] ms"},
+                        Case{"--ramp", "-0.1", "61", "[0, 60] s"}, Case{"--error-scale", "-1", "11", "[0, 10]"}}) {
+    for (const char* v : {c.below, c.above, "nan", "inf", "x1", "1e999"}) {
+      const Outcome r = run(std::string(c.flag) + " " + v);
+      EXPECT_EQ(r.status, 2) << c.flag << " " << v << "\n" << r.out;
+      EXPECT_NE(r.out.find(std::string("bolt_nut: ") + c.flag + ": '" + v + "' is "), std::string::npos) << r.out;
+      EXPECT_NE(r.out.find(std::string("valid: ") + c.range), std::string::npos) << r.out;
+    }
+    EXPECT_EQ(run(c.flag).status, 2) << c.flag << " without a value";
+  }
+}
+
+// Issue 11 section 3: --csv /dev/full printed "wrote" and exited 0. Writes and close are checked.
+TEST(BoltNutOutputs, CsvToAFullDeviceFailsInsteadOfSayingWrote) {
+  const Outcome r = run("--csv /dev/full");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("bolt_nut: writing /dev/full failed: No space left on device"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("wrote /dev/full"), std::string::npos) << r.out;
+}
+
+TEST(BoltNutOutputs, SvgIntoAMissingDirectoryOrStdoutToAFullDeviceFails) {
+  const Outcome svg = run("--svg " + ::testing::TempDir() + "/bolt_nut_no_such_dir/x");
+  EXPECT_EQ(svg.status, 1) << svg.out;
+  EXPECT_NE(svg.out.find("fig6_master.svg failed: No such file or directory"), std::string::npos) << svg.out;
+  EXPECT_EQ(svg.out.find("wrote "), std::string::npos) << svg.out;
+  // stderr into the pipe, stdout (the report) into /dev/full.
+  const Outcome out = run_shell(std::string(BOLT_NUT_EXE) + " 2>&1 >/dev/full");
+  EXPECT_EQ(out.status, 1) << out.out;
+  EXPECT_NE(out.out.find("writing the report to stdout failed"), std::string::npos) << out.out;
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 // Run with --help for the flags. Exit status 0 only when the assembly completes within the clearance.
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -40,6 +41,7 @@ namespace {
 struct Options {
   unsigned seed = 1;
   double noise_mm = 0.1;       // Optotrak 3D RMS noise per marker
+  double dropout = 0.0;        // probability that a marker is missing in a tracker frame
   double pitch_mm = 2.0;       // thread pitch
   double feed_speed_mm = 1.0;  // Stage-4 feed speed [mm/s]
   double feed_mm = 10.0;       // Stage-4 feed distance (bolt length 44 mm; 5 turns at 2 mm)
@@ -53,58 +55,105 @@ struct Options {
   std::string csv, svg;
 };
 
+/// The longest stage the program simulates [s] (stage 4's feed time is bounded by it; every tick count is checked
+/// against it), and so the most ticks any stage may have: kMaxStageSeconds / period (600,000 at 1 ms).
+constexpr double kMaxStageSeconds = 600.0;
+
+/// The valid range of a numeric flag: [lo, hi], or (lo, hi] when lo_open.
+struct Range {
+  double lo, hi;
+  bool lo_open;
+  const char* unit;
+};
+constexpr Range kNoise{0, 10, false, "mm"}, kDropout{0, 0.9, false, ""}, kPitch{0.1, 10, false, "mm"},
+    kFeedSpeed{0.01, 100, false, "mm/s"}, kFeed{0, 40, true, "mm"}, kClearance{0, 10, true, "mm"},
+    kTarget{0, 10, true, "mm"}, kPeriod{1, 100, false, "ms"}, kRamp{0, 60, false, "s"},
+    kErrorScale{0, 10, false, ""};
+
+std::string range_text(const Range& r) {
+  char b[96];
+  std::snprintf(b, sizeof b, "%s%g, %g]%s%s", r.lo_open ? "(" : "[", r.lo, r.hi, *r.unit ? " " : "", r.unit);
+  return b;
+}
+
 void usage() {
+  struct Row {
+    const char* flag;
+    const char* what;
+    std::string range;
+    const char* def;
+  };
+  const Row rows[] = {
+      {"--seed N", "kinematic-error and noise seed", "integer [0, 4294967295]", "1"},
+      {"--noise MM", "Optotrak noise, 3D RMS per marker", range_text(kNoise), "0.1"},
+      {"--dropout P", "probability that a marker is missing in a frame", range_text(kDropout), "0"},
+      {"--pitch MM", "thread pitch", range_text(kPitch), "2"},
+      {"--feed-speed MM", "Stage-4 feed speed", range_text(kFeedSpeed), "1"},
+      {"--feed MM", "Stage-4 feed distance", range_text(kFeed), "10"},
+      {"--clearance MM", "bolt/nut clearance, eq 20", range_text(kClearance), "0.6"},
+      {"--target MM", "Stage-3 misalignment target", range_text(kTarget), "0.1"},
+      {"--period MS", "control period", range_text(kPeriod), "10"},
+      {"--ramp S", "Stage-4 speed ramp time, 0 = velocity steps", range_text(kRamp), "0.5"},
+      {"--error-scale X", "scale of the real arms' kinematic errors", range_text(kErrorScale), "1"},
+  };
+  std::printf("bolt_nut: the paper's bolt-nut assembly by two cooperating PowerCube arms, simulated.\n\n");
+  for (const Row& r : rows)
+    std::printf("  %-17s %-48s %-24s (default %s)\n", r.flag, r.what, r.range.c_str(), r.def);
   std::printf(
-      "bolt_nut: the paper's bolt-nut assembly by two cooperating PowerCube arms, simulated.\n\n"
-      "  --seed N           kinematic-error and noise seed                 (default 1)\n"
-      "  --noise MM         Optotrak noise, 3D RMS per marker [mm]         (default 0.1)\n"
-      "  --pitch MM         thread pitch [mm]                              (default 2)\n"
-      "  --feed-speed MM    Stage-4 feed speed [mm/s]                      (default 1)\n"
-      "  --feed MM          Stage-4 feed distance [mm]                     (default 10)\n"
-      "  --clearance MM     bolt/nut clearance, eq 20 [mm]                 (default 0.6)\n"
-      "  --target MM        Stage-3 misalignment target [mm]               (default 0.1)\n"
-      "  --period MS        control period [ms]                            (default 10)\n"
-      "  --ramp S           Stage-4 speed ramp time, 0 = velocity steps [s] (default 0.5)\n"
-      "  --error-scale X    scale of the real arms' kinematic errors       (default 1)\n"
-      "  --no-adjust        skip Stage 3 (the open-loop misalignment then jams the feed)\n"
-      "  --csv FILE         write every tick (time, stage, joints, tool positions, misalignment, residual)\n"
-      "  --svg DIR          write fig6_master.svg, fig7_slave.svg, rmrc.svg into DIR\n"
-      "  --help             this text\n");
+      "  --no-adjust       skip Stage 3 (the open-loop misalignment then jams the feed)\n"
+      "  --csv FILE        write every tick (time, stage, joints, tool positions, misalignment, residual)\n"
+      "  --svg DIR         write fig6_master.svg, fig7_slave.svg, rmrc.svg into DIR\n"
+      "  --help            this text\n\n"
+      "The feed time, feed / feed-speed + 2 ramp, must not exceed %.0f s (the longest stage the program runs).\n"
+      "Exit status: 0 assembled; 2 a usage error; 3 not assembled (a jam, too few valid marker frames, a failed\n"
+      "stage 3-5); 1 any other failure (registration, stages 1-2, an output file or stdout that cannot be written).\n",
+      kMaxStageSeconds);
+}
+
+[[noreturn]] void usage_error(const std::string& message) {
+  std::fprintf(stderr, "bolt_nut: %s (see --help)\n", message.c_str());
+  std::exit(2);
 }
 
 bool parse(int argc, char** argv, Options& o) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&](const char* what) -> const char* {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "bolt_nut: %s needs a value\n", what);
-        std::exit(2);
-      }
+      if (i + 1 >= argc) usage_error(std::string(what) + " needs a value");
       return argv[++i];
     };
-    auto num = [&](const char* what) {
+    auto num = [&](const char* what, const Range& r) {
       const char* s = next(what);
       char* end = nullptr;
       const double v = std::strtod(s, &end);
-      if (end == s || *end != '\0' || !std::isfinite(v)) {
-        std::fprintf(stderr, "bolt_nut: %s: '%s' is not a number\n", what, s);
-        std::exit(2);
-      }
+      const bool number = end != s && *end == '\0' && !std::isnan(v);  // +-inf and overflow: out of range
+      if (!number || !(r.lo_open ? v > r.lo : v >= r.lo) || !(v <= r.hi))
+        usage_error(std::string(what) + ": '" + s + "' is " + (number ? "out of range" : "not a number") +
+                    "; valid: " + range_text(r));
       return v;
     };
     if (a == "--help" || a == "-h") {
       usage();
       std::exit(0);
-    } else if (a == "--seed") o.seed = static_cast<unsigned>(num("--seed"));
-    else if (a == "--noise") o.noise_mm = num("--noise");
-    else if (a == "--pitch") o.pitch_mm = num("--pitch");
-    else if (a == "--feed-speed") o.feed_speed_mm = num("--feed-speed");
-    else if (a == "--feed") o.feed_mm = num("--feed");
-    else if (a == "--clearance") o.clearance_mm = num("--clearance");
-    else if (a == "--target") o.target_mm = num("--target");
-    else if (a == "--period") o.period_ms = num("--period");
-    else if (a == "--ramp") o.ramp_s = num("--ramp");
-    else if (a == "--error-scale") o.error_scale = num("--error-scale");
+    } else if (a == "--seed") {
+      const char* s = next("--seed");
+      // Digits only (no sign, no fraction, no exponent), at most 4294967295.
+      bool digits = *s != '\0' && std::strlen(s) <= 10;
+      for (const char* c = s; *c && digits; ++c) digits = *c >= '0' && *c <= '9';
+      const unsigned long long v = digits ? std::strtoull(s, nullptr, 10) : 0ull;
+      if (!digits || v > 4294967295ull)
+        usage_error(std::string("--seed: '") + s + "' is not an integer in [0, 4294967295]");
+      o.seed = static_cast<unsigned>(v);
+    } else if (a == "--noise") o.noise_mm = num("--noise", kNoise);
+    else if (a == "--dropout") o.dropout = num("--dropout", kDropout);
+    else if (a == "--pitch") o.pitch_mm = num("--pitch", kPitch);
+    else if (a == "--feed-speed") o.feed_speed_mm = num("--feed-speed", kFeedSpeed);
+    else if (a == "--feed") o.feed_mm = num("--feed", kFeed);
+    else if (a == "--clearance") o.clearance_mm = num("--clearance", kClearance);
+    else if (a == "--target") o.target_mm = num("--target", kTarget);
+    else if (a == "--period") o.period_ms = num("--period", kPeriod);
+    else if (a == "--ramp") o.ramp_s = num("--ramp", kRamp);
+    else if (a == "--error-scale") o.error_scale = num("--error-scale", kErrorScale);
     else if (a == "--no-adjust") o.adjust = false;
     else if (a == "--csv") o.csv = next("--csv");
     else if (a == "--svg") o.svg = next("--svg");
@@ -113,12 +162,35 @@ bool parse(int argc, char** argv, Options& o) {
       return false;
     }
   }
-  if (o.pitch_mm <= 0 || o.feed_speed_mm <= 0 || o.period_ms < 1 || o.period_ms > 100 || o.noise_mm < 0 ||
-      o.clearance_mm <= 0 || o.target_mm <= 0 || o.feed_mm <= 0) {
-    std::fprintf(stderr, "bolt_nut: pitch, feed speed, feed, clearance and target must be > 0, period in [1, 100] ms\n");
-    return false;
+  // Checked here, from the flags alone (not from ScrewFeedProfile): an upper bound of the feed time.
+  const double feed_time = o.feed_mm / o.feed_speed_mm + 2 * o.ramp_s;
+  if (!(feed_time <= kMaxStageSeconds)) {
+    char b[200];
+    std::snprintf(b, sizeof b, "--feed / --feed-speed + 2 --ramp = %g s exceeds the longest stage, %.0f s", feed_time,
+                  kMaxStageSeconds);
+    usage_error(b);
   }
   return true;
+}
+
+std::string fmt(const char* f, double a) {
+  char b[128];
+  std::snprintf(b, sizeof b, f, a);
+  return b;
+}
+
+/// ", misalignment X mm" for a measured misalignment [m], ", misalignment not measured (markers missing)" for NaN.
+std::string misalignment_text(double m) {
+  return std::isfinite(m) ? fmt(", misalignment %.2f mm", 1e3 * m) : ", misalignment not measured (markers missing)";
+}
+
+/// Ticks of a stage of T seconds at period dt: ceil(T / dt - 1e-9), or -1 when T is not finite, negative, or longer
+/// than kMaxStageSeconds (no float -> int conversion of an out-of-range value).
+int checked_ticks(double T, double dt) {
+  if (!(T >= 0) || !(T <= kMaxStageSeconds) || !(dt > 0)) return -1;
+  const double n = std::ceil(T / dt - 1e-9);
+  if (!(n >= 0) || !(n <= kMaxStageSeconds / dt + 1)) return -1;
+  return static_cast<int>(n);
 }
 
 // ---- the real (perturbed) arms -----------------------------------------------------------------------------------
@@ -292,6 +364,7 @@ class Cell {
     // The tracker: somewhere in the room, not in the robot's frame.
     ot::SimulatorOptions so;
     so.noise_rms = o.noise_mm * 1e-3;
+    so.dropout = o.dropout;
     so.frame_rate = 100.0;
     so.latency = 0.005;
     so.seed = o.seed * 7919u + 1u;
@@ -325,6 +398,7 @@ class Cell {
                           (Q() << 0.5, 0.0, -0.2, 0.4, 0.3, -0.2).finished(), (Q() << -0.5, 0.2, 0.2, 0.1, -0.2, 0.3).finished(),
                           (Q() << 0.2, -0.1, -0.2, -0.2, 0.4, -0.6).finished(), (Q() << 0.0, 0.25, 0.05, 0.6, -0.1, 0.2).finished()};
     Eigen::Matrix<double, 3, 8> tr, base;
+    std::uint32_t seen = 0;  // poses where marker 0 was visible in enough frames
     for (int k = 0; k < 8; ++k) {
       Q q = home_ + offsets[k];
       for (int i = 0; i < 6; ++i) {
@@ -335,15 +409,18 @@ class Cell {
       settle(0.3);
       const auto f = average_frame(20);
       tr.col(k) = f.positions[0];
+      if (f.has(0)) seen |= 1u << k;
       base.col(k) = forward_kinematics(nominal_.master(), q) * Vec3(marker_body().col(0));
     }
     move_joints(home_, cmd_s_, 1.0, 0, false);
-    const auto fit = register_tracker<double, 8>(tr, base);
+    const auto fit = register_tracker<double, 8>(tr, base, seen);
     base_T_tracker_ = fit.pose;
     return fit.ok() ? fit.rms_error : -1.0;
   }
 
-  /// Measured tool poses (bolt = master, nut = slave) in the registered base frame, averaged over n frames.
+  /// Measured tool poses (bolt = master, nut = slave) in the registered base frame, averaged over n frames (each
+  /// marker over the frames in which it was visible; see average_frame). False when a tool has fewer than 3 markers
+  /// visible in enough frames.
   bool measure(Pose3& bolt, Pose3& nut, int n = 1) {
     const auto f = average_frame(n);
     Eigen::Matrix<double, 3, 4> mb, ms;
@@ -435,7 +512,11 @@ class Cell {
       }
     }
     double dmin = 1e9;
-    const int n = std::max(1, int(std::ceil(T / dt_)));
+    const int ticks = checked_ticks(T, dt_), n = std::max(1, ticks);
+    if (ticks < 0) {
+      fail(fmt("a joint move of %.0f s is longer than the longest stage", T) + fmt(" (%.0f s)", kMaxStageSeconds));
+      return dmin;
+    }
     for (int k = 1; k <= n; ++k) {
       const double s = quintic(double(k) / n);
       const Q qm = qm0 + s * (qm_goal - qm0), qs = qs0 + s * (qs_goal - qs0);
@@ -446,7 +527,8 @@ class Cell {
     return dmin;
   }
   void settle(double T) {
-    const int n = int(std::ceil(T / dt_));
+    const int n = checked_ticks(T, dt_);
+    if (n < 0) fail(fmt("a settle of %.0f s is longer than the longest stage", T));
     for (int k = 0; k < n; ++k) servo(cmd_m_, cmd_s_);
   }
 
@@ -477,8 +559,15 @@ class Cell {
   double margin_s() const { return margin_s_; }
   long frames() const { return bus_.frames_sent() + bus_.frames_received(); }
   std::uint32_t module_errors() const { return module_errors_; }
+  /// CAN frames the bus refused (an encoder's refusal) or the modules rejected as malformed: none in a correct run.
+  long refused_frames() const { return bus_.refused() + bus_.rejected_frames(); }
+  /// The first failure of a move or settle (a tick count beyond the longest stage), empty if none.
+  const std::string& error() const { return error_; }
 
  private:
+  /// The average of n tracker frames while the arms hold: each marker over the frames in which it was visible
+  /// (a missing marker's NaN is never averaged in). A marker counts as visible in the result only when it was
+  /// visible in at least half of the n frames (rounded up); otherwise its bit is clear and its position NaN.
   ot::MarkerFrame average_frame(int n) {
     ot::MarkerFrame acc;
     std::array<int, ot::kMaxMarkers> cnt{};
@@ -494,8 +583,9 @@ class Cell {
         ++cnt[static_cast<std::size_t>(i)];
       }
     }
+    const int need = std::max(1, (n + 1) / 2);
     for (int i = 0; i < acc.count; ++i) {
-      if (cnt[static_cast<std::size_t>(i)] > 0) {
+      if (cnt[static_cast<std::size_t>(i)] >= need) {
         acc.positions[static_cast<std::size_t>(i)] /= cnt[static_cast<std::size_t>(i)];
         acc.valid |= 1u << i;
       } else {
@@ -503,6 +593,9 @@ class Cell {
       }
     }
     return acc;
+  }
+  void fail(const std::string& e) {
+    if (error_.empty()) error_ = e;
   }
   void drain() {
     pc::CanFrame f;
@@ -526,6 +619,7 @@ class Cell {
   Pose3 base_T_tracker_ = Pose3::Identity();
   Vec3 last_marker_m_ = Vec3::Zero(), last_marker_s_ = Vec3::Zero();
   std::vector<Tick> ticks_;
+  std::string error_;
 };
 
 struct StageInfo {
@@ -540,11 +634,6 @@ void progress(int stage, const char* name, double t0, double t1, const std::stri
   std::fflush(stdout);
 }
 
-std::string fmt(const char* f, double a) {
-  char b[128];
-  std::snprintf(b, sizeof b, f, a);
-  return b;
-}
 
 }  // namespace
 
@@ -585,7 +674,7 @@ int main(int argc, char** argv) {
   const double dmin1 = cell.move_joints(ikm.q, iks.q, 4.0, 1);
   progress(1, "approach start", t_s1, cell.time(),
            fmt("min distance between the arms %.1f mm", 1e3 * dmin1) +
-               fmt(", misalignment %.2f mm", 1e3 * cell.ticks().back().misalignment));
+               misalignment_text(cell.ticks().back().misalignment));
   stages.push_back({"1 start positions", t_s1, cell.time()});
 
   // ---- Stage 2: cooperative approach, master +100 mm along y in 10 s, gap 400 -> 50 mm -----------------------------
@@ -594,7 +683,7 @@ int main(int argc, char** argv) {
   StageInfo s2{"2 cooperative approach", t_s2, 0};
   {
     const double T = 10.0;
-    const int n = int(std::lround(T / dt));
+    const int n = checked_ticks(T, dt);  // 10 s: in range for every valid --period
     for (int k = 1; k <= n; ++k) {
       const double t = k * dt, s = t / T;
       const double sp = quintic(s), spd = quintic_d(s, T), spdd = quintic_dd(s, T);
@@ -635,7 +724,7 @@ int main(int argc, char** argv) {
   stages.push_back(s2);
   progress(2, "cooperative approach", t_s2, cell.time(),
            fmt("max closed-chain residual %.2e", s2.max_residual) +
-               fmt(", misalignment %.2f mm", 1e3 * cell.ticks().back().misalignment));
+               misalignment_text(cell.ticks().back().misalignment));
   if (failed) {
     std::printf("FAILED: %s\n", failure.c_str());
     return 1;
@@ -648,8 +737,9 @@ int main(int argc, char** argv) {
   cell.settle(0.2);
   Pose3 bolt, nut;
   if (!cell.measure(bolt, nut, 10)) {
-    std::printf("stage 3: markers not visible\n");
-    return 1;
+    std::printf("FAILED: stage 3: too few valid marker frames: a tool has fewer than 3 markers visible in 5 of 10 "
+                "frames (--dropout %.2f)\n", o.dropout);
+    return 3;
   }
   const double open_loop = axis_misalignment(bolt, nut).offset;
   const double open_loop_true = cell.true_misalignment();
@@ -672,11 +762,16 @@ int main(int argc, char** argv) {
         break;
       }
       qm = step.q_next;
-      for (int k = 0; k < int(std::ceil(0.3 / dt)); ++k) {
+      for (int k = 0; k < checked_ticks(0.3, dt); ++k) {
         cell.servo(qm, qs);
         cell.record(3, nullptr);
       }
-      if (!cell.measure(bolt, nut, 10)) break;
+      if (!cell.measure(bolt, nut, 10)) {
+        failed = true;
+        failure = fmt("stage 3: too few valid marker frames after RMRC iteration %.0f: a tool has fewer than 3 "
+                      "markers visible in 5 of 10 frames", double(iterations + 1));
+        break;
+      }
       mis = axis_misalignment(bolt, nut).offset;
       rmrc_history.push_back(mis);
       ++iterations;
@@ -706,10 +801,18 @@ int main(int argc, char** argv) {
   StageInfo s4{"4 screw-in", t_s4, 0};
   double max_feed_mis = 0, max_feed_true = 0;
   bool jam = false;
-  std::vector<double> recent;
+  std::vector<double> recent;  // the measured misalignment of the last kJamWindow ticks, NaN where not measured
+  constexpr std::size_t kJamWindow = 10, kMinMeasured = 5;
+  double moved_mm = 0;  // how far the commanded master moved the bolt along its axis (not the profile's word)
   qds.setZero();
-  {
-    const int n = int(std::ceil(feed.duration() / dt - 1e-9));
+  const bool ran4 = !failed;  // stage 3 could not measure: no feed
+  if (ran4) {
+    const int n = checked_ticks(feed.duration(), dt);
+    if (n < 0) {
+      failed = true;
+      failure = fmt("stage 4: the feed profile lasts %g s, not in [0, ", feed.duration()) +
+                fmt("%.0f] s", kMaxStageSeconds);
+    }
     for (int k = 0; k < n; ++k) {
       const double t = k * dt;
       Pose3 Tm = bolt_pose0;
@@ -737,12 +840,28 @@ int main(int argc, char** argv) {
       const auto& tk = cell.ticks().back();
       s4.max_residual = std::max(s4.max_residual, tk.residual);
       recent.push_back(tk.misalignment);
-      if (recent.size() > 10) recent.erase(recent.begin());
-      double avg = 0;
-      for (double v : recent) avg += v;
-      avg /= double(recent.size());
-      max_feed_mis = std::max(max_feed_mis, avg);
+      if (recent.size() > kJamWindow) recent.erase(recent.begin());
+      // A tick whose markers were not visible has no measurement (NaN): it is skipped, never averaged in (one NaN
+      // would make the average NaN, and "NaN > clearance" is false: a jam nobody sees).
+      double sum = 0;
+      std::size_t measured = 0;
+      for (double v : recent)
+        if (std::isfinite(v)) {
+          sum += v;
+          ++measured;
+        }
       max_feed_true = std::max(max_feed_true, tk.true_misalignment);
+      if (recent.size() == kJamWindow && measured < kMinMeasured) {
+        failed = true;
+        failure = fmt("stage 4: too few valid marker frames at t = %.2f s: ", cell.time()) +
+                  fmt("the misalignment was measured in %.0f", double(measured)) +
+                  fmt(" of the last %.0f ticks", double(kJamWindow)) +
+                  fmt(" (need %.0f); the clearance cannot be checked", double(kMinMeasured));
+        break;
+      }
+      if (measured == 0) continue;
+      const double avg = sum / double(measured);
+      max_feed_mis = std::max(max_feed_mis, avg);
       if (avg > o.clearance_mm * 1e-3) {
         jam = true;
         failure = fmt("stage 4: JAM at t = %.2f s: ", cell.time()) +
@@ -751,14 +870,23 @@ int main(int argc, char** argv) {
       }
     }
   }
+  moved_mm = 1e3 * (forward_kinematics(arm, qm).translation() - bolt_pose0.translation()).dot(bolt_pose0.linear().col(2));
   s4.t1 = cell.time();
   s4.max_misalignment = max_feed_mis;
   stages.push_back(s4);
   const Grasp<double> gend = feed.grasp(feed.duration());
   const double fed_mm = 1e3 * (gap.r.z() - gend.r.z());  // printed only when the feed completed
   const double turns = std::fabs(gend.theta - gap.theta) / (2 * M_PI);
-  progress(4, "screw-in", t_s4, cell.time(),
-           fmt("fed %.2f mm", jam ? 0.0 : fed_mm) + fmt(", %.2f turns", jam ? 0.0 : turns) +
+  // The feed is done only when the bolt really moved --feed (a profile that ends early or never moves, e.g. the
+  // 0 mm "fed" of a negative ramp, is no assembly).
+  if (!jam && !failed && !(std::fabs(moved_mm - o.feed_mm) <= 1e-2)) {
+    failed = true;
+    failure = fmt("stage 4: the feed moved the bolt %.3f mm", moved_mm) + fmt(" of the %.3f mm asked", o.feed_mm);
+  }
+  const bool feed_done = ran4 && !jam && !failed;
+  if (ran4)
+    progress(4, "screw-in", t_s4, cell.time(),
+           fmt("fed %.2f mm", feed_done ? fed_mm : 0.0) + fmt(", %.2f turns", feed_done ? turns : 0.0) +
                fmt(" at %.4f rad/s", screw.spin_rate(o.feed_speed_mm * 1e-3)) +
                fmt(", max misalignment %.3f mm", 1e3 * max_feed_mis) + fmt(", max residual %.2e", s4.max_residual));
   if (jam || failed) {
@@ -789,11 +917,20 @@ int main(int argc, char** argv) {
     progress(5, "release and home", t_s5, cell.time(),
              std::string("retreat IK ") + to_string(qr.status) + ", put-down IK " + to_string(qd.status) +
                  fmt(", min distance between the arms %.1f mm", 1e3 * dmin5));
-    if (!qr.ok() || !qd.ok()) failed = true;
+    if (!qr.ok() || !qd.ok()) {
+      failed = true;
+      failure = "stage 5: no in-limit IK solution";
+      std::printf("FAILED: %s\n", failure.c_str());
+    }
+    if (!cell.error().empty()) {
+      failed = true;
+      failure = "stage 5: " + cell.error();
+      std::printf("FAILED: %s\n", failure.c_str());
+    }
   }
 
   // ---- summary ---------------------------------------------------------------------------------------------------------
-  const bool ok = !jam && !failed && cell.module_errors() == 0u;
+  const bool ok = !jam && !failed && cell.module_errors() == 0u && cell.refused_frames() == 0 && cell.error().empty();
   std::printf("\n%-44s %s\n", "summary", ok ? "ASSEMBLED" : "NOT ASSEMBLED");
   std::printf("%-44s %.3f mm (true %.3f mm)\n", "open-loop misalignment (paper: 6.7 mm)", 1e3 * open_loop,
               1e3 * open_loop_true);
@@ -801,8 +938,9 @@ int main(int argc, char** argv) {
     std::printf("%-44s %.3f mm\n", fmt("  after RMRC iteration %.0f", double(i)).c_str(), 1e3 * rmrc_history[i]);
   std::printf("%-44s %.3f mm (true %.3f mm; clearance %.2f mm, paper: 0.22 mm after adjustment)\n",
               "max misalignment during the feed", 1e3 * max_feed_mis, 1e3 * max_feed_true, o.clearance_mm);
-  std::printf("%-44s %.3f (feed %.2f mm / pitch %.2f mm)\n", "turns made", jam ? 0.0 : turns, o.feed_mm, o.pitch_mm);
-  std::printf("%-44s %.3f mm in %.2f s\n", "feed distance", jam ? 0.0 : fed_mm, feed.duration());
+  std::printf("%-44s %.3f (feed %.2f mm / pitch %.2f mm)\n", "turns made", feed_done ? turns : 0.0, o.feed_mm,
+              o.pitch_mm);
+  std::printf("%-44s %.3f mm in %.2f s\n", "feed distance", feed_done ? moved_mm : 0.0, feed.duration());
   std::printf("%-44s master %.3f rad, slave %.3f rad\n", "smallest joint-limit margin", cell.margin_m(), cell.margin_s());
   const auto lim = cell.ctrl().master().velocity_limits();
   std::printf("%-44s", "peak joint speed / limit, master");
@@ -819,12 +957,13 @@ int main(int argc, char** argv) {
   std::printf("%-44s %ld frames, %.0f%% of a 500 kbit/s bus\n", "CAN traffic", cell.frames(),
               100.0 * double(cell.frames()) * 130.0 / (cell.time() * 500e3));
   std::printf("%-44s %s\n", "module errors", cell.module_errors() ? "yes" : "none");
+  std::printf("%-44s %ld\n", "CAN frames refused or rejected", cell.refused_frames());
 
   // ---- outputs -------------------------------------------------------------------------------------------------------
   if (!o.csv.empty()) {
     FILE* f = std::fopen(o.csv.c_str(), "w");
     if (!f) {
-      std::fprintf(stderr, "bolt_nut: cannot write %s\n", o.csv.c_str());
+      std::fprintf(stderr, "bolt_nut: cannot open %s for writing: %s\n", o.csv.c_str(), std::strerror(errno));
       return 1;
     }
     std::fprintf(f, "t,stage");
@@ -839,7 +978,15 @@ int main(int argc, char** argv) {
                    k.master_marker.z(), k.slave_marker.x(), k.slave_marker.y(), k.slave_marker.z(), k.misalignment,
                    k.true_misalignment, k.residual);
     }
-    std::fclose(f);
+    // Every write is checked (the stream's error flag) and so is the close, which flushes (a full disk or
+    // /dev/full fails here).
+    const bool written = !std::ferror(f);
+    const int write_errno = errno;
+    if (std::fclose(f) != 0 || !written) {
+      std::fprintf(stderr, "bolt_nut: writing %s failed: %s\n", o.csv.c_str(),
+                   std::strerror(written ? errno : write_errno));
+      return 1;
+    }
     std::printf("wrote %s (%zu ticks)\n", o.csv.c_str(), cell.ticks().size());
   }
   if (!o.svg.empty()) {
@@ -866,7 +1013,7 @@ int main(int argc, char** argv) {
       const std::string title = arm_i == 0 ? "Master (bolt) marker position, Optotrak (cf. paper Fig. 6)"
                                            : "Slave (nut) marker position, Optotrak (cf. paper Fig. 7)";
       if (!write_svg_plot(file, title, "time since stage 1 started [s]", "position [mm]", {sx, sy, sz}, bands)) {
-        std::fprintf(stderr, "bolt_nut: cannot write %s (does the directory exist?)\n", file.c_str());
+        std::fprintf(stderr, "bolt_nut: writing %s failed: %s\n", file.c_str(), std::strerror(errno));
         return 1;
       }
     }
@@ -880,11 +1027,16 @@ int main(int argc, char** argv) {
                         std::vector<HLine>{HLine{o.clearance_mm, "clearance (eq 20)", "#c0392b"},
                                            HLine{o.target_mm, "target", "#27ae60"}},
                         true)) {
-      std::fprintf(stderr, "bolt_nut: cannot write %s/rmrc.svg\n", o.svg.c_str());
+      std::fprintf(stderr, "bolt_nut: writing %s/rmrc.svg failed: %s\n", o.svg.c_str(), std::strerror(errno));
       return 1;
     }
     std::printf("wrote %s/fig6_master.svg, %s/fig7_slave.svg, %s/rmrc.svg\n", o.svg.c_str(), o.svg.c_str(),
                 o.svg.c_str());
+  }
+  // The report itself is an output: a stdout that cannot be written (bolt_nut > /dev/full) fails the program.
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::fprintf(stderr, "bolt_nut: writing the report to stdout failed: %s\n", std::strerror(errno));
+    return 1;
   }
   return ok ? 0 : 3;
 }
