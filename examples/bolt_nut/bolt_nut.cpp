@@ -652,11 +652,12 @@ int main(int argc, char** argv) {
               "feed %.2f mm at %.2f mm/s, clearance %.2f mm\n",
               o.seed, o.period_ms, o.noise_mm, o.pitch_mm, o.feed_mm, o.feed_speed_mm, o.clearance_mm);
   const double reg_rms = cell.register_tracker_frame();
-  std::printf("tracker registered to the master base from 8 marker positions: RMS fit error %.3f mm\n", 1e3 * reg_rms);
   if (reg_rms < 0) {
-    std::printf("registration failed\n");
+    std::printf("registration failed: the marker was visible in half of the frames at fewer than 3 of the 8 poses, "
+                "or they were collinear\n");
     return 1;
   }
+  std::printf("tracker registered to the master base from 8 marker positions: RMS fit error %.3f mm\n", 1e3 * reg_rms);
 
   // ---- Stage 1: master to (100, 300, 450) mm, slave 400 mm away along y, facing it ---------------------------------
   const double t_s1 = cell.time();
