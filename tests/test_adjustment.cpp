@@ -301,6 +301,321 @@ TYPED_TEST(Adjustment, TrackerRegistrationAndMarkerOffset) {
   EXPECT_LT(reg.rms_error, S(1e-5));
 }
 
+// ---- Regression tests of issue 11 section 3 (geometry defects) -------------------------------------------------
+
+template <typename S>
+class ScrewFeedProfile : public ::testing::Test {};
+TYPED_TEST_SUITE(ScrewFeedProfile, Scalars, ScalarName);
+template <typename S>
+class ScrewCoupling : public ::testing::Test {};
+TYPED_TEST_SUITE(ScrewCoupling, Scalars, ScalarName);
+template <typename S>
+class AxisMisalignment : public ::testing::Test {};
+TYPED_TEST_SUITE(AxisMisalignment, Scalars, ScalarName);
+template <typename S>
+class MarkerFit : public ::testing::Test {};
+TYPED_TEST_SUITE(MarkerFit, Scalars, ScalarName);
+
+/// Dense-grid check of one profile: fed(t) non-decreasing, continuous (no step larger than the peak speed allows,
+/// up to rounding), within [0, d], exactly d from duration() on, and the speed within [0, peak] <= feed_speed.
+/// Returns the largest backward step seen (0 when monotone).
+template <typename S>
+S check_profile(const ::coopkin::ScrewFeedProfile<S>& p, S d, S v, const char* what) {
+  const int steps = 20000;
+  const S T = p.duration();
+  EXPECT_TRUE(std::isfinite(T)) << what;
+  const S t_end = T > S(0) ? S(1.1) * T : S(1);
+  const S h = t_end / S(steps);
+  const S peak = p.peak_speed();
+  EXPECT_LE(peak, v) << what;
+  EXPECT_GE(peak, S(0)) << what;
+  S prev = p.fed(S(0)), worst_back = 0;
+  EXPECT_EQ(prev, S(0)) << what;
+  const S eps = std::numeric_limits<S>::epsilon();
+  int jumps = 0, speed_bad = 0, over = 0;
+  for (int k = 1; k <= steps; ++k) {
+    const S t = S(k) * h;
+    const S f = p.fed(t);
+    if (f < prev) worst_back = std::max(worst_back, S(prev - f));
+    if (f > d) ++over;
+    // continuity: |fed(t) - fed(t - h)| <= peak h, plus rounding of the values themselves
+    if (f - prev > peak * h * (S(1) + S(64) * eps) + S(64) * eps * d) ++jumps;
+    const S sp = p.master_feed_speed(t);
+    if (!(sp >= S(0) && sp <= peak)) ++speed_bad;
+    prev = f;
+  }
+  EXPECT_EQ(worst_back, S(0)) << what << ": fed steps backwards";
+  EXPECT_EQ(jumps, 0) << what << ": fed jumps";
+  EXPECT_EQ(over, 0) << what << ": fed exceeds the distance";
+  EXPECT_EQ(speed_bad, 0) << what << ": speed outside [0, peak]";
+  EXPECT_EQ(p.fed(T), d) << what << ": the distance is reached exactly";
+  EXPECT_EQ(p.fed(S(2) * T + S(1)), d) << what;
+  return worst_back;
+}
+
+// Issue 11: d = 10 mm, v = 1 mm/s, ramp 20 s: the old profile jumped from 7.5 mm back to 2.5 mm at t = 15 s.
+TYPED_TEST(ScrewFeedProfile, RampLongerThanFeedIsMonotonic) {
+  using S = TypeParam;
+  const ::coopkin::ScrewCoupling<S> c(S(0.002));
+  Grasp<S> g0;
+  g0.r = Vec3<S>(0, 0, S(0.05));
+  const S d = S(0.01), v = S(0.001), ramp = S(20);
+  const ::coopkin::ScrewFeedProfile<S> p(c, g0, d, v, ramp);
+  ASSERT_TRUE(p.valid());
+  EXPECT_EQ(p.status(), Status::ok);
+  // Triangular: acceleration v / ramp kept, peak sqrt(d v / ramp) = 0.7071 mm/s at t = sqrt(d ramp / v) = 14.14 s.
+  EXPECT_NEAR(p.peak_speed(), std::sqrt(S(0.01) * S(0.001) / S(20)), S(1e-6) * v);
+  EXPECT_NEAR(p.ramp_duration(), std::sqrt(S(0.01) * S(20) / S(0.001)), S(1e-4));
+  EXPECT_NEAR(p.duration(), S(2) * std::sqrt(S(200)), S(1e-4));
+  EXPECT_NEAR(p.feed_acceleration(S(1)), v / ramp, S(1e-6) * v / ramp);
+  EXPECT_NEAR(p.fed(p.ramp_duration()), d / S(2), S(1e-6) * d);
+  // The speed is continuous at the peak and the acceleration is that of the ramp.
+  const S tp = p.ramp_duration(), dt = S(1e-3);
+  EXPECT_NEAR(p.master_feed_speed(tp - dt), p.master_feed_speed(tp + dt), S(2) * dt * v / ramp * S(1.01));
+  check_profile(p, d, v, "d 10 mm, v 1 mm/s, ramp 20 s");
+  // Derivatives are derivatives on both ramps, also across the peak.
+  for (S t : {S(3), S(14), S(tp), S(15), S(25)}) {
+    const S hh = S(1e-2);
+    EXPECT_NEAR(p.master_feed_speed(t), (p.fed(t + hh) - p.fed(t - hh)) / (S(2) * hh), S(2e-3) * v) << t;
+  }
+}
+
+// Issue 11: a zero feed distance moved +-0.125 mm. It must not move at all, with or without ramps.
+TYPED_TEST(ScrewFeedProfile, ZeroFeedDistanceDoesNotMove) {
+  using S = TypeParam;
+  const ::coopkin::ScrewCoupling<S> c(S(0.002));
+  Grasp<S> g0;
+  g0.r = Vec3<S>(0, 0, S(0.05));
+  g0.theta = S(0.3);
+  for (S ramp : {S(0), S(1e-6), S(0.5), S(20), S(1e6)}) {
+    const ::coopkin::ScrewFeedProfile<S> p(c, g0, S(0), S(0.001), ramp);
+    ASSERT_TRUE(p.valid()) << ramp;
+    EXPECT_EQ(p.duration(), S(0)) << ramp;
+    for (int k = -10; k <= 1000; ++k) {
+      const S t = S(k) * S(0.05);
+      const auto g = p.grasp(t);
+      ASSERT_EQ(p.fed(t), S(0)) << "ramp " << ramp << " t " << t;
+      ASSERT_EQ(g.r, g0.r);
+      ASSERT_EQ(g.theta, g0.theta);
+      ASSERT_EQ(g.r_dot.norm(), S(0));
+      ASSERT_EQ(g.theta_dot, S(0));
+      ASSERT_EQ(g.theta_ddot, S(0));
+    }
+  }
+}
+
+// Issue 11: monotone, continuous, bounded and exact at the end for many (distance, speed, ramp), including zero,
+// tiny, huge, trapezoidal and triangular profiles.
+TYPED_TEST(ScrewFeedProfile, FedIsMonotonicContinuousAndExactForManyProfiles) {
+  using S = TypeParam;
+  const ::coopkin::ScrewCoupling<S> c(S(0.002));
+  Grasp<S> g0;
+  const S tiny = std::is_same<S, double>::value ? S(1e-200) : S(1e-20);
+  const S huge = std::is_same<S, double>::value ? S(1e100) : S(1e10);
+  const S ds[] = {S(0), tiny, S(1e-9), S(0.01), S(1), huge};
+  const S vs[] = {tiny, S(1e-6), S(0.001), S(1), huge};
+  const S rs[] = {S(0), tiny, S(1e-3), S(0.5), S(20), huge};
+  int checked = 0, triangular = 0, refused = 0;
+  for (S d : ds)
+    for (S v : vs)
+      for (S r : rs) {
+        const ::coopkin::ScrewFeedProfile<S> p(c, g0, d, v, r);
+        if (!p.valid()) {  // only when the profile itself overflows (duration, acceleration or spin)
+          ++refused;
+          EXPECT_EQ(p.status(), Status::invalid_input);
+          EXPECT_EQ(p.duration(), S(0));
+          EXPECT_EQ(p.fed(S(1)), S(0));
+          EXPECT_TRUE(p.grasp(S(1)).finite());
+          const S dur = d / v + r, acc = r > S(0) ? v / r : S(0);
+          const S spin = S(2 * M_PI) / S(0.002) * std::max(d, std::max(v, acc));
+          EXPECT_TRUE(!std::isfinite(dur) || !std::isfinite(acc) || !std::isfinite(spin))
+              << "refused a representable profile d " << d << " v " << v << " ramp " << r;
+          continue;
+        }
+        char what[128];
+        std::snprintf(what, sizeof what, "d %g v %g ramp %g", double(d), double(v), double(r));
+        if (r > S(0) && d < v * r) {
+          ++triangular;
+          EXPECT_LT(p.peak_speed(), v * (S(1) + std::numeric_limits<S>::epsilon())) << what;
+        }
+        check_profile(p, d, v, what);
+        ++checked;
+      }
+  EXPECT_GT(triangular, 10);
+  EXPECT_GT(checked, 100);
+  std::printf("[ feed ] %d profiles checked on 20000-step grids (%d triangular), %d refused as overflowing\n",
+              checked, triangular, refused);
+}
+
+// Negative, NaN and infinite parameters, and profiles that overflow, get a status and hold the start grasp.
+TYPED_TEST(ScrewFeedProfile, InvalidParametersGetAStatus) {
+  using S = TypeParam;
+  const ::coopkin::ScrewCoupling<S> c(S(0.002));
+  Grasp<S> g0;
+  g0.r = Vec3<S>(0, 0, S(0.05));
+  const S nan = std::numeric_limits<S>::quiet_NaN(), inf = std::numeric_limits<S>::infinity();
+  const S mx = std::numeric_limits<S>::max(), mn = std::numeric_limits<S>::min();
+  struct Case {
+    S d, v, r;
+    Status expected;
+  };
+  const Case cases[] = {
+      {S(-0.01), S(0.001), S(0), Status::invalid_input},  {S(0.01), S(0), S(0), Status::invalid_input},
+      {S(0.01), S(-1), S(0), Status::invalid_input},      {S(0.01), S(0.001), S(-1), Status::invalid_input},
+      {S(-0), S(0.001), S(-mn), Status::invalid_input},   {nan, S(0.001), S(0), Status::non_finite_input},
+      {S(0.01), nan, S(0), Status::non_finite_input},     {S(0.01), S(0.001), nan, Status::non_finite_input},
+      {inf, S(0.001), S(0), Status::non_finite_input},    {S(0.01), inf, S(0), Status::non_finite_input},
+      {S(0.01), S(0.001), inf, Status::non_finite_input}, {-inf, S(0.001), S(0), Status::non_finite_input},
+      {mx, mn, S(0), Status::invalid_input},           // duration d / v overflows
+      {S(0.01), mx, mn, Status::invalid_input},        // acceleration v / ramp overflows
+      {mx / S(2), S(1), mx, Status::invalid_input},    // duration d / v + ramp overflows
+      {mx / S(1e3), S(0.001), S(0), Status::invalid_input},  // the spin 2 pi d / P overflows
+  };
+  for (const Case& k : cases) {
+    const ::coopkin::ScrewFeedProfile<S> p(c, g0, k.d, k.v, k.r);
+    EXPECT_FALSE(p.valid()) << k.d << " " << k.v << " " << k.r;
+    EXPECT_EQ(p.status(), k.expected) << k.d << " " << k.v << " " << k.r;
+    EXPECT_EQ(p.duration(), S(0));
+    EXPECT_EQ(p.grasp(S(1)).r, g0.r);
+    EXPECT_TRUE(p.grasp(S(1)).finite());
+  }
+  // At their bounds the parameters are accepted: distance 0, ramp 0, the smallest normal speed.
+  EXPECT_TRUE(::coopkin::ScrewFeedProfile<S>(c, g0, S(0), S(0.001), S(0)).valid());
+  EXPECT_TRUE(::coopkin::ScrewFeedProfile<S>(c, g0, S(1e-3), S(1), S(0)).valid());
+  EXPECT_TRUE(::coopkin::ScrewFeedProfile<S>(c, g0, S(0), mn, S(0)).valid());
+  // An invalid coupling's status is passed on.
+  EXPECT_EQ(::coopkin::ScrewFeedProfile<S>(::coopkin::ScrewCoupling<S>(nan), g0, S(0.01), S(0.001)).status(),
+            Status::non_finite_input);
+  // NaN time holds the start.
+  const ::coopkin::ScrewFeedProfile<S> good(c, g0, S(0.01), S(0.001), S(0.5));
+  EXPECT_EQ(good.fed(nan), S(0));
+  EXPECT_EQ(good.master_feed_speed(nan), S(0));
+  EXPECT_EQ(good.feed_acceleration(nan), S(0));
+}
+
+// Issue 11: ScrewCoupling(1e-310) gave NaN rates with valid() true. A pitch whose 1 / P or 2 pi / P overflows is
+// refused with a status; no exceptions, and an invalid coupling commands no motion.
+TYPED_TEST(ScrewCoupling, DenormalPitchIsRefused) {
+  using S = TypeParam;
+  const S mx = std::numeric_limits<S>::max(), mn = std::numeric_limits<S>::min();
+  const S denormal_pitch = std::is_same<S, double>::value ? S(1e-310) : S(1e-39);
+  for (S pitch : {denormal_pitch, mn / S(4), std::numeric_limits<S>::denorm_min(), S(2) / mx, S(0), S(-0.002),
+                  -mn}) {
+    const ::coopkin::ScrewCoupling<S> c(pitch);
+    EXPECT_FALSE(c.valid()) << pitch;
+    EXPECT_EQ(c.status(), Status::invalid_input) << pitch;
+    EXPECT_EQ(c.spin_rate(S(0.001)), S(0));
+    EXPECT_EQ(c.theta_dot_for(S(0.001)), S(0));
+    EXPECT_EQ(c.turns(S(0.01)), S(0));
+  }
+  for (S pitch : {std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::infinity(),
+                  -std::numeric_limits<S>::infinity()}) {
+    EXPECT_EQ(::coopkin::ScrewCoupling<S>(pitch).status(), Status::non_finite_input) << pitch;
+    EXPECT_FALSE(::coopkin::ScrewCoupling<S>(pitch).valid());
+  }
+  // Valid at the bounds: the smallest normal pitch whose 2 pi / P is finite, and the largest finite pitch.
+  for (S pitch : {S(8) / mx, mn * S(1e3) > S(8) / mx ? mn * S(1e3) : S(8) / mx, mx, S(0.002)}) {
+    const ::coopkin::ScrewCoupling<S> c(pitch);
+    EXPECT_TRUE(c.valid()) << pitch;
+    EXPECT_EQ(c.status(), Status::ok);
+    EXPECT_TRUE(std::isfinite(c.spin_rate(S(1e-3))));
+    EXPECT_TRUE(std::isfinite(c.theta_dot_for(S(1e-3))));
+  }
+  const ::coopkin::ScrewCoupling<S> bad_hand(S(0.002), static_cast<Handedness>(3));
+  EXPECT_EQ(bad_hand.status(), Status::invalid_input);
+}
+
+// Issue 11: poses at +-1e308 gave a NaN axial_gap with status ok. Far apart but representable: exact lengths; a
+// distance that overflows: invalid_input, finite zeros, never fits.
+TYPED_TEST(AxisMisalignment, FarApartPosesGiveExactLengthsOrAStatus) {
+  using S = TypeParam;
+  const S mx = std::numeric_limits<S>::max();
+  Pose<S> bolt = Pose<S>::Identity(), nut = Pose<S>::Identity();
+  nut.linear() = Eigen::AngleAxis<S>(S(M_PI), Vec3<S>::UnitX()).toRotationMatrix();  // facing the bolt
+  for (S far : {S(0.9) * mx, mx, std::is_same<S, double>::value ? S(1e308) : S(3e38)}) {
+    bolt.translation() = Vec3<S>(0, 0, -far);
+    nut.translation() = Vec3<S>(0, 0, far);
+    const auto m = axis_misalignment(bolt, nut);
+    EXPECT_EQ(m.status, Status::invalid_input) << far;
+    EXPECT_TRUE(std::isfinite(m.axial_gap) && std::isfinite(m.offset) && std::isfinite(m.angle));
+    EXPECT_FALSE(m.fits(mx));
+    bolt.translation() = Vec3<S>(-far, 0, 0);  // the offset overflows
+    nut.translation() = Vec3<S>(far, 0, 0);
+    EXPECT_EQ(axis_misalignment(bolt, nut).status, Status::invalid_input) << far;
+  }
+  // Half the largest value apart along the axis, and off it: representable, so computed exactly.
+  const S big = mx / S(4);
+  bolt.translation() = Vec3<S>(0, 0, -big);
+  nut.translation() = Vec3<S>(0, 0, big);
+  auto m = axis_misalignment(bolt, nut);
+  ASSERT_EQ(m.status, Status::ok);
+  EXPECT_EQ(m.axial_gap, S(2) * big);
+  EXPECT_EQ(m.offset, S(0));
+  bolt.translation() = Vec3<S>(-big, big, S(1));
+  nut.translation() = Vec3<S>(big, -big, S(1) + big);
+  m = axis_misalignment(bolt, nut);
+  ASSERT_EQ(m.status, Status::ok);
+  EXPECT_NEAR(m.axial_gap / big, S(1), S(1e-6));
+  EXPECT_NEAR(m.offset / (S(2) * std::sqrt(S(2)) * big), S(1), S(1e-6));
+}
+
+// Issue 11: the axis (0, 0, 1e200) normalised to a zero vector (norm overflows), so perpendicular parts gave angle 0
+// and "fit"; a denormal axis was refused as zero. Any finite non-zero axis is a direction.
+TYPED_TEST(AxisMisalignment, HugeAxisIsNormalisedNotZero) {
+  using S = TypeParam;
+  const bool dbl = std::is_same<S, double>::value;
+  Pose<S> bolt = Pose<S>::Identity(), nut = Pose<S>::Identity();
+  nut.linear() = Eigen::AngleAxis<S>(S(M_PI / 2), Vec3<S>::UnitX()).toRotationMatrix();  // perpendicular parts
+  nut.translation() = Vec3<S>(0, 0, S(0.05));
+  const auto ref = axis_misalignment(bolt, nut);
+  ASSERT_EQ(ref.status, Status::ok);
+  EXPECT_NEAR(ref.angle, S(M_PI / 2), S(1e-5));
+  for (S k : {dbl ? S(1e200) : S(1e30), dbl ? S(1.3e154) : S(2e19), std::numeric_limits<S>::max(),
+              dbl ? S(1e-200) : S(1e-30), std::numeric_limits<S>::denorm_min()}) {
+    const auto m = axis_misalignment(bolt, nut, Vec3<S>(0, 0, k));
+    ASSERT_EQ(m.status, Status::ok) << k;
+    EXPECT_NEAR(m.angle, S(M_PI / 2), S(1e-5)) << k;
+    EXPECT_FALSE(m.fits(S(1), S(0.1))) << k << ": perpendicular parts must not fit";
+    EXPECT_EQ(m.axial_gap, ref.axial_gap) << k;
+    EXPECT_EQ(m.offset, ref.offset) << k;
+    // A huge mixed axis is normalised too.
+    const auto m2 = axis_misalignment(bolt, nut, Vec3<S>(k, k, -k));
+    ASSERT_EQ(m2.status, Status::ok) << k;
+    const auto r2 = axis_misalignment(bolt, nut, Vec3<S>(1, 1, -1));
+    EXPECT_NEAR(m2.angle, r2.angle, S(1e-5)) << k;
+    EXPECT_NEAR(m2.offset, r2.offset, S(1e-6)) << k;
+  }
+  EXPECT_EQ(axis_misalignment(bolt, nut, Vec3<S>::Zero().eval()).status, Status::invalid_input);
+}
+
+// Issue 11: a negative collinear_tolerance let collinear markers fit. Tolerances outside [sqrt(eps), 1) are refused.
+TYPED_TEST(MarkerFit, NegativeCollinearToleranceIsRefused) {
+  using S = TypeParam;
+  const Pose<S> truth = make_pose<S>(Vec3<S>(S(0.1), S(0.4), S(0.45)), Vec3<S>(S(0.2), S(-0.4), S(1.0)));
+  Eigen::Matrix<S, 3, 4> line, line_meas, body, meas;
+  for (int i = 0; i < 4; ++i) line.col(i) = Vec3<S>(S(0.01) * S(i), S(0.02) * S(i), S(-0.01) * S(i));
+  body << S(0.033), S(-0.02), S(0.01), S(0.0), S(-0.034), S(0.03), S(0.02), S(-0.03), S(-0.004), S(0.01),
+      S(0.04), S(0.02);
+  for (int i = 0; i < 4; ++i) {
+    line_meas.col(i) = truth * Vec3<S>(line.col(i));
+    meas.col(i) = truth * Vec3<S>(body.col(i));
+  }
+  const S lo = std::sqrt(std::numeric_limits<S>::epsilon());
+  for (S tol : {S(-1), S(-1e-3), -lo, S(0), lo / S(2), S(1e-30), S(1), S(2), std::numeric_limits<S>::quiet_NaN(),
+                std::numeric_limits<S>::infinity(), -std::numeric_limits<S>::infinity()}) {
+    EXPECT_EQ(fit_rigid_transform(line, line_meas, 0xffffffffu, tol).status, Status::invalid_input) << tol;
+    const auto f = fit_rigid_transform(body, meas, 0xffffffffu, tol);
+    EXPECT_EQ(f.status, Status::invalid_input) << tol << ": an invalid tolerance is refused for any markers";
+    EXPECT_TRUE(f.pose.matrix().allFinite());
+  }
+  for (S tol : {lo, S(1e-3), S(0.1)}) {
+    EXPECT_EQ(fit_rigid_transform(line, line_meas, 0xffffffffu, tol).status, Status::invalid_input) << tol;
+    const auto f = fit_rigid_transform(body, meas, 0xffffffffu, tol);
+    EXPECT_EQ(f.status, Status::ok) << tol;
+    EXPECT_LT(rel_err(f.pose.matrix(), truth.matrix()), S(1e-5));
+  }
+}
+
 }  // namespace
 }  // namespace test
 }  // namespace coopkin

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "chain.hpp"
+#include "detail/so3.hpp"
 #include "status.hpp"
 
 namespace coopkin {
@@ -14,8 +15,9 @@ namespace coopkin {
 /// Misalignment of the nut axis against the bolt axis. All lengths in m, angles in rad.
 template <typename Scalar>
 struct AxisMisalignment {
-  /// ok; non_finite_input (a pose held NaN/Inf); invalid_input (a rotation is not orthonormal, or the axis is zero
-  /// or not finite). When not ok the lengths and angle are 0 and fits() is false.
+  /// ok; non_finite_input (a pose held NaN/Inf); invalid_input (a rotation is not orthonormal, the axis is zero or
+  /// not finite, or the poses are so far apart that a length overflows). When not ok the lengths and angle are 0
+  /// and fits() is false.
   Status status{Status::ok};
   Scalar offset{0};     ///< distance of the nut centre from the bolt axis line (eq 19's delta_x, generalised)
   Scalar angle{0};      ///< angle between the bolt axis and the (reversed) nut axis; 0 when they face exactly
@@ -34,31 +36,55 @@ struct AxisMisalignment {
 /// - Frames: bolt_tool and nut_tool in one common frame (O2); axis_in_tool in each tool frame.
 /// - Units: offset and axial_gap m, angle rad.
 /// - Sizes: 3-vectors and poses.
-/// - Pre: none; finiteness, orthonormal rotations and a non-zero axis are checked.
-/// - Status: in the result: ok, non_finite_input, invalid_input (then fits() is false).
+/// - Pre: none; finiteness, orthonormal rotations and a non-zero axis are checked; the axis may have any finite
+/// - length (normalised without overflow), the poses any finite distance that is representable.
+/// - Status: in the result: ok, non_finite_input, invalid_input (also when nut - bolt or a length overflows; then
+/// - fits() is false).
 /// - Eq: 19-20 (generalised from the printed Y-axis form).
 template <typename Scalar>
 AxisMisalignment<Scalar> axis_misalignment(const Pose<Scalar>& bolt_tool, const Pose<Scalar>& nut_tool,
                                            const Eigen::Matrix<Scalar, 3, 1>& axis_in_tool =
                                                Eigen::Matrix<Scalar, 3, 1>::UnitZ()) noexcept {
-  using std::acos;
   using std::atan2;
+  using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
   AxisMisalignment<Scalar> m;
   if (!detail::all_finite(bolt_tool.matrix()) || !detail::all_finite(nut_tool.matrix())) {
     m.status = Status::non_finite_input;
     return m;
   }
+  // The axis is normalised after scaling by its largest component: (0, 0, 1e200) is +z, not a zero vector.
+  Vec3 axis;
   if (!detail::is_rotation(bolt_tool.linear()) || !detail::is_rotation(nut_tool.linear()) ||
-      !detail::all_finite(axis_in_tool) || !(axis_in_tool.norm() > Scalar(0))) {
+      !detail::unit_vector(axis_in_tool, axis)) {
     m.status = Status::invalid_input;
     return m;
   }
-  const Eigen::Matrix<Scalar, 3, 1> a = (bolt_tool.linear() * axis_in_tool).normalized();
-  const Eigen::Matrix<Scalar, 3, 1> b = -(nut_tool.linear() * axis_in_tool).normalized();
-  const Eigen::Matrix<Scalar, 3, 1> d = nut_tool.translation() - bolt_tool.translation();
-  m.axial_gap = d.dot(a);
-  m.offset = detail::safe_norm(d - m.axial_gap * a);
-  m.angle = atan2(a.cross(b).norm(), a.dot(b));
+  const Vec3 a = (bolt_tool.linear() * axis).normalized();
+  const Vec3 b = -(nut_tool.linear() * axis).normalized();
+  // d = nut - bolt, scaled by its largest component so that far-apart (finite) poses neither overflow in the
+  // projections nor lose the offset; a difference that itself overflows cannot be represented: invalid_input.
+  const Vec3 d = nut_tool.translation() - bolt_tool.translation();
+  if (!detail::all_finite(d)) {
+    m.status = Status::invalid_input;
+    return m;
+  }
+  const Scalar s = d.cwiseAbs().maxCoeff();
+  Scalar gap = Scalar(0), offset = Scalar(0);
+  if (s > Scalar(0)) {
+    const Vec3 ds = d / s;
+    const Scalar gs = ds.dot(a);
+    gap = s * gs;
+    offset = s * (ds - gs * a).norm();
+  }
+  const Scalar angle = atan2(a.cross(b).norm(), a.dot(b));
+  using std::isfinite;
+  if (!isfinite(gap) || !isfinite(offset) || !isfinite(angle)) {  // a length beyond the largest finite value
+    m.status = Status::invalid_input;
+    return m;
+  }
+  m.axial_gap = gap;
+  m.offset = offset;
+  m.angle = angle;
   return m;
 }
 

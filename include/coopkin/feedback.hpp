@@ -12,6 +12,7 @@
 #include <Eigen/SVD>
 
 #include "chain.hpp"
+#include "constants.hpp"
 #include "detail/so3.hpp"
 #include "status.hpp"
 
@@ -20,8 +21,8 @@ namespace coopkin {
 /// A rigid transform fitted to point pairs. pose maps "from" coordinates into "to" coordinates.
 template <typename Scalar>
 struct RigidFit {
-  /// ok; invalid_input (fewer than 3 usable points, collinear, or coordinates so large the fit overflows: pose is
-  /// then the identity and rms_error 0)
+  /// ok; invalid_input (collinear_tolerance out of range, fewer than 3 usable points, collinear, or coordinates so
+  /// large the fit overflows: pose is then the identity and rms_error 0)
   Status status{Status::invalid_input};
   Pose<Scalar> pose{Pose<Scalar>::Identity()};  ///< to_T_from (identity unless ok)
   Scalar rms_error{0};  ///< sqrt(mean |to_i - pose * from_i|^2) over the used points [m]
@@ -34,12 +35,14 @@ struct RigidFit {
 /// whose bit is set in `mask` and whose coordinates are finite (a missing marker can be NaN). Kabsch: centre both
 /// sets, SVD of the 3x3 cross-covariance H = sum (from_i - cf)(to_i - ct)^T = U S V^T, R = V diag(1, 1, det(V U^T))
 /// U^T. Rejects fewer than 3 points and (near-)collinear sets: the second singular value of the centred "from" set
-/// must exceed collinear_tolerance times its largest (default 1e-3).
+/// must exceed collinear_tolerance times its largest (default 1e-3; valid range [sqrt(epsilon), 1), i.e.
+/// [1.5e-8, 1) in double and [3.5e-4, 1) in float: any other value, negative, NaN or Inf included, is refused).
 /// - Frames: from and to are the same points in two frames A and B; pose = B_T_A.
 /// - Units: m (rms_error m).
 /// - Sizes: K columns (fixed, <= 32), mask bit i selects column i.
-/// - Pre: none; non-finite columns are skipped, degenerate sets refused.
-/// - Status: ok; invalid_input (fewer than 3 usable points, collinear, or overflow).
+/// - Pre: none; non-finite columns are skipped, degenerate sets and an invalid collinear_tolerance refused.
+/// - Status: ok; invalid_input (collinear_tolerance outside [sqrt(epsilon), 1), fewer than 3 usable points,
+/// - collinear, or overflow).
 /// - Eq: none (the tracker side of the paper's Optotrak feedback loop).
 template <typename Scalar, int K>
 RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, const Eigen::Matrix<Scalar, 3, K>& to,
@@ -59,6 +62,10 @@ RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, co
     ++n;
   }
   fit.points_used = n;
+  using std::sqrt;
+  // collinear_tolerance in [sqrt(epsilon), 1): below that rounding alone separates collinear markers (a negative,
+  // zero or NaN tolerance would let a collinear set "fit" with an undetermined rotation); 1 or more rejects all.
+  if (!(collinear_tolerance >= sqrt(Constants<Scalar>::epsilon())) || !(collinear_tolerance < Scalar(1))) return fit;
   if (n < 3) return fit;
   cf /= Scalar(n);
   ct /= Scalar(n);
@@ -72,7 +79,6 @@ RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, co
   }
   Eigen::JacobiSVD<Eigen::Matrix<Scalar, 3, 3>> spread(C);
   const auto sv = spread.singularValues();  // eigenvalues of C = squared spreads, descending
-  using std::sqrt;
   if (!(sv(0) > Scalar(0)) || !(sqrt(sv(1) / sv(0)) > collinear_tolerance)) return fit;
   Eigen::JacobiSVD<Eigen::Matrix<Scalar, 3, 3>> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::Matrix<Scalar, 3, 3> U = svd.matrixU(), V = svd.matrixV();

@@ -16,6 +16,7 @@
 #include <cmath>
 
 #include "cooperation.hpp"
+#include "status.hpp"
 
 namespace coopkin {
 
@@ -26,13 +27,17 @@ template <typename Scalar>
 /// Eqs 16-18: the pitch-matched spin of the nut for a feed along the bolt axis.
 class ScrewCoupling {
  public:
-  /// pitch [m per revolution], finite and > 0; any other value makes the coupling invalid (valid() is false and
-  /// every rate below is 0, so an invalid coupling commands no motion).
+  /// pitch [m per revolution]: finite, > 0, and large enough that 1 / pitch and 2 pi / pitch are finite (a
+  /// denormal pitch such as 1e-310 m is refused). Any other value makes the coupling invalid: valid() is false,
+  /// status() says why and every rate below is 0, so an invalid coupling commands no motion. No exceptions.
   explicit ScrewCoupling(Scalar pitch, Handedness hand = Handedness::right) noexcept
-      : pitch_(pitch), hand_(hand), valid_(pitch > Scalar(0) && pitch - pitch == Scalar(0)) {}
+      : pitch_(pitch), hand_(hand), status_(check(pitch, hand)), valid_(status_ == Status::ok) {}
 
-  /// False when the pitch is not finite and > 0.
+  /// False when status() is not ok.
   bool valid() const noexcept { return valid_; }
+  /// ok; non_finite_input (pitch NaN or Inf); invalid_input (pitch <= 0, so small that 2 pi / pitch overflows,
+  /// or a handedness other than right/left).
+  Status status() const noexcept { return status_; }
   /// Thread pitch [m per revolution].
   Scalar pitch() const noexcept { return pitch_; }
   /// Thread hand (sign of theta_dot_for).
@@ -46,75 +51,128 @@ class ScrewCoupling {
   /// Feed distance [m] for a number of turns.
   Scalar feed_distance(Scalar turns) const noexcept { return valid_ ? turns * pitch_ : Scalar(0); }
   /// Signed spin about the bolt axis that matches an axial rate of the nut along it (r_z_dot) [rad/s].
+  /// (An evaluation: finite for a valid coupling unless |r_z_dot| * 2 pi / P itself overflows.)
   Scalar theta_dot_for(Scalar r_z_dot) const noexcept {
     return valid_ ? Scalar(static_cast<int>(hand_)) * two_pi() / pitch_ * r_z_dot : Scalar(0);
   }
 
  private:
   static constexpr Scalar two_pi() noexcept { return Scalar(2 * 3.14159265358979323846); }
+  static Status check(Scalar pitch, Handedness hand) noexcept {
+    const auto fin = [](Scalar x) { return x - x == Scalar(0); };
+    if (!fin(pitch)) return Status::non_finite_input;
+    if (!(pitch > Scalar(0)) || !fin(Scalar(1) / pitch) || !fin(two_pi() / pitch)) return Status::invalid_input;
+    if (hand != Handedness::right && hand != Handedness::left) return Status::invalid_input;
+    return Status::ok;
+  }
   Scalar pitch_;
   Handedness hand_;
+  Status status_;
   bool valid_;
 };
 
 /// The Stage-4 screw-in: the nut advances `feed_distance` along the bolt axis at `feed_speed` while it spins as
-/// eq 18 demands, optionally with linear speed ramps of `ramp_time` at both ends (0 = the paper's uniform motion,
-/// whose start and stop are velocity steps). grasp(t) gives (r, theta) and their first and second derivatives for
-/// slave_velocity / slave_acceleration; the master's own feed along its tool axis is master_feed_speed(t).
-/// Stops when the feed is done (the paper's timer): after duration() the grasp is held constant.
+/// eq 18 demands, optionally with linear speed ramps at both ends (ramp_time 0 = the paper's uniform motion, whose
+/// start and stop are velocity steps). The ramps accelerate at a = feed_speed / ramp_time:
+/// - trapezoidal (feed_distance >= feed_speed * ramp_time): ramp up for ramp_time, cruise at feed_speed, ramp down;
+///   duration = feed_distance / feed_speed + ramp_time.
+/// - triangular (feed_distance < feed_speed * ramp_time, the ramps would overlap): same acceleration a, peak speed
+///   v_peak = sqrt(a * feed_distance) = sqrt(feed_distance * feed_speed / ramp_time) < feed_speed, reached at
+///   t_peak = feed_distance / v_peak; duration = 2 t_peak. (feed_distance 0: duration 0, no motion.)
+/// fed(t) is continuous, non-decreasing, never above feed_distance and exactly feed_distance from duration() on.
+/// grasp(t) gives (r, theta) and their first and second derivatives for slave_velocity / slave_acceleration; the
+/// master's own feed along its tool axis is master_feed_speed(t). Stops when the feed is done (the paper's timer):
+/// after duration() the grasp is held constant.
 template <typename Scalar>
 class ScrewFeedProfile {
  public:
-  /// coupling: eq 18; start: grasp at t = 0 (r, theta in T2); feed_distance [m] >= 0; feed_speed [m/s] > 0;
-  /// ramp_time [s] >= 0. Check valid(): malformed arguments give a profile that holds the start grasp.
+  /// coupling: eq 18; start: grasp at t = 0 (r, theta in T2); feed_distance [m] finite >= 0; feed_speed [m/s]
+  /// finite > 0; ramp_time [s] finite >= 0; and the profile must be representable: duration, peak acceleration
+  /// and the spin (theta, theta_dot, theta_ddot of eq 18) at the end of the feed finite. Check valid() / status():
+  /// malformed arguments give a profile that holds the start grasp.
   ScrewFeedProfile(const ScrewCoupling<Scalar>& coupling, const Grasp<Scalar>& start, Scalar feed_distance,
                    Scalar feed_speed, Scalar ramp_time = Scalar(0)) noexcept
       : coupling_(coupling), start_(start), distance_(feed_distance), speed_(feed_speed), ramp_(ramp_time) {
+    using std::sqrt;
     const auto fin = [](Scalar x) { return x - x == Scalar(0); };
-    valid_ = coupling.valid() && start.finite() && fin(feed_distance) && feed_distance >= Scalar(0) &&
-             fin(feed_speed) && feed_speed > Scalar(0) && fin(ramp_time) && ramp_time >= Scalar(0);
+    if (!coupling.valid())
+      status_ = coupling.status();
+    else if (!start.finite() || !fin(feed_distance) || !fin(feed_speed) || !fin(ramp_time))
+      status_ = Status::non_finite_input;
+    else if (!(feed_distance >= Scalar(0)) || !(feed_speed > Scalar(0)) || !(ramp_time >= Scalar(0)))
+      status_ = Status::invalid_input;
+    else
+      status_ = Status::ok;
+    if (status_ == Status::ok) {
+      const Scalar cruise_time = distance_ / speed_;  // uniform motion's duration
+      if (ramp_ > Scalar(0) && distance_ < speed_ * ramp_) {
+        // Triangular: t_peak = sqrt(d T / v) (factors taken apart against overflow), v_peak = d / t_peak <= v.
+        ramp_ = sqrt(cruise_time) * sqrt(ramp_);
+        speed_ = ramp_ > Scalar(0) ? distance_ / ramp_ : Scalar(0);
+        if (speed_ > feed_speed) speed_ = feed_speed;  // rounding
+        duration_ = Scalar(2) * ramp_;
+      } else {
+        duration_ = cruise_time + ramp_;
+      }
+      // Phase boundary values of fed(t): each phase is clamped into its own range so that fed(t) is monotone
+      // across the boundaries too (rounding cannot make it step back).
+      fed_ramp_ = Scalar(0.5) * speed_ * ramp_;
+      if (fed_ramp_ > Scalar(0.5) * distance_) fed_ramp_ = Scalar(0.5) * distance_;
+      const Scalar accel = ramp_ > Scalar(0) ? speed_ / ramp_ : Scalar(0);
+      const Scalar end_spin = coupling_.theta_dot_for(-distance_);
+      const Scalar end_rz = start_.r.z() - distance_;
+      if (!fin(duration_) || !fin(cruise_time) || !fin(accel) || !fin(start_.theta + end_spin) || !fin(end_rz) ||
+          !fin(coupling_.theta_dot_for(speed_)) || !fin(coupling_.theta_dot_for(accel)))
+        status_ = Status::invalid_input;  // the profile overflows
+    }
+    valid_ = status_ == Status::ok;
     if (!valid_) {  // no motion: the grasp stays at the start (or at zero when the start is not finite)
       if (!start.finite()) start_ = Grasp<Scalar>{};
-      distance_ = speed_ = ramp_ = duration_ = Scalar(0);
-      return;
-    }
-    // With ramps the cruise lasts distance / speed - ramp (the two half-ramps cover one ramp time at cruise speed).
-    duration_ = speed_ > Scalar(0) ? distance_ / speed_ + ramp_ : Scalar(0);
-    if (ramp_ > Scalar(0) && Scalar(2) * ramp_ > duration_) {  // too short for the ramps: triangular profile
-      ramp_ = duration_ / Scalar(2);
+      distance_ = speed_ = ramp_ = duration_ = fed_ramp_ = Scalar(0);
     }
   }
 
-  /// False when the coupling is invalid, the start grasp is not finite, feed_distance < 0, feed_speed <= 0 or a
-  /// ramp_time < 0 (or any of them NaN/Inf). An invalid profile has duration 0 and holds the start grasp.
+  /// False when status() is not ok.
   bool valid() const noexcept { return valid_; }
+  /// ok; the coupling's status when it is invalid; non_finite_input (start grasp, feed_distance, feed_speed or
+  /// ramp_time NaN/Inf); invalid_input (feed_distance < 0, feed_speed <= 0, ramp_time < 0, or a profile whose
+  /// duration, acceleration or spin overflows). An invalid profile has duration 0 and holds the start grasp.
+  Status status() const noexcept { return status_; }
   /// Total time [s] until the feed is done.
   Scalar duration() const noexcept { return duration_; }
+  /// Largest feed speed reached [m/s]: feed_speed, or v_peak of a triangular profile (0 when invalid).
+  Scalar peak_speed() const noexcept { return speed_; }
+  /// Length of each ramp [s]: ramp_time, or t_peak of a triangular profile.
+  Scalar ramp_duration() const noexcept { return ramp_; }
   /// True from duration() on.
   bool done(Scalar t) const noexcept { return t >= duration_; }
-  /// Distance fed [m] by time t.
+  /// Distance fed [m] by time t: continuous, non-decreasing, in [0, feed_distance], feed_distance from duration()
+  /// on (0 for t <= 0 or NaN).
   Scalar fed(Scalar t) const noexcept {
-    if (t <= Scalar(0)) return Scalar(0);
+    if (!(t > Scalar(0))) return Scalar(0);
     if (t >= duration_) return distance_;
-    const Scalar a = ramp_ > Scalar(0) ? speed_ / ramp_ : Scalar(0);
-    if (ramp_ > Scalar(0) && t < ramp_) return Scalar(0.5) * a * t * t;
+    const Scalar hi_ramp = distance_ - fed_ramp_;  // fed at the start of the ramp down
+    if (ramp_ > Scalar(0) && t < ramp_) {
+      // 0.5 a t^2 = 0.5 (v t) (t / T): no intermediate overflows or underflows to 0 when v t is representable.
+      return clamp(Scalar(0.5) * (speed_ * t) * (t / ramp_), Scalar(0), fed_ramp_);
+    }
     if (ramp_ > Scalar(0) && t > duration_ - ramp_) {
       const Scalar u = duration_ - t;
-      return distance_ - Scalar(0.5) * a * u * u;
+      return clamp(distance_ - Scalar(0.5) * (speed_ * u) * (u / ramp_), hi_ramp, distance_);
     }
-    return speed_ * (t - Scalar(0.5) * ramp_);
+    return clamp(speed_ * (t - Scalar(0.5) * ramp_), fed_ramp_, hi_ramp);
   }
-  /// Feed speed [m/s] at t (the master's linear speed along its tool axis).
+  /// Feed speed [m/s] at t (the master's linear speed along its tool axis), in [0, peak_speed()].
   /// The motion starts at t = 0 and stops at duration(): the speed is that of [t, t + dt) for a sampled controller.
   Scalar master_feed_speed(Scalar t) const noexcept {
-    if (t < Scalar(0) || t >= duration_) return Scalar(0);
-    if (ramp_ > Scalar(0) && t < ramp_) return speed_ * t / ramp_;
-    if (ramp_ > Scalar(0) && t > duration_ - ramp_) return speed_ * (duration_ - t) / ramp_;
+    if (!(t >= Scalar(0)) || t >= duration_) return Scalar(0);
+    if (ramp_ > Scalar(0) && t < ramp_) return speed_ * (t / ramp_);
+    if (ramp_ > Scalar(0) && t > duration_ - ramp_) return speed_ * ((duration_ - t) / ramp_);
     return speed_;
   }
-  /// Feed acceleration [m/s^2] at t (non-zero only on the ramps).
+  /// Feed acceleration [m/s^2] at t (non-zero only on the ramps: +-peak_speed() / ramp_duration()).
   Scalar feed_acceleration(Scalar t) const noexcept {
-    if (ramp_ <= Scalar(0) || t < Scalar(0) || t >= duration_) return Scalar(0);
+    if (ramp_ <= Scalar(0) || !(t >= Scalar(0)) || t >= duration_) return Scalar(0);
     if (t < ramp_) return speed_ / ramp_;
     if (t >= duration_ - ramp_) return -speed_ / ramp_;  // intervals closed on the left, like the speed
     return Scalar(0);
@@ -136,9 +194,11 @@ class ScrewFeedProfile {
   const ScrewCoupling<Scalar>& coupling() const noexcept { return coupling_; }
 
  private:
+  static Scalar clamp(Scalar x, Scalar lo, Scalar hi) noexcept { return x < lo ? lo : (x > hi ? hi : x); }
   ScrewCoupling<Scalar> coupling_;
   Grasp<Scalar> start_;
-  Scalar distance_, speed_, ramp_, duration_{0};
+  Scalar distance_, speed_, ramp_, duration_{0}, fed_ramp_{0};
+  Status status_{Status::invalid_input};
   bool valid_{false};
 };
 

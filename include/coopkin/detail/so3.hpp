@@ -72,6 +72,22 @@ typename Derived::Scalar safe_norm(const Eigen::MatrixBase<Derived>& v) noexcept
   return isfinite(r) ? r : std::numeric_limits<Scalar>::max();
 }
 
+/// Unit vector along v, normalised after scaling by the largest magnitude, so that finite vectors of any size
+/// (|v| up to the largest finite value, or denormal) neither overflow to a zero vector nor underflow. Returns false
+/// (and u = 0) when v is zero or not finite.
+template <typename Derived>
+bool unit_vector(const Eigen::MatrixBase<Derived>& v,
+                 Eigen::Matrix<typename Derived::Scalar, Derived::RowsAtCompileTime, 1>& u) noexcept {
+  using Scalar = typename Derived::Scalar;
+  u.setZero(v.rows());
+  if (!all_finite(v)) return false;
+  const Scalar m = v.cwiseAbs().maxCoeff();
+  if (!(m > Scalar(0))) return false;
+  const Eigen::Matrix<Scalar, Derived::RowsAtCompileTime, 1> s = v / m;  // largest entry +-1: norm in [1, sqrt(n)]
+  u = s / s.norm();
+  return true;
+}
+
 /// True when R is a proper rotation to the scalar's orthonormality tolerance.
 template <typename Derived>
 bool is_rotation(const Eigen::MatrixBase<Derived>& R) noexcept {
