@@ -13,17 +13,38 @@
 #include "cooperation.hpp"
 #include "ik.hpp"
 #include "kinematics.hpp"
+#include "detail/so3.hpp"
+#include "status.hpp"
 
 namespace coopkin {
 
-/// Options of the workspace queries (offline analysis).
+/// Options of the workspace queries (offline analysis). Every query checks valid() and answers invalid_input when
+/// an option is outside its range.
 template <typename Scalar>
 struct WorkspaceOptions {
-  int seeds{24};                          ///< multi-start seeds per reachability test (uniform in the limits)
-  std::uint32_t rng_seed{12345u};         ///< the seeds are reproducible
-  Scalar position_tolerance{Scalar(1e-6)};  ///< [m] a point counts as reached within this distance
-  Scalar resolution{Scalar(1e-4)};        ///< [m] bisection stops at this interval length
-  int ik_iterations{200};                 ///< iteration bound of each position-only IK run
+  int seeds{24};                          ///< multi-start seeds per reachability test (uniform in the limits), [1, 10000]
+  std::uint32_t rng_seed{12345u};         ///< the seeds are reproducible; != 0 (0 is xorshift32's fixed point)
+  Scalar position_tolerance{Scalar(1e-6)};  ///< [m] a point counts as reached within this distance; finite, > 0
+  Scalar resolution{Scalar(1e-4)};        ///< [m] bisection stops at this interval length; finite, > 0
+  int ik_iterations{200};                 ///< iteration bound of each position-only IK run, [1, 100000]
+  /// True when every option is in the range stated at its member.
+  bool valid() const noexcept {
+    const auto fin = [](Scalar x) { return x - x == Scalar(0); };
+    return seeds >= 1 && seeds <= 10000 && rng_seed != 0u && fin(position_tolerance) &&
+           position_tolerance > Scalar(0) && fin(resolution) && resolution > Scalar(0) && ik_iterations >= 1 &&
+           ik_iterations <= 100000;
+  }
+};
+
+/// Answer of a reachability query.
+struct Reachability {
+  /// ok (an IK run reached the point); unreachable (no seed reached it, or it lies beyond the reach);
+  /// invalid_input (invalid chain or options); non_finite_input (the point held NaN/Inf).
+  Status status{Status::invalid_input};
+  /// status == ok: the point is reachable.
+  bool ok() const noexcept { return status == Status::ok; }
+  /// Same as ok().
+  explicit operator bool() const noexcept { return ok(); }
 };
 
 namespace detail {
@@ -36,17 +57,25 @@ inline double workspace_uniform(std::uint32_t& state) noexcept {
 }
 }  // namespace detail
 
-/// True when `chain` can put its tool origin at `point` (chain base frame) within its joint limits, for some
+/// Whether `chain` can put its tool origin at `point` (chain base frame) within its joint limits, for some
 /// orientation, as found by position-only IK from options.seeds seeds (the first is q = 0).
 /// - Frames: point in the chain's base frame.
 /// - Units: m (options.position_tolerance m).
 /// - Sizes: point is a 3-vector; the chain may have any size.
-/// - Pre: none; an invalid chain, a non-finite point or one beyond chain.reach() gives false.
-/// - Status: none: returns true only when an IK run returned ok.
+/// - Pre: none; invalid options or chain, a non-finite point or one beyond chain.reach() are answered.
+/// - Status: in the result: ok only when an IK run returned ok; unreachable; invalid_input (invalid chain or
+/// - options, see WorkspaceOptions::valid); non_finite_input (point NaN/Inf).
 /// - Eq: none (workspace analysis behind the paper's section on the cooperative workspace).
 template <typename Scalar, int N>
-bool position_reachable(const Chain<Scalar, N>& chain, const Eigen::Matrix<Scalar, 3, 1>& point,
-                        const WorkspaceOptions<Scalar>& options = {}) noexcept {
+Reachability position_reachable(const Chain<Scalar, N>& chain, const Eigen::Matrix<Scalar, 3, 1>& point,
+                                const WorkspaceOptions<Scalar>& options = {}) noexcept {
+  Reachability out;
+  if (!options.valid() || !chain.valid()) return out;  // invalid_input
+  if (!detail::all_finite(point)) {
+    out.status = Status::non_finite_input;
+    return out;
+  }
+  out.status = Status::unreachable;
   IkOptions<Scalar> ik;
   ik.position_only = true;
   ik.position_tolerance = options.position_tolerance;
@@ -65,43 +94,62 @@ bool position_reachable(const Chain<Scalar, N>& chain, const Eigen::Matrix<Scala
         seed(i) = Scalar(lo + (hi - lo) * detail::workspace_uniform(state));
       }
     }
-    if (inverse_kinematics(chain, target, seed, ik).ok()) return true;
+    const auto r = inverse_kinematics(chain, target, seed, ik);
+    if (r.ok()) {
+      out.status = Status::ok;
+      return out;
+    }
+    if (r.status == Status::unreachable && s == 0 &&
+        detail::safe_norm(point) > chain.reach() * (Scalar(1) + Scalar(16) * Constants<Scalar>::epsilon()) +
+                                       options.position_tolerance)
+      return out;  // beyond the reach: no other seed can do better
   }
-  return false;
+  return out;
 }
 
-/// True when both arms of `pair` can reach `point` (reference frame O2).
+/// Whether both arms of `pair` can reach `point` (reference frame O2).
 /// - Frames: point in the reference frame O2 (converted to O1 for the slave).
 /// - Units: m.
 /// - Sizes: point is a 3-vector.
 /// - Pre: none; as position_reachable for each arm.
-/// - Status: none: true when both arms reach the point.
+/// - Status: in the result: ok when both arms reach the point; otherwise the master's answer if it is not ok, else
+/// - the slave's (unreachable, invalid_input for invalid options, non_finite_input).
 /// - Eq: none (the paper's cooperative workspace).
 template <typename Scalar, int NM, int NS>
-bool cooperatively_reachable(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Matrix<Scalar, 3, 1>& point,
-                             const WorkspaceOptions<Scalar>& options = {}) noexcept {
+Reachability cooperatively_reachable(const CooperativePair<Scalar, NM, NS>& pair,
+                                     const Eigen::Matrix<Scalar, 3, 1>& point,
+                                     const WorkspaceOptions<Scalar>& options = {}) noexcept {
+  const Reachability m = position_reachable(pair.master(), point, options);
+  if (!m.ok()) return m;
   const Eigen::Matrix<Scalar, 3, 1> in_slave =
       pair.slave_base_rotation().transpose() * (point - pair.slave_base_translation());
-  return position_reachable(pair.master(), point, options) && position_reachable(pair.slave(), in_slave, options);
+  return position_reachable(pair.slave(), in_slave, options);
 }
 
 /// Extent of a region along a line: the reachable interval [t_min, t_max] of the parameter t [m].
 template <typename Scalar>
 struct LineExtent {
-  bool ok{false};   ///< false when the query was malformed or its start point is not reachable
+  /// ok; unreachable (the start point is not reachable); not_converged (the bisection could not narrow the
+  /// boundary to options.resolution: t is too large for the resolution to be representable there);
+  /// invalid_input (direction zero, max_distance not finite and > 0, invalid options or chains);
+  /// non_finite_input (inside or direction NaN/Inf). t_min = t_max = 0 unless ok.
+  Status status{Status::invalid_input};
+  bool ok{false};   ///< status == ok
   Scalar t_min{0};  ///< smallest t <= 0 reached [m]
   Scalar t_max{0};  ///< largest t >= 0 reached [m]
 };
 
 /// Extent of the cooperative workspace along the line inside + t * direction (reference frame): the largest
 /// t_max >= 0 and smallest t_min <= 0 such that the points up to them are reachable by both arms, to
-/// options.resolution, searching |t| <= max_distance. ok = false when `inside` is not reachable, direction is zero
-/// or not finite, or max_distance / options.resolution are not finite and > 0.
+/// options.resolution, searching |t| <= max_distance (any finite max_distance > 0: the bisection runs until the
+/// interval is below options.resolution, at most ~log2(max_distance / resolution) steps; the region along the line
+/// is assumed to be an interval). The direction may have any finite non-zero length (normalised without overflow).
 /// - Frames: inside and direction in the reference frame O2; t along the unit direction.
 /// - Units: m (t_min, t_max, max_distance, options.resolution).
 /// - Sizes: 3-vectors.
-/// - Pre: none; malformed arguments give ok = false.
-/// - Status: none: ok = false as stated above.
+/// - Pre: none; malformed arguments are answered in the status.
+/// - Status: in the result: ok; unreachable; not_converged; invalid_input (also for invalid options, see
+/// - WorkspaceOptions::valid); non_finite_input (see LineExtent).
 /// - Eq: none (the paper's workspace extents, docs/powercube.md).
 template <typename Scalar, int NM, int NS>
 LineExtent<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pair,
@@ -110,25 +158,45 @@ LineExtent<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pai
                                       const WorkspaceOptions<Scalar>& options = {}) noexcept {
   LineExtent<Scalar> out;
   using std::isfinite;
-  if (!detail::all_finite(direction) || !(direction.norm() > Scalar(0)) || !isfinite(max_distance) ||
-      !(max_distance > Scalar(0)) || !isfinite(options.resolution) || !(options.resolution > Scalar(0)))
+  if (!detail::all_finite(inside) || !detail::all_finite(direction) || !isfinite(max_distance)) {
+    out.status = Status::non_finite_input;
     return out;
-  if (!cooperatively_reachable(pair, inside, options)) return out;
-  const Eigen::Matrix<Scalar, 3, 1> d = direction.normalized();
+  }
+  Eigen::Matrix<Scalar, 3, 1> d;
+  if (!options.valid() || !pair.master().valid() || !pair.slave().valid() || !detail::unit_vector(direction, d) ||
+      !(max_distance > Scalar(0)))
+    return out;  // invalid_input
+  const Reachability start = cooperatively_reachable(pair, inside, options);
+  if (!start.ok()) {
+    out.status = start.status;
+    return out;
+  }
+  bool converged = true;
   auto bisect = [&](Scalar sign) {
     Scalar lo = 0, hi = max_distance;
     if (cooperatively_reachable(pair, Eigen::Matrix<Scalar, 3, 1>(inside + sign * hi * d), options)) return hi;
-    for (int k = 0; k < 64 && hi - lo > options.resolution; ++k) {
-      const Scalar mid = (lo + hi) / Scalar(2);
+    // Bounded: each step halves [lo, hi]; from the largest finite length to below any resolution takes fewer
+    // than 2200 halvings in double (and far fewer in float). A midpoint that rounds onto an end stops early.
+    for (int k = 0; k < 2200 && hi - lo > options.resolution; ++k) {
+      const Scalar mid = lo + (hi - lo) / Scalar(2);
+      if (!(mid > lo && mid < hi)) break;
       if (cooperatively_reachable(pair, Eigen::Matrix<Scalar, 3, 1>(inside + sign * mid * d), options))
         lo = mid;
       else
         hi = mid;
     }
+    if (!(hi - lo <= options.resolution)) converged = false;
     return lo;
   };
-  out.t_max = bisect(Scalar(1));
-  out.t_min = -bisect(Scalar(-1));
+  const Scalar t_max = bisect(Scalar(1));
+  const Scalar t_min = -bisect(Scalar(-1));
+  if (!converged) {
+    out.status = Status::not_converged;
+    return out;
+  }
+  out.t_max = t_max;
+  out.t_min = t_min;
+  out.status = Status::ok;
   out.ok = true;
   return out;
 }
