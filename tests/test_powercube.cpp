@@ -150,6 +150,60 @@ TYPED_TEST(PowerCube, OutOfLimitBranchesAreFlagged) {
   EXPECT_LT((n.q - q).cwiseAbs().maxCoeff(), IkTol<S>::q);
 }
 
+// Issue 11: powercube_ik_nearest with q_reference = 1e17 on a continuous roll said ok with residual 2.86 (the
+// 2 pi equivalent near 1e17 is off by up to 8 rad: 1e17 has no representable neighbour closer than 16). References
+// beyond the documented bound are refused; within it, every ok solution satisfies FK to the IK tolerance.
+TYPED_TEST(PowerCube, HugeReferenceOnContinuousRollIsRefused) {
+  using S = TypeParam;
+  const auto stock = models::powercube6<S>();
+  auto js = stock.joints();
+  const S inf = std::numeric_limits<S>::infinity();
+  for (int i : {3, 5}) {  // forearm and wrist roll continuous
+    JointLimits<S> l = js[static_cast<std::size_t>(i)].limits();
+    l.lower = -inf;
+    l.upper = inf;
+    js[static_cast<std::size_t>(i)] = Joint<S>::revolute(js[static_cast<std::size_t>(i)].origin(),
+                                                        js[static_cast<std::size_t>(i)].axis(), l);
+  }
+  const Chain<S, 6> arm(js, stock.tool());
+  ASSERT_TRUE(arm.valid());
+  Eigen::Matrix<S, 6, 1> q;
+  q << S(0.3), S(0.5), S(-1.2), S(0.7), S(1.1), S(-0.4);
+  const Pose<S> T = forward_kinematics(arm, q);
+  const S bound = models::detail_pc::reference_bound<S>();
+  const S huge_refs[] = {S(1e17), S(-1e17), S(1.01) * bound, std::numeric_limits<S>::max()};
+  for (int j : {3, 5, 0})
+    for (S r : huge_refs) {
+      Eigen::Matrix<S, 6, 1> ref = q;
+      ref(j) = r;
+      const auto n = models::powercube_ik_nearest(arm, T, ref);
+      EXPECT_EQ(n.status, Status::invalid_input) << "joint " << j << " reference " << r;
+      EXPECT_EQ(models::powercube_ik_all(arm, T, ref).status, Status::invalid_input);
+      EXPECT_EQ(models::powercube_ik_all(arm, T, ref).count, 0);
+    }
+  // Up to the bound: ok and exact, the roll joints taking the equivalent nearest the reference.
+  S worst_pos = 0, worst_rot = 0;
+  int ok = 0;
+  for (int j : {3, 5})
+    for (S frac : {S(1), S(-1), S(0.999), S(0.5), S(-0.25), S(1e-3), S(1e-6)}) {
+      Eigen::Matrix<S, 6, 1> ref = q;
+      ref(j) = frac * bound;
+      const auto n = models::powercube_ik_nearest(arm, T, ref);
+      ASSERT_EQ(n.status, Status::ok) << "joint " << j << " reference " << ref(j);
+      ++ok;
+      const Pose<S> Tn = forward_kinematics(arm, n.q);
+      const S ep = (Tn.translation() - T.translation()).norm();
+      const S er = detail::log_so3(Tn.linear() * T.linear().transpose()).norm();
+      worst_pos = std::max(worst_pos, ep);
+      worst_rot = std::max(worst_rot, er);
+      EXPECT_LE(ep, IkTol<S>::pos) << "joint " << j << " reference " << ref(j);
+      EXPECT_LE(er, IkTol<S>::rot) << "joint " << j << " reference " << ref(j);
+      EXPECT_LE(std::abs(n.q(j) - ref(j)), S(M_PI) * S(1.0001)) << "nearest equivalent";
+    }
+  std::printf("[ powercube ik ] references up to %.3g rad: %d ok, FK residual <= %.3g m, %.3g rad\n",
+              double(bound), ok, double(worst_pos), double(worst_rot));
+}
+
 }  // namespace
 }  // namespace test
 }  // namespace coopkin

@@ -53,6 +53,15 @@ struct PowerCubeIkAll {
 };
 
 namespace detail_pc {
+/// Largest |q_reference(i)| [rad] the closed-form IK accepts: analytic_singular / (4 epsilon), about 1.1e6 rad in
+/// double and 21 rad in float. A 2 pi equivalent a + 2 pi k of that size is off its angle by about
+/// |a + 2 pi k| * epsilon (the rounding of the sum and of 2 pi), i.e. a quarter of the analytic singularity threshold
+/// (1e-9 rad in double); beyond it the wrapped joint value, and so FK of the solution, would be wrong (1e17 rad:
+/// 2.86 residual).
+template <typename Scalar>
+Scalar reference_bound() noexcept {
+  return Constants<Scalar>::analytic_singular() / (Scalar(4) * Constants<Scalar>::epsilon());
+}
 /// a wrapped into [-pi, pi) by arithmetic (no trigonometry).
 template <typename Scalar>
 Scalar wrap_pi(Scalar a) noexcept {
@@ -88,14 +97,17 @@ bool nearest_equivalent(Scalar a, Scalar ref, Scalar lo, Scalar hi, Scalar& out)
 
 /// All closed-form solutions for the tool pose `target` (base frame of `arm`). `arm` must be powercube6() (its link
 /// lengths and tool offset are read from it; its limits flag the branches). q_reference picks the 2 pi equivalents of
-/// the roll joints (nearest to it) and the free joints at a singularity.
+/// the roll joints (nearest to it) and the free joints at a singularity; |q_reference(i)| must not exceed
+/// detail_pc::reference_bound() (analytic_singular / (4 epsilon): ~1.1e6 rad in double, ~21 rad in float), beyond which
+/// no 2 pi equivalent near it is exact to the solution's tolerance (invalid_input, count = 0).
 /// - Frames: target = base_T_tool in the arm's base frame.
 /// - Units: m, rad.
 /// - Sizes: up to 8 solutions of 6 joints; q_reference has 6 entries.
 /// - Pre: arm is powercube6() (possibly with other limits); validity, finiteness and an orthonormal rotation are
 /// - checked.
 /// - Status: ok; singular (exact solutions at a wrist/shoulder singularity); unreachable (count = 0, solutions[0] the
-/// - nearest stretched/folded arm); invalid_input (invalid arm or rotation); non_finite_input.
+/// - nearest stretched/folded arm); invalid_input (invalid arm or rotation, |q_reference(i)| above the bound);
+/// - non_finite_input.
 /// - Eq: 5-6 solved in closed form for the slave (the paper solves them numerically).
 template <typename Scalar>
 PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target,
@@ -121,6 +133,12 @@ PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<
   if (!detail::is_rotation(target.linear())) {
     out.status = Status::invalid_input;
     return out;
+  }
+  for (int i = 0; i < 6; ++i) {
+    if (abs(q_reference(i)) > detail_pc::reference_bound<Scalar>()) {  // its 2 pi equivalents are not exact
+      out.status = Status::invalid_input;
+      return out;
+    }
   }
   const Scalar L1 = arm.joint(2).origin_translation().y();
   const Scalar L2 = arm.joint(3).origin_translation().y();
@@ -220,7 +238,8 @@ PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<
 /// evaluation, iterations = 0). status: ok; singular (an exact solution at a wrist/shoulder singularity, free joint
 /// from q_reference: usable with care, ok() is false); joint_limit (solutions exist, none within limits; q = the
 /// nearest anyway, limit_mask set); unreachable (q = nearest stretched/folded configuration, finite);
-/// non_finite_input / invalid_input (q = q_reference if finite, else 0).
+/// non_finite_input / invalid_input (q = q_reference if finite, else 0; invalid_input also for a q_reference
+/// beyond the bound of powercube_ik_all). Whenever the status is ok, FK(q) matches the target to rounding.
 /// - Frames: as powercube_ik_all.
 /// - Units: m, rad.
 /// - Sizes: 6 joints.
