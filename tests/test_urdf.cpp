@@ -337,12 +337,14 @@ TEST(Urdf, ZeroVelocityLimitIsHonouredNotUnlimited) {
     const Graspd g{};
     const auto rf = slave_velocity(p_free, qm, qdm, qs, g);
     const auto rs = slave_velocity(p_still, qm, qdm, qs, g);
-    if (rf.status != Status::ok) continue;  // a free arm near a singularity or over another limit: no statement
+    if (!rf.ok()) continue;  // a free arm near a singularity or over another limit: no statement
     ASSERT_NE(rf.qdot(2), 0.0);
     ++moved;
-    EXPECT_EQ(rs.status, Status::joint_limit) << "j3 moves at " << rs.qdot(2) << " rad/s with a bound of 0";
+    EXPECT_EQ(rs.status, Status::ok);  // numerically exact, and over the bound of 0 on j3: both reported
+    EXPECT_TRUE(rs.limits.has(2, Limit::velocity)) << "j3 moves at " << rs.qdot(2) << " rad/s with a bound of 0";
+    EXPECT_FALSE(rs.ok());
     // Standing still is allowed.
-    EXPECT_EQ(slave_velocity(p_still, qm, Eigen::Matrix<double, 6, 1>::Zero().eval(), qs, g).status, Status::ok);
+    EXPECT_TRUE(slave_velocity(p_still, qm, Eigen::Matrix<double, 6, 1>::Zero().eval(), qs, g).ok());
   }
   EXPECT_GE(moved, 200);
 }

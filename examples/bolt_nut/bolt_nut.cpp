@@ -534,7 +534,19 @@ class Cell {
 
   /// The cooperation layer for one tick: the master at q_m(t) with qdot, qddot (planned), the slave from eqs 11-13
   /// with residual feedback. Returns the measured solve time [s].
-  double cooperate(const Q& qm, const Q& qdm, const Q& qddm, const Grasp<double>& g, Q& qs, Q& qds, Status& st) {
+  /// What the cooperation layer's solves said this tick: the numerical status and the limits they flagged.
+  struct SolveReport {
+    Status status{Status::ok};
+    Limit limits{Limit::none};  ///< kinds flagged (speed, acceleration, position within the look-ahead)
+    int joint{-1};              ///< first flagged slave joint (0-based), -1 when none
+    bool ok() const { return usable(status) && limits == Limit::none; }
+    std::string text() const {
+      std::string t = to_string(status);
+      if (joint >= 0) t += std::string(", ") + to_string(limits) + " limit flagged on slave joint " + std::to_string(joint + 1);
+      return t;
+    }
+  };
+  double cooperate(const Q& qm, const Q& qdm, const Q& qddm, const Grasp<double>& g, Q& qs, Q& qds, SolveReport& st) {
     const auto t0 = std::chrono::steady_clock::now();
     CooperationOptions<double> co;
     co.pose_gain = 20.0;
@@ -543,7 +555,9 @@ class Cell {
     const auto v = slave_velocity(ctrl_, qm, qdm, qs, g, co);
     const auto a = slave_acceleration(ctrl_, qm, qdm, qddm, qs, qds, g, co);
     const auto t1 = std::chrono::steady_clock::now();
-    st = worst(v.status, a.status);
+    st.status = worst(v.status, a.status);
+    st.limits = v.limits.kinds() | a.limits.kinds();
+    st.joint = v.limits.any() ? v.limits.first() : a.limits.first();
     if (v.ok() && a.ok()) {
       qs += v.qdot * dt_ + 0.5 * a.qddot * dt_ * dt_;
       qds = v.qdot + a.qddot * dt_;
@@ -708,11 +722,11 @@ int main(int argc, char** argv) {
       const auto J0 = jacobian(arm, qm0);
       const Q qdm0 = J0.partialPivLu().solve(tw0);
       const Q qddm0 = J0.partialPivLu().solve(Vec6(acc0 - jacobian_dot_times_qdot(arm, qm0, qdm0)));
-      Status st;
+      Cell::SolveReport st;
       solve_times.push_back(cell.cooperate(qm0, qdm0, qddm0, gprev, qs, qds, st));
-      if (!usable(st)) {
+      if (!st.ok()) {
         failed = true;
-        failure = std::string("stage 2: slave solve ") + to_string(st);
+        failure = std::string("stage 2: slave solve ") + st.text();
         break;
       }
       qm = ik.q;
@@ -825,11 +839,11 @@ int main(int argc, char** argv) {
       const Q qdm_t = J.partialPivLu().solve(tw);
       const Q qddm_t = J.partialPivLu().solve(Vec6(-jacobian_dot_times_qdot(arm, qm_t, qdm_t)));
       const Grasp<double> gk = feed.grasp(t);
-      Status st;
+      Cell::SolveReport st;
       solve_times.push_back(cell.cooperate(qm_t, qdm_t, qddm_t, gk, qs, qds, st));
-      if (!usable(st)) {
+      if (!st.ok()) {
         failed = true;
-        failure = std::string("stage 4: slave solve ") + to_string(st);
+        failure = std::string("stage 4: slave solve ") + st.text();
         break;
       }
       Pose3 Tn = bolt_pose0;
