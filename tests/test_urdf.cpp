@@ -308,7 +308,7 @@ TEST(Urdf, PreScanReadsCommentsCdataQuotesAndEmptyTags) {
 }
 
 // Defect: velocity="0" in <limit> loaded as unlimited. URDF's velocity is the speed bound: 0 is honoured (the joint
-// may not move), so every solve that moves joint j3 reports joint_limit, and a solve that keeps it still is ok.
+// may not move), so every solve that moves joint j3 flags its speed limit, and a solve that keeps it still is ok.
 TEST(Urdf, ZeroVelocityLimitIsHonouredNotUnlimited) {
   std::ifstream in(models_dir + "/powercube6.urdf");
   std::stringstream ss;
@@ -340,7 +340,7 @@ TEST(Urdf, ZeroVelocityLimitIsHonouredNotUnlimited) {
     if (!rf.ok()) continue;  // a free arm near a singularity or over another limit: no statement
     ASSERT_NE(rf.qdot(2), 0.0);
     ++moved;
-    EXPECT_EQ(rs.status, Status::ok);  // numerically exact, and over the bound of 0 on j3: both reported
+    EXPECT_EQ(rs.status, rf.status);  // the same numbers, and over the bound of 0 on j3: both reported
     EXPECT_TRUE(rs.limits.has(2, Limit::velocity)) << "j3 moves at " << rs.qdot(2) << " rad/s with a bound of 0";
     EXPECT_FALSE(rs.ok());
     // Standing still is allowed.
