@@ -2,13 +2,13 @@
 # Shared dependency step of the Quick start commands: installs the Debian 12 packages a command needs, as root,
 # only when something is missing (so a machine that has them needs no network).
 #   bash scripts/deps.sh example   compiler, cmake, Eigen
-#   bash scripts/deps.sh test      + GoogleTest, Google Benchmark, urdfdom, KDL, clang, the Cortex-M toolchain, QEMU,
-#                                  valgrind, clang's sanitizer runtimes, Doxygen
+#   bash scripts/deps.sh test      + GoogleTest, Google Benchmark, urdfdom, KDL, kdl_parser, clang, the Cortex-M
+#                                  toolchain, QEMU, valgrind, clang's sanitizer runtimes, Doxygen
 set -euo pipefail
 set_name=${1:-test}
 pkgs=(cmake make g++ libeigen3-dev)
 if [ "$set_name" = test ]; then
-  pkgs+=(clang libgtest-dev libbenchmark-dev liburdfdom-dev libtinyxml-dev liborocos-kdl-dev
+  pkgs+=(clang libgtest-dev libbenchmark-dev liburdfdom-dev libtinyxml-dev liborocos-kdl-dev libkdl-parser-dev
          gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi binutils-arm-none-eabi
          qemu-system-arm valgrind libclang-rt-14-dev doxygen)
 fi

@@ -152,3 +152,20 @@ if(VALGRIND AND NOT COOPKIN_SANITIZE)
   add_test(NAME valgrind_selfcheck COMMAND ${_memcheck} $<TARGET_FILE:sanitizer_selfcheck> overflow)
   set_tests_properties(valgrind_selfcheck PROPERTIES WILL_FAIL TRUE)
 endif()
+
+# ---- Robot corpus against Orocos KDL + kdl_parser (issue 11 section 1) ---------------------------------------------
+# Test-only dependencies (Debian liborocos-kdl-dev, libkdl-parser-dev). kdl_parser is found by find_path /
+# find_library: its CMake config pulls in ROS packages.
+if(COOPKIN_HAVE_URDF)
+  find_package(orocos_kdl QUIET)
+  find_path(KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp)
+  find_library(KDL_PARSER_LIBRARY kdl_parser)
+  if(orocos_kdl_FOUND AND KDL_PARSER_INCLUDE_DIR AND KDL_PARSER_LIBRARY)
+    coopkin_test(test_reference_kdl test_reference_kdl.cpp)
+    target_include_directories(test_reference_kdl SYSTEM PRIVATE ${KDL_PARSER_INCLUDE_DIR} ${orocos_kdl_INCLUDE_DIRS})
+    target_link_libraries(test_reference_kdl PRIVATE coopkin::urdf ${KDL_PARSER_LIBRARY} ${orocos_kdl_LIBRARIES})
+    target_compile_definitions(test_reference_kdl PRIVATE COOPKIN_ROBOTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/robots")
+  else()
+    message(STATUS "coopkin: orocos_kdl or kdl_parser not found, test_reference_kdl not built")
+  endif()
+endif()

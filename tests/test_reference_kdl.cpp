@@ -1,0 +1,675 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Differential test against an independent implementation (issue 11 section 1): every robot of the corpus
+// tests/data/robots/*.urdf, and pairs of them, through load_urdf (Eigen::Dynamic chains) and through the C++
+// models of tests/robots.hpp (fixed-size chains, double and float), against Orocos KDL 1.5 chains that kdl_parser
+// builds from the same URDF files: FK, Jacobian, Jdot qdot, and slave_target, constraint_residual, slave_velocity,
+// slave_acceleration against the same quantities composed from KDL's solvers (docs/math.md). The composition of
+// the rates is itself checked against finite differences of the KDL-composed velocity (FK and Jacobians only).
+// Every case is drawn in the joint limits; a fixed seed per robot / pair.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <map>
+#include <memory>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include <kdl/chain.hpp>
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainjnttojacdotsolver.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
+#include <kdl/frames.hpp>
+#include <kdl/jacobian.hpp>
+#include <kdl/jntarray.hpp>
+#include <kdl/jntarrayvel.hpp>
+#include <kdl/tree.hpp>
+#include <kdl_parser/kdl_parser.hpp>
+
+#include "coopkin/coopkin.hpp"
+#include "coopkin/urdf.hpp"
+#include "robots.hpp"
+
+#ifndef COOPKIN_ROBOTS_DIR
+#error "COOPKIN_ROBOTS_DIR must name tests/data/robots"
+#endif
+
+namespace coopkin {
+namespace test {
+namespace {
+
+using Vec3d = Eigen::Vector3d;
+using Vec6d = Eigen::Matrix<double, 6, 1>;
+using Mat6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+
+constexpr int kCases = 200;  // random in-limit cases per robot and per pair
+
+// ---- tolerances, in one place -------------------------------------------------------------------------------------
+/// Against KDL in double. position: FK / slave_target translations [m], rotation-matrix entries, residual entries;
+/// jacobian: entries; rate: relative (||a - b||_inf / max(||b||_inf, kRateFloor)) for Jdot qdot, slave velocity and
+/// acceleration.
+template <typename S>
+struct RefTol;
+template <>
+struct RefTol<double> {
+  static constexpr double position = 1e-12;
+  static constexpr double jacobian = 1e-12;
+  static constexpr double rate = 1e-9;
+};
+/// The float C++ models against KDL in double, KDL fed the float-rounded inputs, so only float arithmetic (and the
+/// float rounding of the model's numbers) is measured. The values are about 4x the worst errors measured over the
+/// corpus (docs/testing.md).
+template <>
+struct RefTol<float> {
+  static constexpr double position = 4e-6;
+  static constexpr double jacobian = 4e-6;
+  static constexpr double rate = 1e-3;
+};
+constexpr double kModelEqual = 1e-13;    // C++ model vs URDF chain, to_fixed vs load_urdf: FK and Jacobian entries
+constexpr double kRateFloor = 1e-6;      // denominator floor of the relative rate errors
+constexpr double kSigmaMin = 0.03;       // rate cases need sigma_min(J_s) above this (the damping threshold is 0.02)
+constexpr double kMaxResidualAngle = 3.0;  // [rad] residual cases beyond it skipped: log(R) is ill-posed near pi
+constexpr double kFdTolerance = 1e-6;    // relative: composed acceleration vs finite differences of the velocity
+
+// ---- the corpus -----------------------------------------------------------------------------------------------------
+struct RobotInfo {
+  const char* name;
+  const char* base;
+  const char* tip;
+  int dof;
+};
+const RobotInfo kRobots[] = {
+    {"ur5e", "base_link", "flange", 6},     {"iiwa14", "link_0", "flange", 7},
+    {"panda", "panda_link0", "panda_hand_tcp", 7}, {"scara", "base", "tool", 4},
+    {"hostile6", "base_plate", "tool", 6},  {"hostile7", "base", "tool", 7},
+    {"prismatic7", "base", "tool", 7},
+};
+
+std::string robot_file(const std::string& name) { return std::string(COOPKIN_ROBOTS_DIR) + "/" + name + ".urdf"; }
+
+/// One corpus robot: the KDL chain kdl_parser builds from the file, KDL's solvers, and coopkin's load_urdf chain.
+struct Robot {
+  std::string name;
+  KDL::Chain kdl;
+  std::unique_ptr<KDL::ChainFkSolverPos_recursive> fk;
+  std::unique_ptr<KDL::ChainJntToJacSolver> jac;
+  std::unique_ptr<KDL::ChainJntToJacDotSolver> jdot;
+  ChainXd urdf;
+  int dof = 0;
+};
+
+Robot& robot(const std::string& name) {
+  static std::map<std::string, std::unique_ptr<Robot>> cache;
+  auto it = cache.find(name);
+  if (it != cache.end()) return *it->second;
+  const RobotInfo* info = nullptr;
+  for (const RobotInfo& r : kRobots)
+    if (name == r.name) info = &r;
+  if (info == nullptr) throw std::runtime_error("no corpus robot " + name);
+  auto r = std::make_unique<Robot>();
+  r->name = name;
+  KDL::Tree tree;
+  if (!kdl_parser::treeFromFile(robot_file(name), tree)) throw std::runtime_error("kdl_parser failed on " + name);
+  if (!tree.getChain(info->base, info->tip, r->kdl)) throw std::runtime_error("KDL getChain failed on " + name);
+  r->fk = std::make_unique<KDL::ChainFkSolverPos_recursive>(r->kdl);
+  r->jac = std::make_unique<KDL::ChainJntToJacSolver>(r->kdl);
+  r->jdot = std::make_unique<KDL::ChainJntToJacDotSolver>(r->kdl);
+  r->jdot->setRepresentation(KDL::ChainJntToJacDotSolver::HYBRID);  // base axes, tool-origin reference point
+  r->urdf = load_urdf(robot_file(name), info->base, info->tip);
+  r->dof = info->dof;
+  Robot& out = *r;
+  cache.emplace(name, std::move(r));
+  return out;
+}
+
+// ---- KDL side -------------------------------------------------------------------------------------------------
+Vec3d eig(const KDL::Vector& v) { return Vec3d(v.x(), v.y(), v.z()); }
+Eigen::Matrix3d eig(const KDL::Rotation& R) {
+  Eigen::Matrix3d M;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) M(i, j) = R(i, j);
+  return M;
+}
+Vec6d eig(const KDL::Twist& t) {
+  Vec6d v;
+  v << eig(t.vel), eig(t.rot);
+  return v;
+}
+KDL::Frame kdl_frame(const Pose<double>& T) {
+  const auto& R = T.linear();
+  return KDL::Frame(KDL::Rotation(R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2)),
+                    KDL::Vector(T(0, 3), T(1, 3), T(2, 3)));
+}
+KDL::JntArray kdl_joints(const Eigen::VectorXd& q) {
+  KDL::JntArray a(static_cast<unsigned>(q.size()));
+  a.data = q;
+  return a;
+}
+
+/// Everything KDL says about one chain state.
+struct KdlState {
+  KDL::Frame T;           // tool frame in the chain base
+  Eigen::Matrix3d R;      // its rotation
+  Vec3d p;                // its origin
+  Mat6Xd J;               // ChainJntToJacSolver: base axes, tool-origin reference point
+  Vec6d jdqd;             // ChainJntToJacDotSolver (HYBRID) twist: Jdot qdot
+  Mat6Xd Jdot;            // ChainJntToJacDotSolver (HYBRID) matrix
+};
+
+KdlState kdl_state(Robot& r, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
+  KdlState s;
+  const KDL::JntArray kq = kdl_joints(q);
+  EXPECT_GE(r.fk->JntToCart(kq, s.T), 0) << r.name;
+  KDL::Jacobian J(r.kdl.getNrOfJoints()), Jd(r.kdl.getNrOfJoints());
+  EXPECT_GE(r.jac->JntToJac(kq, J), 0) << r.name;
+  KDL::Twist t;
+  const KDL::JntArrayVel qv(kq, kdl_joints(qd));
+  EXPECT_GE(r.jdot->JntToJacDot(qv, t), 0) << r.name;
+  EXPECT_GE(r.jdot->JntToJacDot(qv, Jd), 0) << r.name;
+  s.R = eig(s.T.M);
+  s.p = eig(s.T.p);
+  s.J = J.data;
+  s.jdqd = eig(t);
+  s.Jdot = Jd.data;
+  return s;
+}
+
+/// T2_T_T1 of the grasp, composed with KDL's rotations: R(theta) = Rz(theta + pi) Rx(pi) (eq 7).
+KDL::Frame kdl_grasp(const Graspd& g) {
+  return KDL::Frame(KDL::Rotation::RotZ(g.theta + M_PI) * KDL::Rotation::RotX(M_PI),
+                    KDL::Vector(g.r.x(), g.r.y(), g.r.z()));
+}
+
+/// Demanded slave tool twist (eq 11's right side) in O2 from the master's KDL state: [v2 + w2 x (R2 r) + R2 r_dot;
+/// w2 + theta_dot R2 z].
+Vec6d demanded_twist(const KdlState& m, const Eigen::VectorXd& qdm, const Graspd& g) {
+  const Vec6d t2 = m.J * qdm;
+  const Vec3d w = m.R * g.r, omega2 = t2.tail<3>();
+  Vec6d b;
+  b << t2.head<3>() + omega2.cross(w) + m.R * g.r_dot, omega2 + g.theta_dot * m.R.col(2);
+  return b;
+}
+
+/// Demanded slave tool classical acceleration (docs/math.md, eqs 12-13 correctly differentiated) in O2.
+Vec6d demanded_acceleration(const KdlState& m, const Eigen::VectorXd& qdm, const Eigen::VectorXd& qddm,
+                            const Graspd& g) {
+  const Vec6d t2 = m.J * qdm;
+  const Vec6d a = m.J * qddm + m.jdqd;
+  const Vec3d omega2 = t2.tail<3>(), a2 = a.head<3>(), alpha2 = a.tail<3>();
+  const Vec3d w = m.R * g.r, wd = m.R * g.r_dot, o = m.R.col(2);
+  Vec6d acc;
+  acc << a2 + alpha2.cross(w) + omega2.cross(omega2.cross(w)) + 2 * omega2.cross(wd) + m.R * g.r_ddot,
+      alpha2 + g.theta_ddot * o + g.theta_dot * omega2.cross(o);
+  return acc;
+}
+
+Vec6d to_o1(const Eigen::Matrix3d& Rb, const Vec6d& v) {
+  Vec6d out;
+  out << Rb.transpose() * v.head<3>(), Rb.transpose() * v.tail<3>();
+  return out;
+}
+
+/// J^-1 b for a square J (full-pivot LU), the minimum-norm J^T (J J^T)^-1 b for a wide one.
+Eigen::VectorXd min_norm_solve(const Mat6Xd& J, const Vec6d& b) {
+  if (J.cols() == 6) return Eigen::Matrix<double, 6, 6>(J).fullPivLu().solve(b);
+  const Eigen::Matrix<double, 6, 6> JJt = J * J.transpose();
+  return J.transpose() * JJt.fullPivLu().solve(b);
+}
+
+/// The time derivative of the minimum-norm velocity qd = J^+ b along the motion (qd itself, bdot the demanded
+/// acceleration, Jdot at qd): J^+ (bdot - Jdot qd) + (I - J^+ J) Jdot^T (J J^T)^-1 b. For a square J the second
+/// term vanishes and this is J^-1 (bdot - Jdot qd), eq 13.
+Eigen::VectorXd consistent_acceleration(const Mat6Xd& J, const Mat6Xd& Jdot, const Vec6d& b, const Vec6d& bdot) {
+  const Eigen::VectorXd qd = min_norm_solve(J, b);
+  const Eigen::VectorXd task = min_norm_solve(J, bdot - Jdot * qd);
+  if (J.cols() == 6) return task;
+  const Eigen::Matrix<double, 6, 6> JJt = J * J.transpose();
+  const Eigen::VectorXd y = Jdot.transpose() * JJt.fullPivLu().solve(b);
+  return task + y - min_norm_solve(J, J * y);
+}
+
+double sigma_min(const Mat6Xd& J) { return Eigen::JacobiSVD<Mat6Xd>(J).singularValues().minCoeff(); }
+
+// ---- random in-limit draws ------------------------------------------------------------------------------------------
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return std::uniform_real_distribution<double>(lo, hi)(rng);
+}
+
+Eigen::VectorXd random_q(const ChainXd& c, std::mt19937_64& rng) {
+  Eigen::VectorXd q(c.size());
+  for (int i = 0; i < c.size(); ++i) {
+    const auto& l = c.joint(i).limits();
+    const bool bounded = std::isfinite(l.lower) && std::isfinite(l.upper);
+    q(i) = bounded ? uniform(rng, l.lower, l.upper) : uniform(rng, -M_PI, M_PI);
+  }
+  return q;
+}
+Eigen::VectorXd random_qd(const ChainXd& c, std::mt19937_64& rng) {  // within 80 % of the speed limits
+  Eigen::VectorXd qd(c.size());
+  for (int i = 0; i < c.size(); ++i) {
+    const double v = std::isfinite(c.joint(i).limits().velocity) ? 0.8 * c.joint(i).limits().velocity : 1.0;
+    qd(i) = uniform(rng, -v, v);
+  }
+  return qd;
+}
+Eigen::VectorXd random_qdd(int n, std::mt19937_64& rng) {
+  Eigen::VectorXd a(n);
+  for (int i = 0; i < n; ++i) a(i) = uniform(rng, -2, 2);
+  return a;
+}
+Vec3d random_vec(std::mt19937_64& rng, double s) {
+  return Vec3d(uniform(rng, -s, s), uniform(rng, -s, s), uniform(rng, -s, s));
+}
+Graspd random_grasp(std::mt19937_64& rng) {
+  Graspd g;
+  g.r = random_vec(rng, 0.2);
+  g.r_dot = random_vec(rng, 0.1);
+  g.r_ddot = random_vec(rng, 0.1);
+  g.theta = uniform(rng, -M_PI, M_PI);
+  g.theta_dot = uniform(rng, -1, 1);
+  g.theta_ddot = uniform(rng, -1, 1);
+  return g;
+}
+Pose<double> random_base(std::mt19937_64& rng) {
+  Eigen::Quaterniond q(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
+  Pose<double> B = Pose<double>::Identity();
+  B.linear() = q.normalized().toRotationMatrix();
+  B.translation() = random_vec(rng, 1.0);
+  return B;
+}
+
+/// Round to the scalar S and back, so the KDL reference sees exactly the inputs coopkin got.
+template <typename S, typename D>
+Eigen::VectorXd rounded(const Eigen::MatrixBase<D>& v) {
+  return v.template cast<S>().template cast<double>();
+}
+template <typename S>
+Graspd rounded(const Graspd& g) {
+  return g.cast<S>().template cast<double>();
+}
+
+// ---- error bookkeeping ----------------------------------------------------------------------------------------------
+struct Max {
+  double v = 0;
+  void operator()(double x) {
+    if (std::isnan(v)) return;
+    if (!(x <= v)) v = x;  // NaN sticks
+  }
+};
+template <typename A, typename B>
+double abs_err(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
+  return (a.template cast<double>() - b).cwiseAbs().maxCoeff();
+}
+template <typename A, typename B>
+double rel_err(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
+  return (a.template cast<double>() - b).cwiseAbs().maxCoeff() / std::max(b.cwiseAbs().maxCoeff(), kRateFloor);
+}
+
+struct ChainErrors {
+  Max position, rotation, jacobian, jdqd;
+};
+
+/// FK, Jacobian and Jdot qdot of `chain` (any scalar, any size) against KDL on robot `r`'s URDF.
+template <typename S, int N>
+ChainErrors compare_chain(const Chain<S, N>& chain, Robot& r, std::uint64_t seed) {
+  ChainErrors e;
+  std::mt19937_64 rng(seed);
+  for (int k = 0; k < kCases; ++k) {
+    const Eigen::VectorXd q = rounded<S>(random_q(r.urdf, rng)), qd = rounded<S>(random_qd(r.urdf, rng));
+    const Eigen::Matrix<S, N, 1> qs = q.cast<S>(), qds = qd.cast<S>();
+    const KdlState ref = kdl_state(r, q, qd);
+    const Pose<S> T = forward_kinematics(chain, qs);
+    e.position(abs_err(T.translation(), ref.p));
+    e.rotation(abs_err(T.linear(), ref.R));
+    e.jacobian(abs_err(jacobian(chain, qs), ref.J));
+    e.jdqd(rel_err(jacobian_dot_times_qdot(chain, qs, qds), ref.jdqd));
+  }
+  return e;
+}
+
+template <typename S>
+void expect_chain(const std::string& what, const ChainErrors& e) {
+  std::printf("  %-28s fk pos %.1e  fk rot %.1e  J %.1e  Jdot*qdot %.1e (rel)\n", what.c_str(), e.position.v,
+              e.rotation.v, e.jacobian.v, e.jdqd.v);
+  EXPECT_LE(e.position.v, RefTol<S>::position) << what;
+  EXPECT_LE(e.rotation.v, RefTol<S>::position) << what;
+  EXPECT_LE(e.jacobian.v, RefTol<S>::jacobian) << what;
+  EXPECT_LE(e.jdqd.v, RefTol<S>::rate) << what;
+}
+
+struct PairErrors {
+  Max target_position, target_rotation, residual, velocity, acceleration, acceleration_task;
+  int rate_cases = 0, skipped_conditioning = 0, skipped_residual_angle = 0, not_ok = 0;
+  bool square_slave = false;
+};
+
+/// slave_target, constraint_residual, slave_velocity and slave_acceleration of the pair (master, slave, random
+/// base) against their KDL compositions. The acceleration is solved at the velocity the KDL composition gives.
+/// Square slaves: qddot itself; every slave: the task part J qddot + Jdot qdot = demanded acceleration.
+template <typename S, int NM, int NS>
+PairErrors compare_pair(const Chain<S, NM>& master, Robot& rm, const Chain<S, NS>& slave, Robot& rs,
+                        std::uint64_t seed) {
+  PairErrors e;
+  std::mt19937_64 rng(seed);
+  e.square_slave = rs.dof == 6;
+  CooperationOptions<S> opt;
+  opt.check_limits = false;  // the comparison is of the numbers; limit reports are not this test's subject
+  for (int k = 0; k < kCases; ++k) {
+    const Pose<S> Bs = random_base(rng).template cast<S>();
+    const Pose<double> B = Bs.template cast<double>();  // what coopkin got (float: not quite orthonormal)
+    const CooperativePair<S, NM, NS> pair(master, slave, Bs);
+    const Eigen::VectorXd qm = rounded<S>(random_q(rm.urdf, rng)), qdm = rounded<S>(random_qd(rm.urdf, rng)),
+                          qddm = rounded<S>(random_qdd(rm.dof, rng)), qs = rounded<S>(random_q(rs.urdf, rng));
+    const Graspd g = rounded<S>(random_grasp(rng));
+    const Eigen::Matrix<S, NM, 1> qm_s = qm.cast<S>(), qdm_s = qdm.cast<S>(), qddm_s = qddm.cast<S>();
+    const Eigen::Matrix<S, NS, 1> qs_s = qs.cast<S>();
+    const Grasp<S> g_s = g.cast<S>();
+
+    const KdlState m = kdl_state(rm, qm, qdm);
+    const KdlState s = kdl_state(rs, qs, Eigen::VectorXd::Zero(rs.dof));
+    const KDL::Frame Bk = kdl_frame(B), G = kdl_grasp(g);
+
+    // Eqs 5-6: O1_T_T1 = B^-1 T2 G.
+    const KDL::Frame target = Bk.Inverse() * m.T * G;
+    const Pose<S> t = slave_target(pair, qm_s, g_s);
+    e.target_position(abs_err(t.translation(), eig(target.p)));
+    e.target_rotation(abs_err(t.linear(), eig(target.M)));
+
+    // Residual [p_target - p1; log(R_target R1^T)] in O2: KDL::diff(actual, target).
+    const KDL::Twist d = KDL::diff(Bk * s.T, m.T * G);
+    if (d.rot.Norm() < kMaxResidualAngle)
+      e.residual(abs_err(constraint_residual(pair, qm_s, qs_s, g_s), eig(d)));
+    else
+      ++e.skipped_residual_angle;
+
+    // Eq 11 and eqs 12-13 need a well-conditioned slave Jacobian.
+    if (sigma_min(s.J) < kSigmaMin) {
+      ++e.skipped_conditioning;
+      continue;
+    }
+    ++e.rate_cases;
+    const Eigen::Matrix3d Rb = B.linear();
+    const Vec6d b1 = to_o1(Rb, demanded_twist(m, qdm, g));
+    const Eigen::VectorXd qds_ref = min_norm_solve(s.J, b1);
+    const auto vel = slave_velocity(pair, qm_s, qdm_s, qs_s, g_s, opt);
+    if (vel.status != Status::ok) ++e.not_ok;
+    e.velocity(rel_err(vel.qdot, qds_ref));
+
+    const Eigen::VectorXd qds = rounded<S>(qds_ref);
+    const Eigen::Matrix<S, NS, 1> qds_s = qds.cast<S>();
+    const KdlState s2 = kdl_state(rs, qs, qds);
+    const Vec6d acc1 = to_o1(Rb, demanded_acceleration(m, qdm, qddm, g));
+    const auto acc = slave_acceleration(pair, qm_s, qdm_s, qddm_s, qs_s, qds_s, g_s, opt);
+    if (acc.status != Status::ok) ++e.not_ok;
+    const Eigen::VectorXd qdd = acc.qddot.template cast<double>();
+    // Relative to the larger of the two terms the solve balances (the demanded acceleration and Jdot qdot).
+    e.acceleration_task(abs_err(s.J * qdd + s2.jdqd, acc1) /
+                        std::max({acc1.cwiseAbs().maxCoeff(), s2.jdqd.cwiseAbs().maxCoeff(), kRateFloor}));
+    if (rs.dof == 6) e.acceleration(rel_err(qdd, min_norm_solve(s.J, acc1 - s2.jdqd)));
+  }
+  return e;
+}
+
+template <typename S>
+void expect_pair(const std::string& what, const PairErrors& e) {
+  char qdd[16] = "  n/a  ";  // qddot itself is compared for square slaves only
+  if (e.square_slave) std::snprintf(qdd, sizeof qdd, "%.1e", e.acceleration.v);
+  std::printf("  %-26s target %.1e/%.1e  resid %.1e  qdot %.1e  qddot %s  task %.1e  (%d rate cases, %d "
+              "ill-conditioned, %d near-pi residuals skipped)\n",
+              what.c_str(), e.target_position.v, e.target_rotation.v, e.residual.v, e.velocity.v, qdd,
+              e.acceleration_task.v, e.rate_cases, e.skipped_conditioning, e.skipped_residual_angle);
+  EXPECT_LE(e.target_position.v, RefTol<S>::position) << what;
+  EXPECT_LE(e.target_rotation.v, RefTol<S>::position) << what;
+  EXPECT_LE(e.residual.v, RefTol<S>::position) << what;
+  EXPECT_LE(e.velocity.v, RefTol<S>::rate) << what;
+  EXPECT_LE(e.acceleration.v, RefTol<S>::rate) << what;
+  EXPECT_LE(e.acceleration_task.v, RefTol<S>::rate) << what;
+  EXPECT_EQ(e.not_ok, 0) << what << ": a well-conditioned case without status ok";
+  EXPECT_GE(e.rate_cases, kCases / 8) << what << ": too few well-conditioned cases to mean anything";
+}
+
+// ---- the C++ models -----------------------------------------------------------------------------------------------
+template <typename S, typename F>
+void for_each_model(F&& f) {
+  f("ur5e", robots::ur5e<S>());
+  f("iiwa14", robots::iiwa14<S>());
+  f("panda", robots::panda<S>());
+  f("scara", robots::scara<S>());
+  f("hostile6", robots::hostile6<S>());
+  f("hostile7", robots::hostile7<S>());
+  f("prismatic7", robots::prismatic7<S>());
+}
+
+/// Fixed-size pairs: every model is a master at least once and every >= 6-joint model a slave at least once.
+template <typename S, typename F>
+void for_each_model_pair(F&& f) {
+  f("ur5e", robots::ur5e<S>(), "iiwa14", robots::iiwa14<S>());
+  f("iiwa14", robots::iiwa14<S>(), "panda", robots::panda<S>());
+  f("panda", robots::panda<S>(), "hostile6", robots::hostile6<S>());
+  f("scara", robots::scara<S>(), "ur5e", robots::ur5e<S>());
+  f("hostile6", robots::hostile6<S>(), "hostile7", robots::hostile7<S>());
+  f("hostile7", robots::hostile7<S>(), "prismatic7", robots::prismatic7<S>());
+  f("prismatic7", robots::prismatic7<S>(), "ur5e", robots::ur5e<S>());
+  f("scara", robots::scara<S>(), "prismatic7", robots::prismatic7<S>());
+}
+
+std::uint64_t seed_of(const std::string& a, const std::string& b = "") {
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a, so a robot's cases do not depend on the corpus order
+  for (char c : a + "/" + b) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  return h;
+}
+
+// ---- tests ----------------------------------------------------------------------------------------------------------
+
+TEST(ReferenceKdl, CorpusLoadsInBothParsers) {
+  for (const RobotInfo& info : kRobots) {
+    Robot& r = robot(info.name);
+    EXPECT_EQ(r.urdf.size(), info.dof) << info.name;
+    EXPECT_EQ(static_cast<int>(r.kdl.getNrOfJoints()), info.dof) << info.name;
+    EXPECT_TRUE(r.urdf.valid()) << info.name;
+    for (int i = 0; i < r.urdf.size(); ++i) {  // every corpus joint has a position (or continuous) and speed limit
+      EXPECT_TRUE(std::isfinite(r.urdf.joint(i).limits().velocity)) << info.name << " joint " << i;
+      EXPECT_LE(r.urdf.joint(i).limits().lower, r.urdf.joint(i).limits().upper) << info.name << " joint " << i;
+    }
+  }
+}
+
+TEST(ReferenceKdl, LoadUrdfChainsMatchKdl) {
+  for (const RobotInfo& info : kRobots) {
+    Robot& r = robot(info.name);
+    expect_chain<double>(std::string(info.name) + " (load_urdf)", compare_chain(r.urdf, r, seed_of(info.name)));
+  }
+}
+
+TEST(ReferenceKdl, FixedSizeModelsMatchKdlDouble) {
+  for_each_model<double>([](const char* name, const auto& chain) {
+    expect_chain<double>(std::string(name) + " (C++ model)",
+                         compare_chain(chain, robot(name), seed_of(name, "fixed")));
+  });
+}
+
+TEST(ReferenceKdl, FixedSizeModelsMatchKdlFloat) {
+  for_each_model<float>([](const char* name, const auto& chain) {
+    expect_chain<float>(std::string(name) + " (C++ model, float)",
+                        compare_chain(chain, robot(name), seed_of(name, "float")));
+  });
+}
+
+/// The C++ model and the load_urdf chain describe the same robot; to_fixed<N> copies the load_urdf chain.
+TEST(ReferenceKdl, ModelsToFixedAndUrdfAgree) {
+  for_each_model<double>([](const char* name, const auto& model) {
+    using C = std::decay_t<decltype(model)>;
+    constexpr int N = C::joints_at_compile_time;
+    Robot& r = robot(name);
+    Chain<double, N> fixed;
+    ASSERT_TRUE(to_fixed<N>(r.urdf, fixed)) << name;
+    ASSERT_TRUE(model.valid()) << name;
+    std::mt19937_64 rng(seed_of(name, "models"));
+    Max model_fk, model_jac, fixed_fk, fixed_jac;
+    for (int k = 0; k < kCases; ++k) {
+      const Eigen::VectorXd q = random_q(r.urdf, rng);
+      const Eigen::Matrix<double, N, 1> qn = q;
+      const Eigen::Matrix4d T = forward_kinematics(r.urdf, q).matrix();
+      const Mat6Xd J = jacobian(r.urdf, q);
+      model_fk(abs_err(forward_kinematics(model, qn).matrix(), T));
+      model_jac(abs_err(jacobian(model, qn), J));
+      fixed_fk(abs_err(forward_kinematics(fixed, qn).matrix(), T));
+      fixed_jac(abs_err(jacobian(fixed, qn), J));
+    }
+    std::printf("  %-12s C++ model vs load_urdf: FK %.1e J %.1e; to_fixed vs load_urdf: FK %.1e J %.1e\n", name,
+                model_fk.v, model_jac.v, fixed_fk.v, fixed_jac.v);
+    EXPECT_LE(model_fk.v, kModelEqual) << name;
+    EXPECT_LE(model_jac.v, kModelEqual) << name;
+    EXPECT_LE(fixed_fk.v, kModelEqual) << name;
+    EXPECT_LE(fixed_jac.v, kModelEqual) << name;
+    for (int i = 0; i < N; ++i) {  // and the same limits
+      EXPECT_EQ(model.joint(i).limits().lower, r.urdf.joint(i).limits().lower) << name << " joint " << i;
+      EXPECT_EQ(model.joint(i).limits().upper, r.urdf.joint(i).limits().upper) << name << " joint " << i;
+      EXPECT_NEAR(model.joint(i).limits().velocity, r.urdf.joint(i).limits().velocity, 1e-15) << name << " joint " << i;
+      EXPECT_EQ(model.joint(i).type(), r.urdf.joint(i).type()) << name << " joint " << i;
+    }
+  });
+}
+
+/// Every (master, slave) combination of the corpus through load_urdf (Eigen::Dynamic on both sides).
+TEST(ReferenceKdl, LoadUrdfPairsMatchKdl) {
+  int total_rate = 0, total_skipped = 0, total_angle = 0;
+  for (const RobotInfo& mi : kRobots)
+    for (const RobotInfo& si : kRobots) {
+      if (si.dof < 6) continue;
+      Robot& rm = robot(mi.name);
+      Robot& rs = robot(si.name);
+      const PairErrors e = compare_pair(rm.urdf, rm, rs.urdf, rs, seed_of(mi.name, si.name));
+      expect_pair<double>(std::string(mi.name) + "->" + si.name, e);
+      total_rate += e.rate_cases;
+      total_skipped += e.skipped_conditioning;
+      total_angle += e.skipped_residual_angle;
+    }
+  std::printf("  all load_urdf pairs: %d rate cases, %d skipped as ill-conditioned, %d near-pi residuals skipped\n",
+              total_rate, total_skipped, total_angle);
+}
+
+TEST(ReferenceKdl, FixedSizePairsMatchKdlDouble) {
+  for_each_model_pair<double>([](const char* mn, const auto& master, const char* sn, const auto& slave) {
+    const PairErrors e = compare_pair(master, robot(mn), slave, robot(sn), seed_of(mn, std::string(sn) + "fixed"));
+    expect_pair<double>(std::string(mn) + "->" + sn + " (C++)", e);
+  });
+}
+
+TEST(ReferenceKdl, FixedSizePairsMatchKdlFloat) {
+  for_each_model_pair<float>([](const char* mn, const auto& master, const char* sn, const auto& slave) {
+    const PairErrors e = compare_pair(master, robot(mn), slave, robot(sn), seed_of(mn, std::string(sn) + "float"));
+    expect_pair<float>(std::string(mn) + "->" + sn + " (C++, float)", e);
+  });
+}
+
+/// The KDL-composed reference itself, formula-free: the demanded acceleration and consistent_acceleration must be
+/// the time derivative of the KDL-composed minimum-norm velocity along a motion of the master (second order), the
+/// grasp (second order) and the slave (at that velocity): Richardson-combined central differences, KDL FK and
+/// Jacobians only. This is what the pair tests above and the redundant-slave test below compare coopkin with.
+TEST(ReferenceKdl, ComposedAccelerationIsTheDerivativeOfComposedVelocity) {
+  Max worst;
+  int cases = 0;
+  for (const RobotInfo& mi : kRobots)
+    for (const RobotInfo& si : kRobots) {
+      if (si.dof < 6) continue;
+      Robot& rm = robot(mi.name);
+      Robot& rs = robot(si.name);
+      std::mt19937_64 rng(seed_of(mi.name, std::string(si.name) + "fd"));
+      for (int k = 0; k < 20; ++k) {
+        const Pose<double> B = random_base(rng);
+        const Eigen::VectorXd qm = random_q(rm.urdf, rng), qdm = random_qd(rm.urdf, rng),
+                              qddm = random_qdd(rm.dof, rng), qs = random_q(rs.urdf, rng);
+        const Graspd g = random_grasp(rng);
+        const Eigen::Matrix3d Rb = B.linear();
+        const KdlState s = kdl_state(rs, qs, Eigen::VectorXd::Zero(rs.dof));
+        if (sigma_min(s.J) < kSigmaMin) continue;
+        const KdlState m = kdl_state(rm, qm, qdm);
+        const Vec6d b1 = to_o1(Rb, demanded_twist(m, qdm, g));
+        const Eigen::VectorXd qds = min_norm_solve(s.J, b1);
+        const KdlState s2 = kdl_state(rs, qs, qds);
+        const Eigen::VectorXd qdd =
+            consistent_acceleration(s.J, s2.Jdot, b1, to_o1(Rb, demanded_acceleration(m, qdm, qddm, g)));
+        auto velocity_at = [&](double t) {
+          Graspd gt = g;
+          gt.r = g.r + t * g.r_dot + 0.5 * t * t * g.r_ddot;
+          gt.r_dot = g.r_dot + t * g.r_ddot;
+          gt.theta = g.theta + t * g.theta_dot + 0.5 * t * t * g.theta_ddot;
+          gt.theta_dot = g.theta_dot + t * g.theta_ddot;
+          const Eigen::VectorXd qdm_t = qdm + t * qddm;
+          const KdlState mt = kdl_state(rm, qm + t * qdm + 0.5 * t * t * qddm, qdm_t);
+          const KdlState st = kdl_state(rs, qs + t * qds, Eigen::VectorXd::Zero(rs.dof));
+          return Eigen::VectorXd(min_norm_solve(st.J, to_o1(Rb, demanded_twist(mt, qdm_t, gt))));
+        };
+        const double h = 1e-4;
+        const Eigen::VectorXd d1 = (velocity_at(h) - velocity_at(-h)) / (2 * h);
+        const Eigen::VectorXd d2 = (velocity_at(h / 2) - velocity_at(-h / 2)) / h;
+        const Eigen::VectorXd fd = (4 * d2 - d1) / 3;
+        worst(rel_err(qdd, fd));
+        ++cases;
+      }
+    }
+  std::printf("  composed acceleration vs finite differences of the composed velocity: %d cases, worst %.1e (rel)\n",
+              cases, worst.v);
+  EXPECT_GT(cases, 200);
+  EXPECT_LE(worst.v, kFdTolerance);
+}
+
+/// Redundant (7-DOF) slaves: slave_acceleration at the velocity slave_velocity returned must be the time derivative
+/// of that minimum-norm velocity (issue 11 section 2), null-space part included: consistent_acceleration above,
+/// validated by ComposedAccelerationIsTheDerivativeOfComposedVelocity. The pair tests check only the task part.
+TEST(ReferenceKdl, RedundantSlaveAccelerationIsDerivativeOfMinimumNormVelocity) {
+  // Defect (issue 11 section 2, "Redundant slaves: acceleration consistent with velocity"): slave_acceleration
+  // returns J^+ (bdot - Jdot qdot) only and misses (I - J^+ J) Jdot^T (J J^T)^-1 b; the lead is changing the
+  // null-space part. Remove this skip when that lands (COOPKIN_REFERENCE_KNOWN_DEFECTS=1 runs it meanwhile).
+  if (std::getenv("COOPKIN_REFERENCE_KNOWN_DEFECTS") == nullptr)
+    GTEST_SKIP() << "issue 11 section 2: redundant slave_acceleration is not d/dt of slave_velocity (null space)";
+  Max worst;
+  std::vector<double> errors;
+  int cases = 0;
+  for (const RobotInfo& mi : kRobots)
+    for (const RobotInfo& si : kRobots) {
+      if (si.dof != 7) continue;
+      Robot& rm = robot(mi.name);
+      Robot& rs = robot(si.name);
+      std::mt19937_64 rng(seed_of(mi.name, std::string(si.name) + "nullspace"));
+      for (int k = 0; k < kCases; ++k) {
+        const Pose<double> B = random_base(rng);
+        const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pair(rm.urdf, rs.urdf, B);
+        const Eigen::VectorXd qm = random_q(rm.urdf, rng), qdm = random_qd(rm.urdf, rng),
+                              qddm = random_qdd(rm.dof, rng), qs = random_q(rs.urdf, rng);
+        const Graspd g = random_grasp(rng);
+        const KdlState s = kdl_state(rs, qs, Eigen::VectorXd::Zero(rs.dof));
+        if (sigma_min(s.J) < kSigmaMin) continue;
+        CooperationOptions<double> opt;
+        opt.check_limits = false;
+        const auto vel = slave_velocity(pair, qm, qdm, qs, g, opt);
+        const auto acc = slave_acceleration(pair, qm, qdm, qddm, qs, vel.qdot, g, opt);
+        ASSERT_EQ(vel.status, Status::ok);
+        ASSERT_EQ(acc.status, Status::ok);
+        const KdlState m = kdl_state(rm, qm, qdm);
+        const KdlState s2 = kdl_state(rs, qs, vel.qdot);
+        const Eigen::Matrix3d Rb = B.linear();
+        const Eigen::VectorXd ref = consistent_acceleration(
+            s.J, s2.Jdot, to_o1(Rb, demanded_twist(m, qdm, g)), to_o1(Rb, demanded_acceleration(m, qdm, qddm, g)));
+        worst(rel_err(acc.qddot, ref));
+        errors.push_back(rel_err(acc.qddot, ref));
+        ++cases;
+      }
+    }
+  std::sort(errors.begin(), errors.end());
+  std::printf("  redundant slave acceleration vs d/dt of the minimum-norm velocity: %d cases, median %.1e, worst %.1e "
+              "(rel)\n", cases, errors.empty() ? 0.0 : errors[errors.size() / 2], worst.v);
+  EXPECT_LE(worst.v, RefTol<double>::rate);
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace coopkin
