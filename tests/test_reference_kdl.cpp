@@ -626,11 +626,8 @@ TEST(ReferenceKdl, ComposedAccelerationIsTheDerivativeOfComposedVelocity) {
 /// of that minimum-norm velocity (issue 11 section 2), null-space part included: consistent_acceleration above,
 /// validated by ComposedAccelerationIsTheDerivativeOfComposedVelocity. The pair tests check only the task part.
 TEST(ReferenceKdl, RedundantSlaveAccelerationIsDerivativeOfMinimumNormVelocity) {
-  // Defect (issue 11 section 2, "Redundant slaves: acceleration consistent with velocity"): slave_acceleration
-  // returns J^+ (bdot - Jdot qdot) only and misses (I - J^+ J) Jdot^T (J J^T)^-1 b; the lead is changing the
-  // null-space part. Remove this skip when that lands (COOPKIN_REFERENCE_KNOWN_DEFECTS=1 runs it meanwhile).
-  if (std::getenv("COOPKIN_REFERENCE_KNOWN_DEFECTS") == nullptr)
-    GTEST_SKIP() << "issue 11 section 2: redundant slave_acceleration is not d/dt of slave_velocity (null space)";
+  // Regression (issue 11 section 2): slave_acceleration returned J^+ (bdot - Jdot qdot) only, missing
+  // (I - J^+ J) Jdot^T (J J^T)^-1 b (median 0.13, worst 1.2 relative over these cases before the fix).
   Max worst;
   std::vector<double> errors;
   int cases = 0;
