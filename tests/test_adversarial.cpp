@@ -203,7 +203,13 @@ TYPED_TEST(Adversarial, SlaveVelocity) {
   }
   Grasp<S> far = t.grasp;
   far.r = Vec3<S>(S(1e6), 0, 0);  // 1e6 m: the demanded slave speed is far beyond every joint's limit
-  check(v(t.pair, t.qm, t.qmd, t.qs, far), true, "r = 1e6 m");
+  {
+    // Exact numbers (a status of their own) over the speed limits: never ok(), the speed limits flagged.
+    const auto r = v(t.pair, t.qm, t.qmd, t.qs, far);
+    check(r, false, "r = 1e6 m");
+    EXPECT_FALSE(r.ok()) << "r = 1e6 m";
+    EXPECT_TRUE(r.limits.any(Limit::velocity)) << "r = 1e6 m: " << to_string(r.limits.kinds());
+  }
   Grasp<S> huge = t.grasp;
   huge.r_dot = Vec3<S>(Bad<S>::huge(), Bad<S>::huge(), 0);
   check(v(t.pair, t.qm, t.qmd, t.qs, huge), true, "huge r_dot");
@@ -248,7 +254,12 @@ TYPED_TEST(Adversarial, SlaveAcceleration) {
   }
   Grasp<S> far = t.grasp;
   far.r = Vec3<S>(S(1e6), 0, 0);
-  check(a(t.pair, t.qm, t.qmd, t.qmdd, t.qs, t.qsd, far), true, "r = 1e6 m");
+  {
+    const auto r = a(t.pair, t.qm, t.qmd, t.qmdd, t.qs, t.qsd, far);
+    check(r, false, "r = 1e6 m");
+    EXPECT_FALSE(r.ok()) << "r = 1e6 m";
+    EXPECT_TRUE(r.limits.any(Limit::acceleration)) << "r = 1e6 m: " << to_string(r.limits.kinds());
+  }
   for (S bad : {Bad<S>::nan(), Bad<S>::inf(), S(-1)}) {
     CooperationOptions<S> o;
     o.accel_stiffness = bad;

@@ -313,7 +313,7 @@ double rel_err(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) {
 }
 
 struct ChainErrors {
-  Max position, rotation, jacobian, jdqd;
+  Max position, rotation, jacobian, jdqd, jdot;
 };
 
 /// FK, Jacobian and Jdot qdot of `chain` (any scalar, any size) against KDL on robot `r`'s URDF.
@@ -330,18 +330,20 @@ ChainErrors compare_chain(const Chain<S, N>& chain, Robot& r, std::uint64_t seed
     e.rotation(abs_err(T.linear(), ref.R));
     e.jacobian(abs_err(jacobian(chain, qs), ref.J));
     e.jdqd(rel_err(jacobian_dot_times_qdot(chain, qs, qds), ref.jdqd));
+    e.jdot(rel_err(jacobian_derivative(chain, qs, qds), ref.Jdot));  // the full dJ/dt matrix
   }
   return e;
 }
 
 template <typename S>
 void expect_chain(const std::string& what, const ChainErrors& e) {
-  std::printf("  %-28s fk pos %.1e  fk rot %.1e  J %.1e  Jdot*qdot %.1e (rel)\n", what.c_str(), e.position.v,
-              e.rotation.v, e.jacobian.v, e.jdqd.v);
+  std::printf("  %-28s fk pos %.1e  fk rot %.1e  J %.1e  Jdot*qdot %.1e  Jdot %.1e (rel)\n", what.c_str(),
+              e.position.v, e.rotation.v, e.jacobian.v, e.jdqd.v, e.jdot.v);
   EXPECT_LE(e.position.v, RefTol<S>::position) << what;
   EXPECT_LE(e.rotation.v, RefTol<S>::position) << what;
   EXPECT_LE(e.jacobian.v, RefTol<S>::jacobian) << what;
   EXPECT_LE(e.jdqd.v, RefTol<S>::rate) << what;
+  EXPECT_LE(e.jdot.v, RefTol<S>::rate) << what;
 }
 
 struct PairErrors {
@@ -665,6 +667,65 @@ TEST(ReferenceKdl, RedundantSlaveAccelerationIsDerivativeOfMinimumNormVelocity) 
   std::printf("  redundant slave acceleration vs d/dt of the minimum-norm velocity: %d cases, median %.1e, worst %.1e "
               "(rel)\n", cases, errors.empty() ? 0.0 : errors[errors.size() / 2], worst.v);
   EXPECT_LE(worst.v, RefTol<double>::rate);
+}
+
+/// Regression (issue 11 section 2, "Position limits at velocity level"): integrated 1 s motions of iiwa/Panda slaves
+/// left their position limits in 59-64 % of runs with `ok` throughout. Now every run whose integrated slave leaves a
+/// position range has that joint flagged (Limit::position, look-ahead limit_horizon = 0.1 s) at a tick before it
+/// leaves, and a flagged result is never ok().
+TEST(ReferenceKdl, IntegratedRedundantSlavesAreFlaggedBeforeTheyLeaveTheirLimits) {
+  for (const char* slave_name : {"iiwa14", "panda"}) {
+    Robot& rm = robot("ur5e");
+    Robot& rs = robot(slave_name);
+    std::mt19937_64 rng(seed_of("ur5e", std::string(slave_name) + "limits"));
+    int runs = 0, left = 0, flagged_in_time = 0;
+    for (int run = 0; run < 40; ++run) {
+      const Eigen::VectorXd qm0 = random_q(rm.urdf, rng), qs0 = random_q(rs.urdf, rng);
+      const Eigen::VectorXd qdm = random_qd(rm.urdf, rng) * 0.5;
+      const Graspd g = random_grasp(rng);
+      Pose<double> T21 = Pose<double>::Identity();
+      T21.linear() = relative_rotation(g.theta);
+      T21.translation() = g.r;
+      const Pose<double> B = forward_kinematics(rm.urdf, qm0) * T21 * forward_kinematics(rs.urdf, qs0).inverse();
+      const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pair(rm.urdf, rs.urdf, B);
+      Graspd gs = g;
+      gs.r_dot.setZero();
+      gs.r_ddot.setZero();
+      gs.theta_dot = gs.theta_ddot = 0;
+      CooperationOptions<double> opt;
+      opt.pose_gain = 5;
+      Eigen::VectorXd qs = qs0;
+      std::vector<int> first_flag(static_cast<std::size_t>(rs.dof), -1);
+      bool this_left = false, in_time = true;
+      const double dt = 1e-3;
+      for (int k = 0; k < 1000; ++k) {
+        const Eigen::VectorXd qm = qm0 + qdm * (k * dt);
+        const auto v = slave_velocity(pair, qm, qdm, qs, gs, opt);
+        if (!usable(v.status)) break;  // a singular slave: the run ends here, honestly
+        if (v.limits.any()) EXPECT_FALSE(v.ok());
+        for (int i = 0; i < rs.dof; ++i)
+          if (v.limits.has(i, Limit::position) && first_flag[std::size_t(i)] < 0) first_flag[std::size_t(i)] = k;
+        qs += dt * v.qdot;
+        for (int i = 0; i < rs.dof; ++i) {
+          const auto& l = rs.urdf.joint(i).limits();
+          if ((qs(i) < l.lower || qs(i) > l.upper) && !this_left) {
+            this_left = true;
+            in_time = first_flag[std::size_t(i)] >= 0 && first_flag[std::size_t(i)] <= k;
+          }
+        }
+        if (this_left) break;
+      }
+      ++runs;
+      if (this_left) {
+        ++left;
+        if (in_time) ++flagged_in_time;
+        EXPECT_TRUE(in_time) << slave_name << " run " << run << ": left a position range without a flag first";
+      }
+    }
+    std::printf("  %s slave: %d runs, %d left a position range within 1 s, %d of them flagged beforehand\n",
+                slave_name, runs, left, flagged_in_time);
+    EXPECT_GT(left, 0) << "the scenario must exercise the limits";
+  }
 }
 
 }  // namespace
