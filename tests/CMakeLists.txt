@@ -171,3 +171,6 @@ if(COOPKIN_HAVE_URDF)
     message(STATUS "coopkin: orocos_kdl or kdl_parser not found, test_reference_kdl not built")
   endif()
 endif()
+
+# ---- Hostile review of issue 11 (branch review): probes against independent references ------------------------------
+coopkin_test(test_review test_review.cpp)
