@@ -383,6 +383,84 @@ TEST(ReviewRmrc, HoldsAtExactSingularityOnEveryPath) {
   }
 }
 
+
+// ---- Near-orthonormal origins: each joint is accepted, their product is not ----------------------------------------
+
+/// DH-style origins whose Rx(alpha) entries were written with 6 significant digits (cos(pi/2) = 0, sin = 1, but
+/// cos(pi/4) = 0.707107): each origin passes is_rotation (tolerance 1e-6), the chain is valid, but the tool
+/// rotation of FK drifts further from orthonormal with every joint and the library's own FK output is then refused
+/// as an IK target (invalid_input) and as a slave base.
+TEST(ReviewChain, ChainOfAcceptedNearRotationsGivesFkThatIkRefuses) {
+  using S = double;
+  const double c = 0.707107, sn = 0.707107;  // cos/sin(pi/4) to 6 digits: |R^T R - I| = 5.5e-7 < 1e-6
+  Eigen::Matrix3d Rx;
+  Rx << 1, 0, 0, 0, c, -sn, 0, sn, c;
+  ASSERT_TRUE(detail::is_rotation(Rx));
+  typename Chain<S, 7>::Joints js{};
+  for (int i = 0; i < 7; ++i)
+    js[static_cast<std::size_t>(i)] =
+        Joint<S>(JointType::revolute, Rx, Eigen::Vector3d(0.05, 0, 0.1), Eigen::Vector3d::UnitZ(), {-3, 3, 2, 10});
+  const Chain<S, 7> arm(js);
+  ASSERT_TRUE(arm.valid());
+  Eigen::Matrix<S, 7, 1> q;
+  q << 0.3, -0.4, 0.5, -0.6, 0.7, -0.8, 0.9;
+  const Pose<S> T = forward_kinematics(arm, q);
+  const double err = (T.linear().transpose() * T.linear() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  std::printf("[ review ] 7 accepted near-rotations: FK tool |R^T R - I| = %.3g (tolerance 1e-6)\n", err);
+  const auto r = inverse_kinematics(arm, T, q);
+  EXPECT_NE(r.status, Status::invalid_input) << "IK refuses the chain's own FK at the solution itself";
+}
+
+// ---- rmrc_step with a locked joint (speed limit 0, e.g. URDF velocity="0") -----------------------------------------
+
+/// One joint with speed limit 0 and period > 0: the whole step is scaled to 0 (step_scale 0, dq = 0), and
+/// ok() is true. rmrc_loop then spends all its iterations without moving.
+TEST(ReviewRmrc, ZeroSpeedJointFreezesWholeStepWhileOk) {
+  using S = double;
+  auto arm = skew_6r<S>();
+  auto js = arm.joints();
+  JointLimits<S> locked = js[0].limits();
+  locked.velocity = 0;
+  js[0] = Joint<S>(js[0].type(), js[0].origin_rotation(), js[0].origin_translation(), js[0].axis(), locked);
+  const Chain<S, 6> c(js, arm.tool());
+  ASSERT_TRUE(c.valid());
+  std::mt19937 rng(1);
+  const auto q = random_q(c, rng);
+  Vec6<S> e;
+  e << 0.01, 0.0, 0.0, 0.0, 0.0, 0.0;
+  RmrcOptions<S> ro;
+  ro.period = 0.01;
+  const auto st = rmrc_step(c, q, e, ro);
+  std::printf("[ review ] locked joint 0: status %s ok() %d step_scale %g |dq| %g flags(0) %s\n",
+              to_string(st.status), int(st.ok()), st.step_scale, st.dq.norm(), to_string(st.limits[0]));
+  EXPECT_FALSE(st.ok() && st.dq.norm() == 0.0) << "ok() although the commanded step is zero";
+}
+
+/// max_damping has no upper bound in DampingOptions::valid(): with max_damping = 1e200 (finite, valid) a slave just
+/// under damping_threshold (well above singular_threshold) gets lambda^2 = inf, qdot = 0, and the status "damped"
+/// (usable: "a damped, slightly inexact solution") while the residual is the whole demanded twist.
+TEST(ReviewStatus, HugeMaxDampingGivesUsableZeroVelocity) {
+  using S = double;
+  const auto pair = models::powercube_cell<S>();
+  Eigen::Matrix<S, 6, 1> qm, qs;
+  qm << 0.1, 0.3, -0.8, 0.2, 0.9, 0.1;
+  qs << -0.2, 0.4, -0.9, 0.3, 0.03, 0.2;  // wrist near straight: sigma_min between the thresholds
+  const Eigen::Matrix<S, 6, 1> qdm = Eigen::Matrix<S, 6, 1>::Constant(0.1);
+  Grasp<S> g;
+  CooperationOptions<S> o;
+  o.damping.max_damping = 1e200;
+  ASSERT_TRUE(o.valid());
+  const auto v = slave_velocity(pair, qm, qdm, qs, g, o);
+  std::printf("[ review ] max_damping 1e200: status %s sigma_min %.3g |qdot| %.3g residual %.3g\n",
+              to_string(v.status), v.diagnostics.min_singular_value, v.qdot.norm(), v.diagnostics.residual_norm);
+  if (usable(v.status)) {
+    // the demanded twist is ~0.1 m/s / rad/s: a usable answer should remove most of it
+    const auto v_default = slave_velocity(pair, qm, qdm, qs, g);
+    EXPECT_GT(v.qdot.norm(), 0.1 * v_default.qdot.norm())
+        << "usable status for a (near) zero answer; default options give |qdot| " << v_default.qdot.norm();
+  }
+}
+
 }  // namespace
 }  // namespace test
 }  // namespace coopkin
