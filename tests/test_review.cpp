@@ -461,6 +461,27 @@ TEST(ReviewStatus, HugeMaxDampingGivesUsableZeroVelocity) {
   }
 }
 
+/// rmrc_step with q already outside a position limit (a bad encoder reading, a seed from elsewhere): the clamp
+/// moves the joint onto the bound in one step, |dq| = the whole excursion, far above max_joint_step (and the speed
+/// limit times period), although the step bound is documented as a bound on |dq_i|.
+TEST(ReviewRmrc, ClampOfAnOutOfRangeJointExceedsTheStepBound) {
+  using S = double;
+  const auto arm = skew_6r<S>();
+  std::mt19937 rng(2);
+  auto q = random_q(arm, rng);
+  q(0) = arm.joint(0).limits().upper + 1.0;  // 1 rad beyond the upper limit
+  Vec6<S> e;
+  e << 0.001, 0, 0, 0, 0, 0;
+  RmrcOptions<S> ro;  // max_joint_step 0.05
+  ro.period = 0.01;
+  const auto st = rmrc_step(arm, q, e, ro);
+  std::printf("[ review ] q0 1 rad past its limit: status %s |dq0| %.3g (max_joint_step %.3g, speed*period %.3g)\n",
+              to_string(st.status), std::abs(st.dq(0)), ro.max_joint_step,
+              arm.joint(0).limits().velocity * ro.period);
+  EXPECT_TRUE(st.limits.has(0, Limit::position));
+  EXPECT_LE(st.dq.cwiseAbs().maxCoeff(), ro.max_joint_step * (1 + 1e-12)) << "the commanded step jumps";
+}
+
 }  // namespace
 }  // namespace test
 }  // namespace coopkin
