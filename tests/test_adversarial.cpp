@@ -212,7 +212,15 @@ TYPED_TEST(Adversarial, SlaveVelocity) {
   }
   Grasp<S> huge = t.grasp;
   huge.r_dot = Vec3<S>(Bad<S>::huge(), Bad<S>::huge(), 0);
-  check(v(t.pair, t.qm, t.qmd, t.qs, huge), true, "huge r_dot");
+  {
+    // Either refused (overflow) or exact and over the speed limits: never ok().
+    const auto r = v(t.pair, t.qm, t.qmd, t.qs, huge);
+    check(r, false, "huge r_dot");
+    EXPECT_FALSE(r.ok()) << "huge r_dot: " << to_string(r.status);
+    if (usable(r.status)) {
+      EXPECT_TRUE(r.limits.any(Limit::velocity)) << "huge r_dot";
+    }
+  }
   for (S bad : {Bad<S>::nan(), Bad<S>::inf(), S(-1)}) {
     CooperationOptions<S> o;
     o.pose_gain = bad;

@@ -213,8 +213,8 @@ TEST(BoltNutFlags, EveryNumericFlagIsRangeCheckedWithItsRangeInTheMessage) {
   for (const Case& c : {Case{"--noise", "-0.01", "10.5", "[0, 10] mm"}, Case{"--dropout", "-0.1", "0.95", "[0, 0.9]"},
                         Case{"--pitch", "0.05", "11", "[0.1, 10] mm"},
                         Case{"--feed-speed", "0.001", "101", "[0.01, 100] mm/s"},
-                        Case{"--feed", "0", "41", "(0, 40] mm"}, Case{"--clearance", "0", "11", "(0, 10] mm"},
-                        Case{"--target", "-1", "11", "(0, 10] mm"}, Case{"--period", "0.5", "101", "[1, 100] ms"},
+                        Case{"--feed", "0.05", "41", "[0.1, 40] mm"}, Case{"--clearance", "0", "11", "(0, 10] mm"},
+                        Case{"--target", "-1", "11", "(0, 10] mm"}, Case{"--period", "0.5", "31", "[1, 30] ms"},
                         Case{"--ramp", "-0.1", "61", "[0, 60] s"}, Case{"--error-scale", "-1", "11", "[0, 10]"}}) {
     for (const char* v : {c.below, c.above, "nan", "inf", "x1", "1e999"}) {
       const Outcome r = run(std::string(c.flag) + " " + v);

@@ -702,7 +702,9 @@ TEST(ReferenceKdl, IntegratedRedundantSlavesAreFlaggedBeforeTheyLeaveTheirLimits
         const Eigen::VectorXd qm = qm0 + qdm * (k * dt);
         const auto v = slave_velocity(pair, qm, qdm, qs, gs, opt);
         if (!usable(v.status)) break;  // a singular slave: the run ends here, honestly
-        if (v.limits.any()) EXPECT_FALSE(v.ok());
+        if (v.limits.any()) {
+          EXPECT_FALSE(v.ok());
+        }
         for (int i = 0; i < rs.dof; ++i)
           if (v.limits.has(i, Limit::position) && first_flag[std::size_t(i)] < 0) first_flag[std::size_t(i)] = k;
         qs += dt * v.qdot;

@@ -448,7 +448,10 @@ TEST(ReviewStatus, HugeMaxDampingGivesUsableZeroVelocity) {
   const Eigen::Matrix<S, 6, 1> qdm = Eigen::Matrix<S, 6, 1>::Constant(0.1);
   Grasp<S> g;
   CooperationOptions<S> o;
-  o.damping.max_damping = 1e200;
+  o.damping.max_damping = 1e200;  // beyond DampingOptions::max_damping_bound: refused
+  EXPECT_FALSE(o.valid());
+  EXPECT_EQ(slave_velocity(pair, qm, qdm, qs, g, o).status, Status::invalid_input);
+  o.damping.max_damping = DampingOptions<S>::max_damping_bound;  // the largest valid value
   ASSERT_TRUE(o.valid());
   const auto v = slave_velocity(pair, qm, qdm, qs, g, o);
   std::printf("[ review ] max_damping 1e200: status %s sigma_min %.3g |qdot| %.3g residual %.3g\n",

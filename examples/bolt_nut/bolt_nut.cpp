@@ -66,8 +66,8 @@ struct Range {
   const char* unit;
 };
 constexpr Range kNoise{0, 10, false, "mm"}, kDropout{0, 0.9, false, ""}, kPitch{0.1, 10, false, "mm"},
-    kFeedSpeed{0.01, 100, false, "mm/s"}, kFeed{0, 40, true, "mm"}, kClearance{0, 10, true, "mm"},
-    kTarget{0, 10, true, "mm"}, kPeriod{1, 100, false, "ms"}, kRamp{0, 60, false, "s"},
+    kFeedSpeed{0.01, 100, false, "mm/s"}, kFeed{0.1, 40, false, "mm"}, kClearance{0, 10, true, "mm"},
+    kTarget{0, 10, true, "mm"}, kPeriod{1, 30, false, "ms"}, kRamp{0, 60, false, "s"},
     kErrorScale{0, 10, false, ""};
 
 std::string range_text(const Range& r) {
@@ -556,8 +556,9 @@ class Cell {
     const auto a = slave_acceleration(ctrl_, qm, qdm, qddm, qs, qds, g, co);
     const auto t1 = std::chrono::steady_clock::now();
     st.status = worst(v.status, a.status);
-    st.limits = v.limits.kinds() | a.limits.kinds();
+    // The first flagged joint, and the kinds flagged on that joint (velocity solve first, then acceleration).
     st.joint = v.limits.any() ? v.limits.first() : a.limits.first();
+    st.limits = st.joint < 0 ? Limit::none : (v.limits.any() ? v.limits[st.joint] : a.limits[st.joint]);
     if (v.ok() && a.ok()) {
       qs += v.qdot * dt_ + 0.5 * a.qddot * dt_ * dt_;
       qds = v.qdot + a.qddot * dt_;

@@ -112,11 +112,20 @@ class Joint {
     }
     if (axis_index_ >= 0) axis_ = Scalar(axis_sign_) * Vector3::Unit(axis_index_);
     origin_is_pure_translation_ = (origin_rotation_ - Matrix3::Identity()).cwiseAbs().maxCoeff() == Scalar(0);
-    valid_ = n > Scalar(0) && detail::all_finite(axis) && detail::is_rotation(origin_rotation_) &&
+    // A range needs a finite side to hold any finite position: lower = upper = +inf (or -inf) is invalid.
+    const Scalar inf = std::numeric_limits<Scalar>::infinity();
+    const bool range_holds_a_value = !(limits_.lower == inf) && !(limits_.upper == -inf);
+    valid_ = n > Scalar(0) && range_holds_a_value && detail::all_finite(axis) && detail::is_rotation(origin_rotation_) &&
              detail::all_finite(origin_translation_) && !(limits_.lower > limits_.upper) &&
              !(limits_.velocity < Scalar(0)) && !(limits_.acceleration < Scalar(0)) && limits_.lower == limits_.lower &&
              limits_.upper == limits_.upper && limits_.velocity == limits_.velocity &&
              limits_.acceleration == limits_.acceleration;
+    // Accepted near-rotations (6-digit URDF origins) are made exactly rigid: a product of many of them would
+    // otherwise drift out of SO(3) (7 such joints: |R^T R - I| = 4e-6, beyond what the solves accept).
+    if (valid_) {
+      origin_rotation_ = detail::orthonormalized<Scalar>(origin_rotation_);
+      origin_is_pure_translation_ = (origin_rotation_ - Matrix3::Identity()).cwiseAbs().maxCoeff() == Scalar(0);
+    }
   }
 
   /// Revolute or prismatic.
@@ -136,8 +145,9 @@ class Joint {
   const Vector3& axis() const noexcept { return axis_; }
   /// Position, speed and acceleration limits.
   const JointLimits<Scalar>& limits() const noexcept { return limits_; }
-  /// False when the axis is zero or non-finite, the origin is not a rotation + finite translation, or the
-  /// limits are inconsistent (lower > upper, negative or NaN speed/acceleration).
+  /// False when the axis is zero or non-finite, the origin is not a rotation (to orthonormal_tolerance; an accepted
+  /// near-rotation is projected onto SO(3)) + finite translation, or the limits are inconsistent (lower > upper,
+  /// lower = +inf or upper = -inf, negative or NaN speed/acceleration).
   bool valid() const noexcept { return valid_; }
 
   /// Fast-path data: axis_index() is 0/1/2 when the axis is +-x/+-y/+-z (then axis_sign() is +-1), else -1.
@@ -192,6 +202,7 @@ class Chain {
   explicit Chain(const Joints& joints, const Pose<Scalar>& tool = Pose<Scalar>::Identity())
       : joints_(joints), tool_rotation_(tool.linear()), tool_translation_(tool.translation()) {
     valid_ = size() > 0 && detail::is_rotation(tool_rotation_) && detail::all_finite(tool_translation_);
+    if (valid_) tool_rotation_ = detail::orthonormalized<Scalar>(tool_rotation_);
     for (int i = 0; i < size(); ++i) valid_ = valid_ && joints_[static_cast<std::size_t>(i)].valid();
     using std::abs;
     reach_ = tool_translation_.norm();

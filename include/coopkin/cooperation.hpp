@@ -87,7 +87,9 @@ class CooperativePair {
   CooperativePair() = default;
   /// master (base O2 = reference frame), slave (base O1), slave_base = O2_T_O1. Check valid() after building.
   CooperativePair(const Master& master, const Slave& slave, const Pose<Scalar>& slave_base)
-      : master_(master), slave_(slave), base_rotation_(slave_base.linear()), base_translation_(slave_base.translation()) {}
+      : master_(master), slave_(slave), base_rotation_(slave_base.linear()), base_translation_(slave_base.translation()) {
+    if (detail::is_rotation(base_rotation_)) base_rotation_ = detail::orthonormalized<Scalar>(base_rotation_);
+  }
 
   /// The master chain (base frame O2).
   const Master& master() const noexcept { return master_; }
@@ -448,8 +450,13 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
     if (ns > 6) {
       const detail::Vec6<Scalar> y = inv.inverse().transpose() * qdot_slave;
       Eigen::Matrix<Scalar, NS, 1> u = s.Jd.transpose() * y;
-      const detail::Vec6<Scalar> Ju = s.J * u;
-      u.noalias() -= inv.inverse() * Ju;
+      // Project onto the null space twice: J^+ goes through (J J^T)^-1, whose rounding (the condition number
+      // squared) would otherwise leak a task-space component into this term (float, corpus pairs against KDL:
+      // task-part error 8.1e-3 relative after one pass, 2.6e-4 after two, as without the term).
+      for (int pass = 0; pass < 2; ++pass) {
+        const detail::Vec6<Scalar> Ju = s.J * u;
+        u.noalias() -= inv.inverse() * Ju;
+      }
       res.qddot += u;
     }
   }

@@ -131,8 +131,16 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
   detail::PassOut<Scalar, N> pass;
   // Beyond the chain's reach no iteration can help: answer at once (this also keeps huge targets from overflowing
   // the squared error). The residual is the error at the (projected) seed.
-  if (detail::safe_norm(pt) > chain.reach() * (Scalar(1) + Scalar(16) * Constants<Scalar>::epsilon()) +
-                                  options.position_tolerance) {
+  // chain.reach() assumes prismatic joints inside their limits: without respect_limits it only bounds the
+  // reach of an all-revolute chain.
+  bool reach_applies = options.respect_limits;
+  if (!reach_applies) {
+    reach_applies = true;
+    for (int i = 0; i < n; ++i)
+      if (chain.joint(i).type() == JointType::prismatic) reach_applies = false;
+  }
+  if (reach_applies && detail::safe_norm(pt) > chain.reach() * (Scalar(1) + Scalar(16) * Constants<Scalar>::epsilon()) +
+                                                   options.position_tolerance) {
     detail::chain_pass<detail::kPose>(chain, q, pass);
     res.q = q;
     res.residual = detail::pose_difference<Scalar>(pass.R, pass.p, Rt, pt);

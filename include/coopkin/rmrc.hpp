@@ -28,7 +28,9 @@ struct RmrcOptions {
   /// [s] when > 0, joint i's step is also bounded by its speed limit times this period (per-joint bounds that let
   /// the servo finish the step within one period)
   Scalar period{Scalar(0)};
-  bool clamp_to_limits{true};          ///< keep q + dq inside the joint limits (each clamp reported)
+  /// keep q + dq inside the joint limits (each clamp reported; a joint already outside moves back by at most its
+  /// step bound per step)
+  bool clamp_to_limits{true};
   /// Damping valid, gain finite and >= 0, max_joint_step > 0 (infinite = no bound), period finite and >= 0.
   bool valid() const noexcept {
     using std::isfinite;
@@ -48,9 +50,10 @@ struct RmrcStep {
   JointFlags<N> limits{};
   Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping, residual
   Scalar step_scale{Scalar(1)};       ///< factor applied to the whole step to respect the step bounds
-  /// The step moved as solved: usable(status) and no joint clamped at a position limit (a step only scaled by
-  /// the step bounds keeps its direction and is ok).
-  bool ok() const noexcept { return usable(status) && !limits.any(Limit::position); }
+  /// The step moved as solved: usable(status), no joint clamped at a position limit, and the step bounds left
+  /// some motion (step_scale > 0: a joint whose bound is 0, e.g. a speed limit of 0, freezes the whole step). A
+  /// step only scaled by the bounds keeps its direction and is ok.
+  bool ok() const noexcept { return usable(status) && !limits.any(Limit::position) && step_scale > Scalar(0); }
 };
 
 /// Eq 15: one RMRC increment for a pose error `error` = [dp; dphi] (m, rad) expressed in the chain's base frame
@@ -133,7 +136,17 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
     for (int i = 0; i < n; ++i) {
       const auto& l = chain.joint(i).limits();
       if (qn(i) < l.lower || qn(i) > l.upper) {
-        qn(i) = qn(i) < l.lower ? l.lower : l.upper;
+        // Onto the bound, but never further than the joint's step bound: a joint that starts outside its range
+        // walks back at most max_joint_step (and speed limit * period) per step instead of jumping.
+        Scalar d = (qn(i) < l.lower ? l.lower : l.upper) - q(i);
+        Scalar bound = options.max_joint_step;
+        if (options.period > Scalar(0)) {
+          const Scalar v = chain.joint(i).limits().velocity * options.period;
+          if (v < bound) bound = v;
+        }
+        if (d > bound) d = bound;
+        if (d < -bound) d = -bound;
+        qn(i) = q(i) + d;
         res.limits.set(i, Limit::position);
       }
     }

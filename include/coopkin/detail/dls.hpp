@@ -82,13 +82,15 @@ class DampedInverse {
     COOPKIN_ASSERT(n >= 6);
     lambda_ = Scalar(0);
     bool fast_ok = false;
+    // Numerical rank floor: below it sigma_min is rounding noise, singular whatever the thresholds say.
+    const Scalar rank_floor = Scalar(8) * Constants<Scalar>::epsilon() * J.norm();
     if constexpr (N == 6) {
       inverse_ = J;
       if (gauss_jordan_inverse(inverse_)) {
         const Scalar f = inverse_.norm();
         if (all_finite(inverse_) && f > Scalar(0)) {
           sigma_min_ = Scalar(1) / f;
-          fast_ok = certified(sigma_min_, opt);
+          fast_ok = certified(sigma_min_, opt) && sigma_min_ > rank_floor;
         }
       }
     } else if constexpr (N != Eigen::Dynamic) {
@@ -97,7 +99,7 @@ class DampedInverse {
       const Scalar f = inverted ? Ainv.norm() : Scalar(0);
       if (inverted && all_finite(Ainv) && f > Scalar(0)) {
         sigma_min_ = Scalar(1) / sqrt(f);
-        fast_ok = certified(sigma_min_, opt);
+        fast_ok = certified(sigma_min_, opt) && sigma_min_ > rank_floor;
         if (fast_ok) inverse_.noalias() = J.transpose() * Ainv;
       }
     }
@@ -121,7 +123,10 @@ class DampedInverse {
       w(i) = d > Scalar(0) ? s / d : Scalar(0);
     }
     inverse_.noalias() = svd.matrixV().template leftCols<6>() * w.asDiagonal() * svd.matrixU().transpose();
-    if (sigma_min_ < opt.singular_threshold) return status_ = Status::singular;
+    if (sigma_min_ < opt.singular_threshold || !(sigma_min_ > rank_floor)) return status_ = Status::singular;
+    // A damping at or above the largest singular value halves (or worse) every direction of the solution: the
+    // answer is dominated by damping, not "slightly inexact".
+    if (lambda_ > Scalar(0) && !(lambda_ < sv(0))) return status_ = Status::singular;
     return status_ = (lambda_ > Scalar(0) ? Status::damped : Status::ok);
   }
 

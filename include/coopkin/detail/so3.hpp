@@ -99,5 +99,17 @@ bool is_rotation(const Eigen::MatrixBase<Derived>& R) noexcept {
   return E.cwiseAbs().maxCoeff() <= tol && abs(R.determinant() - Scalar(1)) <= tol;
 }
 
+/// A rotation accepted by is_rotation (orthonormal to orthonormal_tolerance, e.g. written with 6 digits) projected
+/// onto SO(3), so that products of many such rotations stay rigid. Exactly orthonormal input (to 8 eps) is returned
+/// unchanged, bit for bit.
+template <typename Scalar>
+Mat3<Scalar> orthonormalized(const Mat3<Scalar>& R) noexcept {
+  const Mat3<Scalar> E = R.transpose() * R - Mat3<Scalar>::Identity();
+  if (!(E.cwiseAbs().maxCoeff() > Scalar(8) * Constants<Scalar>::epsilon())) return R;
+  Eigen::Quaternion<Scalar> q(R);
+  q.normalize();
+  return q.toRotationMatrix();
+}
+
 }  // namespace detail
 }  // namespace coopkin
