@@ -202,7 +202,16 @@ void run(Bytes& in) {
     if ((st.q_next - (qs + st.dq)).cwiseAbs().maxCoeff() > S(16) * std::numeric_limits<S>::epsilon() *
                                                                  (S(1) + qs.cwiseAbs().maxCoeff()))
       fail("rmrc_step: q_next != q + dq");
-    if (ro.clamp_to_limits && !slave.within_position_limits(st.q_next)) fail("rmrc_step: clamped step outside limits");
+    if (ro.clamp_to_limits) {
+      for (int i = 0; i < ns; ++i) {
+        const auto& l = slave.joint(i).limits();
+        const bool was_inside = qs(i) >= l.lower && qs(i) <= l.upper;
+        const bool inside = st.q_next(i) >= l.lower && st.q_next(i) <= l.upper;
+        if (was_inside && !inside) fail("rmrc_step: a clamped joint left its range");
+        const auto gap = [&](S x) { return x < l.lower ? l.lower - x : (x > l.upper ? x - l.upper : S(0)); };
+        if (!was_inside && gap(st.q_next(i)) > gap(qs(i))) fail("rmrc_step: a joint outside its range moved away");
+      }
+    }
   }
 
   IkOptions<S> io;
