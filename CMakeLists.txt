@@ -34,7 +34,6 @@ target_include_directories(coopkin INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(coopkin INTERFACE cxx_std_17)
 target_link_libraries(coopkin INTERFACE Eigen3::Eigen)
-set(_coopkin_targets coopkin)
 
 # ---- optional: coopkin::urdf (urdfdom loader) ----------------------------------------------------------------------
 set(COOPKIN_HAVE_URDF OFF)
@@ -46,26 +45,33 @@ if(COOPKIN_WITH_URDF)
     add_library(coopkin::urdf ALIAS coopkin_urdf)
     set_target_properties(coopkin_urdf PROPERTIES EXPORT_NAME urdf)
     target_link_libraries(coopkin_urdf INTERFACE coopkin urdfdom::urdfdom_model)
-    list(APPEND _coopkin_targets coopkin_urdf)
   else()
     message(STATUS "coopkin: urdfdom not found, coopkin::urdf not built")
   endif()
 endif()
 
 # ---- install / package -------------------------------------------------------------------------------------------
+# Two export sets, so that the installed package loads urdfdom only for the component that needs it:
+#   find_package(coopkin CONFIG REQUIRED)                   coopkinTargets.cmake: coopkin::coopkin (Eigen only)
+#   find_package(coopkin CONFIG REQUIRED COMPONENTS urdf)   + urdfdom and coopkinUrdfTargets.cmake: coopkin::urdf
 set(COOPKIN_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/coopkin)
 install(DIRECTORY include/coopkin DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS ${_coopkin_targets} EXPORT coopkinTargets)
+install(TARGETS coopkin EXPORT coopkinTargets)
 install(EXPORT coopkinTargets NAMESPACE coopkin:: DESTINATION ${COOPKIN_CMAKE_DIR})
+if(COOPKIN_HAVE_URDF)
+  install(TARGETS coopkin_urdf EXPORT coopkinUrdfTargets)
+  install(EXPORT coopkinUrdfTargets NAMESPACE coopkin:: DESTINATION ${COOPKIN_CMAKE_DIR})
+endif()
+set(COOPKIN_MODELS_INSTALL_DIR ${CMAKE_INSTALL_DATADIR}/coopkin/models)
 configure_package_config_file(cmake/coopkinConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/coopkinConfig.cmake
-  INSTALL_DESTINATION ${COOPKIN_CMAKE_DIR})
+  INSTALL_DESTINATION ${COOPKIN_CMAKE_DIR} PATH_VARS COOPKIN_MODELS_INSTALL_DIR)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/coopkinConfigVersion.cmake
   COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
 configure_file(cmake/coopkin.pc.in ${CMAKE_CURRENT_BINARY_DIR}/coopkin.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coopkinConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/coopkinConfigVersion.cmake
   DESTINATION ${COOPKIN_CMAKE_DIR})
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coopkin.pc DESTINATION ${CMAKE_INSTALL_DATADIR}/pkgconfig)
-install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/coopkin/models)
+install(DIRECTORY models/ DESTINATION ${COOPKIN_MODELS_INSTALL_DIR})
 
 # ---- the project's own builds: tests, examples, benchmarks --------------------------------------------------------
 # COOPKIN_SANITIZE: "address,undefined" or "thread" instruments every test, example and benchmark of this build

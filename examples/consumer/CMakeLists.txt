@@ -1,11 +1,22 @@
 # A separate project that uses coopkin: the installed package (default), or the source tree through
 # add_subdirectory when COOPKIN_SOURCE_DIR is given.
+#   consumer       coopkin::coopkin only (Eigen): find_package(coopkin) without components
+#   consumer_urdf  -DCOOPKIN_CONSUMER_URDF=ON: find_package(coopkin COMPONENTS urdf), coopkin::urdf (urdfdom)
 cmake_minimum_required(VERSION 3.20)
 project(coopkin_consumer LANGUAGES CXX)
+option(COOPKIN_CONSUMER_URDF "Also build consumer_urdf (asks for the urdf component)" OFF)
 if(COOPKIN_SOURCE_DIR)
   add_subdirectory(${COOPKIN_SOURCE_DIR} coopkin)
+  set(coopkin_MODELS_DIR ${COOPKIN_SOURCE_DIR}/models)
+elseif(COOPKIN_CONSUMER_URDF)
+  find_package(coopkin 0.1 CONFIG REQUIRED COMPONENTS urdf)
 else()
   find_package(coopkin 0.1 CONFIG REQUIRED)
 endif()
 add_executable(consumer main.cpp)
 target_link_libraries(consumer PRIVATE coopkin::coopkin)
+if(COOPKIN_CONSUMER_URDF)
+  add_executable(consumer_urdf urdf_main.cpp)
+  target_link_libraries(consumer_urdf PRIVATE coopkin::urdf)
+  target_compile_definitions(consumer_urdf PRIVATE COOPKIN_MODELS_DIR="${coopkin_MODELS_DIR}")
+endif()

@@ -1,4 +1,5 @@
-// A user's program: solves one slave velocity for the PowerCube cell and checks it closes the chain.
+// A user's program: solves one slave velocity for the PowerCube cell and checks it closes the chain; copies a
+// run-time-sized chain into a fixed-size one with to_fixed<N> (coopkin/fixed.hpp: Eigen only, no urdfdom).
 #include <cstdio>
 
 #include <coopkin/coopkin.hpp>
@@ -16,5 +17,11 @@ int main() {
   const auto v = coopkin::slave_velocity(cell, qm, qd, qs.q, g);
   std::printf("consumer: coopkin %d.%d.%d, slave IK %s, slave_velocity %s\n", COOPKIN_VERSION_MAJOR,
               COOPKIN_VERSION_MINOR, COOPKIN_VERSION_PATCH, coopkin::to_string(qs.status), coopkin::to_string(v.status));
-  return qs.ok() && v.ok() ? 0 : 1;
+  const auto& master = cell.master();
+  const coopkin::ChainXd dynamic({master.joints().begin(), master.joints().end()}, master.tool());
+  coopkin::Chaind<6> fixed;
+  const bool copied = coopkin::to_fixed<6>(dynamic, fixed) &&
+                      forward_kinematics(fixed, qm).isApprox(forward_kinematics(master, qm), 1e-15);
+  std::printf("consumer: to_fixed<6> of a ChainXd %s\n", copied ? "ok" : "FAILED");
+  return qs.ok() && v.ok() && copied ? 0 : 1;
 }

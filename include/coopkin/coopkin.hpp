@@ -2,13 +2,15 @@
 #pragma once
 
 /// \file coopkin.hpp
-/// Umbrella header of the core library (needs Eigen 3.4 only). The URDF loader (coopkin/urdf.hpp) is separate.
+/// Umbrella header of the core library (needs Eigen 3.4 only). The URDF loader (coopkin/urdf.hpp, needs urdfdom) is
+/// separate; to_fixed<N>(chain, out) (fixed.hpp) is here.
 
 #include "config.hpp"
 #include "constants.hpp"
 #include "status.hpp"
 #include "damping.hpp"
 #include "chain.hpp"
+#include "fixed.hpp"
 #include "kinematics.hpp"
 #include "cooperation.hpp"
 #include "ik.hpp"

@@ -51,6 +51,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "chain.hpp"
+#include "fixed.hpp"  // to_fixed<N>(chain, out): the noexcept overload, Eigen only
 
 namespace coopkin {
 
@@ -477,24 +478,8 @@ inline ChainXd load_urdf(const std::string& path, const std::string& base_link, 
   return detail::load_urdf_text(text, base_link, tip_link, where, "file");
 }
 
-/// Fixed-size copy of a run-time-sized chain; false (and `out` untouched) when the joint count is not N.
-/// - Frames: unchanged.
-/// - Units: unchanged.
-/// - Sizes: chain.size() must equal N.
-/// - Pre: none.
-/// - Status: the bool result (false on a size mismatch).
-/// - Eq: none.
-template <int N>
-bool to_fixed(const ChainXd& chain, Chain<double, N>& out) noexcept {
-  static_assert(N > 0, "N must be a fixed joint count");
-  if (chain.size() != N) return false;
-  typename Chain<double, N>::Joints js{};
-  for (int i = 0; i < N; ++i) js[static_cast<std::size_t>(i)] = chain.joint(i);
-  out = Chain<double, N>(js, chain.tool());
-  return true;
-}
-
-/// Fixed-size copy of a run-time-sized chain; throws UrdfError naming both counts on a mismatch.
+/// Fixed-size copy of a run-time-sized chain; throws UrdfError naming both counts on a mismatch (the noexcept
+/// overload `to_fixed<N>(chain, out)` is in coopkin/fixed.hpp, which needs no urdfdom).
 /// - Frames: unchanged.
 /// - Units: unchanged.
 /// - Sizes: chain.size() must equal N.
