@@ -15,7 +15,7 @@
 /// Limits are taken literally, as the URDF spec defines them: `<limit velocity="v">` is the speed bound v, and
 /// `velocity="0"` is a speed bound of 0 (the joint may not move: every solve that moves it reports the limit; a
 /// joint that never moves is better written as type="fixed"). urdfdom requires the velocity attribute, so no value
-/// is read as "unlimited"; only a continuous joint without a <limit> element has no speed bound. Missing
+/// is read as "unlimited"; only a continuous joint without a `<limit>` element has no speed bound. Missing
 /// lower/upper attributes are 0 (urdfdom's and the spec's default), so such a revolute joint may not move either.
 ///
 /// Bounds checked before urdfdom/TinyXML see the text (TinyXML parses nested elements recursively, about 200
@@ -63,7 +63,7 @@ class UrdfError : public std::runtime_error {
 
 /// Largest URDF text the loader accepts [bytes] (64 MiB; a 100,001-joint chain is about 18 MB).
 inline constexpr std::size_t urdf_max_document_bytes = std::size_t(64) << 20;
-/// Deepest element nesting the loader accepts (the <robot> element is level 1; real URDFs use fewer than 10).
+/// Deepest element nesting the loader accepts (the `<robot>` element is level 1; real URDFs use fewer than 10).
 inline constexpr int urdf_max_nesting_depth = 256;
 
 namespace detail {
