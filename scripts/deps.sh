@@ -3,14 +3,16 @@
 # only when something is missing (so a machine that has them needs no network).
 #   bash scripts/deps.sh example   compiler, cmake, Eigen
 #   bash scripts/deps.sh test      + GoogleTest, Google Benchmark, urdfdom, KDL, kdl_parser, clang, the Cortex-M
-#                                  toolchain, QEMU, valgrind, clang's sanitizer runtimes, Doxygen
+#                                  toolchain, QEMU, valgrind, clang's sanitizer runtimes, Doxygen, colcon
+#                                  (cmake and ROS package.xml support, bash setup scripts) and ament_cmake
 set -euo pipefail
 set_name=${1:-test}
 pkgs=(cmake make g++ libeigen3-dev)
 if [ "$set_name" = test ]; then
   pkgs+=(clang libgtest-dev libbenchmark-dev liburdfdom-dev libtinyxml-dev liborocos-kdl-dev libkdl-parser-dev
          gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi binutils-arm-none-eabi
-         qemu-system-arm valgrind libclang-rt-14-dev doxygen)
+         qemu-system-arm valgrind libclang-rt-14-dev doxygen
+         colcon python3-colcon-cmake python3-colcon-ros python3-colcon-bash ament-cmake)
 fi
 missing=()
 for p in "${pkgs[@]}"; do
