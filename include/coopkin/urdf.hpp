@@ -15,7 +15,7 @@
 /// Limits are taken literally, as the URDF spec defines them: `<limit velocity="v">` is the speed bound v, and
 /// `velocity="0"` is a speed bound of 0 (the joint may not move: every solve that moves it reports the limit; a
 /// joint that never moves is better written as type="fixed"). urdfdom requires the velocity attribute, so no value
-/// is read as "unlimited"; only a continuous joint without a <limit> element has no speed bound. Missing
+/// is read as "unlimited"; only a continuous joint without a `<limit>` element has no speed bound. Missing
 /// lower/upper attributes are 0 (urdfdom's and the spec's default), so such a revolute joint may not move either.
 ///
 /// Bounds checked before urdfdom/TinyXML see the text (TinyXML parses nested elements recursively, about 200
@@ -51,6 +51,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include "chain.hpp"
+#include "fixed.hpp"  // to_fixed<N>(chain, out): the noexcept overload, Eigen only
 
 namespace coopkin {
 
@@ -62,7 +63,7 @@ class UrdfError : public std::runtime_error {
 
 /// Largest URDF text the loader accepts [bytes] (64 MiB; a 100,001-joint chain is about 18 MB).
 inline constexpr std::size_t urdf_max_document_bytes = std::size_t(64) << 20;
-/// Deepest element nesting the loader accepts (the <robot> element is level 1; real URDFs use fewer than 10).
+/// Deepest element nesting the loader accepts (the `<robot>` element is level 1; real URDFs use fewer than 10).
 inline constexpr int urdf_max_nesting_depth = 256;
 
 namespace detail {
@@ -477,24 +478,8 @@ inline ChainXd load_urdf(const std::string& path, const std::string& base_link, 
   return detail::load_urdf_text(text, base_link, tip_link, where, "file");
 }
 
-/// Fixed-size copy of a run-time-sized chain; false (and `out` untouched) when the joint count is not N.
-/// - Frames: unchanged.
-/// - Units: unchanged.
-/// - Sizes: chain.size() must equal N.
-/// - Pre: none.
-/// - Status: the bool result (false on a size mismatch).
-/// - Eq: none.
-template <int N>
-bool to_fixed(const ChainXd& chain, Chain<double, N>& out) noexcept {
-  static_assert(N > 0, "N must be a fixed joint count");
-  if (chain.size() != N) return false;
-  typename Chain<double, N>::Joints js{};
-  for (int i = 0; i < N; ++i) js[static_cast<std::size_t>(i)] = chain.joint(i);
-  out = Chain<double, N>(js, chain.tool());
-  return true;
-}
-
-/// Fixed-size copy of a run-time-sized chain; throws UrdfError naming both counts on a mismatch.
+/// Fixed-size copy of a run-time-sized chain; throws UrdfError naming both counts on a mismatch (the noexcept
+/// overload `to_fixed<N>(chain, out)` is in coopkin/fixed.hpp, which needs no urdfdom).
 /// - Frames: unchanged.
 /// - Units: unchanged.
 /// - Sizes: chain.size() must equal N.
