@@ -39,6 +39,19 @@ struct RmrcOptions {
   }
 };
 
+namespace detail {
+/// Joint i's step bound in rmrc_step [rad or m]: max_joint_step, and speed limit * period when period > 0.
+template <typename Scalar, int N>
+Scalar rmrc_joint_bound(const Chain<Scalar, N>& chain, int i, const RmrcOptions<Scalar>& options) noexcept {
+  Scalar bound = options.max_joint_step;
+  if (options.period > Scalar(0)) {
+    const Scalar v = chain.joint(i).limits().velocity * options.period;
+    if (v < bound) bound = v;
+  }
+  return bound;
+}
+}  // namespace detail
+
 /// Result of one RMRC step. dq is the increment actually commanded (after scaling and clamping), q_next = q + dq.
 template <typename Scalar, int N>
 struct RmrcStep {
@@ -64,7 +77,8 @@ struct RmrcStep {
 /// - Units: dp m, dphi rad (rotation vector); dq and q_next rad/m; options.period s.
 /// - Sizes: q, dq and q_next have chain.size() (>= 6) entries; error is a 6-vector.
 /// - Pre: none enforced by assertion; chain and options validity, size and finiteness are checked.
-/// - Status: ok; damped; singular (the arm holds: dq = 0, q_next = q, on every path); invalid_input (invalid chain/options, size, or an overflowing unbounded step: dq = 0);
+/// - Status: ok; damped; singular (the arm holds: dq = 0, q_next = q, on every path); invalid_input (invalid
+/// - chain/options, size, or an overflowing unbounded step: dq = 0);
 /// - non_finite_input (dq = 0, q_next = q if finite). `limits` reports step bounds and position clamps per joint
 /// - (any number of joints); a clamped step still moves (ok() is false).
 /// - Eq: 14-15 (dq = J^-1 dX, damped).
@@ -112,13 +126,11 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
   for (int i = 0; i < n; ++i) {
     const Scalar a = abs(dir(i));
     if (!(a > Scalar(0))) continue;
-    Scalar bound = options.max_joint_step;
-    if (bound / full < a) res.limits.set(i, Limit::step);  // |full * dir_i| > bound, without forming the product
-    if (options.period > Scalar(0)) {
-      const Scalar v = chain.joint(i).limits().velocity * options.period;
-      if (v / full < a) res.limits.set(i, Limit::velocity);
-      if (v < bound) bound = v;
-    }
+    // |full * dir_i| > bound, tested without forming the product
+    if (options.max_joint_step / full < a) res.limits.set(i, Limit::step);
+    if (options.period > Scalar(0) && chain.joint(i).limits().velocity * options.period / full < a)
+      res.limits.set(i, Limit::velocity);
+    const Scalar bound = detail::rmrc_joint_bound(chain, i, options);
     if (bound / full < a) {
       const Scalar s = (bound / full) / a;
       if (s < scale) scale = s;
@@ -139,11 +151,7 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
         // Onto the bound, but never further than the joint's step bound: a joint that starts outside its range
         // walks back at most max_joint_step (and speed limit * period) per step instead of jumping.
         Scalar d = (qn(i) < l.lower ? l.lower : l.upper) - q(i);
-        Scalar bound = options.max_joint_step;
-        if (options.period > Scalar(0)) {
-          const Scalar v = chain.joint(i).limits().velocity * options.period;
-          if (v < bound) bound = v;
-        }
+        const Scalar bound = detail::rmrc_joint_bound(chain, i, options);
         if (d > bound) d = bound;
         if (d < -bound) d = -bound;
         qn(i) = q(i) + d;
