@@ -25,6 +25,9 @@ coopkin_bench(bench_coopkin ON -O2)
 set(_gcc_only $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 coopkin_bench(bench_coopkin_native ON -O3 -march=native -DEIGEN_MAX_ALIGN_BYTES=16 ${_gcc_only})
 coopkin_bench(bench_coopkin_native_only OFF -O3 -march=native ${_gcc_only})
+# bench_coopkin_count: -O3 -march=x86-64-v3 (AVX2, which valgrind can run; it cannot run AVX-512), for the
+#                      instruction counts of benchmarks/count (callgrind), with KDL
+coopkin_bench(bench_coopkin_count ON -O3 -march=x86-64-v3 -DEIGEN_MAX_ALIGN_BYTES=16 ${_gcc_only})
 
 if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
   add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)

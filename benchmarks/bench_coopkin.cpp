@@ -12,6 +12,8 @@
 #include <cstdio>
 #include <cstring>
 #include <random>
+#include <string>
+#include <cstdlib>
 #include <vector>
 
 #include "coopkin/coopkin.hpp"
@@ -42,6 +44,10 @@ struct Inputs {
   std::vector<Grasp<S>> grasp;
   std::vector<Pose<S>> target;
   std::vector<Eigen::Matrix<S, 6, 1>> err;
+  std::vector<ArmState<S, 6>> master, slave;  // the same states as ArmState (master: q, qdot, qddot; slave: q, qdot)
+  /// The same cell with run-time sized chains (as load_urdf returns them) and its inputs.
+  CooperativePair<S, Eigen::Dynamic, Eigen::Dynamic> dyn;
+  std::vector<Eigen::Matrix<S, Eigen::Dynamic, 1>> qm_d, qdm_d, qs_d;
   Inputs() {
     const auto cd = models::powercube_cell<double>();
     std::mt19937 rng(77);
@@ -84,6 +90,19 @@ struct Inputs {
       for (int i = 0; i < 6; ++i) e(i) = (i < 3 ? 0.004 : 0.02) * u(rng);
       err.push_back(e.cast<S>());
     }
+    for (int k = 0; k < kRing; ++k) {
+      master.emplace_back(qm[std::size_t(k)], qdm[std::size_t(k)], qddm[std::size_t(k)]);
+      slave.emplace_back(qs[std::size_t(k)], qds[std::size_t(k)]);
+      qm_d.emplace_back(qm[std::size_t(k)]);
+      qdm_d.emplace_back(qdm[std::size_t(k)]);
+      qs_d.emplace_back(qs[std::size_t(k)]);
+    }
+    auto dynamic = [](const Chain<S, 6>& c) {
+      std::vector<Joint<S>> j(c.joints().begin(), c.joints().end());
+      return Chain<S, Eigen::Dynamic>(j, c.tool());
+    };
+    dyn = CooperativePair<S, Eigen::Dynamic, Eigen::Dynamic>(dynamic(cell.master()), dynamic(cell.slave()),
+                                                               cell.slave_base());
   }
   static const Inputs& get() {
     static const Inputs in;
@@ -128,6 +147,35 @@ void BM_slave_acceleration(benchmark::State& state) {
     benchmark::DoNotOptimize(
         slave_acceleration(in.cell, in.qm[k], in.qdm[k], in.qddm[k], in.qs[k], in.qds[k], in.grasp[k]));
   }
+}
+/// One tick's velocity and acceleration in one call (slave_rates), the job of the two calls above.
+template <typename S>
+void BM_slave_rates(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) { benchmark::DoNotOptimize(slave_rates(in.cell, in.master[k], in.slave[k], in.grasp[k])); }
+}
+/// The same two calls' job as two calls (what a controller did before slave_rates).
+template <typename S>
+void BM_slave_velocity_and_acceleration(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) {
+    const auto v = slave_velocity(in.cell, in.master[k], in.qs[k], in.grasp[k]);
+    benchmark::DoNotOptimize(v);
+    benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k]));
+  }
+}
+/// slave_velocity on Eigen::Dynamic chains (the same cell, as load_urdf would build it).
+template <typename S>
+void BM_slave_velocity_dynamic(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) {
+    benchmark::DoNotOptimize(slave_velocity(in.dyn, in.qm_d[k], in.qdm_d[k], in.qs_d[k], in.grasp[k]));
+  }
+}
+template <typename S>
+void BM_powercube_ik_all(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) { benchmark::DoNotOptimize(models::powercube_ik_all(in.cell.slave(), in.target[k])); }
 }
 template <typename S>
 void BM_constraint_residual(benchmark::State& state) {
@@ -221,8 +269,12 @@ COOPKIN_BENCH(BM_pose_and_jacobian)
 COOPKIN_BENCH(BM_jacobian_dot_times_qdot)
 COOPKIN_BENCH(BM_slave_velocity)
 COOPKIN_BENCH(BM_slave_acceleration)
+COOPKIN_BENCH(BM_slave_rates)
+COOPKIN_BENCH(BM_slave_velocity_and_acceleration)
+COOPKIN_BENCH(BM_slave_velocity_dynamic)
 COOPKIN_BENCH(BM_constraint_residual)
 COOPKIN_BENCH(BM_powercube_ik)
+COOPKIN_BENCH(BM_powercube_ik_all)
 COOPKIN_BENCH(BM_inverse_kinematics)
 COOPKIN_BENCH(BM_rmrc_step)
 COOPKIN_BENCH(BM_cooperation_tick)
@@ -331,6 +383,40 @@ struct Kdl {
     (void)Ts;
     return Eigen::Matrix<double, 6, 6>(Js.data).partialPivLu().solve(b1);
   }
+  /// Velocity and acceleration of one tick, composed as a KDL user would share the work: FK, Jacobian and
+  /// JntToJacDot once per arm, one LU factorisation of J_s, two solves.
+  void slave_rates(std::size_t k, const Grasp<double>& g, Eigen::Matrix<double, 6, 1>& qd,
+                   Eigen::Matrix<double, 6, 1>& qdd) {
+    KDL::Frame Tm;
+    KDL::Jacobian Jm(6), Js(6);
+    KDL::Twist jdm, jds;
+    fk_m.JntToCart(qm[k], Tm);
+    jac_m.JntToJac(qm[k], Jm);
+    jd_m.JntToJacDot(KDL::JntArrayVel(qm[k], qdm[k]), jdm);
+    jac_s.JntToJac(qs[k], Js);
+    jd_s.JntToJacDot(KDL::JntArrayVel(qs[k], qds[k]), jds);
+    const Eigen::Matrix<double, 6, 1> tw = Jm.data * qdm[k].data;
+    Eigen::Matrix<double, 6, 1> acc = Jm.data * qddm[k].data;
+    acc.head<3>() += v(jdm.vel);
+    acc.tail<3>() += v(jdm.rot);
+    const Eigen::Matrix3d R2 = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(Tm.M.data);
+    const Eigen::Vector3d w = R2 * g.r, wd = R2 * g.r_dot, om = tw.tail<3>(), o = R2.col(2);
+    const Eigen::Vector3d a2 = acc.head<3>(), al = acc.tail<3>();
+    Eigen::Matrix<double, 6, 1> b, bv;
+    bv.head<3>() = tw.head<3>() + om.cross(w) + wd;
+    bv.tail<3>() = om + g.theta_dot * o;
+    b.head<3>() = a2 + al.cross(w) + om.cross(om.cross(w)) + 2 * om.cross(wd) + R2 * g.r_ddot;
+    b.tail<3>() = al + g.theta_ddot * o + g.theta_dot * om.cross(o);
+    const Eigen::Matrix3d Rb = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(base.M.data);
+    Eigen::Matrix<double, 6, 1> b1, bv1;
+    bv1.head<3>() = Rb.transpose() * bv.head<3>();
+    bv1.tail<3>() = Rb.transpose() * bv.tail<3>();
+    b1.head<3>() = Rb.transpose() * b.head<3>() - v(jds.vel);
+    b1.tail<3>() = Rb.transpose() * b.tail<3>() - v(jds.rot);
+    const Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>> lu(Js.data);
+    qd = lu.solve(bv1);
+    qdd = lu.solve(b1);
+  }
 };
 
 void BM_kdl_forward_kinematics(benchmark::State& state) {
@@ -377,6 +463,16 @@ void BM_kdl_slave_acceleration(benchmark::State& state) {
   auto& K = Kdl::get();
   const auto& in = Inputs<double>::get();
   RING_LOOP(K) { benchmark::DoNotOptimize(K.slave_acceleration(k, in.grasp[k])); }
+}
+void BM_kdl_slave_rates(benchmark::State& state) {
+  auto& K = Kdl::get();
+  const auto& in = Inputs<double>::get();
+  Eigen::Matrix<double, 6, 1> qd, qdd;
+  RING_LOOP(K) {
+    K.slave_rates(k, in.grasp[k], qd, qdd);
+    benchmark::DoNotOptimize(qd);
+    benchmark::DoNotOptimize(qdd);
+  }
 }
 void BM_kdl_constraint_residual(benchmark::State& state) {
   auto& K = Kdl::get();
@@ -432,6 +528,9 @@ BENCHMARK(BM_kdl_pose_and_jacobian)->Name("BM_pose_and_jacobian/kdl");
 BENCHMARK(BM_kdl_jacobian_dot_times_qdot)->Name("BM_jacobian_dot_times_qdot/kdl");
 BENCHMARK(BM_kdl_slave_velocity)->Name("BM_slave_velocity/kdl");
 BENCHMARK(BM_kdl_slave_acceleration)->Name("BM_slave_acceleration/kdl");
+BENCHMARK(BM_kdl_slave_rates)->Name("BM_slave_rates/kdl");
+BENCHMARK(BM_kdl_slave_rates)->Name("BM_slave_velocity_and_acceleration/kdl");
+BENCHMARK(BM_kdl_slave_velocity)->Name("BM_slave_velocity_dynamic/kdl");
 BENCHMARK(BM_kdl_constraint_residual)->Name("BM_constraint_residual/kdl");
 BENCHMARK(BM_kdl_ik_lma)->Name("BM_powercube_ik/kdl");
 BENCHMARK(BM_kdl_ik_lma)->Name("BM_inverse_kinematics/kdl");
@@ -460,6 +559,14 @@ int check() {
     for (int r = 0; r < 3; ++r) e_jd = std::max({e_jd, std::fabs(t.vel(r) - jd(r)), std::fabs(t.rot(r) - jd(3 + r))});
     e_v = std::max(e_v, (K.slave_velocity(k, in.grasp[k]) -
                          slave_velocity(in.cell, in.qm[k], in.qdm[k], in.qs[k], in.grasp[k]).qdot).cwiseAbs().maxCoeff());
+    Eigen::Matrix<double, 6, 1> qd_k, qdd_k;
+    K.slave_rates(k, in.grasp[k], qd_k, qdd_k);
+    const auto rates = slave_rates(in.cell, in.master[k], in.slave[k], in.grasp[k]);
+    e_v = std::max(e_v, (qd_k - rates.qdot).cwiseAbs().maxCoeff());
+    e_a = std::max(e_a, (qdd_k - rates.qddot).cwiseAbs().maxCoeff());
+    e_v = std::max(e_v, (K.slave_velocity(k, in.grasp[k]) -
+                         slave_velocity(in.dyn, in.qm_d[k], in.qdm_d[k], in.qs_d[k], in.grasp[k]).qdot)
+                            .cwiseAbs().maxCoeff());
     e_a = std::max(e_a, (K.slave_acceleration(k, in.grasp[k]) -
                          slave_acceleration(in.cell, in.qm[k], in.qdm[k], in.qddm[k], in.qs[k], in.qds[k], in.grasp[k])
                              .qddot).cwiseAbs().maxCoeff());
@@ -473,7 +580,7 @@ int check() {
     e_ik_res = std::max(e_ik_res, ours.diagnostics.residual_norm);
   }
   std::printf("coopkin vs KDL on the %d benchmark inputs (max abs difference): FK %.1e, Jacobian %.1e, Jdot*qdot %.1e, "
-              "slave velocity %.1e, slave acceleration %.1e, IK joints (LMA vs closed form) %.1e; IK pose residual "
+              "slave velocity %.1e, slave acceleration %.1e (fixed, dynamic, fused), IK joints (LMA vs closed form) %.1e; IK pose residual "
               "closed form %.1e, KDL LMA %.1e\n",
               kRing, e_fk, e_j, e_jd, e_v, e_a, e_ik, e_ik_res, e_ik_res_kdl);
   const bool ok = e_fk < 1e-12 && e_j < 1e-12 && e_jd < 1e-11 && e_v < 1e-9 && e_a < 1e-8 && e_ik < 1e-4 &&
@@ -488,11 +595,77 @@ int check() {
 }
 #endif
 
+/// Instruction-count mode (benchmarks/count runs it under callgrind): `--count OP N` runs OP N times over the input
+/// ring and nothing else, so that (Ir(2N) - Ir(N)) / N is the instruction count of one OP.
+template <typename S>
+bool count_coopkin(const std::string& op, long n) {
+  const auto& in = Inputs<S>::get();
+  for (long i = 0; i < n; ++i) {
+    const std::size_t k = std::size_t(i % kRing);
+    if (op == "slave_velocity") benchmark::DoNotOptimize(slave_velocity(in.cell, in.master[k], in.qs[k], in.grasp[k]));
+    else if (op == "slave_acceleration") benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k]));
+    else if (op == "slave_rates") benchmark::DoNotOptimize(slave_rates(in.cell, in.master[k], in.slave[k], in.grasp[k]));
+    else if (op == "slave_velocity_dynamic")
+      benchmark::DoNotOptimize(slave_velocity(in.dyn, in.qm_d[k], in.qdm_d[k], in.qs_d[k], in.grasp[k]));
+    else if (op == "powercube_ik") benchmark::DoNotOptimize(models::powercube_ik_nearest(in.cell.slave(), in.target[k], in.seed[k]));
+    else if (op == "powercube_ik_all") benchmark::DoNotOptimize(models::powercube_ik_all(in.cell.slave(), in.target[k]));
+    else if (op == "forward_kinematics") benchmark::DoNotOptimize(forward_kinematics(in.cell.master(), in.qm[k]));
+    else if (op == "jacobian") benchmark::DoNotOptimize(jacobian(in.cell.master(), in.qm[k]));
+    else if (op == "rmrc_step") benchmark::DoNotOptimize(rmrc_step(in.cell.master(), in.qm[k], in.err[k]));
+    else return false;
+  }
+  return true;
+}
+int count(const std::string& op, long n) {
+  const auto slash = op.find('/');
+  const std::string name = op.substr(0, slash), kind = slash == std::string::npos ? "double" : op.substr(slash + 1);
+  Inputs<double>::get();  // built before the counted loop in both runs
+  Inputs<float>::get();
+  bool known = false;
+  if (kind == "double") known = count_coopkin<double>(name, n);
+  else if (kind == "float") known = count_coopkin<float>(name, n);
+#ifdef COOPKIN_BENCH_WITH_KDL
+  else if (kind == "kdl") {
+    auto& K = Kdl::get();
+    const auto& in = Inputs<double>::get();
+    Eigen::Matrix<double, 6, 1> qd, qdd;
+    known = name == "slave_velocity" || name == "slave_rates";
+    for (long i = 0; known && i < n; ++i) {
+      const std::size_t k = std::size_t(i % kRing);
+      if (name == "slave_velocity") {
+        benchmark::DoNotOptimize(K.slave_velocity(k, in.grasp[k]));
+      } else {
+        K.slave_rates(k, in.grasp[k], qd, qdd);
+        benchmark::DoNotOptimize(qdd);
+      }
+    }
+  }
+#endif
+  if (!known) {
+    std::fprintf(stderr, "bench_coopkin --count: unknown operation '%s'\n", op.c_str());
+    return 2;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i)
+  for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--check") == 0) return check();
+    if (std::strcmp(argv[i], "--count") == 0) {
+      if (i + 2 >= argc) {
+        std::fprintf(stderr, "usage: bench_coopkin --count OP[/double|/float|/kdl] N (N in [1, 1e9])\n");
+        return 2;
+      }
+      const long n = std::atol(argv[i + 2]);
+      if (n < 1 || n > 1000000000L) {
+        std::fprintf(stderr, "bench_coopkin --count: N must be in [1, 1e9], got '%s'\n", argv[i + 2]);
+        return 2;
+      }
+      return count(argv[i + 1], n);
+    }
+  }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -547,15 +547,15 @@ TYPED_TEST(Adversarial, CouplingAlignmentFeedbackWorkspace) {
   w.ik_iterations = 20;
   for (S v : {Bad<S>::nan(), Bad<S>::inf(), Bad<S>::huge()}) {
     EXPECT_FALSE(cooperatively_reachable(t.pair, Vec3<S>(v, S(0.5), 0), w));
-    EXPECT_FALSE(cooperative_extent(t.pair, Vec3<S>(v, S(0.5), 0), Vec3<S>(1, 0, 0), S(0.1), w).ok);
+    EXPECT_FALSE(cooperative_extent(t.pair, Vec3<S>(v, S(0.5), 0), Vec3<S>(1, 0, 0), S(0.1), w).ok());
   }
   for (S v : {Bad<S>::nan(), Bad<S>::inf(), S(-1)}) {
     if (v != S(-1)) {
-      EXPECT_FALSE(cooperative_extent(t.pair, Vec3<S>(0, S(0.5), 0), Vec3<S>(v, 0, 0), S(0.1), w).ok);
+      EXPECT_FALSE(cooperative_extent(t.pair, Vec3<S>(0, S(0.5), 0), Vec3<S>(v, 0, 0), S(0.1), w).ok());
     }
-    EXPECT_FALSE(cooperative_extent(t.pair, Vec3<S>(0, S(0.5), 0), Vec3<S>(1, 0, 0), v, w).ok);
+    EXPECT_FALSE(cooperative_extent(t.pair, Vec3<S>(0, S(0.5), 0), Vec3<S>(1, 0, 0), v, w).ok());
   }
-  EXPECT_FALSE(cooperative_extent(t.pair, Vec3<S>(0, S(0.5), 0), Vec3<S>::Zero().eval(), S(0.1), w).ok);
+  EXPECT_FALSE(cooperative_extent(t.pair, Vec3<S>(0, S(0.5), 0), Vec3<S>::Zero().eval(), S(0.1), w).ok());
 }
 
 }  // namespace

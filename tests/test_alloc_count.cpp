@@ -118,6 +118,11 @@ void run() {
   expect_no_alloc<S>("slave_acceleration", [&] { sink += slave_acceleration(cell, qm, qd, qdd, qs, qd, g, co).qddot.sum(); });
   expect_no_alloc<S>("slave_acceleration (singular)",
                      [&] { sink += slave_acceleration(cell, qm, qd, qdd, qsing, qd, g, co).qddot.sum(); });
+  const ArmState<S, 6> ms(qm, qd, qdd), ss(qs, qd), ssing(qsing, qd);
+  expect_no_alloc<S>("slave_rates", [&] { sink += slave_rates(cell, ms, ss, g, co).qddot.sum(); });
+  expect_no_alloc<S>("slave_rates (singular)", [&] { sink += slave_rates(cell, ms, ssing, g, co).qddot.sum(); });
+  expect_no_alloc<S>("powercube_ik_nearest (far reference)",
+                     [&] { sink += models::powercube_ik_nearest(cell.slave(), T, Q(qs + Q::Constant(S(2)))).q.sum(); });
   expect_no_alloc<S>("inverse_kinematics", [&] { sink += inverse_kinematics(cell.slave(), T, Q(qs + qd)).q.sum(); });
   expect_no_alloc<S>("slave_position", [&] { sink += slave_position(cell, qm, g, qs).q.sum(); });
   expect_no_alloc<S>("powercube_ik_nearest", [&] { sink += models::powercube_ik_nearest(cell.slave(), T, qs).q.sum(); });

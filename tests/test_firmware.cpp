@@ -96,11 +96,11 @@ TEST(Firmware, InstructionsPerSolve) {
   run("timeout 300 " + qemu_cmd + " -singlestep -d exec,nochain -D " + log + " > /dev/null 2>&1", &status);
   ASSERT_EQ(status, 0);
   const std::string counts = run("awk '{split($4,a,\"/\"); if (a[2]==\"" + pc +
-                                 "\") { c++; line[c]=NR } } END { for (i=44;i<=47;i++) printf \"%d \", (line[i+1]-line[i])/10 }' " +
+                                 "\") { c++; line[c]=NR } } END { for (i=44;i<=48;i++) printf \"%d \", (line[i+1]-line[i])/10 }' " +
                                  log);
   std::remove(log.c_str());
   std::istringstream in(counts);
-  const char* names[] = {"slave_velocity", "slave_acceleration", "powercube_ik_nearest", "rmrc_step"};
+  const char* names[] = {"slave_velocity", "slave_acceleration", "slave_rates", "powercube_ik_nearest", "rmrc_step"};
   for (const char* n : names) {
     long k = 0;
     ASSERT_TRUE(static_cast<bool>(in >> k)) << counts;

@@ -48,6 +48,12 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
     sink += slave_velocity(pair, qm, qd, qsing, g).qdot.sum();
     sink += slave_acceleration(pair, qm, qd, qdd, qs, qd, g).qddot.sum();
     sink += slave_acceleration(pair, qm, qd, qdd, qsing, qd, g).qddot.sum();
+    {
+      const ArmState<S, 6> ms(qm, qd, qdd), ss(qs, qd), ssing(qsing, qd);
+      sink += slave_rates(pair, ms, ss, g).qddot.sum();
+      sink += slave_rates(pair, ms, ssing, g).qddot.sum();
+      sink += slave_acceleration(pair, ms, ss, g).qddot.sum();
+    }
     sink += inverse_kinematics(pair.slave(), target, Eigen::Matrix<S, 6, 1>(qs + qd)).q.sum();
     sink += inverse_kinematics(c7, target7, seed7).q.sum();
     sink += slave_position(pair, qm, g, qs).q.sum();

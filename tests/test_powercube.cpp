@@ -140,7 +140,7 @@ TYPED_TEST(PowerCube, OutOfLimitBranchesAreFlagged) {
   for (int b = 0; b < all.count; ++b) {
     const auto& s = all.solutions[static_cast<std::size_t>(b)];
     EXPECT_EQ(s.within_limits, arm.within_position_limits(s.q));
-    EXPECT_EQ(s.within_limits, s.limit_mask == 0u);  // the 6-joint branch mask of PowerCubeIkSolution
+    EXPECT_EQ(s.within_limits, s.limits.none());  // the per-joint flags of PowerCubeIkSolution
     in += s.within_limits ? 1 : 0;
   }
   EXPECT_GE(in, 1);

@@ -3,7 +3,7 @@
 // tests/data/robots/*.urdf, and pairs of them, through load_urdf (Eigen::Dynamic chains) and through the C++
 // models of tests/robots.hpp (fixed-size chains, double and float), against Orocos KDL 1.5 chains that kdl_parser
 // builds from the same URDF files: FK, Jacobian, Jdot qdot, and slave_target, constraint_residual, slave_velocity,
-// slave_acceleration against the same quantities composed from KDL's solvers (docs/math.md). The composition of
+// slave_acceleration, slave_rates against the same quantities composed from KDL's solvers (docs/math.md). The composition of
 // the rates is itself checked against finite differences of the KDL-composed velocity (FK and Jacobians only).
 // Every case is drawn in the joint limits; a fixed seed per robot / pair.
 #include <algorithm>
@@ -90,9 +90,14 @@ const RobotInfo kRobots[] = {
     {"panda", "panda_link0", "panda_hand_tcp", 7}, {"scara", "base", "tool", 4},
     {"hostile6", "base_plate", "tool", 6},  {"hostile7", "base", "tool", 7},
     {"prismatic7", "base", "tool", 7},
+    // The paper's arm (models/): a spherical wrist, so the solves take the block inverse at the wrist centre.
+    {"powercube6", "base_link", "tool", 6},
 };
 
-std::string robot_file(const std::string& name) { return std::string(COOPKIN_ROBOTS_DIR) + "/" + name + ".urdf"; }
+std::string robot_file(const std::string& name) {
+  if (name == "powercube6") return std::string(COOPKIN_MODELS_DIR) + "/powercube6.urdf";
+  return std::string(COOPKIN_ROBOTS_DIR) + "/" + name + ".urdf";
+}
 
 /// One corpus robot: the KDL chain kdl_parser builds from the file, KDL's solvers, and coopkin's load_urdf chain.
 struct Robot {
@@ -415,6 +420,16 @@ PairErrors compare_pair(const Chain<S, NM>& master, Robot& rm, const Chain<S, NS
     e.acceleration_task(abs_err(s.J * qdd + s2.jdqd, acc1) /
                         std::max({acc1.cwiseAbs().maxCoeff(), s2.jdqd.cwiseAbs().maxCoeff(), kRateFloor}));
     if (rs.dof == 6) e.acceleration(rel_err(qdd, min_norm_solve(s.J, acc1 - s2.jdqd)));
+
+    // The one-tick call (slave_rates) on the same states: both levels against the same references.
+    const auto rates =
+        slave_rates(pair, ArmState<S, NM>(qm_s, qdm_s, qddm_s), ArmState<S, NS>(qs_s, qds_s), g_s, opt);
+    if (rates.status != Status::ok) ++e.not_ok;
+    e.velocity(rel_err(rates.qdot, qds_ref));
+    const Eigen::VectorXd qdd_r = rates.qddot.template cast<double>();
+    e.acceleration_task(abs_err(s.J * qdd_r + s2.jdqd, acc1) /
+                        std::max({acc1.cwiseAbs().maxCoeff(), s2.jdqd.cwiseAbs().maxCoeff(), kRateFloor}));
+    if (rs.dof == 6) e.acceleration(rel_err(qdd_r, min_norm_solve(s.J, acc1 - s2.jdqd)));
   }
   return e;
 }
@@ -447,6 +462,7 @@ void for_each_model(F&& f) {
   f("hostile6", robots::hostile6<S>());
   f("hostile7", robots::hostile7<S>());
   f("prismatic7", robots::prismatic7<S>());
+  f("powercube6", models::powercube6<S>());
 }
 
 /// Fixed-size pairs: every model is a master at least once and every >= 6-joint model a slave at least once.
@@ -460,6 +476,7 @@ void for_each_model_pair(F&& f) {
   f("hostile7", robots::hostile7<S>(), "prismatic7", robots::prismatic7<S>());
   f("prismatic7", robots::prismatic7<S>(), "ur5e", robots::ur5e<S>());
   f("scara", robots::scara<S>(), "prismatic7", robots::prismatic7<S>());
+  f("iiwa14", robots::iiwa14<S>(), "powercube6", models::powercube6<S>());
 }
 
 std::uint64_t seed_of(const std::string& a, const std::string& b = "") {
@@ -531,9 +548,11 @@ TEST(ReferenceKdl, ModelsToFixedAndUrdfAgree) {
     EXPECT_LE(model_jac.v, kModelEqual) << name;
     EXPECT_LE(fixed_fk.v, kModelEqual) << name;
     EXPECT_LE(fixed_jac.v, kModelEqual) << name;
-    for (int i = 0; i < N; ++i) {  // and the same limits
-      EXPECT_EQ(model.joint(i).limits().lower, r.urdf.joint(i).limits().lower) << name << " joint " << i;
-      EXPECT_EQ(model.joint(i).limits().upper, r.urdf.joint(i).limits().upper) << name << " joint " << i;
+    // and the same limits (to the last digit the URDF file holds: 17 significant digits round-trip, within 1 ulp)
+    auto same = [](double a, double b) { return a == b || std::fabs(a - b) <= 2.3e-16 * std::fabs(b); };
+    for (int i = 0; i < N; ++i) {
+      EXPECT_TRUE(same(model.joint(i).limits().lower, r.urdf.joint(i).limits().lower)) << name << " joint " << i;
+      EXPECT_TRUE(same(model.joint(i).limits().upper, r.urdf.joint(i).limits().upper)) << name << " joint " << i;
       EXPECT_NEAR(model.joint(i).limits().velocity, r.urdf.joint(i).limits().velocity, 1e-15) << name << " joint " << i;
       EXPECT_EQ(model.joint(i).type(), r.urdf.joint(i).type()) << name << " joint " << i;
     }

@@ -13,7 +13,7 @@ TEST(Workspace, PaperCellExtents) {
   const auto x = cooperative_extent(cell, mid, Vec3<double>(Vec3<double>::UnitX()), 1.0);
   const auto y = cooperative_extent(cell, mid, Vec3<double>(Vec3<double>::UnitY()), 1.0);
   const auto z = cooperative_extent(cell, mid, Vec3<double>(Vec3<double>::UnitZ()), 1.0);
-  ASSERT_TRUE(x.ok && y.ok && z.ok);
+  ASSERT_TRUE(x.ok() && y.ok() && z.ok());
   const double half = std::sqrt(0.828 * 0.828 - 0.5 * 0.5);  // 0.65999 m
   EXPECT_NEAR(x.t_max, half, 1e-3);
   EXPECT_NEAR(x.t_min, -half, 1e-3);
@@ -32,7 +32,7 @@ TEST(Workspace, PointsOutsideEitherReachAreRejected) {
   EXPECT_FALSE(cooperatively_reachable(cell, Vec3<double>(0, 0.1, 0)));    // beyond the slave's 0.828 m
   EXPECT_FALSE(cooperatively_reachable(cell, Vec3<double>(0, 0.9, 0)));    // beyond the master's
   EXPECT_TRUE(cooperatively_reachable(cell, Vec3<double>(0.1, 0.45, 0.3)));
-  EXPECT_FALSE(cooperative_extent(cell, Vec3<double>(0, 2, 0), Vec3<double>(Vec3<double>::UnitX()), 1.0).ok);
+  EXPECT_FALSE(cooperative_extent(cell, Vec3<double>(0, 2, 0), Vec3<double>(Vec3<double>::UnitX()), 1.0).ok());
 }
 
 // ---- Regression tests of issue 11 section 3 ----------------------------------------------------------------------
@@ -64,7 +64,7 @@ TYPED_TEST(Workspace, HugeMaxDistanceConvergesToTheExtent) {
   for (S m : {maxd, std::numeric_limits<S>::max() / S(4)}) {
     const auto x = cooperative_extent(cell, mid, Vec3<S>(Vec3<S>::UnitX()), m, o);
     ASSERT_EQ(x.status, Status::ok) << m;
-    EXPECT_TRUE(x.ok);
+    EXPECT_TRUE(x.ok());
     EXPECT_NEAR(x.t_max, half, S(2) * o.resolution + S(1e-3)) << m;
     EXPECT_NEAR(x.t_min, -half, S(2) * o.resolution + S(1e-3)) << m;
     std::printf("[ workspace ] max_distance %.3g: X (%.2f, %.2f) mm\n", double(m), 1e3 * double(x.t_min),
@@ -80,7 +80,7 @@ TYPED_TEST(Workspace, HugeDirectionIsNormalisedNotZero) {
   const Vec3<S> mid(0, S(0.5), 0);
   const auto o = options_for<S>();
   const auto ref = cooperative_extent(cell, mid, Vec3<S>(Vec3<S>::UnitX()), S(1), o);
-  ASSERT_TRUE(ref.ok);
+  ASSERT_TRUE(ref.ok());
   const bool dbl = std::is_same<S, double>::value;
   for (S k : {dbl ? S(1e200) : S(1e30), std::numeric_limits<S>::max(), dbl ? S(1e-200) : S(1e-30),
               std::numeric_limits<S>::denorm_min()}) {
@@ -121,7 +121,7 @@ TYPED_TEST(Workspace, InvalidOptionsAreInvalidInput) {
     EXPECT_EQ(cooperatively_reachable(cell, p, o).status, Status::invalid_input);
     const auto e = cooperative_extent(cell, p, x, S(1), o);
     EXPECT_EQ(e.status, Status::invalid_input);
-    EXPECT_FALSE(e.ok);
+    EXPECT_FALSE(e.ok());
     EXPECT_EQ(e.t_min, S(0));
     EXPECT_EQ(e.t_max, S(0));
   }

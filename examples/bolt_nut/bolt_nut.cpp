@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // bolt_nut: the paper's five-stage bolt-and-nut assembly (Section 4), end to end, in simulation, through the
 // tri-layered controller of Section 3:
-//   cooperation layer  - master plan; slave solved from it every tick (slave_velocity / slave_acceleration with
+//   cooperation layer  - master plan; slave solved from it every tick (slave_rates: velocity and acceleration with
 //                        residual feedback), the Stage-4 screw coupling (eq 18)
 //   servo layer        - 12 simulated PowerCube modules on one simulated CAN bus, one FSTEP_ACK command and one
 //                        reply per module per control period, under their speed and acceleration limits
@@ -532,9 +532,7 @@ class Cell {
     for (int k = 0; k < n; ++k) servo(cmd_m_, cmd_s_);
   }
 
-  /// The cooperation layer for one tick: the master at q_m(t) with qdot, qddot (planned), the slave from eqs 11-13
-  /// with residual feedback. Returns the measured solve time [s].
-  /// What the cooperation layer's solves said this tick: the numerical status and the limits they flagged.
+  /// What the cooperation layer's solve said this tick: the numerical status and the limits it flagged.
   struct SolveReport {
     Status status{Status::ok};
     Limit limits{Limit::none};  ///< kinds flagged (speed, acceleration, position within the look-ahead)
@@ -546,22 +544,23 @@ class Cell {
       return t;
     }
   };
+  /// The cooperation layer for one tick: the master at q_m(t) with qdot, qddot (planned), the slave from eqs 11-13
+  /// with residual feedback (slave_rates). Returns the measured solve time [s].
   double cooperate(const Q& qm, const Q& qdm, const Q& qddm, const Grasp<double>& g, Q& qs, Q& qds, SolveReport& st) {
     const auto t0 = std::chrono::steady_clock::now();
     CooperationOptions<double> co;
     co.pose_gain = 20.0;
     co.accel_stiffness = 100.0;
     co.accel_damping = 20.0;
-    const auto v = slave_velocity(ctrl_, qm, qdm, qs, g, co);
-    const auto a = slave_acceleration(ctrl_, qm, qdm, qddm, qs, qds, g, co);
+    // One call per tick: qdot (eq 11) and qddot (eqs 12-13) from one factorisation of the slave Jacobian.
+    const auto r = slave_rates(ctrl_, ArmState<double, 6>(qm, qdm, qddm), ArmState<double, 6>(qs, qds), g, co);
     const auto t1 = std::chrono::steady_clock::now();
-    st.status = worst(v.status, a.status);
-    // The first flagged joint, and the kinds flagged on that joint (velocity solve first, then acceleration).
-    st.joint = v.limits.any() ? v.limits.first() : a.limits.first();
-    st.limits = st.joint < 0 ? Limit::none : (v.limits.any() ? v.limits[st.joint] : a.limits[st.joint]);
-    if (v.ok() && a.ok()) {
-      qs += v.qdot * dt_ + 0.5 * a.qddot * dt_ * dt_;
-      qds = v.qdot + a.qddot * dt_;
+    st.status = r.status;
+    st.joint = r.limits.first();
+    st.limits = st.joint < 0 ? Limit::none : r.limits[st.joint];
+    if (r.ok()) {
+      qs += r.qdot * dt_ + 0.5 * r.qddot * dt_ * dt_;
+      qds = r.qdot + r.qddot * dt_;
     }
     return std::chrono::duration<double>(t1 - t0).count();
   }

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Bare-metal Cortex-M4F program: a plain copy of include/coopkin, the PowerCube pair in float, and the four
-// real-time solves (slave_velocity, slave_acceleration, the closed-form IK, rmrc_step) on fixed inputs. Results are
+// Bare-metal Cortex-M4F program: a plain copy of include/coopkin, the PowerCube pair in float, and the real-time
+// solves (slave_velocity, slave_acceleration, slave_rates, the closed-form IK, rmrc_step) on fixed inputs. Results are
 // printed over ARM semihosting as IEEE-754 bit patterns (exact, no printf/float formatting code on the target), then
 // the program exits with its status through SYS_EXIT_EXTENDED. Each solve also runs REPEAT times between two
 // markers, so a QEMU instruction trace can count instructions per solve.
@@ -64,6 +64,11 @@ extern "C" int fw_main() {
   put("mark slave_acceleration\n");
   for (int i = 0; i < REPEAT; ++i)
     g_sink = coopkin::slave_acceleration(cell, in.qm, in.qdm, in.qddm, in.qs, in.qds, in.grasp).qddot(0);
+  put("mark slave_rates\n");
+  {
+    const coopkin::ArmState<float, 6> master(in.qm, in.qdm, in.qddm), slave(in.qs, in.qds);
+    for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::slave_rates(cell, master, slave, in.grasp).qddot(0);
+  }
   put("mark powercube_ik\n");
   for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::models::powercube_ik_nearest(cell.slave(), in.ik_target, in.qs).q(0);
   put("mark rmrc_step\n");

@@ -24,7 +24,7 @@ struct AxisMisalignment {
   Scalar axial_gap{0};  ///< nut centre's distance along the bolt axis from the bolt tool point
   /// Eq 20: the parts can engage when the offset is within the clearance (0.6 mm in the paper) and, if given,
   /// the angle within max_angle.
-  bool fits(Scalar clearance, Scalar max_angle = Scalar(3.14159265358979323846)) const noexcept {
+  bool fits(Scalar clearance, Scalar max_angle = pi<Scalar>) const noexcept {
     return status == Status::ok && offset <= clearance && angle <= max_angle;
   }
 };
@@ -37,33 +37,32 @@ struct AxisMisalignment {
 /// - Units: offset and axial_gap m, angle rad.
 /// - Sizes: 3-vectors and poses.
 /// - Pre: none; finiteness, orthonormal rotations and a non-zero axis are checked; the axis may have any finite
-/// - length (normalised without overflow), the poses any finite distance that is representable.
+///   length (normalised without overflow), the poses any finite distance that is representable.
 /// - Status: in the result: ok, non_finite_input, invalid_input (also when nut - bolt or a length overflows; then
-/// - fits() is false).
+///   fits() is false).
 /// - Eq: 19-20 (generalised from the printed Y-axis form).
 template <typename Scalar>
 AxisMisalignment<Scalar> axis_misalignment(const Pose<Scalar>& bolt_tool, const Pose<Scalar>& nut_tool,
-                                           const Eigen::Matrix<Scalar, 3, 1>& axis_in_tool =
-                                               Eigen::Matrix<Scalar, 3, 1>::UnitZ()) noexcept {
+                                           const Vector3<Scalar>& axis_in_tool =
+                                               Vector3<Scalar>::UnitZ()) noexcept {
   using std::atan2;
-  using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
   AxisMisalignment<Scalar> m;
   if (!detail::all_finite(bolt_tool.matrix()) || !detail::all_finite(nut_tool.matrix())) {
     m.status = Status::non_finite_input;
     return m;
   }
   // The axis is normalised after scaling by its largest component: (0, 0, 1e200) is +z, not a zero vector.
-  Vec3 axis;
+  Vector3<Scalar> axis;
   if (!detail::is_rotation(bolt_tool.linear()) || !detail::is_rotation(nut_tool.linear()) ||
       !detail::unit_vector(axis_in_tool, axis)) {
     m.status = Status::invalid_input;
     return m;
   }
-  const Vec3 a = (bolt_tool.linear() * axis).normalized();
-  const Vec3 b = -(nut_tool.linear() * axis).normalized();
+  const Vector3<Scalar> a = (bolt_tool.linear() * axis).normalized();
+  const Vector3<Scalar> b = -(nut_tool.linear() * axis).normalized();
   // d = nut - bolt, scaled by its largest component so that far-apart (finite) poses neither overflow in the
   // projections nor lose the offset; a difference that itself overflows cannot be represented: invalid_input.
-  const Vec3 d = nut_tool.translation() - bolt_tool.translation();
+  const Vector3<Scalar> d = nut_tool.translation() - bolt_tool.translation();
   if (!detail::all_finite(d)) {
     m.status = Status::invalid_input;
     return m;
@@ -71,7 +70,7 @@ AxisMisalignment<Scalar> axis_misalignment(const Pose<Scalar>& bolt_tool, const 
   const Scalar s = d.cwiseAbs().maxCoeff();
   Scalar gap = Scalar(0), offset = Scalar(0);
   if (s > Scalar(0)) {
-    const Vec3 ds = d / s;
+    const Vector3<Scalar> ds = d / s;
     const Scalar gs = ds.dot(a);
     gap = s * gs;
     offset = s * (ds - gs * a).norm();
@@ -97,7 +96,7 @@ AxisMisalignment<Scalar> axis_misalignment(const Pose<Scalar>& bolt_tool, const 
 /// - Status: none (an evaluation).
 /// - Eq: 19 as printed.
 template <typename Scalar>
-Scalar axis_misalignment_y(const Eigen::Matrix<Scalar, 3, 1>& p1, const Eigen::Matrix<Scalar, 3, 1>& p2) noexcept {
+Scalar axis_misalignment_y(const Vector3<Scalar>& p1, const Vector3<Scalar>& p2) noexcept {
   using std::sqrt;
   const Scalar dx = p1.x() - p2.x(), dz = p1.z() - p2.z();
   return sqrt(dx * dx + dz * dz);

@@ -16,25 +16,21 @@
 #include "config.hpp"
 #include "constants.hpp"
 #include "detail/so3.hpp"
+#include "types.hpp"
 
 namespace coopkin {
-
-/// A rigid transform in the frame named by the context (Eigen isometry: rotation + translation).
-template <typename Scalar>
-using Pose = Eigen::Transform<Scalar, 3, Eigen::Isometry>;
 
 /// URDF roll-pitch-yaw: R = Rz(yaw) * Ry(pitch) * Rx(roll), angles in rad, fixed axes of the parent frame.
 /// - Frames: parent_R_child for URDF's fixed-axis roll-pitch-yaw.
 /// - Units: rad.
 /// - Sizes: 3 x 3.
 /// - Pre: finite angles (an evaluation).
-/// - Status: none.
+/// - Status: none (an evaluation).
 /// - Eq: none (URDF convention).
 template <typename Scalar>
-Eigen::Matrix<Scalar, 3, 3> rpy_to_rotation(Scalar roll, Scalar pitch, Scalar yaw) noexcept {
-  using V = Eigen::Matrix<Scalar, 3, 1>;
-  return (Eigen::AngleAxis<Scalar>(yaw, V::UnitZ()) * Eigen::AngleAxis<Scalar>(pitch, V::UnitY()) *
-          Eigen::AngleAxis<Scalar>(roll, V::UnitX()))
+Matrix3<Scalar> rpy_to_rotation(Scalar roll, Scalar pitch, Scalar yaw) noexcept {
+  return (Eigen::AngleAxis<Scalar>(yaw, Vector3<Scalar>::UnitZ()) * Eigen::AngleAxis<Scalar>(pitch, Vector3<Scalar>::UnitY()) *
+          Eigen::AngleAxis<Scalar>(roll, Vector3<Scalar>::UnitX()))
       .toRotationMatrix();
 }
 
@@ -43,10 +39,10 @@ Eigen::Matrix<Scalar, 3, 3> rpy_to_rotation(Scalar roll, Scalar pitch, Scalar ya
 /// - Units: m, rad.
 /// - Sizes: 3-vectors.
 /// - Pre: finite inputs (an evaluation).
-/// - Status: none.
+/// - Status: none (an evaluation).
 /// - Eq: none (URDF origin).
 template <typename Scalar>
-Pose<Scalar> make_pose(const Eigen::Matrix<Scalar, 3, 1>& xyz, const Eigen::Matrix<Scalar, 3, 1>& rpy) noexcept {
+Pose<Scalar> make_pose(const Vector3<Scalar>& xyz, const Vector3<Scalar>& rpy) noexcept {
   Pose<Scalar> T = Pose<Scalar>::Identity();
   T.linear() = rpy_to_rotation(rpy.x(), rpy.y(), rpy.z());
   T.translation() = xyz;
@@ -72,23 +68,21 @@ struct JointLimits {
 template <typename Scalar>
 class Joint {
  public:
-  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;  ///< 3-vector of the joint's scalar
-  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;  ///< 3x3 matrix of the joint's scalar
 
   /// A revolute joint about +z with zero origin and no limits.
   Joint() = default;
 
   /// Revolute joint: `origin` = parent_T_joint (the URDF origin element), `axis` in the joint frame (normalised here; a zero
   /// or non-finite axis makes the joint invalid), limits in rad, rad/s, rad/s^2.
-  static Joint revolute(const Pose<Scalar>& origin, const Vector3& axis, const JointLimits<Scalar>& limits = {}) {
+  static Joint revolute(const Pose<Scalar>& origin, const Vector3<Scalar>& axis, const JointLimits<Scalar>& limits = {}) {
     return Joint(JointType::revolute, origin.linear(), origin.translation(), axis, limits);
   }
   /// Prismatic joint: as revolute, with limits in m, m/s, m/s^2.
-  static Joint prismatic(const Pose<Scalar>& origin, const Vector3& axis, const JointLimits<Scalar>& limits = {}) {
+  static Joint prismatic(const Pose<Scalar>& origin, const Vector3<Scalar>& axis, const JointLimits<Scalar>& limits = {}) {
     return Joint(JointType::prismatic, origin.linear(), origin.translation(), axis, limits);
   }
   /// General constructor from a rotation and translation (origin of the joint frame in the parent joint frame).
-  Joint(JointType type, const Matrix3& origin_rotation, const Vector3& origin_translation, const Vector3& axis,
+  Joint(JointType type, const Matrix3<Scalar>& origin_rotation, const Vector3<Scalar>& origin_translation, const Vector3<Scalar>& axis,
         const JointLimits<Scalar>& limits)
       : origin_rotation_(origin_rotation), origin_translation_(origin_translation), axis_(axis), limits_(limits),
         type_(type) {
@@ -102,16 +96,16 @@ class Joint {
     axis_sign_ = 1;
     const Scalar snap = Constants<Scalar>::axis_snap();
     for (int k = 0; k < 3; ++k) {
-      if ((axis_ - Vector3::Unit(k)).norm() <= snap) {
+      if ((axis_ - Vector3<Scalar>::Unit(k)).norm() <= snap) {
         axis_index_ = static_cast<std::int8_t>(k);
         axis_sign_ = 1;
-      } else if ((axis_ + Vector3::Unit(k)).norm() <= snap) {
+      } else if ((axis_ + Vector3<Scalar>::Unit(k)).norm() <= snap) {
         axis_index_ = static_cast<std::int8_t>(k);
         axis_sign_ = -1;
       }
     }
-    if (axis_index_ >= 0) axis_ = Scalar(axis_sign_) * Vector3::Unit(axis_index_);
-    origin_is_pure_translation_ = (origin_rotation_ - Matrix3::Identity()).cwiseAbs().maxCoeff() == Scalar(0);
+    if (axis_index_ >= 0) axis_ = Scalar(axis_sign_) * Vector3<Scalar>::Unit(axis_index_);
+    origin_is_pure_translation_ = (origin_rotation_ - Matrix3<Scalar>::Identity()).cwiseAbs().maxCoeff() == Scalar(0);
     // A range needs a finite side to hold any finite position: lower = upper = +inf (or -inf) is invalid.
     const Scalar inf = std::numeric_limits<Scalar>::infinity();
     const bool range_holds_a_value = !(limits_.lower == inf) && !(limits_.upper == -inf);
@@ -124,16 +118,16 @@ class Joint {
     // otherwise drift out of SO(3) (7 such joints: |R^T R - I| = 4e-6, beyond what the solves accept).
     if (valid_) {
       origin_rotation_ = detail::orthonormalized<Scalar>(origin_rotation_);
-      origin_is_pure_translation_ = (origin_rotation_ - Matrix3::Identity()).cwiseAbs().maxCoeff() == Scalar(0);
+      origin_is_pure_translation_ = (origin_rotation_ - Matrix3<Scalar>::Identity()).cwiseAbs().maxCoeff() == Scalar(0);
     }
   }
 
   /// Revolute or prismatic.
   JointType type() const noexcept { return type_; }
   /// Rotation of the joint frame in the parent joint frame.
-  const Matrix3& origin_rotation() const noexcept { return origin_rotation_; }
+  const Matrix3<Scalar>& origin_rotation() const noexcept { return origin_rotation_; }
   /// Origin of the joint frame in the parent joint frame [m].
-  const Vector3& origin_translation() const noexcept { return origin_translation_; }
+  const Vector3<Scalar>& origin_translation() const noexcept { return origin_translation_; }
   /// parent_T_joint at zero joint value.
   Pose<Scalar> origin() const noexcept {
     Pose<Scalar> T = Pose<Scalar>::Identity();
@@ -142,7 +136,7 @@ class Joint {
     return T;
   }
   /// Unit axis in the joint frame.
-  const Vector3& axis() const noexcept { return axis_; }
+  const Vector3<Scalar>& axis() const noexcept { return axis_; }
   /// Position, speed and acceleration limits.
   const JointLimits<Scalar>& limits() const noexcept { return limits_; }
   /// False when the axis is zero or non-finite, the origin is not a rotation (to orthonormal_tolerance; an accepted
@@ -167,9 +161,9 @@ class Joint {
   }
 
  private:
-  Matrix3 origin_rotation_{Matrix3::Identity()};
-  Vector3 origin_translation_{Vector3::Zero()};
-  Vector3 axis_{Vector3::UnitZ()};
+  Matrix3<Scalar> origin_rotation_{Matrix3<Scalar>::Identity()};
+  Vector3<Scalar> origin_translation_{Vector3<Scalar>::Zero()};
+  Vector3<Scalar> axis_{Vector3<Scalar>::UnitZ()};
   JointLimits<Scalar> limits_{};
   JointType type_{JointType::revolute};
   std::int8_t axis_index_{2};
@@ -189,10 +183,7 @@ class Chain {
   using JointT = Joint<Scalar>;                    ///< the joint type
   /// Joint storage: std::array for fixed N (no heap), std::vector for Eigen::Dynamic.
   using Joints = std::conditional_t<N == Eigen::Dynamic, std::vector<JointT>, std::array<JointT, (N > 0 ? N : 1)>>;
-  using Configuration = Eigen::Matrix<Scalar, N, 1>;  ///< joint vector (size N)
-  using JacobianMatrix = Eigen::Matrix<Scalar, 6, N>; ///< 6xN Jacobian
-  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;        ///< 3-vector
-  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;        ///< 3x3 matrix
+  using Configuration = JointVector<Scalar, N>;  ///< joint vector (size N)
 
   static_assert(N == Eigen::Dynamic || N > 0, "a chain needs at least one joint");
 
@@ -213,6 +204,10 @@ class Chain {
         reach_ += lo > hi ? lo : hi;
       }
     }
+    // Plain floating-point chains only: an autodiff chain takes the general inverse (the same numbers).
+    if constexpr (std::is_floating_point<Scalar>::value) {
+      if (valid_) detect_spherical_wrist();
+    }
   }
 
   /// Number of joints.
@@ -225,9 +220,9 @@ class Chain {
   /// All joints, base to tip.
   const Joints& joints() const noexcept { return joints_; }
   /// Rotation of the tool frame in the last joint frame.
-  const Matrix3& tool_rotation() const noexcept { return tool_rotation_; }
+  const Matrix3<Scalar>& tool_rotation() const noexcept { return tool_rotation_; }
   /// Tool origin in the last joint frame [m].
-  const Vector3& tool_translation() const noexcept { return tool_translation_; }
+  const Vector3<Scalar>& tool_translation() const noexcept { return tool_translation_; }
   /// lastjoint_T_tool.
   Pose<Scalar> tool() const noexcept {
     Pose<Scalar> T = Pose<Scalar>::Identity();
@@ -248,6 +243,14 @@ class Chain {
       if (!joint(i).valid()) return i;
     return valid_ ? -1 : size();
   }
+
+  /// True for a 6-joint chain whose last three joints are revolute with axes through one point, the wrist centre
+  /// (decided when the chain is built, to Constants::analytic_singular() [m]). The constraint solves then invert the
+  /// Jacobian by blocks at the wrist centre (two 3x3 inverses) instead of as a whole; the result is the same.
+  bool has_spherical_wrist() const noexcept { return spherical_wrist_; }
+  /// The wrist centre in tool-frame coordinates [m] (constant: every wrist joint rotates about it); zero when
+  /// has_spherical_wrist() is false.
+  const Vector3<Scalar>& wrist_center_in_tool() const noexcept { return wrist_center_tool_; }
 
   /// Lower position limits [rad or m] (-inf where unlimited).
   Configuration lower_limits() const { return limit_vector([](const JointLimits<Scalar>& l) { return l.lower; }); }
@@ -286,6 +289,56 @@ class Chain {
   }
 
  private:
+  /// The point nearest (least squares) to the last three joint axes at q = 0, accepted as the wrist centre when it
+  /// lies on all three within analytic_singular() (scaled by the chain's reach): that property does not depend on
+  /// the joint values, since each wrist joint rotates about a line through it.
+  void detect_spherical_wrist() noexcept {
+    if (size() != 6) return;
+    for (int i = 3; i < 6; ++i)
+      if (joint(i).type() != JointType::revolute) return;
+    // Frames from joint 3's origin frame (its rotation at 0): points and directions of the three axes.
+    Matrix3<Scalar> R = Matrix3<Scalar>::Identity();
+    Vector3<Scalar> p = Vector3<Scalar>::Zero();
+    Vector3<Scalar> pts[3], dirs[3];
+    for (int k = 0; k < 3; ++k) {
+      const JointT& j = joint(3 + k);
+      if (k > 0) {
+        p += R * j.origin_translation();
+        R = R * j.origin_rotation();
+      }
+      pts[k] = p;
+      dirs[k] = R * j.axis();
+    }
+    Matrix3<Scalar> A = Matrix3<Scalar>::Zero();
+    Vector3<Scalar> b = Vector3<Scalar>::Zero();
+    for (int k = 0; k < 3; ++k) {
+      const Matrix3<Scalar> P = Matrix3<Scalar>::Identity() - dirs[k] * dirs[k].transpose();
+      A += P;
+      b += P * pts[k];
+    }
+    // A = sum (I - d d^T) is symmetric, eigenvalues in [0, 3]; it is singular when the axes are parallel.
+    using std::abs;
+    const Vector3<Scalar> c0 = A.col(1).cross(A.col(2)), c1 = A.col(2).cross(A.col(0)), c2 = A.col(0).cross(A.col(1));
+    const Scalar det = A.col(0).dot(c0);
+    if (!(abs(det) > Scalar(1e-3))) return;  // (near-)parallel axes: no single point
+    Matrix3<Scalar> Ainv;  // rows are the cofactor cross products / det
+    Ainv.row(0) = c0.transpose() / det;
+    Ainv.row(1) = c1.transpose() / det;
+    Ainv.row(2) = c2.transpose() / det;
+    const Vector3<Scalar> c = Ainv * b;
+    using std::isfinite;
+    const Scalar tol = Constants<Scalar>::analytic_singular() * (isfinite(reach_) ? Scalar(1) + reach_ : Scalar(1));
+    for (int k = 0; k < 3; ++k) {
+      const Vector3<Scalar> d = c - pts[k];
+      if (!((d - dirs[k] * dirs[k].dot(d)).norm() <= tol)) return;
+    }
+    // c in the last joint's frame (after joint 5's origin), then in the tool frame.
+    const Vector3<Scalar> c5 = R.transpose() * (c - p);
+    wrist_center_tool_ = tool_rotation_.transpose() * (c5 - tool_translation_);
+    spherical_wrist_ = detail::all_finite(wrist_center_tool_);
+    if (!spherical_wrist_) wrist_center_tool_.setZero();
+  }
+
   template <typename F>
   Configuration limit_vector(F f) const {
     Configuration v(size());
@@ -294,10 +347,12 @@ class Chain {
   }
 
   Joints joints_{};
-  Matrix3 tool_rotation_{Matrix3::Identity()};
-  Vector3 tool_translation_{Vector3::Zero()};
+  Matrix3<Scalar> tool_rotation_{Matrix3<Scalar>::Identity()};
+  Vector3<Scalar> tool_translation_{Vector3<Scalar>::Zero()};
   bool valid_{N != Eigen::Dynamic};
   Scalar reach_{0};
+  bool spherical_wrist_{false};
+  Vector3<Scalar> wrist_center_tool_{Vector3<Scalar>::Zero()};
 };
 
 /// Chain of N joints in double.

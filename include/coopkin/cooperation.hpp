@@ -4,6 +4,8 @@
 /// \file cooperation.hpp
 /// Master/slave cooperation of two serial chains: pose constraint (eqs 5-7), joint velocity constraint (eqs 8-11)
 /// and joint acceleration constraint (eqs 12-13), derived as in docs/math.md (which lists the paper's errata).
+/// slave_rates is the one-tick call (velocity and acceleration from one factorisation); slave_velocity and
+/// slave_acceleration are the same solve at one level.
 ///
 /// Frames (paper notation): the master base O2 is the reference frame. The slave base O1 sits at
 /// B = O2_T_O1 (`slave_base`). T2 is the master tool frame, T1 the slave tool frame. q2 = master joints,
@@ -18,113 +20,14 @@
 #include "detail/chain_pass.hpp"
 #include "detail/dls.hpp"
 #include "detail/so3.hpp"
+#include "grasp.hpp"
+#include "ik.hpp"
+#include "pair.hpp"
+#include "state.hpp"
 #include "status.hpp"
+#include "types.hpp"
 
 namespace coopkin {
-
-/// Relative configuration of the slave tool T1 in the master tool T2 and its first two time derivatives.
-/// r [m], r_dot [m/s], r_ddot [m/s^2] in T2 coordinates (derivatives taken in T2, i.e. as seen by the master tool);
-/// theta [rad] spin about Z_T2 with theta_dot [rad/s], theta_ddot [rad/s^2].
-template <typename Scalar>
-struct Grasp {
-  Eigen::Matrix<Scalar, 3, 1> r{Eigen::Matrix<Scalar, 3, 1>::Zero()};       ///< T1 origin in T2 coordinates [m]
-  Eigen::Matrix<Scalar, 3, 1> r_dot{Eigen::Matrix<Scalar, 3, 1>::Zero()};   ///< d/dt of r in T2 [m/s]
-  Eigen::Matrix<Scalar, 3, 1> r_ddot{Eigen::Matrix<Scalar, 3, 1>::Zero()};  ///< d2/dt2 of r in T2 [m/s^2]
-  Scalar theta{0};       ///< spin of T1 about Z_T2, eq 7 [rad]
-  Scalar theta_dot{0};   ///< [rad/s]
-  Scalar theta_ddot{0};  ///< [rad/s^2]
-
-  /// The same grasp in another scalar type (e.g. double -> float for firmware).
-  template <typename NewScalar>
-  Grasp<NewScalar> cast() const noexcept {
-    Grasp<NewScalar> g;
-    g.r = r.template cast<NewScalar>();
-    g.r_dot = r_dot.template cast<NewScalar>();
-    g.r_ddot = r_ddot.template cast<NewScalar>();
-    g.theta = NewScalar(theta);
-    g.theta_dot = NewScalar(theta_dot);
-    g.theta_ddot = NewScalar(theta_ddot);
-    return g;
-  }
-
-  /// True when every field is finite.
-  bool finite() const noexcept {
-    const Eigen::Matrix<Scalar, 3, 1> t(theta, theta_dot, theta_ddot);
-    return detail::all_finite(r) && detail::all_finite(r_dot) && detail::all_finite(r_ddot) && detail::all_finite(t);
-  }
-};
-using Graspd = Grasp<double>;  ///< Grasp in double
-using Graspf = Grasp<float>;   ///< Grasp in float
-
-/// Eq 7: rotation of T1 relative to T2, R(theta) = [[-c, -s, 0], [-s, c, 0], [0, 0, -1]] = Rz(theta + pi) Rx(pi).
-/// - Frames: T2_R_T1, the slave tool's axes in master tool coordinates.
-/// - Units: theta in rad.
-/// - Sizes: 3 x 3.
-/// - Pre: theta finite (else NaN entries).
-/// - Status: none (an evaluation).
-/// - Eq: 7.
-template <typename Scalar>
-Eigen::Matrix<Scalar, 3, 3> relative_rotation(Scalar theta) noexcept {
-  using std::cos;
-  using std::sin;
-  const Scalar c = cos(theta), s = sin(theta);
-  Eigen::Matrix<Scalar, 3, 3> R;
-  R << -c, -s, Scalar(0), -s, c, Scalar(0), Scalar(0), Scalar(0), Scalar(-1);
-  return R;
-}
-
-/// Two chains in master/slave mode and the slave base pose O2_T_O1 in the master base frame (the reference frame).
-/// Construct as CooperativePair<S, NM, NS>{master, slave, slave_base}.
-template <typename Scalar_, int NM, int NS>
-class CooperativePair {
- public:
-  using Scalar = Scalar_;            ///< the scalar of both chains
-  using Master = Chain<Scalar, NM>;  ///< master chain type (base frame O2)
-  using Slave = Chain<Scalar, NS>;   ///< slave chain type (base frame O1)
-  static_assert(NS == Eigen::Dynamic || NS >= 6, "the slave needs at least 6 joints to follow a 6-D constraint");
-
-  /// Two default chains at a coincident base (valid only for fixed sizes).
-  CooperativePair() = default;
-  /// master (base O2 = reference frame), slave (base O1), slave_base = O2_T_O1. Check valid() after building.
-  CooperativePair(const Master& master, const Slave& slave, const Pose<Scalar>& slave_base)
-      : master_(master), slave_(slave), base_rotation_(slave_base.linear()), base_translation_(slave_base.translation()) {
-    if (detail::is_rotation(base_rotation_)) base_rotation_ = detail::orthonormalized<Scalar>(base_rotation_);
-  }
-
-  /// The master chain (base frame O2).
-  const Master& master() const noexcept { return master_; }
-  /// The slave chain (base frame O1).
-  const Slave& slave() const noexcept { return slave_; }
-  /// O2_T_O1: the slave base frame in the master base (reference) frame.
-  Pose<Scalar> slave_base() const noexcept {
-    Pose<Scalar> T = Pose<Scalar>::Identity();
-    T.linear() = base_rotation_;
-    T.translation() = base_translation_;
-    return T;
-  }
-  /// O2_R_O1.
-  const Eigen::Matrix<Scalar, 3, 3>& slave_base_rotation() const noexcept { return base_rotation_; }
-  /// Origin of O1 in O2 [m].
-  const Eigen::Matrix<Scalar, 3, 1>& slave_base_translation() const noexcept { return base_translation_; }
-  /// Both chains valid, the slave has >= 6 joints, and the base pose is a finite rigid transform.
-  bool valid() const noexcept {
-    return master_.valid() && slave_.valid() && slave_.size() >= 6 && detail::is_rotation(base_rotation_) &&
-           detail::all_finite(base_translation_);
-  }
-
-  /// The same pair in another scalar type.
-  template <typename NewScalar>
-  CooperativePair<NewScalar, NM, NS> cast() const {
-    return CooperativePair<NewScalar, NM, NS>(master_.template cast<NewScalar>(), slave_.template cast<NewScalar>(),
-                                              slave_base().template cast<NewScalar>());
-  }
-
- private:
-  Master master_{};
-  Slave slave_{};
-  Eigen::Matrix<Scalar, 3, 3> base_rotation_{Eigen::Matrix<Scalar, 3, 3>::Identity()};
-  Eigen::Matrix<Scalar, 3, 1> base_translation_{Eigen::Matrix<Scalar, 3, 1>::Zero()};
-};
 
 /// Options of the constraint solves.
 template <typename Scalar>
@@ -161,7 +64,7 @@ struct CooperationOptions {
 template <typename Scalar, int N>
 struct VelocityResult {
   Status status{Status::ok};          ///< numerical outcome, see slave_velocity
-  Eigen::Matrix<Scalar, N, 1> qdot;   ///< slave joint velocities [rad/s or m/s]
+  JointVector<Scalar, N> qdot;   ///< slave joint velocities [rad/s or m/s]
   JointFlags<N> limits{};             ///< limits the solution breaks, per joint (empty when check_limits is off)
   Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping, residual
   /// The solution may be commanded as is: usable(status) and no limit flag.
@@ -174,17 +77,32 @@ struct VelocityResult {
 template <typename Scalar, int N>
 struct AccelerationResult {
   Status status{Status::ok};          ///< numerical outcome, see slave_acceleration
-  Eigen::Matrix<Scalar, N, 1> qddot;  ///< slave joint accelerations [rad/s^2 or m/s^2]
+  JointVector<Scalar, N> qddot;  ///< slave joint accelerations [rad/s^2 or m/s^2]
   JointFlags<N> limits{};             ///< limits the solution breaks, per joint (empty when check_limits is off)
   Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping, residual
   /// The solution may be commanded as is: usable(status) and no limit flag.
   bool ok() const noexcept { return usable(status) && limits.none(); }
 };
 
+/// Result of slave_rates: this tick's slave velocity and acceleration from one factorisation of J_s.
+/// `status` is the solve's numerical outcome (both levels share it); `limits` is the union of slave_velocity's
+/// flags on qdot and slave_acceleration's flags on qddot (see VelocityResult, AccelerationResult).
+template <typename Scalar, int N>
+struct SlaveRates {
+  Status status{Status::ok};          ///< numerical outcome, see slave_rates
+  JointVector<Scalar, N> qdot;        ///< slave joint velocities [rad/s or m/s] (eq 11)
+  JointVector<Scalar, N> qddot;       ///< slave joint accelerations [rad/s^2 or m/s^2] (eq 13)
+  JointFlags<N> limits{};             ///< limits qdot or qddot break, per joint (empty when check_limits is off)
+  Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping; residual_norm of the velocity solve
+  Scalar acceleration_residual_norm{0};  ///< ||J_s qddot - rhs|| of the acceleration solve
+  /// Both rates may be commanded as they are: usable(status) and no limit flag.
+  bool ok() const noexcept { return usable(status) && limits.none(); }
+};
+
 namespace detail {
 
 template <typename Scalar>
-Pose<Scalar> slave_target_in_reference(const Mat3<Scalar>& R2, const Vec3<Scalar>& p2, const Grasp<Scalar>& g) noexcept {
+Pose<Scalar> slave_target_in_reference(const Matrix3<Scalar>& R2, const Vector3<Scalar>& p2, const Grasp<Scalar>& g) noexcept {
   Pose<Scalar> T = Pose<Scalar>::Identity();
   T.linear().noalias() = R2 * relative_rotation(g.theta);
   T.translation() = p2 + R2 * g.r;
@@ -219,14 +137,157 @@ void flag_acceleration_limits(const Chain<Scalar, N>& c, const Eigen::MatrixBase
   }
 }
 
-/// [p_target - p_actual; log(R_target R_actual^T)] in the reference frame.
+
+
+/// Sizes of the vectors in one call, for the shared validation.
+template <typename... V>
+bool sizes_are(Eigen::Index n, const V&... v) noexcept {
+  return ((v.size() == n) && ...);
+}
+template <typename... V>
+bool all_finite_each(const V&... v) noexcept {
+  return (all_finite(v) && ...);
+}
+
+/// [Rb^T a; Rb^T b] for a = v.head, b = v.tail: a 6-vector from O2 into O1 coordinates.
 template <typename Scalar>
-Vec6<Scalar> pose_difference(const Mat3<Scalar>& R_actual, const Vec3<Scalar>& p_actual, const Mat3<Scalar>& R_target,
-                             const Vec3<Scalar>& p_target) noexcept {
-  Vec6<Scalar> e;
-  e.template head<3>() = p_target - p_actual;
-  e.template tail<3>() = log_so3(R_target * R_actual.transpose());
-  return e;
+Vector6<Scalar> to_slave_base(const Matrix3<Scalar>& Rb, const Vector6<Scalar>& v) noexcept {
+  Vector6<Scalar> out;
+  out.template head<3>().noalias() = Rb.transpose() * v.template head<3>();
+  out.template tail<3>().noalias() = Rb.transpose() * v.template tail<3>();
+  return out;
+}
+
+/// Levels of solve_slave: the velocity solve (eq 11), the acceleration solve (eqs 12-13), or both.
+enum SlaveLevels : unsigned { kVelocityLevel = 1u, kAccelerationLevel = 2u };
+
+/// Outputs of solve_slave besides the status; each vector has the slave's size on return.
+template <typename Scalar, int NS>
+struct SlaveOutputs {
+  JointVector<Scalar, NS>& qdot;
+  JointVector<Scalar, NS>& qddot;
+  JointFlags<NS>& limits;
+  Diagnostics<Scalar>& diagnostics;  ///< sigma_min, damping; residual_norm of the first level solved
+  Scalar& acceleration_residual;
+};
+
+/// The one implementation of eqs 11-13 behind slave_velocity, slave_acceleration and slave_rates: one validation,
+/// one master pass, one slave pass, one factorisation of J_s, the frame change into O1 and the overflow checks.
+/// Inputs: master (q2, q2dot, q2ddot), slave (q1, q1dot: the state the acceleration is taken at). Vectors a level
+/// does not use are not read.
+template <unsigned Levels, typename Scalar, int NM, int NS>
+Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref<const JointVector<Scalar, NM>>& qm,
+                   const Eigen::Ref<const JointVector<Scalar, NM>>& qdm,
+                   const Eigen::Ref<const JointVector<Scalar, NM>>& qddm,
+                   const Eigen::Ref<const JointVector<Scalar, NS>>& qs,
+                   const Eigen::Ref<const JointVector<Scalar, NS>>& qds, const Grasp<Scalar>& g,
+                   const CooperationOptions<Scalar>& o, SlaveOutputs<Scalar, NS> out) noexcept {
+  constexpr bool vel = (Levels & kVelocityLevel) != 0u;
+  constexpr bool acc = (Levels & kAccelerationLevel) != 0u;
+  const Eigen::Index nm = pair.master().size(), ns = pair.slave().size();
+  if constexpr (vel) out.qdot.setZero(ns);
+  if constexpr (acc) out.qddot.setZero(ns);
+  out.limits.reset(static_cast<int>(ns));
+  if (!pair.valid() || !o.valid() || !sizes_are(nm, qm, qdm) || qs.size() != ns ||
+      (acc && (qddm.size() != nm || qds.size() != ns)))
+    return Status::invalid_input;
+  if (!all_finite_each(qm, qdm, qs) || !g.finite() || (acc && !all_finite_each(qddm, qds)))
+    return Status::non_finite_input;
+
+  PassOut<Scalar, NM> m;
+  PassOut<Scalar, NS> s;
+  if constexpr (acc) {
+    chain_pass<kBias | kAccel>(pair.master(), qm, qdm, qddm, m);
+    // A redundant slave also needs dJ/dt itself for the null-space term of the consistent acceleration (below).
+    constexpr unsigned slave_flags = NS == 6 ? (kJacobian | kBias) : unsigned(kJdot);
+    chain_pass<slave_flags>(pair.slave(), qs, qds, qds, s);
+  } else {
+    chain_pass<kTwist>(pair.master(), qm, qdm, qdm, m);
+    chain_pass<kJacobian>(pair.slave(), qs, s);
+  }
+
+  // The slave tool motion the closed chain demands, in O2 (docs/math.md, eqs 8-13).
+  const Vector3<Scalar> omega2 = m.twist.template tail<3>();
+  const Vector3<Scalar> w = m.R * g.r;
+  const Vector3<Scalar> wd = m.R * g.r_dot;
+  const Vector3<Scalar> o2 = m.R.col(2);
+  Vector6<Scalar> twist;
+  twist.template head<3>() = m.twist.template head<3>() + omega2.cross(w) + wd;
+  twist.template tail<3>() = omega2 + g.theta_dot * o2;
+  const auto& Rb = pair.slave_base_rotation();
+  const bool want_residual = (vel && o.pose_gain != Scalar(0)) || (acc && o.accel_stiffness != Scalar(0));
+  Vector6<Scalar> e = Vector6<Scalar>::Zero();
+  if (want_residual) {
+    const Matrix3<Scalar> R1 = Rb * s.R;
+    const Vector3<Scalar> p1 = Rb * s.p + pair.slave_base_translation();
+    e = pose_difference<Scalar>(R1, p1, m.R * relative_rotation(g.theta), m.p + w);
+  }
+  const Vector6<Scalar> twist1 = to_slave_base<Scalar>(Rb, twist);  // demanded slave twist, O1 coordinates
+  Vector6<Scalar> bv = twist1, ba = Vector6<Scalar>::Zero();
+  if constexpr (vel) {
+    if (o.pose_gain != Scalar(0)) bv += o.pose_gain * to_slave_base<Scalar>(Rb, e);
+  }
+  if constexpr (acc) {
+    const Vector3<Scalar> a2 = m.accel.template head<3>() + m.bias.template head<3>();
+    const Vector3<Scalar> alpha2 = m.accel.template tail<3>() + m.bias.template tail<3>();
+    Vector6<Scalar> a;
+    a.template head<3>() =
+        a2 + alpha2.cross(w) + omega2.cross(omega2.cross(w)) + Scalar(2) * omega2.cross(wd) + m.R * g.r_ddot;
+    a.template tail<3>() = alpha2 + g.theta_ddot * o2 + g.theta_dot * omega2.cross(o2);
+    if (o.accel_stiffness != Scalar(0)) a += o.accel_stiffness * e;
+    ba = to_slave_base<Scalar>(Rb, a) - s.bias;
+    // PD damping on the twist residual: demanded minus actual slave tool twist (J_s q1dot), O1 coordinates.
+    if (o.accel_damping != Scalar(0)) ba += o.accel_damping * (twist1 - s.J * qds);
+  }
+  if (!all_finite(bv) || !all_finite(ba) || !all_finite(s.J))  // finite inputs so large that a term overflowed
+    return Status::invalid_input;
+
+  DampedInverse<Scalar, NS> inv;
+  Vector3<Scalar> wrist_offset;  // wrist centre - tool origin, O1 coordinates (spherical wrists only)
+  if (pair.slave().has_spherical_wrist()) wrist_offset.noalias() = s.R * pair.slave().wrist_center_in_tool();
+  Status st = inv.compute(s.J, o.damping, pair.slave().has_spherical_wrist() ? &wrist_offset : nullptr);
+  out.diagnostics.min_singular_value = inv.min_singular_value();
+  out.diagnostics.damping = inv.damping();
+  bool finite = true;
+  if constexpr (vel) finite = solve_checked(inv, s.J, bv, out.qdot, out.diagnostics.residual_norm);
+  if constexpr (acc) {
+    Scalar& r = vel ? out.acceleration_residual : out.diagnostics.residual_norm;
+    inv.solve(ba, out.qddot);
+    if constexpr (NS != 6) {
+      // Redundant slave (docs/math.md, "Redundant slaves"): slave_velocity returns qdot = J^+ b with
+      // J^+ = J^T (J J^T)^-1, whose time derivative is qddot = J^+ (bdot - Jdot qdot) + (I - J^+ J) Jdot^T y,
+      // y = (J J^T)^-1 b = J^+T qdot. The second term lives in the null space of J: without it the accelerations
+      // integrate to self-motion that slave_velocity never commands.
+      if (ns > 6) {
+        const Vector6<Scalar> y = inv.solve_transpose(JointVector<Scalar, NS>(qds));
+        JointVector<Scalar, NS> u = s.Jd.transpose() * y;
+        JointVector<Scalar, NS> Pu(ns);
+        // Project onto the null space twice: J^+ goes through (J J^T)^-1, whose rounding (the condition number
+        // squared) would otherwise leak a task-space component into this term (float, corpus pairs against KDL:
+        // task-part error 8.1e-3 relative after one pass, 2.6e-4 after two, as without the term).
+        for (int pass = 0; pass < 2; ++pass) {
+          const Vector6<Scalar> Ju = s.J * u;
+          inv.solve(Ju, Pu);
+          u -= Pu;
+        }
+        out.qddot += u;
+      }
+    }
+    r = safe_norm(s.J * out.qddot - ba);
+    if (!all_finite(out.qddot)) {
+      out.qddot.setZero();
+      finite = false;
+    }
+  }
+  if (!finite) {
+    if constexpr (vel) out.qdot.setZero();
+    return Status::singular;
+  }
+  if (o.check_limits) {
+    if constexpr (vel) flag_velocity_limits(pair.slave(), qs, out.qdot, o.limit_horizon, out.limits);
+    if constexpr (acc) flag_acceleration_limits(pair.slave(), qs, qds, out.qddot, o.limit_horizon, out.limits);
+  }
+  return st;
 }
 
 }  // namespace detail
@@ -263,7 +324,7 @@ Pose<Scalar> slave_target(const CooperativePair<Scalar, NM, NS>& pair, const Eig
 /// - Status: none (an evaluation).
 /// - Eq: 5-6 (their residual).
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
-Eigen::Matrix<Scalar, 6, 1> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair,
+Vector6<Scalar> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair,
                                                 const Eigen::MatrixBase<DM>& q_master,
                                                 const Eigen::MatrixBase<DS>& q_slave,
                                                 const Grasp<Scalar>& grasp) noexcept {
@@ -272,8 +333,8 @@ Eigen::Matrix<Scalar, 6, 1> constraint_residual(const CooperativePair<Scalar, NM
   detail::PassOut<Scalar, NS> s;
   detail::chain_pass<detail::kPose>(pair.slave(), q_slave, s);
   const auto& Rb = pair.slave_base_rotation();
-  const detail::Mat3<Scalar> R1 = Rb * s.R;
-  const detail::Vec3<Scalar> p1 = Rb * s.p + pair.slave_base_translation();
+  const Matrix3<Scalar> R1 = Rb * s.R;
+  const Vector3<Scalar> p1 = Rb * s.p + pair.slave_base_translation();
   const Pose<Scalar> T = detail::slave_target_in_reference(m.R, m.p, grasp);
   return detail::pose_difference<Scalar>(R1, p1, T.linear(), T.translation());
 }
@@ -284,76 +345,47 @@ Eigen::Matrix<Scalar, 6, 1> constraint_residual(const CooperativePair<Scalar, NM
 /// with (v2, omega2) = J_m(q2) q2dot the master tool twist, all in O2 (solved in O1 coordinates). With
 /// options.pose_gain > 0 the right side gains pose_gain * constraint_residual (drift correction).
 /// Diagnostics: sigma_min of J_s, damping, residual_norm = ||J_s qdot - rhs||. No allocation for fixed sizes.
-/// - Frames: q, qdot in joint space; grasp in T2 (r, r_dot in T2 coordinates); the constraint is formed in O2 and
-/// - solved in O1 coordinates.
-/// - Units: q rad/m, qdot rad/s or m/s, r m, r_dot m/s, theta_dot rad/s, pose_gain 1/s.
-/// - Sizes: q_master and qdot_master have pair.master().size() entries, q_slave and the result pair.slave().size()
-/// - (>= 6; more joints: damped least-squares / minimum-norm solution).
+/// \param master master state (q, qdot used) [rad or m, rad/s or m/s], pair.master().size() entries each
+/// \param q_slave slave joints [rad or m], pair.slave().size() (>= 6; more joints: minimum-norm solution)
+/// - Frames: joint spaces; grasp in T2 (r, r_dot in T2 coordinates); the constraint is formed in O2, solved in O1.
+/// - Units: rad/m, rad/s or m/s; r m, r_dot m/s, theta_dot rad/s, pose_gain 1/s.
+/// - Sizes: as the parameters; the result has the slave's size.
 /// - Pre: none enforced by assertion; pair.valid(), options.valid(), matching sizes and finite inputs are checked.
 /// - Status: ok; damped (usable, near a singularity); singular (sigma_min below options.damping.singular_threshold,
-/// - on every path: finite but dominated by damping); invalid_input (invalid pair or options, size mismatch, or finite inputs so large the demanded twist overflows:
-/// - qdot = 0); non_finite_input (NaN/Inf in an input: qdot = 0). Independently of the status, `limits` flags each
-/// - joint whose speed limit qdot exceeds or whose position q + qdot * limit_horizon leaves its range (never clamped).
+///   on every path: finite but dominated by damping); invalid_input (invalid pair or options, size mismatch, or
+///   finite inputs so large the demanded twist overflows: qdot = 0); non_finite_input (NaN/Inf in an input:
+///   qdot = 0). Independently of the status, `limits` flags each joint whose speed limit qdot exceeds or whose
+///   position q + qdot * limit_horizon leaves its range (never clamped).
 /// - Eq: 8-11 (eq 11 with +theta_dot, docs/math.md erratum).
+template <typename Scalar, int NM, int NS, typename DS>
+VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                                          const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp,
+                                          const CooperationOptions<Scalar>& options = {}) noexcept {
+  VelocityResult<Scalar, NS> res;
+  JointVector<Scalar, NS> unused;
+  Scalar unused_residual{0};
+  res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
+      pair, master.q, master.qdot, master.qdot, q_slave, q_slave, grasp, options,
+      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual});
+  return res;
+}
+
+/// slave_velocity with the master state as two vectors (q_master, qdot_master): the same solve.
+/// - Contract: as slave_velocity (the ArmState form: frames, units, preconditions, statuses).
+/// - Sizes: q_master, qdot_master pair.master().size(); q_slave pair.slave().size().
+/// - Eq: 8-11.
 template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DS>
 VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair,
                                           const Eigen::MatrixBase<DM>& q_master,
                                           const Eigen::MatrixBase<DMd>& qdot_master,
                                           const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp,
                                           const CooperationOptions<Scalar>& options = {}) noexcept {
-  using detail::Vec3;
-  using detail::Vec6;
   VelocityResult<Scalar, NS> res;
-  res.qdot.setZero(pair.slave().size());
-  res.limits.reset(pair.slave().size());
-  if (!pair.valid() || !options.valid() || q_master.size() != pair.master().size() ||
-      qdot_master.size() != pair.master().size() || q_slave.size() != pair.slave().size()) {
-    res.status = Status::invalid_input;
-    return res;
-  }
-  if (!detail::all_finite(q_master) || !detail::all_finite(qdot_master) || !detail::all_finite(q_slave) ||
-      !grasp.finite()) {
-    res.status = Status::non_finite_input;
-    return res;
-  }
-  detail::PassOut<Scalar, NM> m;
-  detail::chain_pass<detail::kTwist>(pair.master(), q_master, qdot_master, qdot_master, m);
-  detail::PassOut<Scalar, NS> s;
-  detail::chain_pass<detail::kJacobian>(pair.slave(), q_slave, s);
-
-  const Vec3<Scalar> w = m.R * grasp.r;
-  const Vec3<Scalar> omega2 = m.twist.template tail<3>();
-  Vec6<Scalar> b;
-  b.template head<3>() = m.twist.template head<3>() + omega2.cross(w) + m.R * grasp.r_dot;
-  b.template tail<3>() = omega2 + grasp.theta_dot * m.R.col(2);
-  const auto& Rb = pair.slave_base_rotation();
-  if (options.pose_gain != Scalar(0)) {
-    const detail::Mat3<Scalar> R1 = Rb * s.R;
-    const Vec3<Scalar> p1 = Rb * s.p + pair.slave_base_translation();
-    b += options.pose_gain *
-         detail::pose_difference<Scalar>(R1, p1, m.R * relative_rotation(grasp.theta), m.p + w);
-  }
-  Vec6<Scalar> b1;  // right side in O1 coordinates, where J_s lives
-  b1.template head<3>().noalias() = Rb.transpose() * b.template head<3>();
-  b1.template tail<3>().noalias() = Rb.transpose() * b.template tail<3>();
-  if (!detail::all_finite(b1) || !detail::all_finite(s.J)) {  // finite inputs so large that the twist overflowed
-    res.status = Status::invalid_input;
-    return res;
-  }
-
-  detail::DampedInverse<Scalar, NS> inv;
-  Status st = inv.compute(s.J, options.damping);
-  res.qdot.noalias() = inv.solve(b1);
-  res.diagnostics.min_singular_value = inv.min_singular_value();
-  res.diagnostics.damping = inv.damping();
-  res.diagnostics.residual_norm = detail::safe_norm(s.J * res.qdot - b1);
-  if (!detail::all_finite(res.qdot)) {
-    res.qdot.setZero();
-    res.status = Status::singular;
-    return res;
-  }
-  if (options.check_limits) detail::flag_velocity_limits(pair.slave(), q_slave, res.qdot, options.limit_horizon, res.limits);
-  res.status = st;
+  JointVector<Scalar, NS> unused;
+  Scalar unused_residual{0};
+  res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
+      pair, q_master, qdot_master, qdot_master, q_slave, q_slave, grasp, options,
+      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual});
   return res;
 }
 
@@ -366,13 +398,34 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
 /// slave_velocity's minimum-norm solution (docs/math.md), so integrating q1ddot reproduces slave_velocity.
 /// (a2, alpha2) = J_m q2ddot + Jdot_m q2dot, classical accelerations in O2. With accel_stiffness/accel_damping > 0
 /// a PD correction on the pose and twist residuals is added. Diagnostics as slave_velocity.
+/// \param master master state (q, qdot, qddot), pair.master().size() entries each
+/// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
 /// - Frames: as slave_velocity; accelerations are classical (d/dt of the twists), formed in O2, solved in O1.
 /// - Units: qddot rad/s^2 or m/s^2, r_ddot m/s^2, theta_ddot rad/s^2, accel_stiffness 1/s^2, accel_damping 1/s.
-/// - Sizes: master vectors pair.master().size(), slave vectors and the result pair.slave().size().
+/// - Sizes: as the parameters; the result has the slave's size.
 /// - Pre: none enforced by assertion; validity, sizes and finiteness are checked as in slave_velocity.
-/// - Status: ok, damped, singular, invalid_input, non_finite_input: as slave_velocity (qddot = 0 when not computed).
-/// - `limits` flags acceleration limits, and speed/position limits looked ahead by limit_horizon (AccelerationResult).
+/// - Status: ok, damped, singular, invalid_input, non_finite_input: as slave_velocity (qddot = 0 when not
+///   computed). `limits` flags acceleration limits, and speed/position limits looked ahead by limit_horizon.
 /// - Eq: 12-13 (correctly differentiated: docs/math.md errata 7-8).
+template <typename Scalar, int NM, int NS>
+AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, NM, NS>& pair,
+                                                  const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+                                                  const Grasp<Scalar>& grasp,
+                                                  const CooperationOptions<Scalar>& options = {}) noexcept {
+  AccelerationResult<Scalar, NS> res;
+  JointVector<Scalar, NS> unused;
+  Scalar unused_residual{0};
+  res.status = detail::solve_slave<detail::kAccelerationLevel, Scalar, NM, NS>(
+      pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
+      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual});
+  return res;
+}
+
+/// slave_acceleration with the states as five vectors (q_master, qdot_master, qddot_master, q_slave, qdot_slave):
+/// the same solve. Prefer the ArmState form: the vectors are easy to swap.
+/// - Contract: as slave_acceleration (the ArmState form: frames, units, preconditions, statuses).
+/// - Sizes: master vectors pair.master().size(), slave vectors pair.slave().size().
+/// - Eq: 12-13.
 template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DMdd, typename DS, typename DSd>
 AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, NM, NS>& pair,
                                                   const Eigen::MatrixBase<DM>& q_master,
@@ -381,97 +434,63 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
                                                   const Eigen::MatrixBase<DS>& q_slave,
                                                   const Eigen::MatrixBase<DSd>& qdot_slave, const Grasp<Scalar>& grasp,
                                                   const CooperationOptions<Scalar>& options = {}) noexcept {
-  using detail::Vec3;
-  using detail::Vec6;
   AccelerationResult<Scalar, NS> res;
-  res.qddot.setZero(pair.slave().size());
-  res.limits.reset(pair.slave().size());
-  const int nm = pair.master().size(), ns = pair.slave().size();
-  if (!pair.valid() || !options.valid() || q_master.size() != nm || qdot_master.size() != nm ||
-      qddot_master.size() != nm || q_slave.size() != ns || qdot_slave.size() != ns) {
-    res.status = Status::invalid_input;
-    return res;
-  }
-  if (!detail::all_finite(q_master) || !detail::all_finite(qdot_master) || !detail::all_finite(qddot_master) ||
-      !detail::all_finite(q_slave) || !detail::all_finite(qdot_slave) || !grasp.finite()) {
-    res.status = Status::non_finite_input;
-    return res;
-  }
-  detail::PassOut<Scalar, NM> m;
-  detail::chain_pass<detail::kBias | detail::kAccel>(pair.master(), q_master, qdot_master, qddot_master, m);
-  detail::PassOut<Scalar, NS> s;
-  // A redundant slave also needs dJ/dt itself for the null-space term of the consistent acceleration (below).
-  constexpr unsigned slave_flags = NS == 6 ? (detail::kJacobian | detail::kBias) : unsigned(detail::kJdot);
-  detail::chain_pass<slave_flags>(pair.slave(), q_slave, qdot_slave, qdot_slave, s);
-
-  const Vec3<Scalar> omega2 = m.twist.template tail<3>();
-  const Vec3<Scalar> a2 = m.accel.template head<3>() + m.bias.template head<3>();
-  const Vec3<Scalar> alpha2 = m.accel.template tail<3>() + m.bias.template tail<3>();
-  const Vec3<Scalar> w = m.R * grasp.r;
-  const Vec3<Scalar> wd = m.R * grasp.r_dot;
-  const Vec3<Scalar> o = m.R.col(2);
-  Vec6<Scalar> acc;
-  acc.template head<3>() =
-      a2 + alpha2.cross(w) + omega2.cross(omega2.cross(w)) + Scalar(2) * omega2.cross(wd) + m.R * grasp.r_ddot;
-  acc.template tail<3>() = alpha2 + grasp.theta_ddot * o + grasp.theta_dot * omega2.cross(o);
-
-  const auto& Rb = pair.slave_base_rotation();
-  if (options.accel_stiffness != Scalar(0) || options.accel_damping != Scalar(0)) {
-    const detail::Mat3<Scalar> R1 = Rb * s.R;
-    const Vec3<Scalar> p1 = Rb * s.p + pair.slave_base_translation();
-    Vec6<Scalar> demanded_twist;
-    demanded_twist.template head<3>() = m.twist.template head<3>() + omega2.cross(w) + wd;
-    demanded_twist.template tail<3>() = omega2 + grasp.theta_dot * o;
-    const Vec6<Scalar> t1 = s.J * qdot_slave;  // actual slave twist, O1 coordinates
-    Vec6<Scalar> actual_twist;
-    actual_twist.template head<3>() = Rb * t1.template head<3>();
-    actual_twist.template tail<3>() = Rb * t1.template tail<3>();
-    acc += options.accel_stiffness *
-               detail::pose_difference<Scalar>(R1, p1, m.R * relative_rotation(grasp.theta), m.p + w) +
-           options.accel_damping * (demanded_twist - actual_twist);
-  }
-  Vec6<Scalar> b1;
-  b1.template head<3>().noalias() = Rb.transpose() * acc.template head<3>();
-  b1.template tail<3>().noalias() = Rb.transpose() * acc.template tail<3>();
-  b1 -= s.bias;
-  if (!detail::all_finite(b1) || !detail::all_finite(s.J)) {  // finite inputs so large that a term overflowed
-    res.status = Status::invalid_input;
-    return res;
-  }
-
-  detail::DampedInverse<Scalar, NS> inv;
-  Status st = inv.compute(s.J, options.damping);
-  res.qddot.noalias() = inv.solve(b1);
-  if constexpr (NS != 6) {
-    // Redundant slave (docs/math.md, "Redundant slaves"): slave_velocity returns qdot = J^+ b with
-    // J^+ = J^T (J J^T)^-1, whose time derivative is qddot = J^+ (bdot - Jdot qdot) + (I - J^+ J) Jdot^T y,
-    // y = (J J^T)^-1 b = J^+T qdot. The second term lives in the null space of J: without it the accelerations
-    // integrate to self-motion that slave_velocity never commands.
-    if (ns > 6) {
-      const detail::Vec6<Scalar> y = inv.inverse().transpose() * qdot_slave;
-      Eigen::Matrix<Scalar, NS, 1> u = s.Jd.transpose() * y;
-      // Project onto the null space twice: J^+ goes through (J J^T)^-1, whose rounding (the condition number
-      // squared) would otherwise leak a task-space component into this term (float, corpus pairs against KDL:
-      // task-part error 8.1e-3 relative after one pass, 2.6e-4 after two, as without the term).
-      for (int pass = 0; pass < 2; ++pass) {
-        const detail::Vec6<Scalar> Ju = s.J * u;
-        u.noalias() -= inv.inverse() * Ju;
-      }
-      res.qddot += u;
-    }
-  }
-  res.diagnostics.min_singular_value = inv.min_singular_value();
-  res.diagnostics.damping = inv.damping();
-  res.diagnostics.residual_norm = detail::safe_norm(s.J * res.qddot - b1);
-  if (!detail::all_finite(res.qddot)) {
-    res.qddot.setZero();
-    res.status = Status::singular;
-    return res;
-  }
-  if (options.check_limits)
-    detail::flag_acceleration_limits(pair.slave(), q_slave, qdot_slave, res.qddot, options.limit_horizon, res.limits);
-  res.status = st;
+  JointVector<Scalar, NS> unused;
+  Scalar unused_residual{0};
+  res.status = detail::solve_slave<detail::kAccelerationLevel, Scalar, NM, NS>(
+      pair, q_master, qdot_master, qddot_master, q_slave, qdot_slave, grasp, options,
+      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual});
   return res;
+}
+
+/// One cooperation tick: slave_velocity and slave_acceleration in one call, from one master pass, one slave pass
+/// and one factorisation of J_s. qdot is eq 11's solution (with pose_gain feedback), qddot eqs 12-13's at the
+/// slave state (q1, q1dot) (with the PD feedback); both equal what the two separate calls return, at about half the
+/// work. Typical use: slave.qdot = last tick's commanded qdot (or the measured one).
+/// \param master master state (q, qdot, qddot), pair.master().size() entries each
+/// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
+/// - Frames: joint spaces; the constraint is formed in O2 and solved in O1 (as slave_velocity).
+/// - Units: qdot rad/s or m/s, qddot rad/s^2 or m/s^2; gains as CooperationOptions.
+/// - Sizes: as the parameters; qdot and qddot have the slave's size.
+/// - Pre: none enforced by assertion; validity, sizes and finiteness are checked as in slave_acceleration.
+/// - Status: as slave_velocity (one status: both levels share the factorisation; singular, with qdot = qddot = 0,
+///   when either solution is not finite). `limits` = slave_velocity's flags on qdot | slave_acceleration's on qddot.
+/// - Eq: 8-13.
+template <typename Scalar, int NM, int NS>
+SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                                   const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
+                                   const CooperationOptions<Scalar>& options = {}) noexcept {
+  SlaveRates<Scalar, NS> res;
+  res.status = detail::solve_slave<detail::kVelocityLevel | detail::kAccelerationLevel, Scalar, NM, NS>(
+      pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
+      detail::SlaveOutputs<Scalar, NS>{res.qdot, res.qddot, res.limits, res.diagnostics,
+                                       res.acceleration_residual_norm});
+  return res;
+}
+
+/// Slave joint values closing the chain for master joints q_master and grasp (eqs 5-6 solved by
+/// inverse_kinematics on the slave, from seed). Same status and diagnostics as inverse_kinematics.
+/// - Frames: q_master in the master's joint space, grasp in T2; the slave target is formed in O2 and solved in O1.
+/// - Units: m, rad.
+/// - Sizes: q_master has pair.master().size() entries; seed and q pair.slave().size().
+/// - Pre: none enforced by assertion; pair validity, sizes and finiteness are checked.
+/// - Status: as inverse_kinematics; invalid_input also for an invalid pair or a q_master/seed size mismatch.
+/// - Eq: 5-6.
+template <typename Scalar, int NM, int NS, typename DM, typename DSeed>
+IkResult<Scalar, NS> slave_position(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+                                    const Grasp<Scalar>& grasp, const Eigen::MatrixBase<DSeed>& seed,
+                                    const IkOptions<Scalar>& options = {}) noexcept {
+  const bool structure_ok =
+      pair.valid() && q_master.size() == pair.master().size() && seed.size() == pair.slave().size();
+  if (!structure_ok || !detail::all_finite(q_master) || !grasp.finite()) {
+    IkResult<Scalar, NS> res;
+    res.q.setZero(pair.slave().size());
+    res.limits.reset(pair.slave().size());
+    res.at_limit.reset(pair.slave().size());
+    res.status = structure_ok ? Status::non_finite_input : Status::invalid_input;
+    return res;
+  }
+  return inverse_kinematics(pair.slave(), slave_target(pair, q_master, grasp), seed, options);
 }
 
 }  // namespace coopkin

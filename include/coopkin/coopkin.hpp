@@ -6,12 +6,16 @@
 /// separate; to_fixed<N>(chain, out) (fixed.hpp) is here.
 
 #include "config.hpp"
+#include "types.hpp"
 #include "constants.hpp"
 #include "status.hpp"
 #include "damping.hpp"
 #include "chain.hpp"
 #include "fixed.hpp"
 #include "kinematics.hpp"
+#include "grasp.hpp"
+#include "pair.hpp"
+#include "state.hpp"
 #include "cooperation.hpp"
 #include "ik.hpp"
 #include "pose_error.hpp"

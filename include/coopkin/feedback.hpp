@@ -27,8 +27,8 @@ struct RigidFit {
   Pose<Scalar> pose{Pose<Scalar>::Identity()};  ///< to_T_from (identity unless ok)
   Scalar rms_error{0};  ///< sqrt(mean |to_i - pose * from_i|^2) over the used points [m]
   int points_used{0};   ///< points that were selected by the mask and finite
-  /// status == ok.
-  bool ok() const noexcept { return status == Status::ok; }
+  /// usable(status) (only ok is usable here).
+  bool ok() const noexcept { return usable(status); }
 };
 
 /// Least-squares rigid transform T (rotation + translation, no scale) with to_i ~ T from_i, over the columns i
@@ -42,7 +42,7 @@ struct RigidFit {
 /// - Sizes: K columns (fixed, <= 32), mask bit i selects column i.
 /// - Pre: none; non-finite columns are skipped, degenerate sets and an invalid collinear_tolerance refused.
 /// - Status: ok; invalid_input (collinear_tolerance outside [sqrt(epsilon), 1), fewer than 3 usable points,
-/// - collinear, or overflow).
+///   collinear, or overflow).
 /// - Eq: none (the tracker side of the paper's Optotrak feedback loop).
 template <typename Scalar, int K>
 RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, const Eigen::Matrix<Scalar, 3, K>& to,
@@ -50,7 +50,7 @@ RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, co
                                      Scalar collinear_tolerance = Scalar(1e-3)) noexcept {
   static_assert(K != Eigen::Dynamic && K <= 32, "fixed marker capacity, at most 32");
   RigidFit<Scalar> fit;
-  Eigen::Matrix<Scalar, 3, 1> cf = Eigen::Matrix<Scalar, 3, 1>::Zero(), ct = Eigen::Matrix<Scalar, 3, 1>::Zero();
+  Vector3<Scalar> cf = Vector3<Scalar>::Zero(), ct = Vector3<Scalar>::Zero();
   std::uint32_t used = 0;
   int n = 0;
   for (int i = 0; i < K; ++i) {
@@ -69,28 +69,28 @@ RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, co
   if (n < 3) return fit;
   cf /= Scalar(n);
   ct /= Scalar(n);
-  Eigen::Matrix<Scalar, 3, 3> H = Eigen::Matrix<Scalar, 3, 3>::Zero();
-  Eigen::Matrix<Scalar, 3, 3> C = Eigen::Matrix<Scalar, 3, 3>::Zero();  // spread of the "from" set
+  Matrix3<Scalar> H = Matrix3<Scalar>::Zero();
+  Matrix3<Scalar> C = Matrix3<Scalar>::Zero();  // spread of the "from" set
   for (int i = 0; i < K; ++i) {
     if (!(used & (1u << i))) continue;
-    const Eigen::Matrix<Scalar, 3, 1> a = from.col(i) - cf, b = to.col(i) - ct;
+    const Vector3<Scalar> a = from.col(i) - cf, b = to.col(i) - ct;
     H.noalias() += a * b.transpose();
     C.noalias() += a * a.transpose();
   }
-  Eigen::JacobiSVD<Eigen::Matrix<Scalar, 3, 3>> spread(C);
+  Eigen::JacobiSVD<Matrix3<Scalar>> spread(C);
   const auto sv = spread.singularValues();  // eigenvalues of C = squared spreads, descending
   if (!(sv(0) > Scalar(0)) || !(sqrt(sv(1) / sv(0)) > collinear_tolerance)) return fit;
-  Eigen::JacobiSVD<Eigen::Matrix<Scalar, 3, 3>> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Matrix<Scalar, 3, 3> U = svd.matrixU(), V = svd.matrixV();
-  Eigen::Matrix<Scalar, 3, 3> D = Eigen::Matrix<Scalar, 3, 3>::Identity();
+  Eigen::JacobiSVD<Matrix3<Scalar>> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Matrix3<Scalar> U = svd.matrixU(), V = svd.matrixV();
+  Matrix3<Scalar> D = Matrix3<Scalar>::Identity();
   D(2, 2) = (V * U.transpose()).determinant() < Scalar(0) ? Scalar(-1) : Scalar(1);
-  const Eigen::Matrix<Scalar, 3, 3> R = V * D * U.transpose();
+  const Matrix3<Scalar> R = V * D * U.transpose();
   fit.pose.linear() = R;
   fit.pose.translation() = ct - R * cf;
   Scalar sq = 0;
   for (int i = 0; i < K; ++i) {
     if (!(used & (1u << i))) continue;
-    sq += (to.col(i) - fit.pose * Eigen::Matrix<Scalar, 3, 1>(from.col(i))).squaredNorm();
+    sq += (to.col(i) - fit.pose * Vector3<Scalar>(from.col(i))).squaredNorm();
   }
   fit.rms_error = sqrt(sq / Scalar(n));
   using std::isfinite;
@@ -108,8 +108,7 @@ RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, co
 /// - Frames: body_points in the body (tool) frame, measured in the tracker frame; returns tracker_T_body.
 /// - Units: m.
 /// - Sizes: K marker columns.
-/// - Pre: as fit_rigid_transform.
-/// - Status: as fit_rigid_transform.
+/// - Contract: as fit_rigid_transform (preconditions, statuses).
 /// - Eq: none (marker pose for the position-and-pose adjustment layer, eqs 14-15 input).
 template <typename Scalar, int K>
 RigidFit<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>& body_points,
@@ -122,8 +121,7 @@ RigidFit<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>& body_
 /// - Frames: tracker_points in the tracker frame, base_points in the robot base frame; returns base_T_tracker.
 /// - Units: m.
 /// - Sizes: K point columns.
-/// - Pre: as fit_rigid_transform.
-/// - Status: as fit_rigid_transform.
+/// - Contract: as fit_rigid_transform (preconditions, statuses).
 /// - Eq: none (the registration the paper's Optotrak setup assumes).
 template <typename Scalar, int K>
 RigidFit<Scalar> register_tracker(const Eigen::Matrix<Scalar, 3, K>& tracker_points,
@@ -139,7 +137,7 @@ RigidFit<Scalar> register_tracker(const Eigen::Matrix<Scalar, 3, K>& tracker_poi
 /// - Status: none (an evaluation).
 /// - Eq: none (the paper's marker offset (33, -34, -4) mm).
 template <typename Scalar>
-Eigen::Matrix<Scalar, 3, 1> marker_position(const Pose<Scalar>& tool, const Eigen::Matrix<Scalar, 3, 1>& marker_in_tool) noexcept {
+Vector3<Scalar> marker_position(const Pose<Scalar>& tool, const Vector3<Scalar>& marker_in_tool) noexcept {
   return tool * marker_in_tool;
 }
 
@@ -152,9 +150,9 @@ Eigen::Matrix<Scalar, 3, 1> marker_position(const Pose<Scalar>& tool, const Eige
 /// - Status: none (an evaluation).
 /// - Eq: none (converts the paper's marker tracks to tool origins).
 template <typename Scalar>
-Eigen::Matrix<Scalar, 3, 1> tool_origin_from_marker(const Eigen::Matrix<Scalar, 3, 1>& marker,
-                                                    const Eigen::Matrix<Scalar, 3, 3>& R_tool,
-                                                    const Eigen::Matrix<Scalar, 3, 1>& marker_in_tool) noexcept {
+Vector3<Scalar> tool_origin_from_marker(const Vector3<Scalar>& marker,
+                                                    const Matrix3<Scalar>& R_tool,
+                                                    const Vector3<Scalar>& marker_in_tool) noexcept {
   return marker - R_tool * marker_in_tool;
 }
 

@@ -14,12 +14,10 @@
 namespace coopkin {
 
 /// Fixed-size copy of a run-time-sized chain; false (and `out` untouched) when the joint count is not N.
-/// - Frames: unchanged.
-/// - Units: unchanged.
+/// - Frames: the same joint frames and tool, bit for bit.
 /// - Sizes: chain.size() must equal N.
-/// - Pre: none.
 /// - Status: the bool result (false on a size mismatch).
-/// - Eq: none.
+/// - Eq: none (a model conversion).
 template <int N>
 bool to_fixed(const ChainXd& chain, Chain<double, N>& out) noexcept {
   static_assert(N > 0, "N must be a fixed joint count");

@@ -10,7 +10,6 @@
 
 #include "chain.hpp"
 #include "constants.hpp"
-#include "cooperation.hpp"
 #include "detail/chain_pass.hpp"
 #include "detail/so3.hpp"
 #include "status.hpp"
@@ -42,8 +41,8 @@ struct IkOptions {
 template <typename Scalar, int N>
 struct IkResult {
   Status status{Status::not_converged};  ///< see inverse_kinematics
-  Eigen::Matrix<Scalar, N, 1> q;          ///< joint values [rad or m], always finite
-  Eigen::Matrix<Scalar, 6, 1> residual{Eigen::Matrix<Scalar, 6, 1>::Zero()};  ///< [m; rad] at q, base frame
+  JointVector<Scalar, N> q;          ///< joint values [rad or m], always finite
+  Vector6<Scalar> residual{Vector6<Scalar>::Zero()};  ///< [m; rad] at q, base frame
   /// Limit::position for each joint of q outside [lower, upper] (only possible with respect_limits off, or for a
   /// joint_limit answer of the closed-form IK).
   JointFlags<N> limits{};
@@ -57,7 +56,7 @@ struct IkResult {
 
 namespace detail {
 template <typename Scalar, int N>
-void clamp_to_limits(const Chain<Scalar, N>& chain, Eigen::Matrix<Scalar, N, 1>& q) noexcept {
+void clamp_to_limits(const Chain<Scalar, N>& chain, JointVector<Scalar, N>& q) noexcept {
   for (int i = 0; i < chain.size(); ++i) {
     const auto& l = chain.joint(i).limits();
     if (q(i) < l.lower) q(i) = l.lower;
@@ -87,18 +86,16 @@ void flag_ik_limits(const Chain<Scalar, N>& chain, IkResult<Scalar, N>& res) noe
 /// - Units: m and rad (tolerances too); seed and q in rad/m.
 /// - Sizes: seed and q have chain.size() entries; residual is a 6-vector.
 /// - Pre: none enforced by assertion; chain.valid(), options.valid(), seed size, finiteness and an orthonormal target
-/// - rotation are checked.
+///   rotation are checked.
 /// - Status: ok (both tolerances met); not_converged (iteration bound hit); unreachable (beyond chain.reach() at once,
-/// - or the iteration stalled above tolerance: out of reach, behind a joint limit, or a local minimum: try another
-/// - seed); invalid_input (invalid chain or options, size mismatch, target rotation not orthonormal: q = 0);
-/// - non_finite_input (NaN/Inf in target or seed: q = zeros projected onto the limits).
+///   or the iteration stalled above tolerance: out of reach, behind a joint limit, or a local minimum: try another
+///   seed); invalid_input (invalid chain or options, size mismatch, target rotation not orthonormal: q = 0);
+///   non_finite_input (NaN/Inf in target or seed: q = zeros projected onto the limits).
 /// - Eq: 5-6 solved for one chain (the slave's closed-chain pose).
 template <typename Scalar, int N, typename DSeed>
 IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose,
                                        const Eigen::MatrixBase<DSeed>& seed,
                                        const IkOptions<Scalar>& options = {}) noexcept {
-  using Vec6 = detail::Vec6<Scalar>;
-  using Vec = Eigen::Matrix<Scalar, N, 1>;
   using Mat = Eigen::Matrix<Scalar, N, N>;
   IkResult<Scalar, N> res;
   const int n = chain.size();
@@ -123,10 +120,10 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
     res.status = Status::invalid_input;
     return res;
   }
-  const detail::Mat3<Scalar> Rt = target_pose.linear();
-  const detail::Vec3<Scalar> pt = target_pose.translation();
+  const Matrix3<Scalar> Rt = target_pose.linear();
+  const Vector3<Scalar> pt = target_pose.translation();
 
-  Vec q = seed;
+  JointVector<Scalar, N> q = seed;
   if (options.respect_limits) detail::clamp_to_limits(chain, q);
   detail::PassOut<Scalar, N> pass;
   // Beyond the chain's reach no iteration can help: answer at once (this also keeps huge targets from overflowing
@@ -151,24 +148,24 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
     detail::flag_ik_limits(chain, res);
     return res;
   }
-  auto error_at = [&](const Vec& x, bool with_jacobian) {
+  auto error_at = [&](const JointVector<Scalar, N>& x, bool with_jacobian) {
     if (with_jacobian)
       detail::chain_pass<detail::kJacobian>(chain, x, pass);
     else
       detail::chain_pass<detail::kPose>(chain, x, pass);
-    Vec6 err = detail::pose_difference<Scalar>(pass.R, pass.p, Rt, pt);
+    Vector6<Scalar> err = detail::pose_difference<Scalar>(pass.R, pass.p, Rt, pt);
     if (options.position_only) {
       err.template tail<3>().setZero();
       if (with_jacobian) pass.J.template bottomRows<3>().setZero();
     }
     return err;
   };
-  auto converged = [&](const Vec6& e) {
+  auto converged = [&](const Vector6<Scalar>& e) {
     return e.template head<3>().norm() <= options.position_tolerance &&
            (options.position_only || e.template tail<3>().norm() <= options.rotation_tolerance);
   };
 
-  Vec6 e = error_at(q, true);
+  Vector6<Scalar> e = error_at(q, true);
   Scalar cost = e.squaredNorm();
   Scalar mu = options.initial_damping;
   Status status = Status::not_converged;
@@ -182,20 +179,20 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
     }
     // pass.J holds the Jacobian at q here.
     const Mat H = pass.J.transpose() * pass.J;
-    const Vec g = pass.J.transpose() * e;
+    const JointVector<Scalar, N> g = pass.J.transpose() * e;
     bool accepted = false;
     bool stalled = false;
     while (!accepted) {
       // Active set: a joint resting on a limit whose step points outward is frozen and the step re-solved, so
       // the other joints still make progress (plain clamping would stall there).
-      Vec dq;
+      JointVector<Scalar, N> dq;
       // frozen(j) != 0: joint j is held this iteration (any number of joints; each pass freezes at least one
       // more joint or ends, so at most n + 1 passes).
       Eigen::Matrix<std::uint8_t, N, 1> frozen = Eigen::Matrix<std::uint8_t, N, 1>::Zero(n);
       for (int pass_i = 0; pass_i <= n; ++pass_i) {
         Mat A = H;
         A.diagonal().array() += mu * (H.diagonal().array() + Scalar(1));
-        Vec gg = g;
+        JointVector<Scalar, N> gg = g;
         for (int j = 0; j < n; ++j) {
           if (frozen(j) != 0u) {
             A.row(j).setZero();
@@ -219,14 +216,14 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
       }
       const Scalar dmax = dq.cwiseAbs().maxCoeff();
       if (dmax > options.max_step) dq *= options.max_step / dmax;
-      Vec qn = q + dq;
+      JointVector<Scalar, N> qn = q + dq;
       if (options.respect_limits) detail::clamp_to_limits(chain, qn);
       const Scalar step = (qn - q).norm();
       if (!(step > eps * (Scalar(1) + q.norm()))) {
         stalled = true;
         break;
       }
-      const Vec6 en = error_at(qn, false);
+      const Vector6<Scalar> en = error_at(qn, false);
       const Scalar cn = en.squaredNorm();
       if (cn < cost) {
         q = qn;
@@ -264,37 +261,6 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
   res.diagnostics.residual_norm = detail::safe_norm(e);
   detail::flag_ik_limits(chain, res);
   return res;
-}
-
-/// Slave joint values closing the chain for master joints q_master and grasp (eqs 5-6 solved by
-/// inverse_kinematics on the slave, from seed). Same status and diagnostics as inverse_kinematics.
-/// - Frames: q_master in the master's joint space, grasp in T2; the slave target is formed in O2 and solved in O1.
-/// - Units: m, rad.
-/// - Sizes: q_master has pair.master().size() entries; seed and q pair.slave().size().
-/// - Pre: none enforced by assertion; pair validity, sizes and finiteness are checked.
-/// - Status: as inverse_kinematics; invalid_input also for an invalid pair or a q_master/seed size mismatch.
-/// - Eq: 5-6.
-template <typename Scalar, int NM, int NS, typename DM, typename DSeed>
-IkResult<Scalar, NS> slave_position(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
-                                    const Grasp<Scalar>& grasp, const Eigen::MatrixBase<DSeed>& seed,
-                                    const IkOptions<Scalar>& options = {}) noexcept {
-  if (!pair.valid() || q_master.size() != pair.master().size() || seed.size() != pair.slave().size()) {
-    IkResult<Scalar, NS> res;
-    res.q.setZero(pair.slave().size());
-    res.limits.reset(pair.slave().size());
-    res.at_limit.reset(pair.slave().size());
-    res.status = Status::invalid_input;
-    return res;
-  }
-  if (!detail::all_finite(q_master) || !grasp.finite()) {
-    IkResult<Scalar, NS> res;
-    res.q.setZero(pair.slave().size());
-    res.limits.reset(pair.slave().size());
-    res.at_limit.reset(pair.slave().size());
-    res.status = Status::non_finite_input;
-    return res;
-  }
-  return inverse_kinematics(pair.slave(), slave_target(pair, q_master, grasp), seed, options);
 }
 
 }  // namespace coopkin

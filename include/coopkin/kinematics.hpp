@@ -18,7 +18,7 @@ namespace coopkin {
 template <typename Scalar, int N>
 struct PoseJacobian {
   Pose<Scalar> pose;                      ///< tool frame in the base frame
-  Eigen::Matrix<Scalar, 6, N> jacobian;   ///< 6xN, base axes, tool-origin reference point, [linear; angular]
+  JacobianMatrix<Scalar, N> jacobian;   ///< 6xN, base axes, tool-origin reference point, [linear; angular]
 };
 
 /// Tool pose in the chain's base frame (base_T_tool), for joint values q (size N).
@@ -49,20 +49,19 @@ Pose<Scalar> forward_kinematics(const Chain<Scalar, N>& chain, const Eigen::Matr
 /// - Status: none (an evaluation).
 /// - Eq: J = [J_lambda; J_alpha] of eqs 8-11 and eq 15.
 template <typename Scalar, int N, typename Derived>
-Eigen::Matrix<Scalar, 6, N> jacobian(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
+JacobianMatrix<Scalar, N> jacobian(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
   detail::PassOut<Scalar, N> out;
   detail::chain_pass<detail::kJacobian>(chain, q, out);
   return out.J;
 }
 
 /// Tool pose (base frame) and Jacobian (as jacobian()) from a single pass.
-/// - Frames: as forward_kinematics and jacobian.
-/// - Units: as forward_kinematics and jacobian.
+/// - Contract: as forward_kinematics and jacobian (frames, units), from one pass.
 /// - Sizes: q has N = chain.size() entries; jacobian is 6 x N.
 /// - Pre: chain.valid() (not checked here: an evaluation); q finite, else the result is NaN. Debug builds assert the
 ///   sizes.
 /// - Status: none (an evaluation).
-/// - Eq: as forward_kinematics and jacobian (eqs 5-6, 8-11).
+/// - Eq: 5-6 and 8-11 (the pose and the Jacobian of those equations).
 template <typename Scalar, int N, typename Derived>
 PoseJacobian<Scalar, N> pose_and_jacobian(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
   detail::PassOut<Scalar, N> out;
@@ -83,7 +82,7 @@ PoseJacobian<Scalar, N> pose_and_jacobian(const Chain<Scalar, N>& chain, const E
 /// - Status: none (an evaluation).
 /// - Eq: (v, omega) = J(q) qdot, the left sides of eqs 8-9.
 template <typename Scalar, int N, typename DQ, typename DQd>
-Eigen::Matrix<Scalar, 6, 1> tool_twist(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+Vector6<Scalar> tool_twist(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                                        const Eigen::MatrixBase<DQd>& qdot) noexcept {
   detail::PassOut<Scalar, N> out;
   detail::chain_pass<detail::kTwist>(chain, q, qdot, qdot, out);
@@ -101,7 +100,7 @@ Eigen::Matrix<Scalar, 6, 1> tool_twist(const Chain<Scalar, N>& chain, const Eige
 /// - Status: none (an evaluation).
 /// - Eq: the Jdot qdot term of eqs 12-13.
 template <typename Scalar, int N, typename DQ, typename DQd>
-Eigen::Matrix<Scalar, 6, 1> jacobian_dot_times_qdot(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+Vector6<Scalar> jacobian_dot_times_qdot(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                                                     const Eigen::MatrixBase<DQd>& qdot) noexcept {
   detail::PassOut<Scalar, N> out;
   detail::chain_pass<detail::kBias>(chain, q, qdot, qdot, out);
@@ -119,7 +118,7 @@ Eigen::Matrix<Scalar, 6, 1> jacobian_dot_times_qdot(const Chain<Scalar, N>& chai
 /// - Status: none (an evaluation).
 /// - Eq: the Jdot of eqs 12-13 (and of the redundant slave's consistent acceleration, docs/math.md).
 template <typename Scalar, int N, typename DQ, typename DQd>
-Eigen::Matrix<Scalar, 6, N> jacobian_derivative(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+JacobianMatrix<Scalar, N> jacobian_derivative(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                                                 const Eigen::MatrixBase<DQd>& qdot) noexcept {
   detail::PassOut<Scalar, N> out;
   detail::chain_pass<detail::kJdot>(chain, q, qdot, qdot, out);
@@ -136,7 +135,7 @@ Eigen::Matrix<Scalar, 6, N> jacobian_derivative(const Chain<Scalar, N>& chain, c
 /// - Status: none (an evaluation).
 /// - Eq: the left side of eqs 12-13, J qddot + Jdot qdot.
 template <typename Scalar, int N, typename DQ, typename DQd, typename DQdd>
-Eigen::Matrix<Scalar, 6, 1> tool_acceleration(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+Vector6<Scalar> tool_acceleration(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                                               const Eigen::MatrixBase<DQd>& qdot,
                                               const Eigen::MatrixBase<DQdd>& qddot) noexcept {
   detail::PassOut<Scalar, N> out;

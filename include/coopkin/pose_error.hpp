@@ -26,8 +26,8 @@ namespace coopkin {
 /// - Status: none (an evaluation).
 /// - Eq: 14 (the paper's dX, as a rotation vector instead of Euler differences: erratum in docs/math.md).
 template <typename Scalar>
-Eigen::Matrix<Scalar, 6, 1> pose_error(const Pose<Scalar>& current, const Pose<Scalar>& desired) noexcept {
-  Eigen::Matrix<Scalar, 6, 1> e;
+Vector6<Scalar> pose_error(const Pose<Scalar>& current, const Pose<Scalar>& desired) noexcept {
+  Vector6<Scalar> e;
   e.template head<3>() = desired.translation() - current.translation();
   e.template tail<3>() = detail::log_so3(desired.linear() * current.linear().transpose());
   return e;
@@ -37,15 +37,14 @@ Eigen::Matrix<Scalar, 6, 1> pose_error(const Pose<Scalar>& current, const Pose<S
 /// [B_R_A e_p; B_R_A e_phi]. E.g. the paper measures the master tool relative to the slave tool frame T1 and must
 /// express it in the master base O2 before eq 15: e_O2 = express_error(O2_R_T1, e_T1).
 /// - Frames: e given in frame A, returned in frame B; R_B_A = B_R_A.
-/// - Units: as the input.
 /// - Sizes: 3 x 3 rotation, 6-vectors.
 /// - Pre: R_B_A a rotation (an evaluation).
 /// - Status: none (an evaluation).
 /// - Eq: 14-15 (error measured in T1, expressed in O2 before eq 15).
 template <typename Scalar>
-Eigen::Matrix<Scalar, 6, 1> express_error(const Eigen::Matrix<Scalar, 3, 3>& R_B_A,
-                                          const Eigen::Matrix<Scalar, 6, 1>& error_in_A) noexcept {
-  Eigen::Matrix<Scalar, 6, 1> e;
+Vector6<Scalar> express_error(const Matrix3<Scalar>& R_B_A,
+                                          const Vector6<Scalar>& error_in_A) noexcept {
+  Vector6<Scalar> e;
   e.template head<3>() = R_B_A * error_in_A.template head<3>();
   e.template tail<3>() = R_B_A * error_in_A.template tail<3>();
   return e;
@@ -61,11 +60,11 @@ Eigen::Matrix<Scalar, 6, 1> express_error(const Eigen::Matrix<Scalar, 3, 3>& R_B
 /// - Status: none (an evaluation).
 /// - Eq: none (maps the paper's (alpha, beta, gamma) error of eq 14 to a rotation vector).
 template <typename Scalar>
-Eigen::Matrix<Scalar, 3, 3> euler_rpy_rate_matrix(Scalar pitch, Scalar yaw) noexcept {
+Matrix3<Scalar> euler_rpy_rate_matrix(Scalar pitch, Scalar yaw) noexcept {
   using std::cos;
   using std::sin;
   const Scalar cb = cos(pitch), sb = sin(pitch), cg = cos(yaw), sg = sin(yaw);
-  Eigen::Matrix<Scalar, 3, 3> E;
+  Matrix3<Scalar> E;
   E << cb * cg, -sg, Scalar(0), cb * sg, cg, Scalar(0), -sb, Scalar(0), Scalar(1);
   return E;
 }
@@ -73,15 +72,15 @@ Eigen::Matrix<Scalar, 3, 3> euler_rpy_rate_matrix(Scalar pitch, Scalar yaw) noex
 /// First-order conversion of a small roll-pitch-yaw error (d_roll, d_pitch, d_yaw) measured at angles
 /// (roll, pitch, yaw) into a rotation vector usable as the angular part of pose_error: E(pitch, yaw) * d_angles.
 /// Accurate to second order in the error size; meaningless near gimbal lock.
-/// - Frames: as euler_rpy_rate_matrix.
+/// - Contract: as euler_rpy_rate_matrix (frames).
 /// - Units: rad.
 /// - Sizes: 3-vectors.
 /// - Pre: small errors away from gimbal lock.
 /// - Status: none (an evaluation).
 /// - Eq: 14 (Euler-angle error of the paper converted for eq 15).
 template <typename Scalar>
-Eigen::Matrix<Scalar, 3, 1> euler_rpy_error_to_rotation_vector(const Eigen::Matrix<Scalar, 3, 1>& rpy,
-                                                               const Eigen::Matrix<Scalar, 3, 1>& d_rpy) noexcept {
+Vector3<Scalar> euler_rpy_error_to_rotation_vector(const Vector3<Scalar>& rpy,
+                                                               const Vector3<Scalar>& d_rpy) noexcept {
   return euler_rpy_rate_matrix(rpy.y(), rpy.z()) * d_rpy;
 }
 

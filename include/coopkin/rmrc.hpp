@@ -56,8 +56,8 @@ Scalar rmrc_joint_bound(const Chain<Scalar, N>& chain, int i, const RmrcOptions<
 template <typename Scalar, int N>
 struct RmrcStep {
   Status status{Status::ok};  ///< numerical outcome: ok, damped, singular (no move), invalid/non-finite input
-  Eigen::Matrix<Scalar, N, 1> dq;      ///< commanded increment [rad or m], always finite
-  Eigen::Matrix<Scalar, N, 1> q_next;  ///< q + dq [rad or m], always finite
+  JointVector<Scalar, N> dq;      ///< commanded increment [rad or m], always finite
+  JointVector<Scalar, N> q_next;  ///< q + dq [rad or m], always finite
   /// Per joint, what shaped the step: Limit::step (its unscaled step exceeded max_joint_step), Limit::velocity (it
   /// exceeded speed limit * period), Limit::position (q + dq was clamped onto a position limit).
   JointFlags<N> limits{};
@@ -78,18 +78,18 @@ struct RmrcStep {
 /// - Sizes: q, dq and q_next have chain.size() (>= 6) entries; error is a 6-vector.
 /// - Pre: none enforced by assertion; chain and options validity, size and finiteness are checked.
 /// - Status: ok; damped; singular (the arm holds: dq = 0, q_next = q, on every path); invalid_input (invalid
-/// - chain/options, size, or an overflowing unbounded step: dq = 0);
-/// - non_finite_input (dq = 0, q_next = q if finite). `limits` reports step bounds and position clamps per joint
-/// - (any number of joints); a clamped step still moves (ok() is false).
+///   chain/options, size, or an overflowing unbounded step: dq = 0);
+///   non_finite_input (dq = 0, q_next = q if finite). `limits` reports step bounds and position clamps per joint
+///   (any number of joints); a clamped step still moves (ok() is false).
 /// - Eq: 14-15 (dq = J^-1 dX, damped).
 template <typename Scalar, int N, typename DQ>
 RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
-                              const Eigen::Matrix<Scalar, 6, 1>& error, const RmrcOptions<Scalar>& options = {}) noexcept {
+                              const Vector6<Scalar>& error, const RmrcOptions<Scalar>& options = {}) noexcept {
   using std::abs;
   RmrcStep<Scalar, N> res;
   const int n = chain.size();
   res.dq.setZero(n);
-  res.q_next = Eigen::Matrix<Scalar, N, 1>::Zero(n);
+  res.q_next = JointVector<Scalar, N>::Zero(n);
   res.limits.reset(n);
   if (!chain.valid() || !options.valid() || q.size() != n || n < 6) {
     res.status = Status::invalid_input;
@@ -103,23 +103,26 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
   detail::PassOut<Scalar, N> pass;
   detail::chain_pass<detail::kJacobian>(chain, q, pass);
   detail::DampedInverse<Scalar, N> inv;
-  Status st = inv.compute(pass.J, options.damping);
+  Vector3<Scalar> wrist_offset;  // wrist centre - tool origin, base coordinates (spherical wrists only)
+  if (chain.has_spherical_wrist()) wrist_offset.noalias() = pass.R * chain.wrist_center_in_tool();
+  Status st = inv.compute(pass.J, options.damping, chain.has_spherical_wrist() ? &wrist_offset : nullptr);
   // The step is solved as direction * magnitude: dq = gain * e_max * J^+ (error / e_max), so that a huge (finite)
   // error cannot overflow before the step bound below shortens it (equal to gain J^+ error up to rounding otherwise).
   using std::isfinite;
   const Scalar e_max = error.cwiseAbs().maxCoeff();
   const Scalar magnitude = e_max > Scalar(1) ? e_max : Scalar(1);
-  Eigen::Matrix<Scalar, N, 1> dir = inv.solve(Eigen::Matrix<Scalar, 6, 1>(error / magnitude));
+  JointVector<Scalar, N> dir(n);
+  Scalar unit_residual{0};
+  const bool finite = detail::solve_checked(inv, pass.J, Vector6<Scalar>(error / magnitude), dir, unit_residual);
   res.diagnostics.min_singular_value = inv.min_singular_value();
   res.diagnostics.damping = inv.damping();
-  if (!detail::all_finite(dir) || st == Status::singular) {  // singular: hold, whatever path found it
+  if (!finite || st == Status::singular) {  // singular: hold, whatever path found it
     res.status = Status::singular;
     res.q_next = q;
     return res;
   }
   const Scalar full = options.gain * magnitude;  // the full step is full * dir (may be huge, is finite)
-  res.diagnostics.residual_norm =
-      detail::safe_norm(pass.J * dir - Eigen::Matrix<Scalar, 6, 1>(error / magnitude)) * full;
+  res.diagnostics.residual_norm = unit_residual * full;
   if (!isfinite(res.diagnostics.residual_norm)) res.diagnostics.residual_norm = std::numeric_limits<Scalar>::max();
   // Per-joint step bound: scale the whole step (keeps its direction), and say which joints asked for more.
   Scalar scale = Scalar(1);
@@ -136,14 +139,14 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
       if (s < scale) scale = s;
     }
   }
-  Eigen::Matrix<Scalar, N, 1> dq = dir * (full * scale);
+  JointVector<Scalar, N> dq = dir * (full * scale);
   res.step_scale = scale;
   if (!detail::all_finite(dq)) {  // only with an unbounded step (max_joint_step = inf) and a huge error
     res.status = Status::invalid_input;
     res.q_next = q;
     return res;
   }
-  Eigen::Matrix<Scalar, N, 1> qn = q + dq;
+  JointVector<Scalar, N> qn = q + dq;
   if (options.clamp_to_limits) {
     for (int i = 0; i < n; ++i) {
       const auto& l = chain.joint(i).limits();
@@ -192,12 +195,12 @@ struct RmrcHistoryEntry {
 template <typename Scalar, int N, int Capacity = 64>
 struct RmrcLoopResult {
   Status status{Status::not_converged};  ///< ok (tolerances met), not_converged (bound hit), or the failing step's
-  Eigen::Matrix<Scalar, N, 1> q;  ///< last commanded configuration [rad or m]
+  JointVector<Scalar, N> q;  ///< last commanded configuration [rad or m]
   int iterations{0};              ///< steps taken
   std::array<RmrcHistoryEntry<Scalar>, Capacity> history{};  ///< finite measured errors, oldest first
   int count{0};                   ///< entries of history in use
-  /// True when the tolerances were met.
-  bool ok() const noexcept { return status == Status::ok; }
+  /// usable(status): the tolerances were met (the loop ends ok, or with a step's unusable status).
+  bool ok() const noexcept { return usable(status); }
 };
 
 /// Iterate measure -> rmrc_step -> command. `measure(q)` returns the pose error [dp; dphi] in the chain base frame
@@ -209,8 +212,8 @@ struct RmrcLoopResult {
 /// - Sizes: q0 and q have chain.size() entries; history holds up to Capacity entries.
 /// - Pre: measure must be callable with the configuration and return a 6-vector; options.valid() is checked.
 /// - Status: ok (tolerances met); not_converged (max_iterations steps); the failing step's status (singular,
-/// - invalid_input, ...); non_finite_input (a measurement or q0 held NaN/Inf; not recorded in history);
-/// - invalid_input (invalid options or q0 size).
+///   invalid_input, ...); non_finite_input (a measurement or q0 held NaN/Inf; not recorded in history);
+///   invalid_input (invalid options or q0 size).
 /// - Eq: 14-15 iterated (the paper's L3 loop, Figs 6-7).
 template <int Capacity = 64, typename Scalar, int N, typename DQ, typename Measure>
 RmrcLoopResult<Scalar, N, Capacity> rmrc_loop(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q0,
@@ -228,7 +231,7 @@ RmrcLoopResult<Scalar, N, Capacity> rmrc_loop(const Chain<Scalar, N>& chain, con
     return res;
   }
   for (int it = 0;; ++it) {
-    const Eigen::Matrix<Scalar, 6, 1> e = measure(static_cast<const Eigen::Matrix<Scalar, N, 1>&>(res.q));
+    const Vector6<Scalar> e = measure(static_cast<const JointVector<Scalar, N>&>(res.q));
     if (!detail::all_finite(e)) {  // not recorded: the history holds finite measurements only
       res.status = Status::non_finite_input;
       return res;

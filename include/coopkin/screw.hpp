@@ -57,7 +57,7 @@ class ScrewCoupling {
   }
 
  private:
-  static constexpr Scalar two_pi() noexcept { return Scalar(2 * 3.14159265358979323846); }
+  static constexpr Scalar two_pi() noexcept { return Scalar(2) * pi<Scalar>; }
   static Status check(Scalar pitch, Handedness hand) noexcept {
     const auto fin = [](Scalar x) { return x - x == Scalar(0); };
     if (!fin(pitch)) return Status::non_finite_input;
@@ -180,7 +180,7 @@ class ScrewFeedProfile {
   /// Grasp at time t: r = start.r - fed(t) z, theta = start.theta + theta_dot_for(-fed(t)) (eq 18 at every t).
   Grasp<Scalar> grasp(Scalar t) const noexcept {
     Grasp<Scalar> g = start_;
-    const Eigen::Matrix<Scalar, 3, 1> z = Eigen::Matrix<Scalar, 3, 1>::UnitZ();
+    const Vector3<Scalar> z = Vector3<Scalar>::UnitZ();
     const Scalar d = fed(t), v = master_feed_speed(t), a = feed_acceleration(t);
     g.r = start_.r - d * z;
     g.r_dot = -v * z;

@@ -26,6 +26,8 @@ enum class Status : std::uint8_t {
 };
 
 /// True when the numbers may be used by a controller (ok or damped). Limits are checked separately (JointFlags).
+/// Every result's ok() means the same: usable(status) and, for results that carry per-joint limit flags, no flag
+/// (RmrcStep: no position clamp, and some motion left; its step-bound flags only shorten the step).
 constexpr bool usable(Status s) noexcept { return s == Status::ok || s == Status::damped; }
 
 /// A stable lower-case name for logs ("ok", "damped", "singular", ...).

@@ -450,9 +450,7 @@ inline ChainXd load_urdf_string(const std::string& xml, const std::string& base_
 /// Chain from base_link to tip_link of the URDF file at `path`. Throws UrdfError (file missing, a directory,
 /// unreadable, larger than urdf_max_document_bytes, a binary file, and everything load_urdf_string reports).
 /// Safe to call from several threads at once.
-/// - Frames: as load_urdf_string.
-/// - Units: as load_urdf_string.
-/// - Sizes: as load_urdf_string.
+/// - Contract: as load_urdf_string (frames, units, sizes), plus the file errors above.
 /// - Pre: none (throws UrdfError; allocates).
 /// - Status: none: throws UrdfError.
 /// - Eq: none (model input).
@@ -480,12 +478,10 @@ inline ChainXd load_urdf(const std::string& path, const std::string& base_link, 
 
 /// Fixed-size copy of a run-time-sized chain; throws UrdfError naming both counts on a mismatch (the noexcept
 /// overload `to_fixed<N>(chain, out)` is in coopkin/fixed.hpp, which needs no urdfdom).
-/// - Frames: unchanged.
-/// - Units: unchanged.
+/// - Frames: the same joint frames and tool, bit for bit.
 /// - Sizes: chain.size() must equal N.
-/// - Pre: none.
 /// - Status: none: throws UrdfError on a size mismatch.
-/// - Eq: none.
+/// - Eq: none (a model conversion).
 template <int N>
 Chain<double, N> to_fixed(const ChainXd& chain) {
   Chain<double, N> out;

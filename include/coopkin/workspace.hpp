@@ -41,8 +41,8 @@ struct Reachability {
   /// ok (an IK run reached the point); unreachable (no seed reached it, or it lies beyond the reach);
   /// invalid_input (invalid chain or options); non_finite_input (the point held NaN/Inf).
   Status status{Status::invalid_input};
-  /// status == ok: the point is reachable.
-  bool ok() const noexcept { return status == Status::ok; }
+  /// usable(status) (only ok is usable here): the point is reachable.
+  bool ok() const noexcept { return usable(status); }
   /// Same as ok().
   explicit operator bool() const noexcept { return ok(); }
 };
@@ -64,10 +64,10 @@ inline double workspace_uniform(std::uint32_t& state) noexcept {
 /// - Sizes: point is a 3-vector; the chain may have any size.
 /// - Pre: none; invalid options or chain, a non-finite point or one beyond chain.reach() are answered.
 /// - Status: in the result: ok only when an IK run returned ok; unreachable; invalid_input (invalid chain or
-/// - options, see WorkspaceOptions::valid); non_finite_input (point NaN/Inf).
+///   options, see WorkspaceOptions::valid); non_finite_input (point NaN/Inf).
 /// - Eq: none (workspace analysis behind the paper's section on the cooperative workspace).
 template <typename Scalar, int N>
-Reachability position_reachable(const Chain<Scalar, N>& chain, const Eigen::Matrix<Scalar, 3, 1>& point,
+Reachability position_reachable(const Chain<Scalar, N>& chain, const Vector3<Scalar>& point,
                                 const WorkspaceOptions<Scalar>& options = {}) noexcept {
   Reachability out;
   if (!options.valid() || !chain.valid()) return out;  // invalid_input
@@ -83,14 +83,14 @@ Reachability position_reachable(const Chain<Scalar, N>& chain, const Eigen::Matr
   Pose<Scalar> target = Pose<Scalar>::Identity();
   target.translation() = point;
   std::uint32_t state = options.rng_seed;
-  Eigen::Matrix<Scalar, N, 1> seed = Eigen::Matrix<Scalar, N, 1>::Zero(chain.size());
+  JointVector<Scalar, N> seed = JointVector<Scalar, N>::Zero(chain.size());
   for (int s = 0; s < options.seeds; ++s) {
     if (s > 0) {
       for (int i = 0; i < chain.size(); ++i) {
         const auto& l = chain.joint(i).limits();
         using std::isfinite;
-        const double lo = isfinite(double(l.lower)) ? double(l.lower) : -3.14159265358979;
-        const double hi = isfinite(double(l.upper)) ? double(l.upper) : 3.14159265358979;
+        const double lo = isfinite(double(l.lower)) ? double(l.lower) : -pi<double>;
+        const double hi = isfinite(double(l.upper)) ? double(l.upper) : pi<double>;
         seed(i) = Scalar(lo + (hi - lo) * detail::workspace_uniform(state));
       }
     }
@@ -113,15 +113,15 @@ Reachability position_reachable(const Chain<Scalar, N>& chain, const Eigen::Matr
 /// - Sizes: point is a 3-vector.
 /// - Pre: none; as position_reachable for each arm.
 /// - Status: in the result: ok when both arms reach the point; otherwise the master's answer if it is not ok, else
-/// - the slave's (unreachable, invalid_input for invalid options, non_finite_input).
+///   the slave's (unreachable, invalid_input for invalid options, non_finite_input).
 /// - Eq: none (the paper's cooperative workspace).
 template <typename Scalar, int NM, int NS>
 Reachability cooperatively_reachable(const CooperativePair<Scalar, NM, NS>& pair,
-                                     const Eigen::Matrix<Scalar, 3, 1>& point,
+                                     const Vector3<Scalar>& point,
                                      const WorkspaceOptions<Scalar>& options = {}) noexcept {
   const Reachability m = position_reachable(pair.master(), point, options);
   if (!m.ok()) return m;
-  const Eigen::Matrix<Scalar, 3, 1> in_slave =
+  const Vector3<Scalar> in_slave =
       pair.slave_base_rotation().transpose() * (point - pair.slave_base_translation());
   return position_reachable(pair.slave(), in_slave, options);
 }
@@ -134,9 +134,10 @@ struct LineExtent {
   /// invalid_input (direction zero, max_distance not finite and > 0, invalid options or chains);
   /// non_finite_input (inside or direction NaN/Inf). t_min = t_max = 0 unless ok.
   Status status{Status::invalid_input};
-  bool ok{false};   ///< status == ok
   Scalar t_min{0};  ///< smallest t <= 0 reached [m]
   Scalar t_max{0};  ///< largest t >= 0 reached [m]
+  /// usable(status) (only ok is usable here): the interval was found.
+  bool ok() const noexcept { return usable(status); }
 };
 
 /// Extent of the cooperative workspace along the line inside + t * direction (reference frame): the largest
@@ -149,12 +150,12 @@ struct LineExtent {
 /// - Sizes: 3-vectors.
 /// - Pre: none; malformed arguments are answered in the status.
 /// - Status: in the result: ok; unreachable; not_converged; invalid_input (also for invalid options, see
-/// - WorkspaceOptions::valid); non_finite_input (see LineExtent).
+///   WorkspaceOptions::valid); non_finite_input (see LineExtent).
 /// - Eq: none (the paper's workspace extents, docs/powercube.md).
 template <typename Scalar, int NM, int NS>
 LineExtent<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pair,
-                                      const Eigen::Matrix<Scalar, 3, 1>& inside,
-                                      const Eigen::Matrix<Scalar, 3, 1>& direction, Scalar max_distance,
+                                      const Vector3<Scalar>& inside,
+                                      const Vector3<Scalar>& direction, Scalar max_distance,
                                       const WorkspaceOptions<Scalar>& options = {}) noexcept {
   LineExtent<Scalar> out;
   using std::isfinite;
@@ -162,7 +163,7 @@ LineExtent<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pai
     out.status = Status::non_finite_input;
     return out;
   }
-  Eigen::Matrix<Scalar, 3, 1> d;
+  Vector3<Scalar> d;
   if (!options.valid() || !pair.master().valid() || !pair.slave().valid() || !detail::unit_vector(direction, d) ||
       !(max_distance > Scalar(0)))
     return out;  // invalid_input
@@ -174,13 +175,13 @@ LineExtent<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pai
   bool converged = true;
   auto bisect = [&](Scalar sign) {
     Scalar lo = 0, hi = max_distance;
-    if (cooperatively_reachable(pair, Eigen::Matrix<Scalar, 3, 1>(inside + sign * hi * d), options)) return hi;
+    if (cooperatively_reachable(pair, Vector3<Scalar>(inside + sign * hi * d), options)) return hi;
     // Bounded: each step halves [lo, hi]; from the largest finite length to below any resolution takes fewer
     // than 2200 halvings in double (and far fewer in float). A midpoint that rounds onto an end stops early.
     for (int k = 0; k < 2200 && hi - lo > options.resolution; ++k) {
       const Scalar mid = lo + (hi - lo) / Scalar(2);
       if (!(mid > lo && mid < hi)) break;
-      if (cooperatively_reachable(pair, Eigen::Matrix<Scalar, 3, 1>(inside + sign * mid * d), options))
+      if (cooperatively_reachable(pair, Vector3<Scalar>(inside + sign * mid * d), options))
         lo = mid;
       else
         hi = mid;
@@ -197,7 +198,6 @@ LineExtent<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pai
   out.t_max = t_max;
   out.t_min = t_min;
   out.status = Status::ok;
-  out.ok = true;
   return out;
 }
 

@@ -24,18 +24,18 @@ enum PassFlags : unsigned { kPose = 0u, kJacobian = 1u, kTwist = 2u, kBias = 4u,
 
 template <typename Scalar, int N>
 struct PassOut {
-  Mat3<Scalar> R;                       ///< tool rotation in the base frame
-  Vec3<Scalar> p;                       ///< tool origin in the base frame
-  Eigen::Matrix<Scalar, 6, N> J;        ///< geometric Jacobian (kJacobian)
-  Vec6<Scalar> twist;                   ///< J qdot (kTwist or kBias)
-  Vec6<Scalar> bias;                    ///< Jdot qdot (kBias)
-  Vec6<Scalar> accel;                   ///< J qddot (kAccel); the caller adds bias
-  Eigen::Matrix<Scalar, 6, N> Jd;       ///< dJ/dt (kJdot): column i is d/dt of J's column i
+  Matrix3<Scalar> R;                       ///< tool rotation in the base frame
+  Vector3<Scalar> p;                       ///< tool origin in the base frame
+  JacobianMatrix<Scalar, N> J;        ///< geometric Jacobian (kJacobian)
+  Vector6<Scalar> twist;                   ///< J qdot (kTwist or kBias)
+  Vector6<Scalar> bias;                    ///< Jdot qdot (kBias)
+  Vector6<Scalar> accel;                   ///< J qddot (kAccel); the caller adds bias
+  JacobianMatrix<Scalar, N> Jd;       ///< dJ/dt (kJdot): column i is d/dt of J's column i
 };
 
 /// R <- R * Rot_k(angle) for the coordinate axis k whose other two columns are A, B (x: 1,2; y: 2,0; z: 0,1).
 template <int A, int B, typename Scalar>
-inline void rotate_columns_ab(Mat3<Scalar>& R, Scalar c, Scalar s) noexcept {
+inline void rotate_columns_ab(Matrix3<Scalar>& R, Scalar c, Scalar s) noexcept {
   for (int r = 0; r < 3; ++r) {
     const Scalar a = R(r, A), b = R(r, B);
     R(r, A) = c * a + s * b;
@@ -45,7 +45,7 @@ inline void rotate_columns_ab(Mat3<Scalar>& R, Scalar c, Scalar s) noexcept {
 
 /// Rotate the columns of R in place by a joint rotation of angle (c, s) about coordinate axis k: R <- R * Rot_k.
 template <typename Scalar>
-inline void rotate_columns(Mat3<Scalar>& R, int k, Scalar c, Scalar s) noexcept {
+inline void rotate_columns(Matrix3<Scalar>& R, int k, Scalar c, Scalar s) noexcept {
   switch (k) {
     case 0: rotate_columns_ab<1, 2>(R, c, s); break;
     case 1: rotate_columns_ab<2, 0>(R, c, s); break;
@@ -66,13 +66,13 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
   const int n = chain.size();
   COOPKIN_ASSERT(q.size() == n);
 
-  Mat3<Scalar> R = Mat3<Scalar>::Identity();
-  Vec3<Scalar> p = Vec3<Scalar>::Zero();
+  Matrix3<Scalar> R = Matrix3<Scalar>::Identity();
+  Vector3<Scalar> p = Vector3<Scalar>::Zero();
   // Velocity accumulators (see the file comment).
-  Vec3<Scalar> Sw = Vec3<Scalar>::Zero(), Sv = Vec3<Scalar>::Zero(), Pv = Vec3<Scalar>::Zero();
-  Vec3<Scalar> Aw = Vec3<Scalar>::Zero(), C1 = Vec3<Scalar>::Zero(), C2 = Vec3<Scalar>::Zero(),
-               Pb = Vec3<Scalar>::Zero();
-  Vec3<Scalar> Tw = Vec3<Scalar>::Zero(), Tv = Vec3<Scalar>::Zero(), Tp = Vec3<Scalar>::Zero();
+  Vector3<Scalar> Sw = Vector3<Scalar>::Zero(), Sv = Vector3<Scalar>::Zero(), Pv = Vector3<Scalar>::Zero();
+  Vector3<Scalar> Aw = Vector3<Scalar>::Zero(), C1 = Vector3<Scalar>::Zero(), C2 = Vector3<Scalar>::Zero(),
+               Pb = Vector3<Scalar>::Zero();
+  Vector3<Scalar> Tw = Vector3<Scalar>::Zero(), Tv = Vector3<Scalar>::Zero(), Tp = Vector3<Scalar>::Zero();
   if constexpr (want_jac) {
     if constexpr (N == Eigen::Dynamic) out.J.resize(6, n);
   }
@@ -85,7 +85,7 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
     p.noalias() += R * jt.origin_translation();
     if (!jt.origin_is_pure_translation()) R = R * jt.origin_rotation();
     const int k = jt.axis_index();
-    Vec3<Scalar> z;
+    Vector3<Scalar> z;
     if (k >= 0) {
       z = R.col(k);
       if (jt.axis_sign() < 0) z = -z;
@@ -100,10 +100,10 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
       }
       if constexpr (want_twist) {
         const Scalar qdi = qd(i);
-        const Vec3<Scalar> zxp = z.cross(p);
+        const Vector3<Scalar> zxp = z.cross(p);
         if constexpr (want_bias) {
-          const Vec3<Scalar> pd = Sw.cross(p) - Sv + Pv;  // velocity of p_i from the joints before i
-          const Vec3<Scalar> zd = Sw.cross(z);
+          const Vector3<Scalar> pd = Sw.cross(p) - Sv + Pv;  // velocity of p_i from the joints before i
+          const Vector3<Scalar> zd = Sw.cross(z);
           if constexpr (want_jd) {
             // d/dt [z x (p_e - p_i); z] = [zd x (p_e - p_i) + z x (v_e - pd); zd]; the p_e, v_e terms added below
             out.Jd.col(i).template head<3>() = p.cross(zd) + pd.cross(z);
@@ -128,10 +128,10 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
         rotate_columns(R, k, c, jt.axis_sign() < 0 ? Scalar(-s) : s);
       } else {
         // Rodrigues: R <- R (c I + s [u]x + (1 - c) u u^T), u the joint-frame axis.
-        const Vec3<Scalar>& u = jt.axis();
-        Mat3<Scalar> K;
+        const Vector3<Scalar>& u = jt.axis();
+        Matrix3<Scalar> K;
         K << Scalar(0), -u.z(), u.y(), u.z(), Scalar(0), -u.x(), -u.y(), u.x(), Scalar(0);
-        const Mat3<Scalar> Rot = c * Mat3<Scalar>::Identity() + s * K + (Scalar(1) - c) * (u * u.transpose());
+        const Matrix3<Scalar> Rot = c * Matrix3<Scalar>::Identity() + s * K + (Scalar(1) - c) * (u * u.transpose());
         R = R * Rot;
       }
     } else {  // prismatic
@@ -157,13 +157,13 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
   if constexpr (want_jac) {
     for (int i = 0; i < n; ++i) {
       if (chain.joint(i).type() == JointType::revolute) {
-        const Vec3<Scalar> z = out.J.col(i).template tail<3>();
+        const Vector3<Scalar> z = out.J.col(i).template tail<3>();
         out.J.col(i).template head<3>() += z.cross(p);
       }
     }
   }
   if constexpr (want_twist) {
-    const Vec3<Scalar> v = Sw.cross(p) - Sv + Pv;
+    const Vector3<Scalar> v = Sw.cross(p) - Sv + Pv;
     out.twist.template head<3>() = v;
     out.twist.template tail<3>() = Sw;
     if constexpr (want_bias) {
@@ -173,8 +173,8 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
     if constexpr (want_jd) {
       for (int i = 0; i < n; ++i) {
         if (chain.joint(i).type() == JointType::revolute) {
-          const Vec3<Scalar> zd = out.Jd.col(i).template tail<3>();
-          const Vec3<Scalar> z = out.J.col(i).template tail<3>();
+          const Vector3<Scalar> zd = out.Jd.col(i).template tail<3>();
+          const Vector3<Scalar> z = out.J.col(i).template tail<3>();
           out.Jd.col(i).template head<3>() += zd.cross(p) + z.cross(v);
         }
       }

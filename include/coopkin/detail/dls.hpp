@@ -5,10 +5,10 @@
 /// Singularity-robust inverse of a 6xN Jacobian (N >= 6). Internal.
 ///
 /// Fast path (the common, well-conditioned case): N == 6 inverts J by Gauss-Jordan with partial pivoting;
-/// N > 6 the minimum-norm right inverse J^T (J J^T)^-1. The Frobenius norm of that inverse brackets the smallest
-/// singular value: 1/||J^-1||_F <= sigma_min <= sqrt(6)/||J^-1||_F. When the certified lower bound clears the
-/// damping threshold the exact inverse is kept; otherwise a Jacobi SVD gives the exact sigma_min and the damped
-/// pseudo-inverse. Fixed sizes throughout: no allocation for fixed N.
+/// N > 6 inverts J J^T (the minimum-norm right inverse J^T (J J^T)^-1, applied without forming it). The Frobenius
+/// norm of the inverse brackets the smallest singular value: 1/||J^-1||_F <= sigma_min <= sqrt(6)/||J^-1||_F.
+/// When the certified lower bound clears the damping threshold the exact inverse is kept; otherwise a Jacobi SVD
+/// gives the exact sigma_min and the damped pseudo-inverse.
 
 #include <cmath>
 
@@ -69,65 +69,47 @@ bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A_io) noexcept {
   return true;
 }
 
+/// Damped (singularity-robust) right inverse J^+ of a 6xN Jacobian, N >= 6 (DampingOptions gives the law and the
+/// statuses). Three paths, chosen in compute():
+/// - square (N = 6, fixed or run-time): the explicit Gauss-Jordan inverse, kept when the certified bound
+///   1/||J^-1||_F on sigma_min clears the thresholds;
+/// - redundant (N > 6): (J J^T)^-1 (6x6) with the same bound on sigma_min(J) = sqrt(sigma_min(J J^T)); the n x 6
+///   inverse is never formed, J^+ b = J^T ((J J^T)^-1 b);
+/// - SVD (near singularities, and when a fast path is not certified): the exact sigma_min and the damped
+///   pseudo-inverse V diag(sigma / (sigma^2 + lambda^2)) U^T.
+/// Holds a pointer to the J given to compute(): J must outlive the solves. Allocation: none for fixed N; for
+/// N = Eigen::Dynamic only the SVD path allocates (Eigen's JacobiSVD and the n x 6 pseudo-inverse).
 template <typename Scalar, int N>
 class DampedInverse {
  public:
-  using JacobianMatrix = Eigen::Matrix<Scalar, 6, N>;
-  using InverseMatrix = Eigen::Matrix<Scalar, N, 6>;
-
-  /// Factorise J (6xN, N >= 6). Returns ok, damped or singular.
-  Status compute(const JacobianMatrix& J, const DampingOptions<Scalar>& opt) noexcept {
-    using std::sqrt;
+  /// Factorise J (6xN, N >= 6). Returns ok, damped or singular. wrist_offset: for a 6-joint chain with a spherical
+  /// wrist (Chain::has_spherical_wrist), the wrist centre minus the tool origin in J's base coordinates [m]; the
+  /// square inverse is then formed by blocks (see spherical_wrist_inverse), else by Gauss-Jordan.
+  Status compute(const JacobianMatrix<Scalar, N>& J, const DampingOptions<Scalar>& opt,
+                 const Vector3<Scalar>* wrist_offset = nullptr) noexcept {
     const Eigen::Index n = J.cols();
     COOPKIN_ASSERT(n >= 6);
+    J_ = &J;
     lambda_ = Scalar(0);
-    bool fast_ok = false;
     // Numerical rank floor: below it sigma_min is rounding noise, singular whatever the thresholds say.
     const Scalar rank_floor = Scalar(8) * Constants<Scalar>::epsilon() * J.norm();
-    if constexpr (N == 6) {
-      inverse_ = J;
-      if (gauss_jordan_inverse(inverse_)) {
-        const Scalar f = inverse_.norm();
-        if (all_finite(inverse_) && f > Scalar(0)) {
-          sigma_min_ = Scalar(1) / f;
-          fast_ok = certified(sigma_min_, opt) && sigma_min_ > rank_floor;
-        }
-      }
-    } else if constexpr (N != Eigen::Dynamic) {
-      Eigen::Matrix<Scalar, 6, 6> Ainv = J * J.transpose();
-      const bool inverted = gauss_jordan_inverse(Ainv);
-      const Scalar f = inverted ? Ainv.norm() : Scalar(0);
-      if (inverted && all_finite(Ainv) && f > Scalar(0)) {
-        sigma_min_ = Scalar(1) / sqrt(f);
-        fast_ok = certified(sigma_min_, opt) && sigma_min_ > rank_floor;
-        if (fast_ok) inverse_.noalias() = J.transpose() * Ainv;
+    if constexpr (N == 6 || N == Eigen::Dynamic) {
+      if (n == 6) {
+        path_ = Path::square;
+        const bool inverted =
+            wrist_offset ? spherical_wrist_inverse(J, *wrist_offset) : (small_ = J.template leftCols<6>(),
+                                                                        gauss_jordan_inverse(small_));
+        if (inverted && certify(Scalar(1), opt, rank_floor)) return status_ = Status::ok;
       }
     }
-    if (fast_ok) return status_ = Status::ok;
-
-    // SVD path: exact sigma_min, damped pseudo-inverse.
-    if constexpr (N == Eigen::Dynamic) inverse_.resize(n, 6);
-    Eigen::JacobiSVD<JacobianMatrix> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const auto& sv = svd.singularValues();  // descending, min(6, N) = 6 values
-    sigma_min_ = sv(5);
-    const Scalar t = opt.damping_threshold;
-    if (sigma_min_ < t) {
-      const Scalar ratio = sigma_min_ / t;
-      lambda_ = sqrt((Scalar(1) - ratio * ratio)) * opt.max_damping;
+    if constexpr (N != 6) {
+      if (n > 6) {
+        path_ = Path::redundant;
+        small_.noalias() = J * J.transpose();
+        if (gauss_jordan_inverse(small_) && certify(Scalar(0.5), opt, rank_floor)) return status_ = Status::ok;
+      }
     }
-    const Scalar l2 = lambda_ * lambda_;
-    Eigen::Matrix<Scalar, 6, 1> w;
-    for (int i = 0; i < 6; ++i) {
-      const Scalar s = sv(i);
-      const Scalar d = s * s + l2;
-      w(i) = d > Scalar(0) ? s / d : Scalar(0);
-    }
-    inverse_.noalias() = svd.matrixV().template leftCols<6>() * w.asDiagonal() * svd.matrixU().transpose();
-    if (sigma_min_ < opt.singular_threshold || !(sigma_min_ > rank_floor)) return status_ = Status::singular;
-    // A damping at or above the largest singular value halves (or worse) every direction of the solution: the
-    // answer is dominated by damping, not "slightly inexact".
-    if (lambda_ > Scalar(0) && !(lambda_ < sv(0))) return status_ = Status::singular;
-    return status_ = (lambda_ > Scalar(0) ? Status::damped : Status::ok);
+    return status_ = compute_svd(J, opt, rank_floor);
   }
 
   /// The fast path's lower bound on sigma_min may stand only when it clears both thresholds: below
@@ -137,23 +119,141 @@ class DampedInverse {
     return sigma_lower_bound >= opt.damping_threshold && sigma_lower_bound >= opt.singular_threshold;
   }
 
-  /// x = J^+ b (damped as computed).
-  template <typename Derived>
-  Eigen::Matrix<Scalar, N, 1> solve(const Eigen::MatrixBase<Derived>& b) const noexcept {
-    return inverse_ * b;
+ private:
+  /// J^-1 of a 6-joint chain with a spherical wrist, by blocks. With r = wrist centre - tool origin, the Jacobian at
+  /// the wrist centre is J_c = T J, T = [I, [r]x^T; 0, I] (v_c = v_tool + omega x r), and block lower triangular:
+  /// J_c = [A, 0; B, C] (the wrist joints do not move the centre). So J^-1 = J_c^-1 T with
+  /// J_c^-1 = [A^-1, 0; -C^-1 B A^-1, C^-1]: two 3x3 inverses and a few 3x3 products. The 0 block is exact up to
+  /// rounding (the chain checked its axes meet to analytic_singular); small_ then holds J^-1 as the square path's.
+  bool spherical_wrist_inverse(const JacobianMatrix<Scalar, N>& J, const Vector3<Scalar>& r) noexcept {
+    Matrix3<Scalar> A, B, C;
+    for (int i = 0; i < 3; ++i) {
+      const Vector3<Scalar> w = J.col(i).template tail<3>();
+      A.col(i) = J.col(i).template head<3>() + w.cross(r);
+      B.col(i) = w;
+      C.col(i) = J.col(3 + i).template tail<3>();
+    }
+    Matrix3<Scalar> Ai, Ci;
+    if (!inverse3(A, Ai) || !inverse3(C, Ci)) return false;
+    const Matrix3<Scalar> Q = -(Ci * (B * Ai));
+    Matrix3<Scalar> rx;  // [r]x
+    rx << Scalar(0), -r.z(), r.y(), r.z(), Scalar(0), -r.x(), -r.y(), r.x(), Scalar(0);
+    // J^-1 = J_c^-1 T, T = [I, -[r]x; 0, I]
+    small_.template topLeftCorner<3, 3>() = Ai;
+    small_.template topRightCorner<3, 3>().noalias() = -Ai * rx;
+    small_.template bottomLeftCorner<3, 3>() = Q;
+    small_.template bottomRightCorner<3, 3>() = Ci;
+    small_.template bottomRightCorner<3, 3>().noalias() -= Q * rx;
+    return true;
+  }
+  /// 3x3 inverse by cofactors; false on a zero or non-finite determinant.
+  static bool inverse3(const Matrix3<Scalar>& M, Matrix3<Scalar>& Mi) noexcept {
+    Mi(0, 0) = M(1, 1) * M(2, 2) - M(1, 2) * M(2, 1);
+    Mi(0, 1) = M(0, 2) * M(2, 1) - M(0, 1) * M(2, 2);
+    Mi(0, 2) = M(0, 1) * M(1, 2) - M(0, 2) * M(1, 1);
+    Mi(1, 0) = M(1, 2) * M(2, 0) - M(1, 0) * M(2, 2);
+    Mi(1, 1) = M(0, 0) * M(2, 2) - M(0, 2) * M(2, 0);
+    Mi(1, 2) = M(0, 2) * M(1, 0) - M(0, 0) * M(1, 2);
+    Mi(2, 0) = M(1, 0) * M(2, 1) - M(1, 1) * M(2, 0);
+    Mi(2, 1) = M(0, 1) * M(2, 0) - M(0, 0) * M(2, 1);
+    Mi(2, 2) = M(0, 0) * M(1, 1) - M(0, 1) * M(1, 0);
+    const Scalar det = M(0, 0) * Mi(0, 0) + M(0, 1) * Mi(1, 0) + M(0, 2) * Mi(2, 0);
+    if (!(det != Scalar(0)) || !(det - det == Scalar(0))) return false;
+    Mi *= Scalar(1) / det;
+    return all_finite(Mi);
   }
 
-  const InverseMatrix& inverse() const noexcept { return inverse_; }
+  /// sigma_min from the fast path's inverse (small_): 1/||inverse||_F raised to `power` (1 for J^-1, 1/2 for
+  /// (J J^T)^-1), and whether that bound lets the fast path stand.
+  bool certify(Scalar power, const DampingOptions<Scalar>& opt, Scalar rank_floor) noexcept {
+    using std::sqrt;
+    const Scalar f = small_.norm();
+    if (!all_finite(small_) || !(f > Scalar(0))) return false;
+    sigma_min_ = power == Scalar(1) ? Scalar(1) / f : Scalar(1) / sqrt(f);
+    return certified(sigma_min_, opt) && sigma_min_ > rank_floor;
+  }
+
+ public:
+
+  /// x = J^+ b (damped as computed); x has J's column count.
+  void solve(const Vector6<Scalar>& b, JointVector<Scalar, N>& x) const noexcept {
+    switch (path_) {
+      case Path::square:
+        if constexpr (N == 6 || N == Eigen::Dynamic) x.noalias() = small_ * b;
+        break;
+      case Path::redundant:
+        if constexpr (N != 6) {
+          const Vector6<Scalar> y = small_ * b;
+          x.noalias() = J_->transpose() * y;
+        }
+        break;
+      default: x.noalias() = pinv_ * b; break;
+    }
+  }
+  /// y = J^+T x (the transpose of the damped inverse applied to an N-vector).
+  Vector6<Scalar> solve_transpose(const JointVector<Scalar, N>& x) const noexcept {
+    switch (path_) {
+      case Path::square: return small_.transpose() * x.template head<6>();
+      case Path::redundant: {
+        const Vector6<Scalar> Jx = *J_ * x;
+        return small_ * Jx;  // (J J^T)^-1 is symmetric
+      }
+      default: return pinv_.transpose() * x;
+    }
+  }
+
   Status status() const noexcept { return status_; }
   Scalar min_singular_value() const noexcept { return sigma_min_; }
   Scalar damping() const noexcept { return lambda_; }
 
  private:
-  InverseMatrix inverse_;
+  enum class Path { square, redundant, svd };
+
+  Status compute_svd(const JacobianMatrix<Scalar, N>& J, const DampingOptions<Scalar>& opt, Scalar rank_floor) noexcept {
+    using std::sqrt;
+    path_ = Path::svd;
+    Eigen::JacobiSVD<JacobianMatrix<Scalar, N>> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const auto& sv = svd.singularValues();  // descending, min(6, N) = 6 values
+    sigma_min_ = sv(5);
+    const Scalar t = opt.damping_threshold;
+    if (sigma_min_ < t) {
+      const Scalar ratio = sigma_min_ / t;
+      lambda_ = sqrt((Scalar(1) - ratio * ratio)) * opt.max_damping;
+    }
+    const Scalar l2 = lambda_ * lambda_;
+    Vector6<Scalar> w;
+    for (int i = 0; i < 6; ++i) {
+      const Scalar s = sv(i);
+      const Scalar d = s * s + l2;
+      w(i) = d > Scalar(0) ? s / d : Scalar(0);
+    }
+    pinv_.noalias() = svd.matrixV().template leftCols<6>() * w.asDiagonal() * svd.matrixU().transpose();
+    if (sigma_min_ < opt.singular_threshold || !(sigma_min_ > rank_floor)) return Status::singular;
+    // A damping at or above the largest singular value halves (or worse) every direction of the solution: the
+    // answer is dominated by damping, not "slightly inexact".
+    if (lambda_ > Scalar(0) && !(lambda_ < sv(0))) return Status::singular;
+    return lambda_ > Scalar(0) ? Status::damped : Status::ok;
+  }
+
+  const JacobianMatrix<Scalar, N>* J_{nullptr};
+  Eigen::Matrix<Scalar, 6, 6> small_;     ///< J^-1 (square) or (J J^T)^-1 (redundant)
+  Eigen::Matrix<Scalar, N, 6> pinv_;      ///< damped pseudo-inverse (SVD path)
+  Path path_{Path::svd};
   Scalar sigma_min_{0};
   Scalar lambda_{0};
   Status status_{Status::ok};
 };
+
+/// x = J^+ b with the factorisation inv, and ||J x - b||; x = 0 and false when x is not finite.
+template <typename Scalar, int N>
+bool solve_checked(const DampedInverse<Scalar, N>& inv, const JacobianMatrix<Scalar, N>& J, const Vector6<Scalar>& b,
+                   JointVector<Scalar, N>& x, Scalar& residual_norm) noexcept {
+  inv.solve(b, x);
+  residual_norm = safe_norm(J * x - b);
+  if (all_finite(x)) return true;
+  x.setZero();
+  return false;
+}
 
 }  // namespace detail
 }  // namespace coopkin

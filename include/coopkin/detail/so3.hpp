@@ -9,27 +9,21 @@
 
 #include "../config.hpp"
 #include "../constants.hpp"
+#include "../types.hpp"
 
 namespace coopkin {
 namespace detail {
 
-template <typename Scalar>
-using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
-template <typename Scalar>
-using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
-template <typename Scalar>
-using Vec6 = Eigen::Matrix<Scalar, 6, 1>;
-
 /// Rotation vector phi (axis * angle, angle in [0, pi]) with exp([phi]x) = R. Robust at 0 and pi: goes through
 /// Eigen's Shepperd quaternion conversion.
 template <typename Derived>
-Vec3<typename Derived::Scalar> log_so3(const Eigen::MatrixBase<Derived>& R) noexcept {
+Vector3<typename Derived::Scalar> log_so3(const Eigen::MatrixBase<Derived>& R) noexcept {
   using Scalar = typename Derived::Scalar;
   using std::atan2;
-  const Mat3<Scalar> Rm = R;
+  const Matrix3<Scalar> Rm = R;
   Eigen::Quaternion<Scalar> q(Rm);
   Scalar w = q.w();
-  Vec3<Scalar> v = q.vec();
+  Vector3<Scalar> v = q.vec();
   if (w < Scalar(0)) {
     w = -w;
     v = -v;
@@ -45,17 +39,13 @@ Vec3<typename Derived::Scalar> log_so3(const Eigen::MatrixBase<Derived>& R) noex
   return scale * v;
 }
 
-/// True when every coefficient is finite (no NaN, no Inf). Not valid under -ffast-math.
+/// True when every coefficient is finite (no NaN, no Inf). Not valid under -ffast-math. One branch-free pass: x * 0
+/// is 0 for finite x and NaN for NaN and +-Inf, so the sum is 0 exactly when all are finite (autodiff scalars too).
 template <typename Derived>
 bool all_finite(const Eigen::DenseBase<Derived>& m) noexcept {
   using Scalar = typename Derived::Scalar;
-  for (Eigen::Index j = 0; j < m.cols(); ++j) {
-    for (Eigen::Index i = 0; i < m.rows(); ++i) {
-      const Scalar x = m.coeff(i, j);
-      if (!(x - x == Scalar(0))) return false;  // NaN and +-Inf give NaN here; works for autodiff scalars too
-    }
-  }
-  return true;
+  if (m.size() == 0) return true;
+  return Scalar((m.derived().array() * Scalar(0)).sum()) == Scalar(0);
 }
 
 /// Euclidean norm that does not overflow for finite entries: the plain norm, and only when that overflowed the
@@ -94,7 +84,7 @@ bool is_rotation(const Eigen::MatrixBase<Derived>& R) noexcept {
   using Scalar = typename Derived::Scalar;
   using std::abs;
   if (!all_finite(R)) return false;
-  const Mat3<Scalar> E = R.transpose() * R - Mat3<Scalar>::Identity();
+  const Matrix3<Scalar> E = R.transpose() * R - Matrix3<Scalar>::Identity();
   const Scalar tol = Constants<Scalar>::orthonormal_tolerance();
   return E.cwiseAbs().maxCoeff() <= tol && abs(R.determinant() - Scalar(1)) <= tol;
 }
@@ -103,12 +93,22 @@ bool is_rotation(const Eigen::MatrixBase<Derived>& R) noexcept {
 /// onto SO(3), so that products of many such rotations stay rigid. Exactly orthonormal input (to 8 eps) is returned
 /// unchanged, bit for bit.
 template <typename Scalar>
-Mat3<Scalar> orthonormalized(const Mat3<Scalar>& R) noexcept {
-  const Mat3<Scalar> E = R.transpose() * R - Mat3<Scalar>::Identity();
+Matrix3<Scalar> orthonormalized(const Matrix3<Scalar>& R) noexcept {
+  const Matrix3<Scalar> E = R.transpose() * R - Matrix3<Scalar>::Identity();
   if (!(E.cwiseAbs().maxCoeff() > Scalar(8) * Constants<Scalar>::epsilon())) return R;
   Eigen::Quaternion<Scalar> q(R);
   q.normalize();
   return q.toRotationMatrix();
+}
+
+/// [p_target - p_actual; log(R_target R_actual^T)] in the reference frame.
+template <typename Scalar>
+Vector6<Scalar> pose_difference(const Matrix3<Scalar>& R_actual, const Vector3<Scalar>& p_actual, const Matrix3<Scalar>& R_target,
+                             const Vector3<Scalar>& p_target) noexcept {
+  Vector6<Scalar> e;
+  e.template head<3>() = p_target - p_actual;
+  e.template tail<3>() = log_so3(R_target * R_actual.transpose());
+  return e;
 }
 
 }  // namespace detail

@@ -13,7 +13,7 @@
 /// No I/O, no heap: usable in firmware.
 
 #include "../chain.hpp"
-#include "../cooperation.hpp"
+#include "../pair.hpp"
 
 namespace coopkin {
 namespace models {
@@ -34,35 +34,33 @@ struct PowerCubeGeometry {
 /// - Frames: as the file comment (base at the shoulder, z up, stretched along +y at q = 0).
 /// - Units: m, rad, rad/s, rad/s^2.
 /// - Sizes: 6 joints.
-/// - Pre: none.
 /// - Status: none (a model; the chain is valid).
 /// - Eq: none (the paper's Fig. 2 arm, lengths from docs/powercube.md).
 template <typename Scalar>
 Chain<Scalar, 6> powercube6() {
-  using V = Eigen::Matrix<Scalar, 3, 1>;
   using G = PowerCubeGeometry<Scalar>;
-  const Scalar deg = Scalar(3.14159265358979323846) / Scalar(180);
-  const Scalar two_pi = Scalar(2) * Scalar(3.14159265358979323846);
+  const Scalar deg = pi<Scalar> / Scalar(180);
+  const Scalar two_pi = Scalar(2) * pi<Scalar>;
   auto lim = [&](Scalar range_deg, Scalar vel, Scalar acc) {
     return JointLimits<Scalar>{-range_deg * deg, range_deg * deg, vel, acc};
   };
   const Scalar a_arm = Scalar(1.3), a_wrist = Scalar(16.755);
-  auto at = [](const V& t) {
+  auto at = [](const Vector3<Scalar>& t) {
     Pose<Scalar> T = Pose<Scalar>::Identity();
     T.translation() = t;
     return T;
   };
   typename Chain<Scalar, 6>::Joints j{
-      Joint<Scalar>::revolute(at(V::Zero()), V::UnitZ(), lim(Scalar(266), Scalar(2.6), a_arm)),              // j1 PR090
-      Joint<Scalar>::revolute(at(V::Zero()), V::UnitX(), lim(Scalar(266), Scalar(2.6), a_arm)),              // j2 PR090
-      Joint<Scalar>::revolute(at(V(0, G::shoulder_to_elbow(), 0)), V::UnitX(), lim(Scalar(118), Scalar(2.6), a_arm)),  // j3
-      Joint<Scalar>::revolute(at(V(0, G::elbow_to_wrist(), 0)), V::UnitY(), lim(Scalar(266), Scalar(2.6), a_arm)),  // j4 PR070
-      Joint<Scalar>::revolute(at(V::Zero()), V::UnitX(), lim(Scalar(107), Scalar(4.1), a_wrist)),            // j5 PW070
-      Joint<Scalar>::revolute(at(V::Zero()), V::UnitY(), lim(Scalar(266), two_pi, a_wrist)),                 // j6 PW070
+      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitZ(), lim(Scalar(266), Scalar(2.6), a_arm)),              // j1 PR090
+      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitX(), lim(Scalar(266), Scalar(2.6), a_arm)),              // j2 PR090
+      Joint<Scalar>::revolute(at(Vector3<Scalar>(0, G::shoulder_to_elbow(), 0)), Vector3<Scalar>::UnitX(), lim(Scalar(118), Scalar(2.6), a_arm)),  // j3
+      Joint<Scalar>::revolute(at(Vector3<Scalar>(0, G::elbow_to_wrist(), 0)), Vector3<Scalar>::UnitY(), lim(Scalar(266), Scalar(2.6), a_arm)),  // j4 PR070
+      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitX(), lim(Scalar(107), Scalar(4.1), a_wrist)),            // j5 PW070
+      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitY(), lim(Scalar(266), two_pi, a_wrist)),                 // j6 PW070
   };
   Pose<Scalar> tool = Pose<Scalar>::Identity();
-  tool.linear() = Eigen::AngleAxis<Scalar>(-Scalar(3.14159265358979323846) / Scalar(2), V::UnitX()).toRotationMatrix();
-  tool.translation() = V(0, G::wrist_to_tool(), 0);
+  tool.linear() = Eigen::AngleAxis<Scalar>(-pi<Scalar> / Scalar(2), Vector3<Scalar>::UnitX()).toRotationMatrix();
+  tool.translation() = Vector3<Scalar>(0, G::wrist_to_tool(), 0);
   return Chain<Scalar, 6>(j, tool);
 }
 
@@ -72,15 +70,13 @@ Chain<Scalar, 6> powercube6() {
 /// - Frames: O2 = master base = reference frame; O1 = slave base, slave_base() = O2_T_O1.
 /// - Units: m, rad.
 /// - Sizes: two 6-joint chains.
-/// - Pre: none.
 /// - Status: none (a model; the pair is valid).
 /// - Eq: none (the paper's two-arm cell; base offset assumed, docs/powercube.md).
 template <typename Scalar>
 CooperativePair<Scalar, 6, 6> powercube_cell() {
-  using V = Eigen::Matrix<Scalar, 3, 1>;
   Pose<Scalar> base = Pose<Scalar>::Identity();
-  base.linear() = Eigen::AngleAxis<Scalar>(Scalar(3.14159265358979323846), V::UnitZ()).toRotationMatrix();
-  base.translation() = V(0, 1, 0);
+  base.linear() = Eigen::AngleAxis<Scalar>(pi<Scalar>, Vector3<Scalar>::UnitZ()).toRotationMatrix();
+  base.translation() = Vector3<Scalar>(0, 1, 0);
   return CooperativePair<Scalar, 6, 6>(powercube6<Scalar>(), powercube6<Scalar>(), base);
 }
 

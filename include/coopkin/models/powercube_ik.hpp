@@ -19,6 +19,7 @@
 #include "../chain.hpp"
 #include "../constants.hpp"
 #include "../status.hpp"
+#include "../detail/chain_pass.hpp"
 #include "../ik.hpp"
 #include "powercube.hpp"
 
@@ -35,10 +36,11 @@ enum PowerCubeBranch : std::uint8_t {
 /// One closed-form solution (branch) of the PowerCube IK.
 template <typename Scalar>
 struct PowerCubeIkSolution {
-  Eigen::Matrix<Scalar, 6, 1> q{Eigen::Matrix<Scalar, 6, 1>::Zero()};  ///< joint values [rad]
+  Vector6<Scalar> q{Vector6<Scalar>::Zero()};  ///< joint values [rad]
   std::uint8_t branch{0};      ///< PowerCubeBranch bits
   bool within_limits{false};   ///< every joint inside [lower, upper] (roll joints use the 2 pi equivalent that fits)
-  std::uint32_t limit_mask{0}; ///< joints with no in-limit equivalent
+  bool wrist_singular{false};  ///< q5 = 0 or pi on this branch: q4, q6 only determined as a sum/difference
+  JointFlags<6> limits{};      ///< Limit::position on the joints with no in-limit 2 pi equivalent
 };
 
 /// All branches. status: ok; singular (wrist singular, q5 = 0, the wrist centre on the j1 axis, or the elbow
@@ -66,15 +68,15 @@ Scalar reference_bound() noexcept {
 template <typename Scalar>
 Scalar wrap_pi(Scalar a) noexcept {
   using std::floor;
-  const Scalar pi = Scalar(3.14159265358979323846), two_pi = Scalar(2) * pi;
-  return a - two_pi * floor((a + pi) / two_pi);
+  const Scalar two_pi = Scalar(2) * pi<Scalar>;
+  return a - two_pi * floor((a + pi<Scalar>) / two_pi);
 }
 /// The 2 pi equivalent of a that lies in [lo, hi] and is nearest to ref; returns false if none lies there.
 template <typename Scalar>
 bool nearest_equivalent(Scalar a, Scalar ref, Scalar lo, Scalar hi, Scalar& out) noexcept {
   using std::floor;
   using std::abs;
-  const Scalar two_pi = Scalar(2 * 3.14159265358979323846);
+  const Scalar two_pi = Scalar(2) * pi<Scalar>;
   // candidate nearest to ref
   Scalar k = floor((ref - a) / two_pi + Scalar(0.5));
   Scalar best = a + k * two_pi;
@@ -104,129 +106,196 @@ bool nearest_equivalent(Scalar a, Scalar ref, Scalar lo, Scalar hi, Scalar& out)
 /// - Units: m, rad.
 /// - Sizes: up to 8 solutions of 6 joints; q_reference has 6 entries.
 /// - Pre: arm is powercube6() (possibly with other limits); validity, finiteness and an orthonormal rotation are
-/// - checked.
+///   checked.
 /// - Status: ok; singular (exact solutions at a wrist/shoulder singularity); unreachable (count = 0, solutions[0] the
-/// - nearest stretched/folded arm); invalid_input (invalid arm or rotation, |q_reference(i)| above the bound);
-/// - non_finite_input.
+///   nearest stretched/folded arm); invalid_input (invalid arm or rotation, |q_reference(i)| above the bound);
+///   non_finite_input.
 /// - Eq: 5-6 solved in closed form for the slave (the paper solves them numerically).
+namespace detail_pc {
+/// What every branch shares: the validated target, the wrist centre and the arm geometry.
 template <typename Scalar>
-PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target,
-                                        const Eigen::Matrix<Scalar, 6, 1>& q_reference =
-                                            Eigen::Matrix<Scalar, 6, 1>::Zero()) noexcept {
-  using std::acos;
-  using std::atan2;
+struct Geometry {
+  Scalar L1{0}, L2{0};                  ///< upper and lower arm lengths [m]
+  Matrix3<Scalar> R{Matrix3<Scalar>::Identity()};        ///< target rotation
+  Matrix3<Scalar> Rtool_t{Matrix3<Scalar>::Identity()};  ///< tool rotation, transposed
+  Scalar rho_abs{0}, h{0};              ///< wrist centre: distance from the j1 axis, height [m]
+  Scalar D{0}, Dc{0};                   ///< cos q3 (law of cosines), and clamped to [-1, 1]
+  bool reachable{false}, shoulder_singular{false}, elbow_singular{false};
+  Scalar q1_front{0};                   ///< q1 of the front shoulder branch [rad]
+};
+
+/// Validation and the shared geometry. Returns ok, invalid_input or non_finite_input.
+template <typename Scalar>
+Status prepare(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target, const Vector6<Scalar>& q_reference,
+               Geometry<Scalar>& g) noexcept {
   using std::abs;
+  using std::atan2;
+  using std::sqrt;
+  if (!arm.valid()) return Status::invalid_input;
+  if (!detail::all_finite(target.matrix()) || !detail::all_finite(q_reference)) return Status::non_finite_input;
+  if (!detail::is_rotation(target.linear())) return Status::invalid_input;
+  for (int i = 0; i < 6; ++i)
+    if (abs(q_reference(i)) > reference_bound<Scalar>()) return Status::invalid_input;  // its 2 pi equivalents are not exact
+  g.L1 = arm.joint(2).origin_translation().y();
+  g.L2 = arm.joint(3).origin_translation().y();
+  const Scalar L3 = arm.tool_translation().y();
+  const Scalar sing = Constants<Scalar>::analytic_singular();
+  g.R = target.linear();
+  g.Rtool_t = arm.tool_rotation().transpose();
+  const Vector3<Scalar> c = target.translation() - L3 * g.R.col(2);
+  g.rho_abs = sqrt(c.x() * c.x() + c.y() * c.y());
+  g.h = c.z();
+  g.D = (g.rho_abs * g.rho_abs + g.h * g.h - g.L1 * g.L1 - g.L2 * g.L2) / (Scalar(2) * g.L1 * g.L2);
+  g.reachable = g.D >= Scalar(-1) - Scalar(8) * Constants<Scalar>::epsilon() &&
+                g.D <= Scalar(1) + Scalar(8) * Constants<Scalar>::epsilon();
+  g.Dc = g.D > Scalar(1) ? Scalar(1) : (g.D < Scalar(-1) ? Scalar(-1) : g.D);
+  g.shoulder_singular = g.rho_abs < sing;
+  g.elbow_singular = g.D > Scalar(1) - sing || g.D < Scalar(-1) + sing;  // q3 = 0 or pi: elbow branches coincide
+  g.q1_front = g.shoulder_singular ? q_reference(0) : atan2(-c.x(), c.y());
+  return Status::ok;
+}
+
+/// One shoulder/elbow branch (sb, eb): q1..q3 and the wrist rotation M = R_03^T R R_tool^T = Ry(q4) Rx(q5) Ry(q6).
+template <typename Scalar>
+struct ArmBranch {
+  Scalar q1{0}, q2{0}, q3{0};
+  Matrix3<Scalar> M{Matrix3<Scalar>::Identity()};
+  Scalar cb{0}, sb_abs{0};  ///< cos q5 (clamped), |sin q5|
+  bool wrist_singular{false};
+};
+template <typename Scalar>
+ArmBranch<Scalar> arm_branch(const Geometry<Scalar>& g, int sb, int eb) noexcept {
+  using std::atan2;
   using std::cos;
   using std::sin;
   using std::sqrt;
-  using Vec3 = Eigen::Matrix<Scalar, 3, 1>;
-  using Mat3 = Eigen::Matrix<Scalar, 3, 3>;
-  PowerCubeIkAll<Scalar> out;
-  if (!arm.valid()) {
-    out.status = Status::invalid_input;
-    return out;
+  ArmBranch<Scalar> a;
+  a.q1 = sb ? g.q1_front + pi<Scalar> : g.q1_front;
+  const Scalar rho = sb ? -g.rho_abs : g.rho_abs;
+  const Scalar s3 = (eb ? Scalar(-1) : Scalar(1)) * sqrt(Scalar(1) - g.Dc * g.Dc);  // sin q3; cos q3 = Dc
+  a.q3 = atan2(s3, g.Dc);
+  a.q2 = atan2(g.h, rho) - atan2(g.L2 * s3, g.L1 + g.L2 * g.Dc);
+  // R_03 = Rz(q1) Rx(q2 + q3), written out: one sin/cos pair per angle.
+  const Scalar c1 = cos(a.q1), s1 = sin(a.q1), c23 = cos(a.q2 + a.q3), s23 = sin(a.q2 + a.q3);
+  Matrix3<Scalar> R03;
+  R03 << c1, -s1 * c23, s1 * s23, s1, c1 * c23, -c1 * s23, Scalar(0), s23, c23;
+  a.M.noalias() = R03.transpose() * g.R * g.Rtool_t;
+  a.cb = a.M(1, 1) > Scalar(1) ? Scalar(1) : (a.M(1, 1) < Scalar(-1) ? Scalar(-1) : a.M(1, 1));
+  a.sb_abs = sqrt(a.M(0, 1) * a.M(0, 1) + a.M(2, 1) * a.M(2, 1));
+  a.wrist_singular = a.sb_abs < Constants<Scalar>::analytic_singular();
+  return a;
+}
+
+/// The wrist joints of branch wb on arm branch a, as raw angles (before the 2 pi equivalents).
+template <typename Scalar>
+void wrist_angles(const ArmBranch<Scalar>& a, int wb, const Vector6<Scalar>& q_reference, Scalar& q4, Scalar& q5,
+                  Scalar& q6) noexcept {
+  using std::atan2;
+  using std::cos;
+  using std::sin;
+  const Matrix3<Scalar>& M = a.M;
+  if (!a.wrist_singular) {
+    // sin q5 = +-sb_abs: only its sign enters q4 and q6.
+    const Scalar sg = wb ? Scalar(-1) : Scalar(1);
+    q5 = atan2(sg * a.sb_abs, a.cb);
+    q4 = atan2(sg * M(0, 1), sg * M(2, 1));
+    // q6 from what remains, N = (Ry(q4) Rx(q5))^T M = Ry(q6), rather than from M's row 1: near the singularity
+    // q4 and q6 are each ill-determined, but so taken their errors cancel in the pose (backward stable).
+    // The first column of Ry(q4) Rx(q5) is (c4, 0, -s4): N(0,0) and N(0,2) are it dotted with M's columns.
+    const Scalar c4 = cos(q4), s4 = sin(q4);
+    q6 = atan2(c4 * M(0, 2) - s4 * M(2, 2), c4 * M(0, 0) - s4 * M(2, 0));
+    return;
   }
-  if (!detail::all_finite(target.matrix()) || !detail::all_finite(q_reference)) {
-    out.status = Status::non_finite_input;
-    return out;
+  // M = Ry(q4 +- q6) (q5 = 0 or pi): keep q4 from the reference.
+  // q5 = 0: M = Ry(q4 + q6). q5 = pi: M = Ry(q4 - q6) Rx(pi), so M Rx(pi)^T = Ry(q4 - q6).
+  // Ry(phi) has (0,2) = sin phi and (0,0) = cos phi.
+  q4 = q_reference(3);
+  if (a.cb > Scalar(0)) {
+    q5 = Scalar(0);
+    q6 = atan2(M(0, 2), M(0, 0)) - q4;
+  } else {
+    q5 = pi<Scalar>;
+    q6 = q4 - atan2(-M(0, 2), M(0, 0));
   }
-  if (!detail::is_rotation(target.linear())) {
-    out.status = Status::invalid_input;
-    return out;
-  }
+}
+
+/// The solution of branch bits from raw angles: each joint's 2 pi equivalent inside its limits nearest to the
+/// reference, and the limit flags.
+template <typename Scalar>
+PowerCubeIkSolution<Scalar> make_solution(const Chain<Scalar, 6>& arm, const Scalar (&raw)[6],
+                                          const Vector6<Scalar>& q_reference, unsigned branch,
+                                          bool wrist_singular) noexcept {
+  PowerCubeIkSolution<Scalar> s;
+  s.branch = static_cast<std::uint8_t>(branch);
+  s.wrist_singular = wrist_singular;
+  s.within_limits = true;
+  s.limits.reset(6);
   for (int i = 0; i < 6; ++i) {
-    if (abs(q_reference(i)) > detail_pc::reference_bound<Scalar>()) {  // its 2 pi equivalents are not exact
-      out.status = Status::invalid_input;
-      return out;
+    const auto& l = arm.joint(i).limits();
+    Scalar v = raw[i];
+    if (!nearest_equivalent(raw[i], q_reference(i), l.lower, l.upper, v)) {
+      s.within_limits = false;
+      s.limits.set(i, Limit::position);
     }
+    s.q(i) = v;
   }
-  const Scalar L1 = arm.joint(2).origin_translation().y();
-  const Scalar L2 = arm.joint(3).origin_translation().y();
-  const Scalar L3 = arm.tool_translation().y();
-  const Scalar pi = Scalar(3.14159265358979323846);
-  const Scalar sing = Constants<Scalar>::analytic_singular();
+  return s;
+}
 
-  const Mat3 R = target.linear();
-  const Vec3 c = target.translation() - L3 * R.col(2);
-  const Scalar rho_abs = sqrt(c.x() * c.x() + c.y() * c.y());
-  const Scalar h = c.z();
-  const Scalar D = (rho_abs * rho_abs + h * h - L1 * L1 - L2 * L2) / (Scalar(2) * L1 * L2);
-  bool reachable = D >= Scalar(-1) - Scalar(8) * Constants<Scalar>::epsilon() &&
-                   D <= Scalar(1) + Scalar(8) * Constants<Scalar>::epsilon();
-  const Scalar Dc = D > Scalar(1) ? Scalar(1) : (D < Scalar(-1) ? Scalar(-1) : D);
-  const bool shoulder_singular = rho_abs < sing;
-  const Scalar q1_front = shoulder_singular ? q_reference(0) : atan2(-c.x(), c.y());
-  const Mat3 Rtool_t = arm.tool_rotation().transpose();
-
-  bool any_wrist_singular = false, elbow_singular = false;
-  int n = 0;
+/// Calls f(solution) for every branch of the target (distinct ones: 4 when a singularity merges branches);
+/// returns true when some arm branch is at a wrist singularity.
+template <typename Scalar, typename F>
+bool for_each_branch(const Chain<Scalar, 6>& arm, const Geometry<Scalar>& g, const Vector6<Scalar>& q_reference,
+                     F&& f) noexcept {
+  bool any_wrist_singular = false;
   for (int sb = 0; sb < 2; ++sb) {
-    const Scalar q1 = sb ? q1_front + pi : q1_front;
-    const Scalar rho = sb ? -rho_abs : rho_abs;
-    for (int eb = 0; eb < 2; ++eb) {
-      const Scalar s3 = (eb ? Scalar(-1) : Scalar(1)) * sqrt(Scalar(1) - Dc * Dc);  // sin q3; cos q3 = Dc
-      const Scalar q3 = atan2(s3, Dc);
-      const Scalar q2 = atan2(h, rho) - atan2(L2 * s3, L1 + L2 * Dc);
-      // R_03 = Rz(q1) Rx(q2 + q3)
-      const Mat3 R03 = (Eigen::AngleAxis<Scalar>(q1, Vec3::UnitZ()) * Eigen::AngleAxis<Scalar>(q2 + q3, Vec3::UnitX()))
-                           .toRotationMatrix();
-      const Mat3 M = R03.transpose() * R * Rtool_t;
-      const Scalar cb = M(1, 1) > Scalar(1) ? Scalar(1) : (M(1, 1) < Scalar(-1) ? Scalar(-1) : M(1, 1));
-      const Scalar sb_abs = sqrt(M(0, 1) * M(0, 1) + M(2, 1) * M(2, 1));
-      const bool wrist_singular = sb_abs < sing;
-      any_wrist_singular = any_wrist_singular || wrist_singular;
-      for (int wb = 0; wb < 2; ++wb) {
-        Scalar q4, q5, q6;
-        if (!wrist_singular) {
-          // sin q5 = +-sb_abs: only its sign enters q4 and q6.
-          const Scalar sg = wb ? Scalar(-1) : Scalar(1);
-          q5 = atan2(sg * sb_abs, cb);
-          q4 = atan2(sg * M(0, 1), sg * M(2, 1));
-          // q6 from what remains, N = (Ry(q4) Rx(q5))^T M = Ry(q6), rather than from M's row 1: near the singularity
-          // q4 and q6 are each ill-determined, but so taken their errors cancel in the pose (backward stable).
-          // The first column of Ry(q4) Rx(q5) is (c4, 0, -s4): N(0,0) and N(0,2) are it dotted with M's columns.
-          const Scalar c4 = cos(q4), s4 = sin(q4);
-          q6 = atan2(c4 * M(0, 2) - s4 * M(2, 2), c4 * M(0, 0) - s4 * M(2, 0));
-        } else {
-          if (wb) continue;  // the flip is the same family at a singularity
-          // M = Ry(q4 +- q6) (q5 = 0 or pi): keep q4 from the reference.
-          // q5 = 0: M = Ry(q4 + q6). q5 = pi: M = Ry(q4 - q6) Rx(pi), so M Rx(pi)^T = Ry(q4 - q6).
-          // Ry(phi) has (0,2) = sin phi and (0,0) = cos phi.
-          q4 = q_reference(3);
-          if (cb > Scalar(0)) {
-            q5 = Scalar(0);
-            q6 = atan2(M(0, 2), M(0, 0)) - q4;
-          } else {
-            q5 = pi;
-            q6 = q4 - atan2(-M(0, 2), M(0, 0));
-          }
-        }
-        PowerCubeIkSolution<Scalar> s;
-        s.branch = static_cast<std::uint8_t>((sb ? unsigned(shoulder_back) : 0u) | (eb ? unsigned(elbow_down) : 0u) |
-                                             (wb ? unsigned(wrist_flip) : 0u));
-        const Scalar raw[6] = {q1, q2, q3, q4, q5, q6};
-        s.within_limits = true;
-        for (int i = 0; i < 6; ++i) {
-          const auto& l = arm.joint(i).limits();
-          Scalar v;
-          if (!detail_pc::nearest_equivalent(raw[i], q_reference(i), l.lower, l.upper, v)) {
-            s.within_limits = false;
-            s.limit_mask |= (1u << i);
-          }
-          s.q(i) = v;
-        }
-        out.solutions[static_cast<std::size_t>(n++)] = s;
-      }
-      if (D > Scalar(1) - sing || D < Scalar(-1) + sing) {  // q3 = 0 or pi: elbow branches coincide
-        elbow_singular = true;
-        break;
+    for (int eb = 0; eb < (g.elbow_singular ? 1 : 2); ++eb) {
+      const ArmBranch<Scalar> a = arm_branch(g, sb, eb);
+      any_wrist_singular = any_wrist_singular || a.wrist_singular;
+      for (int wb = 0; wb < (a.wrist_singular ? 1 : 2); ++wb) {  // the flip is the same family at a singularity
+        Scalar raw[6] = {a.q1, a.q2, a.q3, Scalar(0), Scalar(0), Scalar(0)};
+        wrist_angles(a, wb, q_reference, raw[3], raw[4], raw[5]);
+        const unsigned bits = (sb ? unsigned(shoulder_back) : 0u) | (eb ? unsigned(elbow_down) : 0u) |
+                              (wb ? unsigned(wrist_flip) : 0u);
+        f(make_solution(arm, raw, q_reference, bits, a.wrist_singular));
       }
     }
   }
-  out.count = reachable ? n : 0;
-  if (!reachable)
+  return any_wrist_singular;
+}
+}  // namespace detail_pc
+
+/// All closed-form solutions for the tool pose `target` (base frame of `arm`). `arm` must be powercube6() (its link
+/// lengths and tool offset are read from it; its limits flag the branches). q_reference picks the 2 pi equivalents of
+/// the roll joints (nearest to it) and the free joints at a singularity; |q_reference(i)| must not exceed
+/// detail_pc::reference_bound() (analytic_singular / (4 epsilon): ~1.1e6 rad in double, ~21 rad in float), beyond which
+/// no 2 pi equivalent near it is exact to the solution's tolerance (invalid_input, count = 0).
+/// - Frames: target = base_T_tool in the arm's base frame.
+/// - Units: m, rad.
+/// - Sizes: up to 8 solutions of 6 joints; q_reference has 6 entries.
+/// - Pre: arm is powercube6() (possibly with other limits); validity, finiteness and an orthonormal rotation are
+///   checked.
+/// - Status: ok; singular (exact solutions at a wrist/shoulder singularity); unreachable (count = 0, solutions[0] the
+///   nearest stretched/folded arm); invalid_input (invalid arm or rotation, |q_reference(i)| above the bound);
+///   non_finite_input.
+/// - Eq: 5-6 solved in closed form for the slave (the paper solves them numerically).
+template <typename Scalar>
+PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target,
+                                        const Vector6<Scalar>& q_reference = Vector6<Scalar>::Zero()) noexcept {
+  PowerCubeIkAll<Scalar> out;
+  detail_pc::Geometry<Scalar> g;
+  const Status st = detail_pc::prepare(arm, target, q_reference, g);
+  if (st != Status::ok) {
+    out.status = st;
+    return out;
+  }
+  int n = 0;
+  const bool any_wrist_singular = detail_pc::for_each_branch(
+      arm, g, q_reference, [&](const PowerCubeIkSolution<Scalar>& sol) { out.solutions[static_cast<std::size_t>(n++)] = sol; });
+  out.count = g.reachable ? n : 0;
+  if (!g.reachable)
     out.status = Status::unreachable;
-  else if (any_wrist_singular || shoulder_singular || elbow_singular)
+  else if (any_wrist_singular || g.shoulder_singular || g.elbow_singular)
     out.status = Status::singular;
   else
     out.status = Status::ok;
@@ -235,43 +304,97 @@ PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<
 
 /// The closed-form solution nearest to q_reference (weighted by nothing: plain joint-space distance) among the
 /// branches within limits: what a controller needs for continuity. Returns an IkResult (residual from one FK
-/// evaluation, iterations = 0). status: ok; singular (an exact solution at a wrist/shoulder singularity, free joint
-/// from q_reference: usable with care, ok() is false); joint_limit (solutions exist, none within limits; q = the
+/// evaluation, iterations = 0). The reference's own branch is solved first; the other branches only when it is
+/// outside the limits or another branch could be nearer (a bound on their distance decides). status: ok; singular
+/// (the returned solution is at a wrist, shoulder or elbow singularity, free joint from q_reference: usable with
+/// care, ok() is false); joint_limit (solutions exist, none within limits; q = the
 /// nearest anyway, res.limits flags the joints outside); unreachable (q = nearest stretched/folded configuration, finite);
 /// non_finite_input / invalid_input (q = q_reference if finite, else 0; invalid_input also for a q_reference
 /// beyond the bound of powercube_ik_all). Whenever the status is ok, FK(q) matches the target to rounding.
-/// - Frames: as powercube_ik_all.
+/// - Contract: as powercube_ik_all (frames, preconditions).
 /// - Units: m, rad.
 /// - Sizes: 6 joints.
-/// - Pre: as powercube_ik_all.
 /// - Status: ok, singular, joint_limit, unreachable, invalid_input, non_finite_input as stated above.
 /// - Eq: 5-6 (slave position for the master's pose, branch continuity for the controller).
 template <typename Scalar>
 IkResult<Scalar, 6> powercube_ik_nearest(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target,
-                                         const Eigen::Matrix<Scalar, 6, 1>& q_reference) noexcept {
+                                         const Vector6<Scalar>& q_reference) noexcept {
+  using std::sin;
   IkResult<Scalar, 6> res;
-  const PowerCubeIkAll<Scalar> all = powercube_ik_all(arm, target, q_reference);
-  res.q = detail::all_finite(q_reference) ? q_reference : Eigen::Matrix<Scalar, 6, 1>::Zero();
-  res.status = all.status;
-  if (all.status == Status::non_finite_input || all.status == Status::invalid_input) return res;
-  int best = -1;
-  Scalar best_d = Scalar(0);
-  bool best_in = false;
-  const int n = all.count > 0 ? all.count : 1;  // unreachable: solutions[0] holds the nearest stretched arm
-  for (int i = 0; i < n; ++i) {
-    const auto& s = all.solutions[static_cast<std::size_t>(i)];
-    const Scalar d = (s.q - q_reference).squaredNorm();
-    if (best < 0 || (s.within_limits && !best_in) || (s.within_limits == best_in && d < best_d)) {
-      best = i;
-      best_d = d;
-      best_in = s.within_limits;
+  res.q = detail::all_finite(q_reference) ? q_reference : Vector6<Scalar>::Zero();
+  res.limits.reset(6);
+  res.at_limit.reset(6);
+  // Fast path: the branch the reference is on. When its solution is inside the limits and nearer to the reference
+  // than any other branch can be, it is the answer of the search over all branches below, for a quarter of the work.
+  // Every other branch differs from it in q1 by pi (shoulder), in the sign of q3 (elbow: same |q3|) or, on the same
+  // arm branch, by (q4 + pi, -q5, q6 + pi) (wrist): the distance of those components alone bounds its distance.
+  detail_pc::Geometry<Scalar> g;
+  Status st = detail_pc::prepare(arm, target, q_reference, g);
+  if (st != Status::ok) {
+    res.status = st;
+    return res;
+  }
+  bool found = false;
+  if (g.reachable && !g.shoulder_singular && !g.elbow_singular) {
+    using detail_pc::wrap_pi;
+    const int sb = wrap_pi(q_reference(0) - g.q1_front) * wrap_pi(q_reference(0) - g.q1_front) >
+                           wrap_pi(q_reference(0) - g.q1_front - pi<Scalar>) *
+                               wrap_pi(q_reference(0) - g.q1_front - pi<Scalar>)
+                       ? 1
+                       : 0;
+    const int eb = sin(q_reference(2)) < Scalar(0) ? 1 : 0;
+    const detail_pc::ArmBranch<Scalar> a = detail_pc::arm_branch(g, sb, eb);
+    if (!a.wrist_singular) {
+      const int wb = sin(q_reference(4)) < Scalar(0) ? 1 : 0;
+      Scalar raw[6] = {a.q1, a.q2, a.q3, Scalar(0), Scalar(0), Scalar(0)};
+      detail_pc::wrist_angles(a, wb, q_reference, raw[3], raw[4], raw[5]);
+      const unsigned bits = (sb ? unsigned(shoulder_back) : 0u) | (eb ? unsigned(elbow_down) : 0u) |
+                            (wb ? unsigned(wrist_flip) : 0u);
+      const PowerCubeIkSolution<Scalar> s = detail_pc::make_solution(arm, raw, q_reference, bits, false);
+      if (s.within_limits) {
+        auto sq = [](Scalar x) { return x * x; };
+        const Scalar d = (s.q - q_reference).squaredNorm();
+        const Scalar lb_shoulder = sq(wrap_pi(raw[0] + pi<Scalar> - q_reference(0)));
+        const Scalar lb_elbow = sq(wrap_pi(-raw[2] - q_reference(2)));
+        const Scalar lb_wrist = sq(wrap_pi(raw[3] + pi<Scalar> - q_reference(3))) +
+                                sq(wrap_pi(-raw[4] - q_reference(4))) +
+                                sq(wrap_pi(raw[5] + pi<Scalar> - q_reference(5)));
+        // A margin of a few ulps of the distances keeps the bound strict under rounding.
+        const Scalar margin = Scalar(1) + Scalar(64) * Constants<Scalar>::epsilon();
+        if (d * margin < lb_shoulder && d * margin < lb_elbow && d * margin < lb_wrist) {
+          res.q = s.q;
+          res.status = Status::ok;
+          found = true;
+        }
+      }
     }
   }
-  const auto& s = all.solutions[static_cast<std::size_t>(best)];
-  res.q = s.q;
+  if (!found) {
+    // Every branch (as powercube_ik_all), keeping the best: in-limit first, then nearest to the reference. When the
+    // target is out of reach the first branch is the nearest stretched/folded arm (ranked like the others).
+    bool have = false, best_in = false, best_singular = false;
+    Scalar best_d = Scalar(0);
+    const bool any_wrist_singular = detail_pc::for_each_branch(arm, g, q_reference, [&](const PowerCubeIkSolution<Scalar>& sol) {
+      if (have && !g.reachable) return;  // unreachable: the first candidate stands for the nearest arm
+      const Scalar d = (sol.q - q_reference).squaredNorm();
+      if (!have || (sol.within_limits && !best_in) || (sol.within_limits == best_in && d < best_d)) {
+        have = true;
+        best_d = d;
+        best_in = sol.within_limits;
+        best_singular = sol.wrist_singular;
+        res.q = sol.q;
+      }
+    });
+    if (!g.reachable)
+      res.status = Status::unreachable;
+    else if (best_singular || g.shoulder_singular || g.elbow_singular)  // singular describes the returned solution
+      res.status = Status::singular;
+    else
+      res.status = Status::ok;
+    (void)any_wrist_singular;
+    if ((usable(res.status) || res.status == Status::singular) && !best_in) res.status = Status::joint_limit;
+  }
   detail::flag_ik_limits(arm, res);
-  if (usable(all.status) && !best_in) res.status = Status::joint_limit;
-  if (all.status == Status::singular && !best_in) res.status = Status::joint_limit;
   detail::PassOut<Scalar, 6> pass;
   detail::chain_pass<detail::kPose>(arm, res.q, pass);
   res.residual = detail::pose_difference<Scalar>(pass.R, pass.p, target.linear(), target.translation());
