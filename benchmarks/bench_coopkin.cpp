@@ -600,19 +600,29 @@ int check() {
 template <typename S>
 bool count_coopkin(const std::string& op, long n) {
   const auto& in = Inputs<S>::get();
-  for (long i = 0; i < n; ++i) {
+  const char* names[] = {"slave_velocity", "slave_acceleration", "slave_rates", "slave_velocity_dynamic", "powercube_ik",
+                         "powercube_ik_all", "forward_kinematics", "jacobian", "rmrc_step"};
+  int which = -1;
+  for (int i = 0; i < 9; ++i)
+    if (op == names[i]) which = i;
+  if (which < 0) return false;
+  for (long i = 0; i < n; ++i) {  // the operation is chosen once, outside the counted loop body
     const std::size_t k = std::size_t(i % kRing);
-    if (op == "slave_velocity") benchmark::DoNotOptimize(slave_velocity(in.cell, in.master[k], in.qs[k], in.grasp[k]));
-    else if (op == "slave_acceleration") benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k]));
-    else if (op == "slave_rates") benchmark::DoNotOptimize(slave_rates(in.cell, in.master[k], in.slave[k], in.grasp[k]));
-    else if (op == "slave_velocity_dynamic")
-      benchmark::DoNotOptimize(slave_velocity(in.dyn, in.qm_d[k], in.qdm_d[k], in.qs_d[k], in.grasp[k]));
-    else if (op == "powercube_ik") benchmark::DoNotOptimize(models::powercube_ik_nearest(in.cell.slave(), in.target[k], in.seed[k]));
-    else if (op == "powercube_ik_all") benchmark::DoNotOptimize(models::powercube_ik_all(in.cell.slave(), in.target[k]));
-    else if (op == "forward_kinematics") benchmark::DoNotOptimize(forward_kinematics(in.cell.master(), in.qm[k]));
-    else if (op == "jacobian") benchmark::DoNotOptimize(jacobian(in.cell.master(), in.qm[k]));
-    else if (op == "rmrc_step") benchmark::DoNotOptimize(rmrc_step(in.cell.master(), in.qm[k], in.err[k]));
-    else return false;
+    switch (which) {
+      case 0: benchmark::DoNotOptimize(slave_velocity(in.cell, in.master[k], in.qs[k], in.grasp[k])); break;
+      case 1: benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k])); break;
+      case 2: benchmark::DoNotOptimize(slave_rates(in.cell, in.master[k], in.slave[k], in.grasp[k])); break;
+      case 3:
+        benchmark::DoNotOptimize(slave_velocity(in.dyn, in.qm_d[k], in.qdm_d[k], in.qs_d[k], in.grasp[k]));
+        break;
+      case 4:
+        benchmark::DoNotOptimize(models::powercube_ik_nearest(in.cell.slave(), in.target[k], in.seed[k]));
+        break;
+      case 5: benchmark::DoNotOptimize(models::powercube_ik_all(in.cell.slave(), in.target[k])); break;
+      case 6: benchmark::DoNotOptimize(forward_kinematics(in.cell.master(), in.qm[k])); break;
+      case 7: benchmark::DoNotOptimize(jacobian(in.cell.master(), in.qm[k])); break;
+      default: benchmark::DoNotOptimize(rmrc_step(in.cell.master(), in.qm[k], in.err[k])); break;
+    }
   }
   return true;
 }
@@ -630,9 +640,10 @@ int count(const std::string& op, long n) {
     const auto& in = Inputs<double>::get();
     Eigen::Matrix<double, 6, 1> qd, qdd;
     known = name == "slave_velocity" || name == "slave_rates";
+    const bool rates = name == "slave_rates";
     for (long i = 0; known && i < n; ++i) {
       const std::size_t k = std::size_t(i % kRing);
-      if (name == "slave_velocity") {
+      if (!rates) {
         benchmark::DoNotOptimize(K.slave_velocity(k, in.grasp[k]));
       } else {
         K.slave_rates(k, in.grasp[k], qd, qdd);

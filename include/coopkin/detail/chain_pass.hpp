@@ -15,6 +15,7 @@
 #include <cmath>
 
 #include "../chain.hpp"
+#include "sincos.hpp"
 
 namespace coopkin {
 namespace detail {
@@ -56,8 +57,6 @@ inline void rotate_columns(Matrix3<Scalar>& R, int k, Scalar c, Scalar s) noexce
 template <unsigned Flags, typename Scalar, int N, typename DQ, typename DQd, typename DQdd>
 inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q, const Eigen::MatrixBase<DQd>& qd,
                        const Eigen::MatrixBase<DQdd>& qdd, PassOut<Scalar, N>& out) noexcept {
-  using std::cos;
-  using std::sin;
   constexpr bool want_jd = (Flags & kJdot) != 0u;
   constexpr bool want_jac = (Flags & kJacobian) != 0u || want_jd;
   constexpr bool want_bias = (Flags & kBias) != 0u || want_jd;
@@ -123,7 +122,8 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
         Tw += qdd(i) * z;
         Tv += qdd(i) * z.cross(p);
       }
-      const Scalar c = cos(qi), s = sin(qi);
+      Scalar c, s;
+      detail::sincos(qi, s, c);
       if (k >= 0) {
         rotate_columns(R, k, c, jt.axis_sign() < 0 ? Scalar(-s) : s);
       } else {

@@ -20,6 +20,7 @@
 #include "../constants.hpp"
 #include "../status.hpp"
 #include "../detail/chain_pass.hpp"
+#include "../detail/sincos.hpp"
 #include "../ik.hpp"
 #include "powercube.hpp"
 
@@ -176,7 +177,9 @@ ArmBranch<Scalar> arm_branch(const Geometry<Scalar>& g, int sb, int eb) noexcept
   a.q3 = atan2(s3, g.Dc);
   a.q2 = atan2(g.h, rho) - atan2(g.L2 * s3, g.L1 + g.L2 * g.Dc);
   // R_03 = Rz(q1) Rx(q2 + q3), written out: one sin/cos pair per angle.
-  const Scalar c1 = cos(a.q1), s1 = sin(a.q1), c23 = cos(a.q2 + a.q3), s23 = sin(a.q2 + a.q3);
+  Scalar c1, s1, c23, s23;
+  detail::sincos(a.q1, s1, c1);
+  detail::sincos(a.q2 + a.q3, s23, c23);
   Matrix3<Scalar> R03;
   R03 << c1, -s1 * c23, s1 * s23, s1, c1 * c23, -c1 * s23, Scalar(0), s23, c23;
   a.M.noalias() = R03.transpose() * g.R * g.Rtool_t;
@@ -202,7 +205,8 @@ void wrist_angles(const ArmBranch<Scalar>& a, int wb, const Vector6<Scalar>& q_r
     // q6 from what remains, N = (Ry(q4) Rx(q5))^T M = Ry(q6), rather than from M's row 1: near the singularity
     // q4 and q6 are each ill-determined, but so taken their errors cancel in the pose (backward stable).
     // The first column of Ry(q4) Rx(q5) is (c4, 0, -s4): N(0,0) and N(0,2) are it dotted with M's columns.
-    const Scalar c4 = cos(q4), s4 = sin(q4);
+    Scalar c4, s4;
+    detail::sincos(q4, s4, c4);
     q6 = atan2(c4 * M(0, 2) - s4 * M(2, 2), c4 * M(0, 0) - s4 * M(2, 0));
     return;
   }
