@@ -408,3 +408,75 @@ TEST(SinCos, WithinTwoAndAHalfUlpOfTheLibraryOnTheFastRangeAndExactOutside) {
   EXPECT_EQ(s, std::sin(2e3f));
   EXPECT_EQ(c, std::cos(2e3f));
 }
+
+// Regressions from the review of issue 12 (reproducers of an independent reviewer, reduced).
+TEST(Issue12Review, WristToleranceIgnoresRailTravelAndBaseOffset) {
+  // A 5 mm wrist offset stays non-spherical however long the chain's prismatic rail or however far its base.
+  for (double travel : {1.0, 1e9}) {
+    const JointLimits<double> rail{-travel, travel, 1.0, 1.0};
+    const auto arm = skew_spherical_wrist<double>(5e-3);
+    std::array<Joint<double>, 6> j;
+    for (int i = 0; i < 6; ++i) j[std::size_t(i)] = arm.joint(i);
+    j[0] = Joint<double>::prismatic(pose_xyz_rpy<double>(1e6, 0, 0, 0, 0, 0), Vec3<double>(0, 0, 1), rail);
+    const Chain<double, 6> c(j, arm.tool());
+    EXPECT_FALSE(c.has_spherical_wrist()) << travel;
+  }
+}
+
+TEST(Issue12Review, WrongSizedVectorsOnAFixedSizePairAreInvalidInput) {
+  const auto cell = models::powercube_cell<double>();
+  for (int n : {0, 5, 7}) {
+    const Eigen::VectorXd bad = Eigen::VectorXd::Zero(n), good = Eigen::VectorXd::Zero(6);
+    const auto v = slave_velocity(cell, bad, good, good, Graspd{});
+    EXPECT_EQ(v.status, Status::invalid_input) << n;
+    EXPECT_EQ(v.qdot.size(), 6);
+    const auto a = slave_acceleration(cell, good, good, good, good, bad, Graspd{});
+    EXPECT_EQ(a.status, Status::invalid_input) << n;
+    EXPECT_TRUE(a.qddot.isZero());
+  }
+}
+
+TEST(Issue12Review, RedundantFastPathOnlyWhereItIsAccurate) {
+  // kappa^2 eps decides: float redundant slaves, and double ones at large link scales, must not answer ok with an
+  // inaccurate solution. Relative residual ||J qdot - b|| / (||J|| ||qdot||) of every ok answer.
+  std::mt19937 rng(71);
+  auto check = [&](auto scalar_tag, double tol) {
+    using S = decltype(scalar_tag);
+    const auto slave = to_dynamic(robots::iiwa14<S>());
+    const CooperativePair<S, Eigen::Dynamic, Eigen::Dynamic> pair(to_dynamic(robots::ur5e<S>()), slave,
+                                                                  pose_xyz_rpy<S>(0.9, 0.1, 0, 0, 0, 3.0));
+    double worst = 0;
+    int ok = 0;
+    for (int k = 0; k < 2000; ++k) {
+      const auto c = random_case(pair, rng);
+      const auto r = slave_velocity(pair, c.master, c.slave.q, c.grasp);
+      if (r.status != Status::ok) continue;
+      ++ok;
+      const double scale = double(jacobian(pair.slave(), c.slave.q).norm() * r.qdot.norm());
+      if (scale > 0) worst = std::max(worst, double(r.diagnostics.residual_norm) / scale);
+    }
+    EXPECT_GT(ok, 500);
+    EXPECT_LE(worst, tol);
+  };
+  check(double(0), 1e-10);
+  check(float(0), 2e-5);
+}
+
+TEST(Issue12Review, NearestBranchWithAHugeReferenceIsTheSearchResult) {
+  auto a = models::powercube6<double>();
+  Chain<double, 6>::Joints j = a.joints();
+  for (auto& jt : j)
+    jt = Joint<double>(jt.type(), jt.origin_rotation(), jt.origin_translation(), jt.axis(), JointLimits<double>{});
+  const Chain<double, 6> arm(j, a.tool());
+  Vec6<double> q, ref;
+  q << 0.85844416222992603, 1.2939163368770252, -1.9539471618767261, 0.10955394809216257, 0.087903445378788581,
+      0.45335292527813376;
+  ref << 80350.232152374781, 460885.50256857392, -596144.29270705383, -353650.54625698167, -400722.70933599246,
+      43736.135479875578;
+  const Pose<double> target = forward_kinematics(arm, q);
+  const auto near = models::powercube_ik_nearest(arm, target, ref);
+  const auto all = models::powercube_ik_all(arm, target, ref);
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < all.count; ++i) best = std::min(best, (all.solutions[std::size_t(i)].q - ref).squaredNorm());
+  EXPECT_EQ((near.q - ref).squaredNorm(), best);
+}

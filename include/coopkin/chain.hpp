@@ -245,7 +245,7 @@ class Chain {
   }
 
   /// True for a 6-joint chain whose last three joints are revolute with axes through one point, the wrist centre
-  /// (decided when the chain is built, to Constants::analytic_singular() [m]). The constraint solves then invert the
+  /// (decided when the chain is built, to Constants::analytic_singular() [m] times 1 + the wrist's link offsets). The constraint solves then invert the
   /// Jacobian by blocks at the wrist centre (two 3x3 inverses) instead of as a whole; the result is the same.
   bool has_spherical_wrist() const noexcept { return spherical_wrist_; }
   /// The wrist centre in tool-frame coordinates [m] (constant: every wrist joint rotates about it); zero when
@@ -326,8 +326,11 @@ class Chain {
     Ainv.row(1) = c1.transpose() / det;
     Ainv.row(2) = c2.transpose() / det;
     const Vector3<Scalar> c = Ainv * b;
-    using std::isfinite;
-    const Scalar tol = Constants<Scalar>::analytic_singular() * (isfinite(reach_) ? Scalar(1) + reach_ : Scalar(1));
+    // Tolerance on the wrist's own scale (its link offsets from joint 3's origin), never the chain's reach: a long
+    // rail or a far base must not loosen it.
+    Scalar scale = Scalar(1);
+    for (int k = 0; k < 3; ++k) scale += pts[k].norm();
+    const Scalar tol = Constants<Scalar>::analytic_singular() * scale;
     for (int k = 0; k < 3; ++k) {
       const Vector3<Scalar> d = c - pts[k];
       if (!((d - dirs[k] * dirs[k].dot(d)).norm() <= tol)) return;

@@ -383,6 +383,13 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
   VelocityResult<Scalar, NS> res;
   JointVector<Scalar, NS> unused;
   Scalar unused_residual{0};
+  // Sizes first: a wrong-sized vector must not be bound to a fixed-size view.
+  if (!detail::sizes_are(pair.master().size(), q_master, qdot_master) || q_slave.size() != pair.slave().size()) {
+    res.qdot.setZero(pair.slave().size());
+    res.limits.reset(pair.slave().size());
+    res.status = Status::invalid_input;
+    return res;
+  }
   res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
       pair, q_master, qdot_master, qdot_master, q_slave, q_slave, grasp, options,
       detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual});
@@ -437,6 +444,14 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
   AccelerationResult<Scalar, NS> res;
   JointVector<Scalar, NS> unused;
   Scalar unused_residual{0};
+  // Sizes first: a wrong-sized vector must not be bound to a fixed-size view.
+  if (!detail::sizes_are(pair.master().size(), q_master, qdot_master, qddot_master) ||
+      !detail::sizes_are(pair.slave().size(), q_slave, qdot_slave)) {
+    res.qddot.setZero(pair.slave().size());
+    res.limits.reset(pair.slave().size());
+    res.status = Status::invalid_input;
+    return res;
+  }
   res.status = detail::solve_slave<detail::kAccelerationLevel, Scalar, NM, NS>(
       pair, q_master, qdot_master, qddot_master, q_slave, qdot_slave, grasp, options,
       detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual});
@@ -445,8 +460,9 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
 
 /// One cooperation tick: slave_velocity and slave_acceleration in one call, from one master pass, one slave pass
 /// and one factorisation of J_s. qdot is eq 11's solution (with pose_gain feedback), qddot eqs 12-13's at the
-/// slave state (q1, q1dot) (with the PD feedback); both equal what the two separate calls return, at about half the
-/// work. Typical use: slave.qdot = last tick's commanded qdot (or the measured one).
+/// slave state (q1, q1dot) (with the PD feedback); both equal what the two separate calls return whenever both
+/// succeed, at about half the work. One status for the tick: an input that overflows either level makes it
+/// invalid_input (qdot = qddot = 0). Typical use: slave.qdot = last tick's commanded qdot (or the measured one).
 /// \param master master state (q, qdot, qddot), pair.master().size() entries each
 /// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
 /// - Frames: joint spaces; the constraint is formed in O2 and solved in O1 (as slave_velocity).

@@ -10,6 +10,7 @@
 /// When the certified lower bound clears the damping threshold the exact inverse is kept; otherwise a Jacobi SVD
 /// gives the exact sigma_min and the damped pseudo-inverse.
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/LU>
@@ -74,7 +75,7 @@ bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A_io) noexcept {
 /// - square (N = 6, fixed or run-time): the explicit Gauss-Jordan inverse, kept when the certified bound
 ///   1/||J^-1||_F on sigma_min clears the thresholds;
 /// - redundant (N > 6): (J J^T)^-1 (6x6) with the same bound on sigma_min(J) = sqrt(sigma_min(J J^T)); the n x 6
-///   inverse is never formed, J^+ b = J^T ((J J^T)^-1 b);
+///   inverse is never formed, J^+ b = J^T ((J J^T)^-1 b); only while kappa(J)^2 eps <= 1e-6 (see certify);
 /// - SVD (near singularities, and when a fast path is not certified): the exact sigma_min and the damped
 ///   pseudo-inverse V diag(sigma / (sigma^2 + lambda^2)) U^T.
 /// Holds a pointer to the J given to compute(): J must outlive the solves. Allocation: none for fixed N; for
@@ -106,7 +107,8 @@ class DampedInverse {
       if (n > 6) {
         path_ = Path::redundant;
         small_.noalias() = J * J.transpose();
-        if (gauss_jordan_inverse(small_) && certify(Scalar(0.5), opt, rank_floor)) return status_ = Status::ok;
+        if (gauss_jordan_inverse(small_) && certify(Scalar(0.5), opt, rank_floor, J.norm()))
+          return status_ = Status::ok;
       }
     }
     return status_ = compute_svd(J, opt, rank_floor);
@@ -127,12 +129,18 @@ class DampedInverse {
   /// rounding (the chain checked its axes meet to analytic_singular); small_ then holds J^-1 as the square path's.
   bool spherical_wrist_inverse(const JacobianMatrix<Scalar, N>& J, const Vector3<Scalar>& r) noexcept {
     Matrix3<Scalar> A, B, C;
+    Scalar dropped = Scalar(0);  // the block taken as zero: the wrist joints' velocity of the wrist centre
     for (int i = 0; i < 3; ++i) {
       const Vector3<Scalar> w = J.col(i).template tail<3>();
       A.col(i) = J.col(i).template head<3>() + w.cross(r);
       B.col(i) = w;
       C.col(i) = J.col(3 + i).template tail<3>();
+      const Vector3<Scalar> v = J.col(3 + i).template head<3>() + C.col(i).cross(r);
+      dropped = std::max(dropped, v.cwiseAbs().maxCoeff());
     }
+    // Checked on every call: when it is not zero to the detection tolerance (a chain built with a near-spherical
+    // wrist, or a wrong offset) the general inverse runs instead.
+    if (!(dropped <= Constants<Scalar>::analytic_singular() * (Scalar(1) + r.norm()))) return false;
     Matrix3<Scalar> Ai, Ci;
     if (!inverse3(A, Ai) || !inverse3(C, Ci)) return false;
     const Matrix3<Scalar> Q = -(Ci * (B * Ai));
@@ -164,12 +172,15 @@ class DampedInverse {
   }
 
   /// sigma_min from the fast path's inverse (small_): 1/||inverse||_F raised to `power` (1 for J^-1, 1/2 for
-  /// (J J^T)^-1), and whether that bound lets the fast path stand.
-  bool certify(Scalar power, const DampingOptions<Scalar>& opt, Scalar rank_floor) noexcept {
+  /// (J J^T)^-1), and whether that bound lets the fast path stand. The redundant path squares the condition number
+  /// (J J^T): it stands only while ||J||_F^2 ||(J J^T)^-1||_F eps (>= kappa^2 eps, its relative error) is below
+  /// 1e-6, else the SVD runs (float redundant slaves therefore mostly take the SVD).
+  bool certify(Scalar power, const DampingOptions<Scalar>& opt, Scalar rank_floor, Scalar j_norm = Scalar(0)) noexcept {
     using std::sqrt;
     const Scalar f = small_.norm();
     if (!all_finite(small_) || !(f > Scalar(0))) return false;
     sigma_min_ = power == Scalar(1) ? Scalar(1) / f : Scalar(1) / sqrt(f);
+    if (power != Scalar(1) && !(j_norm * j_norm * f * Constants<Scalar>::epsilon() <= Scalar(1e-6))) return false;
     return certified(sigma_min_, opt) && sigma_min_ > rank_floor;
   }
 

@@ -8,8 +8,10 @@
 /// for the quadrant counts allowed), then the fdlibm (double) and Cephes (float) minimax polynomials on
 /// [-pi/4, pi/4]; the quadrant picks signs and swaps. Needs IEEE round-to-nearest arithmetic (no -ffast-math, which
 /// coopkin's finiteness checks rule out anyway). About a third of glibc's sincos instructions; within 2.5 ulp of
-/// std::sin/std::cos on the fast range |x| <= 1e5 rad (double) and |x| <= 1e3 rad (float) (worst measured over
-/// 2e7 samples: 2.0 ulp in double, 1.0 ulp for |x| <= 10, 1.55 ulp in float; tests/test_rates.cpp); larger
+/// std::sin/std::cos on the fast range |x| <= 1e5 rad (double) and |x| <= 1e3 rad (float), ulps of
+/// max(|value|, 2^-10) (near a zero of sin or cos the error is absolute, about 2.5 eps / 1024), with or without FMA
+/// contraction (worst measured: 2.43 ulp in double, 1.0 ulp for |x| <= 10, 1.56 ulp in float; tests/test_rates.cpp);
+/// sin(-0) is +0. Larger
 /// angles, NaN and Inf go to std::sin/std::cos. Other scalar types (autodiff) always use std::sin/std::cos.
 
 #include <cmath>

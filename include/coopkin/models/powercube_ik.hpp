@@ -363,9 +363,12 @@ IkResult<Scalar, 6> powercube_ik_nearest(const Chain<Scalar, 6>& arm, const Pose
         const Scalar lb_wrist = sq(wrap_pi(raw[3] + pi<Scalar> - q_reference(3))) +
                                 sq(wrap_pi(-raw[4] - q_reference(4))) +
                                 sq(wrap_pi(raw[5] + pi<Scalar> - q_reference(5)));
-        // A margin of a few ulps of the distances keeps the bound strict under rounding.
-        const Scalar margin = Scalar(1) + Scalar(64) * Constants<Scalar>::epsilon();
-        if (d * margin < lb_shoulder && d * margin < lb_elbow && d * margin < lb_wrist) {
+        // The margin covers the rounding of the distances: relative to d, and absolute for the wrapped sums, whose
+        // error grows with the reference's magnitude (up to reference_bound()).
+        const Scalar eps = Constants<Scalar>::epsilon();
+        const Scalar mag = Scalar(1) + q_reference.cwiseAbs().maxCoeff();
+        const Scalar dm = d * (Scalar(1) + Scalar(64) * eps) + Scalar(64) * eps * mag * mag;
+        if (dm < lb_shoulder && dm < lb_elbow && dm < lb_wrist) {
           res.q = s.q;
           res.status = Status::ok;
           found = true;
