@@ -345,8 +345,11 @@ Vector6<Scalar> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair,
 /// with (v2, omega2) = J_m(q2) q2dot the master tool twist, all in O2 (solved in O1 coordinates). With
 /// options.pose_gain > 0 the right side gains pose_gain * constraint_residual (drift correction).
 /// Diagnostics: sigma_min of J_s, damping, residual_norm = ||J_s qdot - rhs||. No allocation for fixed sizes.
+/// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot used) [rad or m, rad/s or m/s], pair.master().size() entries each
 /// \param q_slave slave joints [rad or m], pair.slave().size() (>= 6; more joints: minimum-norm solution)
+/// \param grasp slave tool in master tool coordinates (r, theta) and their derivatives, in T2
+/// \param options damping, feedback gains, limit checks (CooperationOptions)
 /// - Frames: joint spaces; grasp in T2 (r, r_dot in T2 coordinates); the constraint is formed in O2, solved in O1.
 /// - Units: rad/m, rad/s or m/s; r m, r_dot m/s, theta_dot rad/s, pose_gain 1/s.
 /// - Sizes: as the parameters; the result has the slave's size.
@@ -405,8 +408,11 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
 /// slave_velocity's minimum-norm solution (docs/math.md), so integrating q1ddot reproduces slave_velocity.
 /// (a2, alpha2) = J_m q2ddot + Jdot_m q2dot, classical accelerations in O2. With accel_stiffness/accel_damping > 0
 /// a PD correction on the pose and twist residuals is added. Diagnostics as slave_velocity.
+/// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot, qddot), pair.master().size() entries each
 /// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
+/// \param grasp slave tool in master tool coordinates (r, theta) and their derivatives, in T2
+/// \param options damping, feedback gains, limit checks (CooperationOptions)
 /// - Frames: as slave_velocity; accelerations are classical (d/dt of the twists), formed in O2, solved in O1.
 /// - Units: qddot rad/s^2 or m/s^2, r_ddot m/s^2, theta_ddot rad/s^2, accel_stiffness 1/s^2, accel_damping 1/s.
 /// - Sizes: as the parameters; the result has the slave's size.
@@ -463,8 +469,11 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
 /// slave state (q1, q1dot) (with the PD feedback); both equal what the two separate calls return whenever both
 /// succeed, at about half the work. One status for the tick: an input that overflows either level makes it
 /// invalid_input (qdot = qddot = 0). Typical use: slave.qdot = last tick's commanded qdot (or the measured one).
+/// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot, qddot), pair.master().size() entries each
 /// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
+/// \param grasp slave tool in master tool coordinates (r, theta) and their derivatives, in T2
+/// \param options damping, feedback gains, limit checks (CooperationOptions)
 /// - Frames: joint spaces; the constraint is formed in O2 and solved in O1 (as slave_velocity).
 /// - Units: qdot rad/s or m/s, qddot rad/s^2 or m/s^2; gains as CooperationOptions.
 /// - Sizes: as the parameters; qdot and qddot have the slave's size.

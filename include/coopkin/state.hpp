@@ -28,6 +28,7 @@ struct ArmState {
   template <typename DQ, typename DV>
   ArmState(const Eigen::MatrixBase<DQ>& q_, const Eigen::MatrixBase<DV>& qdot_)
       : q(q_), qdot(qdot_), qddot(JointVector<Scalar, N>::Zero(q_.size())) {}
+  /// From the three vectors.
   template <typename DQ, typename DV, typename DA>
   ArmState(const Eigen::MatrixBase<DQ>& q_, const Eigen::MatrixBase<DV>& qdot_, const Eigen::MatrixBase<DA>& qddot_)
       : q(q_), qdot(qdot_), qddot(qddot_) {}
