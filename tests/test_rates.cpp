@@ -176,34 +176,27 @@ TEST(SlaveRates, DynamicChainsMatchFixedSizeOnEveryPath) {
   const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> d7(to_dynamic(f7.master()), to_dynamic(f7.slave()),
                                                                    base);
   int by_status[8] = {};
+  // The same state through the fixed-size pair and its run-time sized copy.
+  auto compare = [&](const auto& fixed, const auto& dynamic, const CooperationOptions<double>& opt, int k) {
+    const auto c = random_case(fixed, rng);
+    const ArmState<double, Eigen::Dynamic> md(c.master.q, c.master.qdot, c.master.qddot), sd(c.slave.q, c.slave.qdot);
+    const auto a = slave_rates(fixed, c.master, c.slave, c.grasp, opt);
+    const auto b = slave_rates(dynamic, md, sd, c.grasp, opt);
+    ASSERT_EQ(a.status, b.status) << k;
+    EXPECT_LE(rel_diff(b.qdot, a.qdot), 1e-13) << k;
+    EXPECT_LE(rel_diff(b.qddot, a.qddot), 1e-12) << k;
+    EXPECT_NEAR(a.diagnostics.min_singular_value, b.diagnostics.min_singular_value, 1e-14) << k;
+    ++by_status[int(a.status)];
+  };
   for (int k = 0; k < 400; ++k) {
     for (int redundant = 0; redundant < 2; ++redundant) {
       CooperationOptions<double> opt = gains_on();
       if (k % 4 == 1) opt.damping.damping_threshold = 0.3;  // pushes many cases onto the damped SVD path
       if (k % 4 == 2) opt.damping.singular_threshold = 0.2;
-      if (redundant) {
-        const auto c = random_case(f7, rng);
-        const ArmState<double, Eigen::Dynamic> md(c.master.q, c.master.qdot, c.master.qddot),
-            sd(c.slave.q, c.slave.qdot);
-        const auto a = slave_rates(f7, c.master, c.slave, c.grasp, opt);
-        const auto b = slave_rates(d7, md, sd, c.grasp, opt);
-        ASSERT_EQ(a.status, b.status) << k;
-        EXPECT_LE(rel_diff(b.qdot, a.qdot), 1e-13) << k;
-        EXPECT_LE(rel_diff(b.qddot, a.qddot), 1e-12) << k;
-        EXPECT_NEAR(a.diagnostics.min_singular_value, b.diagnostics.min_singular_value, 1e-14) << k;
-        ++by_status[int(a.status)];
-      } else {
-        const auto c = random_case(f6, rng);
-        const ArmState<double, Eigen::Dynamic> md(c.master.q, c.master.qdot, c.master.qddot),
-            sd(c.slave.q, c.slave.qdot);
-        const auto a = slave_rates(f6, c.master, c.slave, c.grasp, opt);
-        const auto b = slave_rates(d6, md, sd, c.grasp, opt);
-        ASSERT_EQ(a.status, b.status) << k;
-        EXPECT_LE(rel_diff(b.qdot, a.qdot), 1e-13) << k;
-        EXPECT_LE(rel_diff(b.qddot, a.qddot), 1e-12) << k;
-        EXPECT_NEAR(a.diagnostics.min_singular_value, b.diagnostics.min_singular_value, 1e-14) << k;
-        ++by_status[int(a.status)];
-      }
+      if (redundant)
+        compare(f7, d7, opt, k);
+      else
+        compare(f6, d6, opt, k);
     }
   }
   // Both fast and SVD paths ran: ok, damped and singular cases were all compared.

@@ -381,7 +381,7 @@ IkResult<Scalar, 6> powercube_ik_nearest(const Chain<Scalar, 6>& arm, const Pose
     // target is out of reach the first branch is the nearest stretched/folded arm (ranked like the others).
     bool have = false, best_in = false, best_singular = false;
     Scalar best_d = Scalar(0);
-    const bool any_wrist_singular = detail_pc::for_each_branch(arm, g, q_reference, [&](const PowerCubeIkSolution<Scalar>& sol) {
+    detail_pc::for_each_branch(arm, g, q_reference, [&](const PowerCubeIkSolution<Scalar>& sol) {
       if (have && !g.reachable) return;  // unreachable: the first candidate stands for the nearest arm
       const Scalar d = (sol.q - q_reference).squaredNorm();
       if (!have || (sol.within_limits && !best_in) || (sol.within_limits == best_in && d < best_d)) {
@@ -398,7 +398,6 @@ IkResult<Scalar, 6> powercube_ik_nearest(const Chain<Scalar, 6>& arm, const Pose
       res.status = Status::singular;
     else
       res.status = Status::ok;
-    (void)any_wrist_singular;
     if ((usable(res.status) || res.status == Status::singular) && !best_in) res.status = Status::joint_limit;
   }
   detail::flag_ik_limits(arm, res);
