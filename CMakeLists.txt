@@ -75,8 +75,9 @@ install(DIRECTORY models/ DESTINATION ${COOPKIN_MODELS_INSTALL_DIR})
 
 # ---- the project's own builds: tests, examples, benchmarks --------------------------------------------------------
 # COOPKIN_SANITIZE: "address,undefined" or "thread" instruments every test, example and benchmark of this build
-# (UBSan without recovery, so any report fails the test that triggered it). Benchmarks and the malloc-interposing
-# allocation counter are left out of sanitized builds.
+# (UBSan without recovery, so any report fails the test that triggered it). The malloc-interposing allocation
+# counter is left out of sanitized builds; of the benchmarks an address,undefined build keeps bench_coopkin (its
+# checks against KDL run instrumented, and clang compiles it with the warnings as errors), a thread build none.
 set(COOPKIN_SANITIZE "" CACHE STRING "Sanitizers for the project's own targets: empty, address,undefined or thread")
 if(COOPKIN_TOP_LEVEL)
   add_library(coopkin_warnings INTERFACE)
@@ -85,7 +86,9 @@ if(COOPKIN_TOP_LEVEL)
     target_compile_options(coopkin_warnings INTERFACE -fsanitize=${COOPKIN_SANITIZE} -fno-sanitize-recover=all
                            -fno-omit-frame-pointer -O1 -g1)
     target_link_options(coopkin_warnings INTERFACE -fsanitize=${COOPKIN_SANITIZE})
-    set(COOPKIN_BUILD_BENCHMARKS OFF)
+    if(COOPKIN_SANITIZE MATCHES "thread")
+      set(COOPKIN_BUILD_BENCHMARKS OFF)
+    endif()
   endif()
 endif()
 if(COOPKIN_BUILD_TESTS)

@@ -20,6 +20,13 @@ function(coopkin_bench name with_kdl)
   endif()
 endfunction()
 coopkin_bench(bench_coopkin ON -O2)
+if(COOPKIN_SANITIZE)  # instrumented: the KDL checks and the smoke run only (timings would mean nothing)
+  if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
+    add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)
+    add_test(NAME bench_smoke COMMAND bench_coopkin --benchmark_min_time=0.001 --benchmark_filter=double)
+  endif()
+  return()
+endif()
 # GCC 12 reports false -Wmaybe-uninitialized inside its own avx512fintrin.h when Eigen's AVX-512 kernels are
 # inlined at -march=native: silenced for these two binaries only.
 set(_gcc_only $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
@@ -28,6 +35,11 @@ coopkin_bench(bench_coopkin_native_only OFF -O3 -march=native ${_gcc_only})
 # bench_coopkin_count: -O3 -march=x86-64-v3 (AVX2, which valgrind can run; it cannot run AVX-512), for the
 #                      instruction counts of benchmarks/count (callgrind), with KDL
 coopkin_bench(bench_coopkin_count ON -O3 -march=x86-64-v3 -DEIGEN_MAX_ALIGN_BYTES=16 ${_gcc_only})
+# The three measurement builds are not part of `all` (together 390 CPU s of gcc, a quarter of the full test run's gcc
+# build): benchmarks/compare and benchmarks/count build the ones they run. The default build compiles the same source
+# as bench_coopkin and runs its checks against KDL.
+set_target_properties(bench_coopkin_native bench_coopkin_native_only bench_coopkin_count PROPERTIES
+                      EXCLUDE_FROM_ALL TRUE)
 
 if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
   add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)

@@ -1,6 +1,26 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Shared template instances (tests/instances.hpp): the solves every test file calls are instantiated once, in this
+# library, and declared `extern template` in the test files that opt in (coopkin_shared_instances below). It cuts the
+# suite's compile time (docs/testing.md, "Quick mode and step times"); COOPKIN_TEST_SHARED_INSTANCES=OFF builds every
+# test with its own instances, as before.
+option(COOPKIN_TEST_SHARED_INSTANCES "Instantiate the common solves once for the whole test suite" ON)
+if(COOPKIN_TEST_SHARED_INSTANCES)
+  add_library(coopkin_test_instances STATIC instances_fixed_double.cpp instances_fixed_float.cpp
+                                            instances_dynamic.cpp)
+  target_link_libraries(coopkin_test_instances PUBLIC coopkin::coopkin PRIVATE coopkin_warnings)
+endif()
+# A target compiled with the library's usual flags takes the shared instances (a forced include of instances.hpp, so
+# the declarations precede every use). Not for targets whose flags change the solves' code: EIGEN_RUNTIME_NO_MALLOC,
+# -UNDEBUG, -fno-exceptions, fuzzer instrumentation.
+function(coopkin_shared_instances name)
+  if(COOPKIN_TEST_SHARED_INSTANCES)
+    target_compile_options(${name} PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/instances.hpp)
+    target_link_libraries(${name} PRIVATE coopkin_test_instances)
+  endif()
+endfunction()
+
 function(coopkin_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings GTest::gtest_main)
@@ -49,7 +69,8 @@ endif()
 
 # libFuzzer targets (clang only), each run for a bounded time on its seed corpus (tests/fuzz/corpus_*); a crash
 # leaves fuzz_<name>_crash-* in the build tree: add it to tests/fuzz/regressions_<name>/ (replayed by
-# fuzz_<name>_regressions). (Sanitized builds skip them: the fuzzers carry their own ASan + UBSan.)
+# fuzz_<name>_regressions). They are built by clang builds without a sanitizer or with address,undefined (the
+# full test run's clang build), not by a thread build.
 set(COOPKIN_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs in the test suite")
 function(coopkin_fuzz name source corpus max_len)
   add_executable(fuzz_${name} ${source})
@@ -68,7 +89,8 @@ function(coopkin_fuzz name source corpus max_len)
              ${_regressions})
   endif()
 endfunction()
-if(CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND NOT COOPKIN_SANITIZE)
+option(COOPKIN_BUILD_FUZZERS "Build the libFuzzer targets (clang; not in a thread-sanitized build)" ON)
+if(COOPKIN_BUILD_FUZZERS AND CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND NOT COOPKIN_SANITIZE MATCHES "thread")
   if(COOPKIN_HAVE_URDF)
     coopkin_fuzz(urdf fuzz/fuzz_urdf.cpp corpus_urdf 4096)
     target_link_libraries(fuzz_urdf PRIVATE coopkin::urdf coopkin_warnings)
@@ -176,3 +198,12 @@ endif()
 
 # ---- Hostile review of issue 11 (branch review): probes against independent references ------------------------------
 coopkin_test(test_review test_review.cpp)
+
+# The test files compiled with the library's usual flags that call the common solves take the shared instances
+# (see coopkin_shared_instances above; test_no_malloc, test_adversarial, no_exceptions and the fuzzers do not).
+foreach(_t test_kinematics test_cooperation test_ik test_rates test_powercube test_urdf test_threads test_workspace
+           test_adjustment test_reference_kdl test_review test_property test_alloc_count)
+  if(TARGET ${_t})
+    coopkin_shared_instances(${_t})
+  endif()
+endforeach()
