@@ -2,8 +2,8 @@
 # Shared dependency step of the Quick start commands: installs the Debian 12 packages a command needs, as root,
 # only when something is missing (so a machine that has them needs no network).
 #   bash scripts/deps.sh example   compiler, cmake, Eigen
-#   bash scripts/deps.sh quick     + what `scripts/test --quick` needs: GoogleTest, urdfdom, KDL, kdl_parser, the
-#                                  Cortex-M toolchain and QEMU (no clang, valgrind, Doxygen, benchmark or colcon)
+#   bash scripts/deps.sh quick     + what `scripts/test --quick` needs: clang, GoogleTest, urdfdom, KDL, kdl_parser,
+#                                  the Cortex-M toolchain and QEMU (no valgrind, Doxygen, benchmark or colcon)
 #   bash scripts/deps.sh test      + GoogleTest, Google Benchmark, urdfdom, KDL, kdl_parser, clang, the Cortex-M
 #                                  toolchain, QEMU, valgrind, clang's sanitizer runtimes, Doxygen, colcon
 #                                  (cmake and ROS package.xml support, bash setup scripts) and ament_cmake
@@ -15,7 +15,7 @@ case "$set_name" in
   *) echo "deps: unknown set '$set_name' (valid: example, quick, test)" >&2; exit 2 ;;
 esac
 if [ "$set_name" = quick ]; then
-  pkgs+=(libgtest-dev liburdfdom-dev libtinyxml-dev liborocos-kdl-dev libkdl-parser-dev
+  pkgs+=(clang libgtest-dev liburdfdom-dev libtinyxml-dev liborocos-kdl-dev libkdl-parser-dev
          gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi binutils-arm-none-eabi
          qemu-system-arm)
 fi
