@@ -76,8 +76,8 @@ install(DIRECTORY models/ DESTINATION ${COOPKIN_MODELS_INSTALL_DIR})
 # ---- the project's own builds: tests, examples, benchmarks --------------------------------------------------------
 # COOPKIN_SANITIZE: "address,undefined" or "thread" instruments every test, example and benchmark of this build
 # (UBSan without recovery, so any report fails the test that triggered it). The malloc-interposing allocation
-# counter is left out of sanitized builds; of the benchmarks an address,undefined build keeps bench_coopkin (its
-# checks against KDL run instrumented, and clang compiles it with the warnings as errors), a thread build none.
+# counter, no_exceptions and the header-standalone check are left out of sanitized builds (the gcc build has them);
+# of the benchmarks an address,undefined build only compiles the source -fsyntax-only (benchmarks/CMakeLists.txt).
 set(COOPKIN_SANITIZE "" CACHE STRING "Sanitizers for the project's own targets: empty, address,undefined or thread")
 if(COOPKIN_TOP_LEVEL)
   add_library(coopkin_warnings INTERFACE)

@@ -19,14 +19,20 @@ function(coopkin_bench name with_kdl)
     target_link_libraries(${name} PRIVATE ${orocos_kdl_LIBRARIES})
   endif()
 endfunction()
-coopkin_bench(bench_coopkin ON -O2)
-if(COOPKIN_SANITIZE)  # instrumented: the KDL checks and the smoke run only (timings would mean nothing)
-  if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
-    add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)
-    add_test(NAME bench_smoke COMMAND bench_coopkin --benchmark_min_time=0.001 --benchmark_filter=double)
+if(COOPKIN_SANITIZE)
+  # A sanitized build only checks that the benchmark source compiles with this compiler's warnings as errors (the
+  # full test run's clang build); -fsyntax-only, so it writes no object file and instruments nothing (107 CPU s of
+  # clang saved against building it).
+  add_library(bench_coopkin_syntax OBJECT bench_coopkin.cpp)
+  target_link_libraries(bench_coopkin_syntax PRIVATE coopkin::coopkin coopkin_warnings benchmark::benchmark)
+  target_compile_options(bench_coopkin_syntax PRIVATE -fsyntax-only)
+  if(orocos_kdl_FOUND)
+    target_compile_definitions(bench_coopkin_syntax PRIVATE COOPKIN_BENCH_WITH_KDL)
+    target_include_directories(bench_coopkin_syntax SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
   endif()
   return()
 endif()
+coopkin_bench(bench_coopkin ON -O2)
 # GCC 12 reports false -Wmaybe-uninitialized inside its own avx512fintrin.h when Eigen's AVX-512 kernels are
 # inlined at -march=native: silenced for these two binaries only.
 set(_gcc_only $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)

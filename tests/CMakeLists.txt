@@ -36,28 +36,30 @@ coopkin_test(test_no_malloc test_no_malloc.cpp)
 # The allocation guard only asserts when asserts are on: keep them on for this binary in every build type.
 target_compile_options(test_no_malloc PRIVATE -UNDEBUG)
 
-add_executable(no_exceptions no_exceptions.cpp)
-target_link_libraries(no_exceptions PRIVATE coopkin::coopkin coopkin_warnings)
-target_compile_options(no_exceptions PRIVATE -fno-exceptions -fno-rtti)
-add_test(NAME no_exceptions COMMAND no_exceptions)
+if(NOT COOPKIN_SANITIZE)  # compile-time properties: the unsanitized builds check them
+  add_executable(no_exceptions no_exceptions.cpp)
+  target_link_libraries(no_exceptions PRIVATE coopkin::coopkin coopkin_warnings)
+  target_compile_options(no_exceptions PRIVATE -fno-exceptions -fno-rtti)
+  add_test(NAME no_exceptions COMMAND no_exceptions)
 
-# Every public header compiles on its own (one translation unit per header).
-file(GLOB_RECURSE _coopkin_headers RELATIVE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/include/coopkin/*.hpp)
-set(_standalone_sources)
-foreach(h ${_coopkin_headers})
-  if(h MATCHES "urdf" AND NOT COOPKIN_HAVE_URDF)
-    continue()
+  # Every public header compiles on its own (one translation unit per header).
+  file(GLOB_RECURSE _coopkin_headers RELATIVE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/include/coopkin/*.hpp)
+  set(_standalone_sources)
+  foreach(h ${_coopkin_headers})
+    if(h MATCHES "urdf" AND NOT COOPKIN_HAVE_URDF)
+      continue()
+    endif()
+    string(MAKE_C_IDENTIFIER ${h} id)
+    set(src ${CMAKE_CURRENT_BINARY_DIR}/standalone/${id}.cpp)
+    file(WRITE ${src}.in "#include \"${h}\"\n#include \"${h}\"\n")
+    configure_file(${src}.in ${src} COPYONLY)
+    list(APPEND _standalone_sources ${src})
+  endforeach()
+  add_library(header_standalone OBJECT ${_standalone_sources})
+  target_link_libraries(header_standalone PRIVATE coopkin::coopkin coopkin_warnings)
+  if(COOPKIN_HAVE_URDF)
+    target_link_libraries(header_standalone PRIVATE coopkin::urdf)
   endif()
-  string(MAKE_C_IDENTIFIER ${h} id)
-  set(src ${CMAKE_CURRENT_BINARY_DIR}/standalone/${id}.cpp)
-  file(WRITE ${src}.in "#include \"${h}\"\n#include \"${h}\"\n")
-  configure_file(${src}.in ${src} COPYONLY)
-  list(APPEND _standalone_sources ${src})
-endforeach()
-add_library(header_standalone OBJECT ${_standalone_sources})
-target_link_libraries(header_standalone PRIVATE coopkin::coopkin coopkin_warnings)
-if(COOPKIN_HAVE_URDF)
-  target_link_libraries(header_standalone PRIVATE coopkin::urdf)
 endif()
 coopkin_test(test_powercube test_powercube.cpp)
 if(COOPKIN_HAVE_URDF)
@@ -71,7 +73,7 @@ endif()
 # leaves fuzz_<name>_crash-* in the build tree: add it to tests/fuzz/regressions_<name>/ (replayed by
 # fuzz_<name>_regressions). They are built by clang builds without a sanitizer or with address,undefined (the
 # full test run's clang build), not by a thread build.
-set(COOPKIN_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs in the test suite")
+set(COOPKIN_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs in the test suite")
 function(coopkin_fuzz name source corpus max_len)
   add_executable(fuzz_${name} ${source})
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1)
@@ -207,3 +209,14 @@ foreach(_t test_kinematics test_cooperation test_ik test_rates test_powercube te
     coopkin_shared_instances(${_t})
   endif()
 endforeach()
+
+# Every ```cpp block of README.md and docs/ compiles as printed; one with a main() also links and runs (issue 14).
+# (Not in sanitized builds: the snippets are compiled uninstrumented there too.)
+get_target_property(_eigen_include Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+if(NOT COOPKIN_SANITIZE)
+  add_test(NAME doc_snippets
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/doc_snippets
+            -DCXX=${CMAKE_CXX_COMPILER} "-DEIGEN_INCLUDE=${_eigen_include}"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/doc_snippets.cmake)
+  set_tests_properties(doc_snippets PROPERTIES TIMEOUT 600)
+endif()

@@ -64,45 +64,29 @@ using RefJv = const Eigen::Ref<const JointVector<S, N>>&;
   X template IkResult<S, 6> models::powercube_ik_nearest<S>(                                   \
       const Chain<S, 6>&, const Pose<S>&, const Vector6<S>&);                       \
   X template models::PowerCubeIkAll<S> models::powercube_ik_all<S>(                            \
-      const Chain<S, 6>&, const Pose<S>&, const Vector6<S>&);                       \
-  X template Reachability position_reachable<S, 6>(                                            \
-      const Chain<S, 6>&, const Vector3<S>&, const WorkspaceOptions<S>&);           \
-  X template Reachability cooperatively_reachable<S, 6, 6>(                                    \
-      const CooperativePair<S, 6, 6>&, const Vector3<S>&,                                      \
-      const WorkspaceOptions<S>&);                                                                        \
-  X template LineExtent<S> cooperative_extent<S, 6, 6>(                                        \
-      const CooperativePair<S, 6, 6>&, const Vector3<S>&, const Vector3<S>&, S,    \
-      const WorkspaceOptions<S>&);
+      const Chain<S, 6>&, const Pose<S>&, const Vector6<S>&);
 
-// The groups, one translation unit each (tests/instances_<group>.cpp).
-#define COOPKIN_TI_GROUP_FIXED_DOUBLE(X) \
-  COOPKIN_TI_SOLVE_SLAVE(X, double, 6, 6) \
-  COOPKIN_TI_SOLVE_SLAVE(X, double, 6, 7) \
-  COOPKIN_TI_SOLVE_SLAVE(X, double, 7, 7) \
-  COOPKIN_TI_SOLVE_SLAVE(X, double, 7, 6) \
-  COOPKIN_TI_IK(X, double, 6)             \
-  COOPKIN_TI_IK(X, double, 7)             \
+// The groups, one translation unit each (tests/instances_<group>.cpp). Listed: what at least two test files
+// instantiate (an instance one file uses saves nothing here; measured with clang -ftime-trace, docs/testing.md).
+#define COOPKIN_TI_GROUP_FIXED_DOUBLE(X)     \
+  COOPKIN_TI_SOLVE_SLAVE(X, double, 6, 6)    \
+  COOPKIN_TI_SOLVE_SLAVE(X, double, 6, 7)    \
+  COOPKIN_TI_SOLVE_SLAVE(X, double, 7, 7)    \
+  COOPKIN_TI_SOLVE_SLAVE(X, double, 7, 6)    \
+  COOPKIN_TI_IK(X, double, 6)                \
+  COOPKIN_TI_IK(X, double, 7)                \
   COOPKIN_TI_SLAVE_POSITION(X, double, 6, 6) \
-  COOPKIN_TI_SLAVE_POSITION(X, double, 7, 7) \
-  COOPKIN_TI_RMRC_STEP(X, double, 6)      \
+  COOPKIN_TI_RMRC_STEP(X, double, 6)         \
   COOPKIN_TI_POWERCUBE(X, double)
-#define COOPKIN_TI_GROUP_FIXED_FLOAT(X)  \
-  COOPKIN_TI_SOLVE_SLAVE(X, float, 6, 6) \
-  COOPKIN_TI_SOLVE_SLAVE(X, float, 6, 7) \
-  COOPKIN_TI_SOLVE_SLAVE(X, float, 7, 6) \
-  COOPKIN_TI_IK(X, float, 6)             \
-  COOPKIN_TI_IK(X, float, 7)             \
-  COOPKIN_TI_SLAVE_POSITION(X, float, 6, 6) \
-  COOPKIN_TI_RMRC_STEP(X, float, 6)      \
+#define COOPKIN_TI_GROUP_FIXED_FLOAT(X)   \
+  COOPKIN_TI_SOLVE_SLAVE(X, float, 6, 6)  \
+  COOPKIN_TI_IK(X, float, 6)              \
+  COOPKIN_TI_RMRC_STEP(X, float, 6)       \
   COOPKIN_TI_POWERCUBE(X, float)
-#define COOPKIN_TI_GROUP_DYNAMIC(X)               \
-  COOPKIN_TI_SOLVE_SLAVE(X, double, -1, -1)       \
-  COOPKIN_TI_SOLVE_SLAVE(X, double, 6, -1)        \
-  COOPKIN_TI_SOLVE_SLAVE(X, float, -1, -1)        \
-  COOPKIN_TI_SOLVE_SLAVE(X, float, 6, -1)         \
-  COOPKIN_TI_IK(X, double, -1)                    \
-  COOPKIN_TI_IK(X, float, -1)                     \
-  COOPKIN_TI_SLAVE_POSITION(X, double, -1, -1)    \
+#define COOPKIN_TI_GROUP_DYNAMIC(X)                     \
+  COOPKIN_TI_SOLVE_SLAVE(X, double, -1, -1)             \
+  COOPKIN_TI_SOLVE_SLAVE_LEVEL(X, 1u, double, 6, -1)    \
+  COOPKIN_TI_SOLVE_SLAVE_LEVEL(X, 1u, float, -1, -1)    \
   COOPKIN_TI_RMRC_STEP(X, double, -1)
 
 #ifndef COOPKIN_TEST_INSTANCES_DEFINE
