@@ -74,7 +74,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coopkin.pc DESTINATION ${CMAKE_INSTALL
 install(DIRECTORY models/ DESTINATION ${COOPKIN_MODELS_INSTALL_DIR})
 
 # ---- the project's own builds: tests, examples, benchmarks --------------------------------------------------------
-# COOPKIN_SANITIZE: "address,undefined" or "thread" instruments every test, example and benchmark of this build
+# COOPKIN_SANITIZE: "address,undefined" or "thread" instruments every test and example of this build
 # (UBSan without recovery, so any report fails the test that triggered it). The malloc-interposing allocation
 # counter, no_exceptions and the header-standalone check are left out of sanitized builds (the gcc build has them);
 # of the benchmarks an address,undefined build only compiles the source -fsyntax-only (benchmarks/CMakeLists.txt).

@@ -21,15 +21,12 @@ function(coopkin_bench name with_kdl)
 endfunction()
 if(COOPKIN_SANITIZE)
   # A sanitized build only checks that the benchmark source compiles with this compiler's warnings as errors (the
-  # full test run's clang build); -fsyntax-only, so it writes no object file and instruments nothing (107 CPU s of
-  # clang saved against building it).
+  # full test run's clang build), in the configuration without KDL (bench_coopkin_native_only's, which the default
+  # build does not compile); -fsyntax-only: no object file (so it runs again on every build), nothing instrumented
+  # (107 CPU s of clang saved against building bench_coopkin here).
   add_library(bench_coopkin_syntax OBJECT bench_coopkin.cpp)
   target_link_libraries(bench_coopkin_syntax PRIVATE coopkin::coopkin coopkin_warnings benchmark::benchmark)
   target_compile_options(bench_coopkin_syntax PRIVATE -fsyntax-only)
-  if(orocos_kdl_FOUND)
-    target_compile_definitions(bench_coopkin_syntax PRIVATE COOPKIN_BENCH_WITH_KDL)
-    target_include_directories(bench_coopkin_syntax SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
-  endif()
   return()
 endif()
 coopkin_bench(bench_coopkin ON -O2)
@@ -41,11 +38,10 @@ coopkin_bench(bench_coopkin_native_only OFF -O3 -march=native ${_gcc_only})
 # bench_coopkin_count: -O3 -march=x86-64-v3 (AVX2, which valgrind can run; it cannot run AVX-512), for the
 #                      instruction counts of benchmarks/count (callgrind), with KDL
 coopkin_bench(bench_coopkin_count ON -O3 -march=x86-64-v3 -DEIGEN_MAX_ALIGN_BYTES=16 ${_gcc_only})
-# The three measurement builds are not part of `all` (together 390 CPU s of gcc, a quarter of the full test run's gcc
-# build): benchmarks/compare and benchmarks/count build the ones they run. The default build compiles the same source
-# as bench_coopkin and runs its checks against KDL.
-set_target_properties(bench_coopkin_native bench_coopkin_native_only bench_coopkin_count PROPERTIES
-                      EXCLUDE_FROM_ALL TRUE)
+# The two -march=native builds are not part of `all` (together 239 CPU s of gcc; what they compile depends on the
+# machine): benchmarks/compare builds them. The default build compiles bench_coopkin (and runs its checks against
+# KDL) and bench_coopkin_count (-O3, the instruction counts' binary).
+set_target_properties(bench_coopkin_native bench_coopkin_native_only PROPERTIES EXCLUDE_FROM_ALL TRUE)
 
 if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
   add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)

@@ -16,7 +16,7 @@ endif()
 # -UNDEBUG, -fno-exceptions, fuzzer instrumentation.
 function(coopkin_shared_instances name)
   if(COOPKIN_TEST_SHARED_INSTANCES)
-    target_compile_options(${name} PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/instances.hpp)
+    target_compile_options(${name} PRIVATE "SHELL:-include ${CMAKE_CURRENT_SOURCE_DIR}/instances.hpp")
     target_link_libraries(${name} PRIVATE coopkin_test_instances)
   endif()
 endfunction()
@@ -32,6 +32,10 @@ coopkin_test(test_kinematics test_kinematics.cpp)
 coopkin_test(test_cooperation test_cooperation.cpp)
 coopkin_test(test_ik test_ik.cpp)
 coopkin_test(test_rates test_rates.cpp)
+# GCC 12 at -O3 reports a false -Wmaybe-uninitialized on PowerCubeIkAll's branch table when test_rates inlines
+# powercube_ik_all into a loop: every element is value-initialised, then written per branch. (A pragma in the file
+# would not cover the headers, which the forced include of instances.hpp puts before it.)
+target_compile_options(test_rates PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 coopkin_test(test_no_malloc test_no_malloc.cpp)
 # The allocation guard only asserts when asserts are on: keep them on for this binary in every build type.
 target_compile_options(test_no_malloc PRIVATE -UNDEBUG)

@@ -1,20 +1,27 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The test suite's shared template instances (issue 15: compile time).
 //
-// Most of a test file's compile time is spent instantiating the same solves again (docs/testing.md, "Where the
-// time goes"). A test target that defines COOPKIN_TEST_EXTERN_INSTANCES (CMake: coopkin_test(... ) does, unless
-// the target is listed as self-instantiating there) includes this header: the entities below are then declared
-// `extern template` and are instantiated once, in the coopkin_test_instances library (tests/instances_*.cpp, one
-// translation unit per group, built in parallel).
+// Most of a test file's compile time was spent instantiating the same solves again (docs/testing.md, "Where the
+// time went, and what changed"). The test targets listed in tests/CMakeLists.txt (coopkin_shared_instances) get
+// this header as a forced include (-include, so it precedes every line of the file): the entities below are then
+// declared `extern template` there and instantiated once, in the coopkin_test_instances library
+// (tests/instances_*.cpp, one translation unit per group, built in parallel).
 //
 // Only targets compiled with the library's own flags may use it: test_no_malloc (EIGEN_RUNTIME_NO_MALLOC),
 // test_adversarial (-UNDEBUG), no_exceptions (-fno-exceptions) and the fuzzers (coverage instrumentation) must
-// instantiate the solves with their own flags and do not include it.
+// instantiate the solves with their own flags and do not include it; the checks below refuse the first and third.
 //
 // Every list entry is an explicit instantiation without its leading keyword: the header prefixes `extern`, the
 // instances_*.cpp files nothing. The functions are non-inline templates, so `extern template` suppresses their
 // instantiation (only inline functions may still be instantiated, C++17 [temp.explicit]/10).
 #pragma once
+
+#if defined(EIGEN_RUNTIME_NO_MALLOC)
+#error "instances.hpp: a target with EIGEN_RUNTIME_NO_MALLOC must instantiate the solves itself (see above)"
+#endif
+#if !defined(__cpp_exceptions)
+#error "instances.hpp: a target built without exceptions must instantiate the solves itself (see above)"
+#endif
 
 #include "coopkin/coopkin.hpp"
 #include "coopkin/models/powercube.hpp"

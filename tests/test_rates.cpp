@@ -1,12 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The one-tick solve (slave_rates), the ArmState forms, the run-time sized (Eigen::Dynamic) fast path of the damped
 // inverse, and the PowerCube IK's nearest-branch fast path (issue 12): each against the path it replaces.
-// GCC 12 at -O3 reports a false -Wmaybe-uninitialized on PowerCubeIkAll's branch table when this file inlines
-// powercube_ik_all into a loop: every element is value-initialised (PowerCubeIkSolution's members all have
-// initialisers), then written per branch.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
+// (GCC's false -Wmaybe-uninitialized on PowerCubeIkAll's branch table is silenced for this target in
+// tests/CMakeLists.txt.)
 #include <algorithm>
 #include <cmath>
 #include <limits>
