@@ -38,10 +38,11 @@ coopkin_bench(bench_coopkin_native_only OFF -O3 -march=native ${_gcc_only})
 # bench_coopkin_count: -O3 -march=x86-64-v3 (AVX2, which valgrind can run; it cannot run AVX-512), for the
 #                      instruction counts of benchmarks/count (callgrind), with KDL
 coopkin_bench(bench_coopkin_count ON -O3 -march=x86-64-v3 -DEIGEN_MAX_ALIGN_BYTES=16 ${_gcc_only})
-# The two -march=native builds are not part of `all` (together 239 CPU s of gcc; what they compile depends on the
-# machine): benchmarks/compare builds them. The default build compiles bench_coopkin (and runs its checks against
-# KDL) and bench_coopkin_count (-O3, the instruction counts' binary).
-set_target_properties(bench_coopkin_native bench_coopkin_native_only PROPERTIES EXCLUDE_FROM_ALL TRUE)
+# The three measurement builds are not part of `all` (together 371 CPU s of gcc, a quarter of the full test run's gcc
+# build): benchmarks/compare and benchmarks/count build the ones they run. The default build compiles bench_coopkin
+# (the same source, -O2) and runs its checks against KDL.
+set_target_properties(bench_coopkin_native bench_coopkin_native_only bench_coopkin_count PROPERTIES
+                      EXCLUDE_FROM_ALL TRUE)
 
 if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
   add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)
