@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The example hardware adapters: PowerCube CAN frames byte-exact against the protocol table, decoders against
 // truncated / oversized / foreign frames, the simulated module's answers, and the Optotrak BAD_FLOAT mapping and
-// simulator (noise, dropouts, latency, misregistered camera).
+// simulator (noise, dropouts, latency, misregistered camera); the PowerCube arm driver over the CanBus interface
+// (every acknowledgement checked: missing, malformed, NOT_OK, stray and foreign replies).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "can_bus.hpp"
 #include "optotrak.hpp"
+#include "powercube_arm.hpp"
 #include "powercube_can.hpp"
 #include "sim_optotrak.hpp"
 #include "sim_powercube.hpp"
@@ -113,19 +116,19 @@ TEST(PowerCubeProtocol, SimulatedModuleAnswersAsTheTableSays) {
   pc::CanFrame f;
   // Not homed: a motion is refused (short state NOT_OK) but acknowledged.
   bus.send(pc::encode_motion(1, pc::Motion::framp_ack, 1.0f));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   pc::MotionAck ack;
   ASSERT_EQ(pc::decode_motion_ack(f, 1, pc::Motion::framp_ack, ack), pc::DecodeError::none);
   EXPECT_TRUE(ack.short_state & pc::short_not_ok);
   // Home, then move: the ramp respects max_vel (1 rad/s) and max_acc (2 rad/s^2).
   bus.send(pc::encode_command(1, pc::Command::home));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   EXPECT_EQ(pc::decode_command_ack(f, 1, pc::Command::home), pc::DecodeError::none);
   bus.send(pc::encode_set_float(1, pc::Param::target_vel, 1.0f));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   EXPECT_EQ(pc::decode_set_ack(f, 1, pc::Command::set_extended, 0x4F), pc::DecodeError::none);
   bus.send(pc::encode_motion(1, pc::Motion::framp, 1.0f));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   EXPECT_EQ(pc::decode_set_ack(f, 1, pc::Command::set_motion, 0x04), pc::DecodeError::none);
   float vmax = 0;
   for (int k = 0; k < 3000; ++k) {
@@ -136,12 +139,12 @@ TEST(PowerCubeProtocol, SimulatedModuleAnswersAsTheTableSays) {
   EXPECT_LE(vmax, 1.0f + 1e-6f);
   // get ActPos and CubeState
   bus.send(pc::encode_get(1, pc::Param::act_pos));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   float pos = 0;
   EXPECT_EQ(pc::decode_get_float(f, 1, pc::Param::act_pos, pos), pc::DecodeError::none);
   EXPECT_NEAR(pos, 1.0f, 1e-5f);
   bus.send(pc::encode_get(1, pc::Param::cube_state));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   std::uint32_t st = 0;
   EXPECT_EQ(pc::decode_get_u32(f, 1, pc::Param::cube_state, st), pc::DecodeError::none);
   EXPECT_TRUE(st & pc::state_home_ok);
@@ -149,33 +152,33 @@ TEST(PowerCubeProtocol, SimulatedModuleAnswersAsTheTableSays) {
   EXPECT_FALSE(st & pc::state_motion);
   // Beyond the soft limit: refused with BEYOND_SOFT + ERROR; reset clears it.
   bus.send(pc::encode_motion(1, pc::Motion::framp, 3.0f));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   EXPECT_TRUE(bus.module(1)->state() & pc::state_beyond_soft);
   EXPECT_TRUE(bus.module(1)->state() & pc::state_error);
   bus.send(pc::encode_command(1, pc::Command::reset));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   EXPECT_FALSE(bus.module(1)->state() & pc::state_error);
   // Halt: motion refused until reset.
   bus.send(pc::encode_command(1, pc::Command::halt));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   bus.send(pc::encode_motion(1, pc::Motion::fvel, 0.5f));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   bus.step(0.1f);
   EXPECT_EQ(bus.module(1)->velocity(), 0.0f);
   EXPECT_TRUE(bus.module(1)->state() & pc::state_halted);
   // Velocity mode clamps to max_vel; module 2 ignores frames for module 1.
   bus.send(pc::encode_command(2, pc::Command::home));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   bus.send(pc::encode_motion(2, pc::Motion::fvel, 5.0f));
-  ASSERT_TRUE(bus.receive(f));
+  ASSERT_TRUE(bus.receive(f, 0));
   for (int k = 0; k < 1000; ++k) bus.step(0.001f);
   EXPECT_NEAR(bus.module(2)->velocity(), 0.5f, 1e-6f);
-  EXPECT_FALSE(bus.receive(f));  // nothing else queued
+  EXPECT_FALSE(bus.receive(f, 0));  // nothing else queued
   // Malformed host frames are ignored, never read past dlc.
   pc::CanFrame bad = pc::encode_set_float(2, pc::Param::max_vel, 9.0f).frame;
   bad.dlc = 3;
   bus.send(bad);
-  EXPECT_FALSE(bus.receive(f));
+  EXPECT_FALSE(bus.receive(f, 0));
 }
 
 // Issue 11 section 3: encode_command(32, halt) built 0x0E0 + 32 = 0x100, the broadcast id, and halted every module.
@@ -195,7 +198,7 @@ TEST(PowerCubeProtocol, EncodeCommandToModule32IsRefusedNotTheBroadcastHalt) {
   EXPECT_FALSE(bus.module(1)->state() & pc::state_halted);
   EXPECT_FALSE(bus.module(31)->state() & pc::state_halted);
   pc::CanFrame r;
-  EXPECT_FALSE(bus.receive(r));
+  EXPECT_FALSE(bus.receive(r, 0));
   // Every per-module encoder refuses every id outside 1..31; 1 and 31 are built on their own identifiers.
   for (const int n : {std::numeric_limits<int>::min(), -1, 0, 32, 33, 255, 0x120, std::numeric_limits<int>::max()}) {
     SCOPED_TRACE(n);
@@ -258,13 +261,13 @@ TEST(PowerCubeProtocol, SimulatedModuleRejectsTruncatedFstepInsteadOfRampingAtFu
   bus.add(pc::SimulatedModule(4, -2.0f, 2.0f, 1.0f, 2.0f));
   pc::CanFrame r;
   bus.send(pc::encode_command(4, pc::Command::home));
-  ASSERT_TRUE(bus.receive(r));
+  ASSERT_TRUE(bus.receive(r, 0));
   for (const std::uint8_t dlc : {6, 7}) {
     for (const bool ack : {true, false}) {
       pc::CanFrame t = pc::encode_fstep(4, 1.5f, 2000, ack).frame;
       t.dlc = dlc;
       bus.send(t);
-      EXPECT_FALSE(bus.receive(r)) << "no reply to a truncated FSTEP, dlc " << int(dlc);
+      EXPECT_FALSE(bus.receive(r, 0)) << "no reply to a truncated FSTEP, dlc " << int(dlc);
       for (int k = 0; k < 500; ++k) bus.step(0.001f);
       EXPECT_EQ(bus.module(4)->position(), 0.0f) << "dlc " << int(dlc);
       EXPECT_EQ(bus.module(4)->velocity(), 0.0f);
@@ -273,7 +276,7 @@ TEST(PowerCubeProtocol, SimulatedModuleRejectsTruncatedFstepInsteadOfRampingAtFu
   EXPECT_EQ(bus.module(4)->rejected_frames(), 4);
   // The complete FSTEP runs as a step over its time (2 s for 1.5 rad: 0.75 rad/s, below max_vel 1).
   bus.send(pc::encode_fstep(4, 1.5f, 2000));
-  ASSERT_TRUE(bus.receive(r));
+  ASSERT_TRUE(bus.receive(r, 0));
   float vmax = 0;
   for (int k = 0; k < 500; ++k) {
     bus.step(0.001f);
@@ -296,13 +299,13 @@ TEST(PowerCubeProtocol, SimulatedModuleRejectsTruncatedFstepInsteadOfRampingAtFu
     const long before = bus.rejected_frames();
     bus.send(s);
     EXPECT_EQ(bus.rejected_frames(), before + 1);
-    EXPECT_FALSE(bus.receive(r));
+    EXPECT_FALSE(bus.receive(r, 0));
     bus.send(g);
     EXPECT_EQ(bus.rejected_frames(), before + 1);
     if (g.id != pc::kBroadcast) {
-      EXPECT_TRUE(bus.receive(r));
+      EXPECT_TRUE(bus.receive(r, 0));
     }
-    while (bus.receive(r)) {
+    while (bus.receive(r, 0)) {
     }
   }
   pc::CanFrame over = pc::encode_get(4, pc::Param::act_pos).frame;
@@ -310,7 +313,7 @@ TEST(PowerCubeProtocol, SimulatedModuleRejectsTruncatedFstepInsteadOfRampingAtFu
   const long before = bus.rejected_frames();
   bus.send(over);
   EXPECT_EQ(bus.rejected_frames(), before + 1);
-  EXPECT_FALSE(bus.receive(r));
+  EXPECT_FALSE(bus.receive(r, 0));
 }
 
 TEST(PowerCubeProtocol, SocketCanReportsAMissingInterface) {
@@ -404,6 +407,206 @@ TEST(Optotrak, SimulatorNoiseLatencyDropoutsAndCameraFrame) {
     missing += f.has(0) ? 0 : 1;
   }
   EXPECT_NEAR(missing / 1000.0, 0.3, 0.05);
+}
+
+// ---- the PowerCube arm driver over CanBus ----------------------------------------------------------------------------
+
+pc::SimulatedBus bus_with_modules(int first, int n, float pos = 0.1f) {
+  pc::SimulatedBus bus;
+  for (int i = 0; i < n; ++i) bus.add(pc::SimulatedModule(first + i, -2.0f, 2.0f, 1.0f, 5.0f, pos + 0.01f * float(i)));
+  return bus;
+}
+
+/// A bus that forwards to a SimulatedBus and lets a test tamper with the replies.
+class TamperingBus : public pc::CanBus {
+ public:
+  explicit TamperingBus(pc::SimulatedBus& inner) : inner_(inner) {}
+  using pc::CanBus::send;
+  bool send(const pc::CanFrame& f) override { return inner_.send(f); }
+  bool receive(pc::CanFrame& f, int timeout_ms) override {
+    if (!extra_.empty()) {
+      f = extra_.back();
+      extra_.pop_back();
+      return true;
+    }
+    if (!inner_.receive(f, timeout_ms)) return false;
+    if (drop_id_ && pc::reply_module(f) == drop_id_) return receive(f, timeout_ms);
+    if (corrupt_id_ && pc::reply_module(f) == corrupt_id_) f.dlc = 6;
+    return true;
+  }
+  pc::SimulatedBus& inner_;
+  int drop_id_ = 0, corrupt_id_ = 0;
+  std::vector<pc::CanFrame> extra_;
+};
+
+TEST(PowerCubeArmDriver, PositionsComeFromTheDecodedAcknowledgements) {
+  pc::SimulatedBus bus = bus_with_modules(7, 6);
+  pc::PowerCubeArm<6> arm(bus, 7);
+  ASSERT_TRUE(arm.valid());
+  ASSERT_TRUE(arm.home());
+  EXPECT_TRUE(pc::receive_replies(bus, 5, arm).complete);
+  EXPECT_TRUE(arm.read().ok()) << arm.read().message(7);
+  Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Constant(0.2);
+  ASSERT_TRUE(arm.write(q, 10));
+  const auto rr = pc::receive_replies(bus, 5, arm);
+  EXPECT_TRUE(rr.complete);
+  EXPECT_EQ(rr.foreign, 0);
+  const auto& r = arm.read();
+  ASSERT_TRUE(r.ok()) << r.message(7);
+  // The ack carries the position the module had when it received the command (it has not moved yet).
+  for (int i = 0; i < 6; ++i) EXPECT_FLOAT_EQ(float(r.q(i)), 0.1f + 0.01f * float(i));
+  bus.step(0.01f);
+  ASSERT_TRUE(arm.write(q, 10));
+  pc::receive_replies(bus, 5, arm);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(r.q(i), double(bus.module(7 + i)->position()), 1e-6);
+}
+
+TEST(PowerCubeArmDriver, TwoArmsOnOneBusEachGetTheirOwnReplies) {
+  pc::SimulatedBus bus;
+  for (int id = 1; id <= 12; ++id) bus.add(pc::SimulatedModule(id, -2.0f, 2.0f, 1.0f, 5.0f, 0.05f * float(id)));
+  pc::PowerCubeArm<6> a(bus, 1), b(bus, 7);
+  ASSERT_TRUE(a.home() && b.home());
+  ASSERT_TRUE(pc::receive_replies(bus, 5, a, b).complete);
+  const Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero();
+  ASSERT_TRUE(a.write(q, 10) && b.write(q, 10));
+  ASSERT_TRUE(pc::receive_replies(bus, 5, a, b).complete);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_FLOAT_EQ(float(a.read().q(i)), 0.05f * float(1 + i));
+    EXPECT_FLOAT_EQ(float(b.read().q(i)), 0.05f * float(7 + i));
+  }
+}
+
+TEST(PowerCubeArmDriver, MissingMalformedAndNotOkRepliesAreNamed) {
+  pc::SimulatedBus inner = bus_with_modules(1, 5);  // module 6 is not on the bus
+  TamperingBus bus(inner);
+  pc::PowerCubeArm<6> arm(bus, 1);
+  ASSERT_TRUE(arm.home());
+  const auto h = pc::receive_replies(bus, 5, arm);
+  EXPECT_FALSE(h.complete);
+  EXPECT_FALSE(arm.read().ok());
+  EXPECT_EQ(arm.read().message(1), "no reply from module 6");
+  // A corrupted (short) ack of module 2, a dropped ack of module 3.
+  bus.corrupt_id_ = 2;
+  bus.drop_id_ = 3;
+  ASSERT_TRUE(arm.write(Eigen::Matrix<double, 6, 1>::Zero(), 10));
+  pc::receive_replies(bus, 5, arm);
+  EXPECT_FALSE(arm.read().ok());
+  EXPECT_EQ(arm.read().message(1), "no reply from module 3 6; malformed reply from module 2");
+  EXPECT_TRUE(std::isnan(arm.read().q(2)));
+  // A target beyond the soft limit: module 4 answers NOT_OK (error state); the others are fine.
+  bus.corrupt_id_ = bus.drop_id_ = 0;
+  inner.add(pc::SimulatedModule(6, -2.0f, 2.0f, 1.0f, 5.0f));
+  inner.send(pc::encode_command(6, pc::Command::home));
+  pc::CanFrame f;
+  while (inner.receive(f, 0)) {
+  }
+  Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero();
+  q(3) = 3.0;
+  ASSERT_TRUE(arm.write(q, 10));
+  pc::receive_replies(bus, 5, arm);
+  ASSERT_TRUE(arm.write(Eigen::Matrix<double, 6, 1>::Zero(), 10));  // the next period shows the error state
+  pc::receive_replies(bus, 5, arm);
+  EXPECT_FALSE(arm.read().ok());
+  EXPECT_EQ(arm.read().message(1), "module error (NOT_OK) on module 4");
+}
+
+TEST(PowerCubeArmDriver, StrayForeignAndRefusedFramesAndBadCommands) {
+  pc::SimulatedBus inner = bus_with_modules(1, 6);
+  TamperingBus bus(inner);
+  pc::PowerCubeArm<6> arm(bus, 1);
+  ASSERT_TRUE(arm.home());
+  // Another node's frame and a reply of module 20 are foreign; neither completes the arm.
+  pc::CanFrame other;
+  other.id = 0x321;
+  other.dlc = 1;
+  pc::CanFrame m20;
+  m20.id = pc::kAckBase + 20;
+  m20.dlc = 2;
+  bus.extra_ = {other, m20};
+  const auto r = pc::receive_replies(bus, 5, arm);
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.foreign, 2);
+  // A duplicate reply is stray: counted, not used.
+  ASSERT_TRUE(arm.write(Eigen::Matrix<double, 6, 1>::Zero(), 10));
+  pc::receive_replies(bus, 5, arm);
+  pc::CanFrame dup;
+  ASSERT_TRUE(arm.write(Eigen::Matrix<double, 6, 1>::Zero(), 10));
+  ASSERT_TRUE(inner.receive(dup, 0));
+  EXPECT_TRUE(arm.accept(dup));
+  EXPECT_TRUE(arm.accept(dup));
+  EXPECT_EQ(arm.stray(), 1);
+  pc::receive_replies(bus, 5, arm);
+  // Not finite, or a period outside 1..65535 ms: nothing is sent.
+  const long sent = inner.frames_sent();
+  Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero();
+  q(2) = std::nan("");
+  EXPECT_FALSE(arm.write(q, 10));
+  EXPECT_FALSE(arm.write(Eigen::Matrix<double, 6, 1>::Zero(), 0));
+  EXPECT_FALSE(arm.write(Eigen::Matrix<double, 6, 1>::Zero(), 70000));
+  EXPECT_EQ(inner.frames_sent(), sent);
+  // An encoder's refusal (module 32 would be the broadcast id) is never put on the bus: counted, named.
+  EXPECT_FALSE(bus.send(pc::encode_command(32, pc::Command::halt)));
+  EXPECT_EQ(bus.refused(), 1);
+  EXPECT_NE(bus.error().find("bad_module_id"), std::string::npos) << bus.error();
+  EXPECT_EQ(inner.frames_sent(), sent);
+  // Module ids beyond 31 cannot be addressed: the arm is not valid and sends nothing.
+  pc::PowerCubeArm<6> beyond(bus, 27);
+  EXPECT_FALSE(beyond.valid());
+  EXPECT_FALSE(beyond.home());
+  EXPECT_EQ(inner.frames_sent(), sent);
+}
+
+TEST(PowerCubeArmDriver, ReceiveIsBoundedOnABabblingBus) {
+  // A bus that always has a foreign frame: receive_replies returns after at most its frame bound, incomplete.
+  class Babbler : public pc::CanBus {
+   public:
+    using pc::CanBus::send;
+    bool send(const pc::CanFrame&) override { return true; }
+    bool receive(pc::CanFrame& f, int) override {
+      f = pc::CanFrame{};
+      f.id = 0x7FF;
+      ++n;
+      return true;
+    }
+    long n = 0;
+  } bus;
+  pc::PowerCubeArm<6> arm(bus, 1);
+  ASSERT_TRUE(arm.write(Eigen::Matrix<double, 6, 1>::Zero(), 10));
+  const auto r = pc::receive_replies(bus, 1000, arm);
+  EXPECT_FALSE(r.complete);
+  EXPECT_LE(bus.n, 31 * 4);
+  EXPECT_EQ(r.foreign, bus.n);
+  EXPECT_EQ(arm.read().message(1), "no reply from module 1 2 3 4 5 6");
+}
+
+TEST(PowerCubeArmDriver, StartsFromTheStateAndPositionsTheModulesReport) {
+  pc::SimulatedBus bus = bus_with_modules(1, 6, 0.3f);
+  pc::PowerCubeArm<6> arm(bus, 1);
+  ASSERT_TRUE(arm.request_state());
+  ASSERT_TRUE(pc::receive_replies(bus, 5, arm).complete);
+  for (std::uint32_t st : arm.read().state) EXPECT_FALSE(st & pc::state_home_ok);  // not homed yet
+  ASSERT_TRUE(arm.home());
+  ASSERT_TRUE(pc::receive_replies(bus, 5, arm).complete);
+  ASSERT_TRUE(arm.request_state());
+  ASSERT_TRUE(pc::receive_replies(bus, 5, arm).complete);
+  for (std::uint32_t st : arm.read().state) EXPECT_TRUE(st & pc::state_home_ok);
+  ASSERT_TRUE(arm.request_positions());
+  ASSERT_TRUE(pc::receive_replies(bus, 5, arm).complete);
+  ASSERT_TRUE(arm.read().ok()) << arm.read().message(1);
+  for (int i = 0; i < 6; ++i) EXPECT_FLOAT_EQ(float(arm.read().q(i)), 0.3f + 0.01f * float(i));
+}
+
+TEST(PowerCubeArmDriver, SocketCanImplementsTheSameInterface) {
+  pc::SocketCanBus sock;
+  pc::CanBus& bus = sock;  // the program holds either bus through this interface
+  EXPECT_FALSE(sock.open("nosuchcan7"));
+  EXPECT_NE(bus.error().find("nosuchcan7"), std::string::npos) << bus.error();
+  pc::CanFrame f;
+  EXPECT_FALSE(bus.receive(f, 1));
+  EXPECT_EQ(bus.error(), "not open");
+  pc::PowerCubeArm<6> arm(bus, 1);
+  EXPECT_FALSE(arm.home());  // nothing can be sent on a closed bus
+  EXPECT_EQ(bus.error(), "not open");
 }
 
 }  // namespace

@@ -25,6 +25,13 @@ constexpr float kBadFloat = -3.697314E28f;
 constexpr float kMaxNegative = -3.0E28f;
 inline bool ndi_coordinate_valid(float x) noexcept { return x > kMaxNegative && std::isfinite(x); }
 
+/// Every marker missing: NaN coordinates (Eigen leaves a vector uninitialised otherwise).
+inline std::array<Eigen::Vector3d, kMaxMarkers> missing_markers() noexcept {
+  std::array<Eigen::Vector3d, kMaxMarkers> p;
+  for (auto& v : p) v.setConstant(std::numeric_limits<double>::quiet_NaN());
+  return p;
+}
+
 /// One tracker frame. positions are in metres in the tracker (camera) frame; a missing marker has its bit clear in
 /// `valid` and NaN coordinates.
 struct MarkerFrame {
@@ -32,7 +39,7 @@ struct MarkerFrame {
   double timestamp{0};  ///< [s] time the frame was captured (tracker clock mapped to the host clock)
   int count{0};         ///< markers in the frame
   std::uint32_t valid{0};
-  std::array<Eigen::Vector3d, kMaxMarkers> positions{};
+  std::array<Eigen::Vector3d, kMaxMarkers> positions = missing_markers();
   bool has(int i) const noexcept { return i >= 0 && i < count && (valid & (1u << i)); }
 };
 

@@ -37,7 +37,8 @@ class SimulatedOptotrak : public MarkerSource {
 
   SimulatedOptotrak(Scene scene, const SimulatorOptions& o = {}) : scene_(std::move(scene)), o_(o), rng_(o.seed) {}
 
-  /// The newest frame captured at or before now - latency. False, with `out` untouched, when there is none: before
+  /// The newest frame captured at or before now - latency; the scene is asked for the markers at the capture time,
+  /// and a frame read again is the same frame (its noise and dropouts are drawn once). False, with `out` untouched, when there is none: before
   /// the first frame is available, for a `now` that is NaN or infinite, when the frame number would not fit the
   /// 32-bit frame counter (frames are numbered 0 .. kMaxFrame = 2^32 - 1; at 100 Hz that is 497 days, so the
   /// simulated run ends there and `now` beyond it has no frame), and for a frame_rate or latency that is not a finite
@@ -52,6 +53,10 @@ class SimulatedOptotrak : public MarkerSource {
     const double index = std::floor(t_avail * o_.frame_rate);
     if (!(index <= double(kMaxFrame))) return false;  // also false for an overflow to +inf
     const auto frame = static_cast<std::uint32_t>(index);
+    if (have_last_ && last_.frame_number == frame) {  // the same frame again: the same noise and dropouts
+      out = last_;
+      return true;
+    }
     const double t_capture = double(frame) / o_.frame_rate;
     std::array<Eigen::Vector3d, kMaxMarkers> truth;
     const int n = scene_(t_capture, truth);
@@ -63,7 +68,8 @@ class SimulatedOptotrak : public MarkerSource {
       const bool drop = o_.dropout > 0 && u(rng_) < o_.dropout;
       for (int k = 0; k < 3; ++k) raw[3 * i + k] = drop ? kBadFloat : float((c(k) + g(rng_)) * 1e3);
     }
-    out = from_ndi(raw, n, frame, t_capture);
+    out = last_ = from_ndi(raw, n, frame, t_capture);
+    have_last_ = true;
     return true;
   }
   const SimulatorOptions& options() const noexcept { return o_; }
@@ -72,6 +78,8 @@ class SimulatedOptotrak : public MarkerSource {
   Scene scene_;
   SimulatorOptions o_;
   std::mt19937 rng_;
+  MarkerFrame last_{};
+  bool have_last_{false};
 };
 
 }  // namespace optotrak

@@ -13,8 +13,10 @@
 #include <cmath>
 #include <cstdint>
 #include <deque>
+#include <string>
 #include <vector>
 
+#include "can_bus.hpp"
 #include "powercube_can.hpp"
 
 namespace coopkin {
@@ -259,31 +261,29 @@ class SimulatedModule {
 };
 
 /// A bus with simulated modules: send() delivers a frame to every module (as CAN does) and queues their replies;
-/// receive() pops the oldest reply. step() advances all modules. Counts frames for bus-load estimates.
-class SimulatedBus {
+/// receive() pops the oldest reply (at once: the timeout is not waited for, a reply that is not queued never comes).
+/// step() advances all modules. Counts frames for bus-load estimates.
+class SimulatedBus : public CanBus {
  public:
+  using CanBus::send;
   void add(const SimulatedModule& m) { modules_.push_back(m); }
   SimulatedModule* module(int id) {
     for (auto& m : modules_)
       if (m.id() == id) return &m;
     return nullptr;
   }
-  void send(const CanFrame& f) {
+  /// Deliver f to every module, as it is (a malformed frame too: the modules refuse it, see
+  /// SimulatedModule::handle and rejected_frames()). Always true.
+  bool send(const CanFrame& f) override {
+    error_.clear();
     ++sent_;
     std::vector<CanFrame> out;
     for (auto& m : modules_) m.handle(f, out);
     for (const auto& r : out) queue_.push_back(r);
-  }
-  /// Send what an encoder built; an encoder's refusal (bad module id) is not sent: false, counted in refused().
-  bool send(const Encoded& e) {
-    if (!e.ok()) {
-      ++refused_;
-      return false;
-    }
-    send(e.frame);
     return true;
   }
-  bool receive(CanFrame& f) {
+  bool receive(CanFrame& f, int /*timeout_ms*/) override {
+    error_.clear();
     if (queue_.empty()) return false;
     f = queue_.front();
     queue_.pop_front();
@@ -295,8 +295,6 @@ class SimulatedBus {
   }
   long frames_sent() const noexcept { return sent_; }
   long frames_received() const noexcept { return received_; }
-  /// Encoder refusals handed to send(const Encoded&) (never put on the bus).
-  long refused() const noexcept { return refused_; }
   /// Malformed frames the modules refused (sum of SimulatedModule::rejected_frames()).
   long rejected_frames() const noexcept {
     long n = 0;
@@ -307,7 +305,7 @@ class SimulatedBus {
  private:
   std::vector<SimulatedModule> modules_;
   std::deque<CanFrame> queue_;
-  long sent_{0}, received_{0}, refused_{0};
+  long sent_{0}, received_{0};
 };
 
 }  // namespace powercube

@@ -6,6 +6,7 @@
 /// send, receive with a timeout, and errors as messages. Linux only.
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <string>
 
@@ -17,25 +18,27 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "can_bus.hpp"
 #include "powercube_can.hpp"
 
 namespace coopkin {
 namespace adapters {
 namespace powercube {
 
-class SocketCanBus {
+class SocketCanBus : public CanBus {
  public:
+  using CanBus::send;
   SocketCanBus() = default;
   SocketCanBus(const SocketCanBus&) = delete;
   SocketCanBus& operator=(const SocketCanBus&) = delete;
-  ~SocketCanBus() { close(); }
+  ~SocketCanBus() override { close(); }
 
   /// Open interface `ifname` (e.g. "can0", "vcan0"). False with error() set on failure.
   bool open(const std::string& ifname) {
     close();
     if (ifname.size() >= IFNAMSIZ) return fail("interface name too long: " + ifname);
     fd_ = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
-    if (fd_ < 0) return fail(std::string("socket(PF_CAN): ") + std::strerror(errno));
+    if (fd_ < 0) return fail("CAN interface '" + ifname + "': socket(PF_CAN): " + std::strerror(errno));
     ifreq ifr{};
     std::strncpy(ifr.ifr_name, ifname.c_str(), IFNAMSIZ - 1);
     if (::ioctl(fd_, SIOCGIFINDEX, &ifr) < 0) return fail("no CAN interface '" + ifname + "': " + std::strerror(errno));
@@ -51,11 +54,11 @@ class SocketCanBus {
     fd_ = -1;
   }
   bool is_open() const noexcept { return fd_ >= 0; }
-  const std::string& error() const noexcept { return error_; }
 
   /// Send one standard data frame. Refused (false, error() set): not open, dlc > 8, or an identifier beyond 11 bits
   /// (it is not masked into another, meaningful identifier).
-  bool send(const CanFrame& f) {
+  bool send(const CanFrame& f) override {
+    error_.clear();
     if (fd_ < 0) return fail("not open");
     if (f.dlc > 8) return fail("dlc > 8");
     if (f.id > CAN_SFF_MASK) return fail("identifier beyond 11 bits");
@@ -67,29 +70,41 @@ class SocketCanBus {
       return fail(std::string("write: ") + std::strerror(errno));
     return true;
   }
-  /// Send what an encoder built; an encoder's refusal is not sent (false, error() names it).
-  bool send(const Encoded& e) {
-    if (!e.ok()) return fail(std::string("encoder refused the frame: ") + to_string(e.error));
-    return send(e.frame);
-  }
-  /// Wait up to timeout_ms for a frame. False on timeout (error() empty) or failure (error() set).
-  bool receive(CanFrame& f, int timeout_ms) {
+  /// Wait up to timeout_ms for a standard data frame. Extended (29-bit), remote and error frames of other nodes are
+  /// skipped and counted (skipped(); more than kMaxSkipped in one call is a failure); a poll interrupted by a signal is resumed. False on timeout (error() empty) or
+  /// failure (error() set).
+  bool receive(CanFrame& f, int timeout_ms) override {
     error_.clear();
     if (fd_ < 0) return fail("not open");
-    pollfd p{fd_, POLLIN, 0};
-    const int r = ::poll(&p, 1, timeout_ms);
-    if (r == 0) return false;
-    if (r < 0) return fail(std::string("poll: ") + std::strerror(errno));
-    can_frame cf{};
-    if (::read(fd_, &cf, sizeof(cf)) != static_cast<ssize_t>(sizeof(cf)))
-      return fail(std::string("read: ") + std::strerror(errno));
-    if ((cf.can_id & CAN_EFF_FLAG) || (cf.can_id & CAN_RTR_FLAG) || cf.can_dlc > 8)
-      return fail("not a standard data frame");
-    f.id = cf.can_id & CAN_SFF_MASK;
-    f.dlc = cf.can_dlc;
-    std::memcpy(f.data, cf.data, cf.can_dlc);
-    return true;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms > 0 ? timeout_ms : 0);
+    for (int skipped_now = 0;;) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      pollfd p{fd_, POLLIN, 0};
+      const int r = ::poll(&p, 1, left.count() > 0 ? int(left.count()) : 0);
+      if (r == 0) return false;
+      if (r < 0) {
+        if (errno == EINTR) continue;
+        return fail(std::string("poll: ") + std::strerror(errno));
+      }
+      can_frame cf{};
+      if (::read(fd_, &cf, sizeof(cf)) != static_cast<ssize_t>(sizeof(cf))) {
+        if (errno == EINTR) continue;
+        return fail(std::string("read: ") + std::strerror(errno));
+      }
+      if ((cf.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) || cf.can_dlc > 8) {
+        ++skipped_;  // another node's traffic: bounded by the deadline and by kMaxSkipped per call
+        if (++skipped_now >= kMaxSkipped) return fail("only extended, remote or error frames on the bus");
+        continue;
+      }
+      f.id = cf.can_id & CAN_SFF_MASK;
+      f.dlc = cf.can_dlc;
+      std::memcpy(f.data, cf.data, cf.can_dlc);
+      return true;
+    }
   }
+  static constexpr int kMaxSkipped = 256;
+  /// Frames receive() skipped (extended, remote, error frames).
+  long skipped() const noexcept { return skipped_; }
 
  private:
   bool fail(const std::string& e) {
@@ -97,7 +112,7 @@ class SocketCanBus {
     return false;
   }
   int fd_{-1};
-  std::string error_;
+  long skipped_{0};
 };
 
 }  // namespace powercube
