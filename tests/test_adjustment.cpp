@@ -88,6 +88,48 @@ TYPED_TEST(Adjustment, RmrcConvergesFromThePapersError) {
   }
 }
 
+// rmrc_loop_until stops on the caller's criterion, not on the tolerances: here "|dp| below 1 mm" with tolerances
+// that could never be met; it is ok as soon as the criterion holds (and not before), not_converged at the bound,
+// non_finite_input for a NaN measurement, invalid_input for invalid options; rmrc_loop is the same loop.
+TYPED_TEST(Adjustment, RmrcLoopUntilStopsOnTheCallersCriterion) {
+  using S = TypeParam;
+  using V6 = Eigen::Matrix<S, 6, 1>;
+  const auto model = models::powercube6<S>();
+  const Eigen::Matrix<S, 6, 1> q0 = bolt_pose_q<S>();
+  const Pose<S> desired = perturbed(forward_kinematics(model, q0), S(0.0067), S(2 * M_PI / 180));
+  auto measure = [&](const Eigen::Matrix<S, 6, 1>& q) { return pose_error(forward_kinematics(model, q), desired); };
+  RmrcLoopOptions<S> o;
+  o.step.max_joint_step = S(0.005);  // small steps: several iterations
+  o.max_iterations = 40;
+  int calls = 0;
+  const auto within_1mm = [&](const V6& e) {
+    ++calls;
+    return e.template head<3>().norm() <= S(1e-3);
+  };
+  const auto r = rmrc_loop_until(model, q0, measure, within_1mm, o);
+  EXPECT_EQ(r.status, Status::ok);
+  ASSERT_GE(r.count, 3);
+  EXPECT_EQ(calls, r.count);  // once per measurement, before the step
+  EXPECT_LE(r.history[static_cast<std::size_t>(r.count - 1)].position_error, S(1e-3));
+  EXPECT_GT(r.history[static_cast<std::size_t>(r.count - 2)].position_error, S(1e-3));  // not one step too late
+  const auto never = rmrc_loop_until(model, q0, measure, [](const V6&) { return false; }, o);
+  EXPECT_EQ(never.status, Status::not_converged);
+  EXPECT_EQ(never.iterations, o.max_iterations);
+  const auto nan = rmrc_loop_until(model, q0, [](const Eigen::Matrix<S, 6, 1>&) { return V6::Constant(S(NAN)); },
+                                   within_1mm, o);
+  EXPECT_EQ(nan.status, Status::non_finite_input);
+  RmrcLoopOptions<S> bad = o;
+  bad.max_iterations = -1;
+  EXPECT_EQ(rmrc_loop_until(model, q0, measure, within_1mm, bad).status, Status::invalid_input);
+  // rmrc_loop is rmrc_loop_until with the tolerances as the criterion: the same iterations and history.
+  o.position_tolerance = S(1e-3);
+  o.rotation_tolerance = S(10);
+  const auto plain = rmrc_loop(model, q0, measure, o);
+  EXPECT_EQ(plain.status, Status::ok);
+  EXPECT_EQ(plain.iterations, r.iterations);
+  EXPECT_EQ(plain.count, r.count);
+}
+
 TYPED_TEST(Adjustment, RmrcReportsDampingBoundsAndClamps) {
   using S = TypeParam;
   const auto arm = models::powercube6<S>();

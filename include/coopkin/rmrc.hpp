@@ -10,6 +10,7 @@
 #include <limits>
 #include <cmath>
 #include <cstdint>
+#include <utility>
 
 #include "chain.hpp"
 #include "damping.hpp"
@@ -203,21 +204,20 @@ struct RmrcLoopResult {
   bool ok() const noexcept { return usable(status); }
 };
 
-/// Iterate measure -> rmrc_step -> command. `measure(q)` returns the pose error [dp; dphi] in the chain base frame
-/// after the arm was commanded to q (in a real cell: wait for the servo, read the tracker, convert). Stops at the
-/// tolerances, at max_iterations, or when a step is not usable (singular, invalid). A clamped step (Limit::position)
-/// still moves and the loop goes on; if it cannot make progress the iteration bound ends it.
-/// - Frames: measure(q) returns [dp; dphi] in the chain's base frame, as rmrc_step.
-/// - Units: as rmrc_step; tolerances m and rad.
-/// - Sizes: q0 and q have chain.size() entries; history holds up to Capacity entries.
-/// - Pre: measure must be callable with the configuration and return a 6-vector; options.valid() is checked.
-/// - Status: ok (tolerances met); not_converged (max_iterations steps); the failing step's status (singular,
-///   invalid_input, ...); non_finite_input (a measurement or q0 held NaN/Inf; not recorded in history);
-///   invalid_input (invalid options or q0 size).
-/// - Eq: 14-15 iterated (the paper's L3 loop, Figs 6-7).
-template <int Capacity = 64, typename Scalar, int N, typename DQ, typename Measure>
-RmrcLoopResult<Scalar, N, Capacity> rmrc_loop(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q0,
-                                              Measure&& measure, const RmrcLoopOptions<Scalar>& options = {}) {
+/// Iterate measure -> rmrc_step -> command until `converged(e)` says the measured error e is good enough: the loop
+/// of rmrc_loop with the caller's stop criterion instead of the tolerances on |dp| and |dphi| (for a criterion that
+/// is not a norm of e, such as the bolt/nut misalignment of eq 19 that the measurement callback computes). The
+/// options' tolerances do not stop this loop (options.valid() is still checked, as for rmrc_loop); the rest is as
+/// rmrc_loop.
+/// - Frames, units, sizes: as rmrc_loop.
+/// - Pre: converged must be callable with the 6-vector measure returned (called once per finite measurement,
+///   before the step) and return bool; options.valid() is checked.
+/// - Status: ok (converged said so); the other statuses as rmrc_loop.
+/// - Eq: 14-15 iterated.
+template <int Capacity = 64, typename Scalar, int N, typename DQ, typename Measure, typename Converged>
+RmrcLoopResult<Scalar, N, Capacity> rmrc_loop_until(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q0,
+                                                    Measure&& measure, Converged&& converged,
+                                                    const RmrcLoopOptions<Scalar>& options = {}) {
   RmrcLoopResult<Scalar, N, Capacity> res;
   res.q.setZero(chain.size());
   if (!options.valid() || q0.size() != chain.size()) {
@@ -238,7 +238,7 @@ RmrcLoopResult<Scalar, N, Capacity> rmrc_loop(const Chain<Scalar, N>& chain, con
     }
     const Scalar ep = detail::safe_norm(e.template head<3>()), er = detail::safe_norm(e.template tail<3>());
     if (res.count < Capacity) res.history[static_cast<std::size_t>(res.count++)] = {ep, er};
-    if (ep <= options.position_tolerance && er <= options.rotation_tolerance) {
+    if (static_cast<bool>(converged(static_cast<const Vector6<Scalar>&>(e)))) {
       res.status = Status::ok;
       return res;
     }
@@ -254,6 +254,29 @@ RmrcLoopResult<Scalar, N, Capacity> rmrc_loop(const Chain<Scalar, N>& chain, con
     res.q = step.q_next;
     res.iterations = it + 1;
   }
+}
+
+/// Iterate measure -> rmrc_step -> command. `measure(q)` returns the pose error [dp; dphi] in the chain base frame
+/// after the arm was commanded to q (in a real cell: wait for the servo, read the tracker, convert). Stops at the
+/// tolerances, at max_iterations, or when a step is not usable (singular, invalid). A clamped step (Limit::position)
+/// still moves and the loop goes on; if it cannot make progress the iteration bound ends it. rmrc_loop_until takes
+/// another stop criterion.
+/// - Frames: measure(q) returns [dp; dphi] in the chain's base frame, as rmrc_step.
+/// - Units: as rmrc_step; tolerances m and rad.
+/// - Sizes: q0 and q have chain.size() entries; history holds up to Capacity entries.
+/// - Pre: measure must be callable with the configuration and return a 6-vector; options.valid() is checked.
+/// - Status: ok (tolerances met); not_converged (max_iterations steps); the failing step's status (singular,
+///   invalid_input, ...); non_finite_input (a measurement or q0 held NaN/Inf; not recorded in history);
+///   invalid_input (invalid options or q0 size).
+/// - Eq: 14-15 iterated (the paper's L3 loop, Figs 6-7).
+template <int Capacity = 64, typename Scalar, int N, typename DQ, typename Measure>
+RmrcLoopResult<Scalar, N, Capacity> rmrc_loop(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q0,
+                                              Measure&& measure, const RmrcLoopOptions<Scalar>& options = {}) {
+  const auto within = [&](const Vector6<Scalar>& e) {
+    return detail::safe_norm(e.template head<3>()) <= options.position_tolerance &&
+           detail::safe_norm(e.template tail<3>()) <= options.rotation_tolerance;
+  };
+  return rmrc_loop_until<Capacity>(chain, q0, std::forward<Measure>(measure), within, options);
 }
 
 }  // namespace coopkin
