@@ -3,16 +3,23 @@ function(coopkin_example name)
   target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings)
 endfunction()
 
-coopkin_example(00_getting_started 00_getting_started.cpp)
-if(COOPKIN_BUILD_TESTS)
-  add_test(NAME example_00_getting_started COMMAND 00_getting_started)
-endif()
-coopkin_example(01_slave_velocity 01_slave_velocity.cpp)
-if(COOPKIN_BUILD_TESTS)
-  add_test(NAME example_01_slave_velocity COMMAND 01_slave_velocity)
+# The numbered examples: each built, and run as a test (example_NN_name).
+foreach(name 00_getting_started 01_slave_velocity 02_rmrc_from_measured_pose 03_screw_feed 04_tracker_registration)
+  coopkin_example(${name} ${name}.cpp)
+  if(COOPKIN_BUILD_TESTS)
+    add_test(NAME example_${name} COMMAND ${name})
+  endif()
+endforeach()
+if(TARGET coopkin::urdf)  # the URDF loader needs urdfdom (COOPKIN_HAVE_URDF)
+  coopkin_example(05_pair_from_urdf 05_pair_from_urdf.cpp)
+  target_link_libraries(05_pair_from_urdf PRIVATE coopkin::urdf)
+  if(COOPKIN_BUILD_TESTS)
+    add_test(NAME example_05_pair_from_urdf COMMAND 05_pair_from_urdf
+             ${PROJECT_SOURCE_DIR}/tests/data/robots/ur5e.urdf ${PROJECT_SOURCE_DIR}/tests/data/robots/iiwa14.urdf)
+  endif()
 endif()
 
-coopkin_example(bolt_nut bolt_nut/bolt_nut.cpp)
+coopkin_example(bolt_nut bolt_nut/main.cpp)
 target_include_directories(bolt_nut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 if(NOT COOPKIN_SANITIZE)  # the firmware has its own toolchain; a sanitized host build has nothing to add to it

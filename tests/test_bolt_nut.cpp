@@ -6,6 +6,7 @@
 // message naming the flag and its range), and a failed output file or stdout fails the program.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -97,7 +98,8 @@ TEST(BoltNutOutputs, SvgParsesAndCsvHasEveryTick) {
   const std::string csv = dir + "/ticks.csv";
   const Outcome r = run("--svg " + dir + " --csv " + csv);
   ASSERT_EQ(r.status, 0) << r.out;
-  for (const char* name : {"fig6_master.svg", "fig7_slave.svg", "rmrc.svg"}) {
+  for (const char* name : {"fig6_master.svg", "fig7_slave.svg", "rmrc.svg", "misalignment.svg",
+                           "joint_speeds_master.svg", "joint_speeds_slave.svg"}) {
     TiXmlDocument doc((dir + "/" + name).c_str());
     ASSERT_TRUE(doc.LoadFile()) << name << ": " << doc.ErrorDesc();
     const TiXmlElement* root = doc.RootElement();
@@ -117,9 +119,18 @@ TEST(BoltNutOutputs, SvgParsesAndCsvHasEveryTick) {
       if (std::string(cls) == "band") ++bands;
       if (std::string(cls) == "hline") ++hlines;
     }
-    if (std::string(name) == "rmrc.svg") {
+    const std::string n = name;
+    if (n == "rmrc.svg") {
       EXPECT_EQ(ids, std::vector<std::string>({"misalignment"}));
       EXPECT_EQ(hlines, 2);  // clearance and target
+    } else if (n == "misalignment.svg") {
+      EXPECT_EQ(ids, std::vector<std::string>({"measured (per frame)", "true"}));
+      EXPECT_EQ(hlines, 2);  // clearance and target
+      EXPECT_EQ(bands, 3);   // stages 2, 3 and 4
+    } else if (n.rfind("joint_speeds", 0) == 0) {
+      EXPECT_EQ(ids.size(), 6u);
+      EXPECT_EQ(hlines, 1);  // the limit
+      EXPECT_EQ(bands, 5);
     } else {
       EXPECT_EQ(ids, std::vector<std::string>({"X", "Y", "Z"}));
       EXPECT_EQ(bands, 5);  // the five stages
@@ -243,6 +254,145 @@ TEST(BoltNutOutputs, SvgIntoAMissingDirectoryOrStdoutToAFullDeviceFails) {
   const Outcome out = run_shell(std::string(BOLT_NUT_EXE) + " 2>&1 >/dev/full");
   EXPECT_EQ(out.status, 1) << out.out;
   EXPECT_NE(out.out.find("writing the report to stdout failed"), std::string::npos) << out.out;
+}
+
+// Issue 14: the closed-loop feed keeps the true misalignment within 0.1 mm throughout the feed on seeds 1-20
+// (0.1 mm RMS tracker noise); the paper's open-loop procedure does not (its drift is what the closed loop removes).
+double true_feed_max(const std::string& out) {
+  const std::regex re(R"(max misalignment during the feed\s+[0-9.]+ mm \(true ([0-9.]+) mm\))");
+  std::smatch m;
+  return std::regex_search(out, m, re) ? std::stod(m[1]) : -1;
+}
+TEST(BoltNutClosedLoopFeed, TrueMisalignmentWithinATenthOfAMillimetreOnSeeds1To20) {
+  double worst = 0, worst_open = 0;
+  for (int seed = 1; seed <= 20; ++seed) {
+    const Outcome r = run("--seed " + std::to_string(seed));
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_NE(r.out.find("closed-loop feed"), std::string::npos);
+    const double t = true_feed_max(r.out);
+    ASSERT_GE(t, 0.0) << r.out;
+    EXPECT_LT(t, 0.1) << "seed " << seed << "\n" << r.out;  // printed to 0.1 um
+    worst = std::max(worst, t);
+    const Outcome o = run("--open-loop-feed --seed " + std::to_string(seed));
+    ASSERT_EQ(o.status, 0) << o.out;
+    EXPECT_NE(o.out.find("open-loop feed"), std::string::npos);
+    worst_open = std::max(worst_open, true_feed_max(o.out));
+  }
+  EXPECT_GT(worst_open, 0.1) << "the open-loop feed drifts beyond 0.1 mm on some seed (else the test shows nothing)";
+  std::printf("worst true misalignment during the feed, seeds 1-20: closed loop %.3f mm, open loop %.3f mm\n", worst,
+              worst_open);
+}
+
+// --trials N: a table over N seeds and an SVG histogram; the flag's range and its exclusions are checked.
+TEST(BoltNutTrials, TableAndHistogram) {
+  const std::string dir = ::testing::TempDir() + "/bolt_nut_trials";
+  ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
+  const Outcome r = run("--trials 5 --seed 3 --svg " + dir);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("5 trials, seeds 3 .. 7, closed-loop feed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("assembled                                      5 / 5 (100.0 %)"), std::string::npos) << r.out;
+  for (const char* row : {"open-loop misalignment, measured", "after adjustment, true", "max during the feed, true",
+                          "RMRC iterations", "solve time per tick"})
+    EXPECT_NE(r.out.find(row), std::string::npos) << row << "\n" << r.out;
+  TiXmlDocument doc((dir + "/trials.svg").c_str());
+  ASSERT_TRUE(doc.LoadFile()) << doc.ErrorDesc();
+  int groups = 0, bars = 0, marks = 0;
+  for (const TiXmlElement* g = doc.RootElement()->FirstChildElement("g"); g; g = g->NextSiblingElement("g")) {
+    const std::string cls = g->Attribute("class") ? g->Attribute("class") : "";
+    if (cls == "mark") ++marks;
+    if (cls != "group") continue;
+    ++groups;
+    int height = 0;  // the bars of a group count every trial once (each value falls in one bin)
+    for (const TiXmlElement* b = g->FirstChildElement("rect"); b; b = b->NextSiblingElement("rect")) ++bars, ++height;
+    EXPECT_GE(height, 1);
+  }
+  EXPECT_EQ(groups, 3);
+  EXPECT_GE(bars, 3);
+  EXPECT_EQ(marks, 2);  // target and clearance
+  // A trial that does not assemble is named and fails the run (exit 3).
+  const Outcome j = run("--trials 2 --no-adjust");
+  EXPECT_EQ(j.status, 3) << j.out;
+  EXPECT_NE(j.out.find("seed 1: NOT ASSEMBLED: stage 4: JAM"), std::string::npos) << j.out;
+  // Trials that never fed or never measured leave those rows, not zeros.
+  const Outcome d = run("--trials 2 --dropout 0.5");
+  EXPECT_EQ(d.status, 3) << d.out;
+  EXPECT_TRUE(std::regex_search(d.out, std::regex(R"(max during the feed, true +none)"))) << d.out;
+  EXPECT_NE(j.out.find("0 / 2"), std::string::npos) << j.out;
+  for (const char* v : {"0", "-1", "1001", "x", "2.5", ""}) {
+    const Outcome b = run(std::string("--trials '") + v + "'");
+    EXPECT_EQ(b.status, 2) << v << "\n" << b.out;
+    EXPECT_NE(b.out.find("--trials: '" + std::string(v) + "' is not an integer in [1, 1000]"), std::string::npos) << b.out;
+  }
+  EXPECT_EQ(run("--trials 2 --csv /tmp/x.csv").status, 2);
+  EXPECT_EQ(run("--trials 2 --seed 4294967295").status, 2);
+}
+
+// --can IFACE runs the same program over SocketCAN. Without modules it cannot be tested here; everything up to the
+// socket is: a missing interface is named and fails the program (exit 1), a bad interface name is a usage error.
+TEST(BoltNutCan, AMissingInterfaceIsNamedAndFails) {
+  const Outcome r = run("--can nosuchcan7");
+  EXPECT_EQ(r.status, 1) << r.out;
+  // Named whichever way it fails: no such interface, or (here) a kernel without CAN sockets at all.
+  EXPECT_NE(r.out.find("--can nosuchcan7: CAN interface 'nosuchcan7'"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("ASSEMBLED"), std::string::npos) << r.out;
+  EXPECT_EQ(run("--can ''").status, 2);
+  EXPECT_EQ(run("--can abcdefghijklmnopq").status, 2);
+  const Outcome fast = run("--can can0 --period 5");  // the bus cannot carry 24 frames in 5 ms
+  EXPECT_EQ(fast.status, 2) << fast.out;
+  EXPECT_NE(fast.out.find("--can needs --period 7 ms or more"), std::string::npos) << fast.out;
+}
+
+// A module that stops answering is named by the servo layer and fails the program with exit 1 (a hardware failure,
+// not a failed assembly), in any stage; at HOME too.
+TEST(BoltNutServo, AModuleThatStopsAnsweringIsNamedAndExits1) {
+  const Outcome r = run("--fail-module 9 --fail-at 40");  // simulated time 40 s is in the feed (stage 4)
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("stage 4: FSTEP_ACK: no reply from module 9"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("NOT ASSEMBLED"), std::string::npos) << r.out;
+  const Outcome h = run("--fail-module 3 --fail-at 0");
+  EXPECT_EQ(h.status, 1) << h.out;
+  EXPECT_NE(h.out.find("HOME: no reply from module 3"), std::string::npos) << h.out;
+  for (const char* v : {"0", "13", "x", "-1"}) {
+    const Outcome b = run(std::string("--fail-module ") + v);
+    EXPECT_EQ(b.status, 2) << v << "\n" << b.out;
+    EXPECT_NE(b.out.find("is not a module id in [1, 12]"), std::string::npos) << b.out;
+  }
+}
+
+// Stage 3 that does not reach its target is a failed stage (exit 3, no feed), not an assembly.
+TEST(BoltNutStage3, ATargetNeverReachedFailsTheStage) {
+  const Outcome r = run("--target 0.001");
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_NE(r.out.find("stage 3: the misalignment did not reach the target: rmrc_loop_until not_converged after 15 "
+                       "iterations"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(target 0.001 mm)"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(the feed \(stage 4\) +not reached)"))) << r.out;
+}
+
+// A run that fails before the adjustment still writes every plot (an empty history is an empty plot, not a loop
+// that never ends) and prints no NaN.
+TEST(BoltNutOutputs, PlotsOfARunThatFailedEarlyAreWrittenAndParse) {
+  const std::string dir = ::testing::TempDir() + "/bolt_nut_svg_fail";
+  ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
+  const Outcome r = run("--dropout 0.5 --svg " + dir);
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_NE(r.out.find("stage 3: too few valid marker frames"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("nan"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(open-loop misalignment \(paper: 6\.7 mm\) +not measured)")))
+      << r.out;
+  for (const char* name : {"fig6_master.svg", "rmrc.svg", "misalignment.svg"}) {
+    TiXmlDocument doc((dir + "/" + name).c_str());
+    EXPECT_TRUE(doc.LoadFile()) << name << ": " << doc.ErrorDesc();
+  }
+}
+
+TEST(BoltNutFlags, PeriodIsWholeMilliseconds) {
+  const Outcome r = run("--period 2.5");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--period: '2.5' is not a whole number of milliseconds; valid: [1, 30] ms"), std::string::npos)
+      << r.out;
+  const Outcome ok = run("--period 5");
+  EXPECT_EQ(ok.status, 0) << ok.out;
 }
 
 }  // namespace
