@@ -69,6 +69,7 @@ TEST_P(BoltNut, CompletesWithinTheClearance) {
   EXPECT_EQ(stages, 2) << "stages 2 and 4 cooperate";
   EXPECT_NEAR(last_number_after(r.out, "turns made"), 10.0 / 2.0, 1e-3);
   const double feed_mis = last_number_after(r.out, "max misalignment during the feed");
+  EXPECT_GE(feed_mis, 0.0) << r.out;  // found
   EXPECT_LT(feed_mis, 0.6);
 }
 INSTANTIATE_TEST_SUITE_P(Seeds, BoltNut, ::testing::Values(1, 2, 3));
@@ -162,14 +163,22 @@ TEST(BoltNutDropout, NanMarkerFramesAreSkippedSoDropoutNeverHidesAJam) {
 }
 
 TEST(BoltNutDropout, TooFewValidMarkerFramesSaySoAndFailTheStage) {
-  const Outcome r = run("--dropout 0.3");  // both tools need 3 of 4 markers: P(measured) = (0.7^4 + 4 0.3 0.7^3)^2 = 0.42
+  // 40 % dropout: both tools need 3 of 4 markers, a frame is measured with probability (0.6^4 + 4 0.4 0.6^3)^2 =
+  // 0.23; on seed 3 stage 3 still measures (averages), and in the feed 0.21 s pass without a measured frame.
+  const Outcome r = run("--seed 3 --dropout 0.4");
   EXPECT_EQ(r.status, 3) << r.out;
   EXPECT_NE(r.out.find("stage 4: too few valid marker frames"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("no tracker frame had both tools measured for 0.21 s (at most 0.20 s)"), std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("NOT ASSEMBLED"), std::string::npos) << r.out;
-  // A moderate dropout is measured around: the default run still assembles within the clearance.
-  const Outcome ok = run("--dropout 0.1");
-  EXPECT_EQ(ok.status, 0) << ok.out;
-  EXPECT_NEAR(last_number_after(ok.out, "turns made"), 5.0, 1e-3) << ok.out;
+}
+
+// Issue 14: the feed is robust to dropouts (unmeasured frames are skipped, the jam check averages measured ones):
+// with 20 % dropout every one of seeds 1-20 assembles.
+TEST(BoltNutDropout, TwentyPercentDropoutAssemblesOnSeeds1To20) {
+  const Outcome r = run("--trials 20 --dropout 0.2");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("20 / 20 (100.0 %)"), std::string::npos) << r.out;
 }
 
 // Issue 11 section 3: --ramp -1 "assembled" with 0 mm fed.
@@ -312,12 +321,19 @@ TEST(BoltNutTrials, TableAndHistogram) {
   // A trial that does not assemble is named and fails the run (exit 3).
   const Outcome j = run("--trials 2 --no-adjust");
   EXPECT_EQ(j.status, 3) << j.out;
-  EXPECT_NE(j.out.find("seed 1: NOT ASSEMBLED: stage 4: JAM"), std::string::npos) << j.out;
+  EXPECT_NE(j.out.find("seed 1: NOT ASSEMBLED (exit 3): stage 4: JAM"), std::string::npos) << j.out;
+  EXPECT_NE(j.out.find("0 / 2"), std::string::npos) << j.out;
+  // A hardware failure in any trial makes the trials exit 1, as the single run does; aborted feeds are no feeds.
+  const Outcome h = run("--trials 2 --fail-module 9 --fail-at 40");
+  EXPECT_EQ(h.status, 1) << h.out;
+  EXPECT_NE(h.out.find("seed 1: NOT ASSEMBLED (exit 1): stage 4: FSTEP_ACK: no reply from module 9"), std::string::npos)
+      << h.out;
+  EXPECT_TRUE(std::regex_search(h.out, std::regex(R"(max during the feed, true +none)"))) << h.out;
   // Trials that never fed or never measured leave those rows, not zeros.
   const Outcome d = run("--trials 2 --dropout 0.5");
   EXPECT_EQ(d.status, 3) << d.out;
   EXPECT_TRUE(std::regex_search(d.out, std::regex(R"(max during the feed, true +none)"))) << d.out;
-  EXPECT_NE(j.out.find("0 / 2"), std::string::npos) << j.out;
+  EXPECT_NE(d.out.find("0 / 2"), std::string::npos) << d.out;
   for (const char* v : {"0", "-1", "1001", "x", "2.5", ""}) {
     const Outcome b = run(std::string("--trials '") + v + "'");
     EXPECT_EQ(b.status, 2) << v << "\n" << b.out;
@@ -366,7 +382,7 @@ TEST(BoltNutStage3, ATargetNeverReachedFailsTheStage) {
   EXPECT_NE(r.out.find("stage 3: the misalignment did not reach the target: rmrc_loop_until not_converged after 15 "
                        "iterations"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("(target 0.001 mm)"), std::string::npos) << r.out;
-  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(the feed \(stage 4\) +not reached)"))) << r.out;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(the feed \(stage 4\) +not completed)"))) << r.out;
 }
 
 // A run that fails before the adjustment still writes every plot (an empty history is an empty plot, not a loop
@@ -393,6 +409,52 @@ TEST(BoltNutFlags, PeriodIsWholeMilliseconds) {
       << r.out;
   const Outcome ok = run("--period 5");
   EXPECT_EQ(ok.status, 0) << ok.out;
+}
+
+// The feed the flags ask for must be one the nut's wrist can follow (eq 18 spin within its speed limit, reached
+// within the ramp under its acceleration limit): otherwise a usage error, not 36 s of simulation and a failed solve.
+TEST(BoltNutFlags, AFeedTheWristCannotFollowIsRefused) {
+  const Outcome r0 = run("--ramp 0");
+  EXPECT_EQ(r0.status, 2) << r0.out;
+  EXPECT_NE(r0.out.find("--ramp 0 s: reaching 3.14 rad/s of spin needs at least 0.188 s"), std::string::npos) << r0.out;
+  const Outcome v = run("--feed-speed 100");
+  EXPECT_EQ(v.status, 2) << v.out;
+  EXPECT_NE(v.out.find("spins the nut at 314 rad/s (eq 18), beyond the slave wrist's 6.28 rad/s"), std::string::npos)
+      << v.out;
+  EXPECT_EQ(run("--ramp 0.19").status, 0);
+}
+
+// The largest kinematic errors the flags allow: the closed loop keeps the assembly within the clearance, and the
+// feed distance is the plan's (the correction moves the bolt across the nut axis, not along the feed).
+TEST(BoltNutClosedLoopFeed, LargestErrorScaleAssembles) {
+  const Outcome r = run("--error-scale 10");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NEAR(last_number_after(r.out, "feed distance"), 10.0, 1e-3) << r.out;
+}
+
+// The numbers docs/bolt_nut.md and the README print for the default run (seed 1) and the paper's procedure.
+TEST(BoltNutDocs, DefaultRunReproducesTheDocumentedNumbers) {
+  const Outcome r = run("");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("open-loop misalignment (measured) 6.548 mm, true 6.565 mm"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("RMRC iteration  1: misalignment 0.046 mm (true 0.035 mm)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("max misalignment 0.107 mm (true 0.037 mm)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("RMS fit error 1.024 mm"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("min distance between the arms 333.7 mm"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("min distance between the arms 40.6 mm"), std::string::npos) << r.out;
+  const Outcome o = run("--open-loop-feed");
+  ASSERT_EQ(o.status, 0) << o.out;
+  EXPECT_NE(o.out.find("max misalignment 0.175 mm (true 0.134 mm)"), std::string::npos) << o.out;
+  const Outcome t = run("--trials 100");
+  ASSERT_EQ(t.status, 0) << t.out;
+  for (const char* row : {"100 / 100 (100.0 %)", "open-loop misalignment, measured                    7.650     15.838     21.894 mm",
+                          "after adjustment, true                              0.023      0.047      0.077 mm",
+                          "max during the feed, true                           0.031      0.048      0.077 mm"})
+    EXPECT_NE(t.out.find(row), std::string::npos) << row << "\n" << t.out;
+  const Outcome to = run("--trials 100 --open-loop-feed");
+  ASSERT_EQ(to.status, 0) << to.out;
+  EXPECT_NE(to.out.find("max during the feed, true                           0.108      0.218      0.273 mm"),
+            std::string::npos) << to.out;
 }
 
 }  // namespace

@@ -66,9 +66,18 @@ class SocketCanBus : public CanBus {
     cf.can_id = f.id & CAN_SFF_MASK;
     cf.can_dlc = f.dlc;
     std::memcpy(cf.data, f.data, f.dlc);
-    if (::write(fd_, &cf, sizeof(cf)) != static_cast<ssize_t>(sizeof(cf)))
-      return fail(std::string("write: ") + std::strerror(errno));
-    return true;
+    // A full transmit queue (ENOBUFS: 12 frames back to back exceed the default txqueuelen of 10; raise it with
+    // `ip link set can0 txqueuelen 1000`) is waited out for up to kSendWaitMs, then a failure.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(kSendWaitMs);
+    for (;;) {
+      if (::write(fd_, &cf, sizeof(cf)) == static_cast<ssize_t>(sizeof(cf))) return true;
+      if (errno == EINTR) continue;
+      if (errno != ENOBUFS && errno != EAGAIN) return fail(std::string("write: ") + std::strerror(errno));
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return fail(std::string("write: the transmit queue stayed full: ") + std::strerror(errno));
+      pollfd p{fd_, POLLOUT, 0};
+      ::poll(&p, 1, int(left.count()));
+    }
   }
   /// Wait up to timeout_ms for a standard data frame. Extended (29-bit), remote and error frames of other nodes are
   /// skipped and counted (skipped(); more than kMaxSkipped in one call is a failure); a poll interrupted by a signal is resumed. False on timeout (error() empty) or
@@ -103,6 +112,7 @@ class SocketCanBus : public CanBus {
     }
   }
   static constexpr int kMaxSkipped = 256;
+  static constexpr int kSendWaitMs = 2;  ///< how long send() waits out a full transmit queue
   /// Frames receive() skipped (extended, remote, error frames).
   long skipped() const noexcept { return skipped_; }
 

@@ -74,6 +74,7 @@ class Controller {
       qs = cooperation_.slave();
     }
     const Q qm = sample.master_next + adjustment_.correction();
+    qm_plan_ = sample.master_next;
     // servo layer
     if (!servo_.write(qm, qs) || !servo_.read()) return fail(Failure::servo, servo_.error());
     // adjustment layer: the tracker's newest frame; during a closed-loop feed it corrects the master
@@ -144,6 +145,8 @@ class Controller {
   }
 
   const Q& master_command() const { return qm_; }
+  /// The plan's master command of the last tick (without the adjustment layer's correction).
+  const Q& plan_master_command() const { return qm_plan_; }
   const Q& slave_command() const { return qs_; }
   double time() const { return t_; }
   const std::vector<TickRecord>& log() const { return log_; }
@@ -165,7 +168,7 @@ class Controller {
   CooperationLayer cooperation_;
   AdjustmentLayer adjustment_;
   MasterPlan plan_;
-  Q qm_, qs_;
+  Q qm_, qs_, qm_plan_ = Q::Zero();
   double t_ = 0;
   bool closed_loop_ = false;
   std::chrono::steady_clock::time_point next_;

@@ -31,6 +31,26 @@ RunResult run_once(const Options& o, const Scenario& s, bool verbose) {
   return BoltNutRun(o, s, plant, o.can.empty() ? nullptr : &socket, verbose).run();
 }
 
+/// The feed must be one the nut's wrist can follow: the spin rate of eq 18 within the slave j6 speed limit, and
+/// reached within the ramp under its acceleration limit. Otherwise the flags ask for an impossible feed: exit 2.
+void check_feed(const Options& o, const Scenario& s) {
+  const coopkin::JointLimits<double> l = cell_with_continuous_nut_wrist().slave().joint(5).limits();
+  const double w = coopkin::ScrewCoupling<double>(s.pitch).spin_rate(s.feed_speed);
+  char b[320];
+  if (!(std::fabs(w) <= l.velocity)) {
+    std::snprintf(b, sizeof b, "--feed-speed %g mm/s on a --pitch %g mm spins the nut at %.3g rad/s (eq 18), beyond "
+                  "the slave wrist's %.3g rad/s", o.feed_speed_mm, o.pitch_mm, std::fabs(w), l.velocity);
+    usage_error(b);
+  }
+  const double ramp_min = std::fabs(w) / l.acceleration;
+  if (!(s.ramp >= ramp_min)) {
+    std::snprintf(b, sizeof b, "--ramp %g s: reaching %.3g rad/s of spin needs at least %.3g s under the slave "
+                  "wrist's %.3g rad/s^2 (the paper's velocity steps, --ramp 0, no joint with an acceleration limit "
+                  "can follow)", o.ramp_s, std::fabs(w), ramp_min, l.acceleration);
+    usage_error(b);
+  }
+}
+
 int fail_output(const std::string& what) {
   std::fprintf(stderr, "bolt_nut: writing %s failed: %s\n", what.c_str(), std::strerror(errno));
   return 1;
@@ -48,22 +68,25 @@ int main(int argc, char** argv) {
   Options o;
   if (!parse(argc, argv, o)) return 2;
 
+  check_feed(o, make_scenario(o));
   if (o.trials > 0) {  // many seeds, one table
     TrialStats stats;
+    int worst = 0;  // 1 (hardware, registration, stages 1-2) outranks 3 (not assembled)
     for (int k = 0; k < o.trials; ++k) {
       Options ok = o;
       ok.seed = o.seed + unsigned(k);
       const Scenario s = make_scenario(ok);
       const RunResult r = run_once(ok, s, false);
       add_trial(stats, r);
-      if (!r.assembled()) std::printf("seed %u: NOT ASSEMBLED: %s\n", ok.seed, r.failure.c_str());
+      if (!r.assembled()) std::printf("seed %u: NOT ASSEMBLED (exit %d): %s\n", ok.seed, r.exit_code, r.failure.c_str());
+      if (r.exit_code == 1 || (r.exit_code == 3 && worst == 0)) worst = r.exit_code;
     }
     print_trials(stats, o);
     if (!o.svg.empty()) {
       if (!write_trials_svg(o.svg + "/trials.svg", stats, make_scenario(o))) return fail_output(o.svg + "/trials.svg");
       std::printf("wrote %s/trials.svg\n", o.svg.c_str());
     }
-    return finish(stats.assembled == stats.n ? 0 : 3);
+    return finish(worst);
   }
 
   const Scenario s = make_scenario(o);

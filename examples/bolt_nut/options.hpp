@@ -73,7 +73,7 @@ void usage() {
       {"--clearance MM", "bolt/nut clearance, eq 20", range_text(kClearance), "0.6"},
       {"--target MM", "Stage-3 misalignment target", range_text(kTarget), "0.1"},
       {"--period MS", "control period, whole milliseconds", range_text(kPeriod), "10"},
-      {"--ramp S", "Stage-4 speed ramp time, 0 = velocity steps", range_text(kRamp), "0.5"},
+      {"--ramp S", "Stage-4 speed ramp time (see below)", range_text(kRamp), "0.5"},
       {"--error-scale X", "scale of the real arms' kinematic errors", range_text(kErrorScale), "1"},
   };
   std::printf("bolt_nut: the paper's bolt-nut assembly by two cooperating PowerCube arms, simulated.\n\n");
@@ -94,7 +94,9 @@ void usage() {
       "The feed time, feed / feed-speed + 2 ramp, must not exceed %.0f s (the longest stage the program runs).\n"
       "Exit status: 0 assembled; 2 a usage error; 3 not assembled (a jam, too few valid marker frames, a failed\n"
       "stage 3-5); 1 any other failure (registration, stages 1-2, the CAN bus, an output file or stdout that cannot\n"
-      "be written). With --trials: 0 when every trial assembled, 3 otherwise.\n",
+      "be written). With --trials: 0 when every trial assembled, else 1 when a trial exited 1, else 3.\n"
+      "The feed's spin (eq 18) must stay within the slave wrist's speed limit and reach it within --ramp under its\n"
+      "acceleration limit (at the defaults --ramp >= 0.19 s).\n",
       kMaxTrials, kMaxStageSeconds);
 }
 

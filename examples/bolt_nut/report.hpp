@@ -74,9 +74,9 @@ inline void print_summary(const RunResult& r, const Options& o, const Scenario& 
                 "max misalignment during the feed", mm_pair(r.max_feed, r.max_feed_true).c_str(),
                 s.closed_loop_feed ? "closed-loop" : "open-loop", o.clearance_mm);
     std::printf("%-44s %.3f (feed %.2f mm / pitch %.2f mm)\n", "turns made", r.turns, o.feed_mm, o.pitch_mm);
-    std::printf("%-44s %.3f mm in %.2f s\n", "feed distance", r.assembled() ? 1e3 * r.moved : 0.0, r.feed_time);
+    std::printf("%-44s %.3f mm in %.2f s\n", "feed distance", 1e3 * r.moved, r.feed_time);
   } else {
-    std::printf("%-44s not reached\n", "the feed (stage 4)");
+    std::printf("%-44s not completed\n", "the feed (stage 4)");
   }
   std::printf("%-44s master %.3f rad, slave %.3f rad\n", "smallest joint-limit margin",
               limit_margin(r, cell.master(), true), limit_margin(r, cell.slave(), false));

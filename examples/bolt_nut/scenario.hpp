@@ -60,8 +60,8 @@ struct Scenario {
   bool closed_loop_feed;   ///< the adjustment layer corrects the master during the feed (--open-loop-feed: no)
   double feed_gain;        ///< fraction of the measured misalignment corrected per tracker frame
   double feed_max_step;    ///< rate limit of the correction [m per tracker frame] (and feed_max_step / 0.05 m rad)
-  int jam_window;          ///< the jam check averages the measured misalignment over this many tracker frames ...
-  int jam_min_measured;    ///< ... of which at least this many must have been measured
+  int jam_window;          ///< the jam check averages the measured misalignment over this many measured frames
+  double jam_blind_time;   ///< [s] the feed fails when no frame had both tools measured for this long
 
   // ---- stage 5: release, retreat, put down, home ---------------------------------------------------------------------
   double retreat;          ///< the slave backs off along its tool axis [m]
@@ -116,7 +116,8 @@ inline Scenario make_scenario(const Options& o) {
   Scenario s;
   s.dt = o.period_ms * 1e-3;
   s.period_ms = static_cast<int>(std::lround(o.period_ms));
-  s.reply_timeout_ms = std::max(1, s.period_ms / 2);  // the acknowledgements take well under 1 ms on the wire
+  // The 24 frames of a period take 6.2 ms at 500 kbit/s; the replies may take all of the period but its last ms.
+  s.reply_timeout_ms = std::max(1, s.period_ms - 1);
 
   s.home << 0.0, kPi / 2, -2.0, 0.0, 1.8, 0.0;
   s.bolt_start = Vec3(0.100, 0.300, 0.450);
@@ -148,7 +149,7 @@ inline Scenario make_scenario(const Options& o) {
   s.target_confidence = 2.0;
   s.feed_max_step = 0.01e-3;
   s.jam_window = 10;
-  s.jam_min_measured = 5;
+  s.jam_blind_time = 0.2;
 
   s.retreat = 0.100;
   s.put_down = Vec3(-0.100, 0.300, -0.200);

@@ -47,7 +47,7 @@ struct RunResult {
   std::vector<TickRecord> log;
   long can_frames = 0;
   long overruns = 0;            ///< --can: ticks that overran their period
-  bool fed = false;             ///< stage 4 ran at least one tick
+  bool fed = false;             ///< stage 4 ran to its end or to a jam (not stopped by the hardware or the tracker)
   double time = 0;              ///< simulated time at the end [s]
   bool assembled() const { return exit_code == 0; }
 };
@@ -82,11 +82,11 @@ class BoltNutRun {
         const auto& l = nominal_.master().joint(i).limits();
         q(i) = std::clamp(q(i), l.lower + 0.1, l.upper - 0.1);  // poses inside the limits by 0.1 rad
       }
-      if (!ctl_.move(q, ctl_.slave_command(), 1.0, 0) || !ctl_.hold(0.3, 0)) return fail(ctl_.error());
+      if (!ctl_.move(q, ctl_.slave_command(), 1.0, 0) || !ctl_.hold(0.3, 0)) return fail("registration: " + ctl_.error());
       ctl_.adjustment().add_registration_pose(ctl_.average_frames(s_.registration_frames, 0), q);
-      if (!ctl_.error().empty()) return fail(ctl_.error());
+      if (!ctl_.error().empty()) return fail("registration: " + ctl_.error());
     }
-    if (!ctl_.move(s_.home, ctl_.slave_command(), 1.0, 0)) return fail(ctl_.error());
+    if (!ctl_.move(s_.home, ctl_.slave_command(), 1.0, 0)) return fail("registration: " + ctl_.error());
     r_.registration_rms = ctl_.adjustment().register_tracker();
     if (r_.registration_rms < 0)
       return fail("registration failed: the marker was visible in half of the frames at fewer than 3 of the 8 poses, "
@@ -217,38 +217,39 @@ class BoltNutRun {
     ctl_.cooperation().start(ctl_.slave_command());
     ctl_.set_closed_loop(s_.closed_loop_feed);
     const long corrections0 = ctl_.adjustment().corrections();
+    bool aborted = false;  // the feed stopped for another reason than its end or a jam
     if (!ctl_.plan().feed(qm0, feed)) failure = "stage 4: " + ctl_.plan().error();
     const int n = failure.empty() ? ctl_.plan().ticks() : 0;
     if (n < 0) failure = "stage 4: " + ctl_.plan().error();
-    // The measured misalignment of the last jam_window tracker frames (a frame is counted once, however many ticks
-    // read it), NaN where a tool was not visible.
+    // The jam check averages the last jam_window *measured* tracker frames (a frame counts once however many ticks
+    // read it; frames with a tool's markers missing are skipped, never averaged in: one NaN would make the average
+    // NaN, and "NaN > clearance" is false, a jam nobody sees). It judges only a full window. The clearance cannot
+    // be checked blind: no measured frame for jam_blind_time fails the stage.
     std::vector<double> recent;
+    double last_measured = ctl_.time();
     for (int k = 0; k < n && failure.empty(); ++k) {
       if (!ctl_.tick(ctl_.plan().sample(k), 4)) {
         failure = "stage 4: " + ctl_.error();
+        aborted = true;
         break;
       }
       const TickRecord& tk = ctl_.log().back();
       r_.max_feed_true = std::max(r_.max_feed_true, tk.true_misalignment);
-      r_.fed = true;
-      if (!ctl_.adjustment().new_frame()) continue;
-      recent.push_back(tk.misalignment);
-      if (recent.size() > std::size_t(s_.jam_window)) recent.erase(recent.begin());
-      // A tick whose markers were not visible has no measurement (NaN): it is skipped, never averaged in (one NaN
-      // would make the average NaN, and "NaN > clearance" is false: a jam nobody sees).
-      double sum = 0;
-      int measured = 0;
-      for (double v : recent)
-        if (std::isfinite(v)) sum += v, ++measured;
-      if (recent.size() == std::size_t(s_.jam_window) && measured < s_.jam_min_measured) {
+      if (std::isfinite(tk.misalignment)) last_measured = tk.t;
+      if (tk.t - last_measured > s_.jam_blind_time) {
         failure = fmt("stage 4: too few valid marker frames at t = %.2f s: ", ctl_.time()) +
-                  fmt("the misalignment was measured in %.0f", double(measured)) +
-                  fmt(" of the last %.0f tracker frames", double(s_.jam_window)) +
-                  fmt(" (need %.0f); the clearance cannot be checked", double(s_.jam_min_measured));
+                  fmt("no tracker frame had both tools measured for %.2f s", tk.t - last_measured) +
+                  fmt(" (at most %.2f s); the clearance cannot be checked", s_.jam_blind_time);
+        aborted = true;
         break;
       }
-      if (measured == 0) continue;
-      const double avg = sum / measured;
+      if (!ctl_.adjustment().new_frame() || !std::isfinite(tk.misalignment)) continue;
+      recent.push_back(tk.misalignment);
+      if (recent.size() > std::size_t(s_.jam_window)) recent.erase(recent.begin());
+      if (recent.size() < std::size_t(s_.jam_window)) continue;
+      double sum = 0;
+      for (double v : recent) sum += v;
+      const double avg = sum / double(recent.size());
       r_.max_feed = std::max(r_.max_feed, avg);
       if (avg > s_.clearance)
         failure = fmt("stage 4: JAM at t = %.2f s: ", ctl_.time()) +
@@ -256,20 +257,23 @@ class BoltNutRun {
     }
     ctl_.keep_correction();
     r_.feed_corrections = ctl_.adjustment().corrections() - corrections0;
-    // How far the commanded master really moved the bolt along its axis (not the profile's word).
-    r_.moved = (coopkin::forward_kinematics(nominal_.master(), ctl_.master_command()).translation() -
+    // How far the plan's master commands moved the bolt along its axis (not the profile's word; without the
+    // adjustment layer's correction, which moves it across the nut axis, not along the feed).
+    r_.moved = (coopkin::forward_kinematics(nominal_.master(), ctl_.plan_master_command()).translation() -
                 bolt0.translation())
                    .dot(bolt0.linear().col(2));
-    const coopkin::Grasp<double> gend = feed.grasp(feed.duration());
+    r_.fed = !aborted && n > 0;
     // The feed is done only when the bolt really moved --feed (a profile that ends early or never moves is no
     // assembly); the closed loop's corrections move it by at most a fraction of a millimetre.
-    if (failure.empty() && !(std::fabs(r_.moved - s_.feed) <= 0.05e-3))
+    if (failure.empty() && !(std::fabs(r_.moved - s_.feed) <= 1e-5))
       failure = fmt("stage 4: the feed moved the bolt %.3f mm", 1e3 * r_.moved) + fmt(" of the %.3f mm asked", o_.feed_mm);
     const bool done = failure.empty();
-    r_.turns = done ? std::fabs(gend.theta - gap.theta) / (2 * kPi) : 0.0;
+    // The turns the nut made: from the grasp of the last tick run.
+    const double t_last = double(ctl_.log().size() - first) * s_.dt;
+    r_.turns = std::fabs(feed.grasp(std::min(t_last, feed.duration())).theta - gap.theta) / (2 * kPi);
     end_stage("4 screw-in", t0, max_residual(first));
     progress(4, "screw-in", t0,
-             fmt("fed %.2f mm", done ? 1e3 * (gap.r.z() - gend.r.z()) : 0.0) + fmt(", %.2f turns", r_.turns) +
+             fmt("fed %.2f mm", 1e3 * r_.moved) + fmt(", %.2f turns", r_.turns) +
                  fmt(" at %.4f rad/s", r_.spin_rate) + fmt(", max misalignment %.3f mm", 1e3 * r_.max_feed) +
                  fmt(" (true %.3f mm)", 1e3 * r_.max_feed_true) +
                  fmt(", max residual %.2e", r_.stages.back().max_residual) +
