@@ -749,6 +749,83 @@ TEST(ReferenceKdl, IntegratedRedundantSlavesAreFlaggedBeforeTheyLeaveTheirLimits
   }
 }
 
+// Issue 13: a base beside the arm (the UR description's `base`, fixed under `base_link` and turned by pi about z)
+// and a tool offset. KDL's Tree::getChain walks up from `base` and down to the tip the same way; FK and the
+// Jacobian agree at random configurations.
+TEST(ReferenceKdl, BaseBesideTheArmAndAToolOffsetMatchKdl) {
+  const std::string xml = R"(<robot name="ur_like">
+  <link name="world"/><link name="base_link"/><link name="base"/><link name="shoulder"/><link name="upper_arm"/>
+  <link name="forearm"/><link name="wrist_1"/><link name="wrist_2"/><link name="wrist_3"/><link name="flange"/>
+  <link name="tool0"/>
+  <joint name="world_joint" type="fixed"><parent link="world"/><child link="base_link"/>
+    <origin xyz="0.1 -0.2 0.3" rpy="0.01 0.02 0.3"/></joint>
+  <joint name="base_link-base_fixed_joint" type="fixed"><parent link="base_link"/><child link="base"/>
+    <origin xyz="0 0 0" rpy="0 0 3.141592653589793"/></joint>
+  <joint name="shoulder_pan" type="revolute"><parent link="base_link"/><child link="shoulder"/>
+    <origin xyz="0 0 0.1625"/><axis xyz="0 0 1"/><limit lower="-6.28" upper="6.28" effort="1" velocity="3.14"/></joint>
+  <joint name="shoulder_lift" type="revolute"><parent link="shoulder"/><child link="upper_arm"/>
+    <origin rpy="1.570796327 0 0"/><axis xyz="0 0 1"/><limit lower="-6.28" upper="6.28" effort="1" velocity="3.14"/></joint>
+  <joint name="elbow" type="revolute"><parent link="upper_arm"/><child link="forearm"/>
+    <origin xyz="-0.425 0 0"/><axis xyz="0 0 1"/><limit lower="-3.14" upper="3.14" effort="1" velocity="3.14"/></joint>
+  <joint name="wrist_1_joint" type="revolute"><parent link="forearm"/><child link="wrist_1"/>
+    <origin xyz="-0.3922 0 0.1333"/><axis xyz="0 0 1"/><limit lower="-6.28" upper="6.28" effort="1" velocity="3.14"/></joint>
+  <joint name="wrist_2_joint" type="revolute"><parent link="wrist_1"/><child link="wrist_2"/>
+    <origin xyz="0 -0.0997 0" rpy="1.570796327 0 0"/><axis xyz="0 0 1"/><limit lower="-6.28" upper="6.28" effort="1" velocity="3.14"/></joint>
+  <joint name="wrist_3_joint" type="revolute"><parent link="wrist_2"/><child link="wrist_3"/>
+    <origin xyz="0 0.0996 0" rpy="1.570796327 3.141592653589793 3.141592653589793"/><axis xyz="0 0 1"/><limit lower="-6.28" upper="6.28" effort="1" velocity="3.14"/></joint>
+  <joint name="flange_joint" type="fixed"><parent link="wrist_3"/><child link="flange"/>
+    <origin rpy="0 -1.570796327 -1.570796327"/></joint>
+  <joint name="tool0_joint" type="fixed"><parent link="flange"/><child link="tool0"/>
+    <origin rpy="1.570796327 0 1.570796327"/></joint>
+</robot>)";
+  KDL::Tree tree;
+  ASSERT_TRUE(kdl_parser::treeFromString(xml, tree));
+  Pose<double> offset = Pose<double>::Identity();
+  offset.linear() = Eigen::AngleAxisd(0.4, Vec3d(1, 2, 3).normalized()).toRotationMatrix();
+  offset.translation() = Vec3d(0.01, -0.02, 0.15);
+  struct Case {
+    const char* base;
+    const char* tip;
+    bool with_offset;
+  };
+  for (const Case c : {Case{"base", "tool0", false}, Case{"base", "flange", true}, Case{"world", "tool0", true},
+                       Case{"base_link", "tool0", false}}) {
+    const ChainXd ours = c.with_offset ? load_urdf_string(xml, c.base, c.tip, "ur_like", offset)
+                                       : load_urdf_string(xml, c.base, c.tip);
+    KDL::Chain kc;
+    ASSERT_TRUE(tree.getChain(c.base, c.tip, kc)) << c.base;
+    if (c.with_offset) kc.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::None), kdl_frame(offset)));
+    ASSERT_EQ(int(kc.getNrOfJoints()), ours.size()) << c.base;
+    KDL::ChainFkSolverPos_recursive fk(kc);
+    KDL::ChainJntToJacSolver jac(kc);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-3.0, 3.0);
+    double fk_err = 0, j_err = 0;
+    for (int k = 0; k < 50; ++k) {
+      Eigen::VectorXd q(ours.size());
+      for (int i = 0; i < q.size(); ++i) q(i) = u(rng);
+      KDL::Frame T;
+      KDL::Jacobian J(kc.getNrOfJoints());
+      ASSERT_GE(fk.JntToCart(kdl_joints(q), T), 0);
+      ASSERT_GE(jac.JntToJac(kdl_joints(q), J), 0);
+      const Pose<double> P = forward_kinematics(ours, q);
+      fk_err = std::max({fk_err, (P.translation() - eig(T.p)).norm(), (P.linear() - eig(T.M)).norm()});
+      j_err = std::max(j_err, (jacobian(ours, q) - J.data).norm());
+    }
+    EXPECT_LT(fk_err, 1e-12) << c.base << " -> " << c.tip;
+    EXPECT_LT(j_err, 1e-12) << c.base << " -> " << c.tip;
+    std::printf("%s -> %s%s: max |FK - KDL| %.1e, max |J - KDL| %.1e over 50 configurations\n", c.base, c.tip,
+                c.with_offset ? " + tool offset" : "", fk_err, j_err);
+  }
+  // The base beside the arm is base_link turned by pi about z: its FK is that rotation times base_link's.
+  const ChainXd from_link = load_urdf_string(xml, "base_link", "tool0"), from_base = load_urdf_string(xml, "base", "tool0");
+  Eigen::VectorXd q(6);
+  q << 0.3, -1.1, 0.7, 0.2, -0.5, 1.4;
+  const Pose<double> d = forward_kinematics(from_base, q) * forward_kinematics(from_link, q).inverse();
+  EXPECT_LT((d.linear() - Eigen::AngleAxisd(M_PI, Vec3d::UnitZ()).toRotationMatrix()).norm(), 1e-12);
+  EXPECT_LT(d.translation().norm(), 1e-12);
+}
+
 }  // namespace
 }  // namespace test
 }  // namespace coopkin

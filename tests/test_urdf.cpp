@@ -108,7 +108,9 @@ TEST(Urdf, MalformedCorpusGetsExactErrors) {
       {"nan_origin.urdf", "a", "b", "Unable to parse component [nan] to a double"},
       {"huge_number.urdf", "a", "b", "Unable to parse component [1e999] to a double"},
       {"limits_reversed.urdf", "a", "b", "joint 'j1': <limit> lower 1 > upper -1"},
-      {"no_path.urdf", "a", "b", "no path from base link 'a' to tip link 'b' (reached root link 'root' first)"},
+      {"no_path.urdf", "a", "b", "base link 'a' is not an ancestor of tip link 'b', and the path from it to their "
+                                 "common ancestor has the moving joint 'j1' (a base beside the arm must hang on fixed "
+                                 "joints)"},
       {"no_path.urdf", "root", "zzz", "tip link 'zzz' not found in robot 't'"},
       {"no_path.urdf", "yyy", "a", "base link 'yyy' not found in robot 't'"},
       {"does_not_exist.urdf", "a", "b", "does_not_exist.urdf': cannot open file"},
@@ -374,6 +376,43 @@ TEST(Urdf, LongChainIsNotReportedAsACycle) {
   ASSERT_EQ(c.size(), kJoints);
   EXPECT_TRUE(c.valid());
   EXPECT_NEAR(forward_kinematics(c, Eigen::VectorXd::Zero(kJoints).eval()).translation().z(), 100.001, 1e-9);
+}
+
+// Issue 13: xacro input is named as such (not "not a valid URDF"), and a tool offset must be a rigid transform.
+TEST(Urdf, XacroInputAndNonRigidToolOffsetsAreNamed) {
+  const std::string xacro = R"(<?xml version="1.0"?>
+<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:property name="l" value="0.3"/>
+  <link name="a"/><link name="b"/>
+  <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>)";
+  try {
+    load_urdf_string(xacro, "a", "b", "arm.urdf.xacro");
+    FAIL() << "expected UrdfError";
+  } catch (const UrdfError& e) {
+    EXPECT_NE(std::string(e.what()).find("arm.urdf.xacro: this is xacro, not URDF"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("run xacro first"), std::string::npos) << e.what();
+  }
+  const std::string plain = R"(<robot name="arm"><link name="a"/><link name="b"/>
+  <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>)";
+  Pose<double> offset = Pose<double>::Identity();
+  offset.translation() << 0, 0, 0.1;
+  const ChainXd c = load_urdf_string(plain, "a", "b", "arm", offset);
+  EXPECT_LT((c.tool().translation() - Eigen::Vector3d(0, 0, 0.1)).norm(), 1e-15);
+  for (int bad = 0; bad < 3; ++bad) {
+    Pose<double> b = Pose<double>::Identity();
+    if (bad == 0) b.linear()(0, 0) = 2;                  // scaled
+    if (bad == 1) b.linear()(2, 2) = -1;                 // a reflection
+    if (bad == 2) b.translation()(1) = std::nan("");     // not finite
+    try {
+      load_urdf_string(plain, "a", "b", "arm", b);
+      ADD_FAILURE() << "expected UrdfError for offset " << bad;
+    } catch (const UrdfError& e) {
+      EXPECT_NE(std::string(e.what()).find("the tool offset is not a rigid transform"), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace

@@ -6,7 +6,8 @@
 ///
 /// The chain runs from `base_link` to `tip_link`: revolute, continuous and prismatic joints become Joints (URDF
 /// origin and axis semantics; continuous joints get no position limits), fixed joints fold into the next joint's
-/// origin (or into the tool transform after the last moving joint), and the tool frame is the tip link's frame.
+/// origin (or into the tool transform after the last moving joint), and the tool frame is the tip link's frame (times
+/// an optional tool offset). The base can be any link that hangs on fixed joints from an ancestor of the tip.
 /// URDF has no acceleration limits: those are left unlimited. Floating and planar joints are refused, and so are
 /// mimic joints (a mimic couples two joints, which a serial Chain of independent joints cannot represent).
 /// Errors throw coopkin::UrdfError with a message that names the file, element and reason. Loading allocates and
@@ -338,33 +339,64 @@ inline const char* urdf_joint_type_name(int type) {
 }
 
 inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const std::string& base_link,
-                                     const std::string& tip_link, const std::string& where) {
+                                     const std::string& tip_link, const std::string& where,
+                                     const Pose<double>& tool_offset) {
   const auto base = model.getLink(base_link);
   if (!base) throw UrdfError(where + ": base link '" + base_link + "' not found in robot '" + model.getName() + "'");
   const auto tip = model.getLink(tip_link);
   if (!tip) throw UrdfError(where + ": tip link '" + tip_link + "' not found in robot '" + model.getName() + "'");
 
-  // Walk from the tip up to the base. urdfdom checks that the model has one root, not that every link reaches it:
-  // links in a loop apart from the root tree (b -> c -> b) are accepted, so a visited set finds loops exactly
-  // (no step bound: a chain of any length below urdf_max_document_bytes is walked).
-  std::vector<urdf::JointConstSharedPtr> path;
+  // Walk from the tip up to the root, remembering every ancestor. urdfdom checks that the model has one root, not
+  // that every link reaches it: links in a loop apart from the root tree (b -> c -> b) are accepted, so a visited
+  // set finds loops exactly (no step bound: a chain of any length below urdf_max_document_bytes is walked).
+  std::vector<urdf::JointConstSharedPtr> up;       // tip's parent joint first
+  std::vector<const urdf::Link*> tip_ancestors;    // tip, its parent, ... (the root last)
   std::unordered_set<const urdf::Link*> visited;
-  urdf::LinkConstSharedPtr link = tip;
-  while (link && link->name != base_link) {
+  for (urdf::LinkConstSharedPtr link = tip; link; link = link->getParent()) {
     if (!visited.insert(link.get()).second)
       throw UrdfError(where + ": kinematic loop: link '" + link->name + "' is its own ancestor (walking up from tip link '" +
                       tip_link + "'); a serial chain needs a tree");
-    if (!link->parent_joint)
-      throw UrdfError(where + ": no path from base link '" + base_link + "' to tip link '" + tip_link +
-                      "' (reached root link '" + link->name + "' first)");
-    path.push_back(link->parent_joint);
-    link = link->getParent();
+    tip_ancestors.push_back(link.get());
+    if (link->name == base_link) break;
+    if (!link->parent_joint) break;
+    up.push_back(link->parent_joint);
   }
-  if (!link)
-    throw UrdfError(where + ": no path from base link '" + base_link + "' to tip link '" + tip_link + "'");
+  // The base need not be an ancestor of the tip: a frame beside the arm (UR's `base`, fixed under `base_link`) is a
+  // base too. Walk up from it to the first ancestor the tip shares (the common ancestor); every joint on that walk
+  // must be fixed, and their transforms give where the common ancestor is in the base frame.
+  Pose<double> base_T_ancestor = Pose<double>::Identity();
+  const urdf::Link* ancestor = nullptr;
+  {
+    std::unordered_set<const urdf::Link*> on_tip_path(tip_ancestors.begin(), tip_ancestors.end());
+    std::unordered_set<const urdf::Link*> seen;
+    for (urdf::LinkConstSharedPtr link = base; link; link = link->getParent()) {
+      if (on_tip_path.count(link.get())) {
+        ancestor = link.get();
+        break;
+      }
+      if (!seen.insert(link.get()).second)
+        throw UrdfError(where + ": kinematic loop: link '" + link->name + "' is its own ancestor (walking up from base "
+                        "link '" + base_link + "'); a serial chain needs a tree");
+      if (!link->parent_joint) break;
+      const urdf::Joint& j = *link->parent_joint;
+      if (j.type != urdf::Joint::FIXED)
+        throw UrdfError(where + ": base link '" + base_link + "' is not an ancestor of tip link '" + tip_link +
+                        "', and the path from it to their common ancestor has the moving joint '" + j.name +
+                        "' (a base beside the arm must hang on fixed joints)");
+      if (!urdf_pose_finite(j.parent_to_joint_origin_transform))
+        throw UrdfError(where + ": joint '" + j.name + "': <origin> has a non-finite value");
+      base_T_ancestor = base_T_ancestor * urdf_pose(j.parent_to_joint_origin_transform).inverse();
+    }
+  }
+  if (!ancestor)
+    throw UrdfError(where + ": no path from base link '" + base_link + "' to tip link '" + tip_link +
+                    "' (they share no ancestor)");
+  // The moving part: the tip's parent joints below the common ancestor, from the ancestor down.
+  std::vector<urdf::JointConstSharedPtr> path;
+  for (std::size_t k = 0; k < up.size() && tip_ancestors[k] != ancestor; ++k) path.push_back(up[k]);
 
   ChainXd::Joints joints;
-  Pose<double> pending = Pose<double>::Identity();
+  Pose<double> pending = base_T_ancestor;
   for (auto it = path.rbegin(); it != path.rend(); ++it) {
     const urdf::Joint& j = **it;
     const std::string jname = "joint '" + j.name + "'";
@@ -406,16 +438,28 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
   }
   if (joints.empty())
     throw UrdfError(where + ": no moving joint between '" + base_link + "' and '" + tip_link + "'");
-  return ChainXd(joints, pending);
+  return ChainXd(joints, pending * tool_offset);
 }
 
 }  // namespace detail
 
 namespace detail {
 
+/// True when the text uses xacro (its namespace or an xacro: element): a macro file, not URDF yet.
+inline bool urdf_is_xacro(const std::string& xml) {
+  return xml.find("xmlns:xacro") != std::string::npos || xml.find("<xacro:") != std::string::npos;
+}
+
 inline ChainXd load_urdf_text(const std::string& xml, const std::string& base_link, const std::string& tip_link,
-                              const std::string& where, const char* noun) {
+                              const std::string& where, const char* noun, const Pose<double>& tool_offset) {
   urdf_prescan(xml, where, noun);
+  if (urdf_is_xacro(xml))
+    throw UrdfError(where + ": this is xacro, not URDF (it uses the xacro namespace): run xacro first, e.g. "
+                    "`xacro robot.urdf.xacro > robot.urdf`, and load its output");
+  if (!tool_offset.matrix().allFinite() ||
+      !(tool_offset.linear().transpose() * tool_offset.linear()).isIdentity(1e-9) ||
+      !(tool_offset.linear().determinant() > 0))
+    throw UrdfError(where + ": the tool offset is not a rigid transform (finite, with a rotation matrix)");
   urdf::ModelInterfaceSharedPtr model;
   std::string log;
   {
@@ -428,33 +472,38 @@ inline ChainXd load_urdf_text(const std::string& xml, const std::string& base_li
     log = capture.text();
   }
   if (!model) throw UrdfError(where + ": not a valid URDF" + (log.empty() ? std::string() : ": " + log));
-  return chain_from_urdf_model(*model, base_link, tip_link, where);
+  return chain_from_urdf_model(*model, base_link, tip_link, where, tool_offset);
 }
 
 }  // namespace detail
 
 /// Chain from base_link to tip_link of the URDF text `xml`. Throws UrdfError (text too large, binary or not UTF-8,
-/// nested deeper than urdf_max_nesting_depth, malformed XML, link not found, no path, kinematic loop, unsupported
-/// joint, zero axis, non-finite origin, inconsistent limits). Safe to call from several threads at once.
-/// - Frames: the chain's base frame is base_link's frame; the tool frame is tip_link's frame.
+/// nested deeper than urdf_max_nesting_depth, malformed XML, xacro input, link not found, no path, kinematic loop,
+/// unsupported joint, zero axis, non-finite origin, inconsistent limits, a tool offset that is not rigid). Safe to
+/// call from several threads at once.
+/// - Frames: the chain's base frame is base_link's frame; the tool frame is tip_link's frame times tool_offset.
+///   base_link can be any link of the tree that hangs on fixed joints from an ancestor of tip_link (an ancestor
+///   itself, or a frame beside the arm such as UR's `base` under `base_link`).
 /// - Units: URDF's (m, rad, rad/s or m/s); velocity="0" is a speed bound of 0, not "unlimited".
 /// - Sizes: one Joint per revolute/continuous/prismatic joint on the path.
 /// - Pre: none (throws on every malformed input; not for a real-time path: allocates).
 /// - Status: none: success returns the chain, failure throws UrdfError naming the element and the reason.
 /// - Eq: none (model input).
 inline ChainXd load_urdf_string(const std::string& xml, const std::string& base_link, const std::string& tip_link,
-                                const std::string& where = "URDF string") {
-  return detail::load_urdf_text(xml, base_link, tip_link, where, "string");
+                                const std::string& where = "URDF string",
+                                const Pose<double>& tool_offset = Pose<double>::Identity()) {
+  return detail::load_urdf_text(xml, base_link, tip_link, where, "string", tool_offset);
 }
 
 /// Chain from base_link to tip_link of the URDF file at `path`. Throws UrdfError (file missing, a directory,
 /// unreadable, larger than urdf_max_document_bytes, a binary file, and everything load_urdf_string reports).
 /// Safe to call from several threads at once.
-/// - Contract: as load_urdf_string (frames, units, sizes), plus the file errors above.
+/// - Contract: as load_urdf_string (frames, units, sizes, the tool offset), plus the file errors above.
 /// - Pre: none (throws UrdfError; allocates).
 /// - Status: none: throws UrdfError.
 /// - Eq: none (model input).
-inline ChainXd load_urdf(const std::string& path, const std::string& base_link, const std::string& tip_link) {
+inline ChainXd load_urdf(const std::string& path, const std::string& base_link, const std::string& tip_link,
+                         const Pose<double>& tool_offset = Pose<double>::Identity()) {
   const std::string where = "'" + path + "'";
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw UrdfError(where + ": is a directory, not a URDF file");
@@ -473,7 +522,7 @@ inline ChainXd load_urdf(const std::string& path, const std::string& base_link, 
   if (text.size() > urdf_max_document_bytes)
     throw UrdfError(where + ": larger than the loader's limit of " + std::to_string(urdf_max_document_bytes) +
                     " bytes (urdf_max_document_bytes)");
-  return detail::load_urdf_text(text, base_link, tip_link, where, "file");
+  return detail::load_urdf_text(text, base_link, tip_link, where, "file", tool_offset);
 }
 
 /// Fixed-size copy of a run-time-sized chain; throws UrdfError naming both counts on a mismatch (the noexcept
