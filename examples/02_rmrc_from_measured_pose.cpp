@@ -28,30 +28,22 @@ int main() {
     return Pose<double>(mount_error * forward_kinematics(arm, q_cmd));  // tool pose in O2, as the tracker sees it
   };
 
-  // Measure -> error -> step, as the paper's L3 loop; default options: full Newton step (gain 1), at most
-  // 0.05 rad per joint per step, joint limits clamped.
-  const double tolerance = 1e-6;  // [m] and [rad]
-  const int max_iterations = 10;
-  const RmrcOptions<double> options;
-  double position_error = 0, rotation_error = 0;
-  int it = 0;
-  for (;; ++it) {
-    const Vector6<double> e = pose_error(measure(q), desired);  // [dp; dphi] in O2, eq 14
-    position_error = e.head<3>().norm();
-    rotation_error = e.tail<3>().norm();
-    std::printf("iteration %d: |dp| = %.3e m, |dphi| = %.3e rad\n", it, position_error, rotation_error);
-    if ((position_error < tolerance && rotation_error < tolerance) || it == max_iterations) break;
-    const auto step = rmrc_step(arm, q, e, options);  // eq 15, damped near singularities
-    if (!step.ok()) {
-      std::printf("rmrc_step: %s (step scale %.3g)\n", to_string(step.status), step.step_scale);
-      return 1;
-    }
-    q = step.q_next;
-  }
-
+  // Measure -> error -> step, as the paper's L3 loop (rmrc_loop): default step options (full Newton step, gain 1;
+  // at most 0.05 rad per joint per step; joint limits clamped), stop at 1e-6 m and 1e-6 rad or after 10 steps.
+  RmrcLoopOptions<double> options;
+  options.position_tolerance = 1e-6;  // [m]
+  options.rotation_tolerance = 1e-6;  // [rad]
+  options.max_iterations = 10;
+  const auto r = rmrc_loop(arm, q, [&](const Eigen::Matrix<double, 6, 1>& q_cmd) {
+    return pose_error(measure(q_cmd), desired);  // [dp; dphi] in O2 after commanding q_cmd, eq 14
+  }, options);
+  for (int k = 0; k < r.count; ++k)
+    std::printf("measurement %d: |dp| = %.3e m, |dphi| = %.3e rad\n", k,
+                r.history[static_cast<std::size_t>(k)].position_error,
+                r.history[static_cast<std::size_t>(k)].rotation_error);
   std::printf("q [rad]:");
-  for (int i = 0; i < 6; ++i) std::printf(" %+8.5f", q(i));
-  std::printf("\n%s after %d steps (bound %d)\n", position_error < tolerance ? "converged" : "NOT converged", it,
-              max_iterations);
-  return position_error < tolerance && rotation_error < tolerance ? 0 : 1;
+  for (int i = 0; i < 6; ++i) std::printf(" %+8.5f", r.q(i));
+  std::printf("\nrmrc_loop: %s after %d steps (bound %d)\n", to_string(r.status), r.iterations,
+              options.max_iterations);
+  return r.status == Status::ok ? 0 : 1;
 }
