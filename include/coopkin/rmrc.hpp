@@ -209,7 +209,9 @@ struct RmrcLoopResult {
 /// is not a norm of e, such as the bolt/nut misalignment of eq 19 that the measurement callback computes). The
 /// options' tolerances do not stop this loop (options.valid() is still checked, as for rmrc_loop); the rest is as
 /// rmrc_loop.
-/// - Frames, units, sizes: as rmrc_loop.
+/// - Frames: measure(q) returns [dp; dphi] in the chain's base frame, as rmrc_step; converged sees that vector.
+/// - Units: as rmrc_step (m and rad).
+/// - Sizes: q0 and q have chain.size() entries; history holds up to Capacity entries.
 /// - Pre: converged must be callable with the 6-vector measure returned (called once per finite measurement,
 ///   before the step) and return bool; options.valid() is checked.
 /// - Status: ok (converged said so); the other statuses as rmrc_loop.
