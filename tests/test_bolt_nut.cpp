@@ -432,7 +432,8 @@ TEST(BoltNutClosedLoopFeed, LargestErrorScaleAssembles) {
   EXPECT_NEAR(last_number_after(r.out, "feed distance"), 10.0, 1e-3) << r.out;
 }
 
-// The numbers docs/bolt_nut.md and the README print for the default run (seed 1) and the paper's procedure.
+// The numbers docs/bolt_nut.md and the README print for the default run (seed 1) and the paper's procedure, with
+// every compiler (the simulated arms are drawn in a fixed order, see plant.hpp).
 TEST(BoltNutDocs, DefaultRunReproducesTheDocumentedNumbers) {
   const Outcome r = run("");
   ASSERT_EQ(r.status, 0) << r.out;
@@ -445,6 +446,9 @@ TEST(BoltNutDocs, DefaultRunReproducesTheDocumentedNumbers) {
   const Outcome o = run("--open-loop-feed");
   ASSERT_EQ(o.status, 0) << o.out;
   EXPECT_NE(o.out.find("max misalignment 0.175 mm (true 0.134 mm)"), std::string::npos) << o.out;
+#ifdef BOLT_NUT_SANITIZED
+  GTEST_SKIP() << "the N = 100 trials tables are checked by the builds without sanitizers";
+#endif
   const Outcome t = run("--trials 100");
   ASSERT_EQ(t.status, 0) << t.out;
   for (const char* row : {"100 / 100 (100.0 %)", "open-loop misalignment, measured                    7.650     15.838     21.894 mm",

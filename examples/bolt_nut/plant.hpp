@@ -85,9 +85,14 @@ class SimulatedPlant : public World {
     std::normal_distribution<double> bp(0.0, s.base_position_error * s.error_scale),
         br(0.0, s.base_rotation_error * s.error_scale);
     real_base_ = nominal.slave_base();
-    real_base_.translation() += Vec3(bp(rng_), bp(rng_), bp(rng_));
-    real_base_.linear() = (Eigen::AngleAxisd(br(rng_), Vec3::UnitX()) * Eigen::AngleAxisd(br(rng_), Vec3::UnitY()) *
-                           Eigen::AngleAxisd(br(rng_), Vec3::UnitZ()))
+    // One draw per statement: the order in which a compiler evaluates function arguments is unspecified, and the
+    // seeds must give the same arms with every compiler (z, y, x: the order the numbers in the docs were drawn in).
+    Vec3 dp, dr;
+    for (int i = 2; i >= 0; --i) dp(i) = bp(rng_);
+    for (int i = 2; i >= 0; --i) dr(i) = br(rng_);
+    real_base_.translation() += dp;
+    real_base_.linear() = (Eigen::AngleAxisd(dr.x(), Vec3::UnitX()) * Eigen::AngleAxisd(dr.y(), Vec3::UnitY()) *
+                           Eigen::AngleAxisd(dr.z(), Vec3::UnitZ()))
                               .toRotationMatrix() *
                           real_base_.linear();
     for (int arm = 0; arm < 2; ++arm)
