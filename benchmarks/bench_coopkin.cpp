@@ -14,9 +14,11 @@
 #include <random>
 #include <string>
 #include <cstdlib>
+#include <ctime>
 #include <vector>
 
 #include "coopkin/coopkin.hpp"
+#include "../tests/robots.hpp"  // the robot corpus as fixed-size chains (UR5e, Panda)
 
 #ifdef COOPKIN_BENCH_WITH_KDL
 #include <kdl/chain.hpp>
@@ -229,6 +231,69 @@ void BM_cooperation_tick(benchmark::State& state) {
   }
 }
 
+/// Generic IK from the zero seed (as a user without a good seed calls it) on a corpus robot, over a fixed set of
+/// kIkTargets reachable targets: FK of uniformly random q inside the limits (fixed RNG seed). Every call is timed
+/// (steady_clock): median_ns and max_ns over the calls; max_cpu_ns is the largest per-call thread CPU time (a
+/// loaded machine's preemption does not count there); max_iterations the most LM iterations one call used (the
+/// work, independent of the machine); success = fraction answered ok, restarts = mean restarts per call.
+constexpr int kIkTargets = 256;
+template <typename S, int N, Chain<S, N> (*Make)()>
+void BM_ik_zero_seed(benchmark::State& state) {
+  static const Chain<S, N> chain = Make();
+  static const std::vector<Pose<S>> target = [] {
+    std::vector<Pose<S>> out;
+    std::mt19937 rng(4242);
+    for (int k = 0; k < kIkTargets; ++k) {
+      Eigen::Matrix<S, N, 1> q;
+      for (int i = 0; i < N; ++i) {
+        const auto& l = chain.joint(i).limits();
+        std::uniform_real_distribution<double> u(std::isfinite(double(l.lower)) ? double(l.lower) : -3.141592653589793,
+                                                 std::isfinite(double(l.upper)) ? double(l.upper) : 3.141592653589793);
+        q(i) = S(u(rng));
+      }
+      out.push_back(forward_kinematics(chain, q));
+    }
+    return out;
+  }();
+  const Eigen::Matrix<S, N, 1> zero = Eigen::Matrix<S, N, 1>::Zero();
+  std::vector<double> t;
+  t.reserve(1 << 20);
+  long ok = 0, calls = 0, restarts = 0;
+  int max_iterations = 0;
+  double max_cpu = 0;
+  const auto cpu_ns = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return 1e9 * double(ts.tv_sec) + double(ts.tv_nsec);
+  };
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const double c0 = cpu_ns();
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = inverse_kinematics(chain, target[k], zero);
+    const auto t1 = std::chrono::steady_clock::now();
+    max_cpu = std::max(max_cpu, cpu_ns() - c0);
+    benchmark::DoNotOptimize(r);
+    if (t.size() < t.capacity()) t.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+    max_iterations = std::max(max_iterations, r.diagnostics.iterations);
+    ok += r.status == Status::ok ? 1 : 0;
+    restarts += r.diagnostics.restarts;
+    ++calls;
+    k = (k + 1) % target.size();
+  }
+  std::sort(t.begin(), t.end());
+  if (!t.empty()) {
+    state.counters["median_ns"] = t[t.size() / 2];
+    state.counters["max_ns"] = t.back();
+  }
+  state.counters["max_cpu_ns"] = max_cpu;
+  state.counters["max_iterations"] = double(max_iterations);
+  if (calls > 0) {
+    state.counters["success"] = double(ok) / double(calls);
+    state.counters["restarts"] = double(restarts) / double(calls);
+  }
+}
+
 /// Worst case: time every call (steady_clock) and report median and max over the run.
 template <typename S, int Which>
 void BM_latency(benchmark::State& state) {
@@ -278,6 +343,15 @@ COOPKIN_BENCH(BM_powercube_ik_all)
 COOPKIN_BENCH(BM_inverse_kinematics)
 COOPKIN_BENCH(BM_rmrc_step)
 COOPKIN_BENCH(BM_cooperation_tick)
+// At least one pass over the targets (the per-call max and the success rate cover the whole set).
+BENCHMARK_TEMPLATE(BM_ik_zero_seed, double, 6, test::robots::ur5e<double>)
+    ->Name("BM_inverse_kinematics_zero_seed/ur5e/double")->Iterations(4 * kIkTargets);
+BENCHMARK_TEMPLATE(BM_ik_zero_seed, float, 6, test::robots::ur5e<float>)
+    ->Name("BM_inverse_kinematics_zero_seed/ur5e/float")->Iterations(4 * kIkTargets);
+BENCHMARK_TEMPLATE(BM_ik_zero_seed, double, 7, test::robots::panda<double>)
+    ->Name("BM_inverse_kinematics_zero_seed/panda/double")->Iterations(4 * kIkTargets);
+BENCHMARK_TEMPLATE(BM_ik_zero_seed, float, 7, test::robots::panda<float>)
+    ->Name("BM_inverse_kinematics_zero_seed/panda/float")->Iterations(4 * kIkTargets);
 BENCHMARK_TEMPLATE(BM_latency, double, 0)->Name("BM_latency_slave_velocity/double");
 BENCHMARK_TEMPLATE(BM_latency, double, 1)->Name("BM_latency_cooperation_tick/double");
 

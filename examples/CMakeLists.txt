@@ -4,7 +4,8 @@ function(coopkin_example name)
 endfunction()
 
 # The numbered examples: each built, and run as a test (example_NN_name).
-foreach(name 00_getting_started 01_slave_velocity 02_rmrc_from_measured_pose 03_screw_feed 04_tracker_registration)
+foreach(name 00_getting_started 01_slave_velocity 02_rmrc_from_measured_pose 03_screw_feed 04_tracker_registration
+             06_time_scaling)
   coopkin_example(${name} ${name}.cpp)
   if(COOPKIN_BUILD_TESTS)
     add_test(NAME example_${name} COMMAND ${name})

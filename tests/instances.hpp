@@ -42,7 +42,8 @@ using RefJv = const Eigen::Ref<const JointVector<S, N>>&;
       const CooperativePair<S, NM, NS>&, test_instances::RefJv<S, NM>,                          \
       test_instances::RefJv<S, NM>, test_instances::RefJv<S, NM>,                              \
       test_instances::RefJv<S, NS>, test_instances::RefJv<S, NS>,                              \
-      const Grasp<S>&, const CooperationOptions<S>&, detail::SlaveOutputs<S, NS>);
+      const Grasp<S>&, const CooperationOptions<S>&, detail::SlaveOutputs<S, NS>,              \
+      detail::NullSpaceInput<S, NS>);
 #define COOPKIN_TI_SOLVE_SLAVE(X, S, NM, NS)     \
   COOPKIN_TI_SOLVE_SLAVE_LEVEL(X, 1u, S, NM, NS) \
   COOPKIN_TI_SOLVE_SLAVE_LEVEL(X, 2u, S, NM, NS) \
@@ -64,6 +65,12 @@ using RefJv = const Eigen::Ref<const JointVector<S, N>>&;
       const Chain<S, N>&, const Eigen::MatrixBase<test_instances::Jv<S, N>>&,                 \
       const Vector6<S>&, const RmrcOptions<S>&);
 
+// Limit-aware time scaling (time_scaling.hpp) with a plain slave joint vector.
+#define COOPKIN_TI_TIME_SCALING(X, S, NM, NS)                                                                          \
+  X template TimeScaling<S, NS> slave_time_scaling<S, NM, NS, test_instances::Jv<S, NS>>(                             \
+      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&,                                                      \
+      const Eigen::MatrixBase<test_instances::Jv<S, NS>>&, const Grasp<S>&, S, const CooperationOptions<S>&);
+
 // The PowerCube model and its closed-form IK.
 #define COOPKIN_TI_POWERCUBE(X, S)                                                                                     \
   X template Chain<S, 6> models::powercube6<S>();                                               \
@@ -84,17 +91,23 @@ using RefJv = const Eigen::Ref<const JointVector<S, N>>&;
   COOPKIN_TI_IK(X, double, 7)                \
   COOPKIN_TI_SLAVE_POSITION(X, double, 6, 6) \
   COOPKIN_TI_RMRC_STEP(X, double, 6)         \
+  COOPKIN_TI_TIME_SCALING(X, double, 6, 6)   \
+  COOPKIN_TI_TIME_SCALING(X, double, 6, 7)   \
   COOPKIN_TI_POWERCUBE(X, double)
 #define COOPKIN_TI_GROUP_FIXED_FLOAT(X)   \
   COOPKIN_TI_SOLVE_SLAVE(X, float, 6, 6)  \
   COOPKIN_TI_IK(X, float, 6)              \
   COOPKIN_TI_RMRC_STEP(X, float, 6)       \
+  COOPKIN_TI_TIME_SCALING(X, float, 6, 6) \
+  COOPKIN_TI_TIME_SCALING(X, float, 6, 7) \
   COOPKIN_TI_POWERCUBE(X, float)
 #define COOPKIN_TI_GROUP_DYNAMIC(X)                     \
   COOPKIN_TI_SOLVE_SLAVE(X, double, -1, -1)             \
   COOPKIN_TI_SOLVE_SLAVE_LEVEL(X, 1u, double, 6, -1)    \
   COOPKIN_TI_SOLVE_SLAVE_LEVEL(X, 1u, float, -1, -1)    \
-  COOPKIN_TI_RMRC_STEP(X, double, -1)
+  COOPKIN_TI_RMRC_STEP(X, double, -1)                   \
+  COOPKIN_TI_TIME_SCALING(X, double, -1, -1)            \
+  COOPKIN_TI_TIME_SCALING(X, float, -1, -1)
 
 #ifndef COOPKIN_TEST_INSTANCES_DEFINE
 namespace coopkin {

@@ -43,6 +43,8 @@ void run() {
   const Eigen::Matrix<S, 6, 1> qdd = Eigen::Matrix<S, 6, 1>::Constant(S(0.01));  // within the 1.3 rad/s^2 limits
   check(slave_acceleration(pair, qm, qd, qdd, qs, v.qdot, g).ok(), "slave_acceleration");
   check(constraint_residual(pair, qm, qs, g).allFinite(), "constraint_residual");
+  const auto ts = slave_time_scaling(pair, ArmState<S, 6>(qm, qd, qdd), qs, g, S(0.5));
+  check(usable(ts.status) && ts.max_scale > S(0) && ts.feasible, "slave_time_scaling");
   qs(0) = S(0) / S(0);
   check(slave_velocity(pair, qm, qd, qs, g).status == Status::non_finite_input, "non-finite input");
 }

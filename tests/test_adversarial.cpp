@@ -286,7 +286,7 @@ TYPED_TEST(Adversarial, InverseKinematicsAndSlavePosition) {
     EXPECT_TRUE(finite(r.q)) << what;
     EXPECT_TRUE(finite(r.residual)) << what;
     EXPECT_TRUE(finite(r.diagnostics)) << what;
-    EXPECT_LE(r.diagnostics.iterations, 100) << what;
+    EXPECT_LE(r.diagnostics.iterations, IkOptions<S>{}.max_total_iterations) << what;
     if (must_refuse) EXPECT_REFUSED(r, what);
   };
   const Chain<S, 6>& arm = t.pair.slave();
@@ -320,20 +320,27 @@ TYPED_TEST(Adversarial, InverseKinematicsAndSlavePosition) {
   for_each_perturbation(seed, Bad<S>::extreme(), [&](const auto& x, int, S) {
     check(inverse_kinematics(arm, target, x), false, "extreme seed");
   });
-  for (int f = 0; f < 6; ++f)
+  for (int f = 0; f < 8; ++f)
     for (S bad : {Bad<S>::nan(), S(-1), S(0)}) {
       IkOptions<S> o;
       if (f == 0) o.max_iterations = bad == S(-1) ? -5 : 0;
+      if (f == 6) o.max_restarts = bad == S(-1) ? -5 : 0;
+      if (f == 7) o.max_total_iterations = bad == S(-1) ? -5 : 0;
       if (f == 1) o.position_tolerance = bad;
       if (f == 2) o.rotation_tolerance = bad;
       if (f == 3) o.initial_damping = bad == S(0) ? Bad<S>::inf() : bad;
       if (f == 4) o.max_step = bad;
       if (f == 5) o.max_step = Bad<S>::inf();
       const auto r = inverse_kinematics(arm, target, seed, o);
-      // max_iterations = 0 is a legal "evaluate only" (not converged from this seed); max_step = inf = no bound
-      if (f != 5) check(r, f != 0 || bad == S(-1), "bad IK option");
-      if (f == 0 && bad != S(-1)) {
+      // max_iterations = 0 and max_total_iterations = 0 are a legal "evaluate only" (not converged from this
+      // seed), max_restarts = 0 the seed run only; max_step = inf = no bound
+      const bool count = f == 0 || f == 6 || f == 7;
+      if (f != 5) check(r, !count || bad == S(-1), "bad IK option");
+      if ((f == 0 || f == 7) && bad != S(-1)) {
         EXPECT_EQ(r.status, Status::not_converged);
+      }
+      if (f == 6 && bad != S(-1)) {
+        EXPECT_EQ(r.status, Status::ok);
       }
       if (f == 5) {
         EXPECT_EQ(r.status, Status::ok);

@@ -4,6 +4,7 @@
 // loops for both scalars and both the fast and the singular (SVD) paths. In addition to EIGEN_RUNTIME_NO_MALLOC
 // (test_no_malloc), this also catches allocations outside Eigen (std containers, exceptions, iostreams).
 #include <atomic>
+#include <limits>
 #include <cstdio>
 #include <cstdlib>
 #include <new>
@@ -121,10 +122,18 @@ void run() {
   const ArmState<S, 6> ms(qm, qd, qdd), ss(qs, qd), ssing(qsing, qd);
   expect_no_alloc<S>("slave_rates", [&] { sink += slave_rates(cell, ms, ss, g, co).qddot.sum(); });
   expect_no_alloc<S>("slave_rates (singular)", [&] { sink += slave_rates(cell, ms, ssing, g, co).qddot.sum(); });
+  expect_no_alloc<S>("slave_time_scaling", [&] { sink += slave_time_scaling(cell, ms, qs, g, S(0.7), co).max_scale; });
+  expect_no_alloc<S>("slave_time_scaling (singular)",
+                     [&] { sink += slave_time_scaling(cell, ms, qsing, g, S(0.7), co).qdot_nominal.sum(); });
   expect_no_alloc<S>("powercube_ik_nearest (far reference)",
                      [&] { sink += models::powercube_ik_nearest(cell.slave(), T, Q(qs + Q::Constant(S(2)))).q.sum(); });
   expect_no_alloc<S>("inverse_kinematics", [&] { sink += inverse_kinematics(cell.slave(), T, Q(qs + qd)).q.sum(); });
   expect_no_alloc<S>("slave_position", [&] { sink += slave_position(cell, qm, g, qs).q.sum(); });
+  IkOptions<S> never;  // a tolerance never met: every restart runs, bounded by the total
+  never.position_tolerance = std::numeric_limits<S>::min();
+  never.max_total_iterations = 60;
+  expect_no_alloc<S>("inverse_kinematics (restarts)",
+                     [&] { sink += inverse_kinematics(cell.slave(), T, Q::Zero().eval(), never).q.sum(); });
   expect_no_alloc<S>("powercube_ik_nearest", [&] { sink += models::powercube_ik_nearest(cell.slave(), T, qs).q.sum(); });
   expect_no_alloc<S>("powercube_ik_all", [&] { sink += S(models::powercube_ik_all(cell.slave(), T, qs).count); });
   expect_no_alloc<S>("rmrc_step", [&] { sink += rmrc_step(cell.master(), qm, e).dq.sum(); });

@@ -17,6 +17,8 @@ template <typename S, int NM>
 struct Scenario {
   Eigen::Matrix<S, NM, 1> q0, amp, freq;
   Vec3<S> r0;
+  Eigen::Matrix<S, 3, 3> rotation_offset{Vec3<S>(S(-1), S(1), S(-1)).asDiagonal()};  ///< eq 7 by default
+  Vec3<S> spin_axis{Vec3<S>::UnitZ()};
   Eigen::Matrix<S, NM, 1> q(S t) const { return q0 + amp.cwiseProduct((freq * t).array().sin().matrix()); }
   Eigen::Matrix<S, NM, 1> qd(S t) const {
     return amp.cwiseProduct(freq).cwiseProduct((freq * t).array().cos().matrix());
@@ -34,6 +36,8 @@ struct Scenario {
     g.theta = S(0.3) + S(0.6) * sin(S(0.9) * t);  // theta_dot peaks at 0.54 rad/s, as in MATH.md's check
     g.theta_dot = S(0.54) * cos(S(0.9) * t);
     g.theta_ddot = S(-0.486) * sin(S(0.9) * t);
+    g.rotation_offset = rotation_offset;
+    g.spin_axis = spin_axis;
     return g;
   }
 };
@@ -43,11 +47,7 @@ struct Scenario {
 template <typename S, int NM, int NS>
 CooperativePair<S, NM, NS> closed_pair(const Chain<S, NM>& m, const Chain<S, NS>& s, const Scenario<S, NM>& sc,
                                        const Eigen::Matrix<S, NS, 1>& q1_0) {
-  const Grasp<S> g = sc.grasp(S(0));
-  Pose<S> T21 = Pose<S>::Identity();
-  T21.linear() = relative_rotation(g.theta);
-  T21.translation() = g.r;
-  const Pose<S> base = forward_kinematics(m, sc.q(S(0))) * T21 * forward_kinematics(s, q1_0).inverse();
+  const Pose<S> base = forward_kinematics(m, sc.q(S(0))) * sc.grasp(S(0)).pose() * forward_kinematics(s, q1_0).inverse();
   return CooperativePair<S, NM, NS>(m, s, base);
 }
 
@@ -122,6 +122,90 @@ TYPED_TEST(Cooperation, FormulaFreeSevenJointMaster) {
   sc.freq << S(0.8), S(1.1), S(0.6), S(1.3), S(0.9), S(0.7), S(1.0);
   sc.r0 = Vec3<S>(S(0.0), S(0.03), S(0.06));
   formula_free(arm_7r<S>(), sc, false);
+}
+
+/// A general grasp (issue 13): an offset rotation that is not eq 7's and a tilted spin axis, solved formula-free by
+/// IK continuation like the paper's grasp above.
+TYPED_TEST(Cooperation, FormulaFreeGeneralGrasp) {
+  using S = TypeParam;
+  auto sc = scenario_6<S>();
+  sc.rotation_offset = (Eigen::AngleAxis<S>(S(0.7), Vec3<S>(S(1), S(2), S(-1)).normalized()) *
+                        Eigen::AngleAxis<S>(S(2.1), Vec3<S>::UnitY()))
+                           .toRotationMatrix();
+  sc.spin_axis = Vec3<S>(S(0.3), S(-0.5), S(0.8)).normalized();
+  formula_free(skew_6r<S>(), sc, false);
+}
+
+/// The grasp's helpers: the defaults are eq 7 bit for bit, rotation() and pose() compose as documented,
+/// grasp_from_tool_poses and closing_grasp close the chain, and malformed grasps are refused by every solve.
+TYPED_TEST(Cooperation, GeneralGraspHelpersAndRefusals) {
+  using S = TypeParam;
+  Grasp<S> g;
+  g.theta = S(0.8);
+  EXPECT_TRUE(g.is_eq7());
+  EXPECT_TRUE(g.valid());
+  EXPECT_EQ(g.rotation(), relative_rotation(g.theta));  // bit for bit: the paper's numbers are unchanged
+  g.spin_axis = Vec3<S>(S(0), S(0.6), S(0.8));
+  g.rotation_offset = Eigen::AngleAxis<S>(S(1.1), Vec3<S>::UnitX()).toRotationMatrix();
+  EXPECT_FALSE(g.is_eq7());
+  const Eigen::Matrix<S, 3, 3> expected =
+      (Eigen::AngleAxis<S>(g.theta, g.spin_axis) * Eigen::AngleAxis<S>(S(1.1), Vec3<S>::UnitX())).toRotationMatrix();
+  EXPECT_LT(rel_err(g.rotation(), expected), S(10) * Constants<S>::epsilon());
+  g.r = Vec3<S>(S(0.1), S(-0.2), S(0.3));
+  EXPECT_LT(rel_err(g.pose().translation(), g.r), S(0) + Constants<S>::epsilon());
+  EXPECT_LT(rel_err(g.pose().linear(), expected), S(10) * Constants<S>::epsilon());
+
+  // closing_grasp at any two configurations closes the chain there.
+  const auto master = skew_6r<S>();
+  const auto slave = models::powercube6<S>();
+  Pose<S> base = Pose<S>::Identity();
+  base.translation() = Vec3<S>(S(1.2), S(0.1), S(0));
+  base.linear() = Eigen::AngleAxis<S>(S(2.5), Vec3<S>::UnitZ()).toRotationMatrix();
+  const CooperativePair<S, 6, 6> pair(master, slave, base);
+  Eigen::Matrix<S, 6, 1> qm, qs;
+  qm << S(0.2), S(-0.5), S(0.9), S(0.3), S(0.8), S(-0.4);
+  qs << S(-0.3), S(0.6), S(-1.5), S(0.4), S(-1.2), S(0.5);
+  const Grasp<S> c = closing_grasp(pair, qm, qs, Vec3<S>::UnitX());
+  EXPECT_TRUE(c.valid());
+  EXPECT_EQ(c.spin_axis, Vec3<S>::UnitX());
+  EXPECT_LT(constraint_residual(pair, qm, qs, c).norm(), Tol<S>::residual);
+  const Pose<S> T2 = forward_kinematics(master, qm), T1 = base * forward_kinematics(slave, qs);
+  EXPECT_LT(rel_err((T2 * c.pose()).matrix(), T1.matrix()), Tol<S>::residual);
+  EXPECT_LT(rel_err(grasp_from_tool_poses(T2, T1).pose().matrix(), c.pose().matrix()), Tol<S>::residual);
+  // With a spin rate the slave turns about the chosen axis: its angular velocity is omega2 + theta_dot R2 a.
+  Grasp<S> spin = c;
+  spin.theta_dot = S(0.5);
+  const auto v = slave_velocity(pair, qm, Eigen::Matrix<S, 6, 1>::Zero().eval(), qs, spin);
+  ASSERT_EQ(v.status, Status::ok);
+  const Vec6<S> twist1 = jacobian(slave, qs) * v.qdot;  // O1 coordinates
+  EXPECT_LT(rel_err(Vec3<S>(base.linear() * twist1.template tail<3>()), Vec3<S>(S(0.5) * (T2.linear() * c.spin_axis))),
+            Tol<S>::residual);
+  EXPECT_LT(twist1.template head<3>().norm(), Tol<S>::residual);  // the spin axis passes through T1's origin
+
+  // Malformed grasps: every solve refuses them (a rotation that is not one, an axis that is not unit, NaN).
+  const ArmState<S, 6> ms(qm, Eigen::Matrix<S, 6, 1>::Zero().eval()), ss(qs, Eigen::Matrix<S, 6, 1>::Zero().eval());
+  Grasp<S> bad_axis = c, bad_rotation = c, nan_offset = c;
+  bad_axis.spin_axis = Vec3<S>(S(0), S(0), S(1.1));
+  bad_rotation.rotation_offset(0, 0) += S(0.01);
+  nan_offset.rotation_offset(1, 2) = std::numeric_limits<S>::quiet_NaN();
+  for (const auto& [bad, expect] : {std::pair<Grasp<S>, Status>{bad_axis, Status::invalid_input},
+                                    std::pair<Grasp<S>, Status>{bad_rotation, Status::invalid_input},
+                                    std::pair<Grasp<S>, Status>{nan_offset, Status::non_finite_input}}) {
+    EXPECT_FALSE(bad.valid());
+    EXPECT_EQ(slave_velocity(pair, ms, qs, bad).status, expect);
+    EXPECT_EQ(slave_acceleration(pair, ms, ss, bad).status, expect);
+    const auto rates = slave_rates(pair, ms, ss, bad);
+    EXPECT_EQ(rates.status, expect);
+    EXPECT_TRUE(rates.qdot.isZero() && rates.qddot.isZero());
+    EXPECT_EQ(slave_position(pair, qm, bad, qs).status, expect);
+    const ScrewFeedProfile<S> feed(ScrewCoupling<S>(S(0.002)), bad, S(0.01), S(0.001));
+    EXPECT_FALSE(feed.valid());
+  }
+  // The screw feed runs along the grasp's spin axis.
+  const ScrewFeedProfile<S> feed(ScrewCoupling<S>(S(0.002)), c, S(0.01), S(0.001));
+  ASSERT_TRUE(feed.valid());
+  const Grasp<S> fed = feed.grasp(feed.duration());
+  EXPECT_LT(rel_err(Vec3<S>(c.r - fed.r), Vec3<S>(S(0.01) * c.spin_axis)), S(100) * Constants<S>::epsilon());
 }
 
 TYPED_TEST(Cooperation, RelativeRotationIsEq7) {
@@ -504,7 +588,7 @@ TYPED_TEST(Cooperation, IkWithZeroInitialDampingTerminates) {
     const auto q_goal = random_q(arm, rng);
     const auto seed = random_q(arm, rng);  // far seeds: Gauss-Newton steps get rejected
     const auto r = inverse_kinematics(arm, forward_kinematics(arm, q_goal), seed, o);
-    EXPECT_LE(r.diagnostics.iterations, o.max_iterations);
+    EXPECT_LE(r.diagnostics.iterations, o.max_total_iterations);
     EXPECT_TRUE(detail::all_finite(r.q));
     ++finished;
   }

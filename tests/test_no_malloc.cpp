@@ -53,10 +53,19 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
       sink += slave_rates(pair, ms, ss, g).qddot.sum();
       sink += slave_rates(pair, ms, ssing, g).qddot.sum();
       sink += slave_acceleration(pair, ms, ss, g).qddot.sum();
+      const auto ts = slave_time_scaling(pair, ms, qs, g, S(0.7));
+      sink += ts.qddot_nominal.sum() + ts.max_scale + ts.sdot_max;
+      sink += slave_time_scaling(pair, ms, qsing, g, S(0.7)).qdot_nominal.sum();  // singular: the SVD path
     }
     sink += inverse_kinematics(pair.slave(), target, Eigen::Matrix<S, 6, 1>(qs + qd)).q.sum();
     sink += inverse_kinematics(c7, target7, seed7).q.sum();
     sink += slave_position(pair, qm, g, qs).q.sum();
+    {  // the restart path: a tolerance never met, so every restart runs (bounded by the total)
+      IkOptions<S> o;
+      o.position_tolerance = std::numeric_limits<S>::min();
+      o.max_total_iterations = 60;
+      sink += inverse_kinematics(c7, target7, Eigen::Matrix<S, 7, 1>::Zero().eval(), o).q.sum();
+    }
   }
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_TRUE(std::isfinite(double(sink)));

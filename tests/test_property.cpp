@@ -334,7 +334,7 @@ void case_arm7(Report& rep, std::uint64_t idx, const Chain<double, 7>& arm, Rng&
   rep.position.add(ik.status);
   if (!ik.q.allFinite() || !ik.residual.allFinite() || !std::isfinite(ik.diagnostics.residual_norm))
     rep.fail(idx, "B", "IK output not finite");
-  if (ik.diagnostics.iterations > opt.max_iterations) rep.fail(idx, "B", "IK iteration bound exceeded");
+  if (ik.diagnostics.iterations > opt.max_total_iterations) rep.fail(idx, "B", "IK iteration bound exceeded");
   if (ik.status != Status::ok) return;
   record_closure(rep, idx, "B", closure(pair, qm, ik.q, g));
   check_rates(rep, idx, "B", pair, qm, V7(ik.q), g, rng);

@@ -186,10 +186,15 @@ KdlState kdl_state(Robot& r, const Eigen::VectorXd& q, const Eigen::VectorXd& qd
   return s;
 }
 
-/// T2_T_T1 of the grasp, composed with KDL's rotations: R(theta) = Rz(theta + pi) Rx(pi) (eq 7).
+/// T2_T_T1 of the grasp, composed with KDL's rotations: R(theta) = Rz(theta + pi) Rx(pi) (eq 7), or, for a general
+/// grasp, Rot(spin_axis, theta) * rotation_offset (KDL::Rotation::Rot).
 KDL::Frame kdl_grasp(const Graspd& g) {
-  return KDL::Frame(KDL::Rotation::RotZ(g.theta + M_PI) * KDL::Rotation::RotX(M_PI),
-                    KDL::Vector(g.r.x(), g.r.y(), g.r.z()));
+  const KDL::Vector r(g.r.x(), g.r.y(), g.r.z());
+  if (g.is_eq7()) return KDL::Frame(KDL::Rotation::RotZ(g.theta + M_PI) * KDL::Rotation::RotX(M_PI), r);
+  const Eigen::Matrix3d& O = g.rotation_offset;
+  const KDL::Rotation off(O(0, 0), O(0, 1), O(0, 2), O(1, 0), O(1, 1), O(1, 2), O(2, 0), O(2, 1), O(2, 2));
+  const KDL::Vector a(g.spin_axis.x(), g.spin_axis.y(), g.spin_axis.z());
+  return KDL::Frame(KDL::Rotation::Rot(a, g.theta) * off, r);
 }
 
 /// Demanded slave tool twist (eq 11's right side) in O2 from the master's KDL state: [v2 + w2 x (R2 r) + R2 r_dot;
@@ -198,7 +203,7 @@ Vec6d demanded_twist(const KdlState& m, const Eigen::VectorXd& qdm, const Graspd
   const Vec6d t2 = m.J * qdm;
   const Vec3d w = m.R * g.r, omega2 = t2.tail<3>();
   Vec6d b;
-  b << t2.head<3>() + omega2.cross(w) + m.R * g.r_dot, omega2 + g.theta_dot * m.R.col(2);
+  b << t2.head<3>() + omega2.cross(w) + m.R * g.r_dot, omega2 + g.theta_dot * (m.R * g.spin_axis);
   return b;
 }
 
@@ -208,7 +213,7 @@ Vec6d demanded_acceleration(const KdlState& m, const Eigen::VectorXd& qdm, const
   const Vec6d t2 = m.J * qdm;
   const Vec6d a = m.J * qddm + m.jdqd;
   const Vec3d omega2 = t2.tail<3>(), a2 = a.head<3>(), alpha2 = a.tail<3>();
-  const Vec3d w = m.R * g.r, wd = m.R * g.r_dot, o = m.R.col(2);
+  const Vec3d w = m.R * g.r, wd = m.R * g.r_dot, o = m.R * g.spin_axis;
   Vec6d acc;
   acc << a2 + alpha2.cross(w) + omega2.cross(omega2.cross(w)) + 2 * omega2.cross(wd) + m.R * g.r_ddot,
       alpha2 + g.theta_ddot * o + g.theta_dot * omega2.cross(o);
@@ -280,6 +285,12 @@ Graspd random_grasp(std::mt19937_64& rng) {
   g.theta = uniform(rng, -M_PI, M_PI);
   g.theta_dot = uniform(rng, -1, 1);
   g.theta_ddot = uniform(rng, -1, 1);
+  // Three grasps in four are general: a random offset rotation and spin axis (issue 13); the rest are eq 7's.
+  if (uniform(rng, 0, 1) < 0.75) {
+    Eigen::Quaterniond q(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
+    g.rotation_offset = q.normalized().toRotationMatrix();
+    g.spin_axis = random_vec(rng, 1.0).normalized();
+  }
   return g;
 }
 Pose<double> random_base(std::mt19937_64& rng) {
@@ -641,6 +652,51 @@ TEST(ReferenceKdl, ComposedAccelerationIsTheDerivativeOfComposedVelocity) {
               cases, worst.v);
   EXPECT_GT(cases, 200);
   EXPECT_LE(worst.v, kFdTolerance);
+}
+
+/// The demanded slave tool motion itself, formula-free: demanded_twist and demanded_acceleration (the references the
+/// pair tests compare coopkin with) must be the first and second time derivatives of the KDL-composed target pose
+/// T2(t) G(t) (eqs 5-6), for general grasps (random offset rotation and spin axis) and eq 7's: central differences
+/// of KDL FK and KDL::diff only. This is what pins the general grasp's angular velocity theta_dot R2 a.
+TEST(ReferenceKdl, DemandedMotionIsTheDerivativeOfTheComposedTarget) {
+  Max worst_v, worst_a;
+  int cases = 0, general = 0;
+  for (const RobotInfo& mi : kRobots) {
+    Robot& rm = robot(mi.name);
+    std::mt19937_64 rng(seed_of(mi.name, "target-fd"));
+    for (int k = 0; k < 40; ++k) {
+      const Eigen::VectorXd qm = random_q(rm.urdf, rng), qdm = random_qd(rm.urdf, rng), qddm = random_qdd(rm.dof, rng);
+      const Graspd g = random_grasp(rng);
+      general += g.is_eq7() ? 0 : 1;
+      auto target_at = [&](double t) {
+        Graspd gt = g;
+        gt.r = g.r + t * g.r_dot + 0.5 * t * t * g.r_ddot;
+        gt.theta = g.theta + t * g.theta_dot + 0.5 * t * t * g.theta_ddot;
+        return kdl_state(rm, qm + t * qdm + 0.5 * t * t * qddm, qdm + t * qddm).T * kdl_grasp(gt);
+      };
+      const double h = 1e-4;
+      const KDL::Frame T0 = target_at(0);
+      // Twist: [dp/dt; omega], omega from KDL::diff (the rotation vector from T(-h) to T(h), O2 axes).
+      const Vec6d v = eig(KDL::diff(target_at(-h), target_at(h))) / (2 * h);
+      // Classical acceleration: second difference of the position, first difference of omega.
+      const Vec3d p_m = eig(target_at(-h).p), p_0 = eig(T0.p), p_p = eig(target_at(h).p);
+      const double h2 = 5e-4;
+      const Vec3d w_p = eig(KDL::diff(target_at(h2 - h), target_at(h2 + h)).rot) / (2 * h);
+      const Vec3d w_m = eig(KDL::diff(target_at(-h2 - h), target_at(-h2 + h)).rot) / (2 * h);
+      Vec6d a;
+      a << (p_p - 2 * p_0 + p_m) / (h * h), (w_p - w_m) / (2 * h2);
+      const KdlState m = kdl_state(rm, qm, qdm);
+      const Vec6d bv = demanded_twist(m, qdm, g), ba = demanded_acceleration(m, qdm, qddm, g);
+      worst_v(abs_err(bv, v) / std::max(1.0, bv.cwiseAbs().maxCoeff()));
+      worst_a(abs_err(ba, a) / std::max(1.0, ba.cwiseAbs().maxCoeff()));
+      ++cases;
+    }
+  }
+  std::printf("  demanded twist / acceleration vs differences of the KDL target: %d cases (%d general grasps), "
+              "worst %.1e / %.1e\n", cases, general, worst_v.v, worst_a.v);
+  EXPECT_GT(general, cases / 2);
+  EXPECT_LE(worst_v.v, 1e-6);
+  EXPECT_LE(worst_a.v, 1e-4);
 }
 
 /// Redundant (7-DOF) slaves: slave_acceleration at the velocity slave_velocity returned must be the time derivative

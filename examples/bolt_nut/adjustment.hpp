@@ -155,10 +155,7 @@ class AdjustmentLayer {
   /// grasp (the adjustment moved the master away from the nominal closed chain).
   static Pose3 calibrated_slave_base(const coopkin::CooperativePair<double, 6, 6>& pair, const Q& qm, const Q& qs,
                                      const coopkin::Grasp<double>& g) {
-    Pose3 T21 = Pose3::Identity();
-    T21.linear() = coopkin::relative_rotation(g.theta);
-    T21.translation() = g.r;
-    return coopkin::forward_kinematics(pair.master(), qm) * T21 *
+    return coopkin::forward_kinematics(pair.master(), qm) * g.pose() *
            coopkin::forward_kinematics(pair.slave(), qs).inverse();
   }
 

@@ -9,8 +9,9 @@
 ///
 /// Frames (paper notation): the master base O2 is the reference frame. The slave base O1 sits at
 /// B = O2_T_O1 (`slave_base`). T2 is the master tool frame, T1 the slave tool frame. q2 = master joints,
-/// q1 = slave joints. The grasp (r, theta) is the pose of T1 in T2: r = origin of T1 in T2 coordinates,
-/// R(theta) = eq 7 (T1's z axis opposite T2's, spun by theta about Z_T2). All twists and accelerations below are
+/// q1 = slave joints. The grasp is the pose of T1 in T2: r = origin of T1 in T2 coordinates, R(theta) =
+/// Rot(a, theta) R_off (grasp.hpp; the default is eq 7: T1's z axis opposite T2's, spun by theta about a = Z_T2),
+/// o = R2 a the spin axis in O2. All twists and accelerations below are
 /// [linear; angular] with linear parts taken at the tool origins; "classical" accelerations (d/dt of those).
 
 #include <cmath>
@@ -23,6 +24,7 @@
 #include "grasp.hpp"
 #include "ik.hpp"
 #include "pair.hpp"
+#include "redundancy.hpp"
 #include "state.hpp"
 #include "status.hpp"
 #include "types.hpp"
@@ -48,11 +50,14 @@ struct CooperationOptions {
   /// q_i + qdot_i h + qddot_i h^2 / 2 does, or |qdot_i + qddot_i h| exceeds the speed limit. 0 checks the current
   /// state only. Set it to the time your controller needs to stop or react (one or a few ticks).
   Scalar limit_horizon{Scalar(0.1)};
-  /// Damping valid, the gains finite and >= 0, limit_horizon finite and >= 0 (the solves answer
+  /// Secondary objective of a redundant slave (N > 6), in the null space of J_s (redundancy.hpp): the task is
+  /// unchanged, velocity and acceleration stay consistent. Ignored for 6-joint slaves (no null space).
+  NullSpaceOptions<Scalar> null_space{};
+  /// Damping and null_space valid, the gains finite and >= 0, limit_horizon finite and >= 0 (the solves answer
   /// Status::invalid_input otherwise).
   bool valid() const noexcept {
     using std::isfinite;
-    return damping.valid() && isfinite(pose_gain) && isfinite(accel_stiffness) && isfinite(accel_damping) &&
+    return damping.valid() && null_space.valid() && isfinite(pose_gain) && isfinite(accel_stiffness) && isfinite(accel_damping) &&
            pose_gain >= Scalar(0) && accel_stiffness >= Scalar(0) && accel_damping >= Scalar(0) &&
            isfinite(limit_horizon) && limit_horizon >= Scalar(0);
   }
@@ -104,7 +109,7 @@ namespace detail {
 template <typename Scalar>
 Pose<Scalar> slave_target_in_reference(const Matrix3<Scalar>& R2, const Vector3<Scalar>& p2, const Grasp<Scalar>& g) noexcept {
   Pose<Scalar> T = Pose<Scalar>::Identity();
-  T.linear().noalias() = R2 * relative_rotation(g.theta);
+  T.linear().noalias() = R2 * g.rotation();
   T.translation() = p2 + R2 * g.r;
   return T;
 }
@@ -161,6 +166,14 @@ Vector6<Scalar> to_slave_base(const Matrix3<Scalar>& Rb, const Vector6<Scalar>& 
 /// Levels of solve_slave: the velocity solve (eq 11), the acceleration solve (eqs 12-13), or both.
 enum SlaveLevels : unsigned { kVelocityLevel = 1u, kAccelerationLevel = 2u };
 
+/// A user-given null-space joint velocity z and its rate zdot (redundant slaves; nullptr = none), added to the
+/// objective's.
+template <typename Scalar, int NS>
+struct NullSpaceInput {
+  const JointVector<Scalar, NS>* velocity{nullptr};
+  const JointVector<Scalar, NS>* acceleration{nullptr};
+};
+
 /// Outputs of solve_slave besides the status; each vector has the slave's size on return.
 template <typename Scalar, int NS>
 struct SlaveOutputs {
@@ -181,7 +194,8 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
                    const Eigen::Ref<const JointVector<Scalar, NM>>& qddm,
                    const Eigen::Ref<const JointVector<Scalar, NS>>& qs,
                    const Eigen::Ref<const JointVector<Scalar, NS>>& qds, const Grasp<Scalar>& g,
-                   const CooperationOptions<Scalar>& o, SlaveOutputs<Scalar, NS> out) noexcept {
+                   const CooperationOptions<Scalar>& o, SlaveOutputs<Scalar, NS> out,
+                   NullSpaceInput<Scalar, NS> null_in = {}) noexcept {
   constexpr bool vel = (Levels & kVelocityLevel) != 0u;
   constexpr bool acc = (Levels & kAccelerationLevel) != 0u;
   const Eigen::Index nm = pair.master().size(), ns = pair.slave().size();
@@ -189,10 +203,15 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   if constexpr (acc) out.qddot.setZero(ns);
   out.limits.reset(static_cast<int>(ns));
   if (!pair.valid() || !o.valid() || !sizes_are(nm, qm, qdm) || qs.size() != ns ||
-      (acc && (qddm.size() != nm || qds.size() != ns)))
+      (acc && (qddm.size() != nm || qds.size() != ns)) ||
+      (null_in.velocity != nullptr && null_in.velocity->size() != ns) ||
+      (null_in.acceleration != nullptr && null_in.acceleration->size() != ns))
     return Status::invalid_input;
-  if (!all_finite_each(qm, qdm, qs) || !g.finite() || (acc && !all_finite_each(qddm, qds)))
+  if (!all_finite_each(qm, qdm, qs) || !g.finite() || (acc && !all_finite_each(qddm, qds)) ||
+      (null_in.velocity != nullptr && !all_finite(*null_in.velocity)) ||
+      (null_in.acceleration != nullptr && !all_finite(*null_in.acceleration)))
     return Status::non_finite_input;
+  if (!g.valid()) return Status::invalid_input;
 
   PassOut<Scalar, NM> m;
   PassOut<Scalar, NS> s;
@@ -210,7 +229,7 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   const Vector3<Scalar> omega2 = m.twist.template tail<3>();
   const Vector3<Scalar> w = m.R * g.r;
   const Vector3<Scalar> wd = m.R * g.r_dot;
-  const Vector3<Scalar> o2 = m.R.col(2);
+  const Vector3<Scalar> o2 = m.R * g.spin_axis;  // the spin axis in O2
   Vector6<Scalar> twist;
   twist.template head<3>() = m.twist.template head<3>() + omega2.cross(w) + wd;
   twist.template tail<3>() = omega2 + g.theta_dot * o2;
@@ -220,7 +239,7 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   if (want_residual) {
     const Matrix3<Scalar> R1 = Rb * s.R;
     const Vector3<Scalar> p1 = Rb * s.p + pair.slave_base_translation();
-    e = pose_difference<Scalar>(R1, p1, m.R * relative_rotation(g.theta), m.p + w);
+    e = pose_difference<Scalar>(R1, p1, m.R * g.rotation(), m.p + w);
   }
   const Vector6<Scalar> twist1 = to_slave_base<Scalar>(Rb, twist);  // demanded slave twist, O1 coordinates
   Vector6<Scalar> bv = twist1, ba = Vector6<Scalar>::Zero();
@@ -249,27 +268,62 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   out.diagnostics.min_singular_value = inv.min_singular_value();
   out.diagnostics.damping = inv.damping();
   bool finite = true;
-  if constexpr (vel) finite = solve_checked(inv, s.J, bv, out.qdot, out.diagnostics.residual_norm);
+  // The null-space velocity z (and its rate zdot along qds) of a redundant slave: the objective's plus the user's.
+  [[maybe_unused]] bool has_null = false;
+  [[maybe_unused]] JointVector<Scalar, NS> z, zd;
+  // u -= J^+ (J u), twice: J^+ goes through (J J^T)^-1, whose rounding (the condition number squared) would
+  // otherwise leak a task-space component into the null-space terms (float, corpus pairs against KDL: task-part
+  // error 8.1e-3 relative after one pass, 2.6e-4 after two, as without the term).
+  [[maybe_unused]] auto project_out = [&](JointVector<Scalar, NS>& u) {
+    JointVector<Scalar, NS> Pu = JointVector<Scalar, NS>::Zero(ns);
+    for (int pass = 0; pass < 2; ++pass) {
+      const Vector6<Scalar> Ju = s.J * u;
+      inv.solve(Ju, Pu);
+      u -= Pu;
+    }
+  };
+  if constexpr (NS != 6) {
+    if (ns > 6) {
+      z.setZero(ns);
+      zd.setZero(ns);
+      if (null_in.velocity != nullptr) z = *null_in.velocity;
+      if (null_in.acceleration != nullptr) zd = *null_in.acceleration;
+      add_null_space_objective(pair.slave(), o.null_space, qs, qds, z, zd);
+      has_null = null_in.velocity != nullptr || null_in.acceleration != nullptr ||
+                 (o.null_space.objective != NullSpaceObjective::none && o.null_space.gain != Scalar(0));
+    }
+  }
+  if constexpr (vel) {
+    finite = solve_checked(inv, s.J, bv, out.qdot, out.diagnostics.residual_norm);
+    if constexpr (NS != 6) {
+      if (has_null && finite) {
+        JointVector<Scalar, NS> u = z;
+        project_out(u);
+        out.qdot += u;
+        out.diagnostics.residual_norm = safe_norm(s.J * out.qdot - bv);
+        if (!all_finite(out.qdot)) {
+          out.qdot.setZero();
+          finite = false;
+        }
+      }
+    }
+  }
   if constexpr (acc) {
     Scalar& r = vel ? out.acceleration_residual : out.diagnostics.residual_norm;
     inv.solve(ba, out.qddot);
     if constexpr (NS != 6) {
-      // Redundant slave (docs/math.md, "Redundant slaves"): slave_velocity returns qdot = J^+ b with
-      // J^+ = J^T (J J^T)^-1, whose time derivative is qddot = J^+ (bdot - Jdot qdot) + (I - J^+ J) Jdot^T y,
-      // y = (J J^T)^-1 b = J^+T qdot. The second term lives in the null space of J: without it the accelerations
-      // integrate to self-motion that slave_velocity never commands.
+      // Redundant slave (docs/math.md, "Redundant slaves"): slave_velocity returns qdot = J^+ b + N z with
+      // J^+ = J^T (J J^T)^-1, N = I - J^+ J and z the null-space velocity (0 by default), whose time derivative is
+      //   qddot = J^+ (bdot - Jdot qdot) + N (Jdot^T J^+T (qdot - z) + zdot).
+      // The second term lives in the null space of J: without it the accelerations integrate to self-motion that
+      // slave_velocity never commands.
       if (ns > 6) {
-        const Vector6<Scalar> y = inv.solve_transpose(JointVector<Scalar, NS>(qds));
+        JointVector<Scalar, NS> v = qds;
+        if (has_null) v -= z;
+        const Vector6<Scalar> y = inv.solve_transpose(v);
         JointVector<Scalar, NS> u = s.Jd.transpose() * y;
-        JointVector<Scalar, NS> Pu(ns);
-        // Project onto the null space twice: J^+ goes through (J J^T)^-1, whose rounding (the condition number
-        // squared) would otherwise leak a task-space component into this term (float, corpus pairs against KDL:
-        // task-part error 8.1e-3 relative after one pass, 2.6e-4 after two, as without the term).
-        for (int pass = 0; pass < 2; ++pass) {
-          const Vector6<Scalar> Ju = s.J * u;
-          inv.solve(Ju, Pu);
-          u -= Pu;
-        }
+        if (has_null) u += zd;
+        project_out(u);
         out.qddot += u;
       }
     }
@@ -293,13 +347,14 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
 }  // namespace detail
 
 /// Eqs 5-6: the slave tool pose O1_T_T1 (in the slave base frame) that closes the chain for master joints q_master
-/// and grasp (r, theta): O1_T_T1 = B^-1 * FK_master(q2) * [R(theta), r]. An evaluation: inputs are assumed finite.
+/// and grasp (r, theta): O1_T_T1 = B^-1 * FK_master(q2) * [R(theta), r], R(theta) = grasp.rotation(). An
+/// evaluation: inputs are assumed finite and the grasp valid.
 /// - Frames: returns O1_T_T1 (slave tool in the slave base frame); q_master in the master's joint space; grasp in T2.
 /// - Units: m, rad.
 /// - Sizes: q_master has pair.master().size() entries.
 /// - Pre: pair.valid() and finite inputs (not checked: an evaluation; slave_position checks them).
 /// - Status: none (an evaluation).
-/// - Eq: 5-6 (with eq 7's R(theta)).
+/// - Eq: 5-6 (with the grasp's R(theta); eq 7 by default).
 template <typename Scalar, int NM, int NS, typename DM>
 Pose<Scalar> slave_target(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
                           const Grasp<Scalar>& grasp) noexcept {
@@ -310,6 +365,32 @@ Pose<Scalar> slave_target(const CooperativePair<Scalar, NM, NS>& pair, const Eig
   out.linear().noalias() = pair.slave_base_rotation().transpose() * T.linear();
   out.translation().noalias() = pair.slave_base_rotation().transpose() * (T.translation() - pair.slave_base_translation());
   return out;
+}
+
+/// The grasp that closes the chain at master joints q_master and slave joints q_slave: r and rotation_offset are
+/// the slave tool pose in the master tool frame there (grasp_from_tool_poses), theta = 0, rates zero, the spin
+/// about spin_axis. constraint_residual(pair, q_master, q_slave, closing_grasp(...)) is zero to rounding.
+/// - Frames: joint spaces in; the grasp in T2 (spin_axis in T2 coordinates).
+/// - Units: m, rad.
+/// - Sizes: q_master pair.master().size(), q_slave pair.slave().size().
+/// - Pre: pair.valid(), finite inputs, spin_axis unit (not checked: an evaluation; the result's valid() tells).
+/// - Status: none (an evaluation).
+/// - Eq: 5-7 (the grasp that satisfies them at these configurations).
+template <typename Scalar, int NM, int NS, typename DM, typename DS>
+Grasp<Scalar> closing_grasp(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+                            const Eigen::MatrixBase<DS>& q_slave,
+                            const typename Pose<Scalar>::VectorType& spin_axis =
+                                Vector3<Scalar>::UnitZ()) noexcept {
+  detail::PassOut<Scalar, NM> m;
+  detail::chain_pass<detail::kPose>(pair.master(), q_master, m);
+  detail::PassOut<Scalar, NS> s;
+  detail::chain_pass<detail::kPose>(pair.slave(), q_slave, s);
+  Pose<Scalar> T2 = Pose<Scalar>::Identity(), T1 = Pose<Scalar>::Identity();
+  T2.linear() = m.R;
+  T2.translation() = m.p;
+  T1.linear().noalias() = pair.slave_base_rotation() * s.R;
+  T1.translation() = pair.slave_base_rotation() * s.p + pair.slave_base_translation();
+  return grasp_from_tool_poses(T2, T1, spin_axis);
 }
 
 /// Closed-chain residual in the reference frame O2 (6-vector): [p_target - p1; log(R_target R1^T)] where
@@ -341,23 +422,23 @@ Vector6<Scalar> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair,
 
 /// Eq 11 (with the consistent derivation of docs/math.md, including the +theta_dot sign): slave joint velocities
 /// that keep the closed chain closed while the master moves with qdot_master and the grasp changes:
-///   J_s(q1) q1dot = [ v2 + omega2 x (R2 r) + R2 r_dot ;  omega2 + theta_dot o ],  o = R2 (0,0,1)^T,
+///   J_s(q1) q1dot = [ v2 + omega2 x (R2 r) + R2 r_dot ;  omega2 + theta_dot o ],  o = R2 a (a = spin_axis),
 /// with (v2, omega2) = J_m(q2) q2dot the master tool twist, all in O2 (solved in O1 coordinates). With
 /// options.pose_gain > 0 the right side gains pose_gain * constraint_residual (drift correction).
 /// Diagnostics: sigma_min of J_s, damping, residual_norm = ||J_s qdot - rhs||. No allocation for fixed sizes.
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot used) [rad or m, rad/s or m/s], pair.master().size() entries each
-/// \param q_slave slave joints [rad or m], pair.slave().size() (>= 6; more joints: minimum-norm solution)
-/// \param grasp slave tool in master tool coordinates (r, theta) and their derivatives, in T2
+/// \param q_slave slave joints [rad or m], pair.slave().size() (>= 6; more: minimum norm + options.null_space)
+/// \param grasp slave tool in master tool coordinates (r, theta, offset, spin axis) and derivatives, in T2
 /// \param options damping, feedback gains, limit checks (CooperationOptions)
 /// - Frames: joint spaces; grasp in T2 (r, r_dot in T2 coordinates); the constraint is formed in O2, solved in O1.
 /// - Units: rad/m, rad/s or m/s; r m, r_dot m/s, theta_dot rad/s, pose_gain 1/s.
 /// - Sizes: as the parameters; the result has the slave's size.
 /// - Pre: none enforced by assertion; pair.valid(), options.valid(), matching sizes and finite inputs are checked.
 /// - Status: ok; damped (usable, near a singularity); singular (sigma_min below options.damping.singular_threshold,
-///   on every path: finite but dominated by damping); invalid_input (invalid pair or options, size mismatch, or
-///   finite inputs so large the demanded twist overflows: qdot = 0); non_finite_input (NaN/Inf in an input:
-///   qdot = 0). Independently of the status, `limits` flags each joint whose speed limit qdot exceeds or whose
+///   on every path: finite but dominated by damping); invalid_input (invalid pair, options or grasp (see
+///   Grasp::valid), size mismatch, or finite inputs so large the demanded twist overflows: qdot = 0);
+///   non_finite_input (NaN/Inf in an input: qdot = 0). Independently of the status, `limits` flags each joint whose speed limit qdot exceeds or whose
 ///   position q + qdot * limit_horizon leaves its range (never clamped).
 /// - Eq: 8-11 (eq 11 with +theta_dot, docs/math.md erratum).
 template <typename Scalar, int NM, int NS, typename DS>
@@ -411,7 +492,7 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot, qddot), pair.master().size() entries each
 /// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
-/// \param grasp slave tool in master tool coordinates (r, theta) and their derivatives, in T2
+/// \param grasp slave tool in master tool coordinates (r, theta, offset, spin axis) and derivatives, in T2
 /// \param options damping, feedback gains, limit checks (CooperationOptions)
 /// - Frames: as slave_velocity; accelerations are classical (d/dt of the twists), formed in O2, solved in O1.
 /// - Units: qddot rad/s^2 or m/s^2, r_ddot m/s^2, theta_ddot rad/s^2, accel_stiffness 1/s^2, accel_damping 1/s.
@@ -472,7 +553,7 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot, qddot), pair.master().size() entries each
 /// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
-/// \param grasp slave tool in master tool coordinates (r, theta) and their derivatives, in T2
+/// \param grasp slave tool in master tool coordinates (r, theta, offset, spin axis) and derivatives, in T2
 /// \param options damping, feedback gains, limit checks (CooperationOptions)
 /// - Frames: joint spaces; the constraint is formed in O2 and solved in O1 (as slave_velocity).
 /// - Units: qdot rad/s or m/s, qddot rad/s^2 or m/s^2; gains as CooperationOptions.
@@ -493,13 +574,68 @@ SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, 
   return res;
 }
 
+/// slave_rates for a redundant slave (N > 6) with a user-given secondary joint velocity z [rad/s or m/s] and its
+/// rate z_dot [rad/s^2 or m/s^2] in the null space of J_s (added to options.null_space's objective, if any):
+///   qdot = J^+ b + N z,   qddot = J^+ (bdot - Jdot qdot) + N (Jdot^T J^+T (qdot - z) + z_dot),   N = I - J^+ J,
+/// the second the time derivative of the first when slave.qdot is last tick's qdot. J_s qdot and J_s qddot are those
+/// of slave_rates (the task is unchanged). For a 6-joint slave z and z_dot have no effect (no null space).
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param master master state (q, qdot, qddot), pair.master().size() entries each
+/// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
+/// \param grasp slave tool in master tool coordinates, in T2
+/// \param options as slave_rates
+/// \param z secondary joint velocity, pair.slave().size() entries
+/// \param z_dot its time derivative along the motion, pair.slave().size() entries (zero for a constant z)
+/// - Frames: joint spaces (z, z_dot in the slave's); the constraint in O2, solved in O1.
+/// - Units: as slave_rates; z rad/s or m/s, z_dot rad/s^2 or m/s^2.
+/// - Sizes: z, z_dot pair.slave().size(); the result has the slave's size.
+/// - Pre: none enforced by assertion; sizes and finiteness of z and z_dot are checked too.
+/// - Status: as slave_rates; invalid_input also for a z or z_dot of the wrong size, non_finite_input for NaN/Inf
+///   in them.
+/// - Eq: 8-13, with the null-space term (docs/math.md, "Redundant slaves").
+template <typename Scalar, int NM, int NS>
+SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                                   const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
+                                   const CooperationOptions<Scalar>& options, const JointVector<Scalar, NS>& z,
+                                   const JointVector<Scalar, NS>& z_dot) noexcept {
+  SlaveRates<Scalar, NS> res;
+  res.status = detail::solve_slave<detail::kVelocityLevel | detail::kAccelerationLevel, Scalar, NM, NS>(
+      pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
+      detail::SlaveOutputs<Scalar, NS>{res.qdot, res.qddot, res.limits, res.diagnostics,
+                                       res.acceleration_residual_norm},
+      detail::NullSpaceInput<Scalar, NS>{&z, &z_dot});
+  return res;
+}
+
+/// slave_velocity for a redundant slave with a user-given secondary joint velocity z in the null space of J_s:
+/// qdot = J^+ b + (I - J^+ J) z (plus options.null_space's objective). No effect for a 6-joint slave.
+/// - Contract: as slave_velocity (frames, units, preconditions); z as slave_rates' z.
+/// - Sizes: z pair.slave().size().
+/// - Status: as slave_velocity; invalid_input for a z of the wrong size, non_finite_input for NaN/Inf in it.
+/// - Eq: 8-11, with the null-space term.
+template <typename Scalar, int NM, int NS, typename DS>
+VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                                          const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp,
+                                          const CooperationOptions<Scalar>& options,
+                                          const JointVector<Scalar, NS>& z) noexcept {
+  VelocityResult<Scalar, NS> res;
+  JointVector<Scalar, NS> unused;
+  Scalar unused_residual{0};
+  res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
+      pair, master.q, master.qdot, master.qdot, q_slave, q_slave, grasp, options,
+      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual},
+      detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
+  return res;
+}
+
 /// Slave joint values closing the chain for master joints q_master and grasp (eqs 5-6 solved by
 /// inverse_kinematics on the slave, from seed). Same status and diagnostics as inverse_kinematics.
 /// - Frames: q_master in the master's joint space, grasp in T2; the slave target is formed in O2 and solved in O1.
 /// - Units: m, rad.
 /// - Sizes: q_master has pair.master().size() entries; seed and q pair.slave().size().
 /// - Pre: none enforced by assertion; pair validity, sizes and finiteness are checked.
-/// - Status: as inverse_kinematics; invalid_input also for an invalid pair or a q_master/seed size mismatch.
+/// - Status: as inverse_kinematics; invalid_input also for an invalid pair or grasp, or a q_master/seed size
+///   mismatch.
 /// - Eq: 5-6.
 template <typename Scalar, int NM, int NS, typename DM, typename DSeed>
 IkResult<Scalar, NS> slave_position(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
@@ -507,12 +643,13 @@ IkResult<Scalar, NS> slave_position(const CooperativePair<Scalar, NM, NS>& pair,
                                     const IkOptions<Scalar>& options = {}) noexcept {
   const bool structure_ok =
       pair.valid() && q_master.size() == pair.master().size() && seed.size() == pair.slave().size();
-  if (!structure_ok || !detail::all_finite(q_master) || !grasp.finite()) {
+  if (!structure_ok || !detail::all_finite(q_master) || !grasp.finite() || !grasp.valid()) {
     IkResult<Scalar, NS> res;
     res.q.setZero(pair.slave().size());
     res.limits.reset(pair.slave().size());
     res.at_limit.reset(pair.slave().size());
-    res.status = structure_ok ? Status::non_finite_input : Status::invalid_input;
+    res.status = structure_ok && (!detail::all_finite(q_master) || !grasp.finite()) ? Status::non_finite_input
+                                                                                     : Status::invalid_input;
     return res;
   }
   return inverse_kinematics(pair.slave(), slave_target(pair, q_master, grasp), seed, options);

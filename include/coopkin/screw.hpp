@@ -99,7 +99,7 @@ class ScrewFeedProfile {
       status_ = coupling.status();
     else if (!start.finite() || !fin(feed_distance) || !fin(feed_speed) || !fin(ramp_time))
       status_ = Status::non_finite_input;
-    else if (!(feed_distance >= Scalar(0)) || !(feed_speed > Scalar(0)) || !(ramp_time >= Scalar(0)))
+    else if (!start.valid() || !(feed_distance >= Scalar(0)) || !(feed_speed > Scalar(0)) || !(ramp_time >= Scalar(0)))
       status_ = Status::invalid_input;
     else
       status_ = Status::ok;
@@ -120,14 +120,14 @@ class ScrewFeedProfile {
       if (fed_ramp_ > Scalar(0.5) * distance_) fed_ramp_ = Scalar(0.5) * distance_;
       const Scalar accel = ramp_ > Scalar(0) ? speed_ / ramp_ : Scalar(0);
       const Scalar end_spin = coupling_.theta_dot_for(-distance_);
-      const Scalar end_rz = start_.r.z() - distance_;
-      if (!fin(duration_) || !fin(cruise_time) || !fin(accel) || !fin(start_.theta + end_spin) || !fin(end_rz) ||
+      const Vector3<Scalar> end_r = start_.r - distance_ * start_.spin_axis;
+      if (!fin(duration_) || !fin(cruise_time) || !fin(accel) || !fin(start_.theta + end_spin) || !detail::all_finite(end_r) ||
           !fin(coupling_.theta_dot_for(speed_)) || !fin(coupling_.theta_dot_for(accel)))
         status_ = Status::invalid_input;  // the profile overflows
     }
     valid_ = status_ == Status::ok;
     if (!valid_) {  // no motion: the grasp stays at the start (or at zero when the start is not finite)
-      if (!start.finite()) start_ = Grasp<Scalar>{};
+      if (!start.valid()) start_ = Grasp<Scalar>{};
       distance_ = speed_ = ramp_ = duration_ = fed_ramp_ = Scalar(0);
     }
   }
@@ -135,8 +135,9 @@ class ScrewFeedProfile {
   /// False when status() is not ok.
   bool valid() const noexcept { return valid_; }
   /// ok; the coupling's status when it is invalid; non_finite_input (start grasp, feed_distance, feed_speed or
-  /// ramp_time NaN/Inf); invalid_input (feed_distance < 0, feed_speed <= 0, ramp_time < 0, or a profile whose
-  /// duration, acceleration or spin overflows). An invalid profile has duration 0 and holds the start grasp.
+  /// ramp_time NaN/Inf); invalid_input (start grasp not valid(), feed_distance < 0, feed_speed <= 0, ramp_time < 0,
+  /// or a profile whose duration, acceleration or spin overflows). An invalid profile has duration 0 and holds the
+  /// start grasp.
   Status status() const noexcept { return status_; }
   /// Total time [s] until the feed is done.
   Scalar duration() const noexcept { return duration_; }
@@ -177,10 +178,11 @@ class ScrewFeedProfile {
     if (t >= duration_ - ramp_) return -speed_ / ramp_;  // intervals closed on the left, like the speed
     return Scalar(0);
   }
-  /// Grasp at time t: r = start.r - fed(t) z, theta = start.theta + theta_dot_for(-fed(t)) (eq 18 at every t).
+  /// Grasp at time t: r = start.r - fed(t) a, theta = start.theta + theta_dot_for(-fed(t)) (eq 18 at every t), with
+  /// a = start.spin_axis the screw axis in T2 (Z_T2 by default, as in the paper).
   Grasp<Scalar> grasp(Scalar t) const noexcept {
     Grasp<Scalar> g = start_;
-    const Vector3<Scalar> z = Vector3<Scalar>::UnitZ();
+    const Vector3<Scalar> z = start_.spin_axis;
     const Scalar d = fed(t), v = master_feed_speed(t), a = feed_acceleration(t);
     g.r = start_.r - d * z;
     g.r_dot = -v * z;

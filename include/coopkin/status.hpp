@@ -18,8 +18,8 @@ enum class Status : std::uint8_t {
   ok = 0,            ///< exact solution (to rounding), no damping used
   damped,            ///< usable: near a singularity, a damped (slightly inexact) solution was returned
   singular,          ///< not usable: the Jacobian is singular to working precision; outputs are finite but damped
-  not_converged,     ///< not usable: the iteration bound was hit before the tolerance
-  unreachable,       ///< not usable: the target is outside the workspace (or the iteration stalled far from it)
+  not_converged,     ///< not usable: the tolerance was not met within the bounds (IK: also stalls in local minima)
+  unreachable,       ///< not usable: the target is provably outside the workspace (beyond the chain's reach)
   joint_limit,       ///< not usable as is (IK only): solutions exist, but none inside the joint position limits
   invalid_input,     ///< not usable: an argument is malformed (non-orthonormal rotation, bad model, wrong size)
   non_finite_input,  ///< not usable: an input held NaN or Inf; outputs are zero
@@ -149,7 +149,8 @@ struct Diagnostics {
   Scalar min_singular_value{0};
   Scalar damping{0};        ///< damping lambda used (0 when undamped)
   Scalar residual_norm{0};  ///< ||J x - b||: how far the returned solution is from solving the equations exactly
-  int iterations{0};        ///< iterations used (iterative solves only)
+  int iterations{0};        ///< iterations used (iterative solves only; inverse_kinematics: summed over its runs)
+  int restarts{0};          ///< inverse_kinematics: restarts from new seeds after the run from the given seed
 };
 
 }  // namespace coopkin

@@ -38,8 +38,9 @@ struct WorkspaceOptions {
 
 /// Answer of a reachability query.
 struct Reachability {
-  /// ok (an IK run reached the point); unreachable (no seed reached it, or it lies beyond the reach);
-  /// invalid_input (invalid chain or options); non_finite_input (the point held NaN/Inf).
+  /// ok (an IK run reached the point); unreachable (provably: it lies beyond chain.reach()); not_converged (within
+  /// the reach, but no seed's IK run reached it: outside the workspace or behind joint limits, as far as the seeds
+  /// tell); invalid_input (invalid chain or options); non_finite_input (the point held NaN/Inf).
   Status status{Status::invalid_input};
   /// usable(status) (only ok is usable here): the point is reachable.
   bool ok() const noexcept { return usable(status); }
@@ -63,8 +64,9 @@ inline double workspace_uniform(std::uint32_t& state) noexcept {
 /// - Units: m (options.position_tolerance m).
 /// - Sizes: point is a 3-vector; the chain may have any size.
 /// - Pre: none; invalid options or chain, a non-finite point or one beyond chain.reach() are answered.
-/// - Status: in the result: ok only when an IK run returned ok; unreachable; invalid_input (invalid chain or
-///   options, see WorkspaceOptions::valid); non_finite_input (point NaN/Inf).
+/// - Status: in the result: ok only when an IK run returned ok; unreachable (beyond chain.reach()); not_converged
+///   (no seed reached it); invalid_input (invalid chain or options, see WorkspaceOptions::valid); non_finite_input
+///   (point NaN/Inf).
 /// - Eq: none (workspace analysis behind the paper's section on the cooperative workspace).
 template <typename Scalar, int N>
 Reachability position_reachable(const Chain<Scalar, N>& chain, const Vector3<Scalar>& point,
@@ -75,9 +77,10 @@ Reachability position_reachable(const Chain<Scalar, N>& chain, const Vector3<Sca
     out.status = Status::non_finite_input;
     return out;
   }
-  out.status = Status::unreachable;
+  out.status = Status::not_converged;
   IkOptions<Scalar> ik;
   ik.position_only = true;
+  ik.max_restarts = 0;  // the multi-start is this function's own seeds (options.seeds)
   ik.position_tolerance = options.position_tolerance;
   ik.max_iterations = options.ik_iterations;
   Pose<Scalar> target = Pose<Scalar>::Identity();
@@ -99,10 +102,10 @@ Reachability position_reachable(const Chain<Scalar, N>& chain, const Vector3<Sca
       out.status = Status::ok;
       return out;
     }
-    if (r.status == Status::unreachable && s == 0 &&
-        detail::safe_norm(point) > chain.reach() * (Scalar(1) + Scalar(16) * Constants<Scalar>::epsilon()) +
-                                       options.position_tolerance)
-      return out;  // beyond the reach: no other seed can do better
+    if (r.status == Status::unreachable) {  // beyond chain.reach() (IK's only unreachable): no seed can do better
+      out.status = Status::unreachable;
+      return out;
+    }
   }
   return out;
 }
@@ -113,7 +116,7 @@ Reachability position_reachable(const Chain<Scalar, N>& chain, const Vector3<Sca
 /// - Sizes: point is a 3-vector.
 /// - Pre: none; as position_reachable for each arm.
 /// - Status: in the result: ok when both arms reach the point; otherwise the master's answer if it is not ok, else
-///   the slave's (unreachable, invalid_input for invalid options, non_finite_input).
+///   the slave's (unreachable, not_converged, invalid_input for invalid options, non_finite_input).
 /// - Eq: none (the paper's cooperative workspace).
 template <typename Scalar, int NM, int NS>
 Reachability cooperatively_reachable(const CooperativePair<Scalar, NM, NS>& pair,
@@ -129,8 +132,9 @@ Reachability cooperatively_reachable(const CooperativePair<Scalar, NM, NS>& pair
 /// Extent of a region along a line: the reachable interval [t_min, t_max] of the parameter t [m].
 template <typename Scalar>
 struct LineExtent {
-  /// ok; unreachable (the start point is not reachable); not_converged (the bisection could not narrow the
-  /// boundary to options.resolution: t is too large for the resolution to be representable there);
+  /// ok; unreachable or not_converged (the start point is not reachable: cooperatively_reachable's answer);
+  /// not_converged also when the bisection could not narrow the boundary to options.resolution (t too large for
+  /// the resolution to be representable there);
   /// invalid_input (direction zero, max_distance not finite and > 0, invalid options or chains);
   /// non_finite_input (inside or direction NaN/Inf). t_min = t_max = 0 unless ok.
   Status status{Status::invalid_input};
@@ -149,8 +153,9 @@ struct LineExtent {
 /// - Units: m (t_min, t_max, max_distance, options.resolution).
 /// - Sizes: 3-vectors.
 /// - Pre: none; malformed arguments are answered in the status.
-/// - Status: in the result: ok; unreachable; not_converged; invalid_input (also for invalid options, see
-///   WorkspaceOptions::valid); non_finite_input (see LineExtent).
+/// - Status: in the result: ok; unreachable, not_converged (start point not reachable, or the bisection could not
+///   narrow the boundary); invalid_input (also for invalid options, see WorkspaceOptions::valid); non_finite_input
+///   (see LineExtent).
 /// - Eq: none (the paper's workspace extents, docs/powercube.md).
 template <typename Scalar, int NM, int NS>
 LineExtent<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pair,

@@ -216,11 +216,14 @@ void run(Bytes& in) {
 
   IkOptions<S> io;
   io.max_iterations = in.byte() % 40;
+  io.max_restarts = 2;  // the restart path too, within a fuzz-friendly time
   if (in.byte() & 1u) io.initial_damping = S(in.value(1));
   const Pose<S> target = forward_kinematics(slave, vec<S>(in, ns, 3));
   const auto ik = inverse_kinematics(slave, target, qs, io);
   if (!finite<S>(ik.q)) fail("inverse_kinematics: non-finite q");
-  if (ik.diagnostics.iterations > io.max_iterations) fail("inverse_kinematics: iteration bound exceeded");
+  if (ik.diagnostics.iterations > io.max_total_iterations ||
+      ik.diagnostics.iterations > (io.max_restarts + 1) * io.max_iterations || ik.diagnostics.restarts > io.max_restarts)
+    fail("inverse_kinematics: iteration bound exceeded");
   if (ik.status == Status::ok) {
     const Pose<S> T = forward_kinematics(slave, ik.q);
     const S ep = (T.translation() - target.translation()).norm();

@@ -1,0 +1,139 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file redundancy.hpp
+/// Secondary objectives of a redundant slave (N > 6 joints): a joint velocity z(q) that the constraint solves add in
+/// the null space of the slave Jacobian, q1dot = J^+ b + (I - J^+ J) z, consistently at acceleration level
+/// (docs/math.md, "Redundant slaves"). The task (eqs 8-13) is unchanged by it.
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "chain.hpp"
+#include "types.hpp"
+
+namespace coopkin {
+
+/// Which secondary joint velocity z(q) a redundant slave follows in the null space (KDL's
+/// ChainIkSolverVel_pinv_nso idea, for the closed chain). Both are gradient descents z = -alpha grad H of a cost H,
+/// so the null-space term never increases H to first order (grad H . N z = -alpha |N grad H|^2 <= 0).
+/// i indexes the joints with a finite range [l_i, u_i], c_i = (l_i + u_i) / 2, rho_i = (u_i - l_i) / 2,
+/// k = NullSpaceOptions::gain [1/s]:
+enum class NullSpaceObjective : std::uint8_t {
+  none = 0,           ///< z = 0: the minimum-norm solution (the default)
+  /// H = sum (q_i - c_i)^2 / 2, z_i = -k (q_i - c_i): each joint drawn toward the middle of its range.
+  joint_centering,
+  /// H = sum rho_i^2 / ((u_i - q_i)(q_i - l_i)) (Zghal et al. 1990: 1 at mid-range, infinite at a limit),
+  /// z = -(k / 2) m grad H with m the mean of rho_i^2: about -k (m / rho_i^2)(q_i - c_i) near the middle, growing as
+  /// 1 / (distance to the limit)^2 near either limit.
+  joint_limit_avoidance,
+};
+
+/// Options of the null-space objective (CooperationOptions::null_space).
+template <typename Scalar>
+struct NullSpaceOptions {
+  NullSpaceObjective objective{NullSpaceObjective::none};  ///< what z(q) is
+  Scalar gain{Scalar(1)};  ///< k [1/s], finite and >= 0 (0 = no secondary motion)
+  /// gain finite and >= 0, objective a listed value (the solves answer Status::invalid_input otherwise).
+  bool valid() const noexcept {
+    using std::isfinite;
+    return isfinite(gain) && gain >= Scalar(0) && static_cast<std::uint8_t>(objective) <= 2u;
+  }
+};
+
+namespace detail {
+
+/// The objective's joint velocity z(q) and its time derivative zdot = (dz/dq) qdot along the motion qdot, added to
+/// z and zdot (the caller initialises them: zero, or a user-given null-space velocity and its rate). Joints with an
+/// infinite range (or a range not wider than zero) get no objective term. When some |z_i| would exceed its joint's
+/// speed limit, the whole objective term is scaled down uniformly until it does not (its direction, and so the
+/// descent, is kept; zdot is then that of the scaled term). A joint on or beyond a limit gets no gradient (H is not
+/// defined there): it is pushed inward at its speed limit, alone.
+template <typename Scalar, int N, typename DQ, typename DV>
+void add_null_space_objective(const Chain<Scalar, N>& chain, const NullSpaceOptions<Scalar>& o,
+                              const Eigen::MatrixBase<DQ>& q, const Eigen::MatrixBase<DV>& qd,
+                              JointVector<Scalar, N>& z, JointVector<Scalar, N>& zd) noexcept {
+  using std::abs;
+  using std::isfinite;
+  if (o.objective == NullSpaceObjective::none || o.gain == Scalar(0)) return;
+  const int n = chain.size();
+  const Scalar k = o.gain;
+  const bool centering = o.objective == NullSpaceObjective::joint_centering;
+  auto ranged = [&](int i) {
+    const JointLimits<Scalar>& l = chain.joint(i).limits();
+    return isfinite(l.lower) && isfinite(l.upper) && l.upper > l.lower;
+  };
+  // m: the mean squared half range (joint_limit_avoidance's common metric; float-safe in units of rho).
+  Scalar m = 0;
+  int ranged_count = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!ranged(i)) continue;
+    const JointLimits<Scalar>& l = chain.joint(i).limits();
+    const Scalar rho = Scalar(0.5) * l.upper - Scalar(0.5) * l.lower;
+    m += rho * rho;
+    ++ranged_count;
+  }
+  if (ranged_count == 0) return;
+  m /= Scalar(ranged_count);
+  // t_i = the term's z_i, g_i = dt_i/dq_i (H is separable: the Hessian is diagonal).
+  JointVector<Scalar, N> t = JointVector<Scalar, N>::Zero(n), g = JointVector<Scalar, N>::Zero(n);
+  int outside = -1;  // a joint on or beyond a limit
+  for (int i = 0; i < n; ++i) {
+    if (!ranged(i)) continue;
+    const JointLimits<Scalar>& l = chain.joint(i).limits();
+    const Scalar c = Scalar(0.5) * l.lower + Scalar(0.5) * l.upper, rho = Scalar(0.5) * l.upper - Scalar(0.5) * l.lower;
+    if (centering) {
+      t(i) = -k * (q(i) - c);
+      g(i) = -k;
+      continue;
+    }
+    // x = (q - l) / rho, y = (u - q) / rho (x + y = 2): H_i = 1 / (x y), dH_i/dq = (x - y) / (rho (x y)^2),
+    // d2H_i/dq2 = 2 (x y + (x - y)^2) / (rho^2 (x y)^3); z_i = -(k / 2) m dH_i/dq.
+    const Scalar x = (q(i) - l.lower) / rho, y = (l.upper - q(i)) / rho;
+    if (!(x > Scalar(0) && y > Scalar(0))) {
+      if (outside < 0) outside = i;
+      continue;
+    }
+    const Scalar p = x * y;
+    t(i) = -Scalar(0.5) * k * (m / rho) * (x - y) / (p * p);
+    g(i) = -k * (m / (rho * rho)) * (p + (x - y) * (x - y)) / (p * p * p);
+  }
+  if (outside >= 0) {  // inward at the speed limit (a finite stand-in when the limit is infinite)
+    const JointLimits<Scalar>& l = chain.joint(outside).limits();
+    const Scalar cap = isfinite(l.velocity) ? l.velocity : Scalar(1);
+    z(outside) += q(outside) <= l.lower ? cap : -cap;
+    return;
+  }
+  // Uniform scale alpha = min(1, min_i v_i / |t_i|) keeps every term within its speed limit; where it binds at
+  // joint j, d alpha/dt = -alpha (sign(t_j) g_j qd_j) / |t_j|.
+  Scalar alpha = 1;
+  int bind = -1;
+  for (int i = 0; i < n; ++i) {
+    const Scalar v = chain.joint(i).limits().velocity;
+    const Scalar a = abs(t(i));
+    if (!isfinite(a)) {  // an overflowed term: no usable gradient here
+      t.setZero();
+      g.setZero();
+      alpha = 0;
+      bind = -1;
+      break;
+    }
+    if (a > Scalar(0) && a * alpha > v) {
+      alpha = v / a;
+      bind = i;
+    }
+  }
+  Scalar alpha_dot = 0;
+  if (bind >= 0) {
+    const Scalar sgn = t(bind) > Scalar(0) ? Scalar(1) : Scalar(-1);
+    alpha_dot = -alpha * sgn * g(bind) * qd(bind) / abs(t(bind));
+  }
+  for (int i = 0; i < n; ++i) {
+    z(i) += alpha * t(i);
+    zd(i) += alpha * g(i) * qd(i) + alpha_dot * t(i);
+  }
+}
+
+}  // namespace detail
+}  // namespace coopkin

@@ -1,0 +1,404 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Redundant slaves (N > 6) with a secondary objective in the null space (issue 13): the task is unchanged, the
+// acceleration is the time derivative of the velocity solution for every objective, a 7-DOF slave following a 10 s
+// plan stays inside its limits where the minimum-norm solution leaves them, and bad options get a status.
+#include <cstdio>
+
+#include "robots.hpp"
+#include "support.hpp"
+
+namespace coopkin {
+namespace test {
+namespace {
+
+using V6 = Eigen::Matrix<double, 6, 1>;
+using V7 = Eigen::Matrix<double, 7, 1>;
+
+/// A smooth master plan: q(t) = q0 + amp sin(freq t + phase).
+struct Plan {
+  V6 q0, amp, freq, phase;
+  V6 q(double t) const { return q0 + amp.cwiseProduct((freq * t + phase).array().sin().matrix()); }
+  V6 qd(double t) const { return amp.cwiseProduct(freq).cwiseProduct((freq * t + phase).array().cos().matrix()); }
+  V6 qdd(double t) const {
+    return -amp.cwiseProduct(freq).cwiseProduct(freq).cwiseProduct((freq * t + phase).array().sin().matrix());
+  }
+  ArmState<double, 6> state(double t) const { return ArmState<double, 6>(q(t), qd(t), qdd(t)); }
+};
+
+double uniform(std::mt19937_64& rng, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
+
+template <int N>
+Eigen::Matrix<double, N, 1> mid_range_q(const Chain<double, N>& c, std::mt19937_64& rng, double fraction) {
+  Eigen::Matrix<double, N, 1> q(c.size());
+  for (int i = 0; i < c.size(); ++i) {
+    const auto& l = c.joint(i).limits();
+    const double m = 0.5 * (l.lower + l.upper), h = 0.5 * (l.upper - l.lower) * fraction;
+    q(i) = uniform(rng, m - h, m + h);
+  }
+  return q;
+}
+
+Plan random_plan(std::mt19937_64& rng, const Chain<double, 6>& master, double amp) {
+  Plan p;
+  p.q0 = mid_range_q(master, rng, 0.5);
+  for (int i = 0; i < 6; ++i) {
+    p.amp(i) = uniform(rng, 0.3, 1.0) * amp;
+    p.freq(i) = uniform(rng, 0.2, 0.6);
+    p.phase(i) = uniform(rng, -M_PI, M_PI);
+  }
+  return p;
+}
+
+/// A pair closed at t = 0: the slave base is placed so that the chain is closed with slave joints qs0 and a grasp
+/// 0.1 m along Z_T2 (eq 7).
+CooperativePair<double, 6, 7> closed_pair(const Chain<double, 6>& m, const Chain<double, 7>& s, const Plan& plan,
+                                          const V7& qs0, const Graspd& g) {
+  const Pose<double> base = forward_kinematics(m, plan.q(0)) * g.pose() * forward_kinematics(s, qs0).inverse();
+  return CooperativePair<double, 6, 7>(m, s, base);
+}
+
+CooperationOptions<double> with(NullSpaceObjective obj, double gain) {
+  CooperationOptions<double> o;
+  o.check_limits = false;
+  o.null_space.objective = obj;
+  o.null_space.gain = gain;
+  return o;
+}
+
+/// Distance of q inside its limits, as the smallest fraction of the half range (negative: outside).
+double limit_margin(const Chain<double, 7>& c, const V7& q) {
+  double worst = 1;
+  for (int i = 0; i < 7; ++i) {
+    const auto& l = c.joint(i).limits();
+    const double h = 0.5 * (l.upper - l.lower);
+    worst = std::min({worst, (q(i) - l.lower) / h, (l.upper - q(i)) / h});
+  }
+  return worst;
+}
+
+TEST(Redundancy, TheTaskIsUnchangedByTheNullSpaceTerm) {
+  const auto master = robots::ur5e<double>();
+  std::mt19937_64 rng(20261217);
+  double worst_v = 0, worst_a = 0, least_change = 1e9;
+  int cases = 0;
+  for (const Chain<double, 7>& slave : {robots::iiwa14<double>(), robots::panda<double>()}) {
+    for (int k = 0; k < 200; ++k) {
+      const Plan plan = random_plan(rng, master, 0.5);
+      const V7 qs = mid_range_q(slave, rng, 0.9);
+      Graspd g;
+      g.r = V6::Random().head<3>() * 0.1;
+      g.r_dot = V6::Random().head<3>() * 0.05;
+      g.theta_dot = uniform(rng, -0.5, 0.5);
+      const auto pair = closed_pair(master, slave, plan, qs, g);
+      const double t = uniform(rng, 0, 5);
+      const auto ms = plan.state(t);
+      const auto plain = slave_velocity(pair, ms, qs, g, with(NullSpaceObjective::none, 0));
+      if (plain.status != Status::ok) continue;
+      const ArmState<double, 7> ss(qs, plain.qdot);
+      const auto base = slave_rates(pair, ms, ss, g, with(NullSpaceObjective::none, 0));
+      const JacobianMatrix<double, 7> J = jacobian(slave, qs);
+      const V6 jdqd = jacobian_dot_times_qdot(slave, qs, plain.qdot);
+      const V6 b = J * base.qdot, a = J * base.qddot + jdqd;
+      const V7 z = V7::Random(), zd = V7::Random();
+      for (const auto& [obj, gain] : {std::pair{NullSpaceObjective::joint_centering, 2.0},
+                                      std::pair{NullSpaceObjective::joint_limit_avoidance, 2.0},
+                                      std::pair{NullSpaceObjective::none, 0.0}}) {
+        const auto o = with(obj, gain);
+        const auto r = obj == NullSpaceObjective::none ? slave_rates(pair, ms, ss, g, o, z, zd) : slave_rates(pair, ms, ss, g, o);
+        ASSERT_EQ(r.status, Status::ok);
+        worst_v = std::max(worst_v, (J * r.qdot - b).norm() / std::max(1.0, b.norm()));
+        worst_a = std::max(worst_a, (J * r.qddot + jdqd - a).norm() / std::max(1.0, a.norm()));
+        least_change = std::min(least_change, (r.qdot - base.qdot).norm());
+        const auto v = obj == NullSpaceObjective::none ? slave_velocity(pair, ms, qs, g, o, z) : slave_velocity(pair, ms, qs, g, o);
+        ASSERT_EQ(v.status, Status::ok);
+        EXPECT_LT((v.qdot - r.qdot).norm(), 1e-12 * std::max(1.0, r.qdot.norm()));
+        ++cases;
+      }
+    }
+  }
+  std::printf("[ redundancy ] %d cases: |J qdot - b| %.1e, |J qddot + Jdot qdot - a| %.1e (relative); smallest "
+              "null-space change of qdot %.2e\n", cases, worst_v, worst_a, least_change);
+  EXPECT_GT(cases, 900);
+  EXPECT_LT(worst_v, 1e-12);
+  EXPECT_LT(worst_a, 1e-12);
+  EXPECT_GT(least_change, 1e-6);  // the objective does move the slave in its null space
+}
+
+/// Integrating qddot (RK4) reproduces the velocity solution of the same objective: the acceleration is its time
+/// derivative (for each objective, and for a time-varying user z with its rate).
+TEST(Redundancy, AccelerationIntegratesToTheVelocitySolutionForEveryObjective) {
+  const auto master = robots::ur5e<double>();
+  const auto slave = robots::iiwa14<double>();
+  std::mt19937_64 rng(7);
+  const Plan plan = random_plan(rng, master, 0.3);
+  V7 qs0;
+  qs0 << 0.3, 0.6, -0.4, -1.4, 0.5, 0.8, -0.2;
+  Graspd g;
+  g.r = Vec3<double>(0, 0, 0.1);
+  const auto pair = closed_pair(master, slave, plan, qs0, g);
+  const V7 za = (V7() << 0.2, -0.1, 0.15, 0.1, -0.2, 0.1, 0.3).finished();
+  auto z_at = [&](double t) { return V7(za * std::sin(2 * t)); };
+  auto zd_at = [&](double t) { return V7(2 * za * std::cos(2 * t)); };
+  struct Case {
+    const char* name;
+    NullSpaceObjective obj;
+    double gain;
+    bool user;
+  };
+  for (const Case& c : {Case{"centering", NullSpaceObjective::joint_centering, 1.5, false},
+                        Case{"limit avoidance", NullSpaceObjective::joint_limit_avoidance, 1.5, false},
+                        Case{"user z(t)", NullSpaceObjective::none, 0, true},
+                        Case{"limit avoidance + user z(t)", NullSpaceObjective::joint_limit_avoidance, 1.0, true}}) {
+    const auto o = with(c.obj, c.gain);
+    auto rates = [&](double t, const V7& q, const V7& qd) {
+      const ArmState<double, 7> ss(q, qd);
+      const auto r = c.user ? slave_rates(pair, plan.state(t), ss, g, o, z_at(t), zd_at(t))
+                            : slave_rates(pair, plan.state(t), ss, g, o);
+      EXPECT_EQ(r.status, Status::ok) << c.name << " t " << t;
+      return r;
+    };
+    V7 q = qs0;
+    V7 qd = rates(0, q, V7::Zero()).qdot;
+    const double dt = 1e-3;
+    double worst_residual = 0;
+    for (int k = 0; k < 1000; ++k) {
+      const double t = k * dt;
+      const V7 k1v = qd, k1a = rates(t, q, qd).qddot;
+      const V7 k2v = qd + 0.5 * dt * k1a, k2a = rates(t + 0.5 * dt, q + 0.5 * dt * k1v, k2v).qddot;
+      const V7 k3v = qd + 0.5 * dt * k2a, k3a = rates(t + 0.5 * dt, q + 0.5 * dt * k2v, k3v).qddot;
+      const V7 k4v = qd + dt * k3a, k4a = rates(t + dt, q + dt * k3v, k4v).qddot;
+      q += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+      qd += dt / 6 * (k1a + 2 * k2a + 2 * k3a + k4a);
+      worst_residual = std::max(worst_residual, constraint_residual(pair, plan.q(t + dt), q, g).norm());
+    }
+    const V7 v1 = rates(1.0, q, qd).qdot;
+    const double rel = (qd - v1).norm() / v1.norm();
+    std::printf("[ redundancy ] %-28s integrated qdot vs the velocity solution at 1 s: %.2e relative; residual "
+                "%.2e\n", c.name, rel, worst_residual);
+    EXPECT_LT(rel, 1e-6) << c.name;
+    EXPECT_LT(worst_residual, 1e-6) << c.name;
+  }
+}
+
+/// The issue's check: a 7-DOF slave following 10 s master plans. Where the minimum-norm solution drives a joint out
+/// of its range, joint-limit avoidance keeps every joint inside, with the closed-chain residual below 1e-6.
+TEST(Redundancy, LimitAvoidanceKeepsASevenJointSlaveInsideWhereMinimumNormLeaves) {
+  const auto master = robots::ur5e<double>();
+  struct Run {
+    double min_margin;
+    double max_residual;
+    bool ok;
+    Status status;
+    double t;
+  };
+  auto run = [&](const CooperativePair<double, 6, 7>& pair, const Plan& plan, const V7& qs0, const Graspd& g,
+                 const CooperationOptions<double>& o) {
+    Run r{1, 0, true, Status::ok, 0};
+    V7 q = qs0, qd = V7::Zero();
+    const double dt = 1e-3;
+    for (int k = 0; k < 10000; ++k) {  // 10 s; second order on q with the solve's qdot and qddot
+      const double t = k * dt;
+      const auto s = slave_rates(pair, plan.state(t), ArmState<double, 7>(q, qd), g, o);
+      if (!usable(s.status)) return Run{r.min_margin, r.max_residual, false, s.status, t};
+      q += dt * s.qdot + 0.5 * dt * dt * s.qddot;
+      qd = s.qdot + dt * s.qddot;
+      r.min_margin = std::min(r.min_margin, limit_margin(pair.slave(), q));
+      r.max_residual = std::max(r.max_residual, constraint_residual(pair, plan.q(t + dt), q, g).norm());
+    }
+    return r;
+  };
+  // 24 plans of 10 s: master joints swinging by up to 0.35 rad, the slave mid-range but for one joint at 85 % of its
+  // half range (each joint in turn, either side).
+  const double kAmp = 0.35, kGain = 2.0, kFrac = 0.6, kNear = 0.85;
+  const int kRuns = 12;
+  int leaves = 0, kept = 0, runs = 0;
+  double worst_kept_margin = 1, worst_residual = 0, worst_plain = 1, worst_loss = 0;
+  for (const Chain<double, 7>& slave : {robots::iiwa14<double>(), robots::panda<double>()}) {
+    std::mt19937_64 rng(1217);
+    for (int k = 0; k < kRuns; ++k) {
+      const Plan plan = random_plan(rng, master, kAmp);
+      V7 qs0 = mid_range_q(slave, rng, kFrac);
+      {  // one joint starts near a limit
+        const int j = k % 7;
+        const auto& l = slave.joint(j).limits();
+        const double side = (k / 7) % 2 == 0 ? 1.0 : -1.0;
+        qs0(j) = 0.5 * (l.lower + l.upper) + side * kNear * 0.5 * (l.upper - l.lower);
+      }
+      Graspd g;
+      g.r = Vec3<double>(0, 0, 0.1);
+      const auto pair = closed_pair(master, slave, plan, qs0, g);
+      CooperationOptions<double> plain = with(NullSpaceObjective::none, 0);
+      plain.pose_gain = 40;
+      CooperationOptions<double> avoid = with(NullSpaceObjective::joint_limit_avoidance, kGain);
+      avoid.pose_gain = 40;
+      const Run a = run(pair, plan, qs0, g, plain);
+      if (!a.ok) continue;  // the plan crosses a singularity of this slave: not this test's subject
+      ++runs;
+      if (a.min_margin >= 0) continue;
+      ++leaves;
+      worst_plain = std::min(worst_plain, a.min_margin);
+      const Run b = run(pair, plan, qs0, g, avoid);
+      EXPECT_TRUE(b.ok) << "run " << k << ": " << to_string(b.status) << " at t = " << b.t << " s";
+      if (!b.ok) continue;
+      if (b.min_margin > 0) ++kept;
+      // Where the task itself drives a joint out (no self-motion can help), avoidance must not make it worse.
+      worst_loss = std::max(worst_loss, a.min_margin - b.min_margin);
+      worst_kept_margin = std::min(worst_kept_margin, b.min_margin);
+      worst_residual = std::max(worst_residual, b.max_residual);
+    }
+  }
+  std::printf("[ redundancy ] %d 10-s runs; minimum norm left a joint range in %d (worst margin %.3f of the half "
+              "range); limit avoidance kept all joints inside in %d of those (smallest margin %.3f, worst loss "
+              "against minimum norm %.3f), max residual %.2e\n",
+              runs, leaves, worst_plain, kept, worst_kept_margin, worst_loss, worst_residual);
+  EXPECT_GE(leaves, 8) << "the scenario must make the minimum-norm solution leave its limits";
+  EXPECT_GE(kept, 4);
+  EXPECT_LE(worst_loss, 0.03);  // measured 0.022: the self-motion shifts where the forced joint peaks
+  EXPECT_LT(worst_residual, 1e-6);
+}
+
+/// The objectives are descents: the null-space term never makes the cost H grow faster than the minimum-norm
+/// solution does (dH/dt = grad H . qdot, grad H by central differences of H itself), and it does lower dH/dt.
+TEST(Redundancy, TheObjectivesDescendTheirCosts) {
+  const auto master = robots::ur5e<double>();
+  std::mt19937_64 rng(99);
+  int cases = 0, lowered = 0;
+  double worst = -1e9;
+  for (const Chain<double, 7>& slave : {robots::iiwa14<double>(), robots::panda<double>()}) {
+    auto cost = [&](NullSpaceObjective obj, const V7& q) {
+      double h = 0;
+      for (int i = 0; i < 7; ++i) {
+        const auto& l = slave.joint(i).limits();
+        const double c = 0.5 * (l.lower + l.upper), rho = 0.5 * (l.upper - l.lower);
+        h += obj == NullSpaceObjective::joint_centering ? 0.5 * (q(i) - c) * (q(i) - c)
+                                                         : rho * rho / ((l.upper - q(i)) * (q(i) - l.lower));
+      }
+      return h;
+    };
+    for (int k = 0; k < 100; ++k) {
+      const Plan plan = random_plan(rng, master, 0.5);
+      const V7 qs = mid_range_q(slave, rng, 0.95);
+      Graspd g;
+      g.r = Vec3<double>(0, 0, 0.1);
+      const auto pair = closed_pair(master, slave, plan, qs, g);
+      const auto ms = plan.state(uniform(rng, 0, 5));
+      for (NullSpaceObjective obj : {NullSpaceObjective::joint_centering, NullSpaceObjective::joint_limit_avoidance}) {
+        V7 grad;
+        for (int i = 0; i < 7; ++i) {
+          V7 a = qs, b = qs;
+          a(i) += 1e-7;
+          b(i) -= 1e-7;
+          grad(i) = (cost(obj, a) - cost(obj, b)) / 2e-7;
+        }
+        const auto plain = slave_velocity(pair, ms, qs, g, with(NullSpaceObjective::none, 0));
+        const auto with_obj = slave_velocity(pair, ms, qs, g, with(obj, 1.0));
+        if (plain.status != Status::ok || with_obj.status != Status::ok) continue;
+        const double d = grad.dot(with_obj.qdot) - grad.dot(plain.qdot);
+        worst = std::max(worst, d / std::max(1.0, grad.norm()));
+        if (d < -1e-9) ++lowered;
+        ++cases;
+      }
+    }
+  }
+  std::printf("[ redundancy ] %d cases: the objective lowered dH/dt in %d; largest increase %.1e\n", cases, lowered,
+              worst);
+  EXPECT_GT(cases, 300);
+  EXPECT_LE(worst, 1e-7);
+  EXPECT_GT(lowered, cases * 9 / 10);
+}
+
+TEST(Redundancy, OptionsAndInputsAtTheirBounds) {
+  const auto master = robots::ur5e<double>();
+  const auto slave = robots::iiwa14<double>();
+  std::mt19937_64 rng(3);
+  const Plan plan = random_plan(rng, master, 0.3);
+  const V7 qs = mid_range_q(slave, rng, 0.5);
+  Graspd g;
+  g.r = Vec3<double>(0, 0, 0.1);
+  const auto pair = closed_pair(master, slave, plan, qs, g);
+  const auto ms = plan.state(0.5);
+  const ArmState<double, 7> ss(qs, V7::Zero());
+  for (double gain : {-1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    const auto o = with(NullSpaceObjective::joint_centering, gain);
+    EXPECT_FALSE(o.valid());
+    EXPECT_EQ(slave_rates(pair, ms, ss, g, o).status, Status::invalid_input) << gain;
+  }
+  auto bad_kind = with(NullSpaceObjective::joint_centering, 1);
+  bad_kind.null_space.objective = static_cast<NullSpaceObjective>(7);
+  EXPECT_EQ(slave_velocity(pair, ms, qs, g, bad_kind).status, Status::invalid_input);
+  // Gain 0 and huge: 0 is the minimum-norm solution bit for bit; a huge gain is capped at the speed limits.
+  const auto none = slave_rates(pair, ms, ss, g, with(NullSpaceObjective::none, 0));
+  const auto zero = slave_rates(pair, ms, ss, g, with(NullSpaceObjective::joint_limit_avoidance, 0));
+  EXPECT_EQ(none.qdot, zero.qdot);
+  EXPECT_EQ(none.qddot, zero.qddot);
+  const auto huge = slave_rates(pair, ms, ss, g, with(NullSpaceObjective::joint_limit_avoidance, 1e300));
+  EXPECT_EQ(huge.status, Status::ok);
+  EXPECT_TRUE(huge.qdot.allFinite() && huge.qddot.allFinite());
+  // A joint on and beyond its limit: the objective stays finite and pushes inward.
+  V7 at = qs;
+  at(1) = slave.joint(1).limits().upper + 0.01;
+  at(3) = slave.joint(3).limits().lower;
+  const auto edge = slave_velocity(pair, ms, at, g, with(NullSpaceObjective::joint_limit_avoidance, 1));
+  EXPECT_TRUE(edge.qdot.allFinite());
+  // User z: NaN and Inf are non-finite inputs; every output is zero.
+  V7 bad = V7::Zero();
+  bad(2) = std::nan("");
+  const auto r = slave_rates(pair, ms, ss, g, with(NullSpaceObjective::none, 0), bad, V7::Zero().eval());
+  EXPECT_EQ(r.status, Status::non_finite_input);
+  EXPECT_TRUE(r.qdot.isZero() && r.qddot.isZero());
+  bad(2) = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(slave_velocity(pair, ms, qs, g, with(NullSpaceObjective::none, 0), bad).status, Status::non_finite_input);
+  // Run-time sizes: a z of the wrong size is invalid_input.
+  using ChainX = Chain<double, Eigen::Dynamic>;
+  const ChainX sd(ChainX::Joints(slave.joints().begin(), slave.joints().end()), slave.tool());
+  const ChainX md(ChainX::Joints(master.joints().begin(), master.joints().end()), master.tool());
+  const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pd(md, sd, pair.slave_base());
+  const ArmState<double, Eigen::Dynamic> msd(Eigen::VectorXd(ms.q), Eigen::VectorXd(ms.qdot), Eigen::VectorXd(ms.qddot));
+  const ArmState<double, Eigen::Dynamic> ssd(Eigen::VectorXd(qs), Eigen::VectorXd::Zero(7));
+  const Eigen::VectorXd z6 = Eigen::VectorXd::Zero(6), z7 = Eigen::VectorXd::Zero(7);
+  EXPECT_EQ(slave_rates(pd, msd, ssd, g, with(NullSpaceObjective::none, 0), z6, z7).status, Status::invalid_input);
+  const auto dyn = slave_rates(pd, msd, ssd, g, with(NullSpaceObjective::joint_centering, 1), z7, z7);
+  const auto fix = slave_rates(pair, ms, ss, g, with(NullSpaceObjective::joint_centering, 1));
+  EXPECT_LT((dyn.qdot - fix.qdot).norm(), 1e-12);
+  EXPECT_LT((dyn.qddot - fix.qddot).norm(), 1e-10);
+  // A 6-joint slave has no null space: the objective changes nothing.
+  const CooperativePair<double, 6, 6> p66(master, robots::ur5e<double>(), pair.slave_base());
+  const ArmState<double, 6> s6(plan.q(1.0), V6::Zero());
+  const auto a6 = slave_rates(p66, ms, s6, g, with(NullSpaceObjective::none, 0));
+  const auto b6 = slave_rates(p66, ms, s6, g, with(NullSpaceObjective::joint_centering, 3));
+  EXPECT_EQ(a6.qdot, b6.qdot);
+  EXPECT_EQ(a6.qddot, b6.qddot);
+}
+
+/// float: the task is unchanged to float rounding.
+TEST(Redundancy, FloatTaskUnchanged) {
+  const auto master = robots::ur5e<float>();
+  const auto slave = robots::panda<float>();
+  Eigen::Matrix<float, 6, 1> qm, qdm, qddm;
+  qm << 0.3f, -1.2f, 1.1f, -0.4f, 0.9f, 0.2f;
+  qdm << 0.2f, -0.1f, 0.3f, 0.1f, -0.2f, 0.15f;
+  qddm << 0.1f, 0.2f, -0.1f, 0.05f, 0.1f, -0.2f;
+  Eigen::Matrix<float, 7, 1> qs;
+  qs << 0.2f, 0.4f, -0.3f, -1.9f, 0.3f, 1.6f, 0.4f;
+  Graspf g;
+  g.r = Vec3<float>(0, 0, 0.1f);
+  const CooperativePair<float, 6, 7> pair(master, slave, Pose<float>::Identity());
+  CooperationOptions<float> o;
+  const ArmState<float, 6> ms(qm, qdm, qddm);
+  const auto v0 = slave_velocity(pair, ms, qs, g, o);
+  ASSERT_TRUE(usable(v0.status));
+  const ArmState<float, 7> ss(qs, v0.qdot);
+  const auto a = slave_rates(pair, ms, ss, g, o);
+  o.null_space.objective = NullSpaceObjective::joint_limit_avoidance;
+  o.null_space.gain = 2;
+  const auto b = slave_rates(pair, ms, ss, g, o);
+  const JacobianMatrix<float, 7> J = jacobian(slave, qs);
+  const Eigen::Matrix<float, 6, 1> ba = J * a.qdot, bb = J * b.qdot;
+  EXPECT_LT((ba - bb).norm(), 1e-4f * std::max(1.0f, ba.norm()));
+  EXPECT_LT((J * (a.qddot - b.qddot)).norm(), 1e-3f * std::max(1.0f, (J * a.qddot).norm()));
+  EXPECT_GT((a.qdot - b.qdot).norm(), 1e-3f);
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace coopkin
