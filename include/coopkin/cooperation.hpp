@@ -629,7 +629,9 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
 }
 
 /// Slave joint values closing the chain for master joints q_master and grasp (eqs 5-6 solved by
-/// inverse_kinematics on the slave, from seed). Same status and diagnostics as inverse_kinematics.
+/// inverse_kinematics on the slave, from seed). Same status and diagnostics as inverse_kinematics. In a control
+/// tick pass options.max_restarts = 0: restarts are bounded only by max_total_iterations, and a restart's answer
+/// may lie far from the seed.
 /// - Frames: q_master in the master's joint space, grasp in T2; the slave target is formed in O2 and solved in O1.
 /// - Units: m, rad.
 /// - Sizes: q_master has pair.master().size() entries; seed and q pair.slave().size().
