@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Redundant slaves (N > 6) with a secondary objective in the null space (issue 13): the task is unchanged, the
-// acceleration is the time derivative of the velocity solution for every objective, a 7-DOF slave following a 10 s
-// plan stays inside its limits where the minimum-norm solution leaves them, and bad options get a status.
+// acceleration is the time derivative of the velocity solution for every objective, z has the documented value,
+// limit avoidance keeps a 7-DOF slave inside its limits in 10-s plans where the task allows it (and never makes a
+// forced limit breach worse), and bad options and limits get a status or a documented cap.
 #include <cstdio>
 
 #include "robots.hpp"
@@ -181,7 +182,9 @@ TEST(Redundancy, AccelerationIntegratesToTheVelocitySolutionForEveryObjective) {
 }
 
 /// The issue's check: a 7-DOF slave following 10 s master plans. Where the minimum-norm solution drives a joint out
-/// of its range, joint-limit avoidance keeps every joint inside, with the closed-chain residual below 1e-6.
+/// of its range, joint-limit avoidance keeps every joint inside in part of the runs (where the task leaves room; in
+/// the others the task itself forces the joint out and avoidance must not make it worse), with the closed-chain
+/// residual below 1e-6.
 TEST(Redundancy, LimitAvoidanceKeepsASevenJointSlaveInsideWhereMinimumNormLeaves) {
   const auto master = robots::ur5e<double>();
   struct Run {
@@ -305,6 +308,117 @@ TEST(Redundancy, TheObjectivesDescendTheirCosts) {
   EXPECT_GT(cases, 300);
   EXPECT_LE(worst, 1e-7);
   EXPECT_GT(lowered, cases * 9 / 10);
+}
+
+/// With the master and the grasp at rest the task is b = 0, so qdot = N z exactly: the objective's z, computed here
+/// from the documented formulas, projected on the null space of J (from an SVD, not the library's inverse).
+TEST(Redundancy, TheObjectiveHasItsDocumentedValue) {
+  const auto master = robots::ur5e<double>();
+  const auto slave = robots::iiwa14<double>();
+  std::mt19937_64 rng(5);
+  int checked = 0;
+  for (int k = 0; k < 20; ++k) {
+    const Plan plan = random_plan(rng, master, 0.3);
+    const V7 qs = mid_range_q(slave, rng, 0.9);
+    Graspd g;
+    g.r = Vec3<double>(0, 0, 0.1);
+    const auto pair = closed_pair(master, slave, plan, qs, g);
+    const ArmState<double, 6> still(plan.q(0), V6::Zero());
+    const JacobianMatrix<double, 7> J = jacobian(slave, qs);
+    const Eigen::JacobiSVD<Eigen::Matrix<double, 6, 7>> svd(J, Eigen::ComputeFullV);
+    const V7 n = svd.matrixV().col(6);
+    double m = 0;
+    for (int i = 0; i < 7; ++i) m += std::pow(0.5 * (slave.joint(i).limits().upper - slave.joint(i).limits().lower), 2);
+    m /= 7;
+    V7 zc, za;
+    for (int i = 0; i < 7; ++i) {
+      const auto& l = slave.joint(i).limits();
+      const double c = 0.5 * (l.lower + l.upper), rho = 0.5 * (l.upper - l.lower);
+      const double a = qs(i) - l.lower, b = l.upper - qs(i);
+      zc(i) = -1.5 * (qs(i) - c);
+      za(i) = -0.5 * 1.5 * m * rho * rho * (a - b) / ((a * b) * (a * b));  // -(k/2) m dH/dq
+    }
+    // The uniform cap (both objectives): scale z so that no |z_i| exceeds its speed limit.
+    for (V7* z : {&zc, &za}) {
+      double alpha = 1;
+      for (int i = 0; i < 7; ++i) alpha = std::min(alpha, slave.joint(i).limits().velocity / std::abs((*z)(i)));
+      *z *= alpha;
+    }
+    for (const auto& [obj, z] : {std::pair{NullSpaceObjective::joint_centering, zc},
+                                 std::pair{NullSpaceObjective::joint_limit_avoidance, za}}) {
+      const auto v = slave_velocity(pair, still, qs, g, with(obj, 1.5));
+      if (v.status != Status::ok) continue;  // damped near a singularity: J^+ is not the pseudo-inverse there
+      const V7 expected = n * n.dot(z);
+      EXPECT_LT((v.qdot - expected).norm(), 1e-10 * std::max(1.0, expected.norm())) << k;
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 30);
+}
+
+/// The review's cases: infinite speed limits (the JointLimits default) cap the term at k rho; a locked joint (speed
+/// limit 0) gets no term and does not switch the others off; every joint on or beyond a limit is pushed inward.
+TEST(Redundancy, CapsLockedJointsAndJointsAtTheirLimits) {
+  const auto master = robots::ur5e<double>();
+  const auto base7 = robots::iiwa14<double>();
+  auto with_limits = [&](auto&& change) {
+    Chain<double, 7>::Joints js = base7.joints();
+    for (int i = 0; i < 7; ++i) {
+      JointLimits<double> l = js[static_cast<std::size_t>(i)].limits();
+      change(i, l);
+      const auto& j = js[static_cast<std::size_t>(i)];
+      js[static_cast<std::size_t>(i)] = Joint<double>(j.type(), j.origin_rotation(), j.origin_translation(), j.axis(), l);
+    }
+    return Chain<double, 7>(js, base7.tool());
+  };
+  const auto unlimited_speed = with_limits([](int, JointLimits<double>& l) {
+    l.velocity = std::numeric_limits<double>::infinity();
+  });
+  const auto locked = with_limits([](int i, JointLimits<double>& l) {
+    if (i == 2) l.velocity = 0;
+  });
+  std::mt19937_64 rng(11);
+  const Plan plan = random_plan(rng, master, 0.3);
+  V7 qs = mid_range_q(base7, rng, 0.5);
+  qs(0) = base7.joint(0).limits().lower + 1e-3;  // very close to a limit: the gradient is ~1e5 rad/s uncapped
+  Graspd g;
+  g.r = Vec3<double>(0, 0, 0.1);
+  const ArmState<double, 6> still(plan.q(0), V6::Zero());
+  {
+    const auto pair = closed_pair(master, unlimited_speed, plan, qs, g);
+    const auto v = slave_velocity(pair, still, qs, g, with(NullSpaceObjective::joint_limit_avoidance, 1.0));
+    ASSERT_EQ(v.status, Status::ok);
+    // |z_i| <= k rho_i, so |N z|_i <= |z| <= k max rho (about 1e5 rad/s without the cap).
+    double rho_max = 0;
+    for (int i = 0; i < 7; ++i) {
+      const auto& l = unlimited_speed.joint(i).limits();
+      rho_max = std::max(rho_max, 0.5 * (l.upper - l.lower));
+    }
+    EXPECT_LE(v.qdot.cwiseAbs().maxCoeff(), std::sqrt(7.0) * rho_max) << "infinite speed limits: capped at k rho";
+    EXPECT_GT(v.qdot.norm(), 1e-3);
+  }
+  {
+    V7 q2 = mid_range_q(base7, rng, 0.5);
+    q2(2) = base7.joint(2).limits().upper - 0.3;  // the locked joint off centre
+    const auto pair = closed_pair(master, locked, plan, q2, g);
+    const auto v = slave_velocity(pair, still, q2, g, with(NullSpaceObjective::joint_centering, 1.0));
+    ASSERT_EQ(v.status, Status::ok);
+    EXPECT_GT(v.qdot.norm(), 1e-4) << "a locked joint must not switch the objective off";
+  }
+  {
+    V7 q3 = mid_range_q(base7, rng, 0.5);
+    q3(1) = base7.joint(1).limits().upper + 0.01;
+    q3(4) = base7.joint(4).limits().lower - 0.02;
+    const auto pair = closed_pair(master, base7, plan, q3, g);
+    // z alone, without the projection: through the user-z path (objective none) against the objective's.
+    const auto v = slave_velocity(pair, still, q3, g, with(NullSpaceObjective::joint_limit_avoidance, 1.0));
+    ASSERT_EQ(v.status, Status::ok);
+    V7 z = V7::Zero();
+    z(1) = -base7.joint(1).limits().velocity;
+    z(4) = base7.joint(4).limits().velocity;
+    const auto u = slave_velocity(pair, still, q3, g, with(NullSpaceObjective::none, 0), z);
+    EXPECT_LT((v.qdot - u.qdot).norm(), 1e-12) << "both joints beyond their limits are pushed inward at their caps";
+  }
 }
 
 TEST(Redundancy, OptionsAndInputsAtTheirBounds) {

@@ -229,7 +229,7 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   const Vector3<Scalar> omega2 = m.twist.template tail<3>();
   const Vector3<Scalar> w = m.R * g.r;
   const Vector3<Scalar> wd = m.R * g.r_dot;
-  const Vector3<Scalar> o2 = m.R * g.spin_axis;  // the spin axis in O2
+  const Vector3<Scalar> o2 = m.R * g.unit_spin_axis();  // the spin axis in O2
   Vector6<Scalar> twist;
   twist.template head<3>() = m.twist.template head<3>() + omega2.cross(w) + wd;
   twist.template tail<3>() = omega2 + g.theta_dot * o2;
@@ -485,8 +485,9 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
 ///   p1ddot    = a2 + alpha2 x w + omega2 x (omega2 x w) + 2 omega2 x (R2 r_dot) + R2 r_ddot,   w = R2 r
 ///   omega1dot = alpha2 + theta_ddot o + theta_dot (omega2 x o)
 ///   q1ddot    = J_s^-1 [ (p1ddot; omega1dot) - Jdot_s q1dot ]
-/// and, for a redundant slave (N > 6), + (I - J_s^+ J_s) Jdot_s^T J_s^+T q1dot: the time derivative of
-/// slave_velocity's minimum-norm solution (docs/math.md), so integrating q1ddot reproduces slave_velocity.
+/// and, for a redundant slave (N > 6), + (I - J_s^+ J_s) (Jdot_s^T J_s^+T (q1dot - z) + zdot), z and zdot the
+/// null-space velocity of options.null_space (0 by default) and its rate: the time derivative of slave_velocity's
+/// solution (docs/math.md), so integrating q1ddot reproduces slave_velocity.
 /// (a2, alpha2) = J_m q2ddot + Jdot_m q2dot, classical accelerations in O2. With accel_stiffness/accel_damping > 0
 /// a PD correction on the pose and twist residuals is added. Diagnostics as slave_velocity.
 /// \param pair the two chains and the slave base O2_T_O1
@@ -578,7 +579,8 @@ SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, 
 /// rate z_dot [rad/s^2 or m/s^2] in the null space of J_s (added to options.null_space's objective, if any):
 ///   qdot = J^+ b + N z,   qddot = J^+ (bdot - Jdot qdot) + N (Jdot^T J^+T (qdot - z) + z_dot),   N = I - J^+ J,
 /// the second the time derivative of the first when slave.qdot is last tick's qdot. J_s qdot and J_s qddot are those
-/// of slave_rates (the task is unchanged). For a 6-joint slave z and z_dot have no effect (no null space).
+/// of slave_rates (the task is unchanged; near a singularity, status damped, N is not an exact projection and part
+/// of z reaches the task). For a 6-joint slave z and z_dot have no effect (no null space).
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot, qddot), pair.master().size() entries each
 /// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
@@ -621,6 +623,14 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
   VelocityResult<Scalar, NS> res;
   JointVector<Scalar, NS> unused;
   Scalar unused_residual{0};
+  // Sizes first: a wrong-sized vector must not be bound to a fixed-size view.
+  if (q_slave.size() != pair.slave().size() || master.q.size() != pair.master().size() ||
+      master.qdot.size() != pair.master().size()) {
+    res.qdot.setZero(pair.slave().size());
+    res.limits.reset(pair.slave().size());
+    res.status = Status::invalid_input;
+    return res;
+  }
   res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qdot, q_slave, q_slave, grasp, options,
       detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual},

@@ -61,7 +61,7 @@ struct Grasp {
   Vector3<Scalar> r{Vector3<Scalar>::Zero()};       ///< T1 origin in T2 coordinates [m]
   Vector3<Scalar> r_dot{Vector3<Scalar>::Zero()};   ///< d/dt of r in T2 [m/s]
   Vector3<Scalar> r_ddot{Vector3<Scalar>::Zero()};  ///< d2/dt2 of r in T2 [m/s^2]
-  Scalar theta{0};       ///< spin of T1 about Z_T2, eq 7 [rad]
+  Scalar theta{0};       ///< spin of T1 about spin_axis (Z_T2 in eq 7) [rad]
   Scalar theta_dot{0};   ///< [rad/s]
   Scalar theta_ddot{0};  ///< [rad/s^2]
   /// T2_R_T1 at theta = 0 (any rotation; default diag(-1, 1, -1): eq 7's R(0), T1's z opposite T2's).
@@ -102,11 +102,18 @@ struct Grasp {
     return spin_axis == Vector3<Scalar>::UnitZ() &&
            rotation_offset == Matrix3<Scalar>(Vector3<Scalar>(Scalar(-1), Scalar(1), Scalar(-1)).asDiagonal());
   }
+  /// spin_axis normalised (valid() accepts it unit to orthonormal_tolerance; Z_T2 is returned exactly).
+  Vector3<Scalar> unit_spin_axis() const noexcept {
+    using std::sqrt;
+    const Scalar n2 = spin_axis.squaredNorm();
+    return n2 == Scalar(1) ? spin_axis : Vector3<Scalar>(spin_axis / sqrt(n2));
+  }
   /// T2_R_T1 at the current theta: Rot(spin_axis, theta) * rotation_offset (relative_rotation(theta) for eq 7).
   Matrix3<Scalar> rotation() const noexcept {
     if (is_eq7()) return relative_rotation(theta);
+    // valid() accepts an axis unit and an offset orthonormal to orthonormal_tolerance: use them exactly so.
     Matrix3<Scalar> R;
-    R.noalias() = axis_angle_rotation(spin_axis, theta) * rotation_offset;
+    R.noalias() = axis_angle_rotation(unit_spin_axis(), theta) * detail::orthonormalized<Scalar>(rotation_offset);
     return R;
   }
   /// The grasp pose T2_T_T1 = [rotation(), r] as an isometry.

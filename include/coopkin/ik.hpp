@@ -193,8 +193,8 @@ class RestartSeeds {
 /// sequence), up to max_restarts times and max_total_iterations iterations in all; the first run that meets
 /// the tolerances is returned, else the run with the lowest residual. The seed run is always run to its end, so
 /// whenever it succeeds its answer is returned (restarts never replace it); a restart run whose |e| does not
-/// halve within 5 iterations is abandoned for the next seed. Bounded: at most max_total_iterations
-/// Jacobian evaluations and LM steps (each step retries with tenfold damping until mu > 1/eps: at most 32
+/// halve within 5 iterations is abandoned for the next seed. Bounded: at most max_total_iterations LM steps, and
+/// as many Jacobian evaluations plus one per run (at its seed) (each step retries with tenfold damping until mu > 1/eps: at most 32
 /// solves in double, 15 in float, times n + 1 active-set passes). No allocation for fixed N.
 /// - Frames: target_pose = base_T_tool in the chain's base frame; the residual is in that frame.
 /// - Units: m and rad (tolerances too); seed and q in rad/m.

@@ -45,11 +45,13 @@ struct NullSpaceOptions {
 namespace detail {
 
 /// The objective's joint velocity z(q) and its time derivative zdot = (dz/dq) qdot along the motion qdot, added to
-/// z and zdot (the caller initialises them: zero, or a user-given null-space velocity and its rate). Joints with an
-/// infinite range (or a range not wider than zero) get no objective term. When some |z_i| would exceed its joint's
-/// speed limit, the whole objective term is scaled down uniformly until it does not (its direction, and so the
-/// descent, is kept; zdot is then that of the scaled term). A joint on or beyond a limit gets no gradient (H is not
-/// defined there): it is pushed inward at its speed limit, alone.
+/// z and zdot (the caller initialises them: zero, or a user-given null-space velocity and its rate).
+/// Joints without a finite range, with a half range above kMaxHalfRange (unlimited in practice) or with a zero speed
+/// limit (locked) get no term. Each term's speed cap is the joint's speed limit, or k rho_i where that limit is
+/// infinite; when some |z_i| would exceed its cap, the whole term is scaled down uniformly until it does not (its
+/// direction, and so the descent, is kept; zdot is then that of the scaled term). Joints on or beyond a limit, or
+/// so close to one that the gradient overflows, are pushed inward at their caps and the others get no term (H is
+/// not defined there).
 template <typename Scalar, int N, typename DQ, typename DV>
 void add_null_space_objective(const Chain<Scalar, N>& chain, const NullSpaceOptions<Scalar>& o,
                               const Eigen::MatrixBase<DQ>& q, const Eigen::MatrixBase<DV>& qd,
@@ -57,20 +59,32 @@ void add_null_space_objective(const Chain<Scalar, N>& chain, const NullSpaceOpti
   using std::abs;
   using std::isfinite;
   if (o.objective == NullSpaceObjective::none || o.gain == Scalar(0)) return;
+  constexpr Scalar kMaxHalfRange = Scalar(1e3);  // [rad or m]
   const int n = chain.size();
   const Scalar k = o.gain;
   const bool centering = o.objective == NullSpaceObjective::joint_centering;
+  auto half_range = [&](int i) {
+    const JointLimits<Scalar>& l = chain.joint(i).limits();
+    return Scalar(0.5) * l.upper - Scalar(0.5) * l.lower;
+  };
   auto ranged = [&](int i) {
     const JointLimits<Scalar>& l = chain.joint(i).limits();
-    return isfinite(l.lower) && isfinite(l.upper) && l.upper > l.lower;
+    const Scalar rho = half_range(i);
+    return isfinite(l.lower) && isfinite(l.upper) && rho > Scalar(0) && rho <= kMaxHalfRange &&
+           l.velocity != Scalar(0);
   };
-  // m: the mean squared half range (joint_limit_avoidance's common metric; float-safe in units of rho).
+  auto cap_of = [&](int i) {
+    const Scalar v = chain.joint(i).limits().velocity;
+    if (isfinite(v)) return v;
+    const Scalar c = k * half_range(i);
+    return isfinite(c) ? c : std::numeric_limits<Scalar>::max();
+  };
+  // m: the mean squared half range (joint_limit_avoidance's common metric; <= kMaxHalfRange^2, no overflow).
   Scalar m = 0;
   int ranged_count = 0;
   for (int i = 0; i < n; ++i) {
     if (!ranged(i)) continue;
-    const JointLimits<Scalar>& l = chain.joint(i).limits();
-    const Scalar rho = Scalar(0.5) * l.upper - Scalar(0.5) * l.lower;
+    const Scalar rho = half_range(i);
     m += rho * rho;
     ++ranged_count;
   }
@@ -78,56 +92,54 @@ void add_null_space_objective(const Chain<Scalar, N>& chain, const NullSpaceOpti
   m /= Scalar(ranged_count);
   // t_i = the term's z_i, g_i = dt_i/dq_i (H is separable: the Hessian is diagonal).
   JointVector<Scalar, N> t = JointVector<Scalar, N>::Zero(n), g = JointVector<Scalar, N>::Zero(n);
-  int outside = -1;  // a joint on or beyond a limit
+  // edge(i) != 0: joint i on or beyond a limit (or its gradient overflows); -1 below, +1 above.
+  Eigen::Matrix<signed char, N, 1> edge = Eigen::Matrix<signed char, N, 1>::Zero(n);
+  bool any_edge = false;
   for (int i = 0; i < n; ++i) {
     if (!ranged(i)) continue;
     const JointLimits<Scalar>& l = chain.joint(i).limits();
-    const Scalar c = Scalar(0.5) * l.lower + Scalar(0.5) * l.upper, rho = Scalar(0.5) * l.upper - Scalar(0.5) * l.lower;
+    const Scalar c = Scalar(0.5) * l.lower + Scalar(0.5) * l.upper, rho = half_range(i);
     if (centering) {
       t(i) = -k * (q(i) - c);
       g(i) = -k;
+      if (!isfinite(t(i))) {
+        edge(i) = q(i) < c ? -1 : 1;
+        any_edge = true;
+      }
       continue;
     }
     // x = (q - l) / rho, y = (u - q) / rho (x + y = 2): H_i = 1 / (x y), dH_i/dq = (x - y) / (rho (x y)^2),
     // d2H_i/dq2 = 2 (x y + (x - y)^2) / (rho^2 (x y)^3); z_i = -(k / 2) m dH_i/dq.
     const Scalar x = (q(i) - l.lower) / rho, y = (l.upper - q(i)) / rho;
-    if (!(x > Scalar(0) && y > Scalar(0))) {
-      if (outside < 0) outside = i;
-      continue;
+    if (x > Scalar(0) && y > Scalar(0)) {
+      const Scalar p = x * y;
+      t(i) = -Scalar(0.5) * k * (m / rho) * (x - y) / (p * p);
+      g(i) = -k * (m / (rho * rho)) * (p + (x - y) * (x - y)) / (p * p * p);
+      if (isfinite(t(i)) && isfinite(g(i))) continue;
     }
-    const Scalar p = x * y;
-    t(i) = -Scalar(0.5) * k * (m / rho) * (x - y) / (p * p);
-    g(i) = -k * (m / (rho * rho)) * (p + (x - y) * (x - y)) / (p * p * p);
+    edge(i) = x < y ? -1 : 1;
+    any_edge = true;
   }
-  if (outside >= 0) {  // inward at the speed limit (a finite stand-in when the limit is infinite)
-    const JointLimits<Scalar>& l = chain.joint(outside).limits();
-    const Scalar cap = isfinite(l.velocity) ? l.velocity : Scalar(1);
-    z(outside) += q(outside) <= l.lower ? cap : -cap;
+  if (any_edge) {  // inward at the cap, every such joint; no gradient for the others
+    for (int i = 0; i < n; ++i)
+      if (edge(i) != 0) z(i) += edge(i) < 0 ? cap_of(i) : -cap_of(i);
     return;
   }
-  // Uniform scale alpha = min(1, min_i v_i / |t_i|) keeps every term within its speed limit; where it binds at
-  // joint j, d alpha/dt = -alpha (sign(t_j) g_j qd_j) / |t_j|.
+  // Uniform scale alpha = min(1, min_i cap_i / |t_i|) keeps every term within its cap; where it binds at joint j,
+  // d alpha/dt = -alpha (sign(t_j) g_j qd_j) / |t_j|.
   Scalar alpha = 1;
   int bind = -1;
   for (int i = 0; i < n; ++i) {
-    const Scalar v = chain.joint(i).limits().velocity;
     const Scalar a = abs(t(i));
-    if (!isfinite(a)) {  // an overflowed term: no usable gradient here
-      t.setZero();
-      g.setZero();
-      alpha = 0;
-      bind = -1;
-      break;
-    }
-    if (a > Scalar(0) && a * alpha > v) {
-      alpha = v / a;
+    if (a > Scalar(0) && a * alpha > cap_of(i)) {
+      alpha = cap_of(i) / a;
       bind = i;
     }
   }
   Scalar alpha_dot = 0;
   if (bind >= 0) {
     const Scalar sgn = t(bind) > Scalar(0) ? Scalar(1) : Scalar(-1);
-    alpha_dot = -alpha * sgn * g(bind) * qd(bind) / abs(t(bind));
+    alpha_dot = -alpha * sgn * g(bind) * qd(bind) / abs(t(bind));  // t and g finite here, alpha <= 1
   }
   for (int i = 0; i < n; ++i) {
     z(i) += alpha * t(i);

@@ -89,7 +89,8 @@ class ScrewFeedProfile {
   /// coupling: eq 18; start: grasp at t = 0 (r, theta in T2); feed_distance [m] finite >= 0; feed_speed [m/s]
   /// finite > 0; ramp_time [s] finite >= 0; and the profile must be representable: duration, peak acceleration
   /// and the spin (theta, theta_dot, theta_ddot of eq 18) at the end of the feed finite. Check valid() / status():
-  /// malformed arguments give a profile that holds the start grasp.
+  /// malformed arguments give a profile that holds the start grasp (the default grasp when the start is not
+  /// valid()).
   ScrewFeedProfile(const ScrewCoupling<Scalar>& coupling, const Grasp<Scalar>& start, Scalar feed_distance,
                    Scalar feed_speed, Scalar ramp_time = Scalar(0)) noexcept
       : coupling_(coupling), start_(start), distance_(feed_distance), speed_(feed_speed), ramp_(ramp_time) {
@@ -126,7 +127,7 @@ class ScrewFeedProfile {
         status_ = Status::invalid_input;  // the profile overflows
     }
     valid_ = status_ == Status::ok;
-    if (!valid_) {  // no motion: the grasp stays at the start (or at zero when the start is not finite)
+    if (!valid_) {  // no motion: the grasp stays at the start (or the default grasp when the start is not valid)
       if (!start.valid()) start_ = Grasp<Scalar>{};
       distance_ = speed_ = ramp_ = duration_ = fed_ramp_ = Scalar(0);
     }

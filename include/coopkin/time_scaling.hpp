@@ -25,8 +25,8 @@
 namespace coopkin {
 
 /// Result of slave_time_scaling. s (`scale`) is dimensionless (plan seconds per real second), sdot in 1/s.
-/// "No bound" is +-infinity in sdot_min / sdot_max (the only non-finite outputs, and only with infinite
-/// acceleration limits or V = 0); every other field is always finite. When the status is not usable there is no
+/// "No bound" is +-infinity in sdot_min / sdot_max (the only non-finite outputs: when no joint bounds that side,
+/// or a bound overflows for a tiny V_i); every other field is always finite. When the status is not usable there is no
 /// scale: max_scale = 0, limiting_joint = -1, the interval is empty (sdot_min = sdot_max = 0, feasible false).
 template <typename Scalar, int N>
 struct TimeScaling {

@@ -83,6 +83,7 @@ Reachability position_reachable(const Chain<Scalar, N>& chain, const Vector3<Sca
   ik.max_restarts = 0;  // the multi-start is this function's own seeds (options.seeds)
   ik.position_tolerance = options.position_tolerance;
   ik.max_iterations = options.ik_iterations;
+  ik.max_total_iterations = options.ik_iterations;  // one run per seed: its bound is ik_iterations
   Pose<Scalar> target = Pose<Scalar>::Identity();
   target.translation() = point;
   std::uint32_t state = options.rng_seed;
