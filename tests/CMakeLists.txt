@@ -37,6 +37,7 @@ endif()
 coopkin_test(test_rates test_rates.cpp)
 coopkin_test(test_time_scaling test_time_scaling.cpp)
 coopkin_test(test_redundancy test_redundancy.cpp)
+coopkin_test(test_dual_task test_dual_task.cpp)
 # GCC 12 at -O3 reports a false -Wmaybe-uninitialized on PowerCubeIkAll's branch table when test_rates inlines
 # powercube_ik_all into a loop: every element is value-initialised, then written per branch. (A pragma in the file
 # would not cover the headers, which the forced include of instances.hpp puts before it.)

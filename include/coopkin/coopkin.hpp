@@ -19,6 +19,7 @@
 #include "redundancy.hpp"
 #include "cooperation.hpp"
 #include "time_scaling.hpp"
+#include "dual_task.hpp"
 #include "ik.hpp"
 #include "pose_error.hpp"
 #include "rmrc.hpp"

@@ -2,11 +2,12 @@
 #pragma once
 
 /// \file detail/dls.hpp
-/// Singularity-robust inverse of a 6xN Jacobian (N >= 6). Internal.
+/// Singularity-robust inverse of an MxN Jacobian (N >= M; M = 6 for one chain, 12 for the dual task of
+/// dual_task.hpp). Internal.
 ///
-/// Fast path (the common, well-conditioned case): N == 6 inverts J by Gauss-Jordan with partial pivoting;
-/// N > 6 inverts J J^T (the minimum-norm right inverse J^T (J J^T)^-1, applied without forming it). The Frobenius
-/// norm of the inverse brackets the smallest singular value: 1/||J^-1||_F <= sigma_min <= sqrt(6)/||J^-1||_F.
+/// Fast path (the common, well-conditioned case): N == M inverts J by Gauss-Jordan with partial pivoting;
+/// N > M inverts J J^T (the minimum-norm right inverse J^T (J J^T)^-1, applied without forming it). The Frobenius
+/// norm of the inverse brackets the smallest singular value: 1/||J^-1||_F <= sigma_min <= sqrt(M)/||J^-1||_F.
 /// When the certified lower bound clears the damping threshold the exact inverse is kept; otherwise a Jacobi SVD
 /// gives the exact sigma_min and the damped pseudo-inverse.
 
@@ -70,41 +71,51 @@ bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A_io) noexcept {
   return true;
 }
 
-/// Damped (singularity-robust) right inverse J^+ of a 6xN Jacobian, N >= 6 (DampingOptions gives the law and the
+/// Damped (singularity-robust) right inverse J^+ of an MxN Jacobian, N >= M (DampingOptions gives the law and the
 /// statuses). Three paths, chosen in compute():
-/// - square (N = 6, fixed or run-time): the explicit Gauss-Jordan inverse, kept when the certified bound
+/// - square (N = M, fixed or run-time): the explicit Gauss-Jordan inverse, kept when the certified bound
 ///   1/||J^-1||_F on sigma_min clears the thresholds;
-/// - redundant (N > 6): (J J^T)^-1 (6x6) with the same bound on sigma_min(J) = sqrt(sigma_min(J J^T)); the n x 6
+/// - redundant (N > M): (J J^T)^-1 (MxM) with the same bound on sigma_min(J) = sqrt(sigma_min(J J^T)); the n x M
 ///   inverse is never formed, J^+ b = J^T ((J J^T)^-1 b); only while kappa(J)^2 eps <= 1e-6 (see certify);
 /// - SVD (near singularities, and when a fast path is not certified): the exact sigma_min and the damped
 ///   pseudo-inverse V diag(sigma / (sigma^2 + lambda^2)) U^T.
 /// Holds a pointer to the J given to compute(): J must outlive the solves. Allocation: none for fixed N; for
 /// N = Eigen::Dynamic only the SVD path allocates (Eigen's JacobiSVD and the n x 6 pseudo-inverse).
-template <typename Scalar, int N>
+template <typename Scalar, int N, int M = 6>
 class DampedInverse {
  public:
-  /// Factorise J (6xN, N >= 6). Returns ok, damped or singular. wrist_offset: for a 6-joint chain with a spherical
-  /// wrist (Chain::has_spherical_wrist), the wrist centre minus the tool origin in J's base coordinates [m]; the
-  /// square inverse is then formed by blocks (see spherical_wrist_inverse), else by Gauss-Jordan.
-  Status compute(const JacobianMatrix<Scalar, N>& J, const DampingOptions<Scalar>& opt,
+  using Matrix = Eigen::Matrix<Scalar, M, N>;      ///< the Jacobian J (M x N)
+  using RowVector = Eigen::Matrix<Scalar, M, 1>;   ///< a right side b (task space)
+  using ColVector = Eigen::Matrix<Scalar, N, 1>;   ///< a solution x (joint space)
+
+  /// Factorise J (MxN, N >= M). Returns ok, damped or singular. wrist_offset (M = 6 only): for a 6-joint chain
+  /// with a spherical wrist (Chain::has_spherical_wrist), the wrist centre minus the tool origin in J's base
+  /// coordinates [m]; the square inverse is then formed by blocks (see spherical_wrist_inverse), else by
+  /// Gauss-Jordan.
+  Status compute(const Matrix& J, const DampingOptions<Scalar>& opt,
                  const Vector3<Scalar>* wrist_offset = nullptr) noexcept {
     const Eigen::Index n = J.cols();
-    COOPKIN_ASSERT(n >= 6);
+    COOPKIN_ASSERT(n >= M);
     J_ = &J;
     lambda_ = Scalar(0);
     // Numerical rank floor: below it sigma_min is rounding noise, singular whatever the thresholds say.
     const Scalar rank_floor = Scalar(8) * Constants<Scalar>::epsilon() * J.norm();
-    if constexpr (N == 6 || N == Eigen::Dynamic) {
-      if (n == 6) {
+    if constexpr (N == M || N == Eigen::Dynamic) {
+      if (n == M) {
         path_ = Path::square;
-        const bool inverted =
-            wrist_offset ? spherical_wrist_inverse(J, *wrist_offset) : (small_ = J.template leftCols<6>(),
-                                                                        gauss_jordan_inverse(small_));
+        bool inverted = false;
+        if constexpr (M == 6) {
+          if (wrist_offset) inverted = spherical_wrist_inverse(J, *wrist_offset);
+        }
+        if (!wrist_offset || M != 6) {
+          small_ = J.template leftCols<M>();
+          inverted = gauss_jordan_inverse(small_);
+        }
         if (inverted && certify(Scalar(1), opt, rank_floor)) return status_ = Status::ok;
       }
     }
-    if constexpr (N != 6) {
-      if (n > 6) {
+    if constexpr (N != M) {
+      if (n > M) {
         path_ = Path::redundant;
         small_.noalias() = J * J.transpose();
         if (gauss_jordan_inverse(small_) && certify(Scalar(0.5), opt, rank_floor, J.norm()))
@@ -127,7 +138,7 @@ class DampedInverse {
   /// J_c = [A, 0; B, C] (the wrist joints do not move the centre). So J^-1 = J_c^-1 T with
   /// J_c^-1 = [A^-1, 0; -C^-1 B A^-1, C^-1]: two 3x3 inverses and a few 3x3 products. The 0 block is exact up to
   /// rounding (the chain checked its axes meet to analytic_singular); small_ then holds J^-1 as the square path's.
-  bool spherical_wrist_inverse(const JacobianMatrix<Scalar, N>& J, const Vector3<Scalar>& r) noexcept {
+  bool spherical_wrist_inverse(const Matrix& J, const Vector3<Scalar>& r) noexcept {
     Matrix3<Scalar> A, B, C;
     Scalar dropped = Scalar(0);  // the block taken as zero: the wrist joints' velocity of the wrist centre
     for (int i = 0; i < 3; ++i) {
@@ -155,17 +166,17 @@ class DampedInverse {
     return true;
   }
   /// 3x3 inverse by cofactors; false on a zero or non-finite determinant.
-  static bool inverse3(const Matrix3<Scalar>& M, Matrix3<Scalar>& Mi) noexcept {
-    Mi(0, 0) = M(1, 1) * M(2, 2) - M(1, 2) * M(2, 1);
-    Mi(0, 1) = M(0, 2) * M(2, 1) - M(0, 1) * M(2, 2);
-    Mi(0, 2) = M(0, 1) * M(1, 2) - M(0, 2) * M(1, 1);
-    Mi(1, 0) = M(1, 2) * M(2, 0) - M(1, 0) * M(2, 2);
-    Mi(1, 1) = M(0, 0) * M(2, 2) - M(0, 2) * M(2, 0);
-    Mi(1, 2) = M(0, 2) * M(1, 0) - M(0, 0) * M(1, 2);
-    Mi(2, 0) = M(1, 0) * M(2, 1) - M(1, 1) * M(2, 0);
-    Mi(2, 1) = M(0, 1) * M(2, 0) - M(0, 0) * M(2, 1);
-    Mi(2, 2) = M(0, 0) * M(1, 1) - M(0, 1) * M(1, 0);
-    const Scalar det = M(0, 0) * Mi(0, 0) + M(0, 1) * Mi(1, 0) + M(0, 2) * Mi(2, 0);
+  static bool inverse3(const Matrix3<Scalar>& A, Matrix3<Scalar>& Mi) noexcept {
+    Mi(0, 0) = A(1, 1) * A(2, 2) - A(1, 2) * A(2, 1);
+    Mi(0, 1) = A(0, 2) * A(2, 1) - A(0, 1) * A(2, 2);
+    Mi(0, 2) = A(0, 1) * A(1, 2) - A(0, 2) * A(1, 1);
+    Mi(1, 0) = A(1, 2) * A(2, 0) - A(1, 0) * A(2, 2);
+    Mi(1, 1) = A(0, 0) * A(2, 2) - A(0, 2) * A(2, 0);
+    Mi(1, 2) = A(0, 2) * A(1, 0) - A(0, 0) * A(1, 2);
+    Mi(2, 0) = A(1, 0) * A(2, 1) - A(1, 1) * A(2, 0);
+    Mi(2, 1) = A(0, 1) * A(2, 0) - A(0, 0) * A(2, 1);
+    Mi(2, 2) = A(0, 0) * A(1, 1) - A(0, 1) * A(1, 0);
+    const Scalar det = A(0, 0) * Mi(0, 0) + A(0, 1) * Mi(1, 0) + A(0, 2) * Mi(2, 0);
     if (!(det != Scalar(0)) || !(det - det == Scalar(0))) return false;
     Mi *= Scalar(1) / det;
     return all_finite(Mi);
@@ -187,14 +198,14 @@ class DampedInverse {
  public:
 
   /// x = J^+ b (damped as computed); x has J's column count.
-  void solve(const Vector6<Scalar>& b, JointVector<Scalar, N>& x) const noexcept {
+  void solve(const RowVector& b, ColVector& x) const noexcept {
     switch (path_) {
       case Path::square:
-        if constexpr (N == 6 || N == Eigen::Dynamic) x.noalias() = small_ * b;
+        if constexpr (N == M || N == Eigen::Dynamic) x.noalias() = small_ * b;
         break;
       case Path::redundant:
-        if constexpr (N != 6) {
-          const Vector6<Scalar> y = small_ * b;
+        if constexpr (N != M) {
+          const RowVector y = small_ * b;
           x.noalias() = J_->transpose() * y;
         }
         break;
@@ -202,11 +213,11 @@ class DampedInverse {
     }
   }
   /// y = J^+T x (the transpose of the damped inverse applied to an N-vector).
-  Vector6<Scalar> solve_transpose(const JointVector<Scalar, N>& x) const noexcept {
+  RowVector solve_transpose(const ColVector& x) const noexcept {
     switch (path_) {
-      case Path::square: return small_.transpose() * x.template head<6>();
+      case Path::square: return small_.transpose() * x.template head<M>();
       case Path::redundant: {
-        const Vector6<Scalar> Jx = *J_ * x;
+        const RowVector Jx = *J_ * x;
         return small_ * Jx;  // (J J^T)^-1 is symmetric
       }
       default: return pinv_.transpose() * x;
@@ -220,25 +231,25 @@ class DampedInverse {
  private:
   enum class Path { square, redundant, svd };
 
-  Status compute_svd(const JacobianMatrix<Scalar, N>& J, const DampingOptions<Scalar>& opt, Scalar rank_floor) noexcept {
+  Status compute_svd(const Matrix& J, const DampingOptions<Scalar>& opt, Scalar rank_floor) noexcept {
     using std::sqrt;
     path_ = Path::svd;
-    Eigen::JacobiSVD<JacobianMatrix<Scalar, N>> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const auto& sv = svd.singularValues();  // descending, min(6, N) = 6 values
-    sigma_min_ = sv(5);
+    Eigen::JacobiSVD<Matrix> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const auto& sv = svd.singularValues();  // descending, min(M, N) = M values
+    sigma_min_ = sv(M - 1);
     const Scalar t = opt.damping_threshold;
     if (sigma_min_ < t) {
       const Scalar ratio = sigma_min_ / t;
       lambda_ = sqrt((Scalar(1) - ratio * ratio)) * opt.max_damping;
     }
     const Scalar l2 = lambda_ * lambda_;
-    Vector6<Scalar> w;
-    for (int i = 0; i < 6; ++i) {
+    RowVector w;
+    for (int i = 0; i < M; ++i) {
       const Scalar s = sv(i);
       const Scalar d = s * s + l2;
       w(i) = d > Scalar(0) ? s / d : Scalar(0);
     }
-    pinv_.noalias() = svd.matrixV().template leftCols<6>() * w.asDiagonal() * svd.matrixU().transpose();
+    pinv_.noalias() = svd.matrixV().template leftCols<M>() * w.asDiagonal() * svd.matrixU().transpose();
     if (sigma_min_ < opt.singular_threshold || !(sigma_min_ > rank_floor)) return Status::singular;
     // A damping at or above the largest singular value halves (or worse) every direction of the solution: the
     // answer is dominated by damping, not "slightly inexact".
@@ -246,9 +257,9 @@ class DampedInverse {
     return lambda_ > Scalar(0) ? Status::damped : Status::ok;
   }
 
-  const JacobianMatrix<Scalar, N>* J_{nullptr};
-  Eigen::Matrix<Scalar, 6, 6> small_;     ///< J^-1 (square) or (J J^T)^-1 (redundant)
-  Eigen::Matrix<Scalar, N, 6> pinv_;      ///< damped pseudo-inverse (SVD path)
+  const Matrix* J_{nullptr};
+  Eigen::Matrix<Scalar, M, M> small_;     ///< J^-1 (square) or (J J^T)^-1 (redundant)
+  Eigen::Matrix<Scalar, N, M> pinv_;      ///< damped pseudo-inverse (SVD path)
   Path path_{Path::svd};
   Scalar sigma_min_{0};
   Scalar lambda_{0};
@@ -256,9 +267,9 @@ class DampedInverse {
 };
 
 /// x = J^+ b with the factorisation inv, and ||J x - b||; x = 0 and false when x is not finite.
-template <typename Scalar, int N>
-bool solve_checked(const DampedInverse<Scalar, N>& inv, const JacobianMatrix<Scalar, N>& J, const Vector6<Scalar>& b,
-                   JointVector<Scalar, N>& x, Scalar& residual_norm) noexcept {
+template <typename Scalar, int N, int M>
+bool solve_checked(const DampedInverse<Scalar, N, M>& inv, const Eigen::Matrix<Scalar, M, N>& J,
+                   const Eigen::Matrix<Scalar, M, 1>& b, JointVector<Scalar, N>& x, Scalar& residual_norm) noexcept {
   inv.solve(b, x);
   residual_norm = safe_norm(J * x - b);
   if (all_finite(x)) return true;

@@ -1,0 +1,641 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file dual_task.hpp
+/// The symmetric formulation (cooperative task space; Chiacchio, Chiaverini & Siciliano 1996, in the survey of
+/// Caccavale & Uchiyama, Springer Handbook of Robotics, ch. 29): both arms move, commanded by the motion of an
+/// absolute frame A and of the relative pose of the two tools. docs/math.md, "The symmetric formulation", derives
+/// everything here.
+///
+/// Frames: O2 (the master base) is the reference frame, as in cooperation.hpp; "master" and "slave" only name the
+/// pair's chains (arm 2 with base O2, arm 1 with base O1). T2, T1 are the tool frames.
+/// - Relative pose: T1 in T2 (the grasp of cooperation.hpp). Its twist is [r_dot; omega_rel] in T2 coordinates:
+///   r_dot = d/dt of r = R2^T (p1 - p2), omega_rel = R2^T (omega1 - omega2), the angular velocity of
+///   T2_R_T1 = R2^T R1 in T2 (for a Grasp: [r_dot; theta_dot a], relative_motion()).
+/// - Absolute frame A, in O2: p_a = (p1 + p2) / 2 and R_a = R2 (R2^T R1 C)^(1/2), the rotation midway between T2
+///   and T1' = T1 C along the shortest arc. C = T1_R_T1' is the constant `alignment`: set it to the transpose of the
+///   nominal T2_R_T1 (tools that face each other have a relative rotation near pi, where the midway rotation is not
+///   defined; with C the aligned relative angle stays near 0). Twist [p_a dot; omega_a] in O2; with sigma the
+///   modified Rodrigues parameters tan(phi / 4) k of the aligned relative rotation R1 C R2^T (angle phi, axis k, in
+///   O2), omega_a = (omega1 + omega2) / 2 + (omega1 - omega2) x sigma / 2 exactly (Chiacchio's (omega1 + omega2) / 2
+///   is its first-order part: it holds when the relative rotation is constant or turns about its own axis).
+/// Joint vectors of the pair are [master; slave] (size nm + ns).
+
+#include <cmath>
+
+#include "chain.hpp"
+#include "cooperation.hpp"
+#include "detail/chain_pass.hpp"
+#include "detail/dls.hpp"
+#include "detail/so3.hpp"
+#include "grasp.hpp"
+#include "pair.hpp"
+#include "redundancy.hpp"
+#include "state.hpp"
+#include "status.hpp"
+#include "time_scaling.hpp"
+#include "types.hpp"
+
+namespace coopkin {
+
+/// Joints of a pair in the symmetric formulation: nm + ns, or Eigen::Dynamic when either chain is run-time sized.
+template <int NM, int NS>
+constexpr int dual_size = (NM == Eigen::Dynamic || NS == Eigen::Dynamic) ? Eigen::Dynamic : NM + NS;
+
+/// 12 x (nm + ns) Jacobian of the cooperative task space: rows [absolute linear; absolute angular (O2); relative
+/// linear; relative angular (T2)], columns [master joints, slave joints].
+template <typename Scalar, int NM, int NS>
+using DualTaskJacobian = Eigen::Matrix<Scalar, 12, dual_size<NM, NS>>;
+
+/// A frame's pose with its twist and (classical) acceleration, [linear; angular], in the coordinates its owner
+/// names (DualTaskMotion: O2 for the absolute frame, T2 for the relative pose).
+template <typename Scalar>
+struct FrameMotion {
+  Pose<Scalar> pose{Pose<Scalar>::Identity()};              ///< the frame's pose [m]
+  Vector6<Scalar> twist{Vector6<Scalar>::Zero()};           ///< [linear velocity m/s; angular velocity rad/s]
+  Vector6<Scalar> acceleration{Vector6<Scalar>::Zero()};    ///< d/dt of twist [m/s^2; rad/s^2]
+  /// Every entry finite.
+  bool finite() const noexcept {
+    return detail::all_finite(pose.matrix()) && detail::all_finite(twist) && detail::all_finite(acceleration);
+  }
+};
+
+/// The motion of both tools in the cooperative task space (see the file comment for the frames).
+template <typename Scalar>
+struct DualTaskMotion {
+  /// The absolute frame A in O2: pose O2_T_A, twist [p_a dot; omega_a] and acceleration, O2 coordinates.
+  FrameMotion<Scalar> absolute{};
+  /// The relative pose T2_T_T1, twist [r_dot; omega_rel] and acceleration [r_ddot; d/dt omega_rel], T2 coordinates
+  /// (derivatives as seen from T2, as a Grasp's).
+  FrameMotion<Scalar> relative{};
+  /// Both finite and both rotations orthonormal (to orthonormal_tolerance).
+  bool valid() const noexcept {
+    return absolute.finite() && relative.finite() && detail::is_rotation(absolute.pose.linear()) &&
+           detail::is_rotation(relative.pose.linear());
+  }
+};
+
+/// Weights of the symmetric solve. Task weights multiply the rows of each 3-row block (the least-squares cost of a
+/// damped or compromise solution is sum (w e)^2, so a heavier block is kept more exactly); joint weights set the
+/// norm that the minimum-norm solution and the damping minimise, sum (w q_dot)^2 per arm (a heavier arm moves less
+/// in the null space). With nm + ns >= 12 joints and no damping every weighting gives the same task motion (the
+/// task is met exactly); the task weights then matter only near singularities, the joint weights only for redundant
+/// pairs (nm + ns > 12).
+template <typename Scalar>
+struct DualTaskWeights {
+  Scalar absolute_linear{1};   ///< [s/m]: on the absolute velocity rows
+  Scalar absolute_angular{1};  ///< [s/rad]: on the absolute angular velocity rows
+  Scalar relative_linear{1};   ///< [s/m]: on the relative velocity rows
+  Scalar relative_angular{1};  ///< [s/rad]: on the relative angular velocity rows
+  Scalar master{1};            ///< on the master's joint rates
+  Scalar slave{1};             ///< on the slave's joint rates
+  /// Every weight finite and > 0, and no product of two of them overflows or underflows (the solves answer
+  /// Status::invalid_input otherwise).
+  bool valid() const noexcept {
+    using std::isfinite;
+    const Scalar w[6] = {absolute_linear, absolute_angular, relative_linear, relative_angular, master, slave};
+    for (const Scalar x : w)
+      if (!(isfinite(x) && x >= Scalar(1e-6) && x <= Scalar(1e6))) return false;
+    return true;
+  }
+};
+
+/// Options of dual_task_rates: those of the master/slave solves (CooperationOptions: damping, the feedback gains on
+/// the absolute and relative pose and twist residuals, limit checks, the null-space objective applied to both arms'
+/// joints), the weights and the alignment C of the absolute frame.
+template <typename Scalar>
+struct DualTaskOptions : CooperationOptions<Scalar> {
+  DualTaskWeights<Scalar> weights{};  ///< task and joint weights
+  /// C = T1_R_T1': the slave tool frame turned so that it faces as T2 does (see the file comment); a rotation.
+  Matrix3<Scalar> alignment{Matrix3<Scalar>::Identity()};
+  /// The CooperationOptions part, the weights and the alignment valid (Status::invalid_input otherwise).
+  bool valid() const noexcept {
+    return CooperationOptions<Scalar>::valid() && weights.valid() && detail::is_rotation(alignment);
+  }
+};
+
+/// One arm's part of a DualTaskRates.
+template <typename Scalar, int N>
+struct ArmRates {
+  JointVector<Scalar, N> qdot;   ///< joint velocities [rad/s or m/s]
+  JointVector<Scalar, N> qddot;  ///< joint accelerations [rad/s^2 or m/s^2]
+  JointFlags<N> limits{};        ///< limits qdot or qddot break (as SlaveRates::limits; never clamped)
+};
+
+/// Result of dual_task_rates: both arms' rates from one factorisation of the 12-row task Jacobian.
+template <typename Scalar, int NM, int NS>
+struct DualTaskRates {
+  Status status{Status::ok};        ///< numerical outcome, see dual_task_rates
+  ArmRates<Scalar, NM> master{};    ///< master joint rates
+  ArmRates<Scalar, NS> slave{};     ///< slave joint rates
+  /// sigma_min and damping of the weighted task Jacobian; residual_norm = ||J qdot - b|| (unweighted) of the
+  /// velocity solve.
+  Diagnostics<Scalar> diagnostics{};
+  Scalar acceleration_residual_norm{0};  ///< ||J qddot - (bdot - Jdot qdot)|| of the acceleration solve
+  /// Both arms' rates may be commanded as they are: usable(status) and no limit flag on either arm.
+  bool ok() const noexcept { return usable(status) && master.limits.none() && slave.limits.none(); }
+};
+
+/// Result of dual_task_time_scaling: the per-arm scalings (TimeScaling's fields, for that arm's joints) and their
+/// combination: the pair's largest scale is the smaller arm's, its sdot interval the intersection.
+template <typename Scalar, int NM, int NS>
+struct DualTaskScaling {
+  Status status{Status::ok};       ///< numerical outcome, see dual_task_time_scaling
+  TimeScaling<Scalar, NM> master;  ///< the master's V, A and bounds (its status is the pair's)
+  TimeScaling<Scalar, NS> slave;   ///< the slave's
+  Scalar max_scale{0};             ///< min of the arms' max_scale [dimensionless]; 0 without a usable solve
+  bool limited_by_master{false};   ///< the master's limit sets max_scale < 1 (else the slave's, or none)
+  Scalar scale{0};                 ///< the scale s the fields below are for [dimensionless]
+  Scalar sdot_min{0};              ///< max of the arms' sdot_min [1/s] (+-infinity and 0 as TimeScaling)
+  Scalar sdot_max{0};              ///< min of the arms' sdot_max [1/s]
+  bool feasible{false};            ///< [sdot_min, sdot_max] non-empty (both arms feasible, the intersection too)
+  bool speed_feasible{false};      ///< both arms' speeds within their limits at scale s
+  /// Scale s may be run as is: usable(status), feasible and speed_feasible.
+  bool ok() const noexcept { return usable(status) && feasible && speed_feasible; }
+};
+
+namespace detail {
+
+/// [R a; R b] for a 6-vector [a; b] (O1 -> O2 with R = O2_R_O1).
+template <typename Scalar>
+Vector6<Scalar> to_o2(const Matrix3<Scalar>& R, const Vector6<Scalar>& v) noexcept {
+  Vector6<Scalar> out;
+  out.template head<3>().noalias() = R * v.template head<3>();
+  out.template tail<3>().noalias() = R * v.template tail<3>();
+  return out;
+}
+
+/// [v]x.
+template <typename Scalar>
+Matrix3<Scalar> skew(const Vector3<Scalar>& v) noexcept {
+  Matrix3<Scalar> S;
+  S << Scalar(0), -v.z(), v.y(), v.z(), Scalar(0), -v.x(), -v.y(), v.x(), Scalar(0);
+  return S;
+}
+
+/// Both tools in O2 and the absolute frame's geometry, from one pass of each chain (Flags as chain_pass).
+template <typename Scalar, int NM, int NS>
+struct DualGeometry {
+  PassOut<Scalar, NM> m;  ///< master pass (O2)
+  PassOut<Scalar, NS> s;  ///< slave pass (O1)
+  Matrix3<Scalar> R1;     ///< slave tool rotation in O2
+  Vector3<Scalar> p1;     ///< slave tool origin in O2
+  Vector3<Scalar> sigma;  ///< MRPs of the aligned relative rotation R1 C R2^T (O2 axes)
+  Scalar cos_half{1};     ///< cos(phi / 2) >= 0 of that rotation (0 at phi = pi, where A is not defined)
+  Matrix3<Scalar> Ra;     ///< absolute rotation R2 (R2^T R1 C)^(1/2)
+  Vector3<Scalar> pa;     ///< absolute origin (p1 + p2) / 2
+};
+
+template <unsigned Flags, typename Scalar, int NM, int NS, typename DQM, typename DVM, typename DAM, typename DQS,
+          typename DVS, typename DAS>
+void dual_geometry(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DQM>& qm,
+                   const Eigen::MatrixBase<DVM>& qdm, const Eigen::MatrixBase<DAM>& qddm,
+                   const Eigen::MatrixBase<DQS>& qs, const Eigen::MatrixBase<DVS>& qds,
+                   const Eigen::MatrixBase<DAS>& qdds, const Matrix3<Scalar>& C, DualGeometry<Scalar, NM, NS>& g) noexcept {
+  chain_pass<Flags>(pair.master(), qm, qdm, qddm, g.m);
+  chain_pass<Flags>(pair.slave(), qs, qds, qdds, g.s);
+  const auto& Rb = pair.slave_base_rotation();
+  g.R1.noalias() = Rb * g.s.R;
+  g.p1.noalias() = Rb * g.s.p;
+  g.p1 += pair.slave_base_translation();
+  g.pa = Scalar(0.5) * (g.p1 + g.m.p);
+  // Aligned relative rotation in T2 (R2^T R1 C) as a unit quaternion with w >= 0 (phi <= pi).
+  const Matrix3<Scalar> Rrel = g.m.R.transpose() * g.R1 * C;
+  Eigen::Quaternion<Scalar> q(Rrel);
+  q.normalize();
+  if (q.w() < Scalar(0)) q.coeffs() = -q.coeffs();
+  g.cos_half = q.w();
+  const Vector3<Scalar> sigma_t2 = q.vec() / (Scalar(1) + q.w());  // MRPs tan(phi/4) k, in T2
+  g.sigma.noalias() = g.m.R * sigma_t2;
+  // Half rotation: the quaternion (1 + w, v) normalised.
+  Eigen::Quaternion<Scalar> h(Scalar(1) + q.w(), q.x(), q.y(), q.z());
+  h.normalize();
+  g.Ra.noalias() = g.m.R * h.toRotationMatrix();
+}
+
+/// d/dt of the MRP vector sigma (O2 axes) for tool angular velocities w1, w2 (O2): with Q' = R1 C R2^T the aligned
+/// relative rotation and w_Q = w1 - Q' w2 its angular velocity (O2),
+/// sigma_dot = ((1 - |sigma|^2) I - 2 [sigma]x + 2 sigma sigma^T) w_Q / 4.
+template <typename Scalar, int NM, int NS>
+Vector3<Scalar> sigma_rate(const DualGeometry<Scalar, NM, NS>& g, const Vector3<Scalar>& w1,
+                           const Vector3<Scalar>& w2) noexcept {
+  // Q' w2 with Q' formed from its MRPs s (O2 axes): Q' = I + (8 [s]x^2 + 4 (1 - |s|^2) [s]x) / (1 + |s|^2)^2.
+  const Vector3<Scalar>& s = g.sigma;
+  const Scalar s2 = s.squaredNorm();
+  const Vector3<Scalar> sxw = s.cross(w2), sxsxw = s.cross(sxw);
+  const Scalar d = (Scalar(1) + s2) * (Scalar(1) + s2);
+  const Vector3<Scalar> Qw2 = w2 + (Scalar(8) * sxsxw + Scalar(4) * (Scalar(1) - s2) * sxw) / d;
+  const Vector3<Scalar> wq = w1 - Qw2;
+  return Scalar(0.25) * ((Scalar(1) - s2) * wq - Scalar(2) * s.cross(wq) + Scalar(2) * s * s.dot(wq));
+}
+
+/// The 12 x n task Jacobian in O2 (relative rows in O2 axes, not T2): [J_a; J_r], and with want_dot its time
+/// derivative along the passes' rates (the passes must hold kJdot).
+template <typename Scalar, int NM, int NS>
+void dual_jacobian_o2(const CooperativePair<Scalar, NM, NS>& pair, const DualGeometry<Scalar, NM, NS>& g,
+                      DualTaskJacobian<Scalar, NM, NS>& J, DualTaskJacobian<Scalar, NM, NS>* Jd) noexcept {
+  const Eigen::Index nm = pair.master().size(), ns = pair.slave().size();
+  const auto& Rb = pair.slave_base_rotation();
+  const Matrix3<Scalar> I = Matrix3<Scalar>::Identity();
+  const Matrix3<Scalar> S = skew<Scalar>(g.sigma);
+  const Matrix3<Scalar> P = skew<Scalar>(Vector3<Scalar>(g.p1 - g.m.p));
+  const Matrix3<Scalar> Ap = Scalar(0.5) * (I + S), Am = Scalar(0.5) * (I - S);
+  J.resize(12, nm + ns);
+  auto master_cols = [&](DualTaskJacobian<Scalar, NM, NS>& out, const JacobianMatrix<Scalar, NM>& Jm) {
+    auto c = out.leftCols(nm);
+    c.template middleRows<3>(0) = Scalar(0.5) * Jm.template topRows<3>();
+    c.template middleRows<3>(3).noalias() = Ap * Jm.template bottomRows<3>();
+    c.template middleRows<3>(6) = -Jm.template topRows<3>();
+    c.template middleRows<3>(6).noalias() += P * Jm.template bottomRows<3>();
+    c.template middleRows<3>(9) = -Jm.template bottomRows<3>();
+  };
+  auto slave_cols = [&](DualTaskJacobian<Scalar, NM, NS>& out, const JacobianMatrix<Scalar, NS>& Js) {
+    auto c = out.rightCols(ns);
+    c.template middleRows<3>(6).noalias() = Rb * Js.template topRows<3>();
+    c.template middleRows<3>(9).noalias() = Rb * Js.template bottomRows<3>();
+    c.template middleRows<3>(0) = Scalar(0.5) * c.template middleRows<3>(6);
+    c.template middleRows<3>(3).noalias() = Am * c.template middleRows<3>(9);
+  };
+  master_cols(J, g.m.J);
+  slave_cols(J, g.s.J);
+  if (Jd == nullptr) return;
+  // d/dt: the blocks' rates plus the rates of S (sigma_dot) and P (p1dot - p2dot), with the passes' twists.
+  Jd->resize(12, nm + ns);
+  master_cols(*Jd, g.m.Jd);
+  slave_cols(*Jd, g.s.Jd);
+  const Vector3<Scalar> w1 = Rb * g.s.twist.template tail<3>(), w2 = g.m.twist.template tail<3>();
+  const Vector3<Scalar> v12 = Rb * g.s.twist.template head<3>() - g.m.twist.template head<3>();
+  const Vector3<Scalar> sdot = sigma_rate<Scalar>(g, w1, w2);
+  const Matrix3<Scalar> Sd = Scalar(0.5) * skew<Scalar>(sdot);
+  Jd->leftCols(nm).template middleRows<3>(3).noalias() += Sd * g.m.J.template bottomRows<3>();
+  Jd->rightCols(ns).template middleRows<3>(3).noalias() -= Sd * J.rightCols(ns).template middleRows<3>(9);
+  Jd->leftCols(nm).template middleRows<3>(6).noalias() += skew<Scalar>(v12) * g.m.J.template bottomRows<3>();
+}
+
+}  // namespace detail
+
+namespace detail {
+
+/// The absolute and relative twists of both tools' motion (O2 axes for both): [p_a dot; omega_a; v_r; omega_r] with
+/// v_r = v1 - v2 - omega2 x (p1 - p2), omega_r = omega1 - omega2, from the tool twists t2 (O2) and t1 (O2).
+template <typename Scalar>
+Eigen::Matrix<Scalar, 12, 1> dual_twist_o2(const Vector6<Scalar>& t2, const Vector6<Scalar>& t1,
+                                           const Vector3<Scalar>& p12, const Vector3<Scalar>& sigma) noexcept {
+  Eigen::Matrix<Scalar, 12, 1> x;
+  const Vector3<Scalar> w2 = t2.template tail<3>(), w1 = t1.template tail<3>(), wr = w1 - w2;
+  x.template segment<3>(0) = Scalar(0.5) * (t1.template head<3>() + t2.template head<3>());
+  x.template segment<3>(3) = Scalar(0.5) * (w1 + w2) + Scalar(0.5) * wr.cross(sigma);
+  x.template segment<3>(6) = t1.template head<3>() - t2.template head<3>() - w2.cross(p12);
+  x.template segment<3>(9) = wr;
+  return x;
+}
+
+/// The relative rows 6-11 of x turned by R2: into O2 (to_o2, R2 times them) or into T2 (R2^T times them).
+template <typename Scalar>
+void rotate_relative_rows(const Matrix3<Scalar>& R2, Eigen::Matrix<Scalar, 12, 1>& x, bool to_o2) noexcept {
+  for (int k = 6; k < 12; k += 3) {
+    const Vector3<Scalar> v = x.template segment<3>(k);
+    if (to_o2)
+      x.template segment<3>(k).noalias() = R2 * v;
+    else
+      x.template segment<3>(k).noalias() = R2.transpose() * v;
+  }
+}
+
+}  // namespace detail
+
+/// The relative motion a Grasp describes (cooperation.hpp's grasp: T1 in T2), as the relative part of a
+/// DualTaskMotion: pose = grasp.pose(), twist = [r_dot; theta_dot a], acceleration = [r_ddot; theta_ddot a], a the
+/// unit spin axis. An evaluation.
+/// - Frames: T2 coordinates (the grasp's).
+/// - Units: m, m/s, m/s^2; rad/s, rad/s^2.
+/// - Sizes: a Grasp in, a FrameMotion out.
+/// - Pre: grasp.valid() (not checked: an evaluation).
+/// - Status: none (an evaluation).
+/// - Eq: 7 and its rates (the relative motion of eqs 8-13).
+template <typename Scalar>
+FrameMotion<Scalar> relative_motion(const Grasp<Scalar>& grasp) noexcept {
+  FrameMotion<Scalar> f;
+  f.pose = grasp.pose();
+  const Vector3<Scalar> a = grasp.unit_spin_axis();
+  f.twist << grasp.r_dot, grasp.theta_dot * a;
+  f.acceleration << grasp.r_ddot, grasp.theta_ddot * a;
+  return f;
+}
+
+/// Forward map of the cooperative task space: the absolute frame's and the relative pose's motion for the two arms'
+/// states (q, qdot, qddot each; the file comment defines the frames). An evaluation: inputs are assumed finite.
+/// - Frames: absolute in O2, relative in T2 (see DualTaskMotion); joint spaces in.
+/// - Units: m, rad and their rates.
+/// - Sizes: master pair.master().size() entries (each vector), slave pair.slave().size().
+/// - Pre: pair.valid(), finite inputs, alignment a rotation, the aligned relative angle below pi (not checked: an
+///   evaluation; dual_task_rates checks them).
+/// - Status: none (an evaluation).
+/// - Eq: the pose of eqs 5-6 and its rates, in absolute and relative coordinates (docs/math.md, "The symmetric
+///   formulation").
+template <typename Scalar, int NM, int NS>
+DualTaskMotion<Scalar> dual_task_motion(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                                        const ArmState<Scalar, NS>& slave,
+                                        const typename Pose<Scalar>::LinearMatrixType& alignment =
+                                            Matrix3<Scalar>::Identity()) noexcept {
+  using namespace detail;
+  DualGeometry<Scalar, NM, NS> g;
+  dual_geometry<kBias | kAccel>(pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, slave.qddot,
+                                alignment, g);
+  const auto& Rb = pair.slave_base_rotation();
+  const Vector6<Scalar> t2 = g.m.twist, t1 = to_o2(Rb, g.s.twist);
+  const Vector6<Scalar> a2 = g.m.accel + g.m.bias, a1 = to_o2(Rb, Vector6<Scalar>(g.s.accel + g.s.bias));
+  const Vector3<Scalar> p12 = g.p1 - g.m.p;
+  Eigen::Matrix<Scalar, 12, 1> x = dual_twist_o2<Scalar>(t2, t1, p12, g.sigma);
+  // Accelerations (O2): d/dt of each row of dual_twist_o2.
+  const Vector3<Scalar> w1 = t1.template tail<3>(), w2 = t2.template tail<3>(), wr = w1 - w2;
+  const Vector3<Scalar> al1 = a1.template tail<3>(), al2 = a2.template tail<3>();
+  const Vector3<Scalar> v12 = t1.template head<3>() - t2.template head<3>();
+  const Vector3<Scalar> sdot = sigma_rate<Scalar>(g, w1, w2);
+  Eigen::Matrix<Scalar, 12, 1> xd;
+  xd.template segment<3>(0) = Scalar(0.5) * (a1.template head<3>() + a2.template head<3>());
+  xd.template segment<3>(3) =
+      Scalar(0.5) * (al1 + al2) + Scalar(0.5) * (al1 - al2).cross(g.sigma) + Scalar(0.5) * wr.cross(sdot);
+  xd.template segment<3>(6) = a1.template head<3>() - a2.template head<3>() - al2.cross(p12) - w2.cross(v12);
+  xd.template segment<3>(9) = al1 - al2;
+  DualTaskMotion<Scalar> out;
+  out.absolute.pose.linear() = g.Ra;
+  out.absolute.pose.translation() = g.pa;
+  out.absolute.twist = x.template head<6>();
+  out.absolute.acceleration = xd.template head<6>();
+  // Relative, T2 coordinates: r = R2^T p12, r_dot = R2^T v_r, r_ddot = R2^T (v_r dot - w2 x v_r); likewise omega.
+  const Matrix3<Scalar> R2t = g.m.R.transpose();
+  out.relative.pose.linear().noalias() = R2t * g.R1;
+  out.relative.pose.translation().noalias() = R2t * p12;
+  for (int k = 0; k < 6; k += 3) {
+    const Vector3<Scalar> v = x.template segment<3>(6 + k), vd = xd.template segment<3>(6 + k);
+    out.relative.twist.template segment<3>(k).noalias() = R2t * v;
+    out.relative.acceleration.template segment<3>(k).noalias() = R2t * Vector3<Scalar>(vd - w2.cross(v));
+  }
+  return out;
+}
+
+/// The 12 x (nm + ns) Jacobian of the cooperative task space: J [q_master_dot; q_slave_dot] = [absolute twist (O2);
+/// relative twist (T2)] of dual_task_motion. Columns: master joints, then slave joints. An evaluation.
+/// - Frames: rows 0-5 O2 (absolute frame A), rows 6-11 T2 (relative pose); see the file comment.
+/// - Units: linear rows m/rad or m/m, angular rows rad/rad or 0 (as jacobian()).
+/// - Sizes: q_master pair.master().size(), q_slave pair.slave().size(); the result 12 x (nm + ns).
+/// - Pre: as dual_task_motion (not checked: an evaluation).
+/// - Status: none (an evaluation).
+/// - Eq: the Jacobians of eqs 8-9 in absolute and relative coordinates (docs/math.md, "The symmetric formulation").
+template <typename Scalar, int NM, int NS, typename DM, typename DS>
+DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar, NM, NS>& pair,
+                                                    const Eigen::MatrixBase<DM>& q_master,
+                                                    const Eigen::MatrixBase<DS>& q_slave,
+                                                    const typename Pose<Scalar>::LinearMatrixType& alignment =
+                                                        Matrix3<Scalar>::Identity()) noexcept {
+  using namespace detail;
+  DualGeometry<Scalar, NM, NS> g;
+  dual_geometry<kJacobian>(pair, q_master, q_master, q_master, q_slave, q_slave, q_slave, alignment, g);
+  DualTaskJacobian<Scalar, NM, NS> J;
+  dual_jacobian_o2<Scalar, NM, NS>(pair, g, J, nullptr);
+  const Matrix3<Scalar> R2t = g.m.R.transpose();
+  for (int k = 6; k < 12; k += 3) {
+    const Eigen::Matrix<Scalar, 3, dual_size<NM, NS>> rows = J.template middleRows<3>(k);
+    J.template middleRows<3>(k).noalias() = R2t * rows;
+  }
+  return J;
+}
+
+/// The symmetric solve, one tick: both arms' joint velocities for a commanded absolute and relative motion, and
+/// their accelerations at the arms' state (q, qdot), from one factorisation of the weighted 12 x n task Jacobian
+/// (n = nm + ns >= 12). With J the O2 task Jacobian and b the commanded twists (relative ones turned into O2),
+///   qdot = D (W J D)^+ W (b + pose_gain e) [+ null space],
+///   qddot = D (W J D)^+ W (bdot - Jdot qdot + accel_stiffness e + accel_damping (b - J qdot)) [+ null space],
+/// W the task weights, D = diag(1/master, 1/slave) the joint weights, ^+ the damped inverse of DampingOptions, and
+/// e = [absolute pose error; relative pose error] (O2: p_target - p, log(R_target R^T)). For n > 12 the
+/// minimum-norm solution (in the weighted norm) gains options.null_space's objective, applied to each arm's joints
+/// and projected into the null space, and the acceleration is the velocity's time derivative (as slave_rates;
+/// docs/math.md, "Redundant slaves"). Master/slave is the special case in which the master's rates are given: the
+/// rates of slave_rates with the master's, turned into a command by dual_task_motion, are this solve's answer
+/// (uniquely for n = 12; for a 6-joint master and a redundant slave too, as the null space is the slave's).
+/// No allocation for fixed sizes (the damped path of run-time sizes allocates, as Eigen's SVD does).
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param master master state (q, qdot; qddot is not read), pair.master().size() entries each
+/// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
+/// \param command commanded absolute (O2) and relative (T2) motion (see DualTaskMotion)
+/// \param options damping, gains, limit checks, null-space objective, weights, alignment (DualTaskOptions)
+/// - Frames: joint spaces; the command as DualTaskMotion; the solve in O2.
+/// - Units: qdot rad/s or m/s, qddot rad/s^2 or m/s^2; gains as CooperationOptions; weights as DualTaskWeights.
+/// - Sizes: as the parameters; nm + ns >= 12; the arms' results have their chains' sizes.
+/// - Pre: none enforced by assertion; validity, sizes and finiteness are checked.
+/// - Status: ok; damped (usable, near a singularity of the weighted task Jacobian); singular (as slave_rates:
+///   sigma_min below options.damping.singular_threshold, or a non-finite solution: rates zero); invalid_input
+///   (invalid pair or options, a wrong size, nm + ns < 12, a command whose rotations are not orthonormal, the
+///   aligned relative rotation at pi (the absolute frame is not defined there), or finite inputs so large a term
+///   overflows: rates zero); non_finite_input (NaN/Inf in an input: rates zero). Independently, each arm's `limits`
+///   flags its joints as SlaveRates does (never clamped).
+/// - Eq: 8-13 in the cooperative task space (docs/math.md, "The symmetric formulation").
+template <typename Scalar, int NM, int NS>
+DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, NS>& pair,
+                                              const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+                                              const DualTaskMotion<Scalar>& command,
+                                              const DualTaskOptions<Scalar>& options = {}) noexcept {
+  using namespace detail;
+  constexpr int N = dual_size<NM, NS>;
+  using Vec12 = Eigen::Matrix<Scalar, 12, 1>;
+  const Eigen::Index nm = pair.master().size(), ns = pair.slave().size(), n = nm + ns;
+  DualTaskRates<Scalar, NM, NS> res;
+  res.master.qdot.setZero(nm);
+  res.master.qddot.setZero(nm);
+  res.master.limits.reset(static_cast<int>(nm));
+  res.slave.qdot.setZero(ns);
+  res.slave.qddot.setZero(ns);
+  res.slave.limits.reset(static_cast<int>(ns));
+  auto fail = [&](Status st) {
+    res.status = st;
+    return res;
+  };
+  if (!pair.valid() || !options.valid() || n < 12 || master.q.size() != nm || master.qdot.size() != nm ||
+      slave.q.size() != ns || slave.qdot.size() != ns)
+    return fail(Status::invalid_input);
+  if (!all_finite_each(master.q, master.qdot, slave.q, slave.qdot) || !command.absolute.finite() ||
+      !command.relative.finite())
+    return fail(Status::non_finite_input);
+  if (!command.valid()) return fail(Status::invalid_input);
+
+  DualGeometry<Scalar, NM, NS> g;
+  dual_geometry<kJdot>(pair, master.q, master.qdot, master.qdot, slave.q, slave.qdot, slave.qdot, options.alignment,
+                       g);
+  if (!(g.cos_half > Scalar(4) * Constants<Scalar>::epsilon())) return fail(Status::invalid_input);
+  DualTaskJacobian<Scalar, NM, NS> J, Jd;
+  dual_jacobian_o2<Scalar, NM, NS>(pair, g, J, &Jd);
+  JointVector<Scalar, N> xs(n);  // the state's rates [master; slave]
+  xs << master.qdot, slave.qdot;
+
+  // Commanded twist b and its rate bdot, O2 (the relative rows turned from T2: d/dt (R2 u) = w2 x R2 u + R2 u_dot).
+  const Matrix3<Scalar>& R2 = g.m.R;
+  const Vector3<Scalar> w2 = g.m.twist.template tail<3>();
+  Vec12 b, bd;
+  b << command.absolute.twist, command.relative.twist;
+  bd << command.absolute.acceleration, command.relative.acceleration;
+  rotate_relative_rows<Scalar>(R2, b, true);
+  rotate_relative_rows<Scalar>(R2, bd, true);
+  for (int k = 6; k < 12; k += 3) bd.template segment<3>(k) += w2.cross(Vector3<Scalar>(b.template segment<3>(k)));
+  Vec12 e = Vec12::Zero();
+  if (options.pose_gain != Scalar(0) || options.accel_stiffness != Scalar(0)) {
+    const Pose<Scalar>& A = command.absolute.pose;
+    const Pose<Scalar>& G = command.relative.pose;
+    e.template head<6>() = pose_difference<Scalar>(g.Ra, g.pa, A.linear(), A.translation());
+    e.template tail<6>() =
+        pose_difference<Scalar>(g.R1, g.p1, Matrix3<Scalar>(R2 * G.linear()), Vector3<Scalar>(g.m.p + R2 * G.translation()));
+  }
+  const Vec12 bv = b + options.pose_gain * e;
+  Vec12 ba = bd - Jd * xs + options.accel_stiffness * e;
+  if (options.accel_damping != Scalar(0)) ba += options.accel_damping * (b - J * xs);
+
+  // Weights: J_w = W J D, b_w = W b; y = J_w^+ b_w (+ null space), x = D y.
+  const DualTaskWeights<Scalar>& wt = options.weights;
+  Vec12 wrow;
+  wrow << Vector3<Scalar>::Constant(wt.absolute_linear), Vector3<Scalar>::Constant(wt.absolute_angular),
+      Vector3<Scalar>::Constant(wt.relative_linear), Vector3<Scalar>::Constant(wt.relative_angular);
+  JointVector<Scalar, N> dcol(n);
+  dcol << JointVector<Scalar, NM>::Constant(nm, Scalar(1) / wt.master),
+      JointVector<Scalar, NS>::Constant(ns, Scalar(1) / wt.slave);
+  const DualTaskJacobian<Scalar, NM, NS> Jw = wrow.asDiagonal() * J * dcol.asDiagonal();
+  const Vec12 bvw = wrow.cwiseProduct(bv), baw = wrow.cwiseProduct(ba);
+  if (!all_finite(bvw) || !all_finite(baw) || !all_finite(Jw) || !all_finite(Jd)) return fail(Status::invalid_input);
+
+  DampedInverse<Scalar, N, 12> inv;
+  const Status st = inv.compute(Jw, options.damping);
+  res.diagnostics.min_singular_value = inv.min_singular_value();
+  res.diagnostics.damping = inv.damping();
+  JointVector<Scalar, N> y(n), ydd(n);
+  inv.solve(bvw, y);
+  inv.solve(baw, ydd);
+  // A redundant pair (n > 12): the objective's z for each arm, in y coordinates (z_y = D^-1 z), projected twice
+  // (as solve_slave: the rounding of (J J^T)^-1 would otherwise leak into the task).
+  if constexpr (N == Eigen::Dynamic || N > 12) {
+    if (n > 12) {
+      JointVector<Scalar, NM> zm = JointVector<Scalar, NM>::Zero(nm), zdm = zm;
+      JointVector<Scalar, NS> zs = JointVector<Scalar, NS>::Zero(ns), zds = zs;
+      add_null_space_objective(pair.master(), options.null_space, master.q, master.qdot, zm, zdm);
+      add_null_space_objective(pair.slave(), options.null_space, slave.q, slave.qdot, zs, zds);
+      JointVector<Scalar, N> z(n), zd(n);
+      z << zm, zs;
+      zd << zdm, zds;
+      z.array() /= dcol.array();
+      zd.array() /= dcol.array();
+      auto project_out = [&](JointVector<Scalar, N>& u) {
+        JointVector<Scalar, N> Pu(n);
+        for (int pass = 0; pass < 2; ++pass) {
+          const Vec12 Ju = Jw * u;
+          inv.solve(Ju, Pu);
+          u -= Pu;
+        }
+      };
+      const bool has_null = !z.isZero(0) || !zd.isZero(0);
+      if (has_null) {
+        JointVector<Scalar, N> u = z;
+        project_out(u);
+        y += u;
+      }
+      // qddot = J^+ (bdot - Jdot qdot) + N (Jdot^T J^+T (qdot - z) + zdot), in y coordinates (Jdot_w = W Jdot D).
+      JointVector<Scalar, N> v = xs.cwiseQuotient(dcol);
+      if (has_null) v -= z;
+      const Vec12 t = inv.solve_transpose(v);
+      JointVector<Scalar, N> u = dcol.asDiagonal() * (Jd.transpose() * wrow.cwiseProduct(t));
+      if (has_null) u += zd;
+      project_out(u);
+      ydd += u;
+    }
+  }
+  const JointVector<Scalar, N> x = dcol.cwiseProduct(y), xdd = dcol.cwiseProduct(ydd);
+  res.diagnostics.residual_norm = safe_norm(J * x - bv);
+  res.acceleration_residual_norm = safe_norm(J * xdd - ba);
+  if (!all_finite(x) || !all_finite(xdd)) return fail(Status::singular);
+  res.master.qdot = x.head(nm);
+  res.slave.qdot = x.tail(ns);
+  res.master.qddot = xdd.head(nm);
+  res.slave.qddot = xdd.tail(ns);
+  if (options.check_limits) {
+    const Scalar h = options.limit_horizon;
+    flag_velocity_limits(pair.master(), master.q, res.master.qdot, h, res.master.limits);
+    flag_acceleration_limits(pair.master(), master.q, master.qdot, res.master.qddot, h, res.master.limits);
+    flag_velocity_limits(pair.slave(), slave.q, res.slave.qdot, h, res.slave.limits);
+    flag_acceleration_limits(pair.slave(), slave.q, slave.qdot, res.slave.qddot, h, res.slave.limits);
+  }
+  res.status = st;
+  return res;
+}
+
+/// Limit-aware time scaling of a symmetric plan at one instant (as slave_time_scaling, for both arms): with the
+/// command's twists and accelerations taken with respect to plan time tau (tau_dot = s, tau_ddot = sdot), both arms'
+/// rates are q_dot = s V and q_ddot = s^2 A + sdot V, V = dual_task_rates' velocity of the nominal plan and A its
+/// acceleration at the state q_dot = V (the task twist is linear in the rates, its rate quadratic in the rates plus
+/// linear in the accelerations, and the weighted damped solve linear in its right side). Each arm's limits give its
+/// bounds (TimeScaling's rules); the pair's are the tighter ones. Feedback, the null-space objective and limit flags
+/// are not part of the scaling: the solves use options' damping, weights and alignment only.
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param q_master master joints, pair.master().size() entries
+/// \param q_slave slave joints, pair.slave().size() entries
+/// \param command_nominal the plan's absolute and relative motion with rates per plan second
+/// \param scale current scale s = dtau/dt, finite and >= 0
+/// \param options as dual_task_rates (only damping, weights and alignment are used; it must be valid() as a whole)
+/// - Frames: as dual_task_rates.
+/// - Units: scale dimensionless, sdot 1/s; V rad/s or m/s, A rad/s^2 or m/s^2 per plan second.
+/// - Sizes: q_master pair.master().size(), q_slave pair.slave().size(); the arms' parts their chains' sizes.
+/// - Pre: none enforced by assertion; checked as dual_task_rates, plus the scale.
+/// - Status: that of the two solves (the worse); invalid_input also for a scale that is negative or not finite. With
+///   a status that is not usable there is no scale (max_scale = 0, interval empty).
+/// - Eq: 8-13 in the cooperative task space under tau_dot = s (docs/math.md, "Limit-aware time scaling").
+template <typename Scalar, int NM, int NS, typename DM, typename DS>
+DualTaskScaling<Scalar, NM, NS> dual_task_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
+                                                       const Eigen::MatrixBase<DM>& q_master,
+                                                       const Eigen::MatrixBase<DS>& q_slave,
+                                                       const DualTaskMotion<Scalar>& command_nominal, Scalar scale,
+                                                       const DualTaskOptions<Scalar>& options = {}) noexcept {
+  using std::isfinite;
+  const Eigen::Index nm = pair.master().size(), ns = pair.slave().size();
+  DualTaskScaling<Scalar, NM, NS> r;
+  r.master.qdot_nominal.setZero(nm);
+  r.master.qddot_nominal.setZero(nm);
+  r.slave.qdot_nominal.setZero(ns);
+  r.slave.qddot_nominal.setZero(ns);
+  r.scale = isfinite(scale) ? scale : Scalar(0);
+  r.master.scale = r.slave.scale = r.scale;
+  auto fail = [&](Status st) {
+    r.status = r.master.status = r.slave.status = st;
+    return r;
+  };
+  if (!(isfinite(scale) && scale >= Scalar(0)) || !options.valid() || q_master.size() != nm || q_slave.size() != ns)
+    return fail(Status::invalid_input);
+  DualTaskOptions<Scalar> o{};
+  o.damping = options.damping;
+  o.weights = options.weights;
+  o.alignment = options.alignment;
+  o.check_limits = false;
+  const ArmState<Scalar, NM> m0(q_master, JointVector<Scalar, NM>::Zero(nm));
+  const ArmState<Scalar, NS> s0(q_slave, JointVector<Scalar, NS>::Zero(ns));
+  const DualTaskRates<Scalar, NM, NS> v = dual_task_rates(pair, m0, s0, command_nominal, o);
+  r.master.qdot_nominal = v.master.qdot;
+  r.slave.qdot_nominal = v.slave.qdot;
+  r.master.diagnostics = r.slave.diagnostics = v.diagnostics;
+  if (!usable(v.status)) return fail(v.status);
+  const ArmState<Scalar, NM> m1(q_master, v.master.qdot);
+  const ArmState<Scalar, NS> s1(q_slave, v.slave.qdot);
+  const DualTaskRates<Scalar, NM, NS> a = dual_task_rates(pair, m1, s1, command_nominal, o);
+  r.master.qddot_nominal = a.master.qddot;
+  r.slave.qddot_nominal = a.slave.qddot;
+  const Status st = worst(v.status, a.status);
+  if (!usable(st)) return fail(st);
+  r.status = r.master.status = r.slave.status = st;
+  detail::scale_bounds<Scalar, NM>(pair.master(), r.scale, r.master);
+  detail::scale_bounds<Scalar, NS>(pair.slave(), r.scale, r.slave);
+  r.max_scale = r.master.max_scale < r.slave.max_scale ? r.master.max_scale : r.slave.max_scale;
+  r.limited_by_master = r.master.max_scale < Scalar(1) && r.master.max_scale <= r.slave.max_scale;
+  r.speed_feasible = r.master.speed_feasible && r.slave.speed_feasible;
+  const Scalar lo = r.master.sdot_min > r.slave.sdot_min ? r.master.sdot_min : r.slave.sdot_min;
+  const Scalar hi = r.master.sdot_max < r.slave.sdot_max ? r.master.sdot_max : r.slave.sdot_max;
+  r.feasible = r.master.feasible && r.slave.feasible && lo <= hi;
+  r.sdot_min = r.feasible ? lo : Scalar(0);
+  r.sdot_max = r.feasible ? hi : Scalar(0);
+  return r;
+}
+
+}  // namespace coopkin
