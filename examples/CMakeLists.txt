@@ -18,6 +18,13 @@ if(TARGET coopkin::urdf)  # the URDF loader needs urdfdom (COOPKIN_HAVE_URDF)
     add_test(NAME example_05_pair_from_urdf COMMAND 05_pair_from_urdf
              ${PROJECT_SOURCE_DIR}/tests/data/robots/ur5e.urdf ${PROJECT_SOURCE_DIR}/tests/data/robots/iiwa14.urdf)
   endif()
+  coopkin_example(07_dual_arm_carry 07_dual_arm_carry.cpp)
+  target_link_libraries(07_dual_arm_carry PRIVATE coopkin::urdf)
+  if(COOPKIN_BUILD_TESTS)
+    add_test(NAME example_07_dual_arm_carry COMMAND 07_dual_arm_carry
+             ${PROJECT_SOURCE_DIR}/tests/data/robots/ur5e.urdf ${PROJECT_SOURCE_DIR}/tests/data/robots/iiwa14.urdf
+             ${CMAKE_CURRENT_BINARY_DIR}/dual_arm_carry.svg)
+  endif()
 endif()
 
 coopkin_example(bolt_nut bolt_nut/main.cpp)

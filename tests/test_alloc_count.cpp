@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "coopkin/coopkin.hpp"
+#include "robots.hpp"
 
 extern "C" void* __libc_malloc(std::size_t);
 extern "C" void* __libc_calloc(std::size_t, std::size_t);
@@ -79,6 +80,34 @@ void expect_no_alloc(const char* what, F&& f) {
   }
 }
 
+/// Inputs of the symmetric solves for a pair at (qm, qs): an alignment C that makes the aligned relative rotation a
+/// 0.5 rad turn there, and a command at the current absolute and relative poses with non-zero rates.
+template <typename S>
+struct DualInputs {
+  Eigen::Matrix<S, 3, 3> C;
+  coopkin::DualTaskMotion<S> command;
+};
+template <typename S, int NM, int NS>
+DualInputs<S> dual_inputs(const coopkin::CooperativePair<S, NM, NS>& pair, const Eigen::Matrix<S, NM, 1>& qm,
+                          const Eigen::Matrix<S, NS, 1>& qs) {
+  using namespace coopkin;
+  using V3 = Eigen::Matrix<S, 3, 1>;
+  const Pose<S> T2 = forward_kinematics(pair.master(), qm);
+  const Pose<S> T1 = pair.slave_base() * forward_kinematics(pair.slave(), qs);
+  const Eigen::Matrix<S, 3, 3> turn = Eigen::AngleAxis<S>(S(0.5), V3(S(1), S(2), S(3)).normalized()).toRotationMatrix();
+  DualInputs<S> in;
+  in.C = Eigen::Quaternion<S>(Eigen::Matrix<S, 3, 3>(T1.linear().transpose() * T2.linear() * turn))
+             .normalized()
+             .toRotationMatrix();
+  in.command = dual_task_motion(pair, ArmState<S, NM>(qm, Eigen::Matrix<S, NM, 1>::Zero()),
+                                ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), in.C);
+  in.command.absolute.twist << S(0.05), S(-0.02), S(0.01), S(0.1), S(0), S(-0.1);
+  in.command.relative.twist << S(0.01), S(0), S(-0.01), S(0), S(0.05), S(0);
+  in.command.absolute.acceleration << S(0.1), S(0), S(0), S(0), S(-0.2), S(0.1);
+  in.command.relative.acceleration << S(0), S(0.02), S(0), S(0.1), S(0), S(0);
+  return in;
+}
+
 template <typename S>
 void run() {
   using namespace coopkin;
@@ -143,6 +172,73 @@ void run() {
   expect_no_alloc<S>("screw feed profile", [&] { sink += feed.grasp(S(3)).theta; });
   expect_no_alloc<S>("axis_misalignment", [&] { sink += axis_misalignment(T, T).offset; });
   expect_no_alloc<S>("body_pose_from_markers", [&] { sink += body_pose_from_markers(body, meas).rms_error; });
+  // The symmetric formulation (dual_task.hpp): the square 6+6 cell and a redundant 6+7 pair (UR5e + iiwa14), with
+  // feedback, the joint-limit objective, and singular cases (the cell's wrist-singular slave, a UR5e master with
+  // q5 = 0) that take the SVD path (checked: they do not solve ok).
+  const CooperativePair<S, 6, 7> pair67(test::robots::ur5e<S>(), test::robots::iiwa14<S>(),
+                                        make_pose<S>(Eigen::Matrix<S, 3, 1>(S(0.9), S(0.1), S(0)),
+                                                     Eigen::Matrix<S, 3, 1>(S(0), S(0), S(3))));
+  Q qu;
+  qu << S(0.2), S(-1.2), S(1.4), S(-0.9), S(1.1), S(0.3);
+  Q qusing = qu;
+  qusing(4) = S(0);  // UR5e wrist singular
+  Eigen::Matrix<S, 7, 1> qi, qdi;
+  qi << S(0.3), S(0.6), S(-0.2), S(-1.2), S(0.4), S(0.8), S(-0.3);
+  qdi.setConstant(S(-0.1));
+  const DualInputs<S> d66 = dual_inputs(cell, qm, qs), d67 = dual_inputs(pair67, qu, qi);
+  DualTaskOptions<S> o66;
+  o66.pose_gain = S(20);
+  o66.accel_stiffness = S(100);
+  o66.accel_damping = S(20);
+  o66.alignment = d66.C;
+  DualTaskOptions<S> o67 = o66, o67n = o66;
+  o67.alignment = o67n.alignment = d67.C;
+  o67n.null_space.objective = NullSpaceObjective::joint_limit_avoidance;
+  o67n.null_space.gain = S(2);
+  const ArmState<S, 6> ums(qu, qd), umsing(qusing, qd), umacc(qu, qd, qdd);
+  const ArmState<S, 7> iss(qi, qdi);
+  auto expect_status = [&](const char* what, Status st, bool singular) {
+    const bool good = singular ? (st == Status::damped || st == Status::singular) : st == Status::ok;
+    if (!good) {
+      ++failures;
+      std::printf("FAILED %s<%s>: status %d, wanted %s\n", what, sizeof(S) == 8 ? "double" : "float",
+                  static_cast<int>(st), singular ? "damped or singular" : "ok");
+    }
+  };
+  expect_status("dual_task_rates", dual_task_rates(cell, ms, ss, d66.command, o66).status, false);
+  expect_status("dual_task_rates (singular)", dual_task_rates(cell, ms, ssing, d66.command, o66).status, true);
+  expect_status("dual_task_rates 6+7", dual_task_rates(pair67, ums, iss, d67.command, o67).status, false);
+  expect_status("dual_task_rates 6+7 (limit avoidance)", dual_task_rates(pair67, ums, iss, d67.command, o67n).status,
+                false);
+  expect_status("dual_task_rates 6+7 (singular)", dual_task_rates(pair67, umsing, iss, d67.command, o67n).status,
+                true);
+  expect_status("dual_task_time_scaling 6+7 (singular)",
+                dual_task_time_scaling(pair67, qusing, qi, d67.command, S(0.7), o67).status, true);
+  expect_no_alloc<S>("dual_task_jacobian", [&] { sink += dual_task_jacobian(cell, qm, qs, d66.C).sum(); });
+  expect_no_alloc<S>("dual_task_jacobian 6+7", [&] { sink += dual_task_jacobian(pair67, qu, qi, d67.C).sum(); });
+  expect_no_alloc<S>("dual_task_motion 6+7",
+                     [&] { sink += dual_task_motion(pair67, umacc, iss, d67.C).absolute.acceleration.sum(); });
+  expect_no_alloc<S>("dual_task_rates",
+                     [&] { sink += dual_task_rates(cell, ms, ss, d66.command, o66).master.qddot.sum(); });
+  expect_no_alloc<S>("dual_task_rates (singular)",
+                     [&] { sink += dual_task_rates(cell, ms, ssing, d66.command, o66).slave.qddot.sum(); });
+  expect_no_alloc<S>("dual_task_rates 6+7",
+                     [&] { sink += dual_task_rates(pair67, ums, iss, d67.command, o67).slave.qddot.sum(); });
+  expect_no_alloc<S>("dual_task_rates 6+7 (limit avoidance)",
+                     [&] { sink += dual_task_rates(pair67, ums, iss, d67.command, o67n).slave.qddot.sum(); });
+  expect_no_alloc<S>("dual_task_rates 6+7 (singular)",
+                     [&] { sink += dual_task_rates(pair67, umsing, iss, d67.command, o67n).master.qdot.sum(); });
+  expect_no_alloc<S>("dual_task_time_scaling", [&] {
+    const auto ts = dual_task_time_scaling(cell, qm, qs, d66.command, S(0.7), o66);
+    sink += ts.max_scale + S(ts.feasible) + ts.master.qddot_nominal.sum();
+  });
+  expect_no_alloc<S>("dual_task_time_scaling 6+7", [&] {
+    const auto ts = dual_task_time_scaling(pair67, qu, qi, d67.command, S(0.7), o67);
+    sink += ts.max_scale + S(ts.feasible) + ts.slave.qddot_nominal.sum();  // sdot bounds: +-inf (no accel limits)
+  });
+  expect_no_alloc<S>("dual_task_time_scaling 6+7 (singular)", [&] {
+    sink += dual_task_time_scaling(pair67, qusing, qi, d67.command, S(0.7), o67).master.qdot_nominal.sum();
+  });
   if (!(sink == sink)) std::printf("(sink NaN)\n");
 }
 }  // namespace

@@ -265,6 +265,320 @@ TYPED_TEST(DualTask, MasterSlaveIsTheSpecialCase) {
   EXPECT_LT(w7, tol);
 }
 
+template <typename S, int N>
+Chain<S, Eigen::Dynamic> dynamic_chain(const Chain<S, N>& c) {
+  return Chain<S, Eigen::Dynamic>(typename Chain<S, Eigen::Dynamic>::Joints(c.joints().begin(), c.joints().end()),
+                                  c.tool());
+}
+
+/// A 7+7 pair (Panda master, iiwa14 slave) at a random instant with a random command.
+struct Instant {
+  CooperativePair<double, 7, 7> pair;
+  Eigen::Matrix<double, 7, 1> qm, qs, vm, vs;
+  DualTaskMotion<double> cmd;
+  Eigen::Matrix3d C;
+};
+Instant random_instant(std::mt19937& rng) {
+  const auto m = robots::panda<double>();
+  const auto s = robots::iiwa14<double>();
+  const Eigen::Matrix<double, 7, 1> qm = random_q(m, rng, 0.3), qs = random_q(s, rng, 0.3);
+  const auto c = make_case(m, s, rng, qm, qs);
+  Instant in{c.pair, qm, qs, random_vec<double, 7>(7, rng, 0.3), random_vec<double, 7>(7, rng, 0.3), {}, c.C};
+  in.cmd = dual_task_motion(c.pair, ArmState<double, 7>(qm, in.vm), ArmState<double, 7>(qs, in.vs), c.C);
+  in.cmd.absolute.twist = random_vec<double, 6>(6, rng, 0.2);
+  in.cmd.absolute.acceleration = random_vec<double, 6>(6, rng, 0.3);
+  in.cmd.relative.twist = random_vec<double, 6>(6, rng, 0.05);
+  return in;
+}
+
+/// The joint weights give the documented norm: qdot minimises sum (w qdot)^2 per arm among the exact solutions
+/// (checked against Eigen's complete orthogonal decomposition of J D), whatever the task weights.
+TEST(DualTaskWeights, JointWeightsSetTheMinimisedNorm) {
+  std::mt19937 rng(21);
+  double worst = 0, worst_task_weights = 0;
+  int compared = 0;
+  for (int k = 0; k < 30; ++k) {
+    const Instant in = random_instant(rng);
+    DualTaskOptions<double> o;
+    o.check_limits = false;
+    o.alignment = in.C;
+    o.weights.master = 3.0;
+    o.weights.slave = 0.5;
+    // Exact solves only (the comparison is of the undamped weighted minimum norm): a low damping threshold.
+    o.damping.damping_threshold = 1e-4;
+    o.damping.singular_threshold = 1e-6;
+    const auto r = dual_task_rates(in.pair, ArmState<double, 7>(in.qm, in.vm), ArmState<double, 7>(in.qs, in.vs), in.cmd, o);
+    if (r.status != Status::ok) continue;  // a random configuration near a singularity (damped: not exact)
+    ++compared;
+    const DualTaskJacobian<double, 7, 7> J = dual_task_jacobian(in.pair, in.qm, in.qs, in.C);
+    Eigen::Matrix<double, 12, 1> b;
+    b << in.cmd.absolute.twist, in.cmd.relative.twist;
+    Eigen::Matrix<double, 14, 1> d;
+    d << Eigen::Matrix<double, 7, 1>::Constant(1 / 3.0), Eigen::Matrix<double, 7, 1>::Constant(1 / 0.5);
+    const Eigen::MatrixXd JD = J * d.asDiagonal();
+    const Eigen::VectorXd y = Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd>(JD).solve(Eigen::VectorXd(b));
+    const Eigen::VectorXd x_ref = d.asDiagonal() * y;
+    Eigen::Matrix<double, 14, 1> x;
+    x << r.master.qdot, r.slave.qdot;
+    worst = std::max(worst, rel_err(x, x_ref));
+    // Task weights change nothing while the task is met exactly.
+    DualTaskOptions<double> o2 = o;
+    o2.weights.absolute_linear = 7;
+    o2.weights.relative_angular = 0.2;
+    const auto r2 = dual_task_rates(in.pair, ArmState<double, 7>(in.qm, in.vm), ArmState<double, 7>(in.qs, in.vs), in.cmd, o2);
+    EXPECT_EQ(r2.status, Status::ok);
+    Eigen::Matrix<double, 14, 1> x2;
+    x2 << r2.master.qdot, r2.slave.qdot;
+    worst_task_weights = std::max(worst_task_weights, rel_err(x2, x));
+  }
+  std::printf("[dual task weights] weighted minimum norm vs COD: %.2e; task weights with an exact task: %.2e (%d of 30 "
+              "instants ok)\n", worst, worst_task_weights, compared);
+  // Near-singular instants are kept (sigma_min down to 1e-4): the fast path's (J J^T)^-1 squares their condition.
+  EXPECT_GE(compared, 25);
+  EXPECT_LT(worst, 2e-9);
+  EXPECT_LT(worst_task_weights, 2e-9);
+}
+
+/// Near a singularity the task weights decide which block is kept: with a heavy relative weight the relative rows'
+/// residual shrinks (the grasp is kept, the absolute motion is given up first).
+TEST(DualTaskWeights, NearASingularityTheHeavierBlockIsKept) {
+  const auto m = robots::ur5e<double>();
+  const auto s = robots::hostile6<double>();
+  std::mt19937 rng(22);
+  Eigen::Matrix<double, 6, 1> qm = random_q(m, rng, 0.3);
+  qm(4) = 1e-4;  // UR5e wrist singularity (q5 = 0)
+  const Eigen::Matrix<double, 6, 1> qs = random_q(s, rng, 0.3);
+  const auto c = make_case(m, s, rng, qm, qs);
+  DualTaskMotion<double> cmd = dual_task_motion(c.pair, ArmState<double, 6>(qm, Eigen::Matrix<double, 6, 1>::Zero()),
+                                                ArmState<double, 6>(qs, Eigen::Matrix<double, 6, 1>::Zero()), c.C);
+  cmd.absolute.twist << 0.05, 0.02, 0.0, 0.3, -0.2, 0.4;
+  cmd.relative.twist << 0.01, 0.0, 0.02, 0.1, 0.2, -0.1;
+  auto rel_residual = [&](double w_rel) {
+    DualTaskOptions<double> o;
+    o.check_limits = false;
+    o.alignment = c.C;
+    o.damping.damping_threshold = 0.05;
+    o.damping.max_damping = 0.05;
+    o.weights.relative_linear = o.weights.relative_angular = w_rel;
+    const auto r = dual_task_rates(c.pair, ArmState<double, 6>(qm, Eigen::Matrix<double, 6, 1>::Zero()),
+                                   ArmState<double, 6>(qs, Eigen::Matrix<double, 6, 1>::Zero()), cmd, o);
+    EXPECT_TRUE(r.status == Status::damped || r.status == Status::singular) << to_string(r.status);
+    Eigen::Matrix<double, 12, 1> x;
+    x << r.master.qdot, r.slave.qdot;
+    const Eigen::Matrix<double, 12, 1> t = dual_task_jacobian(c.pair, qm, qs, c.C) * x;
+    return (t.tail<6>() - cmd.relative.twist).norm();
+  };
+  const double even = rel_residual(1), heavy = rel_residual(100);
+  std::printf("[dual task weights] damped relative residual: weight 1 %.2e, weight 100 %.2e\n", even, heavy);
+  EXPECT_GT(even, 0);
+  EXPECT_LT(heavy, 0.2 * even);
+}
+
+/// Every option at its bounds, every size, NaN and overflow: a status, and finite outputs of the right sizes.
+TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
+  std::mt19937 rng(23);
+  const Instant in = random_instant(rng);
+  const ArmState<double, 7> ms(in.qm, in.vm), ss(in.qs, in.vs);
+  DualTaskOptions<double> base;
+  base.alignment = in.C;
+  auto expect = [&](const DualTaskRates<double, 7, 7>& r, Status st, const char* what) {
+    EXPECT_EQ(r.status, st) << what << ": " << to_string(r.status);
+    EXPECT_TRUE(detail::all_finite(r.master.qdot) && detail::all_finite(r.slave.qdot) &&
+                detail::all_finite(r.master.qddot) && detail::all_finite(r.slave.qddot))
+        << what;
+    EXPECT_EQ(r.master.qdot.size(), 7);
+    if (!usable(st)) {
+      EXPECT_TRUE(r.master.qdot.isZero() && r.slave.qddot.isZero()) << what;
+    }
+  };
+  expect(dual_task_rates(in.pair, ms, ss, in.cmd, base), Status::ok, "nominal");
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  for (double w : {0.0, -1.0, nan, inf, 1e300, 1e-300}) {
+    for (int field = 0; field < 6; ++field) {
+      DualTaskOptions<double> o = base;
+      double* f[6] = {&o.weights.absolute_linear, &o.weights.absolute_angular, &o.weights.relative_linear,
+                      &o.weights.relative_angular, &o.weights.master, &o.weights.slave};
+      *f[field] = w;
+      expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "weight");
+    }
+  }
+  for (double g : {-1.0, nan, inf}) {
+    DualTaskOptions<double> o = base;
+    o.pose_gain = g;
+    expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "pose_gain");
+    o = base;
+    o.accel_damping = g;
+    expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "accel_damping");
+    o = base;
+    o.null_space.gain = g;
+    expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "null_space.gain");
+  }
+  {
+    DualTaskOptions<double> o = base;
+    o.alignment(0, 0) += 0.1;
+    expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "alignment not a rotation");
+    // The aligned relative rotation at pi: C such that R2^T R1 C = Rot_x(pi).
+    const Pose<double> T2 = forward_kinematics(in.pair.master(), in.qm);
+    const Pose<double> T1 = in.pair.slave_base() * forward_kinematics(in.pair.slave(), in.qs);
+    o.alignment = (T2.linear().transpose() * T1.linear()).transpose() * Eigen::Matrix3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
+    expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "aligned relative rotation at pi");
+    // Just below pi it is defined, and a solve.
+    o.alignment = (T2.linear().transpose() * T1.linear()).transpose() *
+                  Eigen::Matrix3d(Eigen::AngleAxisd(M_PI - 1e-3, Eigen::Vector3d::UnitX()));
+    expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::ok, "aligned relative rotation near pi");
+  }
+  {
+    DualTaskMotion<double> cmd = in.cmd;
+    cmd.relative.pose.linear()(0, 1) += 0.1;
+    expect(dual_task_rates(in.pair, ms, ss, cmd, base), Status::invalid_input, "command rotation");
+    cmd = in.cmd;
+    cmd.absolute.twist(2) = nan;
+    expect(dual_task_rates(in.pair, ms, ss, cmd, base), Status::non_finite_input, "NaN command");
+    cmd = in.cmd;
+    cmd.absolute.acceleration(4) = 1e300;
+    cmd.absolute.twist(4) = 1e300;
+    const auto r = dual_task_rates(in.pair, ms, ss, cmd, base);
+    EXPECT_TRUE(r.status == Status::invalid_input || r.status == Status::ok) << to_string(r.status);
+    EXPECT_TRUE(detail::all_finite(r.master.qdot) && detail::all_finite(r.slave.qddot));
+    if (r.status == Status::ok) {
+      EXPECT_TRUE(r.master.limits.any());
+    }
+  }
+  {
+    ArmState<double, 7> bad = ms;
+    bad.q(3) = nan;
+    expect(dual_task_rates(in.pair, bad, ss, in.cmd, base), Status::non_finite_input, "NaN q");
+    bad = ss;
+    bad.qdot(0) = inf;
+    expect(dual_task_rates(in.pair, ms, bad, in.cmd, base), Status::non_finite_input, "Inf qdot");
+    bad = ss;
+    bad.qdot(0) = 1e300;
+    const auto r = dual_task_rates(in.pair, ms, bad, in.cmd, base);
+    EXPECT_TRUE(r.status == Status::invalid_input || r.status == Status::singular) << to_string(r.status);
+    EXPECT_TRUE(detail::all_finite(r.master.qddot) && detail::all_finite(r.slave.qddot));
+  }
+  // Too few joints (4 + 6 < 12), and run-time sizes that do not match.
+  {
+    const auto scara = robots::scara<double>();
+    const auto ur = robots::ur5e<double>();
+    const CooperativePair<double, 4, 6> small(scara, ur, Pose<double>::Identity());
+    const auto r = dual_task_rates(small, ArmState<double, 4>(), ArmState<double, 6>(), DualTaskMotion<double>{});
+    EXPECT_EQ(r.status, Status::invalid_input);
+    EXPECT_EQ(r.master.qdot.size(), 4);
+    using Dyn = Eigen::VectorXd;
+    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pd(dynamic_chain(in.pair.master()),
+                                                                       dynamic_chain(in.pair.slave()),
+                                                                       in.pair.slave_base());
+    const ArmState<double, Eigen::Dynamic> md(Dyn(in.qm), Dyn(in.vm)), sd(Dyn(in.qs), Dyn(in.vs));
+    DualTaskOptions<double> o = base;
+    o.null_space.objective = NullSpaceObjective::joint_limit_avoidance;
+    const auto rf = dual_task_rates(in.pair, ms, ss, in.cmd, o);
+    const auto rd = dual_task_rates(pd, md, sd, in.cmd, o);
+    EXPECT_EQ(rd.status, rf.status);
+    EXPECT_LT(rel_err(rd.master.qdot, rf.master.qdot) + rel_err(rd.slave.qddot, rf.slave.qddot), 1e-12);
+    const ArmState<double, Eigen::Dynamic> short_state(Dyn(in.qs.head(6)), Dyn(in.vs.head(6)));
+    const auto rs = dual_task_rates(pd, md, short_state, in.cmd, o);
+    EXPECT_EQ(rs.status, Status::invalid_input);
+    EXPECT_EQ(rs.slave.qdot.size(), 7);
+    const ArmState<double, Eigen::Dynamic> empty;
+    EXPECT_EQ(dual_task_rates(pd, empty, sd, in.cmd, o).status, Status::invalid_input);
+    // 33 + 33 joints: a long run-time chain pair still answers (bounded work, a status, finite rates).
+    typename Chain<double, Eigen::Dynamic>::Joints js;
+    for (int i = 0; i < 33; ++i)
+      js.push_back(Joint<double>::revolute(pose_xyz_rpy<double>(0.02, 0.01, 0.03, 0.3 * i, 0.1, 0.2),
+                                           Vec3<double>(double(i % 3 == 0), double(i % 3 == 1), double(i % 3 == 2)),
+                                           JointLimits<double>{-3, 3, 2, 5}));
+    const Chain<double, Eigen::Dynamic> longc(js);
+    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> lp(longc, longc, pose_xyz_rpy<double>(0.3, 0, 0, 0, 0, 0));
+    const ArmState<double, Eigen::Dynamic> l0(Dyn::Constant(33, 0.2), Dyn::Zero(33));
+    DualTaskOptions<double> lo;
+    lo.null_space.objective = NullSpaceObjective::joint_centering;
+    const auto cmd = dual_task_motion(lp, l0, l0);
+    const auto rl = dual_task_rates(lp, l0, l0, cmd, lo);
+    EXPECT_TRUE(usable(rl.status) || rl.status == Status::singular) << to_string(rl.status);
+    EXPECT_TRUE(detail::all_finite(rl.master.qdot) && detail::all_finite(rl.slave.qddot));
+  }
+}
+
+/// Time scaling: at scale s and path acceleration sdot both arms' rates are s V and s^2 A + sdot V (the solve run on
+/// the scaled command), max_scale keeps every speed and acceleration limit and a little more breaks one, and a bad
+/// scale is invalid_input.
+TEST(DualTaskScaling, RatesScaleAsDocumentedAndMaxScaleIsTheLimit) {
+  std::mt19937 rng(24);
+  double worst = 0;
+  int bound = 0, usable_count = 0;
+  for (int k = 0; k < 30; ++k) {
+    Instant in = random_instant(rng);
+    in.cmd.absolute.twist *= 8;  // too fast for the arms in places
+    in.cmd.absolute.acceleration *= 30;
+    DualTaskOptions<double> o;
+    o.alignment = in.C;
+    const auto ts = dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, 0.7, o);
+    if (!usable(ts.status)) {  // a random configuration at a singularity: no scale, and it says so
+      EXPECT_EQ(ts.max_scale, 0);
+      EXPECT_FALSE(ts.ok());
+      continue;
+    }
+    ++usable_count;
+    const double s = 0.7, sdot = 0.3;
+    DualTaskMotion<double> c = in.cmd;
+    c.absolute.twist = s * in.cmd.absolute.twist;
+    c.relative.twist = s * in.cmd.relative.twist;
+    c.absolute.acceleration = s * s * in.cmd.absolute.acceleration + sdot * in.cmd.absolute.twist;
+    c.relative.acceleration = s * s * in.cmd.relative.acceleration + sdot * in.cmd.relative.twist;
+    o.check_limits = false;
+    const auto v = dual_task_rates(in.pair, ArmState<double, 7>(in.qm, Eigen::Matrix<double, 7, 1>::Zero()),
+                                   ArmState<double, 7>(in.qs, Eigen::Matrix<double, 7, 1>::Zero()), c, o);
+    const auto a = dual_task_rates(in.pair, ArmState<double, 7>(in.qm, v.master.qdot), ArmState<double, 7>(in.qs, v.slave.qdot), c, o);
+    worst = std::max({worst, rel_err(v.master.qdot, Eigen::Matrix<double, 7, 1>(s * ts.master.qdot_nominal)),
+                      rel_err(v.slave.qdot, Eigen::Matrix<double, 7, 1>(s * ts.slave.qdot_nominal)),
+                      rel_err(a.master.qddot, Eigen::Matrix<double, 7, 1>(s * s * ts.master.qddot_nominal + sdot * ts.master.qdot_nominal)),
+                      rel_err(a.slave.qddot, Eigen::Matrix<double, 7, 1>(s * s * ts.slave.qddot_nominal + sdot * ts.slave.qdot_nominal))});
+    // max_scale against the limits of both arms.
+    auto within = [&](double sc) {
+      bool ok = true;
+      for (int i = 0; i < 7; ++i) {
+        const auto& lm = in.pair.master().joint(i).limits();
+        const auto& ls = in.pair.slave().joint(i).limits();
+        // The products in TimeScaling's order (|V| s, (|A| s) s): max_scale is rounded to pass exactly these.
+        ok = ok && std::fabs(ts.master.qdot_nominal(i)) * sc <= lm.velocity &&
+             (std::fabs(ts.master.qddot_nominal(i)) * sc) * sc <= lm.acceleration &&
+             std::fabs(ts.slave.qdot_nominal(i)) * sc <= ls.velocity &&
+             (std::fabs(ts.slave.qddot_nominal(i)) * sc) * sc <= ls.acceleration;
+      }
+      return ok;
+    };
+    EXPECT_TRUE(within(ts.max_scale));
+    EXPECT_EQ(ts.max_scale, std::min(ts.master.max_scale, ts.slave.max_scale));
+    if (ts.max_scale < 1) {
+      ++bound;
+      EXPECT_FALSE(within(ts.max_scale * (1 + 1e-9)));
+    }
+    EXPECT_EQ(ts.feasible, ts.master.feasible && ts.slave.feasible &&
+                               std::max(ts.master.sdot_min, ts.slave.sdot_min) <=
+                                   std::min(ts.master.sdot_max, ts.slave.sdot_max));
+    if (ts.feasible) {
+      EXPECT_EQ(ts.sdot_min, std::max(ts.master.sdot_min, ts.slave.sdot_min));
+      EXPECT_EQ(ts.sdot_max, std::min(ts.master.sdot_max, ts.slave.sdot_max));
+    }
+  }
+  std::printf("[dual task scaling] scaled solves vs s V and s^2 A + sdot V: %.2e; max_scale < 1 in %d of %d usable\n",
+              worst, bound, usable_count);
+  EXPECT_GE(usable_count, 20);
+  EXPECT_LT(worst, 1e-11);
+  EXPECT_GT(bound, 10);
+  std::mt19937 rng2(25);
+  const Instant in = random_instant(rng2);
+  DualTaskOptions<double> o;
+  o.alignment = in.C;
+  for (double bad : {-1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    const auto ts = dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, bad, o);
+    EXPECT_EQ(ts.status, Status::invalid_input);
+    EXPECT_EQ(ts.max_scale, 0);
+    EXPECT_FALSE(ts.ok());
+  }
+}
+
 }  // namespace
 }  // namespace test
 }  // namespace coopkin

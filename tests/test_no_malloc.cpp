@@ -2,11 +2,39 @@
 // Zero heap allocations on the real-time paths for fixed N: Eigen's runtime malloc guard is switched off around
 // every call (an allocation would abort the test through eigen_assert).
 #define EIGEN_RUNTIME_NO_MALLOC
+#include "robots.hpp"
 #include "support.hpp"
 
 namespace coopkin {
 namespace test {
 namespace {
+
+/// Inputs of the symmetric solves for a pair at (qm, qs): an alignment C that makes the aligned relative rotation a
+/// 0.5 rad turn there, and a command at the current absolute and relative poses with non-zero rates.
+template <typename S>
+struct DualInputs {
+  Eigen::Matrix<S, 3, 3> C;
+  DualTaskMotion<S> command;
+};
+template <typename S, int NM, int NS>
+DualInputs<S> dual_inputs(const CooperativePair<S, NM, NS>& pair, const Eigen::Matrix<S, NM, 1>& qm,
+                          const Eigen::Matrix<S, NS, 1>& qs) {
+  const Pose<S> T2 = forward_kinematics(pair.master(), qm);
+  const Pose<S> T1 = pair.slave_base() * forward_kinematics(pair.slave(), qs);
+  const Eigen::Matrix<S, 3, 3> turn =
+      Eigen::AngleAxis<S>(S(0.5), Vec3<S>(S(1), S(2), S(3)).normalized()).toRotationMatrix();
+  DualInputs<S> in;
+  in.C = Eigen::Quaternion<S>(Eigen::Matrix<S, 3, 3>(T1.linear().transpose() * T2.linear() * turn))
+             .normalized()
+             .toRotationMatrix();
+  in.command = dual_task_motion(pair, ArmState<S, NM>(qm, Eigen::Matrix<S, NM, 1>::Zero()),
+                                ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), in.C);
+  in.command.absolute.twist << S(0.05), S(-0.02), S(0.01), S(0.1), S(0), S(-0.1);
+  in.command.relative.twist << S(0.01), S(0), S(-0.01), S(0), S(0.05), S(0);
+  in.command.absolute.acceleration << S(0.1), S(0), S(0), S(0), S(-0.2), S(0.1);
+  in.command.relative.acceleration << S(0), S(0.02), S(0), S(0.1), S(0), S(0);
+  return in;
+}
 
 template <typename S>
 class NoMalloc : public ::testing::Test {};
@@ -31,6 +59,38 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
   const Pose<S> target = forward_kinematics(pair.slave(), qs);
   const Pose<S> target7 = forward_kinematics(c7, q7);
   const Eigen::Matrix<S, 7, 1> seed7 = q7 + Eigen::Matrix<S, 7, 1>::Constant(S(0.1));
+  // The symmetric formulation (dual_task.hpp): the square 6+6 cell and a redundant 6+7 pair (UR5e + iiwa14), with
+  // feedback, the joint-limit objective, and singular cases (the cell's wrist-singular slave, a UR5e master with
+  // q5 = 0) that take the SVD path.
+  const CooperativePair<S, 6, 7> pair67(robots::ur5e<S>(), robots::iiwa14<S>(), pose_xyz_rpy<S>(0.9, 0.1, 0, 0, 0, 3));
+  Eigen::Matrix<S, 6, 1> qu;
+  qu << S(0.2), S(-1.2), S(1.4), S(-0.9), S(1.1), S(0.3);
+  Eigen::Matrix<S, 6, 1> qusing = qu;
+  qusing(4) = S(0);  // UR5e wrist singular
+  Eigen::Matrix<S, 7, 1> qi, qdi;
+  qi << S(0.3), S(0.6), S(-0.2), S(-1.2), S(0.4), S(0.8), S(-0.3);
+  qdi.setConstant(S(-0.1));
+  const DualInputs<S> d66 = dual_inputs(pair, qm, qs), d67 = dual_inputs(pair67, qu, qi);
+  DualTaskOptions<S> o66;
+  o66.pose_gain = S(20);
+  o66.accel_stiffness = S(100);
+  o66.accel_damping = S(20);
+  o66.alignment = d66.C;
+  DualTaskOptions<S> o67 = o66, o67n = o66;
+  o67.alignment = o67n.alignment = d67.C;
+  o67n.null_space.objective = NullSpaceObjective::joint_limit_avoidance;
+  o67n.null_space.gain = S(2);
+  const ArmState<S, 6> dms(qm, qd), dss(qs, qd), dssing(qsing, qd), ums(qu, qd), umsing(qusing, qd);
+  const ArmState<S, 7> iss(qi, qdi);
+  // The paths: the regular cases solve ok, the singular ones do not (the SVD ran).
+  EXPECT_EQ(dual_task_rates(pair, dms, dss, d66.command, o66).status, Status::ok);
+  EXPECT_EQ(dual_task_rates(pair67, ums, iss, d67.command, o67).status, Status::ok);
+  EXPECT_EQ(dual_task_rates(pair67, ums, iss, d67.command, o67n).status, Status::ok);
+  for (const Status st : {dual_task_rates(pair, dms, dssing, d66.command, o66).status,
+                          dual_task_rates(pair67, umsing, iss, d67.command, o67).status,
+                          dual_task_time_scaling(pair67, qusing, qi, d67.command, S(0.7), o67).status}) {
+    EXPECT_TRUE(st == Status::damped || st == Status::singular) << static_cast<int>(st);
+  }
   S sink = 0;
 
   Eigen::internal::set_is_malloc_allowed(false);
@@ -56,6 +116,20 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
       const auto ts = slave_time_scaling(pair, ms, qs, g, S(0.7));
       sink += ts.qddot_nominal.sum() + ts.max_scale + ts.sdot_max;
       sink += slave_time_scaling(pair, ms, qsing, g, S(0.7)).qdot_nominal.sum();  // singular: the SVD path
+    }
+    {  // the symmetric formulation
+      sink += dual_task_jacobian(pair, qm, qs, d66.C).sum();
+      sink += dual_task_jacobian(pair67, qu, qi, d67.C).sum();
+      sink += dual_task_motion(pair67, ArmState<S, 6>(qu, qd, qdd), iss, d67.C).absolute.acceleration.sum();
+      sink += dual_task_rates(pair, dms, dss, d66.command, o66).master.qddot.sum();
+      sink += dual_task_rates(pair, dms, dssing, d66.command, o66).slave.qddot.sum();  // singular: the SVD path
+      sink += dual_task_rates(pair67, ums, iss, d67.command, o67).slave.qddot.sum();
+      sink += dual_task_rates(pair67, ums, iss, d67.command, o67n).slave.qddot.sum();  // null-space objective
+      sink += dual_task_rates(pair67, umsing, iss, d67.command, o67n).master.qdot.sum();  // singular: SVD
+      const auto ts = dual_task_time_scaling(pair67, qu, qi, d67.command, S(0.7), o67);
+      sink += ts.slave.qddot_nominal.sum() + ts.max_scale + S(ts.feasible);  // sdot bounds: +-inf, no accel limits
+      sink += dual_task_time_scaling(pair67, qusing, qi, d67.command, S(0.7), o67).master.qdot_nominal.sum();
+      sink += dual_task_time_scaling(pair, qm, qsing, d66.command, S(0.7), o66).slave.qdot_nominal.sum();
     }
     sink += inverse_kinematics(pair.slave(), target, Eigen::Matrix<S, 6, 1>(qs + qd)).q.sum();
     sink += inverse_kinematics(c7, target7, seed7).q.sum();

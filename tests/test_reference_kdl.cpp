@@ -3,7 +3,8 @@
 // tests/data/robots/*.urdf, and pairs of them, through load_urdf (Eigen::Dynamic chains) and through the C++
 // models of tests/robots.hpp (fixed-size chains, double and float), against Orocos KDL 1.5 chains that kdl_parser
 // builds from the same URDF files: FK, Jacobian, Jdot qdot, and slave_target, constraint_residual, slave_velocity,
-// slave_acceleration, slave_rates against the same quantities composed from KDL's solvers (docs/math.md). The composition of
+// slave_acceleration, slave_rates against the same quantities composed from KDL's solvers (docs/math.md), and the
+// symmetric formulation's dual_task_jacobian and dual_task_motion (dual_task.hpp) likewise. The composition of
 // the rates is itself checked against finite differences of the KDL-composed velocity (FK and Jacobians only).
 // Every case is drawn in the joint limits; a fixed seed per robot / pair.
 #include <algorithm>
@@ -880,6 +881,295 @@ TEST(ReferenceKdl, BaseBesideTheArmAndAToolOffsetMatchKdl) {
   const Pose<double> d = forward_kinematics(from_base, q) * forward_kinematics(from_link, q).inverse();
   EXPECT_LT((d.linear() - Eigen::AngleAxisd(M_PI, Vec3d::UnitZ()).toRotationMatrix()).norm(), 1e-12);
   EXPECT_LT(d.translation().norm(), 1e-12);
+}
+
+// ---- the symmetric formulation (dual_task.hpp) against KDL --------------------------------------------------------
+// The cooperative task space (absolute frame A, relative pose T2_T_T1, their twists and accelerations) composed from
+// KDL's FK, Jacobian and Jdot solvers only, with the definitions of dual_task.hpp's file comment; the composition is
+// checked formula-free against central differences of its own poses (DualTaskCompositionIsTheDerivativeOfItsPoses).
+
+/// Tolerances of the dual-task comparisons. pose: absolute error of A's and T2_T_T1's entries [m, rotation entries];
+/// rate: relative error (rel_err) of each 6-row block of the twists (J qdot and dual_task_motion) and accelerations.
+/// Measured worst over the corpus: double pose 6.7e-15, rate 1.6e-14; float pose 1.3e-6, rate 2.0e-6.
+template <typename S>
+struct DualTol;
+template <>
+struct DualTol<double> {
+  static constexpr double pose = 1e-13;
+  static constexpr double rate = 1e-12;
+};
+template <>
+struct DualTol<float> {
+  static constexpr double pose = 4e-6;
+  static constexpr double rate = 1e-4;
+};
+/// The KDL composition vs central differences of itself (Richardson-combined; measured worst 1.6e-11).
+constexpr double kDualFdTolerance = 1e-9;
+
+KDL::Rotation kdl_rotation(const Eigen::Matrix3d& R) {
+  return KDL::Rotation(R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2));
+}
+Vec6d rotated(const Eigen::Matrix3d& R, const Vec6d& v) {
+  Vec6d out;
+  out << R * v.head<3>(), R * v.tail<3>();
+  return out;
+}
+
+/// The cooperative task space of one state of both arms, from KDL alone (O2 the master base; B = O2_T_O1; C the
+/// alignment T1_R_T1').
+struct KdlDual {
+  KDL::Frame A;      // absolute frame in O2: p_a = (p1 + p2) / 2, R_a = R2 (R2^T R1 C)^(1/2)
+  KDL::Frame G;      // relative pose T2_T_T1
+  Vec6d abs_twist;   // [p_a dot; omega_a], O2
+  Vec6d rel_twist;   // [r_dot; omega_rel], T2
+  Vec6d abs_acc;     // d/dt abs_twist
+  Vec6d rel_acc;     // d/dt rel_twist
+  double angle = 0;  // aligned relative angle [rad]
+};
+
+/// Unit quaternion (x, y, z, w) of a KDL rotation with w >= 0 (KDL::Rotation::GetQuaternion).
+Eigen::Vector4d kdl_quaternion(const KDL::Rotation& R) {
+  double x, y, z, w;
+  R.GetQuaternion(x, y, z, w);
+  Eigen::Vector4d q(x, y, z, w);
+  q.normalize();
+  return q(3) < 0 ? Eigen::Vector4d(-q) : q;
+}
+
+KdlDual kdl_dual(Robot& rm, Robot& rs, const KDL::Frame& B, const KDL::Rotation& C, const Eigen::VectorXd& qm,
+                 const Eigen::VectorXd& qdm, const Eigen::VectorXd& qddm, const Eigen::VectorXd& qs,
+                 const Eigen::VectorXd& qds, const Eigen::VectorXd& qdds) {
+  const KdlState m = kdl_state(rm, qm, qdm), s = kdl_state(rs, qs, qds);
+  const KDL::Frame& T2 = m.T;
+  const KDL::Frame T1 = B * s.T;
+  KdlDual out;
+  // Absolute pose: the half-angle quaternion (1 + w, v) / |.| of the aligned relative rotation R2^T R1 C (in T2).
+  const Eigen::Vector4d qr = kdl_quaternion(T2.M.Inverse() * T1.M * C);
+  out.angle = 2 * std::atan2(qr.head<3>().norm(), qr(3));
+  const Eigen::Vector4d h = Eigen::Vector4d(qr(0), qr(1), qr(2), 1 + qr(3)).normalized();
+  out.A = KDL::Frame(T2.M * KDL::Rotation::Quaternion(h(0), h(1), h(2), h(3)), (T1.p + T2.p) * 0.5);
+  out.G = T2.Inverse() * T1;
+  // sigma: the modified Rodrigues parameters tan(phi / 4) k of Q = R1 C R2^T (O2 axes), from Q's own quaternion.
+  const KDL::Rotation Qk = T1.M * C * T2.M.Inverse();
+  const Eigen::Vector4d qq = kdl_quaternion(Qk);
+  const Vec3d sigma = qq.head<3>() / (1 + qq(3));
+  // Tool twists and classical accelerations in O2 (KDL: base axes, tool-origin reference point).
+  const Eigen::Matrix3d Rb = eig(B.M), R2 = eig(T2.M), Q = eig(Qk);
+  const Vec6d t2 = m.J * qdm, a2 = m.J * qddm + m.jdqd;
+  const Vec6d t1 = rotated(Rb, s.J * qds), a1 = rotated(Rb, s.J * qdds + s.jdqd);
+  const Vec3d v1 = t1.head<3>(), w1 = t1.tail<3>(), v2 = t2.head<3>(), w2 = t2.tail<3>();
+  const Vec3d ac1 = a1.head<3>(), al1 = a1.tail<3>(), ac2 = a2.head<3>(), al2 = a2.tail<3>();
+  const Vec3d p12 = eig(T1.p) - eig(T2.p), wr = w1 - w2, vr = v1 - v2 - w2.cross(p12);
+  out.abs_twist << (v1 + v2) / 2, (w1 + w2) / 2 + wr.cross(sigma) / 2;
+  out.rel_twist << R2.transpose() * vr, R2.transpose() * wr;
+  // sigma_dot from w_Q = w1 - Q w2, the angular velocity of Q (O2).
+  const Vec3d wq = w1 - Q * w2;
+  const double s2 = sigma.squaredNorm();
+  const Vec3d sigma_dot = ((1 - s2) * wq - 2 * sigma.cross(wq) + 2 * sigma * sigma.dot(wq)) / 4;
+  out.abs_acc << (ac1 + ac2) / 2, (al1 + al2) / 2 + (al1 - al2).cross(sigma) / 2 + wr.cross(sigma_dot) / 2;
+  const Vec3d vr_dot = ac1 - ac2 - al2.cross(p12) - w2.cross(v1 - v2), ar = al1 - al2;
+  out.rel_acc << R2.transpose() * (vr_dot - w2.cross(vr)), R2.transpose() * (ar - w2.cross(wr));
+  return out;
+}
+
+/// One random case of a pair: slave base B, states of both arms, and an alignment C that turns the aligned relative
+/// rotation R2^T R1 C into a random rotation of at most 2 rad (C = (R2^T R1)^T Rot(axis, angle)); every number
+/// rounded to S, so the KDL reference sees what coopkin gets.
+struct DualCase {
+  Pose<double> B;
+  Eigen::Matrix3d C;
+  Eigen::VectorXd qm, qdm, qddm, qs, qds, qdds;
+};
+template <typename S>
+DualCase random_dual_case(Robot& rm, Robot& rs, std::mt19937_64& rng) {
+  DualCase c;
+  c.B = random_base(rng).template cast<S>().template cast<double>();
+  c.qm = rounded<S>(random_q(rm.urdf, rng));
+  c.qdm = rounded<S>(random_qd(rm.urdf, rng));
+  c.qddm = rounded<S>(random_qdd(rm.dof, rng));
+  c.qs = rounded<S>(random_q(rs.urdf, rng));
+  c.qds = rounded<S>(random_qd(rs.urdf, rng));
+  c.qdds = rounded<S>(random_qdd(rs.dof, rng));
+  KDL::Frame T2, T1;
+  EXPECT_GE(rm.fk->JntToCart(kdl_joints(c.qm), T2), 0) << rm.name;
+  EXPECT_GE(rs.fk->JntToCart(kdl_joints(c.qs), T1), 0) << rs.name;
+  T1 = kdl_frame(c.B) * T1;
+  const KDL::Vector axis = [&] {
+    KDL::Vector a(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
+    a.Normalize();
+    return a;
+  }();
+  const KDL::Rotation turn = KDL::Rotation::Rot2(axis, uniform(rng, 0, 2));
+  const Eigen::Matrix3d C = eig((T2.M.Inverse() * T1.M).Inverse() * turn);
+  c.C = C.cast<S>().template cast<double>();
+  return c;
+}
+
+struct DualErrors {
+  Max abs_position, abs_rotation, rel_position, rel_rotation;  // poses (absolute errors)
+  Max jac_abs, jac_rel;                                        // dual_task_jacobian * [qdot_m; qdot_s]
+  Max twist_abs, twist_rel, acc_abs, acc_rel;                  // dual_task_motion
+  double max_angle = 0;
+  int cases = 0;
+};
+
+/// dual_task_jacobian and dual_task_motion of the pair (random slave base and alignment) against kdl_dual.
+template <typename S, int NM, int NS>
+DualErrors compare_dual(const Chain<S, NM>& master, Robot& rm, const Chain<S, NS>& slave, Robot& rs,
+                        std::uint64_t seed) {
+  DualErrors e;
+  std::mt19937_64 rng(seed);
+  for (int k = 0; k < kCases; ++k) {
+    const DualCase c = random_dual_case<S>(rm, rs, rng);
+    const CooperativePair<S, NM, NS> pair(master, slave, c.B.cast<S>());
+    const KdlDual ref =
+        kdl_dual(rm, rs, kdl_frame(c.B), kdl_rotation(c.C), c.qm, c.qdm, c.qddm, c.qs, c.qds, c.qdds);
+    const Eigen::Matrix<S, NM, 1> qm = c.qm.cast<S>(), qdm = c.qdm.cast<S>(), qddm = c.qddm.cast<S>();
+    const Eigen::Matrix<S, NS, 1> qs = c.qs.cast<S>(), qds = c.qds.cast<S>(), qdds = c.qdds.cast<S>();
+    const Eigen::Matrix<S, 3, 3> C = c.C.cast<S>();
+
+    const DualTaskJacobian<S, NM, NS> J = dual_task_jacobian(pair, qm, qs, C);
+    JointVector<S, dual_size<NM, NS>> x(qm.size() + qs.size());
+    x << qdm, qds;
+    const Eigen::Matrix<S, 12, 1> Jx = J * x;
+    e.jac_abs(rel_err(Jx.template head<6>(), ref.abs_twist));
+    e.jac_rel(rel_err(Jx.template tail<6>(), ref.rel_twist));
+
+    const DualTaskMotion<S> mo =
+        dual_task_motion(pair, ArmState<S, NM>(qm, qdm, qddm), ArmState<S, NS>(qs, qds, qdds), C);
+    e.abs_position(abs_err(mo.absolute.pose.translation(), eig(ref.A.p)));
+    e.abs_rotation(abs_err(mo.absolute.pose.linear(), eig(ref.A.M)));
+    e.rel_position(abs_err(mo.relative.pose.translation(), eig(ref.G.p)));
+    e.rel_rotation(abs_err(mo.relative.pose.linear(), eig(ref.G.M)));
+    e.twist_abs(rel_err(mo.absolute.twist, ref.abs_twist));
+    e.twist_rel(rel_err(mo.relative.twist, ref.rel_twist));
+    e.acc_abs(rel_err(mo.absolute.acceleration, ref.abs_acc));
+    e.acc_rel(rel_err(mo.relative.acceleration, ref.rel_acc));
+    e.max_angle = std::max(e.max_angle, ref.angle);
+    ++e.cases;
+  }
+  return e;
+}
+
+/// Worst errors over all pairs of one run, for the summary line.
+struct DualSummary {
+  Max pose, twist, acc;
+  double max_angle = 0;
+  int cases = 0;
+  void add(const DualErrors& e) {
+    for (double v : {e.abs_position.v, e.abs_rotation.v, e.rel_position.v, e.rel_rotation.v}) pose(v);
+    for (double v : {e.jac_abs.v, e.jac_rel.v, e.twist_abs.v, e.twist_rel.v}) twist(v);
+    for (double v : {e.acc_abs.v, e.acc_rel.v}) acc(v);
+    max_angle = std::max(max_angle, e.max_angle);
+    cases += e.cases;
+  }
+};
+
+template <typename S>
+void expect_dual(const std::string& what, const DualErrors& e) {
+  std::printf("[kdl dual task] %-26s A %.1e/%.1e  G %.1e/%.1e  J*qdot %.1e/%.1e  twist %.1e/%.1e  accel "
+              "%.1e/%.1e (abs/rel)\n",
+              what.c_str(), e.abs_position.v, e.abs_rotation.v, e.rel_position.v, e.rel_rotation.v, e.jac_abs.v,
+              e.jac_rel.v, e.twist_abs.v, e.twist_rel.v, e.acc_abs.v, e.acc_rel.v);
+  EXPECT_EQ(e.cases, kCases) << what;
+  EXPECT_LT(e.max_angle, 2.0 + 1e-6) << what << ": the aligned relative angle must stay well below pi";
+  for (double v : {e.abs_position.v, e.abs_rotation.v, e.rel_position.v, e.rel_rotation.v})
+    EXPECT_LE(v, DualTol<S>::pose) << what;
+  for (double v : {e.jac_abs.v, e.jac_rel.v, e.twist_abs.v, e.twist_rel.v, e.acc_abs.v, e.acc_rel.v})
+    EXPECT_LE(v, DualTol<S>::rate) << what;
+}
+
+void print_dual_summary(const char* what, const DualSummary& s) {
+  std::printf("[kdl dual task] %s: %d cases, worst pose %.1e (abs), twist %.1e, acceleration %.1e (rel); aligned "
+              "relative angle up to %.2f rad\n",
+              what, s.cases, s.pose.v, s.twist.v, s.acc.v, s.max_angle);
+}
+
+/// The KDL composition of the cooperative task space, formula-free: kdl_dual's twists are the time derivatives of
+/// its poses (A and T2_T_T1) and its accelerations those of its twists, along q(t) = q + qdot t + qddot t^2 / 2 of
+/// both arms: Richardson-combined central differences, KDL::diff for the rotations. This pins the sigma terms of
+/// omega_a and its rate (and the T2 coordinates of the relative rows) that DualTaskSpaceMatchesKdl compares with.
+TEST(ReferenceKdl, DualTaskCompositionIsTheDerivativeOfItsPoses) {
+  Max worst_v, worst_a;
+  int cases = 0;
+  double max_angle = 0;
+  for (const RobotInfo& mi : kRobots)
+    for (const RobotInfo& si : kRobots) {
+      if (si.dof < 6) continue;
+      Robot& rm = robot(mi.name);
+      Robot& rs = robot(si.name);
+      std::mt19937_64 rng(seed_of(mi.name, std::string(si.name) + "dual-fd"));
+      for (int k = 0; k < 20; ++k) {
+        const DualCase c = random_dual_case<double>(rm, rs, rng);
+        const KDL::Frame B = kdl_frame(c.B);
+        const KDL::Rotation C = kdl_rotation(c.C);
+        auto at = [&](double t) {
+          return kdl_dual(rm, rs, B, C, c.qm + t * c.qdm + 0.5 * t * t * c.qddm, c.qdm + t * c.qddm, c.qddm,
+                          c.qs + t * c.qds + 0.5 * t * t * c.qdds, c.qds + t * c.qdds, c.qdds);
+        };
+        const KdlDual r0 = at(0);
+        max_angle = std::max(max_angle, r0.angle);
+        Eigen::Matrix<double, 24, 1> want, fd[2];
+        want << r0.abs_twist, r0.rel_twist, r0.abs_acc, r0.rel_acc;
+        const double h = 1e-4;
+        for (int i = 0; i < 2; ++i) {
+          const double hi = i == 0 ? h : h / 2;
+          const KdlDual p = at(hi), m = at(-hi);
+          // KDL::diff(F-, F+): [p+ - p-; log(R+ R-^T)] in the frames' reference axes (O2 for A, T2 for T2_T_T1).
+          fd[i] << eig(KDL::diff(m.A, p.A)) / (2 * hi), eig(KDL::diff(m.G, p.G)) / (2 * hi),
+              (p.abs_twist - m.abs_twist) / (2 * hi), (p.rel_twist - m.rel_twist) / (2 * hi);
+        }
+        const Eigen::Matrix<double, 24, 1> d = (4 * fd[1] - fd[0]) / 3;
+        worst_v(rel_err(want.head<12>(), d.head<12>()));
+        worst_a(rel_err(want.tail<12>(), d.tail<12>()));
+        ++cases;
+      }
+    }
+  std::printf("[kdl dual task] KDL-composed twists / accelerations vs differences of its poses / twists: %d cases, "
+              "worst %.1e / %.1e (rel), aligned angle up to %.2f rad\n",
+              cases, worst_v.v, worst_a.v, max_angle);
+  EXPECT_GT(cases, 1000);
+  EXPECT_LE(worst_v.v, kDualFdTolerance);
+  EXPECT_LE(worst_a.v, kDualFdTolerance);
+}
+
+/// The symmetric formulation's forward map and Jacobian (dual_task_jacobian, dual_task_motion) against the KDL
+/// composition, for every (master, slave) combination of the corpus through load_urdf (Eigen::Dynamic chains):
+/// the absolute and relative poses, J [qdot_m; qdot_s] and the motion's twists, and its accelerations.
+TEST(ReferenceKdl, DualTaskSpaceMatchesKdl) {
+  DualSummary sum;
+  for (const RobotInfo& mi : kRobots)
+    for (const RobotInfo& si : kRobots) {
+      if (si.dof < 6) continue;
+      Robot& rm = robot(mi.name);
+      Robot& rs = robot(si.name);
+      const DualErrors e = compare_dual(rm.urdf, rm, rs.urdf, rs, seed_of(mi.name, std::string(si.name) + "dual"));
+      expect_dual<double>(std::string(mi.name) + "+" + si.name, e);
+      sum.add(e);
+    }
+  print_dual_summary("all load_urdf pairs (double)", sum);
+}
+
+TEST(ReferenceKdl, DualTaskSpaceFixedSizePairsMatchKdlDouble) {
+  DualSummary sum;
+  for_each_model_pair<double>([&](const char* mn, const auto& master, const char* sn, const auto& slave) {
+    const DualErrors e =
+        compare_dual(master, robot(mn), slave, robot(sn), seed_of(mn, std::string(sn) + "dual-fixed"));
+    expect_dual<double>(std::string(mn) + "+" + sn + " (C++)", e);
+    sum.add(e);
+  });
+  print_dual_summary("fixed-size pairs (double)", sum);
+}
+
+TEST(ReferenceKdl, DualTaskSpaceFixedSizePairsMatchKdlFloat) {
+  DualSummary sum;
+  for_each_model_pair<float>([&](const char* mn, const auto& master, const char* sn, const auto& slave) {
+    const DualErrors e =
+        compare_dual(master, robot(mn), slave, robot(sn), seed_of(mn, std::string(sn) + "dual-float"));
+    expect_dual<float>(std::string(mn) + "+" + sn + " (C++, float)", e);
+    sum.add(e);
+  });
+  print_dual_summary("fixed-size pairs (float)", sum);
 }
 
 }  // namespace

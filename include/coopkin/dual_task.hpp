@@ -2,9 +2,10 @@
 #pragma once
 
 /// \file dual_task.hpp
-/// The symmetric formulation (cooperative task space; Chiacchio, Chiaverini & Siciliano 1996, in the survey of
-/// Caccavale & Uchiyama, Springer Handbook of Robotics, ch. 29): both arms move, commanded by the motion of an
-/// absolute frame A and of the relative pose of the two tools. docs/math.md, "The symmetric formulation", derives
+/// The symmetric formulation (cooperative task space; Chiacchio, Chiaverini & Siciliano 1996, and Caccavale &
+/// Uchiyama, "Cooperative manipulators", Springer Handbook of Robotics, ch. 29 of the 1st ed., ch. 39 of the 2nd):
+/// both arms move, commanded by the motion of an absolute frame A and of the relative pose of the two tools.
+/// docs/math.md, "The symmetric formulation", derives
 /// everything here.
 ///
 /// Frames: O2 (the master base) is the reference frame, as in cooperation.hpp; "master" and "slave" only name the
@@ -425,7 +426,8 @@ DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar
 /// - Sizes: as the parameters; nm + ns >= 12; the arms' results have their chains' sizes.
 /// - Pre: none enforced by assertion; validity, sizes and finiteness are checked.
 /// - Status: ok; damped (usable, near a singularity of the weighted task Jacobian); singular (as slave_rates:
-///   sigma_min below options.damping.singular_threshold, or a non-finite solution: rates zero); invalid_input
+///   sigma_min below options.damping.singular_threshold: the rates are finite but dominated by damping; or a
+///   solution that is not finite: rates zero); invalid_input
 ///   (invalid pair or options, a wrong size, nm + ns < 12, a command whose rotations are not orthonormal, the
 ///   aligned relative rotation at pi (the absolute frame is not defined there), or finite inputs so large a term
 ///   overflows: rates zero); non_finite_input (NaN/Inf in an input: rates zero). Independently, each arm's `limits`
@@ -577,7 +579,7 @@ DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, 
 /// \param command_nominal the plan's absolute and relative motion with rates per plan second
 /// \param scale current scale s = dtau/dt, finite and >= 0
 /// \param options as dual_task_rates (only damping, weights and alignment are used; it must be valid() as a whole)
-/// - Frames: as dual_task_rates.
+/// - Frames: joint spaces; the command as DualTaskMotion (absolute in O2, relative in T2), per plan second.
 /// - Units: scale dimensionless, sdot 1/s; V rad/s or m/s, A rad/s^2 or m/s^2 per plan second.
 /// - Sizes: q_master pair.master().size(), q_slave pair.slave().size(); the arms' parts their chains' sizes.
 /// - Pre: none enforced by assertion; checked as dual_task_rates, plus the scale.
