@@ -47,6 +47,11 @@ struct Inputs {
   std::vector<Pose<S>> target;
   std::vector<Eigen::Matrix<S, 6, 1>> err;
   std::vector<ArmState<S, 6>> master, slave;  // the same states as ArmState (master: q, qdot, qddot; slave: q, qdot)
+  /// The symmetric formulation on the same states: the command is the motion both arms make with the master's
+  /// rates and the slave's (q, qdot, qddot = 0), so dual_task_rates' answer is those rates; the alignment is the
+  /// transpose of the grasp rotation (the aligned relative angle 0).
+  std::vector<DualTaskMotion<S>> dual_command;
+  std::vector<DualTaskOptions<S>> dual_options;
   /// The same cell with run-time sized chains (as load_urdf returns them) and its inputs.
   CooperativePair<S, Eigen::Dynamic, Eigen::Dynamic> dyn;
   std::vector<Eigen::Matrix<S, Eigen::Dynamic, 1>> qm_d, qdm_d, qs_d;
@@ -98,6 +103,11 @@ struct Inputs {
       qm_d.emplace_back(qm[std::size_t(k)]);
       qdm_d.emplace_back(qdm[std::size_t(k)]);
       qs_d.emplace_back(qs[std::size_t(k)]);
+      DualTaskOptions<S> o;
+      o.alignment = grasp[std::size_t(k)].rotation().transpose();
+      dual_options.push_back(o);
+      const ArmState<S, 6> moving(qs[std::size_t(k)], qds[std::size_t(k)], Q::Zero());
+      dual_command.push_back(dual_task_motion(cell, master[std::size_t(k)], moving, o.alignment));
     }
     auto dynamic = [](const Chain<S, 6>& c) {
       std::vector<Joint<S>> j(c.joints().begin(), c.joints().end());
@@ -164,6 +174,15 @@ void BM_slave_velocity_and_acceleration(benchmark::State& state) {
     const auto v = slave_velocity(in.cell, in.master[k], in.qs[k], in.grasp[k]);
     benchmark::DoNotOptimize(v);
     benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k]));
+  }
+}
+/// The symmetric formulation's one-tick solve on the same cell (12 joints): both arms' velocities and
+/// accelerations for a commanded absolute and relative motion (dual_task.hpp).
+template <typename S>
+void BM_dual_task_rates(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RING_LOOP(in) {
+    benchmark::DoNotOptimize(dual_task_rates(in.cell, in.master[k], in.slave[k], in.dual_command[k], in.dual_options[k]));
   }
 }
 /// slave_velocity on Eigen::Dynamic chains (the same cell, as load_urdf would build it).
@@ -343,6 +362,7 @@ COOPKIN_BENCH(BM_powercube_ik_all)
 COOPKIN_BENCH(BM_inverse_kinematics)
 COOPKIN_BENCH(BM_rmrc_step)
 COOPKIN_BENCH(BM_cooperation_tick)
+COOPKIN_BENCH(BM_dual_task_rates)
 // At least one pass over the targets (the per-call max and the success rate cover the whole set).
 BENCHMARK_TEMPLATE(BM_ik_zero_seed, double, 6, test::robots::ur5e<double>)
     ->Name("BM_inverse_kinematics_zero_seed/ur5e/double")->Iterations(4 * kIkTargets);
@@ -493,6 +513,78 @@ struct Kdl {
   }
 };
 
+/// The symmetric solve composed from KDL pieces, as a KDL user would write it (docs/math.md, "The symmetric
+/// formulation"): FK, Jacobian and JntToJacDot of both arms, the 12x12 task Jacobian with the modified Rodrigues
+/// parameters of the aligned relative rotation, one LU, two solves (velocity and acceleration; no damping).
+void kdl_dual_rates(Kdl& K, std::size_t k, const Eigen::Matrix3d& C, const DualTaskMotion<double>& cmd,
+                    Eigen::Matrix<double, 12, 1>& qd, Eigen::Matrix<double, 12, 1>& qdd) {
+  using M3 = Eigen::Matrix3d;
+  using V3 = Eigen::Vector3d;
+  KDL::Frame Tm, Ts;
+  KDL::Jacobian Jm(6), Js(6);
+  KDL::Twist jdm, jds;
+  K.fk_m.JntToCart(K.qm[k], Tm);
+  K.jac_m.JntToJac(K.qm[k], Jm);
+  K.jd_m.JntToJacDot(KDL::JntArrayVel(K.qm[k], K.qdm[k]), jdm);
+  K.fk_s.JntToCart(K.qs[k], Ts);
+  K.jac_s.JntToJac(K.qs[k], Js);
+  K.jd_s.JntToJacDot(KDL::JntArrayVel(K.qs[k], K.qds[k]), jds);
+  const M3 R2 = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(Tm.M.data);
+  const M3 Rb = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(K.base.M.data);
+  const KDL::Frame T1k = K.base * Ts;
+  const M3 R1 = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(T1k.M.data);
+  const V3 p12 = Kdl::v(T1k.p) - Kdl::v(Tm.p);
+  Eigen::Quaterniond q(M3(R1 * C * R2.transpose()));
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const V3 sg = q.vec() / (1 + q.w());
+  auto skew = [](const V3& v) {
+    M3 S;
+    S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+    return S;
+  };
+  const M3 S = skew(sg), I = M3::Identity();
+  Eigen::Matrix<double, 6, 6> J1;
+  J1.topRows<3>() = Rb * Js.data.topRows<3>();
+  J1.bottomRows<3>() = Rb * Js.data.bottomRows<3>();
+  const Eigen::Matrix<double, 6, 6> J2 = Jm.data;
+  Eigen::Matrix<double, 12, 12> J;
+  J.block<3, 6>(0, 0) = 0.5 * J2.topRows<3>();
+  J.block<3, 6>(3, 0) = 0.5 * (I + S) * J2.bottomRows<3>();
+  J.block<3, 6>(6, 0) = -J2.topRows<3>() + skew(p12) * J2.bottomRows<3>();
+  J.block<3, 6>(9, 0) = -J2.bottomRows<3>();
+  J.block<3, 6>(0, 6) = 0.5 * J1.topRows<3>();
+  J.block<3, 6>(3, 6) = 0.5 * (I - S) * J1.bottomRows<3>();
+  J.block<3, 6>(6, 6) = J1.topRows<3>();
+  J.block<3, 6>(9, 6) = J1.bottomRows<3>();
+  // Tool twists and bias accelerations (O2), then the task's bias (its acceleration at qddot = 0).
+  const Eigen::Matrix<double, 6, 1> t2 = J2 * K.qdm[k].data, t1 = J1 * K.qds[k].data;
+  const V3 w1 = t1.tail<3>(), w2 = t2.tail<3>(), b2v = Kdl::v(jdm.vel), b2w = Kdl::v(jdm.rot);
+  const V3 b1v = Rb * Kdl::v(jds.vel), b1w = Rb * Kdl::v(jds.rot);
+  const V3 wq = w1 - q.toRotationMatrix() * w2;
+  const double s2 = sg.squaredNorm();
+  const V3 sdot = 0.25 * ((1 - s2) * wq - 2 * sg.cross(wq) + 2 * sg * sg.dot(wq));
+  Eigen::Matrix<double, 12, 1> bias, b, bd;
+  bias << 0.5 * (b1v + b2v), 0.5 * (b1w + b2w) + 0.5 * (b1w - b2w).cross(sg) + 0.5 * (w1 - w2).cross(sdot),
+      b1v - b2v - b2w.cross(p12) - w2.cross(t1.head<3>() - t2.head<3>()), b1w - b2w;
+  const V3 rv = R2 * cmd.relative.twist.head<3>(), rw = R2 * cmd.relative.twist.tail<3>();
+  b << cmd.absolute.twist, rv, rw;
+  bd << cmd.absolute.acceleration, w2.cross(rv) + R2 * cmd.relative.acceleration.head<3>(),
+      w2.cross(rw) + R2 * cmd.relative.acceleration.tail<3>();
+  const Eigen::PartialPivLU<Eigen::Matrix<double, 12, 12>> lu(J);
+  qd = lu.solve(b);
+  qdd = lu.solve(Eigen::Matrix<double, 12, 1>(bd - bias));
+}
+void BM_kdl_dual_task_rates(benchmark::State& state) {
+  auto& K = Kdl::get();
+  const auto& in = Inputs<double>::get();
+  Eigen::Matrix<double, 12, 1> qd, qdd;
+  RING_LOOP(K) {
+    kdl_dual_rates(K, k, in.dual_options[k].alignment, in.dual_command[k], qd, qdd);
+    benchmark::DoNotOptimize(qd);
+    benchmark::DoNotOptimize(qdd);
+  }
+}
+
 void BM_kdl_forward_kinematics(benchmark::State& state) {
   auto& K = Kdl::get();
   KDL::Frame T;
@@ -610,12 +702,13 @@ BENCHMARK(BM_kdl_ik_lma)->Name("BM_powercube_ik/kdl");
 BENCHMARK(BM_kdl_ik_lma)->Name("BM_inverse_kinematics/kdl");
 BENCHMARK(BM_kdl_rmrc_step)->Name("BM_rmrc_step/kdl");
 BENCHMARK(BM_kdl_cooperation_tick)->Name("BM_cooperation_tick/kdl");
+BENCHMARK(BM_kdl_dual_task_rates)->Name("BM_dual_task_rates/kdl");
 
 /// Both libraries give the same numbers on the benchmark inputs.
 int check() {
   auto& K = Kdl::get();
   const auto& in = Inputs<double>::get();
-  double e_fk = 0, e_j = 0, e_jd = 0, e_v = 0, e_a = 0, e_ik = 0, e_ik_res = 0, e_ik_res_kdl = 0;
+  double e_fk = 0, e_j = 0, e_jd = 0, e_v = 0, e_a = 0, e_ik = 0, e_ik_res = 0, e_ik_res_kdl = 0, e_dual = 0;
   for (std::size_t k = 0; k < kRing; ++k) {
     KDL::Frame T;
     K.fk_m.JntToCart(K.qm[k], T);
@@ -644,6 +737,13 @@ int check() {
     e_a = std::max(e_a, (K.slave_acceleration(k, in.grasp[k]) -
                          slave_acceleration(in.cell, in.qm[k], in.qdm[k], in.qddm[k], in.qs[k], in.qds[k], in.grasp[k])
                              .qddot).cwiseAbs().maxCoeff());
+    Eigen::Matrix<double, 12, 1> dqd, dqdd;
+    kdl_dual_rates(K, k, in.dual_options[k].alignment, in.dual_command[k], dqd, dqdd);
+    const auto dual = dual_task_rates(in.cell, in.master[k], in.slave[k], in.dual_command[k], in.dual_options[k]);
+    Eigen::Matrix<double, 12, 1> ours_qd, ours_qdd;
+    ours_qd << dual.master.qdot, dual.slave.qdot;
+    ours_qdd << dual.master.qddot, dual.slave.qddot;
+    e_dual = std::max({e_dual, (dqd - ours_qd).cwiseAbs().maxCoeff(), (dqdd - ours_qdd).cwiseAbs().maxCoeff()});
     KDL::JntArray out(6);
     K.lma.CartToJnt(K.seed[k], to_kdl(in.target[k]), out);
     const Eigen::Matrix<double, 6, 1> q_kdl = out.data;
@@ -655,10 +755,10 @@ int check() {
   }
   std::printf("coopkin vs KDL on the %d benchmark inputs (max abs difference): FK %.1e, Jacobian %.1e, Jdot*qdot %.1e, "
               "slave velocity %.1e, slave acceleration %.1e (fixed, dynamic, fused), IK joints (LMA vs closed form) %.1e; IK pose residual "
-              "closed form %.1e, KDL LMA %.1e\n",
-              kRing, e_fk, e_j, e_jd, e_v, e_a, e_ik, e_ik_res, e_ik_res_kdl);
+              "closed form %.1e, KDL LMA %.1e; symmetric solve (both arms' rates) %.1e\n",
+              kRing, e_fk, e_j, e_jd, e_v, e_a, e_ik, e_ik_res, e_ik_res_kdl, e_dual);
   const bool ok = e_fk < 1e-12 && e_j < 1e-12 && e_jd < 1e-11 && e_v < 1e-9 && e_a < 1e-8 && e_ik < 1e-4 &&
-                  e_ik_res < 1e-12 && e_ik_res_kdl < 1e-5;
+                  e_ik_res < 1e-12 && e_ik_res_kdl < 1e-5 && e_dual < 1e-8;
   std::printf("check: %s\n", ok ? "1 passed, 0 failed" : "0 passed, 1 failed");
   return ok ? 0 : 1;
 }

@@ -76,22 +76,25 @@ struct DualTaskMotion {
   }
 };
 
-/// Weights of the symmetric solve. Task weights multiply the rows of each 3-row block (the least-squares cost of a
-/// damped or compromise solution is sum (w e)^2, so a heavier block is kept more exactly); joint weights set the
-/// norm that the minimum-norm solution and the damping minimise, sum (w q_dot)^2 per arm (a heavier arm moves less
-/// in the null space). With nm + ns >= 12 joints and no damping every weighting gives the same task motion (the
-/// task is met exactly); the task weights then matter only near singularities, the joint weights only for redundant
-/// pairs (nm + ns > 12).
+/// Weights of the damped compromise near a singularity. Task weights multiply the rows of each 3-row block (the
+/// damped solution trades sum (w e)^2 against the joint motion, so a heavier block is kept more exactly); the two
+/// arm weights scale each arm's joint rates in the norm that damping penalises, sum (w q_dot)^2 (a heavier arm moves
+/// less where the solve must give way). Only the ratios count: the solve divides the task weights by the largest and
+/// the arm weights by the smallest before it inverts, so the damping law and the singularity thresholds
+/// (DampingOptions) apply to a matrix of J's scale, and scaling every weight alike changes nothing. Away from
+/// singularities (status ok) the weights change nothing either: the task is met exactly, and the minimum-norm
+/// solution is each arm's own (J = M(q) blockdiag(J_master, J_slave) with M invertible: the null space is the
+/// product of the arms' null spaces, so a per-arm weight cannot move motion from one arm to the other). Uneven
+/// weights do lower sigma_min of the weighted matrix, so the solve may start to damp (and say so) earlier.
 template <typename Scalar>
 struct DualTaskWeights {
   Scalar absolute_linear{1};   ///< [s/m]: on the absolute velocity rows
   Scalar absolute_angular{1};  ///< [s/rad]: on the absolute angular velocity rows
   Scalar relative_linear{1};   ///< [s/m]: on the relative velocity rows
   Scalar relative_angular{1};  ///< [s/rad]: on the relative angular velocity rows
-  Scalar master{1};            ///< on the master's joint rates
-  Scalar slave{1};             ///< on the slave's joint rates
-  /// Every weight finite and > 0, and no product of two of them overflows or underflows (the solves answer
-  /// Status::invalid_input otherwise).
+  Scalar master{1};            ///< on the master's joint rates (the damped compromise)
+  Scalar slave{1};             ///< on the slave's joint rates (the damped compromise)
+  /// Every weight finite and in [1e-6, 1e6] (the solves answer Status::invalid_input otherwise).
   bool valid() const noexcept {
     using std::isfinite;
     const Scalar w[6] = {absolute_linear, absolute_angular, relative_linear, relative_angular, master, slave};
@@ -133,9 +136,28 @@ struct DualTaskRates {
   /// velocity solve.
   Diagnostics<Scalar> diagnostics{};
   Scalar acceleration_residual_norm{0};  ///< ||J qddot - (bdot - Jdot qdot)|| of the acceleration solve
+  /// Angle phi of the aligned relative rotation R2^T R1 C [rad], in [0, pi] (0 when the inputs were refused before
+  /// it was formed). Beyond max_aligned_angle() the solve refuses (invalid_input): re-seat the alignment.
+  Scalar aligned_angle{0};
   /// Both arms' rates may be commanded as they are: usable(status) and no limit flag on either arm.
   bool ok() const noexcept { return usable(status) && master.limits.none() && slave.limits.none(); }
 };
+
+/// Largest aligned relative angle the symmetric solves accept [rad]: 2 acos(0.05), about 174.3 degrees. The
+/// midway rotation R_a is not defined at pi and turns by pi across it (two shortest arcs): a grasp that turns the
+/// tools by more than this relative to the alignment C must re-seat C (which moves the absolute frame), or the
+/// absolute frame, its feedback and its twist would jump.
+/// - Frames: an angle between two frames (T2 and T1 C), frame-free.
+/// - Units: rad.
+/// - Sizes: a scalar.
+/// - Pre: Scalar has acos (float, double).
+/// - Status: none (a constant).
+/// - Eq: docs/math.md, "The symmetric formulation" (the absolute frame).
+template <typename Scalar>
+inline Scalar max_aligned_angle() noexcept {
+  using std::acos;
+  return Scalar(2) * acos(Scalar(0.05));
+}
 
 /// Result of dual_task_time_scaling: the per-arm scalings (TimeScaling's fields, for that arm's joints) and their
 /// combination: the pair's largest scale is the smaller arm's, its sdot interval the intersection.
@@ -405,7 +427,7 @@ DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar
 
 /// The symmetric solve, one tick: both arms' joint velocities for a commanded absolute and relative motion, and
 /// their accelerations at the arms' state (q, qdot), from one factorisation of the weighted 12 x n task Jacobian
-/// (n = nm + ns >= 12). With J the O2 task Jacobian and b the commanded twists (relative ones turned into O2),
+/// (both arms >= 6 joints). With J the O2 task Jacobian and b the commanded twists (relative ones turned into O2),
 ///   qdot = D (W J D)^+ W (b + pose_gain e) [+ null space],
 ///   qddot = D (W J D)^+ W (bdot - Jdot qdot + accel_stiffness e + accel_damping (b - J qdot)) [+ null space],
 /// W the task weights, D = diag(1/master, 1/slave) the joint weights, ^+ the damped inverse of DampingOptions, and
@@ -415,7 +437,7 @@ DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar
 /// docs/math.md, "Redundant slaves"). Master/slave is the special case in which the master's rates are given: the
 /// rates of slave_rates with the master's, turned into a command by dual_task_motion, are this solve's answer
 /// (uniquely for n = 12; for a 6-joint master and a redundant slave too, as the null space is the slave's).
-/// No allocation for fixed sizes (the damped path of run-time sizes allocates, as Eigen's SVD does).
+/// No allocation for fixed sizes; run-time sizes allocate their work vectors (and the SVD's) on every call.
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot; qddot is not read), pair.master().size() entries each
 /// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
@@ -423,14 +445,16 @@ DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar
 /// \param options damping, gains, limit checks, null-space objective, weights, alignment (DualTaskOptions)
 /// - Frames: joint spaces; the command as DualTaskMotion; the solve in O2.
 /// - Units: qdot rad/s or m/s, qddot rad/s^2 or m/s^2; gains as CooperationOptions; weights as DualTaskWeights.
-/// - Sizes: as the parameters; nm + ns >= 12; the arms' results have their chains' sizes.
+/// - Sizes: as the parameters; both arms >= 6 joints; the arms' results have their chains' sizes.
 /// - Pre: none enforced by assertion; validity, sizes and finiteness are checked.
 /// - Status: ok; damped (usable, near a singularity of the weighted task Jacobian); singular (as slave_rates:
-///   sigma_min below options.damping.singular_threshold: the rates are finite but dominated by damping; or a
-///   solution that is not finite: rates zero); invalid_input
-///   (invalid pair or options, a wrong size, nm + ns < 12, a command whose rotations are not orthonormal, the
-///   aligned relative rotation at pi (the absolute frame is not defined there), or finite inputs so large a term
-///   overflows: rates zero); non_finite_input (NaN/Inf in an input: rates zero). Independently, each arm's `limits`
+///   sigma_min below options.damping.singular_threshold: the rates are finite but dominated by damping, or with
+///   max_damping = 0 as large as the singular inverse makes them; or a solution that is not finite: rates zero);
+///   invalid_input
+///   (invalid pair or options, a wrong size, an arm with fewer than 6 joints (the 12-row task would be rank
+///   deficient on every tick), a command whose rotations are not orthonormal, an aligned relative angle beyond
+///   max_aligned_angle() (the absolute frame is not defined at pi; `aligned_angle` says how far it is), or finite
+///   inputs so large a term overflows: rates zero); non_finite_input (NaN/Inf in an input: rates zero). Independently, each arm's `limits`
 ///   flags its joints as SlaveRates does (never clamped).
 /// - Eq: 8-13 in the cooperative task space (docs/math.md, "The symmetric formulation").
 template <typename Scalar, int NM, int NS>
@@ -453,7 +477,7 @@ DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, 
     res.status = st;
     return res;
   };
-  if (!pair.valid() || !options.valid() || n < 12 || master.q.size() != nm || master.qdot.size() != nm ||
+  if (!pair.valid() || !options.valid() || nm < 6 || ns < 6 || master.q.size() != nm || master.qdot.size() != nm ||
       slave.q.size() != ns || slave.qdot.size() != ns)
     return fail(Status::invalid_input);
   if (!all_finite_each(master.q, master.qdot, slave.q, slave.qdot) || !command.absolute.finite() ||
@@ -464,7 +488,11 @@ DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, 
   DualGeometry<Scalar, NM, NS> g;
   dual_geometry<kJdot>(pair, master.q, master.qdot, master.qdot, slave.q, slave.qdot, slave.qdot, options.alignment,
                        g);
-  if (!(g.cos_half > Scalar(4) * Constants<Scalar>::epsilon())) return fail(Status::invalid_input);
+  {
+    using std::acos;
+    res.aligned_angle = Scalar(2) * acos(g.cos_half < Scalar(1) ? g.cos_half : Scalar(1));
+  }
+  if (!(g.cos_half >= Scalar(0.05))) return fail(Status::invalid_input);  // max_aligned_angle()
   DualTaskJacobian<Scalar, NM, NS> J, Jd;
   dual_jacobian_o2<Scalar, NM, NS>(pair, g, J, &Jd);
   JointVector<Scalar, N> xs(n);  // the state's rates [master; slave]
@@ -497,8 +525,11 @@ DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, 
   wrow << Vector3<Scalar>::Constant(wt.absolute_linear), Vector3<Scalar>::Constant(wt.absolute_angular),
       Vector3<Scalar>::Constant(wt.relative_linear), Vector3<Scalar>::Constant(wt.relative_angular);
   JointVector<Scalar, N> dcol(n);
-  dcol << JointVector<Scalar, NM>::Constant(nm, Scalar(1) / wt.master),
-      JointVector<Scalar, NS>::Constant(ns, Scalar(1) / wt.slave);
+  // Only the ratios count (DualTaskWeights): the largest task weight and the smallest arm weight become 1.
+  wrow /= wrow.maxCoeff();
+  const Scalar w_min = wt.master < wt.slave ? wt.master : wt.slave;
+  dcol << JointVector<Scalar, NM>::Constant(nm, w_min / wt.master),
+      JointVector<Scalar, NS>::Constant(ns, w_min / wt.slave);
   const DualTaskJacobian<Scalar, NM, NS> Jw = wrow.asDiagonal() * J * dcol.asDiagonal();
   const Vec12 bvw = wrow.cwiseProduct(bv), baw = wrow.cwiseProduct(ba);
   if (!all_finite(bvw) || !all_finite(baw) || !all_finite(Jw) || !all_finite(Jd)) return fail(Status::invalid_input);

@@ -80,7 +80,7 @@ bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A_io) noexcept {
 /// - SVD (near singularities, and when a fast path is not certified): the exact sigma_min and the damped
 ///   pseudo-inverse V diag(sigma / (sigma^2 + lambda^2)) U^T.
 /// Holds a pointer to the J given to compute(): J must outlive the solves. Allocation: none for fixed N; for
-/// N = Eigen::Dynamic only the SVD path allocates (Eigen's JacobiSVD and the n x 6 pseudo-inverse).
+/// N = Eigen::Dynamic only the SVD path allocates (Eigen's JacobiSVD and the n x M pseudo-inverse).
 template <typename Scalar, int N, int M = 6>
 class DampedInverse {
  public:
