@@ -271,12 +271,19 @@ struct ArmStats {
   /// No position limit broken, no ratio above 1 + tol.
   bool within_limits(double tol) const { return worst_margin() >= 0 && speed <= 1 + tol && accel <= 1 + tol; }
 
+  /// Fold positions in (NaN counts as a broken limit).
+  void add_positions(const Chain<double, N>& chain, const JointVector<double, N>& q) {
+    for (int i = 0; i < N; ++i) {
+      auto& m = margin[static_cast<std::size_t>(i)];
+      const double x = joint_margin(chain.joint(i).limits(), q(i));
+      m = std::isnan(x) ? -HUGE_VAL : std::min(m, x);
+    }
+  }
   /// Fold one tick in: q [rad] before the step, the commanded rates [rad/s, rad/s^2].
   void add(const Chain<double, N>& chain, const JointVector<double, N>& q, const ArmRates<double, N>& r) {
+    add_positions(chain, q);
     for (int i = 0; i < N; ++i) {
       const JointLimits<double>& l = chain.joint(i).limits();
-      auto& m = margin[static_cast<std::size_t>(i)];
-      m = std::min(m, joint_margin(l, q(i)));
       const double sv = std::abs(r.qdot(i)) / l.velocity, sa = std::abs(r.qddot(i)) / l.acceleration;
       if (sv > speed) speed = sv, speed_joint = i;
       if (sa > accel) accel = sa, accel_joint = i;
@@ -308,6 +315,9 @@ void pose_gap(const Pose<double>& a, const Pose<double>& b, double& dp, double& 
   dp = e.head<3>().norm();
   dr = e.tail<3>().norm();
 }
+
+/// worst = max(worst, x), with NaN as +infinity (std::max would drop it and the bound check would pass).
+void fold_max(double& worst, double x) { worst = std::isnan(x) ? HUGE_VAL : std::max(worst, x); }
 
 /// How the scale law's sdot relates to this tick's admissible interval [sdot_min, sdot_max].
 enum class ScaleStep { clamped, empty, trapped };
@@ -344,11 +354,11 @@ void record(const Cell& cell, const Plan& plan, const Motion& nominal, const Arm
   const Motion now = dual_task_motion(cell.pair, m, sl, cell.alignment);  // poses only are used
   double dp, dr;
   pose_gap(now.relative.pose, plan.relative, dp, dr);
-  out.drift_p = std::max(out.drift_p, dp);
-  out.drift_r = std::max(out.drift_r, dr);
+  fold_max(out.drift_p, dp);
+  fold_max(out.drift_r, dr);
   pose_gap(now.absolute.pose, nominal.absolute.pose, dp, dr);
-  out.track_p = std::max(out.track_p, dp);
-  out.track_r = std::max(out.track_r, dr);
+  fold_max(out.track_p, dp);
+  fold_max(out.track_r, dr);
   out.master.add(cell.pair.master(), m.q, rates.master);
   out.slave.add(cell.pair.slave(), sl.q, rates.slave);
   out.slowest = std::min(out.slowest, s);
@@ -411,6 +421,14 @@ Run run(const char* name, const Cell& cell, const Plan& plan, NullSpaceObjective
   }
   out.duration = tick * kDt;
   if (tau < plan.duration()) out.failed = true;
+  // The state the last step reached (record() sees each tick's state before its step): grasp and joint positions.
+  const Motion end = dual_task_motion(cell.pair, m, sl, cell.alignment);
+  double dp, dr;
+  pose_gap(end.relative.pose, plan.relative, dp, dr);
+  fold_max(out.drift_p, dp);
+  fold_max(out.drift_r, dr);
+  out.master.add_positions(cell.pair.master(), m.q);
+  out.slave.add_positions(cell.pair.slave(), sl.q);
   return out;
 }
 

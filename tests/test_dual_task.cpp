@@ -155,6 +155,7 @@ template <typename S, int NM, int NS>
 double check_solve_achieves(const Chain<S, NM>& m, const Chain<S, NS>& s, std::mt19937& rng,
                             const DualTaskOptions<S>& opt, int cases) {
   double worst = 0;
+  int compared = 0;
   for (int k = 0; k < cases; ++k) {
     const Eigen::Matrix<S, NM, 1> qm = random_q(m, rng, 0.2);
     const Eigen::Matrix<S, NS, 1> qs = random_q(s, rng, 0.2);
@@ -170,7 +171,8 @@ double check_solve_achieves(const Chain<S, NM>& m, const Chain<S, NS>& s, std::m
     const ArmState<S, NM> m0(qm, Eigen::Matrix<S, NM, 1>::Zero());
     const ArmState<S, NS> s0(qs, Eigen::Matrix<S, NS, 1>::Zero());
     const DualTaskRates<S, NM, NS> v = dual_task_rates(c.pair, m0, s0, cmd, o);
-    if (v.status != Status::ok) continue;
+    if (v.status != Status::ok) continue;  // near a singularity: damped, not exact
+    ++compared;
     const ArmState<S, NM> m1(qm, v.master.qdot);
     const ArmState<S, NS> s1(qs, v.slave.qdot);
     const DualTaskRates<S, NM, NS> a = dual_task_rates(c.pair, m1, s1, cmd, o);
@@ -183,6 +185,7 @@ double check_solve_achieves(const Chain<S, NM>& m, const Chain<S, NS>& s, std::m
     got_v << got.absolute.twist, got.relative.twist, got.absolute.acceleration, got.relative.acceleration;
     worst = std::max(worst, rel_err(got_v, want_v));
   }
+  EXPECT_GE(compared, cases / 2);  // most random instants are away from singularities: a solve that damps them all fails
   return worst;
 }
 
@@ -265,10 +268,153 @@ TYPED_TEST(DualTask, MasterSlaveIsTheSpecialCase) {
   EXPECT_LT(w7, tol);
 }
 
+/// The four pose errors a feedback term closes, measured through the forward map (dual_task_motion): absolute
+/// position and rotation against the commanded absolute pose (O2), relative position and rotation against the
+/// commanded relative pose (T2).
+template <typename S>
+Eigen::Matrix<double, 4, 1> pose_errors(const DualTaskMotion<S>& actual, const DualTaskMotion<S>& cmd) {
+  const Pose<S>& A = actual.absolute.pose;
+  const Pose<S>& G = actual.relative.pose;
+  Eigen::Matrix<double, 4, 1> e;
+  e << double((cmd.absolute.pose.translation() - A.translation()).norm()),
+      double(detail::log_so3(M3<S>(cmd.absolute.pose.linear() * A.linear().transpose())).norm()),
+      double((cmd.relative.pose.translation() - G.translation()).norm()),
+      double(detail::log_so3(M3<S>(cmd.relative.pose.linear() * G.linear().transpose())).norm());
+  return e;
+}
+
+/// The pose feedback closes on the documented errors, with their signs and frames: commanded absolute and relative
+/// poses offset from the actual ones and zero commanded twists and accelerations.
+/// - Velocity level (pose_gain k, q integrated by RK4 at 1 ms): each of the four errors decays as exp(-k t) exactly
+///   (docs/math.md: d/dt |e| = -k |e| for each; a wrong sign grows, a wrong frame turns the error and changes the rate).
+/// - Acceleration level (accel_stiffness k_s = w^2, accel_damping k_d = 2 w, from rest, (q, qdot) by RK4): the
+///   critically damped (1 + w t) exp(-w t), to second order in the errors (4 mm and 20 mrad absolute, 2 mm and
+///   10 mrad relative).
+/// UR5e master, iiwa14 slave (6+7: the task rows are met exactly, the slave's null space is free).
+template <typename S>
+void check_feedback(double& worst_v, double& worst_a) {
+  const auto m = robots::ur5e<S>();
+  const auto sl = robots::iiwa14<S>();
+  std::mt19937 rng(27);
+  int run = 0;
+  for (int attempt = 0; attempt < 50 && run < 3; ++attempt) {
+    const Eigen::Matrix<S, 6, 1> qm0 = random_q(m, rng, 0.25);
+    const Eigen::Matrix<S, 7, 1> qs0 = random_q(sl, rng, 0.25);
+    const auto c = make_case(m, sl, rng, qm0, qs0);
+    DualTaskMotion<S> cmd = dual_task_motion(c.pair, ArmState<S, 6>(qm0, Eigen::Matrix<S, 6, 1>::Zero()),
+                                             ArmState<S, 7>(qs0, Eigen::Matrix<S, 7, 1>::Zero()), c.C);
+    {  // well away from singularities (the decay laws hold where the task is met exactly, status ok)
+      DualTaskOptions<S> o;
+      o.alignment = c.C;
+      const auto r = dual_task_rates(c.pair, ArmState<S, 6>(qm0, Eigen::Matrix<S, 6, 1>::Zero()),
+                                     ArmState<S, 7>(qs0, Eigen::Matrix<S, 7, 1>::Zero()), cmd, o);
+      if (!(r.status == Status::ok && r.diagnostics.min_singular_value > S(0.05))) continue;
+    }
+    ++run;
+    cmd.absolute.twist.setZero();
+    cmd.absolute.acceleration.setZero();
+    cmd.relative.twist.setZero();
+    cmd.relative.acceleration.setZero();
+    auto offset = [&](Pose<S>& T, double dp, double dr) {
+      Vec3<S> u = random_vec<S, 3>(3, rng, 1.0), w = random_vec<S, 3>(3, rng, 1.0);
+      T.translation() += S(dp) * u.normalized();
+      T.linear() = detail::orthonormalized<S>(M3<S>(Eigen::AngleAxis<S>(S(dr), w.normalized()).toRotationMatrix() * T.linear()));
+    };
+    // Velocity level: errors of any size decay exactly; acceleration level: small ones (second order).
+    for (int level = 0; level < 2; ++level) {
+      DualTaskMotion<S> target = cmd;
+      const double size = level == 0 ? 1.0 : 0.2;
+      offset(target.absolute.pose, 0.02 * size, 0.1 * size);
+      offset(target.relative.pose, 0.01 * size, 0.05 * size);
+      DualTaskOptions<S> o;
+      o.check_limits = false;
+      o.alignment = c.C;
+      const double k = 5, w = 10;
+      if (level == 0) o.pose_gain = S(k);
+      else {
+        o.accel_stiffness = S(w * w);
+        o.accel_damping = S(2 * w);
+      }
+      Eigen::Matrix<S, 13, 1> q, v = Eigen::Matrix<S, 13, 1>::Zero();
+      q << qm0, qs0;
+      // (qdot, qddot) of the solve at (q, v).
+      auto rates = [&](const Eigen::Matrix<S, 13, 1>& qq, const Eigen::Matrix<S, 13, 1>& vv,
+                       Eigen::Matrix<S, 13, 1>& qd, Eigen::Matrix<S, 13, 1>& qdd) {
+        const auto r = dual_task_rates(c.pair, ArmState<S, 6>(qq.template head<6>(), vv.template head<6>()),
+                                       ArmState<S, 7>(qq.template tail<7>(), vv.template tail<7>()), target, o);
+        EXPECT_EQ(r.status, Status::ok) << "run " << run << " level " << level;
+        qd << r.master.qdot, r.slave.qdot;
+        qdd << r.master.qddot, r.slave.qddot;
+      };
+      auto errors = [&]() {
+        return pose_errors(dual_task_motion(c.pair, ArmState<S, 6>(q.template head<6>(), v.template head<6>()),
+                                            ArmState<S, 7>(q.template tail<7>(), v.template tail<7>()), c.C),
+                           target);
+      };
+      const Eigen::Matrix<double, 4, 1> e0 = errors();
+      const S dt = S(1e-3);
+      const int steps = 400;
+      for (int i = 0; i < steps; ++i) {
+        Eigen::Matrix<S, 13, 1> d1, a1, d2, a2, d3, a3, d4, a4;
+        if (level == 0) {  // q' = qdot(q)
+          rates(q, v, d1, a1);
+          rates(q + S(0.5) * dt * d1, v, d2, a2);
+          rates(q + S(0.5) * dt * d2, v, d3, a3);
+          rates(q + dt * d3, v, d4, a4);
+          q += dt / S(6) * (d1 + S(2) * d2 + S(2) * d3 + d4);
+        } else {  // (q, v)' = (v, qddot(q, v))
+          rates(q, v, d1, a1);
+          const Eigen::Matrix<S, 13, 1> q2 = q + S(0.5) * dt * v, v2 = v + S(0.5) * dt * a1;
+          rates(q2, v2, d2, a2);
+          const Eigen::Matrix<S, 13, 1> q3 = q + S(0.5) * dt * v2, v3 = v + S(0.5) * dt * a2;
+          rates(q3, v3, d3, a3);
+          const Eigen::Matrix<S, 13, 1> q4 = q + dt * v3, v4 = v + dt * a3;
+          rates(q4, v4, d4, a4);
+          q += dt / S(6) * (v + S(2) * v2 + S(2) * v3 + v4);
+          v += dt / S(6) * (a1 + S(2) * a2 + S(2) * a3 + a4);
+        }
+      }
+      const double t = steps * 1e-3;
+      const double decay = level == 0 ? std::exp(-k * t) : (1 + w * t) * std::exp(-w * t);
+      const Eigen::Matrix<double, 4, 1> e = errors();
+      for (int j = 0; j < 4; ++j) {
+        const double dev = std::fabs(e(j) / (e0(j) * decay) - 1);
+        (level == 0 ? worst_v : worst_a) = std::max(level == 0 ? worst_v : worst_a, dev);
+      }
+    }
+  }
+  EXPECT_EQ(run, 3);
+}
+
+TYPED_TEST(DualTask, PoseErrorsDecayAtTheGainRates) {
+  using S = TypeParam;
+  double worst_v = 0, worst_a = 0;
+  check_feedback<S>(worst_v, worst_a);
+  std::printf("[dual task %s] feedback: error / predicted decay - 1, worst of 4 errors x 3 runs: pose_gain %.2e, "
+              "accel_stiffness + accel_damping %.2e\n",
+              std::is_same<S, double>::value ? "double" : "float", worst_v, worst_a);
+  // Measured (gcc): velocity 3.8e-11 double, 1.1e-3 float; acceleration 1.1e-4 double (the second-order term of
+  // 4 mm / 20 mrad errors), 2.7e-3 float.
+  const bool dbl = std::is_same<S, double>::value;
+  const double tol_v = dbl ? 1e-9 : 1e-2, tol_a = dbl ? 1e-3 : 2e-2;
+  EXPECT_LT(worst_v, tol_v);
+  EXPECT_LT(worst_a, tol_a);
+}
+
 template <typename S, int N>
 Chain<S, Eigen::Dynamic> dynamic_chain(const Chain<S, N>& c) {
   return Chain<S, Eigen::Dynamic>(typename Chain<S, Eigen::Dynamic>::Joints(c.joints().begin(), c.joints().end()),
                                   c.tool());
+}
+
+/// A 33-joint run-time chain (axes cycling through x, y, z; limits +-3 rad, 2 rad/s, 5 rad/s^2).
+Chain<double, Eigen::Dynamic> long_chain() {
+  typename Chain<double, Eigen::Dynamic>::Joints js;
+  for (int i = 0; i < 33; ++i)
+    js.push_back(Joint<double>::revolute(pose_xyz_rpy<double>(0.02, 0.01, 0.03, 0.3 * i, 0.1, 0.2),
+                                         Vec3<double>(double(i % 3 == 0), double(i % 3 == 1), double(i % 3 == 2)),
+                                         JointLimits<double>{-3, 3, 2, 5}));
+  return Chain<double, Eigen::Dynamic>(js);
 }
 
 /// A 7+7 pair (Panda master, iiwa14 slave) at a random instant with a random command.
@@ -482,11 +628,64 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
     o = base;
     o.null_space.gain = g;
     expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "null_space.gain");
+    o = base;
+    o.accel_stiffness = g;
+    expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "accel_stiffness");
+    o = base;
+    o.limit_horizon = g;
+    expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "limit_horizon");
+    for (int field = 0; field < 3; ++field) {
+      o = base;
+      double* f[3] = {&o.damping.damping_threshold, &o.damping.max_damping, &o.damping.singular_threshold};
+      *f[field] = g;
+      expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "damping option");
+    }
+  }
+  {
+    DualTaskOptions<double> o = base;
+    o.damping.max_damping = 1e4;  // above DampingOptions' bound (1e3)
+    expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "max_damping 1e4");
+    // Zero gains and thresholds are valid; zero horizon too.
+    o = base;
+    o.limit_horizon = 0;
+    o.damping.damping_threshold = o.damping.max_damping = o.damping.singular_threshold = 0;
+    const auto r0 = dual_task_rates(in.pair, ms, ss, in.cmd, o);
+    EXPECT_TRUE(usable(r0.status)) << to_string(r0.status);
+    // Huge finite gains on a pose error: a term or the solution overflows; a status, finite rates, never ok.
+    DualTaskMotion<double> off = in.cmd;
+    off.absolute.pose.translation().x() += 0.1;
+    for (double k : {1e300, std::numeric_limits<double>::max()}) {
+      o = base;
+      o.pose_gain = o.accel_stiffness = o.accel_damping = k;
+      const auto r = dual_task_rates(in.pair, ms, ss, off, o);
+      // invalid_input (a term overflows), singular (the solution does), or usable rates flagged at their limits.
+      EXPECT_TRUE(r.status == Status::invalid_input || r.status == Status::singular ||
+                  (usable(r.status) && (r.master.limits.any() || r.slave.limits.any())))
+          << k << ": " << to_string(r.status);
+      EXPECT_TRUE(detail::all_finite(r.master.qdot) && detail::all_finite(r.slave.qdot) &&
+                  detail::all_finite(r.master.qddot) && detail::all_finite(r.slave.qddot));
+      EXPECT_FALSE(r.ok());
+    }
   }
   {
     DualTaskOptions<double> o = base;
     o.alignment(0, 0) += 0.1;
     expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "alignment not a rotation");
+    // An alignment accepted as a rotation (to is_rotation's 1e-6) is used projected onto SO(3), as every accepted
+    // rotation is: the quaternion of an unprojected matrix would not turn with the frames, and J would not be the
+    // derivative of the reported pose (by 2.8e-7 for this stretch).
+    const Eigen::Matrix3d stretch = Eigen::Matrix3d::Identity() + 4e-7 * Eigen::Vector3d(1, -0.5, 0.3).asDiagonal().toDenseMatrix();
+    o.alignment = base.alignment * stretch;
+    ASSERT_TRUE(o.valid());
+    DualTaskOptions<double> p = base;
+    p.alignment = detail::orthonormalized<double>(o.alignment);
+    const auto ra = dual_task_rates(in.pair, ms, ss, in.cmd, o), rp = dual_task_rates(in.pair, ms, ss, in.cmd, p);
+    EXPECT_EQ(ra.status, rp.status);
+    EXPECT_TRUE(ra.master.qdot == rp.master.qdot && ra.slave.qddot == rp.slave.qddot);
+    EXPECT_TRUE(dual_task_jacobian(in.pair, in.qm, in.qs, o.alignment) ==
+                dual_task_jacobian(in.pair, in.qm, in.qs, p.alignment));
+    EXPECT_TRUE(dual_task_motion(in.pair, ms, ss, o.alignment).absolute.pose.matrix() ==
+                dual_task_motion(in.pair, ms, ss, p.alignment).absolute.pose.matrix());
     // The aligned relative rotation at pi: C such that R2^T R1 C = Rot_x(pi).
     const Pose<double> T2 = forward_kinematics(in.pair.master(), in.qm);
     const Pose<double> T1 = in.pair.slave_base() * forward_kinematics(in.pair.slave(), in.qs);
@@ -564,12 +763,7 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
     const ArmState<double, Eigen::Dynamic> empty;
     EXPECT_EQ(dual_task_rates(pd, empty, sd, in.cmd, o).status, Status::invalid_input);
     // 33 + 33 joints: a long run-time chain pair still answers (bounded work, a status, finite rates).
-    typename Chain<double, Eigen::Dynamic>::Joints js;
-    for (int i = 0; i < 33; ++i)
-      js.push_back(Joint<double>::revolute(pose_xyz_rpy<double>(0.02, 0.01, 0.03, 0.3 * i, 0.1, 0.2),
-                                           Vec3<double>(double(i % 3 == 0), double(i % 3 == 1), double(i % 3 == 2)),
-                                           JointLimits<double>{-3, 3, 2, 5}));
-    const Chain<double, Eigen::Dynamic> longc(js);
+    const Chain<double, Eigen::Dynamic> longc = long_chain();
     const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> lp(longc, longc, pose_xyz_rpy<double>(0.3, 0, 0, 0, 0, 0));
     const ArmState<double, Eigen::Dynamic> l0(Dyn::Constant(33, 0.2), Dyn::Zero(33));
     DualTaskOptions<double> lo;
@@ -667,6 +861,50 @@ TEST(DualTaskScaling, RatesScaleAsDocumentedAndMaxScaleIsTheLimit) {
     EXPECT_EQ(ts.status, Status::invalid_input);
     EXPECT_EQ(ts.max_scale, 0);
     EXPECT_FALSE(ts.ok());
+  }
+  // Invalid options (a weight, the damping, the alignment), NaN joints, wrong run-time sizes, a 33-joint pair.
+  auto refused = [&](const DualTaskScaling<double, Eigen::Dynamic, Eigen::Dynamic>& ts, Status st, const char* what) {
+    EXPECT_EQ(ts.status, st) << what << ": " << to_string(ts.status);
+    EXPECT_EQ(ts.max_scale, 0) << what;
+    EXPECT_FALSE(ts.ok()) << what;
+    EXPECT_TRUE(detail::all_finite(ts.master.qdot_nominal) && detail::all_finite(ts.slave.qddot_nominal)) << what;
+  };
+  {
+    const auto ok = dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, 0.5, o);
+    EXPECT_TRUE(usable(ok.status)) << to_string(ok.status);
+    DualTaskOptions<double> b = o;
+    b.weights.slave = 0;
+    EXPECT_EQ(dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, 0.5, b).status, Status::invalid_input);
+    b = o;
+    b.damping.max_damping = -1;
+    EXPECT_EQ(dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, 0.5, b).status, Status::invalid_input);
+    b = o;
+    b.alignment *= 2;
+    EXPECT_EQ(dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, 0.5, b).status, Status::invalid_input);
+    Eigen::Matrix<double, 7, 1> qn = in.qm;
+    qn(2) = std::numeric_limits<double>::quiet_NaN();
+    const auto tn = dual_task_time_scaling(in.pair, qn, in.qs, in.cmd, 0.5, o);
+    EXPECT_EQ(tn.status, Status::non_finite_input);
+    EXPECT_EQ(tn.max_scale, 0);
+    using Dyn = Eigen::VectorXd;
+    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pd(dynamic_chain(in.pair.master()),
+                                                                       dynamic_chain(in.pair.slave()),
+                                                                       in.pair.slave_base());
+    const auto td = dual_task_time_scaling(pd, Dyn(in.qm), Dyn(in.qs), in.cmd, 0.5, o);
+    EXPECT_EQ(td.status, ok.status);
+    EXPECT_EQ(td.max_scale, ok.max_scale);
+    refused(dual_task_time_scaling(pd, Dyn(in.qm.head(6)), Dyn(in.qs), in.cmd, 0.5, o), Status::invalid_input,
+            "short master q");
+    refused(dual_task_time_scaling(pd, Dyn(in.qm), Dyn(), in.cmd, 0.5, o), Status::invalid_input, "empty slave q");
+    const Chain<double, Eigen::Dynamic> longc = long_chain();
+    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> lp(longc, longc, pose_xyz_rpy<double>(0.3, 0, 0, 0, 0, 0));
+    const ArmState<double, Eigen::Dynamic> l0(Dyn::Constant(33, 0.2), Dyn::Zero(33));
+    DualTaskMotion<double> lc = dual_task_motion(lp, l0, l0);
+    lc.absolute.twist << 0.01, 0, 0, 0, 0, 0.02;
+    const auto tl = dual_task_time_scaling(lp, l0.q, l0.q, lc, 1.0, DualTaskOptions<double>{});
+    EXPECT_TRUE(usable(tl.status) || tl.status == Status::singular) << to_string(tl.status);
+    EXPECT_TRUE(detail::all_finite(tl.master.qdot_nominal) && detail::all_finite(tl.slave.qddot_nominal));
+    EXPECT_TRUE(tl.max_scale >= 0 && tl.max_scale <= 1);
   }
 }
 

@@ -132,10 +132,13 @@ struct DualTaskRates {
   Status status{Status::ok};        ///< numerical outcome, see dual_task_rates
   ArmRates<Scalar, NM> master{};    ///< master joint rates
   ArmRates<Scalar, NS> slave{};     ///< slave joint rates
-  /// sigma_min and damping of the weighted task Jacobian; residual_norm = ||J qdot - b|| (unweighted) of the
-  /// velocity solve.
+  /// sigma_min (a certified lower bound on the fast paths, Diagnostics) and damping of the weighted task Jacobian;
+  /// residual_norm = ||J qdot - (b + k_p e)|| (unweighted) of the velocity solve: b the commanded twists, e the
+  /// pose error, k_p = options.pose_gain (docs/math.md, "The symmetric formulation", the solve).
   Diagnostics<Scalar> diagnostics{};
-  Scalar acceleration_residual_norm{0};  ///< ||J qddot - (bdot - Jdot qdot)|| of the acceleration solve
+  /// ||J qddot - (bdot - Jdot qdot + k_s e + k_d (b - J qdot))|| of the acceleration solve (k_s, k_d =
+  /// options.accel_stiffness, accel_damping; qdot the state's rates).
+  Scalar acceleration_residual_norm{0};
   /// Angle phi of the aligned relative rotation R2^T R1 C [rad], in [0, pi] (0 when the inputs were refused before
   /// it was formed). Beyond max_aligned_angle() the solve refuses (invalid_input): re-seat the alignment.
   Scalar aligned_angle{0};
@@ -205,6 +208,7 @@ struct DualGeometry {
   Vector3<Scalar> p1;     ///< slave tool origin in O2
   Vector3<Scalar> sigma;  ///< MRPs of the aligned relative rotation R1 C R2^T (O2 axes)
   Scalar cos_half{1};     ///< cos(phi / 2) >= 0 of that rotation (0 at phi = pi, where A is not defined)
+  Scalar sin_half{0};     ///< sin(phi / 2) >= 0 of that rotation
   Matrix3<Scalar> Ra;     ///< absolute rotation R2 (R2^T R1 C)^(1/2)
   Vector3<Scalar> pa;     ///< absolute origin (p1 + p2) / 2
 };
@@ -222,12 +226,15 @@ void dual_geometry(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Mat
   g.p1.noalias() = Rb * g.s.p;
   g.p1 += pair.slave_base_translation();
   g.pa = Scalar(0.5) * (g.p1 + g.m.p);
-  // Aligned relative rotation in T2 (R2^T R1 C) as a unit quaternion with w >= 0 (phi <= pi).
-  const Matrix3<Scalar> Rrel = g.m.R.transpose() * g.R1 * C;
+  // Aligned relative rotation in T2 (R2^T R1 C) as a unit quaternion with w >= 0 (phi <= pi). C is projected onto
+  // SO(3) as every accepted rotation is (is_rotation tolerates 1e-6): the quaternion of a matrix that is not a
+  // rotation does not turn with its frames, and J would not be the derivative of the reported pose.
+  const Matrix3<Scalar> Rrel = g.m.R.transpose() * g.R1 * orthonormalized<Scalar>(C);
   Eigen::Quaternion<Scalar> q(Rrel);
   q.normalize();
   if (q.w() < Scalar(0)) q.coeffs() = -q.coeffs();
   g.cos_half = q.w();
+  g.sin_half = q.vec().norm();
   const Vector3<Scalar> sigma_t2 = q.vec() / (Scalar(1) + q.w());  // MRPs tan(phi/4) k, in T2
   g.sigma.noalias() = g.m.R * sigma_t2;
   // Half rotation: the quaternion (1 + w, v) normalised.
@@ -489,8 +496,8 @@ DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, 
   dual_geometry<kJdot>(pair, master.q, master.qdot, master.qdot, slave.q, slave.qdot, slave.qdot, options.alignment,
                        g);
   {
-    using std::acos;
-    res.aligned_angle = Scalar(2) * acos(g.cos_half < Scalar(1) ? g.cos_half : Scalar(1));
+    using std::atan2;  // well conditioned at every angle (acos of cos(phi/2) loses half the digits near 0)
+    res.aligned_angle = Scalar(2) * atan2(g.sin_half, g.cos_half);
   }
   if (!(g.cos_half >= Scalar(0.05))) return fail(Status::invalid_input);  // max_aligned_angle()
   DualTaskJacobian<Scalar, NM, NS> J, Jd;

@@ -143,9 +143,11 @@ class JointFlags {
 /// What a solve measured on the way, for logging and for deciding what to do next.
 template <typename Scalar>
 struct Diagnostics {
-  /// Smallest singular value of the Jacobian that was inverted. Exact when the SVD path ran (near a singularity,
-  /// and for non-square Jacobians); on the fast LU path a certified lower bound 1/||J^-1||_F, within a factor
-  /// sqrt(6) of the true value. Units are mixed (m/rad and rad/rad rows), like the Jacobian's.
+  /// Smallest singular value of the Jacobian that was inverted (M rows: 6 for one arm, 12 for the symmetric
+  /// solves). Exact when the SVD path ran (near a singularity, or when a fast path could not certify it); on a fast
+  /// path a certified lower bound: 1/||J^-1||_F for square J (within a factor sqrt(M) of the true value),
+  /// 1/sqrt(||(J J^T)^-1||_F) for redundant J (within M^(1/4)). Units are mixed (m/rad and rad/rad rows), like the
+  /// Jacobian's.
   Scalar min_singular_value{0};
   Scalar damping{0};        ///< damping lambda used (0 when undamped)
   Scalar residual_norm{0};  ///< ||J x - b||: how far the returned solution is from solving the equations exactly
