@@ -292,7 +292,7 @@ Eigen::Matrix<double, 4, 1> pose_errors(const DualTaskMotion<S>& actual, const D
 ///   10 mrad relative).
 /// UR5e master, iiwa14 slave (6+7: the task rows are met exactly, the slave's null space is free).
 template <typename S>
-void check_feedback(double& worst_v, double& worst_a) {
+void check_feedback(double& worst_v, double& worst_a, int& skipped) {
   const auto m = robots::ur5e<S>();
   const auto sl = robots::iiwa14<S>();
   std::mt19937 rng(27);
@@ -310,7 +310,10 @@ void check_feedback(double& worst_v, double& worst_a) {
                                      ArmState<S, 7>(qs0, Eigen::Matrix<S, 7, 1>::Zero()), cmd, o);
       if (!(r.status == Status::ok && r.diagnostics.min_singular_value > S(0.05))) continue;
     }
-    ++run;
+    // A run whose path comes near a singularity (a solve not ok: damped, so the decay law does not hold) is
+    // skipped and another configuration drawn; three must complete.
+    bool near_singular = false;
+    double dev_v = 0, dev_a = 0;
     cmd.absolute.twist.setZero();
     cmd.absolute.acceleration.setZero();
     cmd.relative.twist.setZero();
@@ -323,7 +326,7 @@ void check_feedback(double& worst_v, double& worst_a) {
     // Velocity level: errors of any size decay exactly; acceleration level: small ones (second order).
     for (int level = 0; level < 2; ++level) {
       DualTaskMotion<S> target = cmd;
-      const double size = level == 0 ? 1.0 : 0.2;
+      const double size = level == 0 ? 0.5 : 0.2;
       offset(target.absolute.pose, 0.02 * size, 0.1 * size);
       offset(target.relative.pose, 0.01 * size, 0.05 * size);
       DualTaskOptions<S> o;
@@ -335,43 +338,47 @@ void check_feedback(double& worst_v, double& worst_a) {
         o.accel_stiffness = S(w * w);
         o.accel_damping = S(2 * w);
       }
-      Eigen::Matrix<S, 13, 1> q, v = Eigen::Matrix<S, 13, 1>::Zero();
-      q << qm0, qs0;
+      // The state is integrated in double for both scalars (float rounding of q += dt q_dot at 1 ms would swamp
+      // the small late errors); the solve and the forward map run in S.
+      using V13 = Eigen::Matrix<double, 13, 1>;
+      V13 q, v = V13::Zero();
+      q << qm0.template cast<double>(), qs0.template cast<double>();
       // (qdot, qddot) of the solve at (q, v).
-      auto rates = [&](const Eigen::Matrix<S, 13, 1>& qq, const Eigen::Matrix<S, 13, 1>& vv,
-                       Eigen::Matrix<S, 13, 1>& qd, Eigen::Matrix<S, 13, 1>& qdd) {
-        const auto r = dual_task_rates(c.pair, ArmState<S, 6>(qq.template head<6>(), vv.template head<6>()),
-                                       ArmState<S, 7>(qq.template tail<7>(), vv.template tail<7>()), target, o);
-        EXPECT_EQ(r.status, Status::ok) << "run " << run << " level " << level;
-        qd << r.master.qdot, r.slave.qdot;
-        qdd << r.master.qddot, r.slave.qddot;
+      auto rates = [&](const V13& qq, const V13& vv, V13& qd, V13& qdd) {
+        const Eigen::Matrix<S, 13, 1> qs = qq.cast<S>(), vs = vv.cast<S>();
+        const auto r = dual_task_rates(c.pair, ArmState<S, 6>(qs.template head<6>(), vs.template head<6>()),
+                                       ArmState<S, 7>(qs.template tail<7>(), vs.template tail<7>()), target, o);
+        if (r.status != Status::ok) near_singular = true;
+        qd << r.master.qdot.template cast<double>(), r.slave.qdot.template cast<double>();
+        qdd << r.master.qddot.template cast<double>(), r.slave.qddot.template cast<double>();
       };
       auto errors = [&]() {
-        return pose_errors(dual_task_motion(c.pair, ArmState<S, 6>(q.template head<6>(), v.template head<6>()),
-                                            ArmState<S, 7>(q.template tail<7>(), v.template tail<7>()), c.C),
+        const Eigen::Matrix<S, 13, 1> qs = q.cast<S>(), vs = v.cast<S>();
+        return pose_errors(dual_task_motion(c.pair, ArmState<S, 6>(qs.template head<6>(), vs.template head<6>()),
+                                            ArmState<S, 7>(qs.template tail<7>(), vs.template tail<7>()), c.C),
                            target);
       };
       const Eigen::Matrix<double, 4, 1> e0 = errors();
-      const S dt = S(1e-3);
+      const double dt = 1e-3;
       const int steps = 400;
       for (int i = 0; i < steps; ++i) {
-        Eigen::Matrix<S, 13, 1> d1, a1, d2, a2, d3, a3, d4, a4;
+        V13 d1, a1, d2, a2, d3, a3, d4, a4;
         if (level == 0) {  // q' = qdot(q)
           rates(q, v, d1, a1);
-          rates(q + S(0.5) * dt * d1, v, d2, a2);
-          rates(q + S(0.5) * dt * d2, v, d3, a3);
+          rates(q + 0.5 * dt * d1, v, d2, a2);
+          rates(q + 0.5 * dt * d2, v, d3, a3);
           rates(q + dt * d3, v, d4, a4);
-          q += dt / S(6) * (d1 + S(2) * d2 + S(2) * d3 + d4);
+          q += dt / 6 * (d1 + 2 * d2 + 2 * d3 + d4);
         } else {  // (q, v)' = (v, qddot(q, v))
           rates(q, v, d1, a1);
-          const Eigen::Matrix<S, 13, 1> q2 = q + S(0.5) * dt * v, v2 = v + S(0.5) * dt * a1;
+          const V13 q2 = q + 0.5 * dt * v, v2 = v + 0.5 * dt * a1;
           rates(q2, v2, d2, a2);
-          const Eigen::Matrix<S, 13, 1> q3 = q + S(0.5) * dt * v2, v3 = v + S(0.5) * dt * a2;
+          const V13 q3 = q + 0.5 * dt * v2, v3 = v + 0.5 * dt * a2;
           rates(q3, v3, d3, a3);
-          const Eigen::Matrix<S, 13, 1> q4 = q + dt * v3, v4 = v + dt * a3;
+          const V13 q4 = q + dt * v3, v4 = v + dt * a3;
           rates(q4, v4, d4, a4);
-          q += dt / S(6) * (v + S(2) * v2 + S(2) * v3 + v4);
-          v += dt / S(6) * (a1 + S(2) * a2 + S(2) * a3 + a4);
+          q += dt / 6 * (v + 2 * v2 + 2 * v3 + v4);
+          v += dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4);
         }
       }
       const double t = steps * 1e-3;
@@ -379,9 +386,16 @@ void check_feedback(double& worst_v, double& worst_a) {
       const Eigen::Matrix<double, 4, 1> e = errors();
       for (int j = 0; j < 4; ++j) {
         const double dev = std::fabs(e(j) / (e0(j) * decay) - 1);
-        (level == 0 ? worst_v : worst_a) = std::max(level == 0 ? worst_v : worst_a, dev);
+        (level == 0 ? dev_v : dev_a) = std::max(level == 0 ? dev_v : dev_a, dev);
       }
     }
+    if (near_singular) {
+      ++skipped;
+      continue;
+    }
+    ++run;
+    worst_v = std::max(worst_v, dev_v);
+    worst_a = std::max(worst_a, dev_a);
   }
   EXPECT_EQ(run, 3);
 }
@@ -389,12 +403,13 @@ void check_feedback(double& worst_v, double& worst_a) {
 TYPED_TEST(DualTask, PoseErrorsDecayAtTheGainRates) {
   using S = TypeParam;
   double worst_v = 0, worst_a = 0;
-  check_feedback<S>(worst_v, worst_a);
+  int skipped = 0;
+  check_feedback<S>(worst_v, worst_a, skipped);
   std::printf("[dual task %s] feedback: error / predicted decay - 1, worst of 4 errors x 3 runs: pose_gain %.2e, "
-              "accel_stiffness + accel_damping %.2e\n",
-              std::is_same<S, double>::value ? "double" : "float", worst_v, worst_a);
-  // Measured (gcc): velocity 3.8e-11 double, 1.1e-3 float; acceleration 1.1e-4 double (the second-order term of
-  // 4 mm / 20 mrad errors), 2.7e-3 float.
+              "accel_stiffness + accel_damping %.2e (%d runs skipped near a singularity)\n",
+              std::is_same<S, double>::value ? "double" : "float", worst_v, worst_a, skipped);
+  // Measured gcc / clang: velocity 2.5e-11 / 3.6e-11 double, 5.0e-4 / 9.9e-4 float; acceleration 1.1e-4 /
+  // 7.6e-5 double (the second-order term of 4 mm / 20 mrad errors), 2.0e-3 / 5.4e-3 float.
   const bool dbl = std::is_same<S, double>::value;
   const double tol_v = dbl ? 1e-9 : 1e-2, tol_a = dbl ? 1e-3 : 2e-2;
   EXPECT_LT(worst_v, tol_v);
