@@ -234,6 +234,7 @@ TEST(AdjustmentStage4, ClosedChainStaysClosedWithTheCorrectSign) {
     Eigen::Matrix<S, 6, 1> q2 = qm, q1 = s0.q;
     const S dt = 0.01;
     S worst = 0;
+    int opened = 0;  // ticks whose configuration the solve reports open (closed == false)
     for (int k = 0; k * dt < p.duration(); ++k) {
       const S t = k * dt;
       // The master feeds exactly along its tool axis: q2(t) by IK of the straight line, q2dot = J^-1 (v o; 0).
@@ -249,15 +250,24 @@ TEST(AdjustmentStage4, ClosedChainStaysClosedWithTheCorrectSign) {
       // sign of eq 11, so limits are not checked here (with them, `limits` flags j6, Limit::position).
       CooperationOptions<S> no_limits;
       no_limits.check_limits = false;
-      const auto v = slave_velocity(cell, q2, q2dot, q1, g, no_limits);
-      ASSERT_TRUE(v.ok()) << to_string(v.status) << " t " << t;
+      const auto v = slave_velocity(cell, q2, q2dot, q1, p.grasp(t), no_limits);
+      const auto v_sign = slave_velocity(cell, q2, q2dot, q1, g, no_limits);  // the rates integrated below
+      ASSERT_TRUE(usable(v_sign.status)) << to_string(v_sign.status) << " t " << t;
+      // Against the true grasp the configuration closes the chain, or the result says it does not.
+      if (!paper_sign) {
+        ASSERT_TRUE(v.ok()) << to_string(v.status) << " t " << t;
+      } else if (!v.closed) {
+        ++opened;
+      }
       worst = std::max(worst, constraint_residual(cell, q2, q1, p.grasp(t)).norm());
-      q1 += dt * v.qdot;
+      q1 += dt * v_sign.qdot;
     }
-    if (paper_sign)
+    if (paper_sign) {
       EXPECT_GT(worst, 1.0) << "the -theta_dot variant must break eq 6";
-    else
+      EXPECT_GT(opened, 900) << "the rate solves must report the chain the paper's sign opens";
+    } else {
       EXPECT_LT(worst, 1e-9);
+    }
     std::printf("[ stage 4 ] %s sign: max closed-chain residual %.3g over the 10 s feed\n",
                 paper_sign ? "paper's -theta_dot" : "+theta_dot", worst);
   }

@@ -256,7 +256,14 @@ TEST(CooperationIntegration, DriftOrderAndFeedback) {
     for (int k = 0; k < steps; ++k) {
       const S t = k * dt;
       const auto v = slave_velocity(pair, sc.q(t), sc.qd(t), q1, sc.grasp(t), opt);
-      EXPECT_TRUE(v.ok()) << to_string(v.status) << " t=" << t << " sigma " << v.diagnostics.min_singular_value << " limits " << to_string(v.limits.kinds()) << " " << v.qdot.transpose();
+      // Without feedback the chain drifts open (by millimetres at dt = 10 ms): `closed` says so, the rest holds.
+      EXPECT_TRUE(usable(v.status) && v.limits.none()) << to_string(v.status) << " t=" << t << " sigma " << v.diagnostics.min_singular_value << " limits " << to_string(v.limits.kinds()) << " " << v.qdot.transpose();
+      const Eigen::Matrix<S, 6, 1> e = constraint_residual(pair, sc.q(t), q1, sc.grasp(t));
+      EXPECT_NEAR(v.diagnostics.closure_position, e.template head<3>().norm(), 1e-12);
+      EXPECT_NEAR(v.diagnostics.closure_rotation, e.template tail<3>().norm(), 1e-9);
+      EXPECT_EQ(v.closed, v.diagnostics.closure_position <= opt.closure_tolerance.position &&
+                              v.diagnostics.closure_rotation <= opt.closure_tolerance.rotation);
+      EXPECT_EQ(v.ok(), v.closed);
       q1 += dt * v.qdot;
       worst = std::max(worst, constraint_residual(pair, sc.q(t + dt), q1, sc.grasp(t + dt)).norm());
     }
@@ -309,8 +316,7 @@ TYPED_TEST(Cooperation, WristSingularSlaveIsDampedAndFinite) {
   Eigen::Matrix<S, 6, 1> qs;
   qs << S(-0.2), S(0.4), S(-0.9), S(0.3), S(0.0), S(0.2);
   Eigen::Matrix<S, 6, 1> qd = Eigen::Matrix<S, 6, 1>::Constant(S(0.2));
-  Grasp<S> g;
-  g.r = Vec3<S>(0, 0, S(0.05));
+  Grasp<S> g = closing_grasp(pair, qm, qs);
   g.theta_dot = S(1);
   const auto v = slave_velocity(pair, qm, qd, qs, g);
   EXPECT_NE(v.status, Status::ok);
@@ -324,7 +330,9 @@ TYPED_TEST(Cooperation, WristSingularSlaveIsDampedAndFinite) {
   EXPECT_TRUE(detail::all_finite(a.qddot));
   // Near (not at) the singularity the solve is damped but usable.
   qs(4) = S(0.015);
-  const auto vn = slave_velocity(pair, qm, qd, qs, g);
+  Grasp<S> gn = closing_grasp(pair, qm, qs);
+  gn.theta_dot = S(1);
+  const auto vn = slave_velocity(pair, qm, qd, qs, gn);
   EXPECT_EQ(vn.status, Status::damped) << to_string(vn.status) << " sigma " << vn.diagnostics.min_singular_value;
   EXPECT_TRUE(vn.ok());
 }
@@ -336,8 +344,7 @@ TYPED_TEST(Cooperation, SpeedLimitsAreReportedNotClamped) {
   qm << S(0.1), S(0.3), S(-0.8), S(0.2), S(0.9), S(0.1);
   Eigen::Matrix<S, 6, 1> qs;
   qs << S(-0.2), S(0.4), S(-0.9), S(0.3), S(0.7), S(0.2);
-  Grasp<S> g;
-  g.r = Vec3<S>(0, 0, S(0.05));
+  Grasp<S> g = closing_grasp(pair, qm, qs);
   g.theta_dot = S(40);  // far beyond any wrist speed
   const auto v = slave_velocity(pair, qm, Eigen::Matrix<S, 6, 1>::Zero(), qs, g);
   EXPECT_EQ(v.status, Status::ok);  // numerically exact ...
@@ -390,7 +397,9 @@ TYPED_TEST(Cooperation, DampedOverSpeedLimitReportsBoth) {
   for (const Case& c : cases) {
     Eigen::Matrix<S, 6, 1> q = qs;
     q(4) = c.q5;
-    const auto v = slave_velocity(pair, qm, zero, q, *c.g);
+    Grasp<S> gc = closing_grasp(pair, qm, q);  // a closed chain: only the status and the limits decide ok()
+    gc.theta_dot = c.g->theta_dot;
+    const auto v = slave_velocity(pair, qm, zero, q, gc);
     EXPECT_EQ(v.status, c.status) << "q5 " << c.q5 << " theta_dot " << c.g->theta_dot;
     EXPECT_EQ(v.limits.any(Limit::velocity), c.over_speed) << "q5 " << c.q5 << " theta_dot " << c.g->theta_dot;
     EXPECT_EQ(v.ok(), usable(c.status) && !c.over_speed);
@@ -401,7 +410,7 @@ TYPED_TEST(Cooperation, DampedOverSpeedLimitReportsBoth) {
       EXPECT_GT(std::abs(v.qdot(j)), pair.slave().joint(j).limits().velocity);
     }
     // The acceleration solve reports the same way: an acceleration over its limit, and the state's speed.
-    Grasp<S> ga = *c.g;
+    Grasp<S> ga = gc;
     ga.theta_ddot = c.over_speed ? S(1e3) : S(0);
     const auto a = slave_acceleration(pair, qm, zero, zero, q, v.qdot, ga);
     EXPECT_EQ(a.status, c.status);

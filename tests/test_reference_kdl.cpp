@@ -85,6 +85,7 @@ struct RobotInfo {
   const char* base;
   const char* tip;
   int dof;
+  const char* file = nullptr;  // tests/data/robots/<file>.urdf; nullptr: <name>.urdf
 };
 const RobotInfo kRobots[] = {
     {"ur5e", "base_link", "flange", 6},     {"iiwa14", "link_0", "flange", 7},
@@ -93,10 +94,23 @@ const RobotInfo kRobots[] = {
     {"prismatic7", "base", "tool", 7},
     // The paper's arm (models/): a spherical wrist, so the solves take the block inverse at the wrist centre.
     {"powercube6", "base_link", "tool", 6},
+    // Real xacro-generated vendor files (each names its source): a 7R arm under `world`, a two-arm robot (mimic
+    // fingers in side branches), a 6R arm with a mimic-jointed gripper, a mobile manipulator's prismatic torso
+    // and continuous rolls.
+    {"iiwa14_generated", "world", "iiwa_link_ee", 7, "kuka_iiwa14_xacro_generated"},
+    {"yumi_right", "world", "gripper_r_base", 7, "abb_yumi"},
+    {"yumi_left", "yumi_body", "yumi_link_7_l", 7, "abb_yumi"},
+    {"ur5_robotiq", "world", "ee_link", 6, "ur5_robotiq_2f85"},
+    {"pr2_right", "base_footprint", "r_gripper_tool_frame", 8, "pr2"},
+    // A cell in one description (two_arm_cell.urdf): both arms under `world`, on rotated mounts.
+    {"cell_left", "left_base_link", "left_flange", 6, "two_arm_cell"},
+    {"cell_right", "world", "right_flange", 7, "two_arm_cell"},
 };
 
 std::string robot_file(const std::string& name) {
   if (name == "powercube6") return std::string(COOPKIN_MODELS_DIR) + "/powercube6.urdf";
+  for (const RobotInfo& r : kRobots)
+    if (name == r.name && r.file != nullptr) return std::string(COOPKIN_ROBOTS_DIR) + "/" + r.file + ".urdf";
   return std::string(COOPKIN_ROBOTS_DIR) + "/" + name + ".urdf";
 }
 
@@ -437,6 +451,11 @@ PairErrors compare_pair(const Chain<S, NM>& master, Robot& rm, const Chain<S, NS
     const auto rates =
         slave_rates(pair, ArmState<S, NM>(qm_s, qdm_s, qddm_s), ArmState<S, NS>(qs_s, qds_s), g_s, opt);
     if (rates.status != Status::ok) ++e.not_ok;
+    // The closure the rate solves report: the norms of KDL::diff's two parts.
+    if (d.rot.Norm() < kMaxResidualAngle) {
+      e.residual(std::abs(double(rates.diagnostics.closure_position) - d.vel.Norm()));
+      e.residual(std::abs(double(rates.diagnostics.closure_rotation) - d.rot.Norm()));
+    }
     e.velocity(rel_err(rates.qdot, qds_ref));
     const Eigen::VectorXd qdd_r = rates.qddot.template cast<double>();
     e.acceleration_task(abs_err(s.J * qdd_r + s2.jdqd, acc1) /
@@ -609,6 +628,7 @@ TEST(ReferenceKdl, FixedSizePairsMatchKdlFloat) {
 /// Jacobians only. This is what the pair tests above and the redundant-slave test below compare coopkin with.
 TEST(ReferenceKdl, ComposedAccelerationIsTheDerivativeOfComposedVelocity) {
   Max worst;
+  std::string worst_case;
   int cases = 0;
   for (const RobotInfo& mi : kRobots)
     for (const RobotInfo& si : kRobots) {
@@ -641,16 +661,19 @@ TEST(ReferenceKdl, ComposedAccelerationIsTheDerivativeOfComposedVelocity) {
           const KdlState st = kdl_state(rs, qs + t * qds, Eigen::VectorXd::Zero(rs.dof));
           return Eigen::VectorXd(min_norm_solve(st.J, to_o1(Rb, demanded_twist(mt, qdm_t, gt))));
         };
-        const double h = 1e-4;
+        const double h = 2.5e-5;  // Richardson over h and h/2: truncation ~h^4, rounding ~1e-16/h
         const Eigen::VectorXd d1 = (velocity_at(h) - velocity_at(-h)) / (2 * h);
         const Eigen::VectorXd d2 = (velocity_at(h / 2) - velocity_at(-h / 2)) / h;
         const Eigen::VectorXd fd = (4 * d2 - d1) / 3;
-        worst(rel_err(qdd, fd));
+        const double err = rel_err(qdd, fd);
+        if (err > worst.v) worst_case = std::string(mi.name) + "->" + si.name + " sigma_min " +
+                                        std::to_string(sigma_min(s.J)) + " |qdd| " + std::to_string(qdd.norm());
+        worst(err);
         ++cases;
       }
     }
-  std::printf("  composed acceleration vs finite differences of the composed velocity: %d cases, worst %.1e (rel)\n",
-              cases, worst.v);
+  std::printf("  composed acceleration vs finite differences of the composed velocity: %d cases, worst %.1e (rel, "
+              "%s)\n", cases, worst.v, worst_case.c_str());
   EXPECT_GT(cases, 200);
   EXPECT_LE(worst.v, kFdTolerance);
 }
@@ -809,6 +832,63 @@ TEST(ReferenceKdl, IntegratedRedundantSlavesAreFlaggedBeforeTheyLeaveTheirLimits
 // Issue 13: a base beside the arm (the UR description's `base`, fixed under `base_link` and turned by pi about z)
 // and a tool offset. KDL's Tree::getChain walks up from `base` and down to the tip the same way; FK and the
 // Jacobian agree at random configurations.
+/// A cell in one description: the slave base the model reads from the file is KDL's frame of the chain between the
+/// two bases (kdl_parser's tree, getChain across the root), and the cell's chains are KDL's chains.
+TEST(ReferenceKdl, CellModelSlaveBaseAndChainsMatchKdl) {
+  struct Cell {
+    const char* file;
+    ArmLinks master, slave;
+  };
+  const Cell cells[] = {
+      {"two_arm_cell", {"left_base_link", "left_flange"}, {"right_link_0", "right_flange"}},
+      {"two_arm_cell", {"world", "right_flange"}, {"table", "left_flange"}},
+      {"abb_yumi", {"world", "gripper_r_base"}, {"yumi_body", "yumi_link_7_l"}},
+      {"pr2", {"torso_lift_link", "r_gripper_tool_frame"}, {"torso_lift_link", "l_gripper_tool_frame"}},
+  };
+  for (const Cell& c : cells) {
+    const std::string path = std::string(COOPKIN_ROBOTS_DIR) + "/" + c.file + ".urdf";
+    const UrdfModel model = load_urdf_model(path);
+    const auto pair = model.pair(c.master, c.slave);
+    ASSERT_TRUE(pair.valid()) << c.file;
+    KDL::Tree tree;
+    ASSERT_TRUE(kdl_parser::treeFromFile(path, tree)) << c.file;
+    KDL::Chain between;
+    ASSERT_TRUE(tree.getChain(c.master.base, c.slave.base, between)) << c.file;
+    ASSERT_EQ(between.getNrOfJoints(), 0u) << c.file;
+    KDL::Frame B;
+    KDL::ChainFkSolverPos_recursive fk(between);
+    KDL::JntArray none(0);
+    ASSERT_GE(fk.JntToCart(none, B), 0);
+    const double err = std::max(abs_err(pair.slave_base_rotation(), eig(B.M)), abs_err(pair.slave_base_translation(), eig(B.p)));
+    std::printf("  %-14s %s -> %s: slave base vs KDL %.1e\n", c.file, c.master.base.c_str(), c.slave.base.c_str(), err);
+    EXPECT_LE(err, 1e-15) << c.file;
+    // Both chains against KDL's, at random joint values.
+    const ArmLinks* arms[2] = {&c.master, &c.slave};
+    const ChainXd* chains[2] = {&pair.master(), &pair.slave()};
+    std::mt19937_64 rng(seed_of(c.file, c.slave.tip));
+    for (int a = 0; a < 2; ++a) {
+      KDL::Chain kc;
+      ASSERT_TRUE(tree.getChain(arms[a]->base, arms[a]->tip, kc));
+      ASSERT_EQ(static_cast<int>(kc.getNrOfJoints()), chains[a]->size());
+      KDL::ChainFkSolverPos_recursive kfk(kc);
+      KDL::ChainJntToJacSolver kjac(kc);
+      double fk_err = 0, jac_err = 0;
+      for (int k = 0; k < 50; ++k) {
+        const Eigen::VectorXd q = random_q(*chains[a], rng);
+        KDL::Frame T;
+        KDL::Jacobian J(kc.getNrOfJoints());
+        ASSERT_GE(kfk.JntToCart(kdl_joints(q), T), 0);
+        ASSERT_GE(kjac.JntToJac(kdl_joints(q), J), 0);
+        const Pose<double> X = forward_kinematics(*chains[a], q);
+        fk_err = std::max({fk_err, abs_err(X.linear(), eig(T.M)), abs_err(X.translation(), eig(T.p))});
+        jac_err = std::max(jac_err, abs_err(jacobian(*chains[a], q), J.data));
+      }
+      EXPECT_LE(fk_err, RefTol<double>::position) << c.file << " arm " << a;
+      EXPECT_LE(jac_err, RefTol<double>::jacobian) << c.file << " arm " << a;
+    }
+  }
+}
+
 TEST(ReferenceKdl, BaseBesideTheArmAndAToolOffsetMatchKdl) {
   const std::string xml = R"(<robot name="ur_like">
   <link name="world"/><link name="base_link"/><link name="base"/><link name="shoulder"/><link name="upper_arm"/>

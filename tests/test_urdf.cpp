@@ -3,7 +3,11 @@
 // joint folding, fixed-size conversion, and a malformed-input corpus where each case gets its exact error.
 // Regressions of issue 11 section 3: concurrent loads, deep nesting, velocity="0", directory/binary messages, long
 // chains vs. loops.
+#include <algorithm>
 #include <atomic>
+#include <iterator>
+#include <limits>
+#include <vector>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -336,7 +340,7 @@ TEST(Urdf, ZeroVelocityLimitIsHonouredNotUnlimited) {
     const auto qm = random_q(master, rng, 0.3);
     const Eigen::VectorXd qs = random_q(master, rng, 0.3);
     const Eigen::Matrix<double, 6, 1> qdm = random_vec<double, 6>(6, rng, 0.05);
-    const Graspd g{};
+    const Graspd g = closing_grasp(p_free, qm, qs);  // closed: only the status and the limits decide ok()
     const auto rf = slave_velocity(p_free, qm, qdm, qs, g);
     const auto rs = slave_velocity(p_still, qm, qdm, qs, g);
     if (!rf.ok()) continue;  // a free arm near a singularity or over another limit: no statement
@@ -378,22 +382,46 @@ TEST(Urdf, LongChainIsNotReportedAsACycle) {
   EXPECT_NEAR(forward_kinematics(c, Eigen::VectorXd::Zero(kJoints).eval()).translation().z(), 100.001, 1e-9);
 }
 
-// Issue 13: xacro input is named as such (not "not a valid URDF"), and a tool offset must be a rigid transform.
+// Xacro is recognised by its content, with the line and what was found; a bare xacro namespace is not xacro.
 TEST(Urdf, XacroInputAndNonRigidToolOffsetsAreNamed) {
-  const std::string xacro = R"(<?xml version="1.0"?>
-<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">
-  <xacro:property name="l" value="0.3"/>
-  <link name="a"/><link name="b"/>
+  const std::string head = "<?xml version=\"1.0\"?>\n<robot name=\"arm\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">\n";
+  const std::string body = R"(  <link name="a"/><link name="b"/>
   <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
     <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
 </robot>)";
-  try {
-    load_urdf_string(xacro, "a", "b", "arm.urdf.xacro");
-    FAIL() << "expected UrdfError";
-  } catch (const UrdfError& e) {
-    EXPECT_NE(std::string(e.what()).find("arm.urdf.xacro: this is xacro, not URDF"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("run xacro first"), std::string::npos) << e.what();
+  struct Case {
+    std::string text;
+    const char* message;  // exact substring of what()
+  };
+  const Case cases[] = {
+      {head + "  <xacro:property name=\"l\" value=\"0.3\"/>\n" + body,
+       "arm.urdf.xacro: line 3: the xacro element <xacro:property>: this is xacro, not URDF yet: run xacro first"},
+      {head + "  <link name=\"c\"><visual><origin xyz=\"0 0 ${l/2}\"/></visual></link>\n" + body,
+       "arm.urdf.xacro: line 3: the xacro substitution \"${l/2}\" in the <origin> element"},
+      {head + "  <link name=\"c\"><visual><geometry><mesh filename=\"$(find arm)/m.stl\"/></geometry></visual></link>\n" +
+           body,
+       "line 3: the xacro substitution \"$(find arm)\" in the <mesh> element"},
+      // Another prefix bound to the xacro namespace, and xacro elements after a comment that quotes one.
+      {"<robot name=\"arm\" xmlns:x=\"http://ros.org/wiki/xacro\">\n<!-- <x:macro> ${a} -->\n<x:macro name=\"m\"/>\n" + body,
+       "line 3: the xacro element <x:macro>"},
+  };
+  for (const Case& c : cases) {
+    try {
+      load_urdf_string(c.text, "a", "b", "arm.urdf.xacro");
+      ADD_FAILURE() << "expected UrdfError for " << c.text;
+    } catch (const UrdfError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << e.what();
+    }
   }
+  // xacro's own output keeps the namespace: plain URDF, loads (comments quoting xacro are read over).
+  const ChainXd plain_ns = load_urdf_string(head + "<!-- <xacro:macro name=\"m\"> ${x} $(arg y) -->\n" + body, "a", "b");
+  EXPECT_EQ(plain_ns.size(), 1);
+  EXPECT_TRUE(plain_ns.valid());
+  // "$" in an attribute that starts no substitution is plain text.
+  std::string dollar = head + body;
+  dollar.replace(dollar.find("<link name=\"a\"/>"), 15,
+                 "<link name=\"a\"><visual><geometry><mesh filename=\"m$5.stl\"/></geometry></visual></link>");
+  EXPECT_EQ(load_urdf_string(dollar, "a", "b").size(), 1);
   const std::string plain = R"(<robot name="arm"><link name="a"/><link name="b"/>
   <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
     <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>)";
@@ -413,6 +441,178 @@ TEST(Urdf, XacroInputAndNonRigidToolOffsetsAreNamed) {
       EXPECT_NE(std::string(e.what()).find("the tool offset is not a rigid transform"), std::string::npos) << e.what();
     }
   }
+}
+
+// Real generated descriptions (tests/data/robots/, each file names its source): they carry xacro's namespace, three
+// hold mimic joints in side branches (gripper fingers), and their chains load with the file's joint names.
+TEST(Urdf, GeneratedVendorFilesLoadWithJointNames) {
+  struct Case {
+    const char* file;
+    const char* base;
+    const char* tip;
+    std::vector<std::string> joints;
+  };
+  const Case cases[] = {
+      {"kuka_iiwa14_xacro_generated", "world", "iiwa_link_ee",
+       {"iiwa_joint_1", "iiwa_joint_2", "iiwa_joint_3", "iiwa_joint_4", "iiwa_joint_5", "iiwa_joint_6", "iiwa_joint_7"}},
+      {"abb_yumi", "world", "gripper_r_base",
+       {"yumi_joint_1_r", "yumi_joint_2_r", "yumi_joint_7_r", "yumi_joint_3_r", "yumi_joint_4_r", "yumi_joint_5_r",
+        "yumi_joint_6_r"}},
+      {"ur5_robotiq_2f85", "world", "ee_link",
+       {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"}},
+      {"pr2", "base_footprint", "r_gripper_tool_frame",
+       {"torso_lift_joint", "r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_upper_arm_roll_joint",
+        "r_elbow_flex_joint", "r_forearm_roll_joint", "r_wrist_flex_joint", "r_wrist_roll_joint"}},
+  };
+  for (const Case& c : cases) {
+    const std::string path = data + "/robots/" + c.file + ".urdf";
+    std::ifstream in(path);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("xmlns:xacro"), std::string::npos) << c.file << ": the corpus case needs the namespace";
+    const ChainXd chain = load_urdf(path, c.base, c.tip);
+    ASSERT_TRUE(chain.valid()) << c.file;
+    ASSERT_EQ(chain.joint_names(), c.joints) << c.file;
+    for (int i = 0; i < chain.size(); ++i) EXPECT_EQ(chain.joint_index(c.joints[static_cast<std::size_t>(i)]), i);
+    EXPECT_EQ(chain.joint_index("no_such_joint"), -1);
+    EXPECT_EQ(chain.joint_index(""), -1);
+    EXPECT_EQ(chain.cast<float>().joint_names(), c.joints) << c.file;  // names survive a cast
+  }
+  // PR2: the torso is prismatic, the forearm and wrist rolls continuous.
+  const ChainXd pr2 = load_urdf(data + "/robots/pr2.urdf", "base_footprint", "r_gripper_tool_frame");
+  EXPECT_EQ(pr2.joint(0).type(), JointType::prismatic);
+  EXPECT_EQ(pr2.joint(5).limits().lower, -std::numeric_limits<double>::infinity());
+  EXPECT_EQ(pr2.joint(7).limits().upper, std::numeric_limits<double>::infinity());
+}
+
+TEST(Urdf, MimicJointsOnThePathAreRefusedAndInSideBranchesIgnored) {
+  struct Case {
+    const char* file;
+    const char* base;
+    const char* tip;
+    const char* message;  // nullptr: loads
+  };
+  const Case cases[] = {
+      {"mimic_on_path", "base", "tool",
+       "joint 'j2' mimics joint 'j1': mimic joints are not supported on the chain from 'base' to 'tool'"},
+      {"mimic_on_path", "l2", "tool", nullptr},  // the finger mimic hangs off l3: a side branch
+      {"mimic_on_path", "base", "finger_b", "mimics joint"},
+      {"abb_yumi", "world", "gripper_r_finger_l",
+       "joint 'gripper_r_joint_m' mimics joint 'gripper_r_joint': mimic joints are not supported"},
+      {"abb_yumi", "world", "gripper_r_finger_r", nullptr},  // the finger that is driven, not mimicked
+      {"ur5_robotiq_2f85", "world", "left_inner_finger_pad", "joint 'left_inner_finger_joint' mimics joint 'finger_joint'"},
+      {"pr2", "torso_lift_link", "r_gripper_r_finger_tip_link", "mimics joint 'r_gripper_l_finger_joint'"},
+  };
+  for (const Case& c : cases) {
+    const std::string path = data + "/robots/" + c.file + ".urdf";
+    if (c.message == nullptr) {
+      EXPECT_NO_THROW((void)load_urdf(path, c.base, c.tip)) << c.file << " " << c.tip;
+      continue;
+    }
+    try {
+      (void)load_urdf(path, c.base, c.tip);
+      ADD_FAILURE() << c.file << " " << c.tip << ": loaded, expected a mimic refusal";
+    } catch (const UrdfError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.message), std::string::npos) << e.what();
+    }
+  }
+  // Planar on the path: refused, naming the joint.
+  const std::string planar = R"(<robot name="p"><link name="a"/><link name="b"/><link name="c"/>
+  <joint name="slide" type="planar"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint>
+  <joint name="j" type="revolute"><parent link="b"/><child link="c"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>)";
+  try {
+    (void)load_urdf_string(planar, "a", "c");
+    ADD_FAILURE() << "planar loaded";
+  } catch (const UrdfError& e) {
+    EXPECT_NE(std::string(e.what()).find("joint 'slide' is planar"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(load_urdf_string(planar, "b", "c").size(), 1);  // beside the path: not read
+}
+
+// A cell as one description: chains between any two links, fixed transforms between any two links, the pair.
+TEST(Urdf, CellModelGivesChainsTransformsAndThePair) {
+  const UrdfModel yumi = load_urdf_model(data + "/robots/abb_yumi.urdf");
+  EXPECT_EQ(yumi.name(), "yumi");
+  EXPECT_EQ(yumi.root_link(), "world");
+  EXPECT_TRUE(yumi.has_link("yumi_body"));
+  EXPECT_FALSE(yumi.has_link("nope"));
+  const auto links = yumi.link_names();
+  EXPECT_TRUE(std::is_sorted(links.begin(), links.end()));
+  EXPECT_NE(std::find(links.begin(), links.end(), "gripper_l_base"), links.end());
+  // world -> yumi_body: a fixed z shift of 0.1 m (the file's world_joint), and its inverse.
+  const Pose<double> w_T_b = yumi.fixed_transform("world", "yumi_body");
+  EXPECT_LT((w_T_b.translation() - Eigen::Vector3d(0, 0, 0.1)).norm(), 1e-15);
+  EXPECT_TRUE(w_T_b.linear().isIdentity(1e-15));
+  EXPECT_TRUE((yumi.fixed_transform("yumi_body", "world") * w_T_b).matrix().isIdentity(1e-15));
+  EXPECT_TRUE(yumi.fixed_transform("yumi_body", "yumi_body").matrix().isIdentity(0));
+  // Across a moving joint: refused, naming it.
+  for (const auto& ab : {std::pair<const char*, const char*>{"world", "yumi_link_1_r"},
+                         std::pair<const char*, const char*>{"gripper_l_base", "gripper_r_base"}}) {
+    try {
+      (void)yumi.fixed_transform(ab.first, ab.second);
+      ADD_FAILURE() << ab.first << " -> " << ab.second;
+    } catch (const UrdfError& e) {
+      EXPECT_NE(std::string(e.what()).find("has the moving joint 'yumi_joint_"), std::string::npos) << e.what();
+    }
+  }
+  try {
+    (void)yumi.fixed_transform("world", "nope");
+    ADD_FAILURE();
+  } catch (const UrdfError& e) {
+    EXPECT_NE(std::string(e.what()).find("link 'nope' not found in robot 'yumi'"), std::string::npos) << e.what();
+  }
+  // The pair: both arms from the shared body; the chains equal load_urdf's, the slave base from the file.
+  const auto pair = yumi.pair({"yumi_body", "gripper_r_base"}, {"world", "gripper_l_base"});
+  ASSERT_TRUE(pair.valid());
+  EXPECT_EQ(pair.master().size(), 7);
+  EXPECT_EQ(pair.slave().joint_name(0), "yumi_joint_1_l");
+  EXPECT_LT((pair.slave_base().matrix() - w_T_b.inverse().matrix()).cwiseAbs().maxCoeff(), 1e-15);
+  const ChainXd right = load_urdf(data + "/robots/abb_yumi.urdf", "yumi_body", "gripper_r_base");
+  const Eigen::VectorXd q = Eigen::VectorXd::LinSpaced(7, -0.4, 0.5);
+  EXPECT_TRUE(forward_kinematics(pair.master(), q).isApprox(forward_kinematics(right, q), 0));
+  // A tool offset through ArmLinks.
+  Pose<double> tool = Pose<double>::Identity();
+  tool.translation() = Eigen::Vector3d(0, 0, 0.13);
+  const ChainXd with_tool = yumi.chain(ArmLinks{"world", "gripper_r_base", tool});
+  EXPECT_LT((forward_kinematics(with_tool, q).translation() -
+             (forward_kinematics(yumi.chain("world", "gripper_r_base"), q) * tool).translation()).norm(), 1e-15);
+  // A slave with fewer than 6 joints is refused by name.
+  try {
+    (void)yumi.pair({"world", "gripper_r_base"}, {"gripper_l_base", "gripper_l_finger_r"});
+    ADD_FAILURE();
+  } catch (const UrdfError& e) {
+    EXPECT_NE(std::string(e.what()).find("has 1 moving joints; a slave needs at least 6"), std::string::npos) << e.what();
+  }
+  // Errors name the source.
+  try {
+    (void)load_urdf_model(data + "/urdf_bad/truncated.urdf");
+    ADD_FAILURE();
+  } catch (const UrdfError& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated.urdf': not a valid URDF"), std::string::npos) << e.what();
+  }
+  const UrdfModel s = load_urdf_model_string("<robot name=\"r\"><link name=\"a\"/></robot>", "mine");
+  EXPECT_EQ(s.source(), "mine");
+}
+
+TEST(Urdf, JointNamesMustBeOnePerJointAndDistinct) {
+  const ChainXd good = load_urdf(models_dir + "/powercube6.urdf", "base_link", "tool");
+  const auto names = good.joint_names();
+  ASSERT_EQ(names.size(), 6u);
+  EXPECT_TRUE(ChainXd(good.joints(), good.tool(), names).valid());
+  auto dup = names;
+  dup[3] = dup[1];
+  EXPECT_FALSE(ChainXd(good.joints(), good.tool(), dup).valid());
+  auto empty = names;
+  empty[0].clear();
+  EXPECT_FALSE(ChainXd(good.joints(), good.tool(), empty).valid());
+  auto few = names;
+  few.pop_back();
+  EXPECT_FALSE(ChainXd(good.joints(), good.tool(), few).valid());
+  // Without names: valid, every name empty, nothing found.
+  const ChainXd unnamed(good.joints(), good.tool());
+  EXPECT_TRUE(unnamed.valid());
+  EXPECT_EQ(unnamed.joint_names(), std::vector<std::string>(6));
+  EXPECT_EQ(unnamed.joint_index(""), -1);
 }
 
 }  // namespace

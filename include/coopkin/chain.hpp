@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
+#include <string_view>
 #include <type_traits>
 #include <vector>
 
@@ -172,9 +174,16 @@ class Joint {
   bool valid_{true};
 };
 
+namespace detail {
+/// The joint names a fixed-size chain does not keep (firmware chains carry no strings).
+struct NoJointNames {};
+}  // namespace detail
+
 /// A serial chain of N joints (N = Eigen::Dynamic for chains loaded at run time) with a fixed tool transform after
 /// the last joint. Frames: the chain base frame is joint 0's parent; `tool` is the tool frame expressed in the last
-/// joint's (moved) frame.
+/// joint's (moved) frame. Run-time-sized chains also keep their joints' names (load_urdf fills them from the file),
+/// so a controller maps its own joint order once, with joint_index(); fixed-size chains keep none (no strings on
+/// firmware).
 template <typename Scalar_, int N>
 class Chain {
  public:
@@ -184,6 +193,8 @@ class Chain {
   /// Joint storage: std::array for fixed N (no heap), std::vector for Eigen::Dynamic.
   using Joints = std::conditional_t<N == Eigen::Dynamic, std::vector<JointT>, std::array<JointT, (N > 0 ? N : 1)>>;
   using Configuration = JointVector<Scalar, N>;  ///< joint vector (size N)
+  /// Joint names: std::vector<std::string> for Eigen::Dynamic, nothing for fixed N.
+  using JointNames = std::conditional_t<N == Eigen::Dynamic, std::vector<std::string>, detail::NoJointNames>;
 
   static_assert(N == Eigen::Dynamic || N > 0, "a chain needs at least one joint");
 
@@ -194,6 +205,7 @@ class Chain {
       : joints_(joints), tool_rotation_(tool.linear()), tool_translation_(tool.translation()) {
     valid_ = size() > 0 && detail::is_rotation(tool_rotation_) && detail::all_finite(tool_translation_);
     if (valid_) tool_rotation_ = detail::orthonormalized<Scalar>(tool_rotation_);
+    if constexpr (N == Eigen::Dynamic) names_.resize(joints_.size());
     for (int i = 0; i < size(); ++i) valid_ = valid_ && joints_[static_cast<std::size_t>(i)].valid();
     using std::abs;
     reach_ = tool_translation_.norm();
@@ -210,8 +222,42 @@ class Chain {
     }
   }
 
+  /// Build a run-time-sized chain from joints, a tool pose and one name per joint (what load_urdf does). The chain
+  /// is invalid when the count of names differs from the count of joints, or a name is empty or repeated.
+  template <int M = N, std::enable_if_t<M == Eigen::Dynamic, int> = 0>
+  Chain(const Joints& joints, const Pose<Scalar>& tool, JointNames names) : Chain(joints, tool) {
+    const bool counted = names.size() == joints_.size();
+    bool distinct = counted;
+    for (std::size_t i = 0; distinct && i < names.size(); ++i) {
+      distinct = !names[i].empty();
+      for (std::size_t k = 0; distinct && k < i; ++k) distinct = names[k] != names[i];
+    }
+    valid_ = valid_ && distinct;
+    if (counted) names_ = std::move(names);
+  }
+
   /// Number of joints.
   int size() const noexcept { return static_cast<int>(joints_.size()); }
+  /// Name of joint i ("" when the chain was built without names). Run-time-sized chains only.
+  template <int M = N, std::enable_if_t<M == Eigen::Dynamic, int> = 0>
+  const std::string& joint_name(int i) const noexcept {
+    COOPKIN_ASSERT(i >= 0 && i < size());
+    return names_[static_cast<std::size_t>(i)];
+  }
+  /// All joint names, base to tip (one per joint; "" where none was given). Run-time-sized chains only.
+  template <int M = N, std::enable_if_t<M == Eigen::Dynamic, int> = 0>
+  const JointNames& joint_names() const noexcept {
+    return names_;
+  }
+  /// Index of the joint named `name`, -1 when no joint has that name (an empty name is never found). Run-time-sized
+  /// chains only; a linear search, meant for configure time (build the controller's index map once).
+  template <int M = N, std::enable_if_t<M == Eigen::Dynamic, int> = 0>
+  int joint_index(std::string_view name) const noexcept {
+    if (name.empty()) return -1;
+    for (std::size_t i = 0; i < names_.size(); ++i)
+      if (names_[i] == name) return static_cast<int>(i);
+    return -1;
+  }
   /// Joint i (0 <= i < size(), asserted in debug builds).
   const JointT& joint(int i) const noexcept {
     COOPKIN_ASSERT(i >= 0 && i < size());
@@ -285,6 +331,11 @@ class Chain {
     Pose<NewScalar> t = Pose<NewScalar>::Identity();
     t.linear() = tool_rotation_.template cast<NewScalar>();
     t.translation() = tool_translation_.template cast<NewScalar>();
+    if constexpr (N == Eigen::Dynamic) {
+      bool named = false;
+      for (const std::string& n : names_) named = named || !n.empty();
+      if (named) return Chain<NewScalar, N>(out, t, names_);
+    }
     return Chain<NewScalar, N>(out, t);
   }
 
@@ -350,6 +401,7 @@ class Chain {
   }
 
   Joints joints_{};
+  JointNames names_{};  // one per joint for Eigen::Dynamic
   Matrix3<Scalar> tool_rotation_{Matrix3<Scalar>::Identity()};
   Vector3<Scalar> tool_translation_{Vector3<Scalar>::Zero()};
   bool valid_{N != Eigen::Dynamic};

@@ -31,6 +31,21 @@
 
 namespace coopkin {
 
+/// How far a configuration may be from closing the chain before a rate solve's result is not ok() (`closed` false).
+/// The default suits a controller: drift and measurement noise stay far below it, a failed slave_position or a
+/// wrong grasp far above. +infinity turns the check off; 0 accepts rounding only at exactly zero.
+template <typename Scalar>
+struct ClosureTolerance {
+  Scalar position{Scalar(5e-4)};  ///< [m] on |p_target - p1| (Diagnostics::closure_position)
+  Scalar rotation{Scalar(5e-3)};  ///< [rad] on the angle between the two tool orientations (closure_rotation)
+  /// Both >= 0 (+infinity allowed), neither NaN.
+  bool valid() const noexcept { return position >= Scalar(0) && rotation >= Scalar(0); }
+  /// True when a measured closure error is within both bounds.
+  bool holds(Scalar position_error, Scalar rotation_error) const noexcept {
+    return position_error <= position && rotation_error <= rotation;
+  }
+};
+
 /// Options of the constraint solves.
 template <typename Scalar>
 struct CooperationOptions {
@@ -53,11 +68,13 @@ struct CooperationOptions {
   /// Secondary objective of a redundant slave (N > 6), in the null space of J_s (redundancy.hpp): the task is
   /// unchanged, velocity and acceleration stay consistent. Ignored for 6-joint slaves (no null space).
   NullSpaceOptions<Scalar> null_space{};
-  /// Damping and null_space valid, the gains finite and >= 0, limit_horizon finite and >= 0 (the solves answer
-  /// Status::invalid_input otherwise).
+  /// How far from closed the given configuration may be for the result to be ok() (the results' `closed`).
+  ClosureTolerance<Scalar> closure_tolerance{};
+  /// Damping, null_space and closure_tolerance valid, the gains finite and >= 0, limit_horizon finite and >= 0 (the
+  /// solves answer Status::invalid_input otherwise).
   bool valid() const noexcept {
     using std::isfinite;
-    return damping.valid() && null_space.valid() && isfinite(pose_gain) && isfinite(accel_stiffness) && isfinite(accel_damping) &&
+    return damping.valid() && null_space.valid() && closure_tolerance.valid() && isfinite(pose_gain) && isfinite(accel_stiffness) && isfinite(accel_damping) &&
            pose_gain >= Scalar(0) && accel_stiffness >= Scalar(0) && accel_damping >= Scalar(0) &&
            isfinite(limit_horizon) && limit_horizon >= Scalar(0);
   }
@@ -72,8 +89,11 @@ struct VelocityResult {
   JointVector<Scalar, N> qdot;   ///< slave joint velocities [rad/s or m/s]
   JointFlags<N> limits{};             ///< limits the solution breaks, per joint (empty when check_limits is off)
   Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping, residual
-  /// The solution may be commanded as is: usable(status) and no limit flag.
-  bool ok() const noexcept { return usable(status) && limits.none(); }
+  /// The configuration closes the chain within options.closure_tolerance (by diagnostics.closure_position and
+  /// closure_rotation); false also when the inputs were refused before the tool poses were formed.
+  bool closed{false};
+  /// The solution may be commanded as is: usable(status), no limit flag, and the chain closed.
+  bool ok() const noexcept { return usable(status) && limits.none() && closed; }
 };
 
 /// Result of slave_acceleration: `status` as VelocityResult; `limits` per joint: Limit::acceleration (|qddot_i|
@@ -85,8 +105,11 @@ struct AccelerationResult {
   JointVector<Scalar, N> qddot;  ///< slave joint accelerations [rad/s^2 or m/s^2]
   JointFlags<N> limits{};             ///< limits the solution breaks, per joint (empty when check_limits is off)
   Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping, residual
-  /// The solution may be commanded as is: usable(status) and no limit flag.
-  bool ok() const noexcept { return usable(status) && limits.none(); }
+  /// The configuration closes the chain within options.closure_tolerance (by diagnostics.closure_position and
+  /// closure_rotation); false also when the inputs were refused before the tool poses were formed.
+  bool closed{false};
+  /// The solution may be commanded as is: usable(status), no limit flag, and the chain closed.
+  bool ok() const noexcept { return usable(status) && limits.none() && closed; }
 };
 
 /// Result of slave_rates: this tick's slave velocity and acceleration from one factorisation of J_s.
@@ -100,8 +123,11 @@ struct SlaveRates {
   JointFlags<N> limits{};             ///< limits qdot or qddot break, per joint (empty when check_limits is off)
   Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping; residual_norm of the velocity solve
   Scalar acceleration_residual_norm{0};  ///< ||J_s qddot - rhs|| of the acceleration solve
-  /// Both rates may be commanded as they are: usable(status) and no limit flag.
-  bool ok() const noexcept { return usable(status) && limits.none(); }
+  /// The configuration closes the chain within options.closure_tolerance (by diagnostics.closure_position and
+  /// closure_rotation); false also when the inputs were refused before the tool poses were formed.
+  bool closed{false};
+  /// Both rates may be commanded as they are: usable(status), no limit flag, and the chain closed.
+  bool ok() const noexcept { return usable(status) && limits.none() && closed; }
 };
 
 namespace detail {
@@ -180,8 +206,9 @@ struct SlaveOutputs {
   JointVector<Scalar, NS>& qdot;
   JointVector<Scalar, NS>& qddot;
   JointFlags<NS>& limits;
-  Diagnostics<Scalar>& diagnostics;  ///< sigma_min, damping; residual_norm of the first level solved
+  Diagnostics<Scalar>& diagnostics;  ///< sigma_min, damping, closure; residual_norm of the first level solved
   Scalar& acceleration_residual;
+  bool& closed;                      ///< the configuration closes the chain within options.closure_tolerance
 };
 
 /// The one implementation of eqs 11-13 behind slave_velocity, slave_acceleration and slave_rates: one validation,
@@ -199,6 +226,7 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   constexpr bool vel = (Levels & kVelocityLevel) != 0u;
   constexpr bool acc = (Levels & kAccelerationLevel) != 0u;
   const Eigen::Index nm = pair.master().size(), ns = pair.slave().size();
+  out.closed = false;
   if constexpr (vel) out.qdot.setZero(ns);
   if constexpr (acc) out.qddot.setZero(ns);
   out.limits.reset(static_cast<int>(ns));
@@ -236,10 +264,16 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   const auto& Rb = pair.slave_base_rotation();
   const bool want_residual = (vel && o.pose_gain != Scalar(0)) || (acc && o.accel_stiffness != Scalar(0));
   Vector6<Scalar> e = Vector6<Scalar>::Zero();
-  if (want_residual) {
+  {
+    // The closure of the given configuration (eqs 5-6): the slave tool (R1, p1) against the pose the grasp demands.
     const Matrix3<Scalar> R1 = Rb * s.R;
     const Vector3<Scalar> p1 = Rb * s.p + pair.slave_base_translation();
-    e = pose_difference<Scalar>(R1, p1, m.R * g.rotation(), m.p + w);
+    const Matrix3<Scalar> R_target = m.R * g.rotation();
+    const Vector3<Scalar> p_target = m.p + w;
+    out.diagnostics.closure_position = safe_norm(p_target - p1);
+    out.diagnostics.closure_rotation = rotation_angle_between<Scalar>(R1, R_target);
+    out.closed = o.closure_tolerance.holds(out.diagnostics.closure_position, out.diagnostics.closure_rotation);
+    if (want_residual) e = pose_difference<Scalar>(R1, p1, R_target, p_target);
   }
   const Vector6<Scalar> twist1 = to_slave_base<Scalar>(Rb, twist);  // demanded slave twist, O1 coordinates
   Vector6<Scalar> bv = twist1, ba = Vector6<Scalar>::Zero();
@@ -450,7 +484,7 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
   Scalar unused_residual{0};
   res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qdot, q_slave, q_slave, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual});
+      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed});
   return res;
 }
 
@@ -476,7 +510,7 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
   }
   res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
       pair, q_master, qdot_master, qdot_master, q_slave, q_slave, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual});
+      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed});
   return res;
 }
 
@@ -512,7 +546,7 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
   Scalar unused_residual{0};
   res.status = detail::solve_slave<detail::kAccelerationLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual});
+      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual, res.closed});
   return res;
 }
 
@@ -542,7 +576,7 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
   }
   res.status = detail::solve_slave<detail::kAccelerationLevel, Scalar, NM, NS>(
       pair, q_master, qdot_master, qddot_master, q_slave, qdot_slave, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual});
+      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual, res.closed});
   return res;
 }
 
@@ -571,7 +605,7 @@ SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, 
   res.status = detail::solve_slave<detail::kVelocityLevel | detail::kAccelerationLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
       detail::SlaveOutputs<Scalar, NS>{res.qdot, res.qddot, res.limits, res.diagnostics,
-                                       res.acceleration_residual_norm});
+                                       res.acceleration_residual_norm, res.closed});
   return res;
 }
 
@@ -604,7 +638,7 @@ SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, 
   res.status = detail::solve_slave<detail::kVelocityLevel | detail::kAccelerationLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
       detail::SlaveOutputs<Scalar, NS>{res.qdot, res.qddot, res.limits, res.diagnostics,
-                                       res.acceleration_residual_norm},
+                                       res.acceleration_residual_norm, res.closed},
       detail::NullSpaceInput<Scalar, NS>{&z, &z_dot});
   return res;
 }
@@ -633,7 +667,7 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
   }
   res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qdot, q_slave, q_slave, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual},
+      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed},
       detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
   return res;
 }

@@ -142,8 +142,13 @@ struct DualTaskRates {
   /// Angle phi of the aligned relative rotation R2^T R1 C [rad], in [0, pi] (0 when the inputs were refused before
   /// it was formed). Beyond max_aligned_angle() the solve refuses (invalid_input): re-seat the alignment.
   Scalar aligned_angle{0};
-  /// Both arms' rates may be commanded as they are: usable(status) and no limit flag on either arm.
-  bool ok() const noexcept { return usable(status) && master.limits.none() && slave.limits.none(); }
+  /// The arms hold the commanded grasp: the relative pose of the given configuration is within
+  /// options.closure_tolerance of command.relative.pose (by diagnostics.closure_position and closure_rotation);
+  /// false also when the inputs were refused before the tool poses were formed.
+  bool closed{false};
+  /// Both arms' rates may be commanded as they are: usable(status), no limit flag on either arm, and the grasp
+  /// held (`closed`).
+  bool ok() const noexcept { return usable(status) && master.limits.none() && slave.limits.none() && closed; }
 };
 
 /// Largest aligned relative angle the symmetric solves accept [rad]: 2 acos(0.05), about 174.3 degrees. The
@@ -515,12 +520,19 @@ DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, 
   rotate_relative_rows<Scalar>(R2, bd, true);
   for (int k = 6; k < 12; k += 3) bd.template segment<3>(k) += w2.cross(Vector3<Scalar>(b.template segment<3>(k)));
   Vec12 e = Vec12::Zero();
-  if (options.pose_gain != Scalar(0) || options.accel_stiffness != Scalar(0)) {
-    const Pose<Scalar>& A = command.absolute.pose;
+  {
+    // The closure: the slave tool against the pose the commanded relative pose (the grasp) puts it at, in O2.
     const Pose<Scalar>& G = command.relative.pose;
-    e.template head<6>() = pose_difference<Scalar>(g.Ra, g.pa, A.linear(), A.translation());
-    e.template tail<6>() =
-        pose_difference<Scalar>(g.R1, g.p1, Matrix3<Scalar>(R2 * G.linear()), Vector3<Scalar>(g.m.p + R2 * G.translation()));
+    const Matrix3<Scalar> R_target = R2 * G.linear();
+    const Vector3<Scalar> p_target = g.m.p + R2 * G.translation();
+    res.diagnostics.closure_position = safe_norm(p_target - g.p1);
+    res.diagnostics.closure_rotation = rotation_angle_between<Scalar>(g.R1, R_target);
+    res.closed = options.closure_tolerance.holds(res.diagnostics.closure_position, res.diagnostics.closure_rotation);
+    if (options.pose_gain != Scalar(0) || options.accel_stiffness != Scalar(0)) {
+      const Pose<Scalar>& A = command.absolute.pose;
+      e.template head<6>() = pose_difference<Scalar>(g.Ra, g.pa, A.linear(), A.translation());
+      e.template tail<6>() = pose_difference<Scalar>(g.R1, g.p1, R_target, p_target);
+    }
   }
   const Vec12 bv = b + options.pose_gain * e;
   Vec12 ba = bd - Jd * xs + options.accel_stiffness * e;

@@ -27,7 +27,11 @@ enum class Status : std::uint8_t {
 
 /// True when the numbers may be used by a controller (ok or damped). Limits are checked separately (JointFlags).
 /// Every result's ok() means the same: usable(status) and, for results that carry per-joint limit flags, no flag
-/// (RmrcStep: no position clamp, and some motion left; its step-bound flags only shorten the step).
+/// (RmrcStep: no position clamp, and some motion left; its step-bound flags only shorten the step); for the rate
+/// solves of a closed chain (slave_velocity, slave_acceleration, slave_rates, dual_task_rates) also `closed`: the
+/// configuration they were given closes the chain within options.closure_tolerance (Diagnostics::closure_position
+/// and closure_rotation say by how much it is open). Rates of an open chain are exact for the equations, but the
+/// arms do not hold the grasp: such a tick is not valid, whatever the status.
 constexpr bool usable(Status s) noexcept { return s == Status::ok || s == Status::damped; }
 
 /// A stable lower-case name for logs ("ok", "damped", "singular", ...).
@@ -151,6 +155,11 @@ struct Diagnostics {
   Scalar min_singular_value{0};
   Scalar damping{0};        ///< damping lambda used (0 when undamped)
   Scalar residual_norm{0};  ///< ||J x - b||: how far the returned solution is from solving the equations exactly
+  /// The rate solves: how far the given configuration is from closing the chain [m]: |p_target - p1| between the
+  /// tool pose the grasp (or the relative command) demands and the one the joints give (0 for other solves).
+  Scalar closure_position{0};
+  /// The rate solves: the rotation angle between those two tool orientations [rad], in [0, pi] (0 elsewhere).
+  Scalar closure_rotation{0};
   int iterations{0};        ///< iterations used (iterative solves only; inverse_kinematics: summed over its runs)
   int restarts{0};          ///< inverse_kinematics: restarts from new seeds after the run from the given seed
 };

@@ -2,16 +2,21 @@
 #pragma once
 
 /// \file urdf.hpp
-/// Load a serial chain from URDF (target coopkin::urdf, needs urdfdom). Not included by coopkin.hpp.
+/// Load serial chains and whole cells from URDF (target coopkin::urdf, needs urdfdom). Not included by coopkin.hpp.
 ///
-/// The chain runs from `base_link` to `tip_link`: revolute, continuous and prismatic joints become Joints (URDF
-/// origin and axis semantics; continuous joints get no position limits), fixed joints fold into the next joint's
-/// origin (or into the tool transform after the last moving joint), and the tool frame is the tip link's frame (times
-/// an optional tool offset). The base can be any link that hangs on fixed joints from an ancestor of the tip.
-/// URDF has no acceleration limits: those are left unlimited. Floating and planar joints are refused, and so are
-/// mimic joints (a mimic couples two joints, which a serial Chain of independent joints cannot represent).
-/// Errors throw coopkin::UrdfError with a message that names the file, element and reason. Loading allocates and
-/// may throw: do it before the real-time loop.
+/// load_urdf_model parses a description once (one arm, or a cell with both arms); its UrdfModel gives the chain
+/// between any two links, the fixed transform between any two links, and a cell's CooperativePair. load_urdf is
+/// the one-chain shortcut. A chain runs from `base_link` to `tip_link`: revolute, continuous and prismatic joints
+/// become Joints (URDF origin and axis semantics; continuous joints get no position limits) named as in the file,
+/// fixed joints fold into the next joint's origin (or into the tool transform after the last moving joint), and the
+/// tool frame is the tip link's frame (times an optional tool offset). The base can be any link that hangs on fixed
+/// joints from an ancestor of the tip. URDF has no acceleration limits: those are left unlimited. Floating and
+/// planar joints on the path are refused, and so are mimic joints (a mimic couples two joints, which a serial Chain
+/// of independent joints cannot represent); joints off the path (gripper fingers, the other arm) are not read.
+/// Xacro is recognised by its content (an element in the xacro namespace, or a `${...}`/`$(...)` substitution in an
+/// attribute) and refused with its line; a bare `xmlns:xacro` declaration, which xacro leaves in its output, is not
+/// xacro. Errors throw coopkin::UrdfError with a message that names the file, element and reason. Loading
+/// allocates and may throw: do it before the real-time loop.
 ///
 /// Limits are taken literally, as the URDF spec defines them: `<limit velocity="v">` is the speed bound v, and
 /// `velocity="0"` is a speed bound of 0 (the joint may not move: every solve that moves it reports the limit; a
@@ -34,6 +39,7 @@
 /// console_bridge messages other threads log meanwhile are passed on to the handler that was installed before.
 /// Code that swaps console_bridge's handler itself while a load runs may have its choice undone when the load ends.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdio>
@@ -53,6 +59,7 @@
 
 #include "chain.hpp"
 #include "fixed.hpp"  // to_fixed<N>(chain, out): the noexcept overload, Eigen only
+#include "pair.hpp"
 
 namespace coopkin {
 
@@ -396,6 +403,7 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
   for (std::size_t k = 0; k < up.size() && tip_ancestors[k] != ancestor; ++k) path.push_back(up[k]);
 
   ChainXd::Joints joints;
+  std::vector<std::string> names;
   Pose<double> pending = base_T_ancestor;
   for (auto it = path.rbegin(); it != path.rend(); ++it) {
     const urdf::Joint& j = **it;
@@ -412,7 +420,9 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
                       ": only revolute, continuous, prismatic and fixed joints form a serial chain");
     if (j.mimic)
       throw UrdfError(where + ": " + jname + " mimics joint '" + j.mimic->joint_name +
-                      "': mimic joints are not supported (a Chain's joints are independent)");
+                      "': mimic joints are not supported on the chain from '" + base_link + "' to '" + tip_link +
+                      "' (a Chain's joints are independent; mimic joints in side branches, such as gripper fingers, "
+                      "are ignored)");
     const Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
     if (!axis.allFinite()) throw UrdfError(where + ": " + jname + ": <axis> has a non-finite value");
     if (!(axis.norm() > 1e-12)) throw UrdfError(where + ": " + jname + ": <axis> is zero");
@@ -434,32 +444,157 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
     }
     const JointType type = j.type == urdf::Joint::PRISMATIC ? JointType::prismatic : JointType::revolute;
     joints.emplace_back(type, origin.linear(), origin.translation(), axis, lim);
+    names.push_back(j.name);
     pending = Pose<double>::Identity();
   }
   if (joints.empty())
     throw UrdfError(where + ": no moving joint between '" + base_link + "' and '" + tip_link + "'");
-  return ChainXd(joints, pending * tool_offset);
+  return ChainXd(joints, pending * tool_offset, std::move(names));
+}
+
+/// root_T_link for a link whose path to the model's root (or to `stop`, when met) has fixed joints only; throws
+/// naming the first moving joint. Sets *reached to the last link walked (the root, or `stop`).
+inline Pose<double> urdf_fixed_up(const urdf::ModelInterface& model, const urdf::Link* link, const urdf::Link* stop,
+                                  const std::string& where, const std::string& from, const std::string& to) {
+  Pose<double> T = Pose<double>::Identity();  // top_T_link, built from the link upwards
+  std::unordered_set<const urdf::Link*> seen;
+  while (link != stop && link->parent_joint) {
+    if (!seen.insert(link).second)
+      throw UrdfError(where + ": kinematic loop: link '" + link->name + "' is its own ancestor");
+    const urdf::Joint& j = *link->parent_joint;
+    if (j.type != urdf::Joint::FIXED)
+      throw UrdfError(where + ": the path from link '" + from + "' to link '" + to + "' has the moving joint '" +
+                      j.name + "' (" + urdf_joint_type_name(j.type) +
+                      "): a fixed transform needs fixed joints only (take a chain across moving joints)");
+    if (!urdf_pose_finite(j.parent_to_joint_origin_transform))
+      throw UrdfError(where + ": joint '" + j.name + "': <origin> has a non-finite value");
+    T = urdf_pose(j.parent_to_joint_origin_transform) * T;
+    link = model.getLink(j.parent_link_name).get();
+    if (link == nullptr) throw UrdfError(where + ": joint '" + j.name + "': parent link not found");
+  }
+  return T;
+}
+
+/// from_T_to across fixed joints only (see UrdfModel::fixed_transform).
+inline Pose<double> urdf_fixed_transform(const urdf::ModelInterface& model, const std::string& from_link,
+                                         const std::string& to_link, const std::string& where) {
+  const auto a = model.getLink(from_link);
+  if (!a) throw UrdfError(where + ": link '" + from_link + "' not found in robot '" + model.getName() + "'");
+  const auto b = model.getLink(to_link);
+  if (!b) throw UrdfError(where + ": link '" + to_link + "' not found in robot '" + model.getName() + "'");
+  // The common ancestor: the first of a's ancestors (a included) that is also one of b's.
+  std::unordered_set<const urdf::Link*> b_up;
+  for (urdf::LinkConstSharedPtr l = b; l; l = l->getParent())
+    if (!b_up.insert(l.get()).second) break;  // a loop: urdf_fixed_up names it
+  const urdf::Link* common = nullptr;
+  {
+    std::unordered_set<const urdf::Link*> seen;
+    for (urdf::LinkConstSharedPtr l = a; l && seen.insert(l.get()).second; l = l->getParent())
+      if (b_up.count(l.get())) {
+        common = l.get();
+        break;
+      }
+  }
+  if (common == nullptr)
+    throw UrdfError(where + ": links '" + from_link + "' and '" + to_link + "' share no ancestor");
+  const Pose<double> c_T_a = urdf_fixed_up(model, a.get(), common, where, from_link, to_link);
+  const Pose<double> c_T_b = urdf_fixed_up(model, b.get(), common, where, from_link, to_link);
+  return c_T_a.inverse() * c_T_b;
 }
 
 }  // namespace detail
 
 namespace detail {
 
-/// True when the text uses xacro (its namespace or an xacro: element): a macro file, not URDF yet.
-inline bool urdf_is_xacro(const std::string& xml) {
-  return xml.find("xmlns:xacro") != std::string::npos || xml.find("<xacro:") != std::string::npos;
+/// Where and how a text is xacro rather than URDF: an element in the xacro namespace (`<xacro:macro>`, ...) or a
+/// `${...}` / `$(...)` substitution in an attribute value, outside comments and CDATA. Empty `what` when the text
+/// is plain URDF. A bare `xmlns:xacro` declaration is not xacro content: xacro leaves it in its own output.
+struct UrdfXacroFinding {
+  std::size_t pos{std::string::npos};
+  std::string what;
+};
+
+inline UrdfXacroFinding urdf_find_xacro(const std::string& xml) {
+  // The prefixes bound to the xacro namespace (xmlns:PREFIX="http://www.ros.org/wiki/xacro", or ros.org/wiki/xacro);
+  // "xacro" always counts, as xacro itself accepts it undeclared.
+  std::vector<std::string> prefixes{"xacro"};
+  for (std::size_t at = xml.find("xmlns:"); at != std::string::npos; at = xml.find("xmlns:", at + 6)) {
+    std::size_t e = at + 6;
+    while (e < xml.size() && urdf_name_char(static_cast<unsigned char>(xml[e])) && xml[e] != ':') ++e;
+    std::size_t v = e;
+    while (v < xml.size() && (urdf_space(static_cast<unsigned char>(xml[v])) || xml[v] == '=')) ++v;
+    if (v >= xml.size() || (xml[v] != '"' && xml[v] != '\'')) continue;
+    const std::size_t close = xml.find(xml[v], v + 1);
+    if (close == std::string::npos) continue;
+    const std::string uri = xml.substr(v + 1, close - v - 1);
+    if (uri.find("ros.org/wiki/xacro") != std::string::npos) prefixes.push_back(xml.substr(at + 6, e - at - 6));
+  }
+  const std::size_t n = xml.size();
+  std::size_t i = 0;
+  while (i < n) {
+    if (xml[i] != '<') {
+      ++i;
+      continue;
+    }
+    if (urdf_starts_with(xml, i, "<!--")) {
+      const std::size_t e = xml.find("-->", i + 4);
+      if (e == std::string::npos) break;
+      i = e + 3;
+      continue;
+    }
+    if (urdf_starts_with(xml, i, "<![CDATA[")) {
+      const std::size_t e = xml.find("]]>", i + 9);
+      if (e == std::string::npos) break;
+      i = e + 3;
+      continue;
+    }
+    if (i + 1 < n && (xml[i + 1] == '?' || xml[i + 1] == '!')) {
+      const std::size_t e = xml.find('>', i + 1);
+      if (e == std::string::npos) break;
+      i = e + 1;
+      continue;
+    }
+    const bool end_tag = i + 1 < n && xml[i + 1] == '/';
+    std::size_t j = i + (end_tag ? 2 : 1);
+    const std::size_t name_begin = j;
+    while (j < n && urdf_name_char(static_cast<unsigned char>(xml[j]))) ++j;
+    const std::string tag = xml.substr(name_begin, j - name_begin);
+    for (const std::string& p : prefixes)
+      if (tag.size() > p.size() && tag.compare(0, p.size(), p) == 0 && tag[p.size()] == ':')
+        return {i, "the xacro element <" + tag + ">"};
+    // The rest of the tag: quoted attribute values, up to the '>' outside quotes.
+    char quote = 0;
+    for (; j < n; ++j) {
+      const char c = xml[j];
+      if (quote != 0) {
+        if (c == quote) {
+          quote = 0;
+        } else if (c == '$' && j + 1 < n && (xml[j + 1] == '{' || xml[j + 1] == '(')) {
+          std::size_t e = j + 2;
+          while (e < n && e < j + 40 && xml[e] != quote && xml[e] != (xml[j + 1] == '{' ? '}' : ')')) ++e;
+          const std::string sub = xml.substr(j, std::min(e + 1, n) - j);
+          return {j, "the xacro substitution \"" + sub + "\" in the <" + tag + "> element"};
+        }
+      } else if (c == '"' || c == '\'') {
+        quote = c;
+      } else if (c == '>') {
+        break;
+      }
+    }
+    i = j + 1;
+  }
+  return {};
 }
 
-inline ChainXd load_urdf_text(const std::string& xml, const std::string& base_link, const std::string& tip_link,
-                              const std::string& where, const char* noun, const Pose<double>& tool_offset) {
+/// Parse URDF text once: the pre-scan, the xacro check, urdfdom (its messages in the error).
+inline urdf::ModelInterfaceSharedPtr urdf_parse_text(const std::string& xml, const std::string& where,
+                                                     const char* noun) {
   urdf_prescan(xml, where, noun);
-  if (urdf_is_xacro(xml))
-    throw UrdfError(where + ": this is xacro, not URDF (it uses the xacro namespace): run xacro first, e.g. "
-                    "`xacro robot.urdf.xacro > robot.urdf`, and load its output");
-  if (!tool_offset.matrix().allFinite() ||
-      !(tool_offset.linear().transpose() * tool_offset.linear()).isIdentity(1e-9) ||
-      !(tool_offset.linear().determinant() > 0))
-    throw UrdfError(where + ": the tool offset is not a rigid transform (finite, with a rotation matrix)");
+  const UrdfXacroFinding xacro = urdf_find_xacro(xml);
+  if (!xacro.what.empty())
+    throw UrdfError(where + ": line " + std::to_string(urdf_line_of(xml, xacro.pos)) + ": " + xacro.what +
+                    ": this is xacro, not URDF yet: run xacro first, e.g. `xacro robot.urdf.xacro > robot.urdf`, "
+                    "and load its output");
   urdf::ModelInterfaceSharedPtr model;
   std::string log;
   {
@@ -472,6 +607,41 @@ inline ChainXd load_urdf_text(const std::string& xml, const std::string& base_li
     log = capture.text();
   }
   if (!model) throw UrdfError(where + ": not a valid URDF" + (log.empty() ? std::string() : ": " + log));
+  return model;
+}
+
+inline void urdf_check_tool_offset(const Pose<double>& tool_offset, const std::string& where) {
+  if (!tool_offset.matrix().allFinite() ||
+      !(tool_offset.linear().transpose() * tool_offset.linear()).isIdentity(1e-9) ||
+      !(tool_offset.linear().determinant() > 0))
+    throw UrdfError(where + ": the tool offset is not a rigid transform (finite, with a rotation matrix)");
+}
+
+/// The text of a URDF file, read with the loader's bounds (a FIFO or /dev/zero never ends).
+inline std::string urdf_read_file(const std::string& path, const std::string& where) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw UrdfError(where + ": is a directory, not a URDF file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw UrdfError(where + ": cannot open file");
+  std::string text;
+  std::vector<char> buf(std::size_t(1) << 16);
+  while (text.size() <= urdf_max_document_bytes) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    const std::streamsize got = in.gcount();
+    if (got > 0) text.append(buf.data(), static_cast<std::size_t>(got));
+    if (!in) break;
+  }
+  if (in.bad()) throw UrdfError(where + ": read error");
+  if (text.size() > urdf_max_document_bytes)
+    throw UrdfError(where + ": larger than the loader's limit of " + std::to_string(urdf_max_document_bytes) +
+                    " bytes (urdf_max_document_bytes)");
+  return text;
+}
+
+inline ChainXd load_urdf_text(const std::string& xml, const std::string& base_link, const std::string& tip_link,
+                              const std::string& where, const char* noun, const Pose<double>& tool_offset) {
+  urdf_check_tool_offset(tool_offset, where);
+  const urdf::ModelInterfaceSharedPtr model = urdf_parse_text(xml, where, noun);
   return chain_from_urdf_model(*model, base_link, tip_link, where, tool_offset);
 }
 
@@ -505,24 +675,99 @@ inline ChainXd load_urdf_string(const std::string& xml, const std::string& base_
 inline ChainXd load_urdf(const std::string& path, const std::string& base_link, const std::string& tip_link,
                          const Pose<double>& tool_offset = Pose<double>::Identity()) {
   const std::string where = "'" + path + "'";
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw UrdfError(where + ": is a directory, not a URDF file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw UrdfError(where + ": cannot open file");
-  // Read at most one byte more than the limit (a FIFO or /dev/zero never ends).
-  std::string text;
-  std::vector<char> buf(std::size_t(1) << 16);
-  while (text.size() <= urdf_max_document_bytes) {
-    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    const std::streamsize got = in.gcount();
-    if (got > 0) text.append(buf.data(), static_cast<std::size_t>(got));
-    if (!in) break;
-  }
-  if (in.bad()) throw UrdfError(where + ": read error");
-  if (text.size() > urdf_max_document_bytes)
-    throw UrdfError(where + ": larger than the loader's limit of " + std::to_string(urdf_max_document_bytes) +
-                    " bytes (urdf_max_document_bytes)");
+  const std::string text = detail::urdf_read_file(path, where);
   return detail::load_urdf_text(text, base_link, tip_link, where, "file", tool_offset);
+}
+
+/// The links of one arm in a robot description: the chain runs from `base` to `tip`, the tool frame is the tip
+/// link's frame times `tool_offset`.
+struct ArmLinks {
+  std::string base;                                        ///< the arm's base link (its chain's base frame)
+  std::string tip;                                         ///< the link whose frame is the tool frame
+  Pose<double> tool_offset{Pose<double>::Identity()};      ///< tip_T_tool (identity: the tip link's frame)
+};
+
+/// A whole robot description parsed once: one arm, or a cell with both arms (under `world`, or a two-arm robot).
+/// Take the chain between any two links and the fixed transform between any two links from it, as often as
+/// needed; a cell's CooperativePair comes from pair(). Loading and every query allocate and may throw UrdfError:
+/// configure time, not the real-time loop. Copies share the parsed tree (immutable); safe to query from several
+/// threads at once.
+class UrdfModel {
+ public:
+  /// The robot's name (the `<robot name>` attribute).
+  const std::string& name() const noexcept { return model_->getName(); }
+  /// Where the text came from ('path' or the `where` given for a string), as the error messages say it.
+  const std::string& source() const noexcept { return where_; }
+  /// The root link of the tree.
+  std::string root_link() const { return model_->getRoot() ? model_->getRoot()->name : std::string(); }
+  /// True when the description has a link of this name.
+  bool has_link(const std::string& link) const { return static_cast<bool>(model_->getLink(link)); }
+  /// Every link name, sorted.
+  std::vector<std::string> link_names() const {
+    std::vector<std::string> out;
+    for (const auto& kv : model_->links_) out.push_back(kv.first);
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+  /// The chain from base_link to tip_link, with its joint names (as load_urdf: frames, units, limits, refusals).
+  ChainXd chain(const std::string& base_link, const std::string& tip_link,
+                const Pose<double>& tool_offset = Pose<double>::Identity()) const {
+    detail::urdf_check_tool_offset(tool_offset, where_);
+    return detail::chain_from_urdf_model(*model_, base_link, tip_link, where_, tool_offset);
+  }
+  /// The chain of one arm.
+  ChainXd chain(const ArmLinks& arm) const { return chain(arm.base, arm.tip, arm.tool_offset); }
+
+  /// from_T_to: the pose of `to_link`'s frame in `from_link`'s frame, across fixed joints only (both links hang on
+  /// fixed joints from their common ancestor). Throws UrdfError naming a link that is missing, or the first moving
+  /// joint on the path (a transform across moving joints depends on joint values: take a chain).
+  Pose<double> fixed_transform(const std::string& from_link, const std::string& to_link) const {
+    return detail::urdf_fixed_transform(*model_, from_link, to_link, where_);
+  }
+
+  /// The master/slave pair of a cell: both chains, and the slave base O2_T_O1 = fixed_transform(master.base,
+  /// slave.base) read from the description (paper notation: O2 the master base, O1 the slave base). The two arms
+  /// may share links (a common torso) only through fixed joints.
+  CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pair(const ArmLinks& master, const ArmLinks& slave) const {
+    const ChainXd m = chain(master), s = chain(slave);
+    if (s.size() < 6)
+      throw UrdfError(where_ + ": the slave chain from '" + slave.base + "' to '" + slave.tip + "' has " +
+                      std::to_string(s.size()) + " moving joints; a slave needs at least 6");
+    return CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic>(m, s, fixed_transform(master.base, slave.base));
+  }
+
+  /// The urdfdom model (for what coopkin does not expose: visuals, inertias).
+  const urdf::ModelInterface& urdfdom() const noexcept { return *model_; }
+
+ private:
+  friend UrdfModel load_urdf_model_string(const std::string&, const std::string&);
+  friend UrdfModel load_urdf_model(const std::string&);
+  UrdfModel(urdf::ModelInterfaceSharedPtr model, std::string where) : model_(std::move(model)), where_(std::move(where)) {}
+  urdf::ModelInterfaceSharedPtr model_;
+  std::string where_;
+};
+
+/// Parse the URDF text `xml` once, as a whole (all checks of load_urdf_string before the tree is kept).
+/// \param xml URDF text (UTF-8)
+/// \param where how the messages name the text
+/// \return the model; throws UrdfError naming the element and the reason
+/// - Frames: the file's link frames; UrdfModel::fixed_transform and pair() state theirs.
+/// - Status: none: throws UrdfError (the checks of load_urdf_string; chain errors come from UrdfModel::chain).
+/// - Eq: none (model input).
+inline UrdfModel load_urdf_model_string(const std::string& xml, const std::string& where = "URDF string") {
+  return UrdfModel(detail::urdf_parse_text(xml, where, "string"), where);
+}
+
+/// Parse the URDF file at `path` once, as a whole (a robot or a cell with both arms).
+/// \param path file name
+/// \return the model; throws UrdfError (file errors, and everything load_urdf_model_string reports)
+/// - Frames: the file's link frames, as load_urdf_model_string.
+/// - Status: none: throws UrdfError.
+/// - Eq: none (model input).
+inline UrdfModel load_urdf_model(const std::string& path) {
+  const std::string where = "'" + path + "'";
+  return UrdfModel(detail::urdf_parse_text(detail::urdf_read_file(path, where), where, "file"), where);
 }
 
 /// Fixed-size copy of a run-time-sized chain; throws UrdfError naming both counts on a mismatch (the noexcept

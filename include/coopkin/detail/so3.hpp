@@ -111,5 +111,15 @@ Vector6<Scalar> pose_difference(const Matrix3<Scalar>& R_actual, const Vector3<S
   return e;
 }
 
+/// Angle [rad] in [0, pi] of the rotation taking R_a to R_b (of R_b R_a^T): atan2 of its sine and cosine, well
+/// conditioned at every angle.
+template <typename Scalar>
+Scalar rotation_angle_between(const Matrix3<Scalar>& R_a, const Matrix3<Scalar>& R_b) noexcept {
+  using std::atan2;
+  const Matrix3<Scalar> M = R_b * R_a.transpose();
+  const Vector3<Scalar> v(M(2, 1) - M(1, 2), M(0, 2) - M(2, 0), M(1, 0) - M(0, 1));  // 2 sin(phi) k
+  return atan2(safe_norm(v), M.trace() - Scalar(1));                                 // atan2(2 sin, 2 cos)
+}
+
 }  // namespace detail
 }  // namespace coopkin
