@@ -19,9 +19,13 @@ else()
   set(COOPKIN_TOP_LEVEL OFF)
 endif()
 
-option(COOPKIN_BUILD_TESTS "Build coopkin's tests" ${COOPKIN_TOP_LEVEL})
-option(COOPKIN_BUILD_EXAMPLES "Build coopkin's examples" ${COOPKIN_TOP_LEVEL})
-option(COOPKIN_BUILD_BENCHMARKS "Build coopkin's benchmarks" ${COOPKIN_TOP_LEVEL})
+# A plain configure (cmake -S . -B build, colcon build, add_subdirectory) builds and installs the library only: no
+# test, example or benchmark, and no GoogleTest needed. COOPKIN_DEVELOPER=ON (scripts/test) turns all three on; each
+# can be asked for on its own too.
+option(COOPKIN_DEVELOPER "Build coopkin's tests, examples and benchmarks (the project's own builds)" OFF)
+option(COOPKIN_BUILD_TESTS "Build coopkin's tests" ${COOPKIN_DEVELOPER})
+option(COOPKIN_BUILD_EXAMPLES "Build coopkin's examples" ${COOPKIN_DEVELOPER})
+option(COOPKIN_BUILD_BENCHMARKS "Build coopkin's benchmarks" ${COOPKIN_DEVELOPER})
 option(COOPKIN_WITH_URDF "Provide coopkin::urdf (needs urdfdom)" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -68,6 +72,10 @@ configure_package_config_file(cmake/coopkinConfig.cmake.in ${CMAKE_CURRENT_BINAR
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/coopkinConfigVersion.cmake
   COMPATIBILITY SameMajorVersion ARCH_INDEPENDENT)
 configure_file(cmake/coopkin.pc.in ${CMAKE_CURRENT_BINARY_DIR}/coopkin.pc @ONLY)
+if(COOPKIN_HAVE_URDF)  # pkg-config --cflags --libs coopkin-urdf: the loader's flags (urdfdom, console_bridge)
+  configure_file(cmake/coopkin-urdf.pc.in ${CMAKE_CURRENT_BINARY_DIR}/coopkin-urdf.pc @ONLY)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coopkin-urdf.pc DESTINATION ${CMAKE_INSTALL_DATADIR}/pkgconfig)
+endif()
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coopkinConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/coopkinConfigVersion.cmake
   DESTINATION ${COOPKIN_CMAKE_DIR})
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/coopkin.pc DESTINATION ${CMAKE_INSTALL_DATADIR}/pkgconfig)

@@ -23,7 +23,7 @@ if [ "$set_name" = test ]; then
   pkgs+=(clang libgtest-dev libbenchmark-dev liburdfdom-dev libtinyxml-dev liborocos-kdl-dev libkdl-parser-dev
          gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi binutils-arm-none-eabi
          qemu-system-arm valgrind libclang-rt-14-dev doxygen
-         colcon python3-colcon-cmake python3-colcon-ros python3-colcon-bash ament-cmake)
+         colcon python3-colcon-cmake python3-colcon-ros python3-colcon-bash ament-cmake pkgconf)
 fi
 missing=()
 for p in "${pkgs[@]}"; do
