@@ -4,7 +4,7 @@
      COOPKIN_VERSION_* (scripts/test checks it). Dependencies are rosdep keys. -->
 <package format="3">
   <name>coopkin</name>
-  <version>0.2.0</version>
+  <version>0.3.0</version>
   <description>
     Header-only C++17 kinematics (Eigen 3.4) for two robot arms cooperating in master/slave mode: pose, velocity
     and acceleration constraints of the closed chain, the PowerCube 6-DOF arm with closed-form IK, and an optional

@@ -54,6 +54,7 @@ struct Inputs {
   std::vector<DualTaskOptions<S>> dual_options;
   /// The same cell with run-time sized chains (as load_urdf returns them) and its inputs.
   CooperativePair<S, Eigen::Dynamic, Eigen::Dynamic> dyn;
+  std::vector<ArmState<S, Eigen::Dynamic>> master_d, slave_d;  // the same states, run-time sized
   std::vector<Eigen::Matrix<S, Eigen::Dynamic, 1>> qm_d, qdm_d, qs_d;
   Inputs() {
     const auto cd = models::powercube_cell<double>();
@@ -115,6 +116,10 @@ struct Inputs {
     };
     dyn = CooperativePair<S, Eigen::Dynamic, Eigen::Dynamic>(dynamic(cell.master()), dynamic(cell.slave()),
                                                                cell.slave_base());
+    for (int k = 0; k < kRing; ++k) {
+      master_d.emplace_back(master[std::size_t(k)].q, master[std::size_t(k)].qdot, master[std::size_t(k)].qddot);
+      slave_d.emplace_back(slave[std::size_t(k)].q, slave[std::size_t(k)].qdot, slave[std::size_t(k)].qddot);
+    }
   }
   static const Inputs& get() {
     static const Inputs in;
@@ -184,6 +189,35 @@ void BM_dual_task_rates(benchmark::State& state) {
   RING_LOOP(in) {
     benchmark::DoNotOptimize(dual_task_rates(in.cell, in.master[k], in.slave[k], in.dual_command[k], in.dual_options[k]));
   }
+}
+/// The solver objects (solvers.hpp) on Eigen::Dynamic chains (the same cell, as load_urdf would build it): the
+/// run-time-size path a ROS 2 controller takes, against the fixed-size calls above.
+template <typename S>
+void BM_slave_rates_solver_dynamic(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  SlaveSolver<S, Eigen::Dynamic, Eigen::Dynamic> solver(in.dyn);
+  RING_LOOP(in) { benchmark::DoNotOptimize(solver.rates(in.master_d[k], in.slave_d[k], in.grasp[k]).qdot.data()); }
+}
+template <typename S>
+void BM_dual_task_rates_solver_dynamic(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  DualTaskSolver<S, Eigen::Dynamic, Eigen::Dynamic> solver(in.dyn);
+  RING_LOOP(in) {
+    benchmark::DoNotOptimize(
+        solver.rates(in.master_d[k], in.slave_d[k], in.dual_command[k], in.dual_options[k]).master.qdot.data());
+  }
+}
+template <typename S>
+void BM_rmrc_step_solver_dynamic(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  RmrcSolver<S, Eigen::Dynamic> solver(in.dyn.master());
+  RING_LOOP(in) { benchmark::DoNotOptimize(solver.step(in.qm[k], in.err[k]).q_next.data()); }
+}
+template <typename S>
+void BM_inverse_kinematics_solver_dynamic(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  IkSolver<S, Eigen::Dynamic> solver(in.dyn.slave());
+  RING_LOOP(in) { benchmark::DoNotOptimize(solver.solve(in.target[k], in.seed[k]).q.data()); }
 }
 /// slave_velocity on Eigen::Dynamic chains (the same cell, as load_urdf would build it).
 template <typename S>
@@ -363,6 +397,10 @@ COOPKIN_BENCH(BM_inverse_kinematics)
 COOPKIN_BENCH(BM_rmrc_step)
 COOPKIN_BENCH(BM_cooperation_tick)
 COOPKIN_BENCH(BM_dual_task_rates)
+COOPKIN_BENCH(BM_slave_rates_solver_dynamic)
+COOPKIN_BENCH(BM_dual_task_rates_solver_dynamic)
+COOPKIN_BENCH(BM_rmrc_step_solver_dynamic)
+COOPKIN_BENCH(BM_inverse_kinematics_solver_dynamic)
 // At least one pass over the targets (the per-call max and the success rate cover the whole set).
 BENCHMARK_TEMPLATE(BM_ik_zero_seed, double, 6, test::robots::ur5e<double>)
     ->Name("BM_inverse_kinematics_zero_seed/ur5e/double")->Iterations(4 * kIkTargets);
@@ -775,11 +813,20 @@ template <typename S>
 bool count_coopkin(const std::string& op, long n) {
   const auto& in = Inputs<S>::get();
   const char* names[] = {"slave_velocity", "slave_acceleration", "slave_rates", "slave_velocity_dynamic", "powercube_ik",
-                         "powercube_ik_all", "forward_kinematics", "jacobian", "rmrc_step"};
+                         "powercube_ik_all", "forward_kinematics", "jacobian", "rmrc_step",
+                         // run-time sizes: the free function, and the solver objects (built before the loop)
+                         "slave_rates_dynamic", "slave_rates_solver_dynamic", "dual_task_rates",
+                         "dual_task_rates_dynamic", "dual_task_rates_solver_dynamic", "rmrc_step_dynamic",
+                         "rmrc_step_solver_dynamic", "inverse_kinematics", "inverse_kinematics_dynamic",
+                         "inverse_kinematics_solver_dynamic"};
   int which = -1;
-  for (int i = 0; i < 9; ++i)
+  for (int i = 0; i < int(sizeof names / sizeof names[0]); ++i)
     if (op == names[i]) which = i;
   if (which < 0) return false;
+  SlaveSolver<S, Eigen::Dynamic, Eigen::Dynamic> slave_solver(in.dyn);
+  DualTaskSolver<S, Eigen::Dynamic, Eigen::Dynamic> dual_solver(in.dyn);
+  RmrcSolver<S, Eigen::Dynamic> rmrc_solver(in.dyn.master());
+  IkSolver<S, Eigen::Dynamic> ik_solver(in.dyn.slave());
   for (long i = 0; i < n; ++i) {  // the operation is chosen once, outside the counted loop body
     const std::size_t k = std::size_t(i % kRing);
     switch (which) {
@@ -795,7 +842,31 @@ bool count_coopkin(const std::string& op, long n) {
       case 5: benchmark::DoNotOptimize(models::powercube_ik_all(in.cell.slave(), in.target[k])); break;
       case 6: benchmark::DoNotOptimize(forward_kinematics(in.cell.master(), in.qm[k])); break;
       case 7: benchmark::DoNotOptimize(jacobian(in.cell.master(), in.qm[k])); break;
-      default: benchmark::DoNotOptimize(rmrc_step(in.cell.master(), in.qm[k], in.err[k])); break;
+      case 8: benchmark::DoNotOptimize(rmrc_step(in.cell.master(), in.qm[k], in.err[k])); break;
+      case 9: benchmark::DoNotOptimize(slave_rates(in.dyn, in.master_d[k], in.slave_d[k], in.grasp[k])); break;
+      case 10:
+        benchmark::DoNotOptimize(slave_solver.rates(in.master_d[k], in.slave_d[k], in.grasp[k]).qdot.data());
+        break;
+      case 11:
+        benchmark::DoNotOptimize(
+            dual_task_rates(in.cell, in.master[k], in.slave[k], in.dual_command[k], in.dual_options[k]));
+        break;
+      case 12:
+        benchmark::DoNotOptimize(
+            dual_task_rates(in.dyn, in.master_d[k], in.slave_d[k], in.dual_command[k], in.dual_options[k]));
+        break;
+      case 13:
+        benchmark::DoNotOptimize(
+            dual_solver.rates(in.master_d[k], in.slave_d[k], in.dual_command[k], in.dual_options[k]).master.qdot.data());
+        break;
+      case 14: benchmark::DoNotOptimize(rmrc_step(in.dyn.master(), in.qm_d[k], in.err[k])); break;
+      case 15: benchmark::DoNotOptimize(rmrc_solver.step(in.qm_d[k], in.err[k]).q_next.data()); break;
+      case 16: benchmark::DoNotOptimize(inverse_kinematics(in.cell.slave(), in.target[k], in.seed[k])); break;
+      case 17:
+        benchmark::DoNotOptimize(
+            inverse_kinematics(in.dyn.slave(), in.target[k], Eigen::Matrix<S, Eigen::Dynamic, 1>(in.seed[k])));
+        break;
+      default: benchmark::DoNotOptimize(ik_solver.solve(in.target[k], in.seed[k]).q.data()); break;
     }
   }
   return true;

@@ -18,6 +18,12 @@ if(TARGET coopkin::urdf)  # the URDF loader needs urdfdom (COOPKIN_HAVE_URDF)
     add_test(NAME example_05_pair_from_urdf COMMAND 05_pair_from_urdf
              ${PROJECT_SOURCE_DIR}/tests/data/robots/ur5e.urdf ${PROJECT_SOURCE_DIR}/tests/data/robots/iiwa14.urdf)
   endif()
+  coopkin_example(08_runtime_controller 08_runtime_controller.cpp)
+  target_link_libraries(08_runtime_controller PRIVATE coopkin::urdf)
+  if(COOPKIN_BUILD_TESTS AND NOT COOPKIN_SANITIZE)  # it counts mallocs itself (sanitizers replace malloc)
+    add_test(NAME example_08_runtime_controller COMMAND 08_runtime_controller
+             ${PROJECT_SOURCE_DIR}/tests/data/robots/abb_yumi.urdf)
+  endif()
   coopkin_example(07_dual_arm_carry 07_dual_arm_carry.cpp)
   target_link_libraries(07_dual_arm_carry PRIVATE coopkin::urdf)
   if(COOPKIN_BUILD_TESTS)

@@ -39,6 +39,7 @@ coopkin_test(test_time_scaling test_time_scaling.cpp)
 coopkin_test(test_redundancy test_redundancy.cpp)
 coopkin_test(test_dual_task test_dual_task.cpp)
 coopkin_test(test_closure test_closure.cpp)
+coopkin_test(test_solvers test_solvers.cpp)
 # GCC 12 at -O3 reports a false -Wmaybe-uninitialized on PowerCubeIkAll's branch table when test_rates inlines
 # powercube_ik_all into a loop: every element is value-initialised, then written per branch. (A pragma in the file
 # would not cover the headers, which the forced include of instances.hpp puts before it.)
@@ -217,7 +218,7 @@ coopkin_test(test_review test_review.cpp)
 
 # The test files compiled with the library's usual flags that call the common solves take the shared instances
 # (see coopkin_shared_instances above; test_no_malloc, test_adversarial, no_exceptions and the fuzzers do not).
-foreach(_t test_kinematics test_cooperation test_closure test_ik test_rates test_powercube test_urdf test_threads test_workspace
+foreach(_t test_kinematics test_cooperation test_closure test_solvers test_ik test_rates test_powercube test_urdf test_threads test_workspace
            test_adjustment test_reference_kdl test_review test_property test_alloc_count test_time_scaling)
   if(TARGET ${_t})
     coopkin_shared_instances(${_t})

@@ -43,7 +43,7 @@ using RefJv = const Eigen::Ref<const JointVector<S, N>>&;
       test_instances::RefJv<S, NM>, test_instances::RefJv<S, NM>,                              \
       test_instances::RefJv<S, NS>, test_instances::RefJv<S, NS>,                              \
       const Grasp<S>&, const CooperationOptions<S>&, detail::SlaveOutputs<S, NS>,              \
-      detail::NullSpaceInput<S, NS>);
+      detail::SlaveScratch<S, NM, NS>&, detail::NullSpaceInput<S, NS>);
 #define COOPKIN_TI_SOLVE_SLAVE(X, S, NM, NS)     \
   COOPKIN_TI_SOLVE_SLAVE_LEVEL(X, 1u, S, NM, NS) \
   COOPKIN_TI_SOLVE_SLAVE_LEVEL(X, 2u, S, NM, NS) \

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <new>
+#include <string>
 #include <vector>
 
 #include "coopkin/coopkin.hpp"
@@ -241,6 +242,99 @@ void run() {
   });
   if (!(sink == sink)) std::printf("(sink NaN)\n");
 }
+template <typename S, int N>
+coopkin::Chain<S, Eigen::Dynamic> dynamic_copy(const coopkin::Chain<S, N>& c) {
+  typename coopkin::Chain<S, Eigen::Dynamic>::Joints js(c.joints().begin(), c.joints().end());
+  return coopkin::Chain<S, Eigen::Dynamic>(js, c.tool());
+}
+
+/// Run-time sizes (Eigen::Dynamic chains, as load_urdf gives them): every per-tick call through its solver object,
+/// after construction, on the fast paths and the SVD path (forced by a damping threshold above every singular
+/// value), with a redundant slave's null-space objective, IK restarts, and a 40-joint slave.
+template <typename S>
+void run_dynamic() {
+  using namespace coopkin;
+  constexpr int X = Eigen::Dynamic;
+  const char* scalar = sizeof(S) == 8 ? "double" : "float";
+  Pose<S> B = Pose<S>::Identity();
+  B.translation() = Eigen::Matrix<S, 3, 1>(S(0.9), S(0.1), S(0));
+  const CooperativePair<S, X, X> pair(dynamic_copy(test::robots::ur5e<S>()), dynamic_copy(test::robots::iiwa14<S>()),
+                                      B);
+  Eigen::Matrix<S, X, 1> qm(6), qs(7);
+  qm << S(0.1), S(-1.2), S(1.3), S(-0.4), S(0.5), S(0.6);
+  qs << S(0.2), S(0.5), S(-0.3), S(-1.2), S(0.4), S(0.7), S(0.1);
+  const ArmState<S, X> ms(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(0.1)), Eigen::Matrix<S, X, 1>::Constant(6, S(-0.2)));
+  const ArmState<S, X> ss(qs, Eigen::Matrix<S, X, 1>::Constant(7, S(0.05)));
+  const Grasp<S> g = closing_grasp(pair, qm, qs);
+  CooperationOptions<S> fast, avoid, svd;
+  fast.pose_gain = S(20);
+  avoid = fast;
+  avoid.null_space.objective = NullSpaceObjective::joint_limit_avoidance;
+  avoid.null_space.gain = S(1);
+  svd = avoid;
+  svd.damping.damping_threshold = S(1e3);  // above every singular value: the SVD path, damped
+  SlaveSolver<S, X, X> slave(pair);
+  S sink = 0;
+  int calls = 0;
+  auto count = [&](const char* what, auto&& f) {
+    std::string name = std::string(what) + " (Dynamic)";
+    expect_no_alloc<S>(name.c_str(), f);
+    ++calls;
+  };
+  count("SlaveSolver::rates", [&] { sink += slave.rates(ms, ss, g, fast).qddot.sum(); });
+  count("SlaveSolver::rates, limit avoidance", [&] { sink += slave.rates(ms, ss, g, avoid).qddot.sum(); });
+  count("SlaveSolver::rates, SVD path", [&] { sink += slave.rates(ms, ss, g, svd).qdot.sum(); });
+  count("SlaveSolver::velocity", [&] { sink += slave.velocity(ms, ss, g, avoid).qdot.sum(); });
+  count("SlaveSolver::acceleration", [&] { sink += slave.acceleration(ms, ss, g, svd).qddot.sum(); });
+  if (slave.rates(ms, ss, g, svd).status != Status::damped && slave.rates(ms, ss, g, svd).status != Status::singular) {
+    ++failures;
+    std::printf("FAILED SVD path not taken <%s>\n", scalar);
+  }
+  DualTaskSolver<S, X, X> dual(pair);
+  DualTaskOptions<S> dopt;
+  dopt.alignment = g.rotation().transpose();
+  dopt.null_space = avoid.null_space;
+  const DualTaskMotion<S> cmd = dual_task_motion(pair, ms, ss, dopt.alignment);
+  count("DualTaskSolver::rates", [&] { sink += dual.rates(ms, ss, cmd, dopt).slave.qddot.sum(); });
+  DualTaskOptions<S> dsvd = dopt;
+  dsvd.damping = svd.damping;
+  count("DualTaskSolver::rates, SVD path", [&] { sink += dual.rates(ms, ss, cmd, dsvd).master.qdot.sum(); });
+  RmrcSolver<S, X> rmrc(pair.slave());
+  Vector6<S> e;
+  e << S(0.004), S(-0.002), S(0.001), S(0.01), S(0.02), S(-0.01);
+  RmrcOptions<S> ro;
+  count("RmrcSolver::step", [&] { sink += rmrc.step(qs, e, ro).q_next.sum(); });
+  ro.damping = svd.damping;
+  count("RmrcSolver::step, SVD path", [&] { sink += rmrc.step(qs, e, ro).q_next.sum(); });
+  IkSolver<S, X> ik(pair.slave());
+  const Pose<S> target = forward_kinematics(pair.slave(), Eigen::Matrix<S, X, 1>(qs.array() + S(0.2)));
+  Pose<S> far = target;
+  far.translation() *= S(1.3);  // near the reach, not provably beyond it: restarts run
+  IkOptions<S> io;
+  io.max_restarts = 4;
+  io.max_total_iterations = 200;
+  count("IkSolver::solve", [&] { sink += ik.solve(target, qs, io).q.sum(); });
+  count("IkSolver::solve with restarts", [&] { sink += ik.solve(far, qs, io).q.sum() + S(ik.solve(far, qs, io).diagnostics.restarts); });
+  // 40 joints: wider than any real arm, the SVD path included.
+  typename Chain<S, X>::Joints js;
+  for (int i = 0; i < 40; ++i) {
+    Pose<S> o = Pose<S>::Identity();
+    o.translation() = Eigen::Matrix<S, 3, 1>(S(0.02), S(0), S(0.01));
+    o.linear() = Eigen::AngleAxis<S>(S(0.3) * S(i), Eigen::Matrix<S, 3, 1>(S(1), S(0.5), S(0.2)).normalized())
+                     .toRotationMatrix();
+    js.push_back(Joint<S>::revolute(o, Eigen::Matrix<S, 3, 1>::UnitZ()));
+  }
+  const CooperativePair<S, X, X> long_pair(pair.master(), Chain<S, X>(js), B);
+  const Eigen::Matrix<S, X, 1> q40 = Eigen::Matrix<S, X, 1>::Constant(40, S(0.1));
+  const ArmState<S, X> s40(q40, Eigen::Matrix<S, X, 1>::Zero(40));
+  const Grasp<S> g40 = closing_grasp(long_pair, qm, q40);
+  SlaveSolver<S, X, X> long_slave(long_pair);
+  count("SlaveSolver::rates, 40 joints", [&] { sink += long_slave.rates(ms, s40, g40, avoid).qdot.sum(); });
+  count("SlaveSolver::rates, 40 joints, SVD path", [&] { sink += long_slave.rates(ms, s40, g40, svd).qdot.sum(); });
+  if (!(sink == sink)) std::printf("(sink NaN)\n");
+  std::printf("run-time sizes <%s>: %d solver calls counted\n", scalar, calls);
+}
+
 }  // namespace
 
 int main() {
@@ -260,6 +354,8 @@ int main() {
     ++passes;
   }
   run<double>();
+  run_dynamic<double>();
+  run_dynamic<float>();
   run<float>();
   std::printf("alloc_count: %d passed, %d failed\n", passes, failures);
   return failures == 0 ? 0 : 1;

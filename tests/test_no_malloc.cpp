@@ -145,6 +145,62 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
   EXPECT_TRUE(std::isfinite(double(sink)));
 }
 
+// Run-time sizes (Eigen::Dynamic, as load_urdf gives them): every per-tick call through its solver object, built
+// with the heap allowed; then the heap is forbidden for the calls: the fast paths, the SVD path (forced by a
+// damping threshold above every singular value), the null-space objective, IK with restarts.
+TYPED_TEST(NoMalloc, RunTimeSizesThroughSolvers) {
+  using S = TypeParam;
+  constexpr int X = Eigen::Dynamic;
+  auto dyn = [](const auto& c) {
+    typename Chain<S, X>::Joints js(c.joints().begin(), c.joints().end());
+    return Chain<S, X>(js, c.tool());
+  };
+  Pose<S> B = Pose<S>::Identity();
+  B.translation() = Vec3<S>(S(0.9), S(0.1), S(0));
+  const CooperativePair<S, X, X> pair(dyn(robots::ur5e<S>()), dyn(robots::panda<S>()), B);
+  Eigen::Matrix<S, X, 1> qm(6), qs(7);
+  qm << S(0.1), S(-1.2), S(1.3), S(-0.4), S(0.5), S(0.6);
+  qs << S(0.2), S(0.5), S(-0.3), S(-1.2), S(0.4), S(1.7), S(0.1);
+  const ArmState<S, X> ms(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(0.1)), Eigen::Matrix<S, X, 1>::Constant(6, S(-0.2)));
+  const ArmState<S, X> ss(qs, Eigen::Matrix<S, X, 1>::Constant(7, S(0.05)));
+  const Grasp<S> g = closing_grasp(pair, qm, qs);
+  CooperationOptions<S> avoid, svd;
+  avoid.null_space.objective = NullSpaceObjective::joint_limit_avoidance;
+  avoid.null_space.gain = S(1);
+  svd = avoid;
+  svd.damping.damping_threshold = S(1e3);
+  DualTaskOptions<S> dopt;
+  dopt.alignment = g.rotation().transpose();
+  DualTaskOptions<S> dsvd = dopt;
+  dsvd.damping = svd.damping;
+  const DualTaskMotion<S> cmd = dual_task_motion(pair, ms, ss, dopt.alignment);
+  Vector6<S> e;
+  e << S(0.004), S(-0.002), S(0.001), S(0.01), S(0.02), S(-0.01);
+  RmrcOptions<S> rsvd;
+  rsvd.damping = svd.damping;
+  IkOptions<S> io;
+  io.position_tolerance = std::numeric_limits<S>::min();  // never met: every restart runs
+  io.max_restarts = 3;
+  io.max_total_iterations = 60;
+  const Pose<S> target = forward_kinematics(pair.slave(), qs);
+  SlaveSolver<S, X, X> slave(pair);
+  DualTaskSolver<S, X, X> dual(pair);
+  RmrcSolver<S, X> rmrc(pair.slave());
+  IkSolver<S, X> ik(pair.slave());
+  S sink = 0;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int rep = 0; rep < 3; ++rep) {
+    sink += slave.rates(ms, ss, g, avoid).qddot.sum() + slave.rates(ms, ss, g, svd).qdot.sum();
+    sink += slave.velocity(ms, ss, g, svd).qdot.sum() + slave.acceleration(ms, ss, g, avoid).qddot.sum();
+    sink += dual.rates(ms, ss, cmd, dopt).slave.qdot.sum() + dual.rates(ms, ss, cmd, dsvd).master.qddot.sum();
+    sink += rmrc.step(qs, e).q_next.sum() + rmrc.step(qs, e, rsvd).dq.sum();
+    sink += ik.solve(target, qs).q.sum() + ik.solve(target, qs, io).q.sum();
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(slave.rates(ms, ss, g, svd).status, Status::damped);
+  EXPECT_TRUE(std::isfinite(double(sink)));
+}
+
 }  // namespace
 }  // namespace test
 }  // namespace coopkin

@@ -4,7 +4,7 @@ cmake_minimum_required(VERSION 3.20)
 project(coopkin_ros2_consumer LANGUAGES CXX)
 
 find_package(ament_cmake REQUIRED)
-find_package(coopkin 0.2 CONFIG REQUIRED)
+find_package(coopkin 0.3 CONFIG REQUIRED)
 
 add_executable(slave_velocity src/slave_velocity.cpp)
 target_link_libraries(slave_velocity PRIVATE coopkin::coopkin)

@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>coopkin_ros2_consumer</name>
-  <version>0.2.0</version>
+  <version>0.3.0</version>
   <description>
     A node-less ament_cmake package using coopkin from a colcon workspace: solves one slave velocity for the
     PowerCube cell and prints it.

@@ -11,7 +11,7 @@
 // The version: the one place it is written. CMake reads these three lines into project(VERSION), which feeds
 // coopkinConfigVersion.cmake and coopkin.pc; a plain copy of include/ (firmware) still knows it.
 #define COOPKIN_VERSION_MAJOR 0  ///< incompatible API changes
-#define COOPKIN_VERSION_MINOR 2  ///< added functionality
+#define COOPKIN_VERSION_MINOR 3  ///< added functionality
 #define COOPKIN_VERSION_PATCH 0  ///< fixes
 
 /// Precondition check for programming errors (wrong sizes, out-of-range indices). Compiled out by NDEBUG, like

@@ -211,6 +211,30 @@ struct SlaveOutputs {
   bool& closed;                      ///< the configuration closes the chain within options.closure_tolerance
 };
 
+/// Every buffer solve_slave works in: both passes, the factorisation, the null-space vectors. Built on the stack
+/// by the free functions; kept by SlaveSolver, sized once by reserve(), so that run-time sizes allocate nothing
+/// per call.
+template <typename Scalar, int NM, int NS>
+struct SlaveScratch {
+  PassOut<Scalar, NM> m;
+  PassOut<Scalar, NS> s;
+  DampedInverse<Scalar, NS> inv;
+  JointVector<Scalar, NS> z, zd, u, v, Pu;  ///< null-space velocity, its rate, and work vectors (N > 6)
+  /// Size every buffer for nm master and ns slave joints (allocates; a no-op for fixed sizes).
+  void reserve(Eigen::Index nm, Eigen::Index ns) {
+    if constexpr (NM == Eigen::Dynamic) {
+      m.J.resize(6, nm);
+      m.Jd.resize(6, nm);
+    }
+    if constexpr (NS == Eigen::Dynamic) {
+      s.J.resize(6, ns);
+      s.Jd.resize(6, ns);
+      inv.reserve(ns);
+      for (JointVector<Scalar, NS>* x : {&z, &zd, &u, &v, &Pu}) x->resize(ns);
+    }
+  }
+};
+
 /// The one implementation of eqs 11-13 behind slave_velocity, slave_acceleration and slave_rates: one validation,
 /// one master pass, one slave pass, one factorisation of J_s, the frame change into O1 and the overflow checks.
 /// Inputs: master (q2, q2dot, q2ddot), slave (q1, q1dot: the state the acceleration is taken at). Vectors a level
@@ -221,7 +245,7 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
                    const Eigen::Ref<const JointVector<Scalar, NM>>& qddm,
                    const Eigen::Ref<const JointVector<Scalar, NS>>& qs,
                    const Eigen::Ref<const JointVector<Scalar, NS>>& qds, const Grasp<Scalar>& g,
-                   const CooperationOptions<Scalar>& o, SlaveOutputs<Scalar, NS> out,
+                   const CooperationOptions<Scalar>& o, SlaveOutputs<Scalar, NS> out, SlaveScratch<Scalar, NM, NS>& ws,
                    NullSpaceInput<Scalar, NS> null_in = {}) noexcept {
   constexpr bool vel = (Levels & kVelocityLevel) != 0u;
   constexpr bool acc = (Levels & kAccelerationLevel) != 0u;
@@ -241,8 +265,8 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
     return Status::non_finite_input;
   if (!g.valid()) return Status::invalid_input;
 
-  PassOut<Scalar, NM> m;
-  PassOut<Scalar, NS> s;
+  PassOut<Scalar, NM>& m = ws.m;
+  PassOut<Scalar, NS>& s = ws.s;
   if constexpr (acc) {
     chain_pass<kBias | kAccel>(pair.master(), qm, qdm, qddm, m);
     // A redundant slave also needs dJ/dt itself for the null-space term of the consistent acceleration (below).
@@ -295,7 +319,7 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   if (!all_finite(bv) || !all_finite(ba) || !all_finite(s.J))  // finite inputs so large that a term overflowed
     return Status::invalid_input;
 
-  DampedInverse<Scalar, NS> inv;
+  DampedInverse<Scalar, NS>& inv = ws.inv;
   Vector3<Scalar> wrist_offset;  // wrist centre - tool origin, O1 coordinates (spherical wrists only)
   if (pair.slave().has_spherical_wrist()) wrist_offset.noalias() = s.R * pair.slave().wrist_center_in_tool();
   Status st = inv.compute(s.J, o.damping, pair.slave().has_spherical_wrist() ? &wrist_offset : nullptr);
@@ -304,12 +328,14 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   bool finite = true;
   // The null-space velocity z (and its rate zdot along qds) of a redundant slave: the objective's plus the user's.
   [[maybe_unused]] bool has_null = false;
-  [[maybe_unused]] JointVector<Scalar, NS> z, zd;
+  JointVector<Scalar, NS>& z = ws.z;
+  JointVector<Scalar, NS>& zd = ws.zd;
   // u -= J^+ (J u), twice: J^+ goes through (J J^T)^-1, whose rounding (the condition number squared) would
   // otherwise leak a task-space component into the null-space terms (float, corpus pairs against KDL: task-part
   // error 8.1e-3 relative after one pass, 2.6e-4 after two, as without the term).
   [[maybe_unused]] auto project_out = [&](JointVector<Scalar, NS>& u) {
-    JointVector<Scalar, NS> Pu = JointVector<Scalar, NS>::Zero(ns);
+    JointVector<Scalar, NS>& Pu = ws.Pu;
+    Pu.setZero(ns);
     for (int pass = 0; pass < 2; ++pass) {
       const Vector6<Scalar> Ju = s.J * u;
       inv.solve(Ju, Pu);
@@ -331,7 +357,8 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
     finite = solve_checked(inv, s.J, bv, out.qdot, out.diagnostics.residual_norm);
     if constexpr (NS != 6) {
       if (has_null && finite) {
-        JointVector<Scalar, NS> u = z;
+        JointVector<Scalar, NS>& u = ws.u;
+        u = z;
         project_out(u);
         out.qdot += u;
         out.diagnostics.residual_norm = safe_norm(s.J * out.qdot - bv);
@@ -352,10 +379,12 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
       // The second term lives in the null space of J: without it the accelerations integrate to self-motion that
       // slave_velocity never commands.
       if (ns > 6) {
-        JointVector<Scalar, NS> v = qds;
+        JointVector<Scalar, NS>& v = ws.v;
+        v = qds;
         if (has_null) v -= z;
         const Vector6<Scalar> y = inv.solve_transpose(v);
-        JointVector<Scalar, NS> u = s.Jd.transpose() * y;
+        JointVector<Scalar, NS>& u = ws.u;
+        u.noalias() = s.Jd.transpose() * y;
         if (has_null) u += zd;
         project_out(u);
         out.qddot += u;
@@ -482,9 +511,11 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
   VelocityResult<Scalar, NS> res;
   JointVector<Scalar, NS> unused;
   Scalar unused_residual{0};
+  detail::SlaveScratch<Scalar, NM, NS> ws;
   res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qdot, q_slave, q_slave, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed});
+      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed},
+      ws);
   return res;
 }
 
@@ -508,9 +539,11 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
     res.status = Status::invalid_input;
     return res;
   }
+  detail::SlaveScratch<Scalar, NM, NS> ws;
   res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
       pair, q_master, qdot_master, qdot_master, q_slave, q_slave, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed});
+      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed},
+      ws);
   return res;
 }
 
@@ -544,9 +577,11 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
   AccelerationResult<Scalar, NS> res;
   JointVector<Scalar, NS> unused;
   Scalar unused_residual{0};
+  detail::SlaveScratch<Scalar, NM, NS> ws;
   res.status = detail::solve_slave<detail::kAccelerationLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual, res.closed});
+      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual, res.closed},
+      ws);
   return res;
 }
 
@@ -574,9 +609,11 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
     res.status = Status::invalid_input;
     return res;
   }
+  detail::SlaveScratch<Scalar, NM, NS> ws;
   res.status = detail::solve_slave<detail::kAccelerationLevel, Scalar, NM, NS>(
       pair, q_master, qdot_master, qddot_master, q_slave, qdot_slave, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual, res.closed});
+      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual, res.closed},
+      ws);
   return res;
 }
 
@@ -602,10 +639,12 @@ SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, 
                                    const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
                                    const CooperationOptions<Scalar>& options = {}) noexcept {
   SlaveRates<Scalar, NS> res;
+  detail::SlaveScratch<Scalar, NM, NS> ws;
   res.status = detail::solve_slave<detail::kVelocityLevel | detail::kAccelerationLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
       detail::SlaveOutputs<Scalar, NS>{res.qdot, res.qddot, res.limits, res.diagnostics,
-                                       res.acceleration_residual_norm, res.closed});
+                                       res.acceleration_residual_norm, res.closed},
+      ws);
   return res;
 }
 
@@ -635,10 +674,12 @@ SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, 
                                    const CooperationOptions<Scalar>& options, const JointVector<Scalar, NS>& z,
                                    const JointVector<Scalar, NS>& z_dot) noexcept {
   SlaveRates<Scalar, NS> res;
+  detail::SlaveScratch<Scalar, NM, NS> ws;
   res.status = detail::solve_slave<detail::kVelocityLevel | detail::kAccelerationLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
       detail::SlaveOutputs<Scalar, NS>{res.qdot, res.qddot, res.limits, res.diagnostics,
                                        res.acceleration_residual_norm, res.closed},
+      ws,
       detail::NullSpaceInput<Scalar, NS>{&z, &z_dot});
   return res;
 }
@@ -665,9 +706,11 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
     res.status = Status::invalid_input;
     return res;
   }
+  detail::SlaveScratch<Scalar, NM, NS> ws;
   res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qdot, q_slave, q_slave, grasp, options,
       detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed},
+      ws,
       detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
   return res;
 }

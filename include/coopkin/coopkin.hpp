@@ -29,3 +29,4 @@
 #include "models/powercube.hpp"
 #include "models/powercube_ik.hpp"
 #include "workspace.hpp"
+#include "solvers.hpp"

@@ -437,6 +437,49 @@ DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar
   return J;
 }
 
+namespace detail {
+
+/// Every buffer dual_task_solve works in. Built on the stack by dual_task_rates; kept by DualTaskSolver, sized once
+/// by reserve(), so that run-time sizes allocate nothing per call.
+template <typename Scalar, int NM, int NS>
+struct DualScratch {
+  static constexpr int N = dual_size<NM, NS>;
+  DualGeometry<Scalar, NM, NS> g;
+  DualTaskJacobian<Scalar, NM, NS> J, Jd, Jw;  ///< the task Jacobian (O2), its rate, the weighted one
+  DampedInverse<Scalar, N, 12> inv;
+  JointVector<Scalar, N> xs, dcol, y, ydd, z, zd, u, v, Pu, x, xdd;  ///< [master; slave] vectors
+  JointVector<Scalar, NM> zm, zdm;                                   ///< the master's null-space objective
+  JointVector<Scalar, NS> zs, zds;                                   ///< the slave's
+  /// Size every buffer for nm master and ns slave joints (allocates; a no-op for fixed sizes).
+  void reserve(Eigen::Index nm, Eigen::Index ns) {
+    if constexpr (NM == Eigen::Dynamic) {
+      g.m.J.resize(6, nm);
+      g.m.Jd.resize(6, nm);
+      zm.resize(nm);
+      zdm.resize(nm);
+    }
+    if constexpr (NS == Eigen::Dynamic) {
+      g.s.J.resize(6, ns);
+      g.s.Jd.resize(6, ns);
+      zs.resize(ns);
+      zds.resize(ns);
+    }
+    if constexpr (N == Eigen::Dynamic) {
+      for (DualTaskJacobian<Scalar, NM, NS>* A : {&J, &Jd, &Jw}) A->resize(12, nm + ns);
+      inv.reserve(nm + ns);
+      for (JointVector<Scalar, N>* w : {&xs, &dcol, &y, &ydd, &z, &zd, &u, &v, &Pu, &x, &xdd}) w->resize(nm + ns);
+    }
+  }
+};
+
+template <typename Scalar, int NM, int NS>
+Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                       const ArmState<Scalar, NS>& slave, const DualTaskMotion<Scalar>& command,
+                       const DualTaskOptions<Scalar>& options, DualTaskRates<Scalar, NM, NS>& res,
+                       DualScratch<Scalar, NM, NS>& ws) noexcept;
+
+}  // namespace detail
+
 /// The symmetric solve, one tick: both arms' joint velocities for a commanded absolute and relative motion, and
 /// their accelerations at the arms' state (q, qdot), from one factorisation of the weighted 12 x n task Jacobian
 /// (both arms >= 6 joints). With J the O2 task Jacobian and b the commanded twists (relative ones turned into O2),
@@ -474,40 +517,54 @@ DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, 
                                               const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                               const DualTaskMotion<Scalar>& command,
                                               const DualTaskOptions<Scalar>& options = {}) noexcept {
-  using namespace detail;
+  DualTaskRates<Scalar, NM, NS> res;
+  detail::DualScratch<Scalar, NM, NS> ws;
+  res.status = detail::dual_task_solve(pair, master, slave, command, options, res, ws);
+  return res;
+}
+
+namespace detail {
+
+/// The body of dual_task_rates, in the buffers of ws; writes res (its vectors have the arms' sizes on return).
+template <typename Scalar, int NM, int NS>
+Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                       const ArmState<Scalar, NS>& slave, const DualTaskMotion<Scalar>& command,
+                       const DualTaskOptions<Scalar>& options, DualTaskRates<Scalar, NM, NS>& res,
+                       DualScratch<Scalar, NM, NS>& ws) noexcept {
   constexpr int N = dual_size<NM, NS>;
   using Vec12 = Eigen::Matrix<Scalar, 12, 1>;
   const Eigen::Index nm = pair.master().size(), ns = pair.slave().size(), n = nm + ns;
-  DualTaskRates<Scalar, NM, NS> res;
+  res.diagnostics = Diagnostics<Scalar>{};
+  res.acceleration_residual_norm = Scalar(0);
+  res.aligned_angle = Scalar(0);
+  res.closed = false;
   res.master.qdot.setZero(nm);
   res.master.qddot.setZero(nm);
   res.master.limits.reset(static_cast<int>(nm));
   res.slave.qdot.setZero(ns);
   res.slave.qddot.setZero(ns);
   res.slave.limits.reset(static_cast<int>(ns));
-  auto fail = [&](Status st) {
-    res.status = st;
-    return res;
-  };
   if (!pair.valid() || !options.valid() || nm < 6 || ns < 6 || master.q.size() != nm || master.qdot.size() != nm ||
       slave.q.size() != ns || slave.qdot.size() != ns)
-    return fail(Status::invalid_input);
+    return Status::invalid_input;
   if (!all_finite_each(master.q, master.qdot, slave.q, slave.qdot) || !command.absolute.finite() ||
       !command.relative.finite())
-    return fail(Status::non_finite_input);
-  if (!command.valid()) return fail(Status::invalid_input);
+    return Status::non_finite_input;
+  if (!command.valid()) return Status::invalid_input;
 
-  DualGeometry<Scalar, NM, NS> g;
+  DualGeometry<Scalar, NM, NS>& g = ws.g;
   dual_geometry<kJdot>(pair, master.q, master.qdot, master.qdot, slave.q, slave.qdot, slave.qdot, options.alignment,
                        g);
   {
     using std::atan2;  // well conditioned at every angle (acos of cos(phi/2) loses half the digits near 0)
     res.aligned_angle = Scalar(2) * atan2(g.sin_half, g.cos_half);
   }
-  if (!(g.cos_half >= Scalar(0.05))) return fail(Status::invalid_input);  // max_aligned_angle()
-  DualTaskJacobian<Scalar, NM, NS> J, Jd;
+  if (!(g.cos_half >= Scalar(0.05))) return Status::invalid_input;  // max_aligned_angle()
+  DualTaskJacobian<Scalar, NM, NS>& J = ws.J;
+  DualTaskJacobian<Scalar, NM, NS>& Jd = ws.Jd;
   dual_jacobian_o2<Scalar, NM, NS>(pair, g, J, &Jd);
-  JointVector<Scalar, N> xs(n);  // the state's rates [master; slave]
+  JointVector<Scalar, N>& xs = ws.xs;  // the state's rates [master; slave]
+  xs.resize(n);
   xs << master.qdot, slave.qdot;
 
   // Commanded twist b and its rate bdot, O2 (the relative rows turned from T2: d/dt (R2 u) = w2 x R2 u + R2 u_dot).
@@ -543,38 +600,53 @@ DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, 
   Vec12 wrow;
   wrow << Vector3<Scalar>::Constant(wt.absolute_linear), Vector3<Scalar>::Constant(wt.absolute_angular),
       Vector3<Scalar>::Constant(wt.relative_linear), Vector3<Scalar>::Constant(wt.relative_angular);
-  JointVector<Scalar, N> dcol(n);
+  JointVector<Scalar, N>& dcol = ws.dcol;
+  dcol.resize(n);
   // Only the ratios count (DualTaskWeights): the largest task weight and the smallest arm weight become 1.
   wrow /= wrow.maxCoeff();
   const Scalar w_min = wt.master < wt.slave ? wt.master : wt.slave;
   dcol << JointVector<Scalar, NM>::Constant(nm, w_min / wt.master),
       JointVector<Scalar, NS>::Constant(ns, w_min / wt.slave);
-  const DualTaskJacobian<Scalar, NM, NS> Jw = wrow.asDiagonal() * J * dcol.asDiagonal();
+  DualTaskJacobian<Scalar, NM, NS>& Jw = ws.Jw;
+  Jw.noalias() = wrow.asDiagonal() * J * dcol.asDiagonal();
   const Vec12 bvw = wrow.cwiseProduct(bv), baw = wrow.cwiseProduct(ba);
-  if (!all_finite(bvw) || !all_finite(baw) || !all_finite(Jw) || !all_finite(Jd)) return fail(Status::invalid_input);
+  if (!all_finite(bvw) || !all_finite(baw) || !all_finite(Jw) || !all_finite(Jd)) return Status::invalid_input;
 
-  DampedInverse<Scalar, N, 12> inv;
+  DampedInverse<Scalar, N, 12>& inv = ws.inv;
   const Status st = inv.compute(Jw, options.damping);
   res.diagnostics.min_singular_value = inv.min_singular_value();
   res.diagnostics.damping = inv.damping();
-  JointVector<Scalar, N> y(n), ydd(n);
+  JointVector<Scalar, N>& y = ws.y;
+  JointVector<Scalar, N>& ydd = ws.ydd;
+  y.resize(n);
+  ydd.resize(n);
   inv.solve(bvw, y);
   inv.solve(baw, ydd);
   // A redundant pair (n > 12): the objective's z for each arm, in y coordinates (z_y = D^-1 z), projected twice
   // (as solve_slave: the rounding of (J J^T)^-1 would otherwise leak into the task).
   if constexpr (N == Eigen::Dynamic || N > 12) {
     if (n > 12) {
-      JointVector<Scalar, NM> zm = JointVector<Scalar, NM>::Zero(nm), zdm = zm;
-      JointVector<Scalar, NS> zs = JointVector<Scalar, NS>::Zero(ns), zds = zs;
+      JointVector<Scalar, NM>& zm = ws.zm;
+      JointVector<Scalar, NM>& zdm = ws.zdm;
+      JointVector<Scalar, NS>& zs = ws.zs;
+      JointVector<Scalar, NS>& zds = ws.zds;
+      zm.setZero(nm);
+      zdm.setZero(nm);
+      zs.setZero(ns);
+      zds.setZero(ns);
       add_null_space_objective(pair.master(), options.null_space, master.q, master.qdot, zm, zdm);
       add_null_space_objective(pair.slave(), options.null_space, slave.q, slave.qdot, zs, zds);
-      JointVector<Scalar, N> z(n), zd(n);
+      JointVector<Scalar, N>& z = ws.z;
+      JointVector<Scalar, N>& zd = ws.zd;
+      z.resize(n);
+      zd.resize(n);
       z << zm, zs;
       zd << zdm, zds;
       z.array() /= dcol.array();
       zd.array() /= dcol.array();
       auto project_out = [&](JointVector<Scalar, N>& u) {
-        JointVector<Scalar, N> Pu(n);
+        JointVector<Scalar, N>& Pu = ws.Pu;
+        Pu.resize(n);
         for (int pass = 0; pass < 2; ++pass) {
           const Vec12 Ju = Jw * u;
           inv.solve(Ju, Pu);
@@ -582,25 +654,31 @@ DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, 
         }
       };
       const bool has_null = !z.isZero(0) || !zd.isZero(0);
+      JointVector<Scalar, N>& u = ws.u;
       if (has_null) {
-        JointVector<Scalar, N> u = z;
+        u = z;
         project_out(u);
         y += u;
       }
       // qddot = J^+ (bdot - Jdot qdot) + N (Jdot^T J^+T (qdot - z) + zdot), in y coordinates (Jdot_w = W Jdot D).
-      JointVector<Scalar, N> v = xs.cwiseQuotient(dcol);
+      JointVector<Scalar, N>& v = ws.v;
+      v = xs.cwiseQuotient(dcol);
       if (has_null) v -= z;
       const Vec12 t = inv.solve_transpose(v);
-      JointVector<Scalar, N> u = dcol.asDiagonal() * (Jd.transpose() * wrow.cwiseProduct(t));
+      ws.Pu.noalias() = Jd.transpose() * wrow.cwiseProduct(t);  // (Pu is free until project_out)
+      u = dcol.cwiseProduct(ws.Pu);
       if (has_null) u += zd;
       project_out(u);
       ydd += u;
     }
   }
-  const JointVector<Scalar, N> x = dcol.cwiseProduct(y), xdd = dcol.cwiseProduct(ydd);
+  JointVector<Scalar, N>& x = ws.x;
+  JointVector<Scalar, N>& xdd = ws.xdd;
+  x = dcol.cwiseProduct(y);
+  xdd = dcol.cwiseProduct(ydd);
   res.diagnostics.residual_norm = safe_norm(J * x - bv);
   res.acceleration_residual_norm = safe_norm(J * xdd - ba);
-  if (!all_finite(x) || !all_finite(xdd)) return fail(Status::singular);
+  if (!all_finite(x) || !all_finite(xdd)) return Status::singular;
   res.master.qdot = x.head(nm);
   res.slave.qdot = x.tail(ns);
   res.master.qddot = xdd.head(nm);
@@ -612,9 +690,10 @@ DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, 
     flag_velocity_limits(pair.slave(), slave.q, res.slave.qdot, h, res.slave.limits);
     flag_acceleration_limits(pair.slave(), slave.q, slave.qdot, res.slave.qddot, h, res.slave.limits);
   }
-  res.status = st;
-  return res;
+  return st;
 }
+
+}  // namespace detail
 
 /// Limit-aware time scaling of a symmetric plan at one instant (as slave_time_scaling, for both arms): with the
 /// command's twists and accelerations taken with respect to plan time tau (tau_dot = s, tau_ddot = sdot), both arms'

@@ -8,7 +8,6 @@
 #include <cstdint>
 #include <limits>
 
-#include <Eigen/Cholesky>
 
 #include "chain.hpp"
 #include "constants.hpp"
@@ -31,7 +30,7 @@ struct IkOptions {
   /// Bound on the iterations summed over the seed run and all restarts (each run counts at least 1, so
   /// max_iterations = 0 is bounded too): the bound on the work, i.e. the time, of one call; >= 0 (0 = evaluate
   /// the seed only). Default 2000: a call that fails costs at most this many iterations (each a Jacobian pass,
-  /// an n x n LDLT per damping retry and an FK pass per retry); a solvable target usually far fewer.
+  /// an n x n Cholesky solve per damping retry and an FK pass per retry); a solvable target usually far fewer.
   int max_total_iterations{2000};
   Scalar position_tolerance{Constants<Scalar>::ik_position_tolerance()};  ///< [m] finite, > 0
   Scalar rotation_tolerance{Constants<Scalar>::ik_rotation_tolerance()};  ///< [rad] finite, > 0
@@ -144,8 +143,13 @@ void flag_ik_limits(const Chain<Scalar, N>& chain, IkResult<Scalar, N>& res) noe
 template <typename Scalar, int N>
 class RestartSeeds {
  public:
-  explicit RestartSeeds(int n) : alpha_(n), u_(n) {
+  RestartSeeds() = default;
+  explicit RestartSeeds(int n) { reset(n); }
+  /// Restart the sequence for n joints (no allocation when the size is unchanged).
+  void reset(int n) noexcept {
     using std::pow;
+    alpha_.resize(n);
+    u_.resize(n);
     Scalar phi(2);
     for (int k = 0; k < 64; ++k) phi = pow(Scalar(1) + phi, Scalar(1) / Scalar(n + 1));  // a contraction
     Scalar a(1);
@@ -181,6 +185,82 @@ class RestartSeeds {
   JointVector<Scalar, N> alpha_;
   JointVector<Scalar, N> u_;
 };
+
+/// Every buffer ik_solve works in (kept by IkSolver, sized once by reserve(): no heap per call).
+template <typename Scalar, int N>
+struct IkScratch {
+  PassOut<Scalar, N> pass;
+  Eigen::Matrix<Scalar, N, N> H, A;                 ///< J^T J and the damped system
+  JointVector<Scalar, N> q, g, gg, dq, xn, x, w;    ///< iterates, gradient, step
+  Eigen::Matrix<std::uint8_t, N, 1> frozen;         ///< joints held by the active set
+  RestartSeeds<Scalar, N> seeds;
+  /// Size every buffer for n joints (allocates; a no-op for fixed sizes).
+  void reserve(Eigen::Index n) {
+    if constexpr (N == Eigen::Dynamic) {
+      pass.J.resize(6, n);
+      H.resize(n, n);
+      A.resize(n, n);
+      for (JointVector<Scalar, N>* v : {&q, &g, &gg, &dq, &xn, &x, &w}) v->resize(n);
+      frozen.resize(n);
+      seeds.reset(static_cast<int>(n));
+    }
+  }
+};
+
+/// H = J^T J and g = J^T e for a 6 x n J, in plain loops: the same arithmetic, in the same order, for fixed and
+/// run-time sizes (so both find the same iterates), and no temporaries.
+template <typename Scalar, int N>
+void normal_equations(const JacobianMatrix<Scalar, N>& J, const Vector6<Scalar>& e, int n,
+                      Eigen::Matrix<Scalar, N, N>& H, JointVector<Scalar, N>& g) noexcept {
+  for (int j = 0; j < n; ++j) {
+    for (int i = j; i < n; ++i) {
+      Scalar h(0);
+      for (int k = 0; k < 6; ++k) h += J(k, i) * J(k, j);
+      H(i, j) = h;
+      H(j, i) = h;
+    }
+    Scalar gj(0);
+    for (int k = 0; k < 6; ++k) gj += J(k, j) * e(k);
+    g(j) = gj;
+  }
+}
+
+/// Solve A x = b for symmetric positive definite A by Cholesky (A's lower triangle is overwritten by L), in plain
+/// loops (the same arithmetic for fixed and run-time sizes, no allocation). False when a pivot is not positive
+/// and finite (A not numerically positive definite): x is then not set.
+template <typename Scalar, int N>
+bool cholesky_solve(Eigen::Matrix<Scalar, N, N>& A, const JointVector<Scalar, N>& b, int n,
+                    JointVector<Scalar, N>& x) noexcept {
+  using std::sqrt;
+  for (int j = 0; j < n; ++j) {
+    Scalar d = A(j, j);
+    for (int k = 0; k < j; ++k) d -= A(j, k) * A(j, k);
+    if (!(d > Scalar(0)) || !(d < std::numeric_limits<Scalar>::infinity())) return false;
+    const Scalar l = sqrt(d);
+    A(j, j) = l;
+    for (int i = j + 1; i < n; ++i) {
+      Scalar v = A(i, j);
+      for (int k = 0; k < j; ++k) v -= A(i, k) * A(j, k);
+      A(i, j) = v / l;
+    }
+  }
+  for (int i = 0; i < n; ++i) {  // L y = b
+    Scalar v = b(i);
+    for (int k = 0; k < i; ++k) v -= A(i, k) * x(k);
+    x(i) = v / A(i, i);
+  }
+  for (int i = n - 1; i >= 0; --i) {  // L^T x = y
+    Scalar v = x(i);
+    for (int k = i + 1; k < n; ++k) v -= A(k, i) * x(k);
+    x(i) = v / A(i, i);
+  }
+  return true;
+}
+
+template <typename Scalar, int N, typename DSeed>
+Status ik_solve(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose, const Eigen::MatrixBase<DSeed>& seed,
+                const IkOptions<Scalar>& options, IkResult<Scalar, N>& res, IkScratch<Scalar, N>& ws) noexcept;
+
 }  // namespace detail
 
 /// Joint values q with FK(q) = target_pose (tool frame in the chain's base frame), starting from seed.
@@ -212,36 +292,44 @@ template <typename Scalar, int N, typename DSeed>
 IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose,
                                        const Eigen::MatrixBase<DSeed>& seed,
                                        const IkOptions<Scalar>& options = {}) noexcept {
-  using Mat = Eigen::Matrix<Scalar, N, N>;
   IkResult<Scalar, N> res;
+  detail::IkScratch<Scalar, N> ws;
+  res.status = detail::ik_solve(chain, target_pose, seed, options, res, ws);
+  return res;
+}
+
+namespace detail {
+
+/// The body of inverse_kinematics, in the buffers of ws; writes res (q has the chain's size on return).
+template <typename Scalar, int N, typename DSeed>
+Status ik_solve(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose, const Eigen::MatrixBase<DSeed>& seed,
+                const IkOptions<Scalar>& options, IkResult<Scalar, N>& res, IkScratch<Scalar, N>& ws) noexcept {
   const int n = N == Eigen::Dynamic ? chain.size() : N;  // a constant for fixed N (the optimiser sees the bounds)
+  res.diagnostics = Diagnostics<Scalar>{};
+  res.residual.setZero();
   res.q.setZero(n);
   res.limits.reset(n);
   res.at_limit.reset(n);
   if (!chain.valid() || seed.size() != n || !detail::all_finite(target_pose.translation()) ||
       !detail::all_finite(target_pose.linear())) {
-    res.status = (chain.valid() && seed.size() == n) ? Status::non_finite_input : Status::invalid_input;
-    return res;
+    return (chain.valid() && seed.size() == n) ? Status::non_finite_input : Status::invalid_input;
   }
-  if (!detail::is_rotation(target_pose.linear())) {
-    res.status = Status::invalid_input;
-    return res;
-  }
+  if (!detail::is_rotation(target_pose.linear())) return Status::invalid_input;
   if (!detail::all_finite(seed)) {
-    res.status = Status::non_finite_input;
     if (options.respect_limits) detail::project_to_limits(chain, res.q);
-    return res;
+    return Status::non_finite_input;
   }
-  if (!options.valid()) {
-    res.status = Status::invalid_input;
-    return res;
-  }
+  if (!options.valid()) return Status::invalid_input;
   const Matrix3<Scalar> Rt = target_pose.linear();
   const Vector3<Scalar> pt = target_pose.translation();
 
-  JointVector<Scalar, N> q = seed;
+  ws.H.resize(n, n);  // no-ops when the scratch is sized (IkSolver) or the size is fixed
+  ws.A.resize(n, n);
+  for (JointVector<Scalar, N>* v : {&ws.g, &ws.gg, &ws.dq, &ws.xn}) v->resize(n);
+  JointVector<Scalar, N>& q = ws.q;
+  q = seed;
   if (options.respect_limits) detail::project_to_limits(chain, q);
-  detail::PassOut<Scalar, N> pass;
+  detail::PassOut<Scalar, N>& pass = ws.pass;
   // Beyond the chain's reach no iteration can help: answer at once (this also keeps huge targets from overflowing
   // the squared error). The residual is the error at the (projected) seed.
   // chain.reach() assumes prismatic joints inside their limits: without respect_limits it only bounds the
@@ -258,11 +346,10 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
     res.q = q;
     res.residual = detail::pose_difference<Scalar>(pass.R, pass.p, Rt, pt);
     if (options.position_only) res.residual.template tail<3>().setZero();
-    res.status = Status::unreachable;
     res.diagnostics.residual_norm = detail::safe_norm(res.residual);
     res.diagnostics.damping = options.initial_damping;
     detail::flag_ik_limits(chain, res);
-    return res;
+    return Status::unreachable;
   }
   auto error_at = [&](const JointVector<Scalar, N>& x, bool with_jacobian) {
     if (with_jacobian)
@@ -310,22 +397,27 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
         cost_mark = cost;
       }
       // pass.J holds the Jacobian at x here.
-      const Mat H = pass.J.transpose() * pass.J;
-      const JointVector<Scalar, N> g = pass.J.transpose() * e;
+      Eigen::Matrix<Scalar, N, N>& H = ws.H;
+      JointVector<Scalar, N>& g = ws.g;
+      detail::normal_equations<Scalar, N>(pass.J, e, n, H, g);
       bool accepted = false;
       bool stalled = false;
       while (!accepted) {
         // Active set: a joint resting on a limit whose step points outward is frozen and the step re-solved, so
         // the other joints still make progress (plain clamping would stall there). A revolute joint whose limits
         // span a whole turn is never frozen: the projection moves it by a turn instead.
-        JointVector<Scalar, N> dq;
+        JointVector<Scalar, N>& dq = ws.dq;
         // frozen(j) != 0: joint j is held this iteration (any number of joints; each pass freezes at least one
         // more joint or ends, so at most n + 1 passes).
-        Eigen::Matrix<std::uint8_t, N, 1> frozen = Eigen::Matrix<std::uint8_t, N, 1>::Zero(n);
+        Eigen::Matrix<std::uint8_t, N, 1>& frozen = ws.frozen;
+        frozen.setZero(n);
+        bool solved = false;
         for (int pass_i = 0; pass_i <= n; ++pass_i) {
-          Mat A = H;
-          A.diagonal().array() += mu * (H.diagonal().array() + Scalar(1));
-          JointVector<Scalar, N> gg = g;
+          Eigen::Matrix<Scalar, N, N>& A = ws.A;
+          A = H;
+          for (int j = 0; j < n; ++j) A(j, j) += mu * (H(j, j) + Scalar(1));
+          JointVector<Scalar, N>& gg = ws.gg;
+          gg = g;
           for (int j = 0; j < n; ++j) {
             if (frozen(j) != 0u) {
               A.row(j).setZero();
@@ -334,9 +426,10 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
               gg(j) = Scalar(0);
             }
           }
-          const Eigen::LDLT<Mat> ldlt(A);
-          dq = ldlt.solve(gg);
-          if (!options.respect_limits) break;
+          // A = J^T J + mu (diag + I) is positive definite for mu > 0; with mu = 0 (a plain Gauss-Newton first
+          // step) or a rank that rounding hides it may not be: the step is then rejected and mu grows (below).
+          solved = detail::cholesky_solve<Scalar, N>(A, gg, n, dq);
+          if (!solved || !options.respect_limits) break;
           bool more = false;
           for (int j = 0; j < n; ++j) {
             const auto& l = chain.joint(j).limits();
@@ -348,17 +441,18 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
           }
           if (!more) break;
         }
+        if (!solved) dq.setZero(n);
         const Scalar dmax = dq.cwiseAbs().maxCoeff();
         if (dmax > options.max_step) dq *= options.max_step / dmax;
-        JointVector<Scalar, N> xn = x + dq;
+        JointVector<Scalar, N>& xn = ws.xn;
+        xn = x + dq;
         if (options.respect_limits) detail::project_to_limits(chain, xn);
         const Scalar step = (xn - x).norm();
-        if (!(step > eps * (Scalar(1) + x.norm()))) {
+        if (solved && !(step > eps * (Scalar(1) + x.norm()))) {
           stalled = true;
           break;
         }
-        const Vector6<Scalar> en = error_at(xn, false);
-        const Scalar cn = en.squaredNorm();
+        const Scalar cn = solved ? error_at(xn, false).squaredNorm() : std::numeric_limits<Scalar>::infinity();
         if (cn < cost) {
           x = xn;
           cost = cn;
@@ -401,8 +495,10 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
   int iterations = best.iterations;
   int restarts = 0;
   if (!best.converged && options.max_restarts > 0 && used < total) {
-    JointVector<Scalar, N> x(n);
-    detail::RestartSeeds<Scalar, N> seeds(n);
+    JointVector<Scalar, N>& x = ws.x;
+    x.resize(n);
+    detail::RestartSeeds<Scalar, N>& seeds = ws.seeds;
+    seeds.reset(n);
     while (restarts < options.max_restarts && used < total) {
       ++restarts;
       seeds.next(chain, x);
@@ -420,7 +516,8 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
   }
   Vector6<Scalar> e = best.e;
   if (!options.respect_limits) {  // the answer's revolute joints moved by whole turns into their limits
-    JointVector<Scalar, N> w = q;
+    JointVector<Scalar, N>& w = ws.w;
+    w = q;
     detail::wrap_to_limits(chain, w);
     if (w != q) {
       const Vector6<Scalar> ew = error_at(w, false);
@@ -437,13 +534,14 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose
   }
   res.q = q;
   res.residual = e;
-  res.status = status;
   res.diagnostics.iterations = iterations;
   res.diagnostics.restarts = restarts;
   res.diagnostics.damping = best.mu;
   res.diagnostics.residual_norm = detail::safe_norm(e);
   detail::flag_ik_limits(chain, res);
-  return res;
+  return status;
 }
+
+}  // namespace detail
 
 }  // namespace coopkin

@@ -90,60 +90,69 @@ void add_null_space_objective(const Chain<Scalar, N>& chain, const NullSpaceOpti
   }
   if (ranged_count == 0) return;
   m /= Scalar(ranged_count);
-  // t_i = the term's z_i, g_i = dt_i/dq_i (H is separable: the Hessian is diagonal).
-  JointVector<Scalar, N> t = JointVector<Scalar, N>::Zero(n), g = JointVector<Scalar, N>::Zero(n);
-  // edge(i) != 0: joint i on or beyond a limit (or its gradient overflows); -1 below, +1 above.
-  Eigen::Matrix<signed char, N, 1> edge = Eigen::Matrix<signed char, N, 1>::Zero(n);
-  bool any_edge = false;
-  for (int i = 0; i < n; ++i) {
-    if (!ranged(i)) continue;
+  // t_i = the term's z_i, g_i = dt_i/dq_i (H is separable: the Hessian is diagonal), formed per joint where needed
+  // (no work vectors: run-time sizes allocate nothing). Returns edge: 0, or -1 / +1 for joint i on or beyond its
+  // lower / upper limit (or a gradient that overflows); t and g are 0 for joints that are not ranged.
+  auto term = [&](int i, Scalar& t, Scalar& g) -> int {
+    t = g = Scalar(0);
+    if (!ranged(i)) return 0;
     const JointLimits<Scalar>& l = chain.joint(i).limits();
     const Scalar c = Scalar(0.5) * l.lower + Scalar(0.5) * l.upper, rho = half_range(i);
     if (centering) {
-      t(i) = -k * (q(i) - c);
-      g(i) = -k;
-      if (!isfinite(t(i))) {
-        edge(i) = q(i) < c ? -1 : 1;
-        any_edge = true;
-      }
-      continue;
+      t = -k * (q(i) - c);
+      g = -k;
+      return isfinite(t) ? 0 : (q(i) < c ? -1 : 1);
     }
     // x = (q - l) / rho, y = (u - q) / rho (x + y = 2): H_i = 1 / (x y), dH_i/dq = (x - y) / (rho (x y)^2),
     // d2H_i/dq2 = 2 (x y + (x - y)^2) / (rho^2 (x y)^3); z_i = -(k / 2) m dH_i/dq.
     const Scalar x = (q(i) - l.lower) / rho, y = (l.upper - q(i)) / rho;
     if (x > Scalar(0) && y > Scalar(0)) {
       const Scalar p = x * y;
-      t(i) = -Scalar(0.5) * k * (m / rho) * (x - y) / (p * p);
-      g(i) = -k * (m / (rho * rho)) * (p + (x - y) * (x - y)) / (p * p * p);
-      if (isfinite(t(i)) && isfinite(g(i))) continue;
+      t = -Scalar(0.5) * k * (m / rho) * (x - y) / (p * p);
+      g = -k * (m / (rho * rho)) * (p + (x - y) * (x - y)) / (p * p * p);
+      if (isfinite(t) && isfinite(g)) return 0;
     }
-    edge(i) = x < y ? -1 : 1;
-    any_edge = true;
+    return x < y ? -1 : 1;
+  };
+  bool any_edge = false;
+  for (int i = 0; i < n && !any_edge; ++i) {
+    Scalar t, g;
+    any_edge = term(i, t, g) != 0;
   }
   if (any_edge) {  // inward at the cap, every such joint; no gradient for the others
-    for (int i = 0; i < n; ++i)
-      if (edge(i) != 0) z(i) += edge(i) < 0 ? cap_of(i) : -cap_of(i);
+    for (int i = 0; i < n; ++i) {
+      Scalar t, g;
+      const int edge = term(i, t, g);
+      if (edge != 0) z(i) += edge < 0 ? cap_of(i) : -cap_of(i);
+    }
     return;
   }
   // Uniform scale alpha = min(1, min_i cap_i / |t_i|) keeps every term within its cap; where it binds at joint j,
   // d alpha/dt = -alpha (sign(t_j) g_j qd_j) / |t_j|.
   Scalar alpha = 1;
   int bind = -1;
+  Scalar t_bind = 0, g_bind = 0;
   for (int i = 0; i < n; ++i) {
-    const Scalar a = abs(t(i));
+    Scalar t, g;
+    (void)term(i, t, g);
+    const Scalar a = abs(t);
     if (a > Scalar(0) && a * alpha > cap_of(i)) {
       alpha = cap_of(i) / a;
       bind = i;
+      t_bind = t;
+      g_bind = g;
     }
   }
   Scalar alpha_dot = 0;
   if (bind >= 0) {
-    const Scalar sgn = t(bind) > Scalar(0) ? Scalar(1) : Scalar(-1);
-    alpha_dot = -alpha * sgn * g(bind) * qd(bind) / abs(t(bind));  // t and g finite here, alpha <= 1
+    const Scalar sgn = t_bind > Scalar(0) ? Scalar(1) : Scalar(-1);
+    alpha_dot = -alpha * sgn * g_bind * qd(bind) / abs(t_bind);  // t and g finite here, alpha <= 1
   }
   for (int i = 0; i < n; ++i) {
-    z(i) += alpha * t(i);
-    zd(i) += alpha * g(i) * qd(i) + alpha_dot * t(i);
+    Scalar t, g;
+    (void)term(i, t, g);
+    z(i) += alpha * t;
+    zd(i) += alpha * g * qd(i) + alpha_dot * t;
   }
 }
 

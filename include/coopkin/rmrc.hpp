@@ -70,40 +70,47 @@ struct RmrcStep {
   bool ok() const noexcept { return usable(status) && !limits.any(Limit::position) && step_scale > Scalar(0); }
 };
 
-/// Eq 15: one RMRC increment for a pose error `error` = [dp; dphi] (m, rad) expressed in the chain's base frame
-/// (use pose_error and express_error to build it; dphi is a rotation vector, not Euler differences). The damped
-/// inverse is the one of slave_velocity (docs/math.md): exact when well-conditioned, damped near singularities.
-/// No allocation for fixed N.
-/// - Frames: error [dp; dphi] in the chain's base frame (dp at the tool origin); q in joint space.
-/// - Units: dp m, dphi rad (rotation vector); dq and q_next rad/m; options.period s.
-/// - Sizes: q, dq and q_next have chain.size() (>= 6) entries; error is a 6-vector.
-/// - Pre: none enforced by assertion; chain and options validity, size and finiteness are checked.
-/// - Status: ok; damped; singular (the arm holds: dq = 0, q_next = q, on every path); invalid_input (invalid
-///   chain/options, size, or an overflowing unbounded step: dq = 0);
-///   non_finite_input (dq = 0, q_next = q if finite). `limits` reports step bounds and position clamps per joint
-///   (any number of joints); a clamped step still moves (ok() is false).
-/// - Eq: 14-15 (dq = J^-1 dX, damped).
+namespace detail {
+
+/// Every buffer rmrc_solve works in (kept by RmrcSolver, sized once by reserve(): no heap per call).
+template <typename Scalar, int N>
+struct RmrcScratch {
+  PassOut<Scalar, N> pass;
+  DampedInverse<Scalar, N> inv;
+  JointVector<Scalar, N> dir, dq, qn;
+  /// Size every buffer for n joints (allocates; a no-op for fixed sizes).
+  void reserve(Eigen::Index n) {
+    if constexpr (N == Eigen::Dynamic) {
+      pass.J.resize(6, n);
+      inv.reserve(n);
+      dir.resize(n);
+      dq.resize(n);
+      qn.resize(n);
+    }
+  }
+};
+
+/// The body of rmrc_step, in the buffers of ws; writes res (its vectors have the chain's size on return).
 template <typename Scalar, int N, typename DQ>
-RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
-                              const Vector6<Scalar>& error, const RmrcOptions<Scalar>& options = {}) noexcept {
+Status rmrc_solve(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q, const Vector6<Scalar>& error,
+                  const RmrcOptions<Scalar>& options, RmrcStep<Scalar, N>& res, RmrcScratch<Scalar, N>& ws) noexcept {
   using std::abs;
-  RmrcStep<Scalar, N> res;
   const int n = chain.size();
+  res.diagnostics = Diagnostics<Scalar>{};
+  res.step_scale = Scalar(1);
   res.dq.setZero(n);
   res.q_next = JointVector<Scalar, N>::Zero(n);
   res.limits.reset(n);
   if (!chain.valid() || !options.valid() || q.size() != n || n < 6) {
-    res.status = Status::invalid_input;
-    return res;
+    return Status::invalid_input;
   }
   if (!detail::all_finite(q) || !detail::all_finite(error)) {
-    res.status = Status::non_finite_input;
     if (detail::all_finite(q)) res.q_next = q;
-    return res;
+    return Status::non_finite_input;
   }
-  detail::PassOut<Scalar, N> pass;
+  detail::PassOut<Scalar, N>& pass = ws.pass;
   detail::chain_pass<detail::kJacobian>(chain, q, pass);
-  detail::DampedInverse<Scalar, N> inv;
+  detail::DampedInverse<Scalar, N>& inv = ws.inv;
   Vector3<Scalar> wrist_offset;  // wrist centre - tool origin, base coordinates (spherical wrists only)
   if (chain.has_spherical_wrist()) wrist_offset.noalias() = pass.R * chain.wrist_center_in_tool();
   Status st = inv.compute(pass.J, options.damping, chain.has_spherical_wrist() ? &wrist_offset : nullptr);
@@ -112,15 +119,15 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
   using std::isfinite;
   const Scalar e_max = error.cwiseAbs().maxCoeff();
   const Scalar magnitude = e_max > Scalar(1) ? e_max : Scalar(1);
-  JointVector<Scalar, N> dir(n);
+  JointVector<Scalar, N>& dir = ws.dir;
+  dir.resize(n);
   Scalar unit_residual{0};
   const bool finite = detail::solve_checked(inv, pass.J, Vector6<Scalar>(error / magnitude), dir, unit_residual);
   res.diagnostics.min_singular_value = inv.min_singular_value();
   res.diagnostics.damping = inv.damping();
   if (!finite || st == Status::singular) {  // singular: hold, whatever path found it
-    res.status = Status::singular;
     res.q_next = q;
-    return res;
+    return Status::singular;
   }
   const Scalar full = options.gain * magnitude;  // the full step is full * dir (may be huge, is finite)
   res.diagnostics.residual_norm = unit_residual * full;
@@ -140,14 +147,15 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
       if (s < scale) scale = s;
     }
   }
-  JointVector<Scalar, N> dq = dir * (full * scale);
+  JointVector<Scalar, N>& dq = ws.dq;
+  dq = dir * (full * scale);
   res.step_scale = scale;
   if (!detail::all_finite(dq)) {  // only with an unbounded step (max_joint_step = inf) and a huge error
-    res.status = Status::invalid_input;
     res.q_next = q;
-    return res;
+    return Status::invalid_input;
   }
-  JointVector<Scalar, N> qn = q + dq;
+  JointVector<Scalar, N>& qn = ws.qn;
+  qn = q + dq;
   if (options.clamp_to_limits) {
     for (int i = 0; i < n; ++i) {
       const auto& l = chain.joint(i).limits();
@@ -165,7 +173,30 @@ RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::Matrix
   }
   res.q_next = qn;
   res.dq = qn - q;
-  res.status = st;
+  return st;
+}
+
+}  // namespace detail
+
+/// Eq 15: one RMRC increment for a pose error `error` = [dp; dphi] (m, rad) expressed in the chain's base frame
+/// (use pose_error and express_error to build it; dphi is a rotation vector, not Euler differences). The damped
+/// inverse is the one of slave_velocity (docs/math.md): exact when well-conditioned, damped near singularities.
+/// No allocation for fixed N.
+/// - Frames: error [dp; dphi] in the chain's base frame (dp at the tool origin); q in joint space.
+/// - Units: dp m, dphi rad (rotation vector); dq and q_next rad/m; options.period s.
+/// - Sizes: q, dq and q_next have chain.size() (>= 6) entries; error is a 6-vector.
+/// - Pre: none enforced by assertion; chain and options validity, size and finiteness are checked.
+/// - Status: ok; damped; singular (the arm holds: dq = 0, q_next = q, on every path); invalid_input (invalid
+///   chain/options, size, or an overflowing unbounded step: dq = 0);
+///   non_finite_input (dq = 0, q_next = q if finite). `limits` reports step bounds and position clamps per joint
+///   (any number of joints); a clamped step still moves (ok() is false).
+/// - Eq: 14-15 (dq = J^-1 dX, damped).
+template <typename Scalar, int N, typename DQ>
+RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+                              const Vector6<Scalar>& error, const RmrcOptions<Scalar>& options = {}) noexcept {
+  RmrcStep<Scalar, N> res;
+  detail::RmrcScratch<Scalar, N> ws;
+  res.status = detail::rmrc_solve(chain, q, error, options, res, ws);
   return res;
 }
 

@@ -13,6 +13,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <type_traits>
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
@@ -80,7 +82,8 @@ bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A_io) noexcept {
 /// - SVD (near singularities, and when a fast path is not certified): the exact sigma_min and the damped
 ///   pseudo-inverse V diag(sigma / (sigma^2 + lambda^2)) U^T.
 /// Holds a pointer to the J given to compute(): J must outlive the solves. Allocation: none for fixed N; for
-/// N = Eigen::Dynamic only the SVD path allocates (Eigen's JacobiSVD and the n x M pseudo-inverse).
+/// N = Eigen::Dynamic none after reserve(n) (the SVD path's Q and the n x M pseudo-inverse are sized there), else
+/// the SVD path sizes them on first use. Run-time sizes take the SVD path as J = L Q and the SVD of the M x M L.
 template <typename Scalar, int N, int M = 6>
 class DampedInverse {
  public:
@@ -92,6 +95,15 @@ class DampedInverse {
   /// with a spherical wrist (Chain::has_spherical_wrist), the wrist centre minus the tool origin in J's base
   /// coordinates [m]; the square inverse is then formed by blocks (see spherical_wrist_inverse), else by
   /// Gauss-Jordan.
+  /// Size the SVD path's buffers for n columns once (run-time sizes; a no-op for fixed N), so that compute() on an
+  /// M x n Jacobian allocates nothing. Allocates.
+  void reserve(Eigen::Index n) {
+    if constexpr (N == Eigen::Dynamic) {
+      q_.resize(M, n);
+      pinv_.resize(n, M);
+    }
+  }
+
   Status compute(const Matrix& J, const DampingOptions<Scalar>& opt,
                  const Vector3<Scalar>* wrist_offset = nullptr) noexcept {
     const Eigen::Index n = J.cols();
@@ -232,9 +244,45 @@ class DampedInverse {
   enum class Path { square, redundant, svd };
 
   Status compute_svd(const Matrix& J, const DampingOptions<Scalar>& opt, Scalar rank_floor) noexcept {
-    using std::sqrt;
     path_ = Path::svd;
-    Eigen::JacobiSVD<Matrix> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    // Run-time sizes keep the SVD (sized by reserve()); fixed sizes build it here, on the stack.
+    if constexpr (N == Eigen::Dynamic) {
+      // J = L Q (Gram-Schmidt on J's rows, twice: Q's rows orthonormal to rounding), then the SVD of the M x M L:
+      // J = U S (W^T Q), so J's singular values and U are L's and V = Q^T W. The preconditioning JacobiSVD does
+      // with Householder QR, in buffers sized once (no allocation for any n) and with a fixed-size SVD.
+      const Eigen::Index n = J.cols();
+      q_.resize(M, n);
+      Eigen::Matrix<Scalar, M, M> L = Eigen::Matrix<Scalar, M, M>::Zero();
+      const Scalar tiny = std::numeric_limits<Scalar>::min() / Constants<Scalar>::epsilon();
+      for (int i = 0; i < M; ++i) {
+        q_.row(i) = J.row(i);
+        for (int pass = 0; pass < 2; ++pass) {
+          for (int k = 0; k < i; ++k) {
+            const Scalar c = q_.row(k).dot(q_.row(i));
+            L(i, k) += c;
+            q_.row(i) -= c * q_.row(k);
+          }
+        }
+        const Scalar norm = q_.row(i).norm();
+        L(i, i) = norm;
+        if (norm > tiny) {
+          q_.row(i) /= norm;
+        } else {  // a row dependent on the ones before: no direction of its own (a zero singular value)
+          q_.row(i).setZero();
+          L(i, i) = Scalar(0);
+        }
+      }
+      const Eigen::JacobiSVD<Eigen::Matrix<Scalar, M, M>> svd(L, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      return damped_pseudo_inverse(svd, opt, rank_floor);
+    } else {
+      const Eigen::JacobiSVD<Matrix> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      return damped_pseudo_inverse(svd, opt, rank_floor);
+    }
+  }
+
+  template <typename Svd>
+  Status damped_pseudo_inverse(const Svd& svd, const DampingOptions<Scalar>& opt, Scalar rank_floor) noexcept {
+    using std::sqrt;
     const auto& sv = svd.singularValues();  // descending, min(M, N) = M values
     sigma_min_ = sv(M - 1);
     const Scalar t = opt.damping_threshold;
@@ -249,7 +297,12 @@ class DampedInverse {
       const Scalar d = s * s + l2;
       w(i) = d > Scalar(0) ? s / d : Scalar(0);
     }
-    pinv_.noalias() = svd.matrixV().template leftCols<M>() * w.asDiagonal() * svd.matrixU().transpose();
+    if constexpr (N == Eigen::Dynamic) {  // V = Q^T W: pinv = Q^T (W diag(w) U^T), into the sized buffer
+      const Eigen::Matrix<Scalar, M, M> B = svd.matrixV() * w.asDiagonal() * svd.matrixU().transpose();
+      pinv_.noalias() = q_.transpose() * B;
+    } else {
+      pinv_.noalias() = svd.matrixV().template leftCols<M>() * w.asDiagonal() * svd.matrixU().transpose();
+    }
     if (sigma_min_ < opt.singular_threshold || !(sigma_min_ > rank_floor)) return Status::singular;
     // A damping at or above the largest singular value halves (or worse) every direction of the solution: the
     // answer is dominated by damping, not "slightly inexact".
@@ -260,6 +313,9 @@ class DampedInverse {
   const Matrix* J_{nullptr};
   Eigen::Matrix<Scalar, M, M> small_;     ///< J^-1 (square) or (J J^T)^-1 (redundant)
   Eigen::Matrix<Scalar, N, M> pinv_;      ///< damped pseudo-inverse (SVD path)
+  /// Run-time sizes: Q of J = L Q (the SVD path), kept between calls (reserve()); nothing for fixed sizes.
+  struct NoBuffer {};
+  std::conditional_t<N == Eigen::Dynamic, Eigen::Matrix<Scalar, M, N>, NoBuffer> q_{};
   Path path_{Path::svd};
   Scalar sigma_min_{0};
   Scalar lambda_{0};
