@@ -23,9 +23,14 @@ endif()
 # test, example or benchmark, and no GoogleTest needed. COOPKIN_DEVELOPER=ON (scripts/test) turns all three on; each
 # can be asked for on its own too.
 option(COOPKIN_DEVELOPER "Build coopkin's tests, examples and benchmarks (the project's own builds)" OFF)
-option(COOPKIN_BUILD_TESTS "Build coopkin's tests" ${COOPKIN_DEVELOPER})
-option(COOPKIN_BUILD_EXAMPLES "Build coopkin's examples" ${COOPKIN_DEVELOPER})
-option(COOPKIN_BUILD_BENCHMARKS "Build coopkin's benchmarks" ${COOPKIN_DEVELOPER})
+option(COOPKIN_BUILD_TESTS "Build coopkin's tests" OFF)
+option(COOPKIN_BUILD_EXAMPLES "Build coopkin's examples" OFF)
+option(COOPKIN_BUILD_BENCHMARKS "Build coopkin's benchmarks" OFF)
+if(COOPKIN_DEVELOPER)  # all three, whatever an earlier configure cached for them (a subset: set those instead)
+  set(COOPKIN_BUILD_TESTS ON)
+  set(COOPKIN_BUILD_EXAMPLES ON)
+  set(COOPKIN_BUILD_BENCHMARKS ON)
+endif()
 option(COOPKIN_WITH_URDF "Provide coopkin::urdf (needs urdfdom)" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -30,9 +30,12 @@ if(COOPKIN_SANITIZE)
   return()
 endif()
 coopkin_bench(bench_coopkin ON -O2)
-# GCC 12 reports false -Wmaybe-uninitialized inside its own avx512fintrin.h when Eigen's AVX-512 kernels are
-# inlined at -march=native: silenced for these two binaries only.
-set(_gcc_only $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+# GCC 12 reports false -Wmaybe-uninitialized and -Wuninitialized inside its own avx512fintrin.h when Eigen's AVX-512
+# kernels are inlined at -march=native (the undefined pass-through vector of _mm512_extractf64x4_pd, GCC PR 105593),
+# and a false -Warray-bounds on an unaligned 512-bit load of a 3-vector there:
+# silenced for these binaries only.
+set(_gcc_only $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized> $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized>
+              $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
 coopkin_bench(bench_coopkin_native ON -O3 -march=native -DEIGEN_MAX_ALIGN_BYTES=16 ${_gcc_only})
 coopkin_bench(bench_coopkin_native_only OFF -O3 -march=native ${_gcc_only})
 # bench_coopkin_count: -O3 -march=x86-64-v3 (AVX2, which valgrind can run; it cannot run AVX-512), for the

@@ -300,7 +300,7 @@ struct Run {
   int empty_intervals = 0;  // ticks where no sdot kept both arms' accelerations within their planning limits
   int trapped = 0;          // ticks where only a rising s would have (ScaleStep::trapped)
   int bound_master = 0, bound_slave = 0;  // ticks where that arm's limits set max_scale < 1
-  int flagged = 0;          // ticks where dual_task_rates flagged a limit (DualTaskRates::ok() false)
+  int flagged = 0;          // ticks whose DualTaskRates is not ok(): a limit flagged, or the grasp not held
   double sigma_min = 1e300;  // smallest sigma_min of the weighted task Jacobian
   ArmStats<6> master;
   ArmStats<7> slave;

@@ -74,7 +74,8 @@ struct CooperationOptions {
   /// solves answer Status::invalid_input otherwise).
   bool valid() const noexcept {
     using std::isfinite;
-    return damping.valid() && null_space.valid() && closure_tolerance.valid() && isfinite(pose_gain) && isfinite(accel_stiffness) && isfinite(accel_damping) &&
+    return damping.valid() && null_space.valid() && closure_tolerance.valid() && isfinite(pose_gain) &&
+           isfinite(accel_stiffness) && isfinite(accel_damping) &&
            pose_gain >= Scalar(0) && accel_stiffness >= Scalar(0) && accel_damping >= Scalar(0) &&
            isfinite(limit_horizon) && limit_horizon >= Scalar(0);
   }
@@ -488,7 +489,8 @@ Vector6<Scalar> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair,
 ///   J_s(q1) q1dot = [ v2 + omega2 x (R2 r) + R2 r_dot ;  omega2 + theta_dot o ],  o = R2 a (a = spin_axis),
 /// with (v2, omega2) = J_m(q2) q2dot the master tool twist, all in O2 (solved in O1 coordinates). With
 /// options.pose_gain > 0 the right side gains pose_gain * constraint_residual (drift correction).
-/// Diagnostics: sigma_min of J_s, damping, residual_norm = ||J_s qdot - rhs||. No allocation for fixed sizes.
+/// Diagnostics: sigma_min of J_s, damping, residual_norm = ||J_s qdot - rhs||, the closure. No allocation for fixed
+/// sizes (SlaveSolver: none for run-time sizes either).
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot used) [rad or m, rad/s or m/s], pair.master().size() entries each
 /// \param q_slave slave joints [rad or m], pair.slave().size() (>= 6; more: minimum norm + options.null_space)

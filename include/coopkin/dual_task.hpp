@@ -492,7 +492,8 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
 /// docs/math.md, "Redundant slaves"). Master/slave is the special case in which the master's rates are given: the
 /// rates of slave_rates with the master's, turned into a command by dual_task_motion, are this solve's answer
 /// (uniquely for n = 12; for a 6-joint master and a redundant slave too, as the null space is the slave's).
-/// No allocation for fixed sizes; run-time sizes allocate their work vectors (and the SVD's) on every call.
+/// No allocation for fixed sizes; run-time sizes allocate their work vectors on every call (DualTaskSolver sizes
+/// them once: no allocation per call).
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot; qddot is not read), pair.master().size() entries each
 /// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each

@@ -275,7 +275,8 @@ Status ik_solve(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose, 
 /// whenever it succeeds its answer is returned (restarts never replace it); a restart run whose |e| does not
 /// halve within 5 iterations is abandoned for the next seed. Bounded: at most max_total_iterations LM steps, and
 /// as many Jacobian evaluations plus one per run (at its seed) (each step retries with tenfold damping until mu > 1/eps: at most 32
-/// solves in double, 15 in float, times n + 1 active-set passes). No allocation for fixed N.
+/// solves in double, 15 in float, times n + 1 active-set passes). No allocation for fixed N (IkSolver: none for
+/// run-time sizes either).
 /// - Frames: target_pose = base_T_tool in the chain's base frame; the residual is in that frame.
 /// - Units: m and rad (tolerances too); seed and q in rad/m.
 /// - Sizes: seed and q have chain.size() entries; residual is a 6-vector.

@@ -181,7 +181,7 @@ Status rmrc_solve(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
 /// Eq 15: one RMRC increment for a pose error `error` = [dp; dphi] (m, rad) expressed in the chain's base frame
 /// (use pose_error and express_error to build it; dphi is a rotation vector, not Euler differences). The damped
 /// inverse is the one of slave_velocity (docs/math.md): exact when well-conditioned, damped near singularities.
-/// No allocation for fixed N.
+/// No allocation for fixed N (RmrcSolver: none for run-time sizes either).
 /// - Frames: error [dp; dphi] in the chain's base frame (dp at the tool origin); q in joint space.
 /// - Units: dp m, dphi rad (rotation vector); dq and q_next rad/m; options.period s.
 /// - Sizes: q, dq and q_next have chain.size() (>= 6) entries; error is a 6-vector.

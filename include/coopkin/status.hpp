@@ -155,10 +155,11 @@ struct Diagnostics {
   Scalar min_singular_value{0};
   Scalar damping{0};        ///< damping lambda used (0 when undamped)
   Scalar residual_norm{0};  ///< ||J x - b||: how far the returned solution is from solving the equations exactly
-  /// The rate solves: how far the given configuration is from closing the chain [m]: |p_target - p1| between the
-  /// tool pose the grasp (or the relative command) demands and the one the joints give (0 for other solves).
+  /// The rate solves (and the time scalings built on them): how far the given configuration is from closing the
+  /// chain [m]: |p_target - p1| between the tool pose the grasp (or the relative command) demands and the one the
+  /// joints give (0 for solves of one chain).
   Scalar closure_position{0};
-  /// The rate solves: the rotation angle between those two tool orientations [rad], in [0, pi] (0 elsewhere).
+  /// The rate solves: the rotation angle between those two tool orientations [rad], in [0, pi] (0 for one chain).
   Scalar closure_rotation{0};
   int iterations{0};        ///< iterations used (iterative solves only; inverse_kinematics: summed over its runs)
   int restarts{0};          ///< inverse_kinematics: restarts from new seeds after the run from the given seed

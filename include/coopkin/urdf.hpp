@@ -517,7 +517,7 @@ struct UrdfXacroFinding {
 inline UrdfXacroFinding urdf_find_xacro(const std::string& xml) {
   // The prefixes bound to the xacro namespace (xmlns:PREFIX="http://www.ros.org/wiki/xacro", or ros.org/wiki/xacro);
   // "xacro" always counts, as xacro itself accepts it undeclared.
-  std::vector<std::string> prefixes{"xacro"};
+  std::unordered_set<std::string> prefixes{"xacro"};
   for (std::size_t at = xml.find("xmlns:"); at != std::string::npos; at = xml.find("xmlns:", at + 6)) {
     std::size_t e = at + 6;
     while (e < xml.size() && urdf_name_char(static_cast<unsigned char>(xml[e])) && xml[e] != ':') ++e;
@@ -527,7 +527,8 @@ inline UrdfXacroFinding urdf_find_xacro(const std::string& xml) {
     const std::size_t close = xml.find(xml[v], v + 1);
     if (close == std::string::npos) continue;
     const std::string uri = xml.substr(v + 1, close - v - 1);
-    if (uri.find("ros.org/wiki/xacro") != std::string::npos) prefixes.push_back(xml.substr(at + 6, e - at - 6));
+    if (uri.find("ros.org/wiki/xacro") != std::string::npos || uri.find("wiki.ros.org/xacro") != std::string::npos)
+      prefixes.insert(xml.substr(at + 6, e - at - 6));
   }
   const std::size_t n = xml.size();
   std::size_t i = 0;
@@ -559,9 +560,9 @@ inline UrdfXacroFinding urdf_find_xacro(const std::string& xml) {
     const std::size_t name_begin = j;
     while (j < n && urdf_name_char(static_cast<unsigned char>(xml[j]))) ++j;
     const std::string tag = xml.substr(name_begin, j - name_begin);
-    for (const std::string& p : prefixes)
-      if (tag.size() > p.size() && tag.compare(0, p.size(), p) == 0 && tag[p.size()] == ':')
-        return {i, "the xacro element <" + tag + ">"};
+    const std::size_t colon = tag.find(':');
+    if (colon != std::string::npos && colon + 1 < tag.size() && prefixes.count(tag.substr(0, colon)) != 0)
+      return {i, "the xacro element <" + tag + ">"};
     // The rest of the tag: quoted attribute values, up to the '>' outside quotes.
     char quote = 0;
     for (; j < n; ++j) {
@@ -743,7 +744,8 @@ class UrdfModel {
  private:
   friend UrdfModel load_urdf_model_string(const std::string&, const std::string&);
   friend UrdfModel load_urdf_model(const std::string&);
-  UrdfModel(urdf::ModelInterfaceSharedPtr model, std::string where) : model_(std::move(model)), where_(std::move(where)) {}
+  UrdfModel(urdf::ModelInterfaceSharedPtr model, std::string where)
+      : model_(std::move(model)), where_(std::move(where)) {}
   urdf::ModelInterfaceSharedPtr model_;
   std::string where_;
 };

@@ -91,10 +91,6 @@ class DampedInverse {
   using RowVector = Eigen::Matrix<Scalar, M, 1>;   ///< a right side b (task space)
   using ColVector = Eigen::Matrix<Scalar, N, 1>;   ///< a solution x (joint space)
 
-  /// Factorise J (MxN, N >= M). Returns ok, damped or singular. wrist_offset (M = 6 only): for a 6-joint chain
-  /// with a spherical wrist (Chain::has_spherical_wrist), the wrist centre minus the tool origin in J's base
-  /// coordinates [m]; the square inverse is then formed by blocks (see spherical_wrist_inverse), else by
-  /// Gauss-Jordan.
   /// Size the SVD path's buffers for n columns once (run-time sizes; a no-op for fixed N), so that compute() on an
   /// M x n Jacobian allocates nothing. Allocates.
   void reserve(Eigen::Index n) {
@@ -104,6 +100,10 @@ class DampedInverse {
     }
   }
 
+  /// Factorise J (MxN, N >= M). Returns ok, damped or singular. wrist_offset (M = 6 only): for a 6-joint chain
+  /// with a spherical wrist (Chain::has_spherical_wrist), the wrist centre minus the tool origin in J's base
+  /// coordinates [m]; the square inverse is then formed by blocks (see spherical_wrist_inverse), else by
+  /// Gauss-Jordan.
   Status compute(const Matrix& J, const DampingOptions<Scalar>& opt,
                  const Vector3<Scalar>* wrist_offset = nullptr) noexcept {
     const Eigen::Index n = J.cols();
@@ -245,7 +245,8 @@ class DampedInverse {
 
   Status compute_svd(const Matrix& J, const DampingOptions<Scalar>& opt, Scalar rank_floor) noexcept {
     path_ = Path::svd;
-    // Run-time sizes keep the SVD (sized by reserve()); fixed sizes build it here, on the stack.
+    // Run-time sizes factor J = L Q into buffers sized by reserve() and take the SVD of the fixed-size L; fixed sizes
+    // build the SVD of J here, on the stack.
     if constexpr (N == Eigen::Dynamic) {
       // J = L Q (Gram-Schmidt on J's rows, twice: Q's rows orthonormal to rounding), then the SVD of the M x M L:
       // J = U S (W^T Q), so J's singular values and U are L's and V = Q^T W. The preconditioning JacobiSVD does
