@@ -125,8 +125,8 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("%d ticks at 1 kHz: at most %ld heap allocations per tick; worst closure %.2e m; %d ticks over a "
-              "limit (first: joint %d), %d open\n",
-              ticks, worst_allocations, controller.worst_closure(), controller.limit_ticks(), controller.first_limit(),
-              controller.open_ticks());
+              "limit, %d open\n",
+              ticks, worst_allocations, controller.worst_closure(), controller.limit_ticks(), controller.open_ticks());
+  if (controller.limit_ticks() > 0) std::printf("the first flagged joint: %d\n", controller.first_limit());
   return worst_allocations == 0 && controller.open_ticks() == 0 && controller.limit_ticks() == 0 ? 0 : 1;
 }
