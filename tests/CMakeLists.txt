@@ -86,6 +86,8 @@ endif()
 # fuzz_<name>_regressions). They are built by clang builds without a sanitizer or with address,undefined (the
 # full test run's clang build), not by a thread build.
 set(COOPKIN_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs in the test suite")
+# A fixed seed makes the suite's run reproducible (a failure in CI replays here); 0 asks libFuzzer for a random one.
+set(COOPKIN_FUZZ_SEED 1 CACHE STRING "libFuzzer -seed of the suite's fuzz runs (0: random)")
 function(coopkin_fuzz name source corpus max_len)
   add_executable(fuzz_${name} ${source})
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1)
@@ -94,7 +96,8 @@ function(coopkin_fuzz name source corpus max_len)
   file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fuzz_${name}_corpus)
   add_test(NAME fuzz_${name}
     COMMAND ${CMAKE_COMMAND} -E env ${_env}
-            $<TARGET_FILE:fuzz_${name}> -max_total_time=${COOPKIN_FUZZ_SECONDS} -max_len=${max_len} -timeout=10
+            $<TARGET_FILE:fuzz_${name}> -max_total_time=${COOPKIN_FUZZ_SECONDS} -seed=${COOPKIN_FUZZ_SEED}
+            -max_len=${max_len} -timeout=10
             -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz_${name}_ ${CMAKE_CURRENT_BINARY_DIR}/fuzz_${name}_corpus
             ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${corpus})
   file(GLOB _regressions ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions_${name}/*)

@@ -167,6 +167,8 @@ Status rmrc_solve(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
         if (d > bound) d = bound;
         if (d < -bound) d = -bound;
         qn(i) = q(i) + d;
+        // A joint that started inside stays inside: q + (bound - q) can round past the bound by an ulp.
+        if (q(i) >= l.lower && q(i) <= l.upper) qn(i) = qn(i) < l.lower ? l.lower : qn(i) > l.upper ? l.upper : qn(i);
         res.limits.set(i, Limit::position);
       }
     }

@@ -175,6 +175,11 @@ class DampedInverse {
     small_.template bottomLeftCorner<3, 3>() = Q;
     small_.template bottomRightCorner<3, 3>() = Ci;
     small_.template bottomRightCorner<3, 3>().noalias() -= Q * rx;
+    // The answer must be J's inverse to rounding, as `ok` promises. It is not for a wrist that misses its centre by
+    // less than the detection tolerance, nor for a far centre (T amplifies rounding by |r|): checked on the
+    // product (216 multiply-adds), else the general inverse runs.
+    const Eigen::Matrix<Scalar, 6, 6> E = J * small_ - Eigen::Matrix<Scalar, 6, 6>::Identity();
+    if (!(E.cwiseAbs().maxCoeff() <= Scalar(1e3) * Constants<Scalar>::epsilon())) return false;
     return true;
   }
   /// 3x3 inverse by cofactors; false on a zero or non-finite determinant.
@@ -197,13 +202,14 @@ class DampedInverse {
   /// sigma_min from the fast path's inverse (small_): 1/||inverse||_F raised to `power` (1 for J^-1, 1/2 for
   /// (J J^T)^-1), and whether that bound lets the fast path stand. The redundant path squares the condition number
   /// (J J^T): it stands only while ||J||_F^2 ||(J J^T)^-1||_F eps (>= kappa^2 eps, its relative error) is below
-  /// 1e-6, else the SVD runs (float redundant slaves therefore mostly take the SVD).
+  /// 1e-8, where one refinement step in solve() reaches rounding; else the SVD runs (float redundant slaves
+  /// therefore take the SVD).
   bool certify(Scalar power, const DampingOptions<Scalar>& opt, Scalar rank_floor, Scalar j_norm = Scalar(0)) noexcept {
     using std::sqrt;
     const Scalar f = small_.norm();
     if (!all_finite(small_) || !(f > Scalar(0))) return false;
     sigma_min_ = power == Scalar(1) ? Scalar(1) / f : Scalar(1) / sqrt(f);
-    if (power != Scalar(1) && !(j_norm * j_norm * f * Constants<Scalar>::epsilon() <= Scalar(1e-6))) return false;
+    if (power != Scalar(1) && !(j_norm * j_norm * f * Constants<Scalar>::epsilon() <= Scalar(1e-8))) return false;
     return certified(sigma_min_, opt) && sigma_min_ > rank_floor;
   }
 
@@ -213,17 +219,40 @@ class DampedInverse {
   void solve(const RowVector& b, ColVector& x) const noexcept {
     switch (path_) {
       case Path::square:
-        if constexpr (N == M || N == Eigen::Dynamic) x.noalias() = small_ * b;
+        if constexpr (N == M || N == Eigen::Dynamic) {
+          x.noalias() = small_ * b;
+          // One step of iterative refinement: an explicit inverse solves with a backward error of kappa eps; the
+          // correction of the residual takes it to rounding, as `ok` promises.
+          const RowVector r = residual(b, x);
+          x.noalias() += small_ * r;
+        }
         break;
       case Path::redundant:
         if constexpr (N != M) {
           const RowVector y = small_ * b;
           x.noalias() = J_->transpose() * y;
+          // One step of iterative refinement: (J J^T)^-1 carries kappa^2 eps, certify() bounds that by 1e-8, and
+          // the correction of the residual takes the error to (kappa^2 eps)^2: rounding, as `ok` promises. The
+          // solution stays J^T (...), the minimum-norm one.
+          const RowVector y2 = small_ * residual(b, x);
+          x.noalias() += J_->transpose() * y2;
         }
         break;
       default: x.noalias() = pinv_ * b; break;
     }
   }
+  /// b - J x in plain loops: the same arithmetic for fixed and run-time sizes.
+  RowVector residual(const RowVector& b, const ColVector& x) const noexcept {
+    RowVector r;
+    const Matrix& J = *J_;
+    for (int k = 0; k < M; ++k) {
+      Scalar s = b(k);
+      for (Eigen::Index j = 0; j < J.cols(); ++j) s -= J(k, j) * x(j);
+      r(k) = s;
+    }
+    return r;
+  }
+
   /// y = J^+T x (the transpose of the damped inverse applied to an N-vector).
   RowVector solve_transpose(const ColVector& x) const noexcept {
     switch (path_) {
