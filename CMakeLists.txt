@@ -32,6 +32,8 @@ if(COOPKIN_DEVELOPER)  # all three, whatever an earlier configure cached for the
   set(COOPKIN_BUILD_BENCHMARKS ON)
 endif()
 option(COOPKIN_WITH_URDF "Provide coopkin::urdf (needs urdfdom)" ON)
+option(COOPKIN_BUILD_INSTANCES
+       "Build and install coopkin::instances: the solves precompiled for double/float, Dynamic/6/7 joints" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
@@ -59,6 +61,30 @@ if(COOPKIN_WITH_URDF)
   endif()
 endif()
 
+# ---- optional: coopkin::instances (precompiled solves, include/coopkin/detail/instances.hpp) ------------------------
+# Header-only stays the default. A target that links coopkin::instances gets COOPKIN_EXTERN_INSTANCES: the headers
+# declare the listed instances extern and the linker takes them from this library. Build it with the flags of its
+# consumers (-march, EIGEN_MAX_ALIGN_BYTES): a mismatch fails the link naming the alignment. The test suite uses it.
+set(COOPKIN_INSTANCES_WITH_URDF OFF)
+if(COOPKIN_BUILD_INSTANCES OR COOPKIN_BUILD_TESTS OR COOPKIN_DEVELOPER)
+  add_library(coopkin_instances STATIC
+    src/instances_double_dynamic.cpp src/instances_double_fixed.cpp
+    src/instances_float_dynamic.cpp src/instances_float_fixed.cpp)
+  add_library(coopkin::instances ALIAS coopkin_instances)
+  set_target_properties(coopkin_instances PROPERTIES EXPORT_NAME instances POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(coopkin_instances PUBLIC coopkin)
+  target_compile_definitions(coopkin_instances INTERFACE COOPKIN_EXTERN_INSTANCES)
+  if(COOPKIN_HAVE_URDF)  # the loader too (coopkin/urdf.hpp declares its entry points only for a linking target)
+    target_sources(coopkin_instances PRIVATE src/instances_urdf.cpp)
+    target_link_libraries(coopkin_instances PUBLIC urdfdom::urdfdom_model)
+    target_compile_definitions(coopkin_instances INTERFACE COOPKIN_EXTERN_URDF)
+    set(COOPKIN_INSTANCES_WITH_URDF ON)
+  endif()
+  if(COOPKIN_TOP_LEVEL)  # the project's warnings (and sanitizers, in its sanitized builds)
+    target_link_libraries(coopkin_instances PRIVATE $<BUILD_INTERFACE:coopkin_warnings>)
+  endif()
+endif()
+
 # ---- install / package -------------------------------------------------------------------------------------------
 # Two export sets, so that the installed package loads urdfdom only for the component that needs it:
 #   find_package(coopkin CONFIG REQUIRED)                   coopkinTargets.cmake: coopkin::coopkin (Eigen only)
@@ -67,6 +93,10 @@ set(COOPKIN_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/coopkin)
 install(DIRECTORY include/coopkin DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS coopkin EXPORT coopkinTargets)
 install(EXPORT coopkinTargets NAMESPACE coopkin:: DESTINATION ${COOPKIN_CMAKE_DIR})
+if(COOPKIN_BUILD_INSTANCES)
+  install(TARGETS coopkin_instances EXPORT coopkinInstancesTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(EXPORT coopkinInstancesTargets NAMESPACE coopkin:: DESTINATION ${COOPKIN_CMAKE_DIR})
+endif()
 if(COOPKIN_HAVE_URDF)
   install(TARGETS coopkin_urdf EXPORT coopkinUrdfTargets)
   install(EXPORT coopkinUrdfTargets NAMESPACE coopkin:: DESTINATION ${COOPKIN_CMAKE_DIR})

@@ -74,9 +74,9 @@ struct Inputs {
       g.theta = u(rng);
       g.theta_dot = 3.14159 * u(rng);
       g.theta_ddot = u(rng);
-      const auto s = models::powercube_ik_nearest(cd.slave(), slave_target(cd, m, g), base_s);
+      const auto s = models::powercube_ik_nearest(cd.slave(), slave_target(cd, ArmState(m), g), base_s);
       if (s.status != Status::ok) continue;
-      const auto v = slave_velocity(cd, m, Eigen::Matrix<double, 6, 1>::Zero(), s.q, g);
+      const auto v = slave_velocity(cd, ArmState(m, Eigen::Matrix<double, 6, 1>::Zero()), ArmState(s.q), g);
       if (v.diagnostics.min_singular_value < 0.05) continue;
       Eigen::Matrix<double, 6, 1> qd, qdd, qsd;
       for (int i = 0; i < 6; ++i) {
@@ -108,7 +108,7 @@ struct Inputs {
       o.alignment = grasp[std::size_t(k)].rotation().transpose();
       dual_options.push_back(o);
       const ArmState<S, 6> moving(qs[std::size_t(k)], qds[std::size_t(k)], Q::Zero());
-      dual_command.push_back(dual_task_motion(cell, master[std::size_t(k)], moving, o.alignment));
+      dual_command.push_back(dual_task_motion(cell, master[std::size_t(k)], moving, o));
     }
     auto dynamic = [](const Chain<S, 6>& c) {
       std::vector<Joint<S>> j(c.joints().begin(), c.joints().end());
@@ -155,14 +155,14 @@ void BM_jacobian_dot_times_qdot(benchmark::State& state) {
 template <typename S>
 void BM_slave_velocity(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
-  RING_LOOP(in) { benchmark::DoNotOptimize(slave_velocity(in.cell, in.qm[k], in.qdm[k], in.qs[k], in.grasp[k])); }
+  RING_LOOP(in) { benchmark::DoNotOptimize(slave_velocity(in.cell, ArmState(in.qm[k], in.qdm[k]), ArmState(in.qs[k]), in.grasp[k])); }
 }
 template <typename S>
 void BM_slave_acceleration(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
   RING_LOOP(in) {
     benchmark::DoNotOptimize(
-        slave_acceleration(in.cell, in.qm[k], in.qdm[k], in.qddm[k], in.qs[k], in.qds[k], in.grasp[k]));
+        slave_acceleration(in.cell, ArmState(in.qm[k], in.qdm[k], in.qddm[k]), ArmState(in.qs[k], in.qds[k]), in.grasp[k]));
   }
 }
 /// One tick's velocity and acceleration in one call (slave_rates), the job of the two calls above.
@@ -176,7 +176,7 @@ template <typename S>
 void BM_slave_velocity_and_acceleration(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
   RING_LOOP(in) {
-    const auto v = slave_velocity(in.cell, in.master[k], in.qs[k], in.grasp[k]);
+    const auto v = slave_velocity(in.cell, in.master[k], ArmState(in.qs[k]), in.grasp[k]);
     benchmark::DoNotOptimize(v);
     benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k]));
   }
@@ -217,14 +217,14 @@ template <typename S>
 void BM_inverse_kinematics_solver_dynamic(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
   IkSolver<S, Eigen::Dynamic> solver(in.dyn.slave());
-  RING_LOOP(in) { benchmark::DoNotOptimize(solver.solve(in.target[k], in.seed[k]).q.data()); }
+  RING_LOOP(in) { benchmark::DoNotOptimize(solver.solve(in.seed[k], in.target[k]).q.data()); }
 }
 /// slave_velocity on Eigen::Dynamic chains (the same cell, as load_urdf would build it).
 template <typename S>
 void BM_slave_velocity_dynamic(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
   RING_LOOP(in) {
-    benchmark::DoNotOptimize(slave_velocity(in.dyn, in.qm_d[k], in.qdm_d[k], in.qs_d[k], in.grasp[k]));
+    benchmark::DoNotOptimize(slave_velocity(in.dyn, ArmState(in.qm_d[k], in.qdm_d[k]), ArmState(in.qs_d[k]), in.grasp[k]));
   }
 }
 template <typename S>
@@ -235,7 +235,7 @@ void BM_powercube_ik_all(benchmark::State& state) {
 template <typename S>
 void BM_constraint_residual(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
-  RING_LOOP(in) { benchmark::DoNotOptimize(constraint_residual(in.cell, in.qm[k], in.qs[k], in.grasp[k])); }
+  RING_LOOP(in) { benchmark::DoNotOptimize(constraint_residual(in.cell, ArmState(in.qm[k]), ArmState(in.qs[k]), in.grasp[k])); }
 }
 template <typename S>
 void BM_powercube_ik(benchmark::State& state) {
@@ -253,7 +253,7 @@ void BM_inverse_kinematics(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
   long iters = 0, ok = 0;
   RING_LOOP(in) {
-    const auto r = inverse_kinematics(in.cell.slave(), in.target[k], in.seed[k]);
+    const auto r = inverse_kinematics(in.cell.slave(), in.seed[k], in.target[k]);
     iters += r.diagnostics.iterations;
     ok += r.ok() ? 1 : 0;
     benchmark::DoNotOptimize(r);
@@ -278,8 +278,8 @@ void BM_cooperation_tick(benchmark::State& state) {
   RING_LOOP(in) {
     const Pose<S> Tm = forward_kinematics(in.cell.master(), in.qm[k]);  // the planned master pose of this tick
     const auto m = models::powercube_ik_nearest(in.cell.master(), Tm, in.qm[(k + 1) % kRing]);
-    const auto v = slave_velocity(in.cell, m.q, in.qdm[k], in.qs[k], in.grasp[k], co);
-    const auto a = slave_acceleration(in.cell, m.q, in.qdm[k], in.qddm[k], in.qs[k], v.qdot, in.grasp[k], co);
+    const auto v = slave_velocity(in.cell, ArmState(m.q, in.qdm[k]), ArmState(in.qs[k]), in.grasp[k], co);
+    const auto a = slave_acceleration(in.cell, ArmState(m.q, in.qdm[k], in.qddm[k]), ArmState(in.qs[k], v.qdot), in.grasp[k], co);
     benchmark::DoNotOptimize(a);
   }
 }
@@ -323,7 +323,7 @@ void BM_ik_zero_seed(benchmark::State& state) {
   for (auto _ : state) {
     const double c0 = cpu_ns();
     const auto t0 = std::chrono::steady_clock::now();
-    const auto r = inverse_kinematics(chain, target[k], zero);
+    const auto r = inverse_kinematics(chain, zero, target[k]);
     const auto t1 = std::chrono::steady_clock::now();
     max_cpu = std::max(max_cpu, cpu_ns() - c0);
     benchmark::DoNotOptimize(r);
@@ -359,12 +359,12 @@ void BM_latency(benchmark::State& state) {
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     if (Which == 0) {
-      benchmark::DoNotOptimize(slave_velocity(in.cell, in.qm[k], in.qdm[k], in.qs[k], in.grasp[k], co));
+      benchmark::DoNotOptimize(slave_velocity(in.cell, ArmState(in.qm[k], in.qdm[k]), ArmState(in.qs[k]), in.grasp[k], co));
     } else {
       const Pose<S> Tm = forward_kinematics(in.cell.master(), in.qm[k]);
       const auto m = models::powercube_ik_nearest(in.cell.master(), Tm, in.qm[(k + 1) % kRing]);
-      const auto v = slave_velocity(in.cell, m.q, in.qdm[k], in.qs[k], in.grasp[k], co);
-      benchmark::DoNotOptimize(slave_acceleration(in.cell, m.q, in.qdm[k], in.qddm[k], in.qs[k], v.qdot, in.grasp[k], co));
+      const auto v = slave_velocity(in.cell, ArmState(m.q, in.qdm[k]), ArmState(in.qs[k]), in.grasp[k], co);
+      benchmark::DoNotOptimize(slave_acceleration(in.cell, ArmState(m.q, in.qdm[k], in.qddm[k]), ArmState(in.qs[k], v.qdot), in.grasp[k], co));
     }
     const auto t1 = std::chrono::steady_clock::now();
     if (t.size() < t.capacity()) t.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
@@ -830,11 +830,11 @@ bool count_coopkin(const std::string& op, long n) {
   for (long i = 0; i < n; ++i) {  // the operation is chosen once, outside the counted loop body
     const std::size_t k = std::size_t(i % kRing);
     switch (which) {
-      case 0: benchmark::DoNotOptimize(slave_velocity(in.cell, in.master[k], in.qs[k], in.grasp[k])); break;
+      case 0: benchmark::DoNotOptimize(slave_velocity(in.cell, in.master[k], ArmState(in.qs[k]), in.grasp[k])); break;
       case 1: benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k])); break;
       case 2: benchmark::DoNotOptimize(slave_rates(in.cell, in.master[k], in.slave[k], in.grasp[k])); break;
       case 3:
-        benchmark::DoNotOptimize(slave_velocity(in.dyn, in.qm_d[k], in.qdm_d[k], in.qs_d[k], in.grasp[k]));
+        benchmark::DoNotOptimize(slave_velocity(in.dyn, ArmState(in.qm_d[k], in.qdm_d[k]), ArmState(in.qs_d[k]), in.grasp[k]));
         break;
       case 4:
         benchmark::DoNotOptimize(models::powercube_ik_nearest(in.cell.slave(), in.target[k], in.seed[k]));
@@ -861,12 +861,12 @@ bool count_coopkin(const std::string& op, long n) {
         break;
       case 14: benchmark::DoNotOptimize(rmrc_step(in.dyn.master(), in.qm_d[k], in.err[k])); break;
       case 15: benchmark::DoNotOptimize(rmrc_solver.step(in.qm_d[k], in.err[k]).q_next.data()); break;
-      case 16: benchmark::DoNotOptimize(inverse_kinematics(in.cell.slave(), in.target[k], in.seed[k])); break;
+      case 16: benchmark::DoNotOptimize(inverse_kinematics(in.cell.slave(), in.seed[k], in.target[k])); break;
       case 17:
         benchmark::DoNotOptimize(
-            inverse_kinematics(in.dyn.slave(), in.target[k], Eigen::Matrix<S, Eigen::Dynamic, 1>(in.seed[k])));
+            inverse_kinematics(in.dyn.slave(), Eigen::Matrix<S, Eigen::Dynamic, 1>(in.seed[k]), in.target[k]));
         break;
-      default: benchmark::DoNotOptimize(ik_solver.solve(in.target[k], in.seed[k]).q.data()); break;
+      default: benchmark::DoNotOptimize(ik_solver.solve(in.seed[k], in.target[k]).q.data()); break;
     }
   }
   return true;

@@ -29,11 +29,12 @@ int main() {
   grasp.theta_dot = 3.14;                                    // nut spinning about z_T2 [rad/s]
 
   // Slave position closing the chain (eqs 5-7), closed form, nearest to a reference configuration.
-  const auto ik = models::powercube_ik_nearest(cell.slave(), slave_target(cell, q_master, grasp),
+  const ArmState master(q_master, qdot_master);             // every call on a pair takes one state per arm
+  const auto ik = models::powercube_ik_nearest(cell.slave(), slave_target(cell, master, grasp),
                                                Eigen::Matrix<double, 6, 1>::Zero().eval());
   if (!ik.ok()) return 1;                                    // ik.status says why (to_string(ik.status))
   // Slave joint velocities that keep it closed (eq 11).
-  const auto v = slave_velocity(cell, q_master, qdot_master, ik.q, grasp);
+  const auto v = slave_velocity(cell, master, ArmState(ik.q), grasp);
   if (!v.ok()) return 1;                                     // singular, or a limit flagged: never NaN
   // v.qdot: slave joint rates [rad/s]; v.limits (joints over a limit), v.diagnostics.min_singular_value
   std::printf("slave qdot = [%s] rad/s, status %s\n", fmt(v.qdot).c_str(), to_string(v.status));

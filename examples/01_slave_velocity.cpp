@@ -22,7 +22,7 @@ int main() {
   // Slave joints that close the chain (eqs 5-6, generic IK from a rough seed).
   Eigen::Matrix<double, 6, 1> seed;
   seed << 0.2, 1.2, -1.5, 0.0, 0.3, 0.0;
-  const auto slave = slave_position(cell, q_master, grasp, seed);
+  const auto slave = slave_position(cell, ArmState(q_master), ArmState(seed), grasp);
   std::printf("slave IK: %s after %d iterations, residual %.2e\n", to_string(slave.status),
               slave.diagnostics.iterations, slave.diagnostics.residual_norm);
   if (!slave.ok()) return 1;
@@ -30,13 +30,13 @@ int main() {
   // The master moves; eq 11 gives the slave.
   Eigen::Matrix<double, 6, 1> qdot_master;
   qdot_master << 0.05, -0.02, 0.03, 0.0, 0.01, 0.0;
-  const auto v = slave_velocity(cell, q_master, qdot_master, slave.q, grasp);
+  const auto v = slave_velocity(cell, ArmState(q_master, qdot_master), ArmState(slave.q), grasp);
   std::printf("slave_velocity: %s (sigma_min >= %.3f, damping %.3g)\n", to_string(v.status),
               v.diagnostics.min_singular_value, v.diagnostics.damping);
   std::printf("q_slave    [rad]  :");
   for (int i = 0; i < 6; ++i) std::printf(" %+8.4f", slave.q(i));
   std::printf("\nqdot_slave [rad/s]:");
   for (int i = 0; i < 6; ++i) std::printf(" %+8.4f", v.qdot(i));
-  std::printf("\nclosed-chain residual: %.2e\n", constraint_residual(cell, q_master, slave.q, grasp).norm());
+  std::printf("\nclosed-chain residual: %.2e\n", constraint_residual(cell, ArmState(q_master), ArmState(slave.q), grasp).norm());
   return v.ok() ? 0 : 1;
 }

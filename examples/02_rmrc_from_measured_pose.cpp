@@ -43,7 +43,7 @@ int main() {
                 r.history[static_cast<std::size_t>(k)].rotation_error);
   std::printf("q [rad]:");
   for (int i = 0; i < 6; ++i) std::printf(" %+8.5f", r.q(i));
-  std::printf("\nrmrc_loop: %s after %d steps (bound %d)\n", to_string(r.status), r.iterations,
+  std::printf("\nrmrc_loop: %s after %d steps (bound %d)\n", to_string(r.status), r.diagnostics.iterations,
               options.max_iterations);
   return r.status == Status::ok ? 0 : 1;
 }

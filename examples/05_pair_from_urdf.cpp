@@ -48,18 +48,18 @@ int main(int argc, char** argv) {
   if (slave.size() == 7) seed << 0.0, 0.5, 0.0, -1.5, 0.0, -0.5, 0.0;  // iiwa: elbow up, bent towards the nut
 
   // Slave joints closing the chain (generic IK from the seed), then eq 11.
-  const auto ik = slave_position(pair, q_master, grasp, seed);
+  const auto ik = slave_position(pair, ArmState(q_master), ArmState(seed), grasp);
   std::printf("slave_position: %s after %d iterations, residual %.2e\n", to_string(ik.status),
               ik.diagnostics.iterations, ik.diagnostics.residual_norm);
   if (!ik.ok()) return 1;
-  const auto v = slave_velocity(pair, q_master, qdot_master, ik.q, grasp);
+  const auto v = slave_velocity(pair, ArmState(q_master, qdot_master), ArmState(ik.q), grasp);
   std::printf("slave_velocity: %s (sigma_min >= %.3f, damping %.3g, limits %s)\n", to_string(v.status),
               v.diagnostics.min_singular_value, v.diagnostics.damping, to_string(v.limits.kinds()));
   std::printf("q_slave    [rad]  :");
   for (int i = 0; i < slave.size(); ++i) std::printf(" %+8.4f", ik.q(i));
   std::printf("\nqdot_slave [rad/s]:");
   for (int i = 0; i < slave.size(); ++i) std::printf(" %+8.4f", v.qdot(i));
-  const double residual = constraint_residual(pair, q_master, ik.q, grasp).norm();
+  const double residual = constraint_residual(pair, ArmState(q_master), ArmState(ik.q), grasp).norm();
   std::printf("\nclosed-chain residual: %.2e\n", residual);
   return v.ok() && residual < 1e-6 ? 0 : 1;
 }

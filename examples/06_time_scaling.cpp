@@ -85,12 +85,12 @@ Run run(const CooperativePair<double, 6, 6>& cell, const Plan& plan, const V6& q
   V6 q = q_slave0;
   double tau = 0, s = 1;
   if (scaled)  // start at the steady scale the slave allows at the plan's start
-    s = std::min(1.0, slave_time_scaling(cell, plan.master(0), q, plan.grasp(0), 1.0).max_scale);
+    s = std::min(1.0, slave_time_scaling(cell, plan.master(0), ArmState(q), plan.grasp(0), 1.0).max_scale);
   int tick = 0;
   for (; tau < plan.T && tick < 60000; ++tick) {
     const ArmState<double, 6> m = plan.master(tau);
     const Graspd g = plan.grasp(tau);
-    const auto ts = slave_time_scaling(cell, m, q, g, s);
+    const auto ts = slave_time_scaling(cell, m, ArmState(q), g, s);
     if (!usable(ts.status)) {
       std::printf("  tick %d: slave_time_scaling %s\n", tick, to_string(ts.status));
       out.failed = true;
@@ -107,7 +107,7 @@ Run run(const CooperativePair<double, 6, 6>& cell, const Plan& plan, const V6& q
       for (int j = 1; j <= samples; ++j) {
         const double tj = std::min(tau + lookahead * j / samples, plan.T);
         const V6 qj = q + (tj - tau) * ts.qdot_nominal;
-        const auto ahead = slave_time_scaling(cell, plan.master(tj), qj, plan.grasp(tj), s);
+        const auto ahead = slave_time_scaling(cell, plan.master(tj), ArmState(qj), plan.grasp(tj), s);
         if (usable(ahead.status)) target = std::min(target, ahead.max_scale);
       }
       target *= 0.98;
@@ -139,7 +139,7 @@ Run run(const CooperativePair<double, 6, 6>& cell, const Plan& plan, const V6& q
   }
   out.duration = tick * dt;
   if (tau < plan.T) out.failed = true;
-  out.residual = constraint_residual(cell, plan.master(plan.T).q, q, plan.grasp(plan.T)).norm();
+  out.residual = constraint_residual(cell, ArmState(plan.master(plan.T).q), ArmState(q), plan.grasp(plan.T)).norm();
   return out;
 }
 
@@ -158,7 +158,7 @@ int main() {
   // The slave closes the chain at the plan's start (eqs 5-6, generic IK from a rough seed).
   V6 seed;
   seed << 0.2, 1.2, -1.5, 0.0, 0.3, 0.0;
-  const auto ik = slave_position(cell, plan.q0, plan.grasp(0), seed);
+  const auto ik = slave_position(cell, ArmState(plan.q0), ArmState(seed), plan.grasp(0));
   if (!ik.ok()) {
     std::printf("slave IK: %s\n", to_string(ik.status));
     return 1;

@@ -101,8 +101,8 @@ bool start_configuration(const Pair& pair, V6& q_master, V7& q_slave) {
   seed_m << 0.0, -1.5708, 1.5708, 0.0, 1.5708, 0.0;  // UR5e: tool ahead along -x, as in 05
   V7 seed_s;
   seed_s << 0.0, 0.6, 0.0, -1.5, 0.0, -0.6, 0.0;  // iiwa: elbow up, bent toward +x of O1
-  const auto ik_m = inverse_kinematics(pair.master(), T2, seed_m);
-  const auto ik_s = inverse_kinematics(pair.slave(), Pose<double>(pair.slave_base().inverse() * T1), seed_s);
+  const auto ik_m = inverse_kinematics(pair.master(), seed_m, T2);
+  const auto ik_s = inverse_kinematics(pair.slave(), seed_s, Pose<double>(pair.slave_base().inverse() * T1));
   std::printf("start: master IK %s (residual %.1e), iiwa IK %s (residual %.1e)\n", to_string(ik_m.status),
               ik_m.diagnostics.residual_norm, to_string(ik_s.status), ik_s.diagnostics.residual_norm);
   if (!ik_m.ok() || !ik_s.ok()) return false;
@@ -112,11 +112,12 @@ bool start_configuration(const Pair& pair, V6& q_master, V7& q_slave) {
 }
 
 /// The two arms with their limits (`pair`: every run is checked against it) and with kPlanningFraction of their
-/// speed and acceleration limits (`planning`: for the time scaling only); the alignment C of the absolute frame;
-/// the start joints [rad].
+/// speed and acceleration limits (`planning`: for the time scaling only); the alignment C of the absolute frame
+/// (`aligned`: default options with C, for the forward map); the start joints [rad].
 struct Cell {
   Pair pair, planning;
   M3 alignment{M3::Identity()};
+  DualTaskOptions<double> aligned{};
   V6 q_master0{V6::Zero()};
   V7 q_slave0{V7::Zero()};
 };
@@ -151,6 +152,7 @@ bool make_cell(const char* master_urdf, const char* slave_urdf, Cell& cell) {
   // C = the transpose of the grasp's T2_R_T1: the aligned relative rotation is then the identity, far from pi where
   // the absolute frame is not defined, and A's rotation starts as T2's.
   cell.alignment = box_grasp().rotation_offset.transpose();
+  cell.aligned.alignment = cell.alignment;
   return start_configuration(cell.pair, cell.q_master0, cell.q_slave0);
 }
 
@@ -300,7 +302,7 @@ struct Run {
   int empty_intervals = 0;  // ticks where no sdot kept both arms' accelerations within their planning limits
   int trapped = 0;          // ticks where only a rising s would have (ScaleStep::trapped)
   int bound_master = 0, bound_slave = 0;  // ticks where that arm's limits set max_scale < 1
-  int flagged = 0;          // ticks whose DualTaskRates is not ok(): a limit flagged, or the grasp not held
+  int flagged = 0;          // ticks whose DualTaskRatesResult is not ok(): a limit flagged, or the grasp not held
   double sigma_min = 1e300;  // smallest sigma_min of the weighted task Jacobian
   ArmStats<6> master;
   ArmStats<7> slave;
@@ -331,13 +333,13 @@ enum class ScaleStep { clamped, empty, trapped };
 /// time-optimal path parameterisation), the law brakes unclamped too (ScaleStep::trapped): a limit is then broken
 /// for a while, and the run reports it, instead of s running away.
 ScaleStep scale_rate(const Pair& planning, const Plan& plan, const DualTaskOptions<double>& opts, double tau,
-                     double s, const V6& qm, const V7& qs, const DualTaskScaling<double, 6, 7>& ts, double& sdot) {
+                     double s, const V6& qm, const V7& qs, const DualTaskScalingResult<double, 6, 7>& ts, double& sdot) {
   double target = ts.max_scale;
   for (int j = 1; j <= kSamples; ++j) {
     const double tj = std::min(tau + kLookahead * j / kSamples, plan.duration());
     const V6 qmj = qm + (tj - tau) * ts.master.qdot_nominal;
     const V7 qsj = qs + (tj - tau) * ts.slave.qdot_nominal;
-    const auto ahead = dual_task_time_scaling(planning, qmj, qsj, plan.at(tj), s, opts);
+    const auto ahead = dual_task_time_scaling(planning, ArmState(qmj), ArmState(qsj), plan.at(tj), s, opts);
     if (usable(ahead.status)) target = std::min(target, ahead.max_scale);
   }
   sdot = kScaleGain * (kScaleMargin * target - s);
@@ -350,8 +352,8 @@ ScaleStep scale_rate(const Pair& planning, const Plan& plan, const DualTaskOptio
 /// Fold this tick's state (before the step) into the run: the grasp against the start's, the absolute frame against
 /// the plan, both arms' limits, the plotted samples.
 void record(const Cell& cell, const Plan& plan, const Motion& nominal, const ArmState<double, 6>& m,
-            const ArmState<double, 7>& sl, const DualTaskRates<double, 6, 7>& rates, int tick, double s, Run& out) {
-  const Motion now = dual_task_motion(cell.pair, m, sl, cell.alignment);  // poses only are used
+            const ArmState<double, 7>& sl, const DualTaskRatesResult<double, 6, 7>& rates, int tick, double s, Run& out) {
+  const Motion now = dual_task_motion(cell.pair, m, sl, cell.aligned);  // poses only are used
   double dp, dr;
   pose_gap(now.relative.pose, plan.relative, dp, dr);
   fold_max(out.drift_p, dp);
@@ -392,7 +394,7 @@ Run run(const char* name, const Cell& cell, const Plan& plan, NullSpaceObjective
   for (; tau < plan.duration() && tick < kMaxTicks; ++tick) {
     // Time scaling at this state and plan time, with the planning limits; then the scale law.
     const Motion nominal = plan.at(tau);
-    const auto ts = dual_task_time_scaling(cell.planning, m.q, sl.q, nominal, s, opts);
+    const auto ts = dual_task_time_scaling(cell.planning, ArmState(m.q), ArmState(sl.q), nominal, s, opts);
     if (!usable(ts.status)) {
       std::printf("  %s, tick %d: dual_task_time_scaling %s\n", name, tick, to_string(ts.status));
       out.failed = true;
@@ -422,7 +424,7 @@ Run run(const char* name, const Cell& cell, const Plan& plan, NullSpaceObjective
   out.duration = tick * kDt;
   if (tau < plan.duration()) out.failed = true;
   // The state the last step reached (record() sees each tick's state before its step): grasp and joint positions.
-  const Motion end = dual_task_motion(cell.pair, m, sl, cell.alignment);
+  const Motion end = dual_task_motion(cell.pair, m, sl, cell.aligned);
   double dp, dr;
   pose_gap(end.relative.pose, plan.relative, dp, dr);
   fold_max(out.drift_p, dp);
@@ -482,7 +484,7 @@ int main(int argc, char** argv) {
   if (!make_cell(argv[1], argv[2], cell)) return 1;
   // The plan starts where the arms are: A and T2_T_T1 measured at the start joints.
   const Motion start = dual_task_motion(cell.pair, ArmState<double, 6>(cell.q_master0, V6::Zero()),
-                                        ArmState<double, 7>(cell.q_slave0, V7::Zero()), cell.alignment);
+                                        ArmState<double, 7>(cell.q_slave0, V7::Zero()), cell.aligned);
   Plan plan;
   plan.start = start.absolute.pose;
   plan.relative = start.relative.pose;

@@ -54,7 +54,7 @@ class CooperativeController {
     slave_.q << -0.6, -1.2, 0.8, 0.5, -1.0, 0.4, -0.2;         // left arm, roughly mirrored
     master_.q = q_master_start_;
     // The held part: the grasp that closes the chain here (left flange in right flange coordinates, rigid).
-    grasp_ = coopkin::closing_grasp(pair, master_.q, slave_.q);
+    grasp_ = coopkin::closing_grasp(pair, ArmState(master_.q), ArmState(slave_.q));
     options_.pose_gain = 20;        // [1/s] pulls integration drift back
   }
 

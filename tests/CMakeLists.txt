@@ -1,23 +1,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Shared template instances (tests/instances.hpp): the solves every test file calls are instantiated once, in this
-# library, and declared `extern template` in the test files that opt in (coopkin_shared_instances below). It cuts the
-# suite's compile time (docs/testing.md, "Quick mode and step times"); COOPKIN_TEST_SHARED_INSTANCES=OFF builds every
-# test with its own instances, as before.
-option(COOPKIN_TEST_SHARED_INSTANCES "Instantiate the common solves once for the whole test suite" ON)
-if(COOPKIN_TEST_SHARED_INSTANCES)
-  add_library(coopkin_test_instances STATIC instances_fixed_double.cpp instances_fixed_float.cpp
-                                            instances_dynamic.cpp)
-  target_link_libraries(coopkin_test_instances PUBLIC coopkin::coopkin PRIVATE coopkin_warnings)
-endif()
-# A target compiled with the library's usual flags takes the shared instances (a forced include of instances.hpp, so
-# the declarations precede every use). Not for targets whose flags change the solves' code: EIGEN_RUNTIME_NO_MALLOC,
-# -UNDEBUG, -fno-exceptions, fuzzer instrumentation.
+# The precompiled instances (coopkin::instances, include/coopkin/detail/instances.hpp): a test target compiled with
+# the library's usual flags links them, and the headers declare those solves extern there, so they are compiled
+# once for the whole suite. Not for targets whose flags change the solves' code: EIGEN_RUNTIME_NO_MALLOC, -UNDEBUG,
+# -fno-exceptions, fuzzer instrumentation. COOPKIN_TEST_SHARED_INSTANCES=OFF builds every test header-only.
+option(COOPKIN_TEST_SHARED_INSTANCES "Link the test suite against coopkin::instances" ON)
 function(coopkin_shared_instances name)
   if(COOPKIN_TEST_SHARED_INSTANCES)
-    target_compile_options(${name} PRIVATE "SHELL:-include ${CMAKE_CURRENT_SOURCE_DIR}/instances.hpp")
-    target_link_libraries(${name} PRIVATE coopkin_test_instances)
+    target_link_libraries(${name} PRIVATE coopkin::instances)
   endif()
 endfunction()
 
@@ -40,9 +31,8 @@ coopkin_test(test_redundancy test_redundancy.cpp)
 coopkin_test(test_dual_task test_dual_task.cpp)
 coopkin_test(test_closure test_closure.cpp)
 coopkin_test(test_solvers test_solvers.cpp)
-# GCC 12 at -O3 reports a false -Wmaybe-uninitialized on PowerCubeIkAll's branch table when test_rates inlines
-# powercube_ik_all into a loop: every element is value-initialised, then written per branch. (A pragma in the file
-# would not cover the headers, which the forced include of instances.hpp puts before it.)
+# GCC 12 at -O3 reports a false -Wmaybe-uninitialized on PowerCubeIkResult's branch table when test_rates inlines
+# powercube_ik_all into a loop (header-only builds): every element is value-initialised, then written per branch.
 target_compile_options(test_rates PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 coopkin_test(test_no_malloc test_no_malloc.cpp)
 # The allocation guard only asserts when asserts are on: keep them on for this binary in every build type.

@@ -28,25 +28,25 @@ void run() {
   qd.setConstant(S(0.02));  // slow enough for the slave's 1.3 rad/s^2 acceleration limits here
   Grasp<S> g;
   g.r = Eigen::Matrix<S, 3, 1>(0, 0, S(0.05));
-  const auto closed = models::powercube_ik_nearest(pair.slave(), slave_target(pair, qm, g), qs);
+  const auto closed = models::powercube_ik_nearest(pair.slave(), slave_target(pair, ArmState(qm), g), qs);
   check(closed.status == Status::ok, "powercube_ik_nearest");
   qs = closed.q;
   check(forward_kinematics(pair.master(), qm).translation().allFinite(), "forward_kinematics");
   check(pose_and_jacobian(pair.master(), qm).jacobian.allFinite(), "pose_and_jacobian");
   check(jacobian_dot_times_qdot(pair.master(), qm, qd).allFinite(), "jacobian_dot_times_qdot");
-  const auto ik = slave_position(pair, qm, g, Eigen::Matrix<S, 6, 1>(qs + qd));
+  const auto ik = slave_position(pair, ArmState(qm), ArmState(Eigen::Matrix<S, 6, 1>(qs + qd)), g);
   check(ik.status == Status::ok, "slave_position from a nearby seed");
   const Pose<S> T = forward_kinematics(pair.slave(), qs);
-  check(inverse_kinematics(pair.slave(), T, Eigen::Matrix<S, 6, 1>(qs + qd)).ok(), "inverse_kinematics");
-  check(slave_velocity(pair, qm, qd, qs, g).ok(), "slave_velocity");
-  const auto v = slave_velocity(pair, qm, qd, qs, g);
+  check(inverse_kinematics(pair.slave(), Eigen::Matrix<S, 6, 1>(qs + qd), T).ok(), "inverse_kinematics");
+  check(slave_velocity(pair, ArmState(qm, qd), ArmState(qs), g).ok(), "slave_velocity");
+  const auto v = slave_velocity(pair, ArmState(qm, qd), ArmState(qs), g);
   const Eigen::Matrix<S, 6, 1> qdd = Eigen::Matrix<S, 6, 1>::Constant(S(0.01));  // within the 1.3 rad/s^2 limits
-  check(slave_acceleration(pair, qm, qd, qdd, qs, v.qdot, g).ok(), "slave_acceleration");
-  check(constraint_residual(pair, qm, qs, g).allFinite(), "constraint_residual");
-  const auto ts = slave_time_scaling(pair, ArmState<S, 6>(qm, qd, qdd), qs, g, S(0.5));
+  check(slave_acceleration(pair, ArmState(qm, qd, qdd), ArmState(qs, v.qdot), g).ok(), "slave_acceleration");
+  check(constraint_residual(pair, ArmState(qm), ArmState(qs), g).allFinite(), "constraint_residual");
+  const auto ts = slave_time_scaling(pair, ArmState<S, 6>(qm, qd, qdd), ArmState(qs), g, S(0.5));
   check(usable(ts.status) && ts.max_scale > S(0) && ts.feasible, "slave_time_scaling");
   qs(0) = S(0) / S(0);
-  check(slave_velocity(pair, qm, qd, qs, g).status == Status::non_finite_input, "non-finite input");
+  check(slave_velocity(pair, ArmState(qm, qd), ArmState(qs), g).status == Status::non_finite_input, "non-finite input");
 }
 }  // namespace
 

@@ -12,9 +12,19 @@
 #include <limits>
 
 #include "coopkin/chain.hpp"
+#include "coopkin/dual_task.hpp"
 
 namespace coopkin {
 namespace test {
+
+/// DualTaskOptions with the alignment C and every other field at its default.
+template <typename S>
+DualTaskOptions<S> aligned_options(const Matrix3<S>& C) {
+  DualTaskOptions<S> o{};
+  o.alignment = C;
+  return o;
+}
+
 namespace robots {
 
 template <typename S>

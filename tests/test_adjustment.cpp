@@ -78,7 +78,7 @@ TYPED_TEST(Adjustment, RmrcConvergesFromThePapersError) {
       return pose_error(forward_kinematics(*plant, q), desired);
     }, o);
     EXPECT_EQ(r.status, Status::ok);
-    EXPECT_LE(r.iterations, 10);
+    EXPECT_LE(r.diagnostics.iterations, 10);
     ASSERT_GE(r.count, 2);
     EXPECT_NEAR(r.history[0].position_error, S(0.0067), S(1e-4));
     EXPECT_LT(r.history[static_cast<std::size_t>(r.count - 1)].position_error, S(5e-5));
@@ -114,7 +114,7 @@ TYPED_TEST(Adjustment, RmrcLoopUntilStopsOnTheCallersCriterion) {
   EXPECT_GT(r.history[static_cast<std::size_t>(r.count - 2)].position_error, S(1e-3));  // not one step too late
   const auto never = rmrc_loop_until(model, q0, measure, [](const V6&) { return false; }, o);
   EXPECT_EQ(never.status, Status::not_converged);
-  EXPECT_EQ(never.iterations, o.max_iterations);
+  EXPECT_EQ(never.diagnostics.iterations, o.max_iterations);
   const auto nan = rmrc_loop_until(model, q0, [](const Eigen::Matrix<S, 6, 1>&) { return V6::Constant(S(NAN)); },
                                    within_1mm, o);
   EXPECT_EQ(nan.status, Status::non_finite_input);
@@ -126,7 +126,7 @@ TYPED_TEST(Adjustment, RmrcLoopUntilStopsOnTheCallersCriterion) {
   o.rotation_tolerance = S(10);
   const auto plain = rmrc_loop(model, q0, measure, o);
   EXPECT_EQ(plain.status, Status::ok);
-  EXPECT_EQ(plain.iterations, r.iterations);
+  EXPECT_EQ(plain.diagnostics.iterations, r.diagnostics.iterations);
   EXPECT_EQ(plain.count, r.count);
 }
 
@@ -227,7 +227,7 @@ TEST(AdjustmentStage4, ClosedChainStaysClosedWithTheCorrectSign) {
   Eigen::Matrix<S, 6, 1> qm = bolt_pose_q<S>();
   Eigen::Matrix<S, 6, 1> seed;
   seed << 0.2, 1.2, -1.5, 0.0, 0.3, 0.0;
-  const auto s0 = slave_position(cell, qm, g0, seed);
+  const auto s0 = slave_position(cell, ArmState(qm), ArmState(seed), g0);
   ASSERT_TRUE(s0.ok());
   const Pose<S> T0 = forward_kinematics(cell.master(), qm);
   for (bool paper_sign : {false, true}) {
@@ -240,7 +240,7 @@ TEST(AdjustmentStage4, ClosedChainStaysClosedWithTheCorrectSign) {
       // The master feeds exactly along its tool axis: q2(t) by IK of the straight line, q2dot = J^-1 (v o; 0).
       Pose<S> T2 = T0;
       T2.translation() += p.fed(t) * T0.linear().col(2);
-      q2 = inverse_kinematics(cell.master(), T2, q2).q;
+      q2 = inverse_kinematics(cell.master(), q2, T2).q;
       Eigen::Matrix<S, 6, 1> tw = Eigen::Matrix<S, 6, 1>::Zero();
       tw.head<3>() = p.master_feed_speed(t) * T0.linear().col(2);
       const Eigen::Matrix<S, 6, 1> q2dot = jacobian(cell.master(), q2).partialPivLu().solve(tw);
@@ -250,8 +250,8 @@ TEST(AdjustmentStage4, ClosedChainStaysClosedWithTheCorrectSign) {
       // sign of eq 11, so limits are not checked here (with them, `limits` flags j6, Limit::position).
       CooperationOptions<S> no_limits;
       no_limits.check_limits = false;
-      const auto v = slave_velocity(cell, q2, q2dot, q1, p.grasp(t), no_limits);
-      const auto v_sign = slave_velocity(cell, q2, q2dot, q1, g, no_limits);  // the rates integrated below
+      const auto v = slave_velocity(cell, ArmState(q2, q2dot), ArmState(q1), p.grasp(t), no_limits);
+      const auto v_sign = slave_velocity(cell, ArmState(q2, q2dot), ArmState(q1), g, no_limits);  // the rates integrated below
       ASSERT_TRUE(usable(v_sign.status)) << to_string(v_sign.status) << " t " << t;
       // Against the true grasp the configuration closes the chain, or the result says it does not.
       if (!paper_sign) {
@@ -259,7 +259,7 @@ TEST(AdjustmentStage4, ClosedChainStaysClosedWithTheCorrectSign) {
       } else if (!v.closed) {
         ++opened;
       }
-      worst = std::max(worst, constraint_residual(cell, q2, q1, p.grasp(t)).norm());
+      worst = std::max(worst, constraint_residual(cell, ArmState(q2), ArmState(q1), p.grasp(t)).norm());
       q1 += dt * v_sign.qdot;
     }
     if (paper_sign) {

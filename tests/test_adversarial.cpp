@@ -126,10 +126,10 @@ class Adversarial : public ::testing::Test {
     grasp.r = Vec3<S>(0, 0, S(0.05));
     V6 ref;
     ref << S(0.329947), S(1.29054), S(-0.588701), S(-0.487702), S(-0.763439), S(0.365961);
-    const auto ik = models::powercube_ik_nearest(pair.slave(), slave_target(pair, qm, grasp), ref);
+    const auto ik = models::powercube_ik_nearest(pair.slave(), slave_target(pair, ArmState(qm), grasp), ref);
     ASSERT_EQ(ik.status, Status::ok);
     qs = ik.q;
-    qsd = slave_velocity(pair, qm, qmd, qs, grasp).qdot;
+    qsd = slave_velocity(pair, ArmState(qm, qmd), ArmState(qs), grasp).qdot;
   }
 
   /// Every malformed pair: each malformed arm as master and as slave, and non-rigid slave base poses.
@@ -186,7 +186,7 @@ TYPED_TEST(Adversarial, SlaveVelocity) {
   };
   auto& t = *this;
   const auto v = [&](const auto& p, const auto& a, const auto& b, const auto& c, const Grasp<S>& g,
-                     const CooperationOptions<S>& o = {}) { return slave_velocity(p, a, b, c, g, o); };
+                     const CooperationOptions<S>& o = {}) { return slave_velocity(p, ArmState(a, b), ArmState(c), g, o); };
   for (const auto& p : t.malformed_pairs()) {
     const auto r = v(p, t.qm, t.qmd, t.qs, t.grasp);
     check(r, true, "malformed pair");
@@ -242,7 +242,7 @@ TYPED_TEST(Adversarial, SlaveAcceleration) {
   };
   const auto a = [&](const auto& p, const auto& x0, const auto& x1, const auto& x2, const auto& x3, const auto& x4,
                      const Grasp<S>& g, const CooperationOptions<S>& o = {}) {
-    return slave_acceleration(p, x0, x1, x2, x3, x4, g, o);
+    return slave_acceleration(p, ArmState(x0, x1, x2), ArmState(x3, x4), g, o);
   };
   for (const auto& p : t.malformed_pairs()) {
     const auto r = a(p, t.qm, t.qmd, t.qmdd, t.qs, t.qsd, t.grasp);
@@ -293,32 +293,32 @@ TYPED_TEST(Adversarial, InverseKinematicsAndSlavePosition) {
   const Pose<S> target = forward_kinematics(arm, t.qs);
   const V6 seed = t.qs + V6::Constant(S(0.05));
   for (const auto& bad_arm : malformed_arms<S>()) {
-    const auto r = inverse_kinematics(bad_arm, target, seed);
+    const auto r = inverse_kinematics(bad_arm, seed, target);
     check(r, true, "malformed arm");
     EXPECT_EQ(r.status, Status::invalid_input);
   }
-  for (const Pose<S>& T : bad_rotations(target)) check(inverse_kinematics(arm, T, seed), true, "bad rotation");
+  for (const Pose<S>& T : bad_rotations(target)) check(inverse_kinematics(arm, seed, T), true, "bad rotation");
   for (int i = 0; i < 3; ++i)
     for (S v : Bad<S>::malformed()) {
       Pose<S> T = target;
       T.translation()(i) = v;
-      check(inverse_kinematics(arm, T, seed), true, "non-finite target");
+      check(inverse_kinematics(arm, seed, T), true, "non-finite target");
     }
   for (int i = 0; i < 3; ++i)
     for (S v : {Bad<S>::huge(), -Bad<S>::huge(), S(1e6)}) {
       Pose<S> T = target;
       T.translation()(i) = v;
-      const auto r = inverse_kinematics(arm, T, seed);
+      const auto r = inverse_kinematics(arm, seed, T);
       check(r, true, "out of reach");
       EXPECT_EQ(r.status, Status::unreachable);
     }
   for_each_perturbation(seed, Bad<S>::malformed(), [&](const auto& x, int, S) {
-    const auto r = inverse_kinematics(arm, target, x);
+    const auto r = inverse_kinematics(arm, x, target);
     check(r, true, "non-finite seed");
     EXPECT_EQ(r.status, Status::non_finite_input);
   });
   for_each_perturbation(seed, Bad<S>::extreme(), [&](const auto& x, int, S) {
-    check(inverse_kinematics(arm, target, x), false, "extreme seed");
+    check(inverse_kinematics(arm, x, target), false, "extreme seed");
   });
   for (int f = 0; f < 8; ++f)
     for (S bad : {Bad<S>::nan(), S(-1), S(0)}) {
@@ -331,7 +331,7 @@ TYPED_TEST(Adversarial, InverseKinematicsAndSlavePosition) {
       if (f == 3) o.initial_damping = bad == S(0) ? Bad<S>::inf() : bad;
       if (f == 4) o.max_step = bad;
       if (f == 5) o.max_step = Bad<S>::inf();
-      const auto r = inverse_kinematics(arm, target, seed, o);
+      const auto r = inverse_kinematics(arm, seed, target, o);
       // max_iterations = 0 and max_total_iterations = 0 are a legal "evaluate only" (not converged from this
       // seed), max_restarts = 0 the seed run only; max_step = inf = no bound
       const bool count = f == 0 || f == 6 || f == 7;
@@ -348,16 +348,16 @@ TYPED_TEST(Adversarial, InverseKinematicsAndSlavePosition) {
     }
   // slave_position: the same through the pair
   for (const auto& p : t.malformed_pairs()) {
-    const auto r = slave_position(p, t.qm, t.grasp, seed);
+    const auto r = slave_position(p, ArmState(t.qm), ArmState(seed), t.grasp);
     check(r, true, "malformed pair");
     EXPECT_EQ(r.status, Status::invalid_input);
   }
-  for (const auto& g : t.malformed_grasps()) check(slave_position(t.pair, t.qm, g, seed), true, "grasp");
+  for (const auto& g : t.malformed_grasps()) check(slave_position(t.pair, ArmState(t.qm), ArmState(seed), g), true, "grasp");
   for_each_perturbation(t.qm, Bad<S>::malformed(),
-                        [&](const auto& x, int, S) { check(slave_position(t.pair, x, t.grasp, seed), true, "qm"); });
+                        [&](const auto& x, int, S) { check(slave_position(t.pair, ArmState(x), ArmState(seed), t.grasp), true, "qm"); });
   Grasp<S> far = t.grasp;
   far.r = Vec3<S>(0, S(1e6), 0);
-  const auto r = slave_position(t.pair, t.qm, far, seed);
+  const auto r = slave_position(t.pair, ArmState(t.qm), ArmState(seed), far);
   check(r, true, "r = 1e6 m");
   EXPECT_EQ(r.status, Status::unreachable);
 }
@@ -452,7 +452,7 @@ TYPED_TEST(Adversarial, RmrcStepAndLoop) {
   }
   const auto huge = rmrc_loop(arm, t.qs, [&](const V6&) { return V6::Constant(Bad<S>::huge()); });
   EXPECT_FALSE(huge.ok()) << to_string(huge.status);  // bounded steps: not converged, or stopped at a singularity
-  EXPECT_LE(huge.iterations, RmrcLoopOptions<S>{}.max_iterations);
+  EXPECT_LE(huge.diagnostics.iterations, RmrcLoopOptions<S>{}.max_iterations);
   EXPECT_TRUE(finite(huge.q));
   for (int i = 0; i < huge.count; ++i) EXPECT_TRUE(std::isfinite(huge.history[std::size_t(i)].position_error));
   RmrcLoopOptions<S> lo;

@@ -101,7 +101,7 @@ DualInputs<S> dual_inputs(const coopkin::CooperativePair<S, NM, NS>& pair, const
              .normalized()
              .toRotationMatrix();
   in.command = dual_task_motion(pair, ArmState<S, NM>(qm, Eigen::Matrix<S, NM, 1>::Zero()),
-                                ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), in.C);
+                                ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), coopkin::test::aligned_options(in.C));
   in.command.absolute.twist << S(0.05), S(-0.02), S(0.01), S(0.1), S(0), S(-0.1);
   in.command.relative.twist << S(0.01), S(0), S(-0.01), S(0), S(0.05), S(0);
   in.command.absolute.acceleration << S(0.1), S(0), S(0), S(0), S(-0.2), S(0.1);
@@ -142,28 +142,28 @@ void run() {
   expect_no_alloc<S>("jacobian", [&] { sink += jacobian(cell.master(), qm).sum(); });
   expect_no_alloc<S>("pose_and_jacobian", [&] { sink += pose_and_jacobian(cell.master(), qm).jacobian.sum(); });
   expect_no_alloc<S>("jacobian_dot_times_qdot", [&] { sink += jacobian_dot_times_qdot(cell.master(), qm, qd).sum(); });
-  expect_no_alloc<S>("slave_target", [&] { sink += slave_target(cell, qm, g).translation().sum(); });
-  expect_no_alloc<S>("constraint_residual", [&] { sink += constraint_residual(cell, qm, qs, g).sum(); });
-  expect_no_alloc<S>("slave_velocity", [&] { sink += slave_velocity(cell, qm, qd, qs, g, co).qdot.sum(); });
-  expect_no_alloc<S>("slave_velocity (singular)", [&] { sink += slave_velocity(cell, qm, qd, qsing, g, co).qdot.sum(); });
-  expect_no_alloc<S>("slave_acceleration", [&] { sink += slave_acceleration(cell, qm, qd, qdd, qs, qd, g, co).qddot.sum(); });
+  expect_no_alloc<S>("slave_target", [&] { sink += slave_target(cell, ArmState(qm), g).translation().sum(); });
+  expect_no_alloc<S>("constraint_residual", [&] { sink += constraint_residual(cell, ArmState(qm), ArmState(qs), g).sum(); });
+  expect_no_alloc<S>("slave_velocity", [&] { sink += slave_velocity(cell, ArmState(qm, qd), ArmState(qs), g, co).qdot.sum(); });
+  expect_no_alloc<S>("slave_velocity (singular)", [&] { sink += slave_velocity(cell, ArmState(qm, qd), ArmState(qsing), g, co).qdot.sum(); });
+  expect_no_alloc<S>("slave_acceleration", [&] { sink += slave_acceleration(cell, ArmState(qm, qd, qdd), ArmState(qs, qd), g, co).qddot.sum(); });
   expect_no_alloc<S>("slave_acceleration (singular)",
-                     [&] { sink += slave_acceleration(cell, qm, qd, qdd, qsing, qd, g, co).qddot.sum(); });
+                     [&] { sink += slave_acceleration(cell, ArmState(qm, qd, qdd), ArmState(qsing, qd), g, co).qddot.sum(); });
   const ArmState<S, 6> ms(qm, qd, qdd), ss(qs, qd), ssing(qsing, qd);
   expect_no_alloc<S>("slave_rates", [&] { sink += slave_rates(cell, ms, ss, g, co).qddot.sum(); });
   expect_no_alloc<S>("slave_rates (singular)", [&] { sink += slave_rates(cell, ms, ssing, g, co).qddot.sum(); });
-  expect_no_alloc<S>("slave_time_scaling", [&] { sink += slave_time_scaling(cell, ms, qs, g, S(0.7), co).max_scale; });
+  expect_no_alloc<S>("slave_time_scaling", [&] { sink += slave_time_scaling(cell, ms, ArmState(qs), g, S(0.7), co).max_scale; });
   expect_no_alloc<S>("slave_time_scaling (singular)",
-                     [&] { sink += slave_time_scaling(cell, ms, qsing, g, S(0.7), co).qdot_nominal.sum(); });
+                     [&] { sink += slave_time_scaling(cell, ms, ArmState(qsing), g, S(0.7), co).qdot_nominal.sum(); });
   expect_no_alloc<S>("powercube_ik_nearest (far reference)",
                      [&] { sink += models::powercube_ik_nearest(cell.slave(), T, Q(qs + Q::Constant(S(2)))).q.sum(); });
-  expect_no_alloc<S>("inverse_kinematics", [&] { sink += inverse_kinematics(cell.slave(), T, Q(qs + qd)).q.sum(); });
-  expect_no_alloc<S>("slave_position", [&] { sink += slave_position(cell, qm, g, qs).q.sum(); });
+  expect_no_alloc<S>("inverse_kinematics", [&] { sink += inverse_kinematics(cell.slave(), Q(qs + qd), T).q.sum(); });
+  expect_no_alloc<S>("slave_position", [&] { sink += slave_position(cell, ArmState(qm), ArmState(qs), g).q.sum(); });
   IkOptions<S> never;  // a tolerance never met: every restart runs, bounded by the total
   never.position_tolerance = std::numeric_limits<S>::min();
   never.max_total_iterations = 60;
   expect_no_alloc<S>("inverse_kinematics (restarts)",
-                     [&] { sink += inverse_kinematics(cell.slave(), T, Q::Zero().eval(), never).q.sum(); });
+                     [&] { sink += inverse_kinematics(cell.slave(), Q::Zero().eval(), T, never).q.sum(); });
   expect_no_alloc<S>("powercube_ik_nearest", [&] { sink += models::powercube_ik_nearest(cell.slave(), T, qs).q.sum(); });
   expect_no_alloc<S>("powercube_ik_all", [&] { sink += S(models::powercube_ik_all(cell.slave(), T, qs).count); });
   expect_no_alloc<S>("rmrc_step", [&] { sink += rmrc_step(cell.master(), qm, e).dq.sum(); });
@@ -214,11 +214,11 @@ void run() {
   expect_status("dual_task_rates 6+7 (singular)", dual_task_rates(pair67, umsing, iss, d67.command, o67n).status,
                 true);
   expect_status("dual_task_time_scaling 6+7 (singular)",
-                dual_task_time_scaling(pair67, qusing, qi, d67.command, S(0.7), o67).status, true);
-  expect_no_alloc<S>("dual_task_jacobian", [&] { sink += dual_task_jacobian(cell, qm, qs, d66.C).sum(); });
-  expect_no_alloc<S>("dual_task_jacobian 6+7", [&] { sink += dual_task_jacobian(pair67, qu, qi, d67.C).sum(); });
+                dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67).status, true);
+  expect_no_alloc<S>("dual_task_jacobian", [&] { sink += dual_task_jacobian(cell, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(d66.C)).sum(); });
+  expect_no_alloc<S>("dual_task_jacobian 6+7", [&] { sink += dual_task_jacobian(pair67, ArmState(qu), ArmState(qi), coopkin::test::aligned_options(d67.C)).sum(); });
   expect_no_alloc<S>("dual_task_motion 6+7",
-                     [&] { sink += dual_task_motion(pair67, umacc, iss, d67.C).absolute.acceleration.sum(); });
+                     [&] { sink += dual_task_motion(pair67, umacc, iss, coopkin::test::aligned_options(d67.C)).absolute.acceleration.sum(); });
   expect_no_alloc<S>("dual_task_rates",
                      [&] { sink += dual_task_rates(cell, ms, ss, d66.command, o66).master.qddot.sum(); });
   expect_no_alloc<S>("dual_task_rates (singular)",
@@ -230,15 +230,15 @@ void run() {
   expect_no_alloc<S>("dual_task_rates 6+7 (singular)",
                      [&] { sink += dual_task_rates(pair67, umsing, iss, d67.command, o67n).master.qdot.sum(); });
   expect_no_alloc<S>("dual_task_time_scaling", [&] {
-    const auto ts = dual_task_time_scaling(cell, qm, qs, d66.command, S(0.7), o66);
+    const auto ts = dual_task_time_scaling(cell, ArmState(qm), ArmState(qs), d66.command, S(0.7), o66);
     sink += ts.max_scale + S(ts.feasible) + ts.master.qddot_nominal.sum();
   });
   expect_no_alloc<S>("dual_task_time_scaling 6+7", [&] {
-    const auto ts = dual_task_time_scaling(pair67, qu, qi, d67.command, S(0.7), o67);
+    const auto ts = dual_task_time_scaling(pair67, ArmState(qu), ArmState(qi), d67.command, S(0.7), o67);
     sink += ts.max_scale + S(ts.feasible) + ts.slave.qddot_nominal.sum();  // sdot bounds: +-inf (no accel limits)
   });
   expect_no_alloc<S>("dual_task_time_scaling 6+7 (singular)", [&] {
-    sink += dual_task_time_scaling(pair67, qusing, qi, d67.command, S(0.7), o67).master.qdot_nominal.sum();
+    sink += dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67).master.qdot_nominal.sum();
   });
   if (!(sink == sink)) std::printf("(sink NaN)\n");
 }
@@ -265,7 +265,7 @@ void run_dynamic() {
   qs << S(0.2), S(0.5), S(-0.3), S(-1.2), S(0.4), S(0.7), S(0.1);
   const ArmState<S, X> ms(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(0.1)), Eigen::Matrix<S, X, 1>::Constant(6, S(-0.2)));
   const ArmState<S, X> ss(qs, Eigen::Matrix<S, X, 1>::Constant(7, S(0.05)));
-  const Grasp<S> g = closing_grasp(pair, qm, qs);
+  const Grasp<S> g = closing_grasp(pair, ArmState(qm), ArmState(qs));
   CooperationOptions<S> fast, avoid, svd;
   fast.pose_gain = S(20);
   avoid = fast;
@@ -294,7 +294,7 @@ void run_dynamic() {
   DualTaskOptions<S> dopt;
   dopt.alignment = g.rotation().transpose();
   dopt.null_space = avoid.null_space;
-  const DualTaskMotion<S> cmd = dual_task_motion(pair, ms, ss, dopt.alignment);
+  const DualTaskMotion<S> cmd = dual_task_motion(pair, ms, ss, dopt);
   count("DualTaskSolver::rates", [&] { sink += dual.rates(ms, ss, cmd, dopt).slave.qddot.sum(); });
   DualTaskOptions<S> dsvd = dopt;
   dsvd.damping = svd.damping;
@@ -313,8 +313,8 @@ void run_dynamic() {
   IkOptions<S> io;
   io.max_restarts = 4;
   io.max_total_iterations = 200;
-  count("IkSolver::solve", [&] { sink += ik.solve(target, qs, io).q.sum(); });
-  count("IkSolver::solve with restarts", [&] { sink += ik.solve(far, qs, io).q.sum() + S(ik.solve(far, qs, io).diagnostics.restarts); });
+  count("IkSolver::solve", [&] { sink += ik.solve(qs, target, io).q.sum(); });
+  count("IkSolver::solve with restarts", [&] { sink += ik.solve(qs, far, io).q.sum() + S(ik.solve(qs, far, io).diagnostics.restarts); });
   // 40 joints: wider than any real arm, the SVD path included.
   typename Chain<S, X>::Joints js;
   for (int i = 0; i < 40; ++i) {
@@ -327,7 +327,7 @@ void run_dynamic() {
   const CooperativePair<S, X, X> long_pair(pair.master(), Chain<S, X>(js), B);
   const Eigen::Matrix<S, X, 1> q40 = Eigen::Matrix<S, X, 1>::Constant(40, S(0.1));
   const ArmState<S, X> s40(q40, Eigen::Matrix<S, X, 1>::Zero(40));
-  const Grasp<S> g40 = closing_grasp(long_pair, qm, q40);
+  const Grasp<S> g40 = closing_grasp(long_pair, ArmState(qm), ArmState(q40));
   SlaveSolver<S, X, X> long_slave(long_pair);
   count("SlaveSolver::rates, 40 joints", [&] { sink += long_slave.rates(ms, s40, g40, avoid).qdot.sum(); });
   count("SlaveSolver::rates, 40 joints, SVD path", [&] { sink += long_slave.rates(ms, s40, g40, svd).qdot.sum(); });

@@ -42,7 +42,7 @@ struct OpenedCell {
   explicit OpenedCell(S open) {
     qm << S(0.1), S(0.3), S(-0.8), S(0.2), S(0.9), S(0.1);
     qs_closed << S(-0.2), S(0.4), S(-0.9), S(0.3), S(0.7), S(0.2);
-    grasp = closing_grasp(pair, qm, qs_closed);
+    grasp = closing_grasp(pair, ArmState(qm), ArmState(qs_closed));
     grasp.theta_dot = S(0.2);
     qs = qs_closed + Eigen::Matrix<S, 6, 1>::Constant(open);
   }
@@ -59,7 +59,7 @@ TYPED_TEST(Closure, EveryRateSolveReportsTheClosureOfItsConfiguration) {
     reference_closure(c.pair, c.qm, c.qs, c.grasp, dp, dr);
     const ArmState<S, 6> master{c.qm, qd, qd};
     const ArmState<S, 6> slave{c.qs, qd, qd};
-    const auto v = slave_velocity(c.pair, c.qm, qd, c.qs, c.grasp);
+    const auto v = slave_velocity(c.pair, ArmState(c.qm, qd), ArmState(c.qs), c.grasp);
     const auto a = slave_acceleration(c.pair, master, slave, c.grasp);
     const auto r = slave_rates(c.pair, master, slave, c.grasp);
     const CooperationOptions<S> o;
@@ -138,7 +138,7 @@ TEST(ClosureUser, BestAttemptOfAFailedSlavePositionIsNotOk) {
   g.r = Eigen::Vector3d(0, 0, 2.5);  // 2.5 m beyond the master tool: outside the slave's reach
   IkOptions<double> ik;
   ik.max_restarts = 0;
-  const auto pos = slave_position(pair, qm, g, Eigen::Matrix<double, 6, 1>::Constant(0.2), ik);
+  const auto pos = slave_position(pair, ArmState(qm), ArmState(Eigen::Matrix<double, 6, 1>::Constant(0.2)), g, ik);
   ASSERT_FALSE(pos.ok()) << to_string(pos.status);
   const Eigen::Matrix<double, 6, 1> qd = Eigen::Matrix<double, 6, 1>::Zero();
   const auto r = slave_rates(pair, ArmState<double, 6>{qm, qd, qd}, ArmState<double, 6>{pos.q, qd, qd}, g);
@@ -146,7 +146,7 @@ TEST(ClosureUser, BestAttemptOfAFailedSlavePositionIsNotOk) {
   EXPECT_FALSE(r.closed);
   EXPECT_FALSE(r.ok()) << to_string(r.status) << ", open by " << r.diagnostics.closure_position << " m";
   EXPECT_GT(r.diagnostics.closure_position, 0.1);
-  const auto v = slave_velocity(pair, qm, qd, pos.q, g);
+  const auto v = slave_velocity(pair, ArmState(qm, qd), ArmState(pos.q), g);
   EXPECT_FALSE(v.ok());
 }
 
@@ -161,7 +161,7 @@ TYPED_TEST(Closure, DualTaskRatesReportTheHeldGrasp) {
   // Align so that the tools facing each other give an aligned angle near 0 (dual_task.hpp).
   o.alignment = c0.grasp.rotation().transpose();
   const DualTaskMotion<S> held =
-      dual_task_motion(c0.pair, ArmState<S, 6>{c0.qm, qd, qd}, ArmState<S, 6>{c0.qs, qd, qd}, o.alignment);
+      dual_task_motion(c0.pair, ArmState<S, 6>{c0.qm, qd, qd}, ArmState<S, 6>{c0.qs, qd, qd}, o);
   for (const double open : {0.0, 1e-4, 3e-3, 0.05}) {
     const OpenedCell<S> c{S(open)};
     const auto r = dual_task_rates(c.pair, ArmState<S, 6>{c.qm, qd, qd}, ArmState<S, 6>{c.qs, qd, qd}, held, o);

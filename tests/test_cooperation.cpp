@@ -55,7 +55,7 @@ CooperativePair<S, NM, NS> closed_pair(const Chain<S, NM>& m, const Chain<S, NS>
 template <typename S, int NM, int NS>
 Eigen::Matrix<S, NS, 1> slave_at(const CooperativePair<S, NM, NS>& pair, const Scenario<S, NM>& sc,
                                  Eigen::Matrix<S, NS, 1> seed, S t) {
-  auto r = slave_position(pair, sc.q(t), sc.grasp(t), seed);
+  auto r = slave_position(pair, ArmState(sc.q(t)), ArmState(seed), sc.grasp(t));
   EXPECT_TRUE(r.ok()) << to_string(r.status) << " at t=" << t << " residual " << r.diagnostics.residual_norm;
   return r.q;
 }
@@ -88,11 +88,11 @@ void formula_free(const Chain<S, NM>& master, const Scenario<S, NM>& sc, bool pa
     const Eigen::Matrix<S, 6, 1> a_fd = (-qs[0] + S(16) * qs[1] - S(30) * qs[2] + S(16) * qs[3] - qs[4]) / (S(12) * h * h);
 
     const auto g = sc.grasp(t);
-    const auto v = slave_velocity(pair, sc.q(t), sc.qd(t), qs[2], g);
+    const auto v = slave_velocity(pair, ArmState(sc.q(t), sc.qd(t)), ArmState(qs[2]), g);
     ASSERT_EQ(v.status, Status::ok) << to_string(v.status);
     EXPECT_LT(rel_err(v.qdot, v_fd), Tol<S>::traj_velocity) << "t=" << t << "\n" << v.qdot.transpose() << "\n"
                                                            << v_fd.transpose();
-    const auto a = slave_acceleration(pair, sc.q(t), sc.qd(t), sc.qdd(t), qs[2], v.qdot, g);
+    const auto a = slave_acceleration(pair, ArmState(sc.q(t), sc.qd(t), sc.qdd(t)), ArmState(qs[2], v.qdot), g);
     ASSERT_EQ(a.status, Status::ok) << to_string(a.status);
     EXPECT_LT(rel_err(a.qddot, a_fd), Tol<S>::traj_acceleration) << "t=" << t << "\n" << a.qddot.transpose() << "\n"
                                                                 << a_fd.transpose();
@@ -100,7 +100,7 @@ void formula_free(const Chain<S, NM>& master, const Scenario<S, NM>& sc, bool pa
       // The paper's eqs 9-11 print -theta_dot: that slave velocity breaks eq 6 while theta changes.
       Grasp<S> paper = g;
       paper.theta_dot = -g.theta_dot;
-      const auto vp = slave_velocity(pair, sc.q(t), sc.qd(t), qs[2], paper);
+      const auto vp = slave_velocity(pair, ArmState(sc.q(t), sc.qd(t)), ArmState(qs[2]), paper);
       EXPECT_GT(rel_err(vp.qdot, v_fd), S(0.05)) << "the -theta_dot variant should not match";
     }
   }
@@ -165,17 +165,17 @@ TYPED_TEST(Cooperation, GeneralGraspHelpersAndRefusals) {
   Eigen::Matrix<S, 6, 1> qm, qs;
   qm << S(0.2), S(-0.5), S(0.9), S(0.3), S(0.8), S(-0.4);
   qs << S(-0.3), S(0.6), S(-1.5), S(0.4), S(-1.2), S(0.5);
-  const Grasp<S> c = closing_grasp(pair, qm, qs, Vec3<S>::UnitX());
+  const Grasp<S> c = closing_grasp(pair, ArmState(qm), ArmState(qs), Vec3<S>::UnitX());
   EXPECT_TRUE(c.valid());
   EXPECT_EQ(c.spin_axis, Vec3<S>::UnitX());
-  EXPECT_LT(constraint_residual(pair, qm, qs, c).norm(), Tol<S>::residual);
+  EXPECT_LT(constraint_residual(pair, ArmState(qm), ArmState(qs), c).norm(), Tol<S>::residual);
   const Pose<S> T2 = forward_kinematics(master, qm), T1 = base * forward_kinematics(slave, qs);
   EXPECT_LT(rel_err((T2 * c.pose()).matrix(), T1.matrix()), Tol<S>::residual);
   EXPECT_LT(rel_err(grasp_from_tool_poses(T2, T1).pose().matrix(), c.pose().matrix()), Tol<S>::residual);
   // With a spin rate the slave turns about the chosen axis: its angular velocity is omega2 + theta_dot R2 a.
   Grasp<S> spin = c;
   spin.theta_dot = S(0.5);
-  const auto v = slave_velocity(pair, qm, Eigen::Matrix<S, 6, 1>::Zero().eval(), qs, spin);
+  const auto v = slave_velocity(pair, ArmState(qm, Eigen::Matrix<S, 6, 1>::Zero().eval()), ArmState(qs), spin);
   ASSERT_EQ(v.status, Status::ok);
   const Vec6<S> twist1 = jacobian(slave, qs) * v.qdot;  // O1 coordinates
   EXPECT_LT(rel_err(Vec3<S>(base.linear() * twist1.template tail<3>()), Vec3<S>(S(0.5) * (T2.linear() * c.spin_axis))),
@@ -192,12 +192,12 @@ TYPED_TEST(Cooperation, GeneralGraspHelpersAndRefusals) {
                                     std::pair<Grasp<S>, Status>{bad_rotation, Status::invalid_input},
                                     std::pair<Grasp<S>, Status>{nan_offset, Status::non_finite_input}}) {
     EXPECT_FALSE(bad.valid());
-    EXPECT_EQ(slave_velocity(pair, ms, qs, bad).status, expect);
+    EXPECT_EQ(slave_velocity(pair, ms, ArmState(qs), bad).status, expect);
     EXPECT_EQ(slave_acceleration(pair, ms, ss, bad).status, expect);
     const auto rates = slave_rates(pair, ms, ss, bad);
     EXPECT_EQ(rates.status, expect);
     EXPECT_TRUE(rates.qdot.isZero() && rates.qddot.isZero());
-    EXPECT_EQ(slave_position(pair, qm, bad, qs).status, expect);
+    EXPECT_EQ(slave_position(pair, ArmState(qm), ArmState(qs), bad).status, expect);
     const ScrewFeedProfile<S> feed(ScrewCoupling<S>(S(0.002)), bad, S(0.01), S(0.001));
     EXPECT_FALSE(feed.valid());
   }
@@ -225,14 +225,14 @@ TYPED_TEST(Cooperation, SlaveTargetClosesTheChain) {
   Eigen::Matrix<S, 6, 1> q1_0;
   q1_0 << S(-0.3), S(0.6), S(-1.5), S(0.4), S(-1.2), S(0.5);
   const auto pair = closed_pair(models::powercube6<S>(), models::powercube6<S>(), sc, q1_0);
-  EXPECT_LT(constraint_residual(pair, sc.q(S(0)), q1_0, sc.grasp(S(0))).norm(), Tol<S>::residual);
+  EXPECT_LT(constraint_residual(pair, ArmState(sc.q(S(0))), ArmState(q1_0), sc.grasp(S(0))).norm(), Tol<S>::residual);
   // slave_target is FK of the slave at the closing configuration.
-  const Pose<S> T = slave_target(pair, sc.q(S(0)), sc.grasp(S(0)));
+  const Pose<S> T = slave_target(pair, ArmState(sc.q(S(0))), sc.grasp(S(0)));
   EXPECT_LT(rel_err(T.matrix(), forward_kinematics(pair.slave(), q1_0).matrix()), Tol<S>::residual);
   // A disturbed slave shows up in the residual with the right sign: position part = target - actual.
   Eigen::Matrix<S, 6, 1> q1 = q1_0;
   q1(0) += S(0.01);
-  const auto e = constraint_residual(pair, sc.q(S(0)), q1, sc.grasp(S(0)));
+  const auto e = constraint_residual(pair, ArmState(sc.q(S(0))), ArmState(q1), sc.grasp(S(0)));
   const Pose<S> T1 = pair.slave_base() * forward_kinematics(pair.slave(), q1);
   const Pose<S> Tt = pair.slave_base() * T;
   EXPECT_LT(rel_err(e.template head<3>(), Vec3<S>(Tt.translation() - T1.translation())), Tol<S>::residual);
@@ -255,17 +255,17 @@ TEST(CooperationIntegration, DriftOrderAndFeedback) {
     const int steps = static_cast<int>(std::lround(2.0 / dt));
     for (int k = 0; k < steps; ++k) {
       const S t = k * dt;
-      const auto v = slave_velocity(pair, sc.q(t), sc.qd(t), q1, sc.grasp(t), opt);
+      const auto v = slave_velocity(pair, ArmState(sc.q(t), sc.qd(t)), ArmState(q1), sc.grasp(t), opt);
       // Without feedback the chain drifts open (by millimetres at dt = 10 ms): `closed` says so, the rest holds.
       EXPECT_TRUE(usable(v.status) && v.limits.none()) << to_string(v.status) << " t=" << t << " sigma " << v.diagnostics.min_singular_value << " limits " << to_string(v.limits.kinds()) << " " << v.qdot.transpose();
-      const Eigen::Matrix<S, 6, 1> e = constraint_residual(pair, sc.q(t), q1, sc.grasp(t));
+      const Eigen::Matrix<S, 6, 1> e = constraint_residual(pair, ArmState(sc.q(t)), ArmState(q1), sc.grasp(t));
       EXPECT_NEAR(v.diagnostics.closure_position, e.template head<3>().norm(), 1e-12);
       EXPECT_NEAR(v.diagnostics.closure_rotation, e.template tail<3>().norm(), 1e-9);
       EXPECT_EQ(v.closed, v.diagnostics.closure_position <= opt.closure_tolerance.position &&
                               v.diagnostics.closure_rotation <= opt.closure_tolerance.rotation);
       EXPECT_EQ(v.ok(), v.closed);
       q1 += dt * v.qdot;
-      worst = std::max(worst, constraint_residual(pair, sc.q(t + dt), q1, sc.grasp(t + dt)).norm());
+      worst = std::max(worst, constraint_residual(pair, ArmState(sc.q(t + dt)), ArmState(q1), sc.grasp(t + dt)).norm());
     }
     return worst;
   };
@@ -288,19 +288,19 @@ TYPED_TEST(Cooperation, NonFiniteInputsAreReported) {
                 -std::numeric_limits<S>::infinity()}) {
     Eigen::Matrix<S, 6, 1> qb = q;
     qb(2) = bad;
-    const auto v1 = slave_velocity(pair, qb, qd, q, g);
+    const auto v1 = slave_velocity(pair, ArmState(qb, qd), ArmState(q), g);
     EXPECT_EQ(v1.status, Status::non_finite_input);
     EXPECT_TRUE(detail::all_finite(v1.qdot));
     EXPECT_FALSE(v1.ok());
-    const auto v2 = slave_velocity(pair, q, qb, q, g);
+    const auto v2 = slave_velocity(pair, ArmState(q, qb), ArmState(q), g);
     EXPECT_EQ(v2.status, Status::non_finite_input);
     Grasp<S> gb = g;
     gb.theta_dot = bad;
-    EXPECT_EQ(slave_velocity(pair, q, qd, q, gb).status, Status::non_finite_input);
-    const auto a = slave_acceleration(pair, q, qd, qd, qb, qd, g);
+    EXPECT_EQ(slave_velocity(pair, ArmState(q, qd), ArmState(q), gb).status, Status::non_finite_input);
+    const auto a = slave_acceleration(pair, ArmState(q, qd, qd), ArmState(qb, qd), g);
     EXPECT_EQ(a.status, Status::non_finite_input);
     EXPECT_TRUE(detail::all_finite(a.qddot));
-    const auto ik = inverse_kinematics(pair.slave(), forward_kinematics(pair.slave(), q), qb);
+    const auto ik = inverse_kinematics(pair.slave(), qb, forward_kinematics(pair.slave(), q));
     EXPECT_EQ(ik.status, Status::non_finite_input);
     EXPECT_TRUE(detail::all_finite(ik.q));
   }
@@ -316,23 +316,23 @@ TYPED_TEST(Cooperation, WristSingularSlaveIsDampedAndFinite) {
   Eigen::Matrix<S, 6, 1> qs;
   qs << S(-0.2), S(0.4), S(-0.9), S(0.3), S(0.0), S(0.2);
   Eigen::Matrix<S, 6, 1> qd = Eigen::Matrix<S, 6, 1>::Constant(S(0.2));
-  Grasp<S> g = closing_grasp(pair, qm, qs);
+  Grasp<S> g = closing_grasp(pair, ArmState(qm), ArmState(qs));
   g.theta_dot = S(1);
-  const auto v = slave_velocity(pair, qm, qd, qs, g);
+  const auto v = slave_velocity(pair, ArmState(qm, qd), ArmState(qs), g);
   EXPECT_NE(v.status, Status::ok);
   EXPECT_TRUE(v.status == Status::singular || v.status == Status::damped) << to_string(v.status);
   EXPECT_TRUE(detail::all_finite(v.qdot));
   EXPECT_LT(v.diagnostics.min_singular_value, S(1e-3));
   EXPECT_GT(v.diagnostics.damping, S(0));
   EXPECT_LT(v.qdot.cwiseAbs().maxCoeff(), S(1e3));
-  const auto a = slave_acceleration(pair, qm, qd, qd, qs, qd, g);
+  const auto a = slave_acceleration(pair, ArmState(qm, qd, qd), ArmState(qs, qd), g);
   EXPECT_NE(a.status, Status::ok);
   EXPECT_TRUE(detail::all_finite(a.qddot));
   // Near (not at) the singularity the solve is damped but usable.
   qs(4) = S(0.015);
-  Grasp<S> gn = closing_grasp(pair, qm, qs);
+  Grasp<S> gn = closing_grasp(pair, ArmState(qm), ArmState(qs));
   gn.theta_dot = S(1);
-  const auto vn = slave_velocity(pair, qm, qd, qs, gn);
+  const auto vn = slave_velocity(pair, ArmState(qm, qd), ArmState(qs), gn);
   EXPECT_EQ(vn.status, Status::damped) << to_string(vn.status) << " sigma " << vn.diagnostics.min_singular_value;
   EXPECT_TRUE(vn.ok());
 }
@@ -344,16 +344,16 @@ TYPED_TEST(Cooperation, SpeedLimitsAreReportedNotClamped) {
   qm << S(0.1), S(0.3), S(-0.8), S(0.2), S(0.9), S(0.1);
   Eigen::Matrix<S, 6, 1> qs;
   qs << S(-0.2), S(0.4), S(-0.9), S(0.3), S(0.7), S(0.2);
-  Grasp<S> g = closing_grasp(pair, qm, qs);
+  Grasp<S> g = closing_grasp(pair, ArmState(qm), ArmState(qs));
   g.theta_dot = S(40);  // far beyond any wrist speed
-  const auto v = slave_velocity(pair, qm, Eigen::Matrix<S, 6, 1>::Zero(), qs, g);
+  const auto v = slave_velocity(pair, ArmState(qm, Eigen::Matrix<S, 6, 1>::Zero()), ArmState(qs), g);
   EXPECT_EQ(v.status, Status::ok);  // numerically exact ...
   EXPECT_TRUE(v.limits.any(Limit::velocity));  // ... and over a speed limit: both facts are reported
   EXPECT_FALSE(v.ok());
   EXPECT_GT(v.qdot.cwiseAbs().maxCoeff(), S(6.3));  // not clamped
   CooperationOptions<S> o;
   o.check_limits = false;
-  EXPECT_TRUE(slave_velocity(pair, qm, Eigen::Matrix<S, 6, 1>::Zero(), qs, g, o).ok());
+  EXPECT_TRUE(slave_velocity(pair, ArmState(qm, Eigen::Matrix<S, 6, 1>::Zero()), ArmState(qs), g, o).ok());
 }
 
 TYPED_TEST(Cooperation, InvalidModelIsReported) {
@@ -363,7 +363,7 @@ TYPED_TEST(Cooperation, InvalidModelIsReported) {
   js[1] = Joint<S>::revolute(Pose<S>::Identity(), Vec3<S>::Zero());
   const CooperativePair<S, 6, 6> pair(good, Chain<S, 6>(js, good.tool()), Pose<S>::Identity());
   const Eigen::Matrix<S, 6, 1> q = Eigen::Matrix<S, 6, 1>::Constant(S(0.3));
-  const auto v = slave_velocity(pair, q, q, q, Grasp<S>{});
+  const auto v = slave_velocity(pair, ArmState(q, q), ArmState(q), Grasp<S>{});
   EXPECT_EQ(v.status, Status::invalid_input);
   EXPECT_TRUE(detail::all_finite(v.qdot));
 }
@@ -397,9 +397,9 @@ TYPED_TEST(Cooperation, DampedOverSpeedLimitReportsBoth) {
   for (const Case& c : cases) {
     Eigen::Matrix<S, 6, 1> q = qs;
     q(4) = c.q5;
-    Grasp<S> gc = closing_grasp(pair, qm, q);  // a closed chain: only the status and the limits decide ok()
+    Grasp<S> gc = closing_grasp(pair, ArmState(qm), ArmState(q));  // a closed chain: only the status and the limits decide ok()
     gc.theta_dot = c.g->theta_dot;
-    const auto v = slave_velocity(pair, qm, zero, q, gc);
+    const auto v = slave_velocity(pair, ArmState(qm, zero), ArmState(q), gc);
     EXPECT_EQ(v.status, c.status) << "q5 " << c.q5 << " theta_dot " << c.g->theta_dot;
     EXPECT_EQ(v.limits.any(Limit::velocity), c.over_speed) << "q5 " << c.q5 << " theta_dot " << c.g->theta_dot;
     EXPECT_EQ(v.ok(), usable(c.status) && !c.over_speed);
@@ -412,14 +412,14 @@ TYPED_TEST(Cooperation, DampedOverSpeedLimitReportsBoth) {
     // The acceleration solve reports the same way: an acceleration over its limit, and the state's speed.
     Grasp<S> ga = gc;
     ga.theta_ddot = c.over_speed ? S(1e3) : S(0);
-    const auto a = slave_acceleration(pair, qm, zero, zero, q, v.qdot, ga);
+    const auto a = slave_acceleration(pair, ArmState(qm, zero, zero), ArmState(q, v.qdot), ga);
     EXPECT_EQ(a.status, c.status);
     EXPECT_EQ(a.limits.any(Limit::acceleration), c.over_speed);
     EXPECT_EQ(a.limits.any(Limit::velocity), c.over_speed);
   }
   // Position limits at velocity level: a joint heading for its bound is flagged within the look-ahead horizon.
   Eigen::Matrix<S, 6, 1> q = qs;
-  const auto v0 = slave_velocity(pair, qm, zero, q, fast);
+  const auto v0 = slave_velocity(pair, ArmState(qm, zero), ArmState(q), fast);
   int j = 0;
   for (int i = 1; i < 6; ++i)
     if (std::abs(v0.qdot(i)) > std::abs(v0.qdot(j))) j = i;
@@ -432,13 +432,13 @@ TYPED_TEST(Cooperation, DampedOverSpeedLimitReportsBoth) {
   const CooperativePair<S, 6, 6> tight(pair.master(), Chain<S, 6>(js, pair.slave().tool()), pair.slave_base());
   CooperationOptions<S> o;
   o.limit_horizon = S(0.1);
-  EXPECT_TRUE(slave_velocity(tight, qm, zero, q, fast, o).limits.has(j, Limit::position));
+  EXPECT_TRUE(slave_velocity(tight, ArmState(qm, zero), ArmState(q), fast, o).limits.has(j, Limit::position));
   o.limit_horizon = S(0.01);
-  EXPECT_FALSE(slave_velocity(tight, qm, zero, q, fast, o).limits.has(j, Limit::position));
+  EXPECT_FALSE(slave_velocity(tight, ArmState(qm, zero), ArmState(q), fast, o).limits.has(j, Limit::position));
   o.limit_horizon = S(-1);
-  EXPECT_EQ(slave_velocity(tight, qm, zero, q, fast, o).status, Status::invalid_input);
+  EXPECT_EQ(slave_velocity(tight, ArmState(qm, zero), ArmState(q), fast, o).status, Status::invalid_input);
   o.limit_horizon = std::numeric_limits<S>::quiet_NaN();
-  EXPECT_EQ(slave_velocity(tight, qm, zero, q, fast, o).status, Status::invalid_input);
+  EXPECT_EQ(slave_velocity(tight, ArmState(qm, zero), ArmState(q), fast, o).status, Status::invalid_input);
 }
 
 // With damping_threshold = 0 (valid) the fast path never compared with singular_threshold: a PowerCube wrist at
@@ -456,10 +456,10 @@ TYPED_TEST(Cooperation, SingularWithZeroDampingThresholdIsSingularOnEveryPath) {
   CooperationOptions<S> o;
   o.damping.damping_threshold = S(0);
   ASSERT_TRUE(o.valid());
-  const auto v = slave_velocity(pair, qm, qdm, qs, g, o);
+  const auto v = slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), g, o);
   EXPECT_EQ(v.status, Status::singular) << "qdot " << v.qdot.transpose();
   EXPECT_TRUE(detail::all_finite(v.qdot));
-  const auto a = slave_acceleration(pair, qm, qdm, qdm, qs, v.qdot, g, o);
+  const auto a = slave_acceleration(pair, ArmState(qm, qdm, qdm), ArmState(qs, v.qdot), g, o);
   EXPECT_EQ(a.status, Status::singular);
   // The same pair with run-time sized chains agrees.
   typename Chain<S, Eigen::Dynamic>::Joints jm(pair.master().joints().begin(), pair.master().joints().end());
@@ -468,7 +468,7 @@ TYPED_TEST(Cooperation, SingularWithZeroDampingThresholdIsSingularOnEveryPath) {
                                                                Chain<S, Eigen::Dynamic>(jsl, pair.slave().tool()),
                                                                pair.slave_base());
   const Eigen::Matrix<S, Eigen::Dynamic, 1> qmx = qm, qdmx = qdm, qsx = qs;
-  EXPECT_EQ(slave_velocity(dyn, qmx, qdmx, qsx, g, o).status, Status::singular);
+  EXPECT_EQ(slave_velocity(dyn, ArmState(qmx, qdmx), ArmState(qsx), g, o).status, Status::singular);
   // rmrc_step holds still at a singularity, on the fast path too.
   RmrcOptions<S> ro;
   ro.damping.damping_threshold = S(0);
@@ -509,7 +509,7 @@ TYPED_TEST(Cooperation, FortyJointChainReportsJoint35) {
   const Pose<S> base = forward_kinematics(master, qm) * forward_kinematics(chain, q).inverse();
   // Joint 35 gets a speed limit the min-norm solution must exceed.
   const CooperativePair<S, 6, Eigen::Dynamic> free_pair(master, chain, base);
-  const auto v_free = slave_velocity(free_pair, qm, qdm, q, g);
+  const auto v_free = slave_velocity(free_pair, ArmState(qm, qdm), ArmState(q), g);
   ASSERT_TRUE(usable(v_free.status)) << to_string(v_free.status);
   ASSERT_TRUE(v_free.limits.none());
   ASSERT_GT(std::abs(v_free.qdot(j)), S(1e-4));
@@ -519,7 +519,7 @@ TYPED_TEST(Cooperation, FortyJointChainReportsJoint35) {
   js[j] = Joint<S>::revolute(js[j].origin(), js[j].axis(), slow);
   const Chain<S, Eigen::Dynamic> limited(js, chain.tool());
   const CooperativePair<S, 6, Eigen::Dynamic> pair(master, limited, base);
-  const auto v = slave_velocity(pair, qm, qdm, q, g);
+  const auto v = slave_velocity(pair, ArmState(qm, qdm), ArmState(q), g);
   EXPECT_EQ(v.status, v_free.status);
   EXPECT_FALSE(v.ok());
   EXPECT_EQ(v.limits.size(), n);
@@ -556,12 +556,12 @@ TEST(CooperationRedundant, AccelerationIntegratesToTheVelocitySolution) {
   CooperationOptions<S> o;
   o.check_limits = false;
   auto accel = [&](S t, const V7& q, const V7& qd) {
-    const auto a = slave_acceleration(pair, sc.q(t), sc.qd(t), sc.qdd(t), q, qd, sc.grasp(t), o);
+    const auto a = slave_acceleration(pair, ArmState(sc.q(t), sc.qd(t), sc.qdd(t)), ArmState(q, qd), sc.grasp(t), o);
     EXPECT_EQ(a.status, Status::ok) << "t " << t;
     return V7(a.qddot);
   };
   V7 q = q1_0;
-  V7 qd = slave_velocity(pair, sc.q(0), sc.qd(0), q, sc.grasp(0), o).qdot;
+  V7 qd = slave_velocity(pair, ArmState(sc.q(0), sc.qd(0)), ArmState(q), sc.grasp(0), o).qdot;
   const S dt = 1e-3;
   S worst_residual = 0;
   for (int k = 0; k < 1000; ++k) {
@@ -572,9 +572,9 @@ TEST(CooperationRedundant, AccelerationIntegratesToTheVelocitySolution) {
     const V7 k4v = qd + dt * k3a, k4a = accel(t + dt, q + dt * k3v, k4v);
     q += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
     qd += dt / 6 * (k1a + 2 * k2a + 2 * k3a + k4a);
-    worst_residual = std::max(worst_residual, constraint_residual(pair, sc.q(t + dt), q, sc.grasp(t + dt)).norm());
+    worst_residual = std::max(worst_residual, constraint_residual(pair, ArmState(sc.q(t + dt)), ArmState(q), sc.grasp(t + dt)).norm());
   }
-  const auto v1 = slave_velocity(pair, sc.q(1.0), sc.qd(1.0), q, sc.grasp(1.0), o);
+  const auto v1 = slave_velocity(pair, ArmState(sc.q(1.0), sc.qd(1.0)), ArmState(q), sc.grasp(1.0), o);
   ASSERT_EQ(v1.status, Status::ok);
   const S rel = (qd - v1.qdot).norm() / v1.qdot.norm();
   std::printf("[ redundant ] integrated qdot vs slave_velocity at 1 s: %.3g relative; max residual %.3g\n", rel,
@@ -596,7 +596,7 @@ TYPED_TEST(Cooperation, IkWithZeroInitialDampingTerminates) {
   for (int trial = 0; trial < 50; ++trial) {
     const auto q_goal = random_q(arm, rng);
     const auto seed = random_q(arm, rng);  // far seeds: Gauss-Newton steps get rejected
-    const auto r = inverse_kinematics(arm, forward_kinematics(arm, q_goal), seed, o);
+    const auto r = inverse_kinematics(arm, seed, forward_kinematics(arm, q_goal), o);
     EXPECT_LE(r.diagnostics.iterations, o.max_total_iterations);
     EXPECT_TRUE(detail::all_finite(r.q));
     ++finished;

@@ -93,7 +93,7 @@ void check_jacobian_and_motion(const Chain<S, NM>& m, const Chain<S, NS>& s, std
     const Eigen::Matrix<S, NS, 1> qs = random_q(s, rng, 0.1), vs = random_vec<S, NS>(NS, rng, 1.0),
                                   as = random_vec<S, NS>(NS, rng, 1.0);
     const auto c = make_case(m, s, rng, qm, qs);
-    const DualTaskJacobian<S, NM, NS> J = dual_task_jacobian(c.pair, qm, qs, c.C);
+    const DualTaskJacobian<S, NM, NS> J = dual_task_jacobian(c.pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(c.C));
     Eigen::Matrix<S, NM + NS, 1> x;
     x << vm, vs;
     const S h = S(Tol<S>::fd_step);
@@ -112,7 +112,7 @@ void check_jacobian_and_motion(const Chain<S, NM>& m, const Chain<S, NS>& s, std
     EXPECT_LT(rel_err(Jx, fd), Tol<S>::jacobian * 10) << "case " << k;
 
     const DualTaskMotion<S> mo =
-        dual_task_motion(c.pair, ArmState<S, NM>(qm, vm, am), ArmState<S, NS>(qs, vs, as), c.C);
+        dual_task_motion(c.pair, ArmState<S, NM>(qm, vm, am), ArmState<S, NS>(qs, vs, as), coopkin::test::aligned_options(c.C));
     worst_pose = std::max({worst_pose, rel_err(mo.absolute.pose.matrix(), A0.matrix()),
                            rel_err(mo.relative.pose.matrix(), G0.matrix())});
     EXPECT_LT(rel_err(mo.absolute.pose.matrix(), A0.matrix()), Tol<S>::fk_exact);
@@ -127,7 +127,7 @@ void check_jacobian_and_motion(const Chain<S, NM>& m, const Chain<S, NS>& s, std
                                               Eigen::Matrix<S, NM, 1>(vm + t * am), am),
                               ArmState<S, NS>(Eigen::Matrix<S, NS, 1>(qs + t * vs + S(0.5) * t * t * as),
                                               Eigen::Matrix<S, NS, 1>(vs + t * as), as),
-                              c.C);
+                              coopkin::test::aligned_options(c.C));
     };
     const DualTaskMotion<S> mp = motion_at(ht), mm = motion_at(-ht);
     Eigen::Matrix<S, 12, 1> acc, acc_fd;
@@ -163,23 +163,23 @@ double check_solve_achieves(const Chain<S, NM>& m, const Chain<S, NS>& s, std::m
     DualTaskOptions<S> o = opt;
     o.alignment = c.C;
     DualTaskMotion<S> cmd = dual_task_motion(c.pair, ArmState<S, NM>(qm, Eigen::Matrix<S, NM, 1>::Zero()),
-                                             ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), c.C);
+                                             ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), coopkin::test::aligned_options(c.C));
     cmd.absolute.twist = random_vec<S, 6>(6, rng, 0.3);
     cmd.relative.twist = random_vec<S, 6>(6, rng, 0.1);
     cmd.absolute.acceleration = random_vec<S, 6>(6, rng, 0.5);
     cmd.relative.acceleration = random_vec<S, 6>(6, rng, 0.2);
     const ArmState<S, NM> m0(qm, Eigen::Matrix<S, NM, 1>::Zero());
     const ArmState<S, NS> s0(qs, Eigen::Matrix<S, NS, 1>::Zero());
-    const DualTaskRates<S, NM, NS> v = dual_task_rates(c.pair, m0, s0, cmd, o);
+    const DualTaskRatesResult<S, NM, NS> v = dual_task_rates(c.pair, m0, s0, cmd, o);
     if (v.status != Status::ok) continue;  // near a singularity: damped, not exact
     ++compared;
     const ArmState<S, NM> m1(qm, v.master.qdot);
     const ArmState<S, NS> s1(qs, v.slave.qdot);
-    const DualTaskRates<S, NM, NS> a = dual_task_rates(c.pair, m1, s1, cmd, o);
+    const DualTaskRatesResult<S, NM, NS> a = dual_task_rates(c.pair, m1, s1, cmd, o);
     EXPECT_EQ(a.status, Status::ok);
     EXPECT_LT(rel_err(a.master.qdot, v.master.qdot), Tol<S>::fk_exact * 10);  // qdot does not depend on the state's
     const DualTaskMotion<S> got = dual_task_motion(c.pair, ArmState<S, NM>(qm, a.master.qdot, a.master.qddot),
-                                                   ArmState<S, NS>(qs, a.slave.qdot, a.slave.qddot), c.C);
+                                                   ArmState<S, NS>(qs, a.slave.qdot, a.slave.qddot), coopkin::test::aligned_options(c.C));
     Eigen::Matrix<S, 24, 1> want_v, got_v;
     want_v << cmd.absolute.twist, cmd.relative.twist, cmd.absolute.acceleration, cmd.relative.acceleration;
     got_v << got.absolute.twist, got.relative.twist, got.absolute.acceleration, got.relative.acceleration;
@@ -222,7 +222,7 @@ double check_master_slave(const Chain<S, 6>& m, const Chain<S, NS>& s, std::mt19
                                  am = random_vec<S, 6>(6, rng, 0.5);
     const Eigen::Matrix<S, NS, 1> qs = random_q(s, rng, 0.2), vs0 = random_vec<S, NS>(NS, rng, 0.3);
     const CooperativePair<S, 6, NS> pair(m, s, random_base<S>(rng));
-    Grasp<S> g = closing_grasp(pair, qm, qs, Vec3<S>(S(0.6), S(0), S(0.8)));
+    Grasp<S> g = closing_grasp(pair, ArmState(qm), ArmState(qs), Vec3<S>(S(0.6), S(0), S(0.8)));
     g.r_dot = random_vec<S, 3>(3, rng, 0.05);
     g.theta_dot = S(0.3);
     g.r_ddot = random_vec<S, 3>(3, rng, 0.05);
@@ -230,12 +230,12 @@ double check_master_slave(const Chain<S, 6>& m, const Chain<S, NS>& s, std::mt19
     CooperationOptions<S> co;
     co.check_limits = false;
     // The slave state's qdot is the velocity solution (a consistent tick), so both accelerations are taken at it.
-    const SlaveRates<S, NS> sr0 = slave_rates(pair, ArmState<S, 6>(qm, vm, am), ArmState<S, NS>(qs, vs0), g, co);
-    const SlaveRates<S, NS> sr = slave_rates(pair, ArmState<S, 6>(qm, vm, am), ArmState<S, NS>(qs, sr0.qdot), g, co);
+    const SlaveRatesResult<S, NS> sr0 = slave_rates(pair, ArmState<S, 6>(qm, vm, am), ArmState<S, NS>(qs, vs0), g, co);
+    const SlaveRatesResult<S, NS> sr = slave_rates(pair, ArmState<S, 6>(qm, vm, am), ArmState<S, NS>(qs, sr0.qdot), g, co);
     if (sr.status != Status::ok) continue;
     const M3<S> C = g.rotation_offset.transpose();
     const DualTaskMotion<S> cmd =
-        dual_task_motion(pair, ArmState<S, 6>(qm, vm, am), ArmState<S, NS>(qs, sr.qdot, sr.qddot), C);
+        dual_task_motion(pair, ArmState<S, 6>(qm, vm, am), ArmState<S, NS>(qs, sr.qdot, sr.qddot), coopkin::test::aligned_options(C));
     DualTaskOptions<S> o;
     o.check_limits = false;
     o.alignment = C;
@@ -244,7 +244,7 @@ double check_master_slave(const Chain<S, 6>& m, const Chain<S, NS>& s, std::mt19
     EXPECT_LT(rel_err(rel.twist, cmd.relative.twist), Tol<S>::fk_exact * 100);
     EXPECT_LT(rel_err(rel.acceleration, cmd.relative.acceleration), Tol<S>::fk_exact * 1000);
     EXPECT_LT(rel_err(rel.pose.matrix(), cmd.relative.pose.matrix()), Tol<S>::fk_exact * 10);
-    const DualTaskRates<S, 6, NS> d =
+    const DualTaskRatesResult<S, 6, NS> d =
         dual_task_rates(pair, ArmState<S, 6>(qm, vm), ArmState<S, NS>(qs, sr.qdot), cmd, o);
     if (d.status != Status::ok) continue;
     ++compared;
@@ -302,7 +302,7 @@ void check_feedback(double& worst_v, double& worst_a, int& skipped) {
     const Eigen::Matrix<S, 7, 1> qs0 = random_q(sl, rng, 0.25);
     const auto c = make_case(m, sl, rng, qm0, qs0);
     DualTaskMotion<S> cmd = dual_task_motion(c.pair, ArmState<S, 6>(qm0, Eigen::Matrix<S, 6, 1>::Zero()),
-                                             ArmState<S, 7>(qs0, Eigen::Matrix<S, 7, 1>::Zero()), c.C);
+                                             ArmState<S, 7>(qs0, Eigen::Matrix<S, 7, 1>::Zero()), coopkin::test::aligned_options(c.C));
     {  // well away from singularities (the decay laws hold where the task is met exactly, status ok)
       DualTaskOptions<S> o;
       o.alignment = c.C;
@@ -355,7 +355,7 @@ void check_feedback(double& worst_v, double& worst_a, int& skipped) {
       auto errors = [&]() {
         const Eigen::Matrix<S, 13, 1> qs = q.cast<S>(), vs = v.cast<S>();
         return pose_errors(dual_task_motion(c.pair, ArmState<S, 6>(qs.template head<6>(), vs.template head<6>()),
-                                            ArmState<S, 7>(qs.template tail<7>(), vs.template tail<7>()), c.C),
+                                            ArmState<S, 7>(qs.template tail<7>(), vs.template tail<7>()), coopkin::test::aligned_options(c.C)),
                            target);
       };
       const Eigen::Matrix<double, 4, 1> e0 = errors();
@@ -445,7 +445,7 @@ Instant random_instant(std::mt19937& rng) {
   const Eigen::Matrix<double, 7, 1> qm = random_q(m, rng, 0.3), qs = random_q(s, rng, 0.3);
   const auto c = make_case(m, s, rng, qm, qs);
   Instant in{c.pair, qm, qs, random_vec<double, 7>(7, rng, 0.3), random_vec<double, 7>(7, rng, 0.3), {}, c.C};
-  in.cmd = dual_task_motion(c.pair, ArmState<double, 7>(qm, in.vm), ArmState<double, 7>(qs, in.vs), c.C);
+  in.cmd = dual_task_motion(c.pair, ArmState<double, 7>(qm, in.vm), ArmState<double, 7>(qs, in.vs), coopkin::test::aligned_options(c.C));
   in.cmd.absolute.twist = random_vec<double, 6>(6, rng, 0.2);
   in.cmd.absolute.acceleration = random_vec<double, 6>(6, rng, 0.3);
   in.cmd.relative.twist = random_vec<double, 6>(6, rng, 0.05);
@@ -472,7 +472,7 @@ TEST(DualTaskWeights, UndampedSolutionsIgnoreTheWeights) {
     const auto r = dual_task_rates(in.pair, ArmState<double, 7>(in.qm, in.vm), ArmState<double, 7>(in.qs, in.vs), in.cmd, o);
     if (r.status != Status::ok) continue;  // a random configuration near a singularity (damped: not exact)
     ++compared;
-    const DualTaskJacobian<double, 7, 7> J = dual_task_jacobian(in.pair, in.qm, in.qs, in.C);
+    const DualTaskJacobian<double, 7, 7> J = dual_task_jacobian(in.pair, ArmState(in.qm), ArmState(in.qs), coopkin::test::aligned_options(in.C));
     Eigen::Matrix<double, 12, 1> b;
     b << in.cmd.absolute.twist, in.cmd.relative.twist;
     Eigen::Matrix<double, 14, 1> d;
@@ -519,7 +519,7 @@ TEST(DualTaskWeights, NearASingularityTheHeavierBlockIsKept) {
   const Eigen::Matrix<double, 6, 1> qs = random_q(s, rng, 0.3);
   const auto c = make_case(m, s, rng, qm, qs);
   DualTaskMotion<double> cmd = dual_task_motion(c.pair, ArmState<double, 6>(qm, Eigen::Matrix<double, 6, 1>::Zero()),
-                                                ArmState<double, 6>(qs, Eigen::Matrix<double, 6, 1>::Zero()), c.C);
+                                                ArmState<double, 6>(qs, Eigen::Matrix<double, 6, 1>::Zero()), coopkin::test::aligned_options(c.C));
   cmd.absolute.twist << 0.05, 0.02, 0.0, 0.3, -0.2, 0.4;
   cmd.relative.twist << 0.01, 0.0, 0.02, 0.1, 0.2, -0.1;
   auto solve = [&](double w_rel, double w_master, double scale) {
@@ -541,7 +541,7 @@ TEST(DualTaskWeights, NearASingularityTheHeavierBlockIsKept) {
     EXPECT_TRUE(r.status == Status::damped || r.status == Status::singular) << to_string(r.status);
     Eigen::Matrix<double, 12, 1> x;
     x << r.master.qdot, r.slave.qdot;
-    const Eigen::Matrix<double, 12, 1> t = dual_task_jacobian(c.pair, qm, qs, c.C) * x;
+    const Eigen::Matrix<double, 12, 1> t = dual_task_jacobian(c.pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(c.C)) * x;
     return (t.tail<6>() - cmd.relative.twist).norm();
   };
   const double even = rel_residual(1), heavy = rel_residual(100);
@@ -612,7 +612,7 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
   const ArmState<double, 7> ms(in.qm, in.vm), ss(in.qs, in.vs);
   DualTaskOptions<double> base;
   base.alignment = in.C;
-  auto expect = [&](const DualTaskRates<double, 7, 7>& r, Status st, const char* what) {
+  auto expect = [&](const DualTaskRatesResult<double, 7, 7>& r, Status st, const char* what) {
     EXPECT_EQ(r.status, st) << what << ": " << to_string(r.status);
     EXPECT_TRUE(detail::all_finite(r.master.qdot) && detail::all_finite(r.slave.qdot) &&
                 detail::all_finite(r.master.qddot) && detail::all_finite(r.slave.qddot))
@@ -697,10 +697,10 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
     const auto ra = dual_task_rates(in.pair, ms, ss, in.cmd, o), rp = dual_task_rates(in.pair, ms, ss, in.cmd, p);
     EXPECT_EQ(ra.status, rp.status);
     EXPECT_TRUE(ra.master.qdot == rp.master.qdot && ra.slave.qddot == rp.slave.qddot);
-    EXPECT_TRUE(dual_task_jacobian(in.pair, in.qm, in.qs, o.alignment) ==
-                dual_task_jacobian(in.pair, in.qm, in.qs, p.alignment));
-    EXPECT_TRUE(dual_task_motion(in.pair, ms, ss, o.alignment).absolute.pose.matrix() ==
-                dual_task_motion(in.pair, ms, ss, p.alignment).absolute.pose.matrix());
+    EXPECT_TRUE(dual_task_jacobian(in.pair, ArmState(in.qm), ArmState(in.qs), o) ==
+                dual_task_jacobian(in.pair, ArmState(in.qm), ArmState(in.qs), p));
+    EXPECT_TRUE(dual_task_motion(in.pair, ms, ss, o).absolute.pose.matrix() ==
+                dual_task_motion(in.pair, ms, ss, p).absolute.pose.matrix());
     // The aligned relative rotation at pi: C such that R2^T R1 C = Rot_x(pi).
     const Pose<double> T2 = forward_kinematics(in.pair.master(), in.qm);
     const Pose<double> T1 = in.pair.slave_base() * forward_kinematics(in.pair.slave(), in.qs);
@@ -811,7 +811,7 @@ TEST(DualTaskScaling, RatesScaleAsDocumentedAndMaxScaleIsTheLimit) {
     in.cmd.absolute.acceleration *= 30;
     DualTaskOptions<double> o;
     o.alignment = in.C;
-    const auto ts = dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, 0.7, o);
+    const auto ts = dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, 0.7, o);
     if (!usable(ts.status)) {  // a random configuration at a singularity: no scale, and it says so
       EXPECT_EQ(ts.max_scale, 0);
       EXPECT_FALSE(ts.ok());
@@ -838,7 +838,7 @@ TEST(DualTaskScaling, RatesScaleAsDocumentedAndMaxScaleIsTheLimit) {
       for (int i = 0; i < 7; ++i) {
         const auto& lm = in.pair.master().joint(i).limits();
         const auto& ls = in.pair.slave().joint(i).limits();
-        // The products in TimeScaling's order (|V| s, (|A| s) s): max_scale is rounded to pass exactly these.
+        // The products in TimeScalingResult's order (|V| s, (|A| s) s): max_scale is rounded to pass exactly these.
         ok = ok && std::fabs(ts.master.qdot_nominal(i)) * sc <= lm.velocity &&
              (std::fabs(ts.master.qddot_nominal(i)) * sc) * sc <= lm.acceleration &&
              std::fabs(ts.slave.qdot_nominal(i)) * sc <= ls.velocity &&
@@ -872,51 +872,51 @@ TEST(DualTaskScaling, RatesScaleAsDocumentedAndMaxScaleIsTheLimit) {
   DualTaskOptions<double> o;
   o.alignment = in.C;
   for (double bad : {-1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
-    const auto ts = dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, bad, o);
+    const auto ts = dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, bad, o);
     EXPECT_EQ(ts.status, Status::invalid_input);
     EXPECT_EQ(ts.max_scale, 0);
     EXPECT_FALSE(ts.ok());
   }
   // Invalid options (a weight, the damping, the alignment), NaN joints, wrong run-time sizes, a 33-joint pair.
-  auto refused = [&](const DualTaskScaling<double, Eigen::Dynamic, Eigen::Dynamic>& ts, Status st, const char* what) {
+  auto refused = [&](const DualTaskScalingResult<double, Eigen::Dynamic, Eigen::Dynamic>& ts, Status st, const char* what) {
     EXPECT_EQ(ts.status, st) << what << ": " << to_string(ts.status);
     EXPECT_EQ(ts.max_scale, 0) << what;
     EXPECT_FALSE(ts.ok()) << what;
     EXPECT_TRUE(detail::all_finite(ts.master.qdot_nominal) && detail::all_finite(ts.slave.qddot_nominal)) << what;
   };
   {
-    const auto ok = dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, 0.5, o);
+    const auto ok = dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, 0.5, o);
     EXPECT_TRUE(usable(ok.status)) << to_string(ok.status);
     DualTaskOptions<double> b = o;
     b.weights.slave = 0;
-    EXPECT_EQ(dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, 0.5, b).status, Status::invalid_input);
+    EXPECT_EQ(dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, 0.5, b).status, Status::invalid_input);
     b = o;
     b.damping.max_damping = -1;
-    EXPECT_EQ(dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, 0.5, b).status, Status::invalid_input);
+    EXPECT_EQ(dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, 0.5, b).status, Status::invalid_input);
     b = o;
     b.alignment *= 2;
-    EXPECT_EQ(dual_task_time_scaling(in.pair, in.qm, in.qs, in.cmd, 0.5, b).status, Status::invalid_input);
+    EXPECT_EQ(dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, 0.5, b).status, Status::invalid_input);
     Eigen::Matrix<double, 7, 1> qn = in.qm;
     qn(2) = std::numeric_limits<double>::quiet_NaN();
-    const auto tn = dual_task_time_scaling(in.pair, qn, in.qs, in.cmd, 0.5, o);
+    const auto tn = dual_task_time_scaling(in.pair, ArmState(qn), ArmState(in.qs), in.cmd, 0.5, o);
     EXPECT_EQ(tn.status, Status::non_finite_input);
     EXPECT_EQ(tn.max_scale, 0);
     using Dyn = Eigen::VectorXd;
     const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pd(dynamic_chain(in.pair.master()),
                                                                        dynamic_chain(in.pair.slave()),
                                                                        in.pair.slave_base());
-    const auto td = dual_task_time_scaling(pd, Dyn(in.qm), Dyn(in.qs), in.cmd, 0.5, o);
+    const auto td = dual_task_time_scaling(pd, ArmState(Dyn(in.qm)), ArmState(Dyn(in.qs)), in.cmd, 0.5, o);
     EXPECT_EQ(td.status, ok.status);
     EXPECT_EQ(td.max_scale, ok.max_scale);
-    refused(dual_task_time_scaling(pd, Dyn(in.qm.head(6)), Dyn(in.qs), in.cmd, 0.5, o), Status::invalid_input,
+    refused(dual_task_time_scaling(pd, ArmState(Dyn(in.qm.head(6))), ArmState(Dyn(in.qs)), in.cmd, 0.5, o), Status::invalid_input,
             "short master q");
-    refused(dual_task_time_scaling(pd, Dyn(in.qm), Dyn(), in.cmd, 0.5, o), Status::invalid_input, "empty slave q");
+    refused(dual_task_time_scaling(pd, ArmState(Dyn(in.qm)), ArmState(Dyn()), in.cmd, 0.5, o), Status::invalid_input, "empty slave q");
     const Chain<double, Eigen::Dynamic> longc = long_chain();
     const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> lp(longc, longc, pose_xyz_rpy<double>(0.3, 0, 0, 0, 0, 0));
     const ArmState<double, Eigen::Dynamic> l0(Dyn::Constant(33, 0.2), Dyn::Zero(33));
     DualTaskMotion<double> lc = dual_task_motion(lp, l0, l0);
     lc.absolute.twist << 0.01, 0, 0, 0, 0, 0.02;
-    const auto tl = dual_task_time_scaling(lp, l0.q, l0.q, lc, 1.0, DualTaskOptions<double>{});
+    const auto tl = dual_task_time_scaling(lp, ArmState(l0.q), ArmState(l0.q), lc, 1.0, DualTaskOptions<double>{});
     EXPECT_TRUE(usable(tl.status) || tl.status == Status::singular) << to_string(tl.status);
     EXPECT_TRUE(detail::all_finite(tl.master.qdot_nominal) && detail::all_finite(tl.slave.qddot_nominal));
     EXPECT_TRUE(tl.max_scale >= 0 && tl.max_scale <= 1);

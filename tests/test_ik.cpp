@@ -25,7 +25,7 @@ void reachable_from_nearby_seeds(const Chain<S, N>& c, unsigned seed, int trials
     const auto q = random_q(c, rng, 0.3);
     const Pose<S> T = forward_kinematics(c, q);
     const auto s = Eigen::Matrix<S, N, 1>(q + random_vec<S, N>(c.size(), rng, seed_offset));
-    const auto r = inverse_kinematics(c, T, s);
+    const auto r = inverse_kinematics(c, s, T);
     if (r.ok()) {
       ++ok;
       const Pose<S> Tr = forward_kinematics(c, r.q);
@@ -48,7 +48,7 @@ TYPED_TEST(Ik, UnreachableTargetSaysSo) {
   const auto c = models::powercube6<S>();
   Pose<S> T = Pose<S>::Identity();
   T.translation() = Vec3<S>(S(0.2), S(1.5), S(0.3));  // 1.5 m away, reach is 0.828 m
-  const auto r = inverse_kinematics(c, T, Eigen::Matrix<S, 6, 1>::Constant(S(0.2)));
+  const auto r = inverse_kinematics(c, Eigen::Matrix<S, 6, 1>::Constant(S(0.2)), T);
   EXPECT_FALSE(r.ok());
   EXPECT_EQ(r.status, Status::unreachable) << to_string(r.status);  // beyond chain.reach(): answered at once
   EXPECT_EQ(r.diagnostics.iterations, 0);
@@ -64,10 +64,10 @@ TYPED_TEST(Ik, MalformedTargetIsRejected) {
   const Eigen::Matrix<S, 6, 1> q = Eigen::Matrix<S, 6, 1>::Constant(S(0.2));
   Pose<S> T = forward_kinematics(c, q);
   T.linear()(0, 0) *= S(1.5);  // not a rotation
-  EXPECT_EQ(inverse_kinematics(c, T, q).status, Status::invalid_input);
+  EXPECT_EQ(inverse_kinematics(c, q, T).status, Status::invalid_input);
   Pose<S> Tn = forward_kinematics(c, q);
   Tn.translation()(1) = std::numeric_limits<S>::quiet_NaN();
-  const auto r = inverse_kinematics(c, Tn, q);
+  const auto r = inverse_kinematics(c, q, Tn);
   EXPECT_EQ(r.status, Status::non_finite_input);
   EXPECT_TRUE(detail::all_finite(r.q));
 }
@@ -80,7 +80,7 @@ TYPED_TEST(Ik, SeedOutsideLimitsIsProjectedAndReported) {
   const Pose<S> T = forward_kinematics(c, q);
   Eigen::Matrix<S, 6, 1> seed = q;
   seed(2) = S(2.5);  // outside the limit
-  const auto r = inverse_kinematics(c, T, seed);
+  const auto r = inverse_kinematics(c, seed, T);
   EXPECT_TRUE(r.ok()) << to_string(r.status);
   EXPECT_TRUE(c.within_position_limits(r.q));
 }
@@ -93,14 +93,14 @@ TYPED_TEST(Ik, BoundedIterations) {
   o.max_restarts = 0;  // the seed run only
   Eigen::Matrix<S, 6, 1> q;
   q << S(0.3), S(0.4), S(1.0), S(0.2), S(1.0), S(0.1);
-  const auto r = inverse_kinematics(c, forward_kinematics(c, q), Eigen::Matrix<S, 6, 1>::Constant(S(-0.5)), o);
+  const auto r = inverse_kinematics(c, Eigen::Matrix<S, 6, 1>::Constant(S(-0.5)), forward_kinematics(c, q), o);
   EXPECT_LE(r.diagnostics.iterations, 3);
   EXPECT_EQ(r.diagnostics.restarts, 0);
   EXPECT_EQ(r.status, Status::not_converged);
   // With restarts, the iterations summed over all runs stay within max_total_iterations.
   o.max_restarts = 1000;
   o.max_total_iterations = 10;
-  const auto rr = inverse_kinematics(c, forward_kinematics(c, q), Eigen::Matrix<S, 6, 1>::Constant(S(-0.5)), o);
+  const auto rr = inverse_kinematics(c, Eigen::Matrix<S, 6, 1>::Constant(S(-0.5)), forward_kinematics(c, q), o);
   EXPECT_LE(rr.diagnostics.iterations, 10);
   EXPECT_GE(rr.diagnostics.restarts, 1);
   EXPECT_LE(rr.diagnostics.restarts, 9);  // every run counts at least one iteration of the budget
@@ -127,7 +127,7 @@ TYPED_TEST(Ik, WithinReachButBehindLimitsIsNotConverged) {
   const Pose<S> T = forward_kinematics(c, q_goal);
   ASSERT_LT(T.translation().norm(), c.reach());
   IkOptions<S> o;
-  const auto r = inverse_kinematics(c, T, Eigen::Matrix<S, 2, 1>::Zero().eval(), o);
+  const auto r = inverse_kinematics(c, Eigen::Matrix<S, 2, 1>::Zero().eval(), T, o);
   EXPECT_EQ(r.status, Status::not_converged) << to_string(r.status);
   EXPECT_GE(r.diagnostics.restarts, 1);
   EXPECT_LE(r.diagnostics.restarts, o.max_restarts);
@@ -140,7 +140,7 @@ TYPED_TEST(Ik, WithinReachButBehindLimitsIsNotConverged) {
   // the lowest residual of all runs: no worse than the seed run alone
   IkOptions<S> one = o;
   one.max_restarts = 0;
-  const auto r0 = inverse_kinematics(c, T, Eigen::Matrix<S, 2, 1>::Zero().eval(), one);
+  const auto r0 = inverse_kinematics(c, Eigen::Matrix<S, 2, 1>::Zero().eval(), T, one);
   EXPECT_EQ(r0.status, Status::not_converged);
   EXPECT_EQ(r0.diagnostics.restarts, 0);
   EXPECT_LE(r.residual.squaredNorm(), r0.residual.squaredNorm());
@@ -159,12 +159,12 @@ TYPED_TEST(Ik, OptionCountsAreCheckedAndBounded) {
       if (f == 1) o.max_restarts = bad;
       if (f == 2) o.max_total_iterations = bad;
       EXPECT_FALSE(o.valid());
-      EXPECT_EQ(inverse_kinematics(c, T, seed, o).status, Status::invalid_input) << f << " " << bad;
+      EXPECT_EQ(inverse_kinematics(c, seed, T, o).status, Status::invalid_input) << f << " " << bad;
     }
   }
   IkOptions<S> z;
   z.max_total_iterations = 0;  // evaluate the seed only
-  auto r = inverse_kinematics(c, T, seed, z);
+  auto r = inverse_kinematics(c, seed, T, z);
   EXPECT_EQ(r.status, Status::not_converged);
   EXPECT_EQ(r.diagnostics.iterations, 0);
   EXPECT_EQ(r.diagnostics.restarts, 0);
@@ -172,7 +172,7 @@ TYPED_TEST(Ik, OptionCountsAreCheckedAndBounded) {
   z.max_iterations = 0;  // every run evaluates its seed only; each counts one unit of the budget
   z.max_restarts = INT_MAX;
   z.max_total_iterations = 50;
-  r = inverse_kinematics(c, T, seed, z);
+  r = inverse_kinematics(c, seed, T, z);
   EXPECT_EQ(r.status, Status::not_converged);
   EXPECT_EQ(r.diagnostics.iterations, 0);
   EXPECT_EQ(r.diagnostics.restarts, 49);
@@ -180,14 +180,14 @@ TYPED_TEST(Ik, OptionCountsAreCheckedAndBounded) {
   z.max_iterations = INT_MAX;  // huge everywhere but the total
   z.max_restarts = INT_MAX;
   z.max_total_iterations = 300;
-  r = inverse_kinematics(c, T, seed, z);
+  r = inverse_kinematics(c, seed, T, z);
   EXPECT_EQ(r.status, Status::not_converged);
   EXPECT_LE(r.diagnostics.iterations, 300);
   z = IkOptions<S>{};
   z.max_iterations = INT_MAX;  // huge total: each run ends by stalling, the restarts bound the rest
   z.max_restarts = 3;
   z.max_total_iterations = INT_MAX;
-  r = inverse_kinematics(c, T, seed, z);
+  r = inverse_kinematics(c, seed, T, z);
   EXPECT_EQ(r.status, Status::not_converged);
   EXPECT_EQ(r.diagnostics.restarts, 3);
   EXPECT_TRUE(detail::all_finite(r.q));
@@ -203,12 +203,12 @@ TYPED_TEST(Ik, RestartsReportedWhenUsed) {
   int used = 0, ok = 0;
   for (int k = 0; k < 40; ++k) {
     const auto q = random_q(c, rng, 0.0);
-    const auto r = inverse_kinematics(c, forward_kinematics(c, q), Eigen::Matrix<S, 7, 1>::Zero().eval());
+    const auto r = inverse_kinematics(c, Eigen::Matrix<S, 7, 1>::Zero().eval(), forward_kinematics(c, q));
     if (r.status == Status::ok) ++ok;
     if (r.diagnostics.restarts > 0) ++used;
     IkOptions<S> none;
     none.max_restarts = 0;
-    const auto r0 = inverse_kinematics(c, forward_kinematics(c, q), Eigen::Matrix<S, 7, 1>::Zero().eval(), none);
+    const auto r0 = inverse_kinematics(c, Eigen::Matrix<S, 7, 1>::Zero().eval(), forward_kinematics(c, q), none);
     EXPECT_EQ(r0.diagnostics.restarts, 0);
     if (r0.status == Status::ok) {  // restarts only run after a failed seed run: same answer
       EXPECT_EQ(r.diagnostics.restarts, 0);
@@ -289,7 +289,7 @@ TYPED_TEST(Ik, SeedWrappedIntoLimits) {
   seed(5) -= S(4) * pi<S>;  // two turns out: 0.3 - 2 pi, the in-limit value nearest the seed
   IkOptions<S> o;
   o.max_restarts = 0;
-  const auto r = inverse_kinematics(c, T, seed, o);
+  const auto r = inverse_kinematics(c, seed, T, o);
   EXPECT_EQ(r.status, Status::ok) << to_string(r.status);
   EXPECT_TRUE(c.within_position_limits(r.q));
   EXPECT_LE(r.diagnostics.iterations, 3);
@@ -309,7 +309,7 @@ TYPED_TEST(Ik, AnswerWrappedWithoutLimitProjection) {
   IkOptions<S> o;
   o.respect_limits = false;
   o.max_restarts = 0;
-  const auto r = inverse_kinematics(c, T, seed, o);
+  const auto r = inverse_kinematics(c, seed, T, o);
   EXPECT_EQ(r.status, Status::ok) << to_string(r.status);
   EXPECT_TRUE(r.ok());
   EXPECT_TRUE(r.limits.none());
@@ -346,7 +346,7 @@ void corpus_from_zero_seed(const char* robot, const Chain<S, N>& c, unsigned rng
   for (int k = 0; k < kCorpusTargets; ++k) {
     const auto q = uniform_in_limits(c, rng);
     const Pose<S> T = forward_kinematics(c, q);
-    const auto r = inverse_kinematics(c, T, Eigen::Matrix<S, N, 1>::Zero(c.size()).eval());
+    const auto r = inverse_kinematics(c, Eigen::Matrix<S, N, 1>::Zero(c.size()).eval(), T);
     ++status_count[static_cast<int>(r.status)];
     iterations += r.diagnostics.iterations;
     if (r.diagnostics.restarts > 0) ++restarted;

@@ -28,7 +28,7 @@ DualInputs<S> dual_inputs(const CooperativePair<S, NM, NS>& pair, const Eigen::M
              .normalized()
              .toRotationMatrix();
   in.command = dual_task_motion(pair, ArmState<S, NM>(qm, Eigen::Matrix<S, NM, 1>::Zero()),
-                                ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), in.C);
+                                ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), coopkin::test::aligned_options(in.C));
   in.command.absolute.twist << S(0.05), S(-0.02), S(0.01), S(0.1), S(0), S(-0.1);
   in.command.relative.twist << S(0.01), S(0), S(-0.01), S(0), S(0.05), S(0);
   in.command.absolute.acceleration << S(0.1), S(0), S(0), S(0), S(-0.2), S(0.1);
@@ -88,7 +88,7 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
   EXPECT_EQ(dual_task_rates(pair67, ums, iss, d67.command, o67n).status, Status::ok);
   for (const Status st : {dual_task_rates(pair, dms, dssing, d66.command, o66).status,
                           dual_task_rates(pair67, umsing, iss, d67.command, o67).status,
-                          dual_task_time_scaling(pair67, qusing, qi, d67.command, S(0.7), o67).status}) {
+                          dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67).status}) {
     EXPECT_TRUE(st == Status::damped || st == Status::singular) << static_cast<int>(st);
   }
   S sink = 0;
@@ -102,43 +102,43 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
     sink += jacobian_dot_times_qdot(pair.master(), qm, qd).sum();
     sink += jacobian_dot_times_qdot(c7, q7, q7).sum();
     sink += tool_acceleration(pair.master(), qm, qd, qdd).sum();
-    sink += slave_target(pair, qm, g).translation().sum();
-    sink += constraint_residual(pair, qm, qs, g).sum();
-    sink += slave_velocity(pair, qm, qd, qs, g).qdot.sum();
-    sink += slave_velocity(pair, qm, qd, qsing, g).qdot.sum();
-    sink += slave_acceleration(pair, qm, qd, qdd, qs, qd, g).qddot.sum();
-    sink += slave_acceleration(pair, qm, qd, qdd, qsing, qd, g).qddot.sum();
+    sink += slave_target(pair, ArmState(qm), g).translation().sum();
+    sink += constraint_residual(pair, ArmState(qm), ArmState(qs), g).sum();
+    sink += slave_velocity(pair, ArmState(qm, qd), ArmState(qs), g).qdot.sum();
+    sink += slave_velocity(pair, ArmState(qm, qd), ArmState(qsing), g).qdot.sum();
+    sink += slave_acceleration(pair, ArmState(qm, qd, qdd), ArmState(qs, qd), g).qddot.sum();
+    sink += slave_acceleration(pair, ArmState(qm, qd, qdd), ArmState(qsing, qd), g).qddot.sum();
     {
       const ArmState<S, 6> ms(qm, qd, qdd), ss(qs, qd), ssing(qsing, qd);
       sink += slave_rates(pair, ms, ss, g).qddot.sum();
       sink += slave_rates(pair, ms, ssing, g).qddot.sum();
       sink += slave_acceleration(pair, ms, ss, g).qddot.sum();
-      const auto ts = slave_time_scaling(pair, ms, qs, g, S(0.7));
+      const auto ts = slave_time_scaling(pair, ms, ArmState(qs), g, S(0.7));
       sink += ts.qddot_nominal.sum() + ts.max_scale + ts.sdot_max;
-      sink += slave_time_scaling(pair, ms, qsing, g, S(0.7)).qdot_nominal.sum();  // singular: the SVD path
+      sink += slave_time_scaling(pair, ms, ArmState(qsing), g, S(0.7)).qdot_nominal.sum();  // singular: the SVD path
     }
     {  // the symmetric formulation
-      sink += dual_task_jacobian(pair, qm, qs, d66.C).sum();
-      sink += dual_task_jacobian(pair67, qu, qi, d67.C).sum();
-      sink += dual_task_motion(pair67, ArmState<S, 6>(qu, qd, qdd), iss, d67.C).absolute.acceleration.sum();
+      sink += dual_task_jacobian(pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(d66.C)).sum();
+      sink += dual_task_jacobian(pair67, ArmState(qu), ArmState(qi), coopkin::test::aligned_options(d67.C)).sum();
+      sink += dual_task_motion(pair67, ArmState<S, 6>(qu, qd, qdd), iss, coopkin::test::aligned_options(d67.C)).absolute.acceleration.sum();
       sink += dual_task_rates(pair, dms, dss, d66.command, o66).master.qddot.sum();
       sink += dual_task_rates(pair, dms, dssing, d66.command, o66).slave.qddot.sum();  // singular: the SVD path
       sink += dual_task_rates(pair67, ums, iss, d67.command, o67).slave.qddot.sum();
       sink += dual_task_rates(pair67, ums, iss, d67.command, o67n).slave.qddot.sum();  // null-space objective
       sink += dual_task_rates(pair67, umsing, iss, d67.command, o67n).master.qdot.sum();  // singular: SVD
-      const auto ts = dual_task_time_scaling(pair67, qu, qi, d67.command, S(0.7), o67);
+      const auto ts = dual_task_time_scaling(pair67, ArmState(qu), ArmState(qi), d67.command, S(0.7), o67);
       sink += ts.slave.qddot_nominal.sum() + ts.max_scale + S(ts.feasible);  // sdot bounds: +-inf, no accel limits
-      sink += dual_task_time_scaling(pair67, qusing, qi, d67.command, S(0.7), o67).master.qdot_nominal.sum();
-      sink += dual_task_time_scaling(pair, qm, qsing, d66.command, S(0.7), o66).slave.qdot_nominal.sum();
+      sink += dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67).master.qdot_nominal.sum();
+      sink += dual_task_time_scaling(pair, ArmState(qm), ArmState(qsing), d66.command, S(0.7), o66).slave.qdot_nominal.sum();
     }
-    sink += inverse_kinematics(pair.slave(), target, Eigen::Matrix<S, 6, 1>(qs + qd)).q.sum();
-    sink += inverse_kinematics(c7, target7, seed7).q.sum();
-    sink += slave_position(pair, qm, g, qs).q.sum();
+    sink += inverse_kinematics(pair.slave(), Eigen::Matrix<S, 6, 1>(qs + qd), target).q.sum();
+    sink += inverse_kinematics(c7, seed7, target7).q.sum();
+    sink += slave_position(pair, ArmState(qm), ArmState(qs), g).q.sum();
     {  // the restart path: a tolerance never met, so every restart runs (bounded by the total)
       IkOptions<S> o;
       o.position_tolerance = std::numeric_limits<S>::min();
       o.max_total_iterations = 60;
-      sink += inverse_kinematics(c7, target7, Eigen::Matrix<S, 7, 1>::Zero().eval(), o).q.sum();
+      sink += inverse_kinematics(c7, Eigen::Matrix<S, 7, 1>::Zero().eval(), target7, o).q.sum();
     }
   }
   Eigen::internal::set_is_malloc_allowed(true);
@@ -163,7 +163,7 @@ TYPED_TEST(NoMalloc, RunTimeSizesThroughSolvers) {
   qs << S(0.2), S(0.5), S(-0.3), S(-1.2), S(0.4), S(1.7), S(0.1);
   const ArmState<S, X> ms(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(0.1)), Eigen::Matrix<S, X, 1>::Constant(6, S(-0.2)));
   const ArmState<S, X> ss(qs, Eigen::Matrix<S, X, 1>::Constant(7, S(0.05)));
-  const Grasp<S> g = closing_grasp(pair, qm, qs);
+  const Grasp<S> g = closing_grasp(pair, ArmState(qm), ArmState(qs));
   CooperationOptions<S> avoid, svd;
   avoid.null_space.objective = NullSpaceObjective::joint_limit_avoidance;
   avoid.null_space.gain = S(1);
@@ -173,7 +173,7 @@ TYPED_TEST(NoMalloc, RunTimeSizesThroughSolvers) {
   dopt.alignment = g.rotation().transpose();
   DualTaskOptions<S> dsvd = dopt;
   dsvd.damping = svd.damping;
-  const DualTaskMotion<S> cmd = dual_task_motion(pair, ms, ss, dopt.alignment);
+  const DualTaskMotion<S> cmd = dual_task_motion(pair, ms, ss, dopt);
   Vector6<S> e;
   e << S(0.004), S(-0.002), S(0.001), S(0.01), S(0.02), S(-0.01);
   RmrcOptions<S> rsvd;
@@ -194,7 +194,7 @@ TYPED_TEST(NoMalloc, RunTimeSizesThroughSolvers) {
     sink += slave.velocity(ms, ss, g, svd).qdot.sum() + slave.acceleration(ms, ss, g, avoid).qddot.sum();
     sink += dual.rates(ms, ss, cmd, dopt).slave.qdot.sum() + dual.rates(ms, ss, cmd, dsvd).master.qddot.sum();
     sink += rmrc.step(qs, e).q_next.sum() + rmrc.step(qs, e, rsvd).dq.sum();
-    sink += ik.solve(target, qs).q.sum() + ik.solve(target, qs, io).q.sum();
+    sink += ik.solve(qs, target).q.sum() + ik.solve(qs, target, io).q.sum();
   }
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_EQ(slave.rates(ms, ss, g, svd).status, Status::damped);

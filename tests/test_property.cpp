@@ -217,12 +217,12 @@ void check_rates(Report& rep, std::uint64_t idx, const char* kind, const Coopera
   const int nm = pair.master().size();
   const Eigen::Matrix<double, NM, 1> qmd = rng.vec<NM>(nm, 0.5), qmdd = rng.vec<NM>(nm, 1.0);
   const CooperationOptions<double> opt;
-  const auto v = slave_velocity(pair, qm, qmd, qs, g, opt);
+  const auto v = slave_velocity(pair, ArmState(qm, qmd), ArmState(qs), g, opt);
   rep.velocity.add(v.status, v.limits);
   if (!v.qdot.allFinite() || !std::isfinite(v.diagnostics.residual_norm)) rep.fail(idx, kind, "velocity not finite");
   const double sigma = sigma_min_svd(jacobian(pair.slave(), qs));
   check_status(rep, idx, kind, v, sigma, opt.damping, "slave_velocity");
-  const auto a = slave_acceleration(pair, qm, qmd, qmdd, qs, v.qdot, g, opt);
+  const auto a = slave_acceleration(pair, ArmState(qm, qmd, qmdd), ArmState(qs, v.qdot), g, opt);
   rep.acceleration.add(a.status, a.limits);
   if (!a.qddot.allFinite()) rep.fail(idx, kind, "acceleration not finite");
   check_status(rep, idx, kind, a, sigma, opt.damping, "slave_acceleration");
@@ -244,7 +244,7 @@ void check_rates(Report& rep, std::uint64_t idx, const char* kind, const Coopera
 
 /// Every closed-form branch of the PowerCube IK reproduces the target.
 void check_branches(Report& rep, std::uint64_t idx, const char* kind, const Chain<double, 6>& arm,
-                    const Pose<double>& target, const models::PowerCubeIkAll<double>& all) {
+                    const Pose<double>& target, const models::PowerCubeIkResult<double>& all) {
   for (int b = 0; b < all.count; ++b) {
     const Pose<double> T = forward_kinematics(arm, all.solutions[std::size_t(b)].q);
     const double e = std::max((T.translation() - target.translation()).norm(),
@@ -286,7 +286,7 @@ void case_powercube(Report& rep, std::uint64_t idx, const CooperativePair<double
   if (near_singular) qs(4) = rng.uniform(-2e-3, 2e-3);  // wrist near its singularity
   const Grasp<double> g = random_grasp(rng);
   const CooperativePair<double, 6, 6> pair(cell.master(), cell.slave(), closing_base(cell.master(), cell.slave(), qm, qs, g));
-  const Pose<double> target = slave_target(pair, qm, g);
+  const Pose<double> target = slave_target(pair, ArmState(qm), g);
   const auto all = models::powercube_ik_all(pair.slave(), target, qs);
   check_branches(rep, idx, kind, pair.slave(), target, all);
   const auto ik = models::powercube_ik_nearest(pair.slave(), target, qs);
@@ -309,7 +309,7 @@ void case_powercube(Report& rep, std::uint64_t idx, const CooperativePair<double
 void case_cell_unconstrained(Report& rep, std::uint64_t idx, const CooperativePair<double, 6, 6>& cell, Rng& rng) {
   const V6 qm = rng.in_limits(cell.master());
   const Grasp<double> g = random_grasp(rng);
-  const Pose<double> target = slave_target(cell, qm, g);
+  const Pose<double> target = slave_target(cell, ArmState(qm), g);
   const auto all = models::powercube_ik_all(cell.slave(), target, V6(rng.in_limits(cell.slave())));
   check_branches(rep, idx, "U", cell.slave(), target, all);
   const auto ik = models::powercube_ik_nearest(cell.slave(), target, V6(rng.in_limits(cell.slave())));
@@ -330,7 +330,7 @@ void case_arm7(Report& rep, std::uint64_t idx, const Chain<double, 7>& arm, Rng&
   const V7 seed = qs + rng.vec<7>(7, 0.05);
   IkOptions<double> opt;
   opt.max_iterations = 60;
-  const auto ik = slave_position(pair, qm, g, seed, opt);
+  const auto ik = slave_position(pair, ArmState(qm), ArmState(seed), g, opt);
   rep.position.add(ik.status);
   if (!ik.q.allFinite() || !ik.residual.allFinite() || !std::isfinite(ik.diagnostics.residual_norm))
     rep.fail(idx, "B", "IK output not finite");
@@ -347,17 +347,16 @@ void case_float(Report& rep, std::uint64_t idx, const CooperativePair<double, 6,
   const CooperativePair<double, 6, 6> pair(cell.master(), cell.slave(), closing_base(cell.master(), cell.slave(), qm, qs, g));
   const CooperativePair<float, 6, 6> pair_f = pair.cast<float>();
   const V6 qmd = rng.vec<6>(6, 0.5), qmdd = rng.vec<6>(6, 1.0);
-  const auto v = slave_velocity(pair, qm, qmd, qs, g);
-  const auto a = slave_acceleration(pair, qm, qmd, qmdd, qs, v.qdot, g);
+  const auto v = slave_velocity(pair, ArmState(qm, qmd), ArmState(qs), g);
+  const auto a = slave_acceleration(pair, ArmState(qm, qmd, qmdd), ArmState(qs, v.qdot), g);
   const Grasp<float> gf = g.cast<float>();
   const Eigen::Matrix<float, 6, 1> qmf = qm.cast<float>(), qsf = qs.cast<float>();
-  const auto vf = slave_velocity(pair_f, qmf, Eigen::Matrix<float, 6, 1>(qmd.cast<float>()), qsf, gf);
-  const auto af = slave_acceleration(pair_f, qmf, Eigen::Matrix<float, 6, 1>(qmd.cast<float>()),
-                                     Eigen::Matrix<float, 6, 1>(qmdd.cast<float>()), qsf,
-                                     Eigen::Matrix<float, 6, 1>(v.qdot.cast<float>()), gf);
+  const auto vf = slave_velocity(pair_f, ArmState(qmf, Eigen::Matrix<float, 6, 1>(qmd.cast<float>())), ArmState(qsf), gf);
+  const auto af = slave_acceleration(pair_f, ArmState(qmf, Eigen::Matrix<float, 6, 1>(qmd.cast<float>()), Eigen::Matrix<float, 6, 1>(qmdd.cast<float>())), ArmState(qsf, Eigen::Matrix<float, 6, 1>(v.qdot.cast<float>())),
+                                     gf);
   if (!vf.qdot.allFinite() || !af.qddot.allFinite()) rep.fail(idx, "F", "float output not finite");
   // Every float closed-form branch reproduces the float target.
-  const Pose<float> tf = slave_target(pair_f, qmf, gf);
+  const Pose<float> tf = slave_target(pair_f, ArmState(qmf), gf);
   const auto allf = models::powercube_ik_all(pair_f.slave(), tf, qsf);
   for (int b = 0; b < allf.count; ++b) {
     const Pose<float> T = forward_kinematics(pair_f.slave(), allf.solutions[std::size_t(b)].q);

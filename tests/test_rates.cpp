@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The one-tick solve (slave_rates), the ArmState forms, the run-time sized (Eigen::Dynamic) fast path of the damped
 // inverse, and the PowerCube IK's nearest-branch fast path (issue 12): each against the path it replaces.
-// (GCC's false -Wmaybe-uninitialized on PowerCubeIkAll's branch table is silenced for this target in
+// (GCC's false -Wmaybe-uninitialized on PowerCubeIkResult's branch table is silenced for this target in
 // tests/CMakeLists.txt.)
 #include <algorithm>
 #include <cmath>
@@ -74,7 +74,7 @@ void expect_rates_match_separate(const CooperativePair<S, NM, NS>& pair, const C
   for (int k = 0; k < cases; ++k) {
     const auto c = random_case(pair, rng);
     const auto r = slave_rates(pair, c.master, c.slave, c.grasp, opt);
-    const auto v = slave_velocity(pair, c.master, c.slave.q, c.grasp, opt);
+    const auto v = slave_velocity(pair, c.master, ArmState(c.slave.q), c.grasp, opt);
     const auto a = slave_acceleration(pair, c.master, c.slave, c.grasp, opt);
     ASSERT_EQ(r.status, v.status) << k;
     ASSERT_EQ(r.status, a.status) << k;
@@ -134,7 +134,7 @@ TEST(SlaveRates, ArmStateSizesAndNonFiniteInputsAnswerWithAStatus) {
   // The velocity level does not read the master's qddot nor the slave's qdot: their sizes do not matter there.
   ArmState<double, Eigen::Dynamic> m5 = m;
   m5.qddot.resize(0);
-  EXPECT_TRUE(usable(slave_velocity(dyn, m5, s.q, Graspd{}).status));
+  EXPECT_TRUE(usable(slave_velocity(dyn, m5, ArmState(s.q), Graspd{}).status));
   for (int which = 0; which < 6; ++which) {
     ArmState<double, Eigen::Dynamic> mm = m, ss = s;
     Graspd g;
@@ -412,7 +412,11 @@ TEST(Issue12Review, WristToleranceIgnoresRailTravelAndBaseOffset) {
   }
 }
 
-TEST(Issue12Review, WrongSizedVectorsOnAFixedSizePairAreInvalidInput) {
+// The 0.2 vector forms (deprecated in 0.3, kept for one release) still check sizes before they bind fixed-size
+// views: a state built from vectors cannot have the wrong size, a row of vectors can.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
+TEST(DeprecatedForms, WrongSizedVectorsOnAFixedSizePairAreInvalidInput) {
   const auto cell = models::powercube_cell<double>();
   for (int n : {0, 5, 7}) {
     const Eigen::VectorXd bad = Eigen::VectorXd::Zero(n), good = Eigen::VectorXd::Zero(6);
@@ -424,6 +428,40 @@ TEST(Issue12Review, WrongSizedVectorsOnAFixedSizePairAreInvalidInput) {
     EXPECT_TRUE(a.qddot.isZero());
   }
 }
+
+TEST(DeprecatedForms, AnswerAsTheirReplacements) {
+  const auto cell = models::powercube_cell<double>();
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  Vector6d qm, qs, qd = Vector6d::Constant(0.1), qdd = Vector6d::Constant(-0.2);
+  qm << -0.61, 1.82, -1.13, 0.83, -0.89, -0.61;
+  qs << 0.33, 1.29, -0.59, -0.49, -0.76, 0.37;
+  const ArmState<double, 6> m(qm, qd, qdd), s(qs, qd);
+  const Graspd g = closing_grasp(cell, m, s);
+  EXPECT_EQ(closing_grasp(cell, qm, qs).r, g.r);
+  EXPECT_EQ(constraint_residual(cell, qm, qs, g), constraint_residual(cell, m, s, g));
+  EXPECT_TRUE(slave_target(cell, qm, g).isApprox(slave_target(cell, m, g), 0.0));
+  EXPECT_EQ(slave_velocity(cell, qm, qd, qs, g).qdot, slave_velocity(cell, m, s, g).qdot);
+  EXPECT_EQ(slave_velocity(cell, m, qs, g).qdot, slave_velocity(cell, m, s, g).qdot);
+  EXPECT_EQ(slave_acceleration(cell, qm, qd, qdd, qs, qd, g).qddot, slave_acceleration(cell, m, s, g).qddot);
+  const Vector6d z = Vector6d::Constant(0.01);
+  const CooperationOptions<double> o{};
+  EXPECT_EQ(slave_rates(cell, m, s, g, o, z, z).qddot, slave_rates(cell, m, s, g, z, z, o).qddot);
+  EXPECT_EQ(slave_velocity(cell, m, qs, g, o, z).qdot, slave_velocity(cell, m, s, g, z, o).qdot);
+  EXPECT_EQ(slave_position(cell, qm, g, qs).q, slave_position(cell, m, s, g).q);
+  EXPECT_EQ(slave_time_scaling(cell, m, qs, g, 0.5).max_scale, slave_time_scaling(cell, m, s, g, 0.5).max_scale);
+  EXPECT_EQ(inverse_kinematics(cell.slave(), slave_target(cell, m, g), qs).q,
+            inverse_kinematics(cell.slave(), qs, slave_target(cell, m, g)).q);
+  DualTaskOptions<double> dopt;
+  dopt.alignment = g.rotation().transpose();
+  const DualTaskMotion<double> cmd = dual_task_motion(cell, m, s, dopt);
+  EXPECT_EQ(dual_task_motion(cell, m, s, dopt.alignment).relative.twist, cmd.relative.twist);
+  EXPECT_EQ(dual_task_jacobian(cell, qm, qs, dopt.alignment), dual_task_jacobian(cell, m, s, dopt));
+  EXPECT_EQ(dual_task_time_scaling(cell, qm, qs, cmd, 0.5, dopt).max_scale,
+            dual_task_time_scaling(cell, m, s, cmd, 0.5, dopt).max_scale);
+  const SlaveRates<double, 6> renamed = slave_rates(cell, m, s, g);  // the old names are aliases
+  EXPECT_EQ(renamed.qdot, slave_rates(cell, m, s, g).qdot);
+}
+#pragma GCC diagnostic pop
 
 TEST(Issue12Review, RedundantFastPathOnlyWhereItIsAccurate) {
   // kappa^2 eps decides: float redundant slaves, and double ones at large link scales, must not answer ok with an
@@ -438,7 +476,7 @@ TEST(Issue12Review, RedundantFastPathOnlyWhereItIsAccurate) {
     int ok = 0;
     for (int k = 0; k < 2000; ++k) {
       const auto c = random_case(pair, rng);
-      const auto r = slave_velocity(pair, c.master, c.slave.q, c.grasp);
+      const auto r = slave_velocity(pair, c.master, ArmState(c.slave.q), c.grasp);
       if (r.status != Status::ok) continue;
       ++ok;
       const double scale = double(jacobian(pair.slave(), c.slave.q).norm() * r.qdot.norm());

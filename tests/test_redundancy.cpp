@@ -93,7 +93,7 @@ TEST(Redundancy, TheTaskIsUnchangedByTheNullSpaceTerm) {
       const auto pair = closed_pair(master, slave, plan, qs, g);
       const double t = uniform(rng, 0, 5);
       const auto ms = plan.state(t);
-      const auto plain = slave_velocity(pair, ms, qs, g, with(NullSpaceObjective::none, 0));
+      const auto plain = slave_velocity(pair, ms, ArmState(qs), g, with(NullSpaceObjective::none, 0));
       if (plain.status != Status::ok) continue;
       const ArmState<double, 7> ss(qs, plain.qdot);
       const auto base = slave_rates(pair, ms, ss, g, with(NullSpaceObjective::none, 0));
@@ -105,12 +105,12 @@ TEST(Redundancy, TheTaskIsUnchangedByTheNullSpaceTerm) {
                                       std::pair{NullSpaceObjective::joint_limit_avoidance, 2.0},
                                       std::pair{NullSpaceObjective::none, 0.0}}) {
         const auto o = with(obj, gain);
-        const auto r = obj == NullSpaceObjective::none ? slave_rates(pair, ms, ss, g, o, z, zd) : slave_rates(pair, ms, ss, g, o);
+        const auto r = obj == NullSpaceObjective::none ? slave_rates(pair, ms, ss, g, z, zd, o) : slave_rates(pair, ms, ss, g, o);
         ASSERT_EQ(r.status, Status::ok);
         worst_v = std::max(worst_v, (J * r.qdot - b).norm() / std::max(1.0, b.norm()));
         worst_a = std::max(worst_a, (J * r.qddot + jdqd - a).norm() / std::max(1.0, a.norm()));
         least_change = std::min(least_change, (r.qdot - base.qdot).norm());
-        const auto v = obj == NullSpaceObjective::none ? slave_velocity(pair, ms, qs, g, o, z) : slave_velocity(pair, ms, qs, g, o);
+        const auto v = obj == NullSpaceObjective::none ? slave_velocity(pair, ms, ArmState(qs), g, z, o) : slave_velocity(pair, ms, ArmState(qs), g, o);
         ASSERT_EQ(v.status, Status::ok);
         EXPECT_LT((v.qdot - r.qdot).norm(), 1e-12 * std::max(1.0, r.qdot.norm()));
         ++cases;
@@ -153,7 +153,7 @@ TEST(Redundancy, AccelerationIntegratesToTheVelocitySolutionForEveryObjective) {
     const auto o = with(c.obj, c.gain);
     auto rates = [&](double t, const V7& q, const V7& qd) {
       const ArmState<double, 7> ss(q, qd);
-      const auto r = c.user ? slave_rates(pair, plan.state(t), ss, g, o, z_at(t), zd_at(t))
+      const auto r = c.user ? slave_rates(pair, plan.state(t), ss, g, z_at(t), zd_at(t), o)
                             : slave_rates(pair, plan.state(t), ss, g, o);
       EXPECT_EQ(r.status, Status::ok) << c.name << " t " << t;
       return r;
@@ -170,7 +170,7 @@ TEST(Redundancy, AccelerationIntegratesToTheVelocitySolutionForEveryObjective) {
       const V7 k4v = qd + dt * k3a, k4a = rates(t + dt, q + dt * k3v, k4v).qddot;
       q += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
       qd += dt / 6 * (k1a + 2 * k2a + 2 * k3a + k4a);
-      worst_residual = std::max(worst_residual, constraint_residual(pair, plan.q(t + dt), q, g).norm());
+      worst_residual = std::max(worst_residual, constraint_residual(pair, ArmState(plan.q(t + dt)), ArmState(q), g).norm());
     }
     const V7 v1 = rates(1.0, q, qd).qdot;
     const double rel = (qd - v1).norm() / v1.norm();
@@ -206,7 +206,7 @@ TEST(Redundancy, LimitAvoidanceKeepsASevenJointSlaveInsideWhereMinimumNormLeaves
       q += dt * s.qdot + 0.5 * dt * dt * s.qddot;
       qd = s.qdot + dt * s.qddot;
       r.min_margin = std::min(r.min_margin, limit_margin(pair.slave(), q));
-      r.max_residual = std::max(r.max_residual, constraint_residual(pair, plan.q(t + dt), q, g).norm());
+      r.max_residual = std::max(r.max_residual, constraint_residual(pair, ArmState(plan.q(t + dt)), ArmState(q), g).norm());
     }
     return r;
   };
@@ -293,8 +293,8 @@ TEST(Redundancy, TheObjectivesDescendTheirCosts) {
           b(i) -= 1e-7;
           grad(i) = (cost(obj, a) - cost(obj, b)) / 2e-7;
         }
-        const auto plain = slave_velocity(pair, ms, qs, g, with(NullSpaceObjective::none, 0));
-        const auto with_obj = slave_velocity(pair, ms, qs, g, with(obj, 1.0));
+        const auto plain = slave_velocity(pair, ms, ArmState(qs), g, with(NullSpaceObjective::none, 0));
+        const auto with_obj = slave_velocity(pair, ms, ArmState(qs), g, with(obj, 1.0));
         if (plain.status != Status::ok || with_obj.status != Status::ok) continue;
         const double d = grad.dot(with_obj.qdot) - grad.dot(plain.qdot);
         worst = std::max(worst, d / std::max(1.0, grad.norm()));
@@ -346,7 +346,7 @@ TEST(Redundancy, TheObjectiveHasItsDocumentedValue) {
     }
     for (const auto& [obj, z] : {std::pair{NullSpaceObjective::joint_centering, zc},
                                  std::pair{NullSpaceObjective::joint_limit_avoidance, za}}) {
-      const auto v = slave_velocity(pair, still, qs, g, with(obj, 1.5));
+      const auto v = slave_velocity(pair, still, ArmState(qs), g, with(obj, 1.5));
       if (v.status != Status::ok) continue;  // damped near a singularity: J^+ is not the pseudo-inverse there
       const V7 expected = n * n.dot(z);
       EXPECT_LT((v.qdot - expected).norm(), 1e-10 * std::max(1.0, expected.norm())) << k;
@@ -386,7 +386,7 @@ TEST(Redundancy, CapsLockedJointsAndJointsAtTheirLimits) {
   const ArmState<double, 6> still(plan.q(0), V6::Zero());
   {
     const auto pair = closed_pair(master, unlimited_speed, plan, qs, g);
-    const auto v = slave_velocity(pair, still, qs, g, with(NullSpaceObjective::joint_limit_avoidance, 1.0));
+    const auto v = slave_velocity(pair, still, ArmState(qs), g, with(NullSpaceObjective::joint_limit_avoidance, 1.0));
     ASSERT_EQ(v.status, Status::ok);
     // |z_i| <= k rho_i, so |N z|_i <= |z| <= k max rho (about 1e5 rad/s without the cap).
     double rho_max = 0;
@@ -401,7 +401,7 @@ TEST(Redundancy, CapsLockedJointsAndJointsAtTheirLimits) {
     V7 q2 = mid_range_q(base7, rng, 0.5);
     q2(2) = base7.joint(2).limits().upper - 0.3;  // the locked joint off centre
     const auto pair = closed_pair(master, locked, plan, q2, g);
-    const auto v = slave_velocity(pair, still, q2, g, with(NullSpaceObjective::joint_centering, 1.0));
+    const auto v = slave_velocity(pair, still, ArmState(q2), g, with(NullSpaceObjective::joint_centering, 1.0));
     ASSERT_EQ(v.status, Status::ok);
     EXPECT_GT(v.qdot.norm(), 1e-4) << "a locked joint must not switch the objective off";
   }
@@ -411,12 +411,12 @@ TEST(Redundancy, CapsLockedJointsAndJointsAtTheirLimits) {
     q3(4) = base7.joint(4).limits().lower - 0.02;
     const auto pair = closed_pair(master, base7, plan, q3, g);
     // z alone, without the projection: through the user-z path (objective none) against the objective's.
-    const auto v = slave_velocity(pair, still, q3, g, with(NullSpaceObjective::joint_limit_avoidance, 1.0));
+    const auto v = slave_velocity(pair, still, ArmState(q3), g, with(NullSpaceObjective::joint_limit_avoidance, 1.0));
     ASSERT_EQ(v.status, Status::ok);
     V7 z = V7::Zero();
     z(1) = -base7.joint(1).limits().velocity;
     z(4) = base7.joint(4).limits().velocity;
-    const auto u = slave_velocity(pair, still, q3, g, with(NullSpaceObjective::none, 0), z);
+    const auto u = slave_velocity(pair, still, ArmState(q3), g, z, with(NullSpaceObjective::none, 0));
     EXPECT_LT((v.qdot - u.qdot).norm(), 1e-12) << "both joints beyond their limits are pushed inward at their caps";
   }
 }
@@ -439,7 +439,7 @@ TEST(Redundancy, OptionsAndInputsAtTheirBounds) {
   }
   auto bad_kind = with(NullSpaceObjective::joint_centering, 1);
   bad_kind.null_space.objective = static_cast<NullSpaceObjective>(7);
-  EXPECT_EQ(slave_velocity(pair, ms, qs, g, bad_kind).status, Status::invalid_input);
+  EXPECT_EQ(slave_velocity(pair, ms, ArmState(qs), g, bad_kind).status, Status::invalid_input);
   // Gain 0 and huge: 0 is the minimum-norm solution bit for bit; a huge gain is capped at the speed limits.
   const auto none = slave_rates(pair, ms, ss, g, with(NullSpaceObjective::none, 0));
   const auto zero = slave_rates(pair, ms, ss, g, with(NullSpaceObjective::joint_limit_avoidance, 0));
@@ -452,16 +452,16 @@ TEST(Redundancy, OptionsAndInputsAtTheirBounds) {
   V7 at = qs;
   at(1) = slave.joint(1).limits().upper + 0.01;
   at(3) = slave.joint(3).limits().lower;
-  const auto edge = slave_velocity(pair, ms, at, g, with(NullSpaceObjective::joint_limit_avoidance, 1));
+  const auto edge = slave_velocity(pair, ms, ArmState(at), g, with(NullSpaceObjective::joint_limit_avoidance, 1));
   EXPECT_TRUE(edge.qdot.allFinite());
   // User z: NaN and Inf are non-finite inputs; every output is zero.
   V7 bad = V7::Zero();
   bad(2) = std::nan("");
-  const auto r = slave_rates(pair, ms, ss, g, with(NullSpaceObjective::none, 0), bad, V7::Zero().eval());
+  const auto r = slave_rates(pair, ms, ss, g, bad, V7::Zero().eval(), with(NullSpaceObjective::none, 0));
   EXPECT_EQ(r.status, Status::non_finite_input);
   EXPECT_TRUE(r.qdot.isZero() && r.qddot.isZero());
   bad(2) = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(slave_velocity(pair, ms, qs, g, with(NullSpaceObjective::none, 0), bad).status, Status::non_finite_input);
+  EXPECT_EQ(slave_velocity(pair, ms, ArmState(qs), g, bad, with(NullSpaceObjective::none, 0)).status, Status::non_finite_input);
   // Run-time sizes: a z of the wrong size is invalid_input.
   using ChainX = Chain<double, Eigen::Dynamic>;
   const ChainX sd(ChainX::Joints(slave.joints().begin(), slave.joints().end()), slave.tool());
@@ -470,8 +470,8 @@ TEST(Redundancy, OptionsAndInputsAtTheirBounds) {
   const ArmState<double, Eigen::Dynamic> msd(Eigen::VectorXd(ms.q), Eigen::VectorXd(ms.qdot), Eigen::VectorXd(ms.qddot));
   const ArmState<double, Eigen::Dynamic> ssd(Eigen::VectorXd(qs), Eigen::VectorXd::Zero(7));
   const Eigen::VectorXd z6 = Eigen::VectorXd::Zero(6), z7 = Eigen::VectorXd::Zero(7);
-  EXPECT_EQ(slave_rates(pd, msd, ssd, g, with(NullSpaceObjective::none, 0), z6, z7).status, Status::invalid_input);
-  const auto dyn = slave_rates(pd, msd, ssd, g, with(NullSpaceObjective::joint_centering, 1), z7, z7);
+  EXPECT_EQ(slave_rates(pd, msd, ssd, g, z6, z7, with(NullSpaceObjective::none, 0)).status, Status::invalid_input);
+  const auto dyn = slave_rates(pd, msd, ssd, g, z7, z7, with(NullSpaceObjective::joint_centering, 1));
   const auto fix = slave_rates(pair, ms, ss, g, with(NullSpaceObjective::joint_centering, 1));
   EXPECT_LT((dyn.qdot - fix.qdot).norm(), 1e-12);
   EXPECT_LT((dyn.qddot - fix.qddot).norm(), 1e-10);
@@ -499,7 +499,7 @@ TEST(Redundancy, FloatTaskUnchanged) {
   const CooperativePair<float, 6, 7> pair(master, slave, Pose<float>::Identity());
   CooperationOptions<float> o;
   const ArmState<float, 6> ms(qm, qdm, qddm);
-  const auto v0 = slave_velocity(pair, ms, qs, g, o);
+  const auto v0 = slave_velocity(pair, ms, ArmState(qs), g, o);
   ASSERT_TRUE(usable(v0.status));
   const ArmState<float, 7> ss(qs, v0.qdot);
   const auto a = slave_rates(pair, ms, ss, g, o);

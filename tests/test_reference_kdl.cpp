@@ -411,14 +411,14 @@ PairErrors compare_pair(const Chain<S, NM>& master, Robot& rm, const Chain<S, NS
 
     // Eqs 5-6: O1_T_T1 = B^-1 T2 G.
     const KDL::Frame target = Bk.Inverse() * m.T * G;
-    const Pose<S> t = slave_target(pair, qm_s, g_s);
+    const Pose<S> t = slave_target(pair, ArmState(qm_s), g_s);
     e.target_position(abs_err(t.translation(), eig(target.p)));
     e.target_rotation(abs_err(t.linear(), eig(target.M)));
 
     // Residual [p_target - p1; log(R_target R1^T)] in O2: KDL::diff(actual, target).
     const KDL::Twist d = KDL::diff(Bk * s.T, m.T * G);
     if (d.rot.Norm() < kMaxResidualAngle)
-      e.residual(abs_err(constraint_residual(pair, qm_s, qs_s, g_s), eig(d)));
+      e.residual(abs_err(constraint_residual(pair, ArmState(qm_s), ArmState(qs_s), g_s), eig(d)));
     else
       ++e.skipped_residual_angle;
 
@@ -431,7 +431,7 @@ PairErrors compare_pair(const Chain<S, NM>& master, Robot& rm, const Chain<S, NS
     const Eigen::Matrix3d Rb = B.linear();
     const Vec6d b1 = to_o1(Rb, demanded_twist(m, qdm, g));
     const Eigen::VectorXd qds_ref = min_norm_solve(s.J, b1);
-    const auto vel = slave_velocity(pair, qm_s, qdm_s, qs_s, g_s, opt);
+    const auto vel = slave_velocity(pair, ArmState(qm_s, qdm_s), ArmState(qs_s), g_s, opt);
     if (vel.status != Status::ok) ++e.not_ok;
     e.velocity(rel_err(vel.qdot, qds_ref));
 
@@ -439,7 +439,7 @@ PairErrors compare_pair(const Chain<S, NM>& master, Robot& rm, const Chain<S, NS
     const Eigen::Matrix<S, NS, 1> qds_s = qds.cast<S>();
     const KdlState s2 = kdl_state(rs, qs, qds);
     const Vec6d acc1 = to_o1(Rb, demanded_acceleration(m, qdm, qddm, g));
-    const auto acc = slave_acceleration(pair, qm_s, qdm_s, qddm_s, qs_s, qds_s, g_s, opt);
+    const auto acc = slave_acceleration(pair, ArmState(qm_s, qdm_s, qddm_s), ArmState(qs_s, qds_s), g_s, opt);
     if (acc.status != Status::ok) ++e.not_ok;
     const Eigen::VectorXd qdd = acc.qddot.template cast<double>();
     // Relative to the larger of the two terms the solve balances (the demanded acceleration and Jdot qdot).
@@ -748,8 +748,8 @@ TEST(ReferenceKdl, RedundantSlaveAccelerationIsDerivativeOfMinimumNormVelocity) 
         if (sigma_min(s.J) < kSigmaMin) continue;
         CooperationOptions<double> opt;
         opt.check_limits = false;
-        const auto vel = slave_velocity(pair, qm, qdm, qs, g, opt);
-        const auto acc = slave_acceleration(pair, qm, qdm, qddm, qs, vel.qdot, g, opt);
+        const auto vel = slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), g, opt);
+        const auto acc = slave_acceleration(pair, ArmState(qm, qdm, qddm), ArmState(qs, vel.qdot), g, opt);
         ASSERT_EQ(vel.status, Status::ok);
         ASSERT_EQ(acc.status, Status::ok);
         const KdlState m = kdl_state(rm, qm, qdm);
@@ -799,7 +799,7 @@ TEST(ReferenceKdl, IntegratedRedundantSlavesAreFlaggedBeforeTheyLeaveTheirLimits
       const double dt = 1e-3;
       for (int k = 0; k < 1000; ++k) {
         const Eigen::VectorXd qm = qm0 + qdm * (k * dt);
-        const auto v = slave_velocity(pair, qm, qdm, qs, gs, opt);
+        const auto v = slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), gs, opt);
         if (!usable(v.status)) break;  // a singular slave: the run ends here, honestly
         if (v.limits.any()) {
           EXPECT_FALSE(v.ok());
@@ -1108,7 +1108,7 @@ DualErrors compare_dual(const Chain<S, NM>& master, Robot& rm, const Chain<S, NS
     const Eigen::Matrix<S, NS, 1> qs = c.qs.cast<S>(), qds = c.qds.cast<S>(), qdds = c.qdds.cast<S>();
     const Eigen::Matrix<S, 3, 3> C = c.C.cast<S>();
 
-    const DualTaskJacobian<S, NM, NS> J = dual_task_jacobian(pair, qm, qs, C);
+    const DualTaskJacobian<S, NM, NS> J = dual_task_jacobian(pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(C));
     JointVector<S, dual_size<NM, NS>> x(qm.size() + qs.size());
     x << qdm, qds;
     const Eigen::Matrix<S, 12, 1> Jx = J * x;
@@ -1116,7 +1116,7 @@ DualErrors compare_dual(const Chain<S, NM>& master, Robot& rm, const Chain<S, NS
     e.jac_rel(rel_err(Jx.template tail<6>(), ref.rel_twist));
 
     const DualTaskMotion<S> mo =
-        dual_task_motion(pair, ArmState<S, NM>(qm, qdm, qddm), ArmState<S, NS>(qs, qds, qdds), C);
+        dual_task_motion(pair, ArmState<S, NM>(qm, qdm, qddm), ArmState<S, NS>(qs, qds, qdds), coopkin::test::aligned_options(C));
     e.abs_position(abs_err(mo.absolute.pose.translation(), eig(ref.A.p)));
     e.abs_rotation(abs_err(mo.absolute.pose.linear(), eig(ref.A.M)));
     e.rel_position(abs_err(mo.relative.pose.translation(), eig(ref.G.p)));

@@ -160,8 +160,8 @@ double acceleration_vs_velocity_derivative(const CooperativePair<S, NM, NS>& pai
                                            const Grasp<S>& g) {
   CooperationOptions<S> o;
   o.check_limits = false;
-  const auto v0 = slave_velocity(pair, q2, qd2, q1, g, o);
-  const auto a = slave_acceleration(pair, q2, qd2, qdd2, q1, v0.qdot, g, o);
+  const auto v0 = slave_velocity(pair, ArmState(q2, qd2), ArmState(q1), g, o);
+  const auto a = slave_acceleration(pair, ArmState(q2, qd2, qdd2), ArmState(q1, v0.qdot), g, o);
   if (v0.status != Status::ok || a.status != Status::ok) return -1;  // damped: not the exact derivative
   const S h = S(1e-5);
   auto vel_at = [&](S t) {
@@ -171,7 +171,7 @@ double acceleration_vs_velocity_derivative(const CooperativePair<S, NM, NS>& pai
     const Eigen::Matrix<S, NM, 1> q2t = q2 + t * qd2 + S(0.5) * t * t * qdd2;
     const Eigen::Matrix<S, NM, 1> qd2t = qd2 + t * qdd2;
     const Eigen::Matrix<S, NS, 1> q1t = q1 + t * v0.qdot + S(0.5) * t * t * a.qddot;
-    return Eigen::Matrix<S, NS, 1>(slave_velocity(pair, q2t, qd2t, q1t, gt, o).qdot);
+    return Eigen::Matrix<S, NS, 1>(slave_velocity(pair, ArmState(q2t, qd2t), ArmState(q1t), gt, o).qdot);
   };
   const Eigen::Matrix<S, NS, 1> fd = (vel_at(h) - vel_at(-h)) / (S(2) * h);
   return (fd - a.qddot).norm() / fd.norm();
@@ -244,7 +244,7 @@ TEST(ReviewLongChain, FixedSize40SlaveFlagsJoint35) {
   qdm << 0.2, -0.1, 0.1, 0.3, 0.2, -0.2;
   Grasp<S> g;
   const Pose<S> base = forward_kinematics(master, qm) * forward_kinematics(chain, q).inverse();
-  const auto v_free = slave_velocity(CooperativePair<S, 6, n>(master, chain, base), qm, qdm, q, g);
+  const auto v_free = slave_velocity(CooperativePair<S, 6, n>(master, chain, base), ArmState(qm, qdm), ArmState(q), g);
   ASSERT_TRUE(usable(v_free.status));
   ASSERT_TRUE(v_free.limits.none());
   JointLimits<S> slow = lim;
@@ -252,7 +252,7 @@ TEST(ReviewLongChain, FixedSize40SlaveFlagsJoint35) {
   js[static_cast<std::size_t>(j)] = Joint<S>::revolute(js[static_cast<std::size_t>(j)].origin(),
                                                        js[static_cast<std::size_t>(j)].axis(), slow);
   const CooperativePair<S, 6, n> pair(master, Chain<S, n>(js, chain.tool()), base);
-  const auto v = slave_velocity(pair, qm, qdm, q, g);
+  const auto v = slave_velocity(pair, ArmState(qm, qdm), ArmState(q), g);
   EXPECT_EQ(v.limits.first(), j);
   EXPECT_TRUE(v.limits.has(j, Limit::velocity));
   EXPECT_FALSE(v.ok());
@@ -260,7 +260,7 @@ TEST(ReviewLongChain, FixedSize40SlaveFlagsJoint35) {
   typename Chain<S, Eigen::Dynamic>::Joints jx(js.begin(), js.end());
   const CooperativePair<S, 6, Eigen::Dynamic> px(master, Chain<S, Eigen::Dynamic>(jx, chain.tool()), base);
   const Eigen::Matrix<S, Eigen::Dynamic, 1> qx = q;
-  const auto vx = slave_velocity(px, qm, qdm, qx, g);
+  const auto vx = slave_velocity(px, ArmState(qm, qdm), ArmState(qx), g);
   EXPECT_EQ(vx.status, v.status);
   EXPECT_LT((vx.qdot - v.qdot).norm(), 1e-12 * (1 + v.qdot.norm()));
 }
@@ -284,7 +284,7 @@ TEST(ReviewStatus, ZeroThresholdsOnExactlySingularJacobianSayOk) {
   o.damping.damping_threshold = 0;
   o.damping.singular_threshold = 0;
   ASSERT_TRUE(o.valid());
-  const auto v = slave_velocity(pair, qm, qdm, qs, g, o);
+  const auto v = slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), g, o);
   std::printf("[ review ] zero thresholds, exact singularity: status %s sigma_min %.3g residual %.3g\n",
               to_string(v.status), v.diagnostics.min_singular_value, v.diagnostics.residual_norm);
   if (v.status == Status::ok) {
@@ -317,7 +317,7 @@ TEST(ReviewIk, RespectLimitsOffPrismaticBeyondItsRangeIsNotUnreachable) {
   Eigen::Matrix<S, 6, 1> seed = q_goal;
   seed(2) = 0.1;
   seed(0) += 0.05;
-  const auto r = inverse_kinematics(arm, target, seed, o);
+  const auto r = inverse_kinematics(arm, seed, target, o);
   std::printf("[ review ] respect_limits off, prismatic target 0.6 m in [0, 0.2]: %s after %d iterations\n",
               to_string(r.status), r.diagnostics.iterations);
   EXPECT_NE(r.status, Status::unreachable) << "the target is reachable: q_goal reaches it exactly";
@@ -347,7 +347,7 @@ TEST(ReviewIk, ExtremeOptionsAreBoundedAndHonest) {
   for (int k = 0; k < 20; ++k) {
     const auto q_goal = random_q(arm, rng);
     const auto seed = random_q(arm, rng);
-    const auto r = inverse_kinematics(arm, forward_kinematics(arm, q_goal), seed, o);
+    const auto r = inverse_kinematics(arm, seed, forward_kinematics(arm, q_goal), o);
     if (r.status == Status::ok) {
       ++oks;
       EXPECT_LE(r.residual.norm(), 1e-300);
@@ -407,7 +407,7 @@ TEST(ReviewChain, ChainOfAcceptedNearRotationsGivesFkThatIkRefuses) {
   const Pose<S> T = forward_kinematics(arm, q);
   const double err = (T.linear().transpose() * T.linear() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   std::printf("[ review ] 7 accepted near-rotations: FK tool |R^T R - I| = %.3g (tolerance 1e-6)\n", err);
-  const auto r = inverse_kinematics(arm, T, q);
+  const auto r = inverse_kinematics(arm, q, T);
   EXPECT_NE(r.status, Status::invalid_input) << "IK refuses the chain's own FK at the solution itself";
 }
 
@@ -450,15 +450,15 @@ TEST(ReviewStatus, HugeMaxDampingGivesUsableZeroVelocity) {
   CooperationOptions<S> o;
   o.damping.max_damping = 1e200;  // beyond DampingOptions::max_damping_bound: refused
   EXPECT_FALSE(o.valid());
-  EXPECT_EQ(slave_velocity(pair, qm, qdm, qs, g, o).status, Status::invalid_input);
+  EXPECT_EQ(slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), g, o).status, Status::invalid_input);
   o.damping.max_damping = DampingOptions<S>::max_damping_bound;  // the largest valid value
   ASSERT_TRUE(o.valid());
-  const auto v = slave_velocity(pair, qm, qdm, qs, g, o);
+  const auto v = slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), g, o);
   std::printf("[ review ] max_damping 1e200: status %s sigma_min %.3g |qdot| %.3g residual %.3g\n",
               to_string(v.status), v.diagnostics.min_singular_value, v.qdot.norm(), v.diagnostics.residual_norm);
   if (usable(v.status)) {
     // the demanded twist is ~0.1 m/s / rad/s: a usable answer should remove most of it
-    const auto v_default = slave_velocity(pair, qm, qdm, qs, g);
+    const auto v_default = slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), g);
     EXPECT_GT(v.qdot.norm(), 0.1 * v_default.qdot.norm())
         << "usable status for a (near) zero answer; default options give |qdot| " << v_default.qdot.norm();
   }

@@ -44,7 +44,7 @@ struct Cell {
     dyn = PairD(dynamic_copy(robots::ur5e<S>()), dynamic_copy(robots::iiwa14<S>()), B);
     qm << S(0.1), S(-1.2), S(1.3), S(-0.4), S(0.5), S(0.6);
     qs << S(0.2), S(0.5), S(-0.3), S(-1.2), S(0.4), S(0.7), S(0.1);
-    grasp = closing_grasp(fixed, qm, qs);
+    grasp = closing_grasp(fixed, ArmState(qm), ArmState(qs));
     grasp.theta_dot = S(0.3);
     grasp.r_dot = Vec3<S>(S(0.01), S(0), S(-0.02));
   }
@@ -101,14 +101,14 @@ TYPED_TEST(Solvers, SlaveSolverIsTheFreeFunctionAndTheFixedSizeCall) {
       if (!svd_path) {
         EXPECT_TRUE(same(r.qdot, free_f.qdot) && same(r.qddot, free_f.qddot)) << "k " << k << ": fixed and Dynamic differ";
         EXPECT_EQ(r.diagnostics.min_singular_value, free_f.diagnostics.min_singular_value);
-        EXPECT_EQ(r.acceleration_residual_norm, free_f.acceleration_residual_norm);
+        EXPECT_EQ(r.diagnostics.acceleration_residual_norm, free_f.diagnostics.acceleration_residual_norm);
       } else {
         EXPECT_TRUE(close(r.qdot, free_f.qdot, tol) && close(r.qddot, free_f.qddot, tol)) << "k " << k;
       }
       EXPECT_EQ(r.closed, free_f.closed);
       EXPECT_EQ(r.diagnostics.closure_position, free_f.diagnostics.closure_position);
       const auto& v = solver.velocity(md, sd, c.grasp, o);
-      const auto vf = slave_velocity(c.fixed, mf, qs, c.grasp, o);
+      const auto vf = slave_velocity(c.fixed, mf, ArmState(qs), c.grasp, o);
       EXPECT_EQ(v.status, vf.status);
       EXPECT_TRUE(svd_path ? close(v.qdot, vf.qdot, tol) : same(v.qdot, vf.qdot)) << k;
       const auto& a = solver.acceleration(md, sd, c.grasp, o);
@@ -158,7 +158,7 @@ TYPED_TEST(Solvers, DualTaskSolverIsTheFreeFunctionAndTheFixedSizeCall) {
   o.null_space.gain = S(0.5);
   const ArmState<S, 6> m0(c.qm, Eigen::Matrix<S, 6, 1>::Zero());
   const ArmState<S, 7> s0(c.qs, Eigen::Matrix<S, 7, 1>::Zero());
-  DualTaskMotion<S> cmd = dual_task_motion(c.fixed, m0, s0, o.alignment);
+  DualTaskMotion<S> cmd = dual_task_motion(c.fixed, m0, s0, o);
   cmd.absolute.twist << S(0.05), S(0), S(-0.02), S(0), S(0.1), S(0);
   for (int k = 0; k < 10; ++k) {
     Eigen::Matrix<S, 7, 1> qs = c.qs;
@@ -251,9 +251,9 @@ TYPED_TEST(Solvers, IkSolverIsTheFixedSizeIkOnEveryTarget) {
       }
       const Pose<S> T = forward_kinematics(fixed, qt);
       const Eigen::Matrix<S, Eigen::Dynamic, 1> seed_d = seed;
-      const auto& r = solver.solve(T, seed_d, o);
-      const auto f = inverse_kinematics(fixed, T, seed, o);
-      const auto d = inverse_kinematics(solver.chain(), T, seed_d, o);
+      const auto& r = solver.solve(seed_d, T, o);
+      const auto f = inverse_kinematics(fixed, seed, T, o);
+      const auto d = inverse_kinematics(solver.chain(), seed_d, T, o);
       if (!(r.status == f.status && same(r.q, f.q) && same(d.q, f.q) &&
             r.diagnostics.iterations == f.diagnostics.iterations))
         ++differ;
@@ -284,7 +284,7 @@ TEST(SolversSizes, SixEightAndFortyJoints) {
     SlaveSolver<S, Eigen::Dynamic, Eigen::Dynamic> solver(pair);
     const Eigen::VectorXd qs = Eigen::VectorXd::LinSpaced(n, 0.1, 0.4);
     const ArmState<S, Eigen::Dynamic> md(c.qm, Eigen::Matrix<S, 6, 1>::Constant(0.1)), sd(qs, Eigen::VectorXd::Zero(n));
-    const Grasp<S> g = closing_grasp(pair, c.qm, qs);
+    const Grasp<S> g = closing_grasp(pair, md, sd);
     const auto& r = solver.rates(md, sd, g);
     const auto f = slave_rates(pair, md, sd, g);
     EXPECT_TRUE(usable(r.status)) << n << " " << to_string(r.status);

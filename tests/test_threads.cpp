@@ -53,12 +53,12 @@ template <int NM, int NS>
 Outputs<NS> solve_all(const CooperativePair<double, NM, NS>& pair, const Inputs<NM, NS>& in) {
   Outputs<NS> out;
   for (int k = 0; k < kCases; ++k) {
-    const auto v = slave_velocity(pair, in.qm[k], in.qmd[k], in.qs[k], in.grasp[k]);
-    const auto a = slave_acceleration(pair, in.qm[k], in.qmd[k], in.qmdd[k], in.qs[k], in.qsd[k], in.grasp[k]);
+    const auto v = slave_velocity(pair, ArmState(in.qm[k], in.qmd[k]), ArmState(in.qs[k]), in.grasp[k]);
+    const auto a = slave_acceleration(pair, ArmState(in.qm[k], in.qmd[k], in.qmdd[k]), ArmState(in.qs[k], in.qsd[k]), in.grasp[k]);
     IkOptions<double> ik;
     ik.max_iterations = 30;
-    const auto p = slave_position(pair, in.qm[k], in.grasp[k], in.qs[k], ik);
-    const Vec6<double> e = constraint_residual(pair, in.qm[k], in.qs[k], in.grasp[k]);
+    const auto p = slave_position(pair, ArmState(in.qm[k]), ArmState(in.qs[k]), in.grasp[k], ik);
+    const Vec6<double> e = constraint_residual(pair, ArmState(in.qm[k]), ArmState(in.qs[k]), in.grasp[k]);
     const auto r = rmrc_step(pair.slave(), in.qs[k], Vec6<double>(1e-3 * e));
     out.qdot.push_back(v.qdot);
     out.qddot.push_back(a.qddot);

@@ -109,7 +109,7 @@ CooperationOptions<S> brute_options() {
 
 /// slave_rates' flags for the explicitly scaled inputs at (s, sdot), slave qdot = s V.
 template <typename S, int NM, int NS>
-JointFlags<NS> flags_at(const Instant<S, NM, NS>& in, const TimeScaling<S, NS>& ts, S s, S sd) {
+JointFlags<NS> flags_at(const Instant<S, NM, NS>& in, const TimeScalingResult<S, NS>& ts, S s, S sd) {
   const ArmState<S, NS> slave(in.qs, JointVector<S, NS>(s * ts.qdot_nominal));
   const auto r = slave_rates(in.pair, scaled(in.master, s, sd), slave, scaled(in.grasp, s, sd), brute_options<S>());
   EXPECT_TRUE(usable(r.status)) << to_string(r.status);
@@ -133,7 +133,7 @@ double check_identity(const Chain<S, NM>& m, const Chain<S, NS>& sl, std::mt1993
   with_feedback.accel_damping = S(20);
   for (int t = 0; t < trials; ++t) {
     const auto in = random_instant(m, sl, rng);
-    const auto ts = slave_time_scaling(in.pair, in.master, in.qs, in.grasp, S(1), with_feedback);
+    const auto ts = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(1), with_feedback);
     if (!usable(ts.status)) continue;
     ++usable_cases;
     damped += ts.status == Status::damped;
@@ -141,7 +141,7 @@ double check_identity(const Chain<S, NM>& m, const Chain<S, NS>& sl, std::mt1993
     o.check_limits = false;
     for (int k = 0; k < 4; ++k) {
       const S s = S(us(rng)), sd = S(usd(rng));
-      const auto v = slave_velocity(in.pair, scaled(in.master, s, sd), in.qs, scaled(in.grasp, s, sd), o);
+      const auto v = slave_velocity(in.pair, scaled(in.master, s, sd), ArmState(in.qs), scaled(in.grasp, s, sd), o);
       const ArmState<S, NS> slave(in.qs, JointVector<S, NS>(s * ts.qdot_nominal));
       const auto a = slave_acceleration(in.pair, scaled(in.master, s, sd), slave, scaled(in.grasp, s, sd), o);
       EXPECT_EQ(v.status, ts.status);
@@ -167,7 +167,7 @@ double check_identity(const Chain<S, NM>& m, const Chain<S, NS>& sl, std::mt1993
 /// none: v_i = f_i |V_i|, a_i = g_i^2 |A_i| with f_i, g_i uniform in [0.3, 2.5] (the steady bounds f_i and g_i).
 template <typename S, int NM, int NS>
 Instant<S, NM, NS> with_random_limits(const Instant<S, NM, NS>& in, std::mt19937& rng) {
-  const auto ts = slave_time_scaling(in.pair, in.master, in.qs, in.grasp, S(1));
+  const auto ts = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(1));
   std::uniform_real_distribution<double> u(0.3, 2.5);
   JointVector<S, NS> vel(in.qs.size()), acc(in.qs.size());
   for (int i = 0; i < in.qs.size(); ++i) {
@@ -188,7 +188,7 @@ struct ScanStats {
 /// (2) max_scale against a scan of s over [0, 1] judged by slave_rates' flags (sdot = 0).
 template <typename S, int NM, int NS>
 void check_max_scale(const Instant<S, NM, NS>& in, ScanStats& st) {
-  const auto ts = slave_time_scaling(in.pair, in.master, in.qs, in.grasp, S(1));
+  const auto ts = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(1));
   ASSERT_TRUE(usable(ts.status));
   const Limit kinds = Limit::velocity | Limit::acceleration;
   const int n = TsTol<S>::scale_grid;
@@ -212,7 +212,7 @@ void check_max_scale(const Instant<S, NM, NS>& in, ScanStats& st) {
     st.worst_scale = std::max(st.worst_scale, rel);
   }
   // At max_scale itself the result's own checks pass exactly (it is rounded down onto them).
-  const auto at = slave_time_scaling(in.pair, in.master, in.qs, in.grasp, ts.max_scale);
+  const auto at = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, ts.max_scale);
   EXPECT_TRUE(at.ok()) << "feasible " << at.feasible << " speed " << at.speed_feasible;
   if (ts.max_scale < S(1)) {
     ASSERT_GE(ts.limiting_joint, 0);
@@ -233,7 +233,7 @@ void check_max_scale(const Instant<S, NM, NS>& in, ScanStats& st) {
 /// (3) The sdot interval at scale s against a scan of sdot judged by slave_rates' acceleration flags.
 template <typename S, int NM, int NS>
 void check_sdot_interval(const Instant<S, NM, NS>& in, S s, ScanStats& st) {
-  const auto ts = slave_time_scaling(in.pair, in.master, in.qs, in.grasp, s);
+  const auto ts = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, s);
   ASSERT_TRUE(usable(ts.status));
   ASSERT_TRUE(std::isfinite(double(ts.sdot_min)) && std::isfinite(double(ts.sdot_max)));  // every limit is finite
   // Scan range: around the interval when there is one; else where any joint with V_i != 0 could allow an sdot.
@@ -313,7 +313,7 @@ void brute_force(const Chain<S, NM>& m, const Chain<S, NS>& sl, unsigned seed, i
   int done = 0;
   for (int t = 0; t < trials * 3 && done < trials; ++t) {
     const auto in0 = random_instant(m, sl, rng);
-    if (slave_time_scaling(in0.pair, in0.master, in0.qs, in0.grasp, S(1)).status != Status::ok) continue;
+    if (slave_time_scaling(in0.pair, in0.master, ArmState(in0.qs), in0.grasp, S(1)).status != Status::ok) continue;
     const auto in = with_random_limits(in0, rng);
     ++done;
     check_max_scale(in, st);
@@ -355,12 +355,12 @@ Instant<S, 6, 6> fixed_instant(unsigned seed = 3) {
   std::mt19937 rng(seed);
   for (;;) {
     auto in = random_instant(models::powercube6<S>(), models::powercube6<S>(), rng);
-    if (slave_time_scaling(in.pair, in.master, in.qs, in.grasp, S(1)).status == Status::ok) return in;
+    if (slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(1)).status == Status::ok) return in;
   }
 }
 
 template <typename S, int N>
-void expect_finite(const TimeScaling<S, N>& ts) {
+void expect_finite(const TimeScalingResult<S, N>& ts) {
   EXPECT_TRUE(detail::all_finite(ts.qdot_nominal));
   EXPECT_TRUE(detail::all_finite(ts.qddot_nominal));
   EXPECT_TRUE(std::isfinite(double(ts.max_scale)));
@@ -373,7 +373,7 @@ void expect_finite(const TimeScaling<S, N>& ts) {
 }
 
 template <typename S, int N>
-void expect_no_scale(const TimeScaling<S, N>& ts) {
+void expect_no_scale(const TimeScalingResult<S, N>& ts) {
   expect_finite(ts);
   EXPECT_EQ(ts.max_scale, S(0));
   EXPECT_EQ(ts.limiting_joint, -1);
@@ -390,20 +390,20 @@ TYPED_TEST(TimeScalingTest, InvalidScalesAndOptionsAreRefused) {
   const auto in = fixed_instant<S>();
   const S inf = std::numeric_limits<S>::infinity(), nan = std::numeric_limits<S>::quiet_NaN();
   for (S s : {S(-1), S(-1e-30), nan, inf, -inf}) {
-    const auto ts = slave_time_scaling(in.pair, in.master, in.qs, in.grasp, s);
+    const auto ts = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, s);
     EXPECT_EQ(ts.status, Status::invalid_input) << s;
     expect_no_scale(ts);
     EXPECT_EQ(ts.qdot_nominal, (JointVector<S, 6>::Zero()));
   }
   CooperationOptions<S> bad;
   bad.pose_gain = nan;  // invalid even though the scaling zeroes the gains
-  EXPECT_EQ(slave_time_scaling(in.pair, in.master, in.qs, in.grasp, S(1), bad).status, Status::invalid_input);
+  EXPECT_EQ(slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(1), bad).status, Status::invalid_input);
   bad = CooperationOptions<S>{};
   bad.limit_horizon = S(-1);
-  EXPECT_EQ(slave_time_scaling(in.pair, in.master, in.qs, in.grasp, S(1), bad).status, Status::invalid_input);
+  EXPECT_EQ(slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(1), bad).status, Status::invalid_input);
   bad = CooperationOptions<S>{};
   bad.damping.max_damping = S(-1);
-  expect_no_scale(slave_time_scaling(in.pair, in.master, in.qs, in.grasp, S(1), bad));
+  expect_no_scale(slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(1), bad));
 }
 
 TYPED_TEST(TimeScalingTest, ZeroAndHugeScales) {
@@ -411,7 +411,7 @@ TYPED_TEST(TimeScalingTest, ZeroAndHugeScales) {
   const auto in = fixed_instant<S>();
   const auto pc = models::powercube6<S>();
   // s = 0: standing still is always feasible, and the sdot interval is symmetric: |sdot V_i| <= a_i.
-  const auto z = slave_time_scaling(in.pair, in.master, in.qs, in.grasp, S(0));
+  const auto z = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(0));
   ASSERT_EQ(z.status, Status::ok);
   EXPECT_TRUE(z.ok());
   EXPECT_TRUE(z.speed_feasible);
@@ -423,13 +423,13 @@ TYPED_TEST(TimeScalingTest, ZeroAndHugeScales) {
     if (z.qdot_nominal(i) != S(0)) bound = std::min(bound, pc.joint(i).limits().acceleration / std::abs(z.qdot_nominal(i)));
   EXPECT_NEAR(z.sdot_max, bound, bound * S(10) * Constants<S>::epsilon());
   // The scale does not change V, A or max_scale.
-  const auto one = slave_time_scaling(in.pair, in.master, in.qs, in.grasp, S(1));
+  const auto one = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(1));
   EXPECT_EQ(z.qdot_nominal, one.qdot_nominal);
   EXPECT_EQ(z.qddot_nominal, one.qddot_nominal);
   EXPECT_EQ(z.max_scale, one.max_scale);
   // Huge scales: finite s whose s^2 A overflows (and one that does not): ok status, no feasible sdot, never NaN.
   for (S s : {S(1e15), S(1e30), std::numeric_limits<S>::max()}) {
-    const auto h = slave_time_scaling(in.pair, in.master, in.qs, in.grasp, s);
+    const auto h = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, s);
     EXPECT_EQ(h.status, Status::ok) << s;
     expect_finite(h);
     EXPECT_EQ(h.scale, s);
@@ -444,7 +444,7 @@ TYPED_TEST(TimeScalingTest, ZeroAndHugeScales) {
   Grasp<S> still;
   still.r = in.grasp.r;
   still.theta = in.grasp.theta;
-  const auto r = slave_time_scaling(in.pair, rest, in.qs, still, std::numeric_limits<S>::max());
+  const auto r = slave_time_scaling(in.pair, rest, ArmState(in.qs), still, std::numeric_limits<S>::max());
   EXPECT_TRUE(r.ok());
   EXPECT_EQ(r.max_scale, S(1));
   EXPECT_EQ(r.sdot_min, -std::numeric_limits<S>::infinity());  // V = 0: no joint bounds sdot
@@ -455,7 +455,7 @@ TYPED_TEST(TimeScalingTest, ZeroAndInfiniteLimits) {
   using S = TypeParam;
   const auto in = fixed_instant<S>();
   const S inf = std::numeric_limits<S>::infinity();
-  const auto ts = slave_time_scaling(in.pair, in.master, in.qs, in.grasp, S(0.5));
+  const auto ts = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(0.5));
   ASSERT_EQ(ts.status, Status::ok);
   const auto& slave = in.pair.slave();
   auto rebuilt = [&](const JointVector<S, 6>& v, const JointVector<S, 6>& a) {
@@ -463,7 +463,7 @@ TYPED_TEST(TimeScalingTest, ZeroAndInfiniteLimits) {
   };
   const JointVector<S, 6> infs = JointVector<S, 6>::Constant(inf);
   // No limits at all: s = 1 holds, sdot is unbounded both ways.
-  const auto u = slave_time_scaling(rebuilt(infs, infs), in.master, in.qs, in.grasp, S(0.5));
+  const auto u = slave_time_scaling(rebuilt(infs, infs), in.master, ArmState(in.qs), in.grasp, S(0.5));
   EXPECT_TRUE(u.ok());
   EXPECT_EQ(u.max_scale, S(1));
   EXPECT_EQ(u.limiting_joint, -1);
@@ -472,7 +472,7 @@ TYPED_TEST(TimeScalingTest, ZeroAndInfiniteLimits) {
   // A zero speed limit on a moving joint: no speed at all.
   JointVector<S, 6> v0 = infs;
   v0(2) = S(0);
-  const auto zv = slave_time_scaling(rebuilt(v0, infs), in.master, in.qs, in.grasp, S(0.5));
+  const auto zv = slave_time_scaling(rebuilt(v0, infs), in.master, ArmState(in.qs), in.grasp, S(0.5));
   ASSERT_NE(ts.qdot_nominal(2), S(0));
   EXPECT_EQ(zv.status, Status::ok);
   EXPECT_EQ(zv.max_scale, S(0));
@@ -485,21 +485,21 @@ TYPED_TEST(TimeScalingTest, ZeroAndInfiniteLimits) {
   JointVector<S, 6> a0 = infs;
   a0(4) = S(0);
   const auto pa = rebuilt(infs, a0);
-  const auto za = slave_time_scaling(pa, in.master, in.qs, in.grasp, S(0.5));
+  const auto za = slave_time_scaling(pa, in.master, ArmState(in.qs), in.grasp, S(0.5));
   ASSERT_NE(ts.qddot_nominal(4), S(0));
   EXPECT_EQ(za.max_scale, S(0));
   EXPECT_EQ(za.limiting_joint, 4);
   EXPECT_EQ(za.limiting_kind, Limit::acceleration);
   EXPECT_TRUE(za.feasible);  // sdot = -s^2 A_4 / V_4 exactly
   EXPECT_EQ(za.sdot_min, za.sdot_max);
-  const auto za0 = slave_time_scaling(pa, in.master, in.qs, in.grasp, S(0));
+  const auto za0 = slave_time_scaling(pa, in.master, ArmState(in.qs), in.grasp, S(0));
   EXPECT_TRUE(za0.ok());
   EXPECT_EQ(za0.sdot_min, S(0));
   EXPECT_EQ(za0.sdot_max, S(0));
   // One finite acceleration limit among infinite ones: both sides of the interval finite.
   JointVector<S, 6> a1 = infs;
   a1(1) = S(1);
-  const auto f1 = slave_time_scaling(rebuilt(infs, a1), in.master, in.qs, in.grasp, S(0.5));
+  const auto f1 = slave_time_scaling(rebuilt(infs, a1), in.master, ArmState(in.qs), in.grasp, S(0.5));
   EXPECT_TRUE(std::isfinite(double(f1.sdot_min)) && std::isfinite(double(f1.sdot_max)));
   // A joint at rest (V_i = 0) with A_i over its limit at s empties the interval without bounding sdot: tested
   // through a master at rest in q' but with q'' != 0 (V = 0, A != 0).
@@ -508,12 +508,12 @@ TYPED_TEST(TimeScalingTest, ZeroAndInfiniteLimits) {
   g.r_dot.setZero();
   g.theta_dot = S(0);
   const auto pacc = rebuilt(infs, JointVector<S, 6>::Constant(S(0.01)));
-  const auto e = slave_time_scaling(pacc, accel_only, in.qs, g, S(1));
+  const auto e = slave_time_scaling(pacc, accel_only, ArmState(in.qs), g, S(1));
   EXPECT_EQ(e.status, Status::ok);
   EXPECT_FALSE(e.feasible);
   EXPECT_TRUE(e.speed_feasible);
   EXPECT_EQ(e.limiting_kind, Limit::acceleration);
-  const auto e0 = slave_time_scaling(pacc, accel_only, in.qs, g, e.max_scale);  // at max_scale it holds
+  const auto e0 = slave_time_scaling(pacc, accel_only, ArmState(in.qs), g, e.max_scale);  // at max_scale it holds
   EXPECT_TRUE(e0.feasible);
   EXPECT_EQ(e0.sdot_min, -inf);
   EXPECT_EQ(e0.sdot_max, inf);
@@ -526,23 +526,23 @@ TYPED_TEST(TimeScalingTest, NonFiniteInputsAndSingularSlaveGiveNoScale) {
   for (S bad : {nan, inf}) {
     ArmState<S, 6> m = in.master;
     m.qddot(3) = bad;
-    const auto a = slave_time_scaling(in.pair, m, in.qs, in.grasp, S(1));
+    const auto a = slave_time_scaling(in.pair, m, ArmState(in.qs), in.grasp, S(1));
     EXPECT_EQ(a.status, Status::non_finite_input);
     expect_no_scale(a);
     m = in.master;
     m.qdot(0) = bad;
-    expect_no_scale(slave_time_scaling(in.pair, m, in.qs, in.grasp, S(1)));
+    expect_no_scale(slave_time_scaling(in.pair, m, ArmState(in.qs), in.grasp, S(1)));
     Grasp<S> g = in.grasp;
     g.theta_ddot = bad;
-    EXPECT_EQ(slave_time_scaling(in.pair, in.master, in.qs, g, S(1)).status, Status::non_finite_input);
+    EXPECT_EQ(slave_time_scaling(in.pair, in.master, ArmState(in.qs), g, S(1)).status, Status::non_finite_input);
     JointVector<S, 6> q = in.qs;
     q(1) = bad;
-    expect_no_scale(slave_time_scaling(in.pair, in.master, q, in.grasp, S(1)));
+    expect_no_scale(slave_time_scaling(in.pair, in.master, ArmState(q), in.grasp, S(1)));
   }
   // Overflowing finite input: invalid_input from the solve.
   ArmState<S, 6> big = in.master;
   big.qdot.setConstant(std::numeric_limits<S>::max());
-  const auto o = slave_time_scaling(in.pair, big, in.qs, in.grasp, S(1));
+  const auto o = slave_time_scaling(in.pair, big, ArmState(in.qs), in.grasp, S(1));
   EXPECT_EQ(o.status, Status::invalid_input);
   expect_no_scale(o);
   // PowerCube slave at its wrist singularity (q5 = 0): singular, no scale, finite damped V and A.
@@ -554,19 +554,19 @@ TYPED_TEST(TimeScalingTest, NonFiniteInputsAndSingularSlaveGiveNoScale) {
   Grasp<S> g;
   g.r = Vec3<S>(0, 0, S(0.05));
   g.theta_dot = S(1);
-  const auto sg = slave_time_scaling(cell, master, qs, g, S(0.5));
+  const auto sg = slave_time_scaling(cell, master, ArmState(qs), g, S(0.5));
   EXPECT_EQ(sg.status, Status::singular) << to_string(sg.status);
   expect_no_scale(sg);
   EXPECT_GT(sg.diagnostics.damping, S(0));
   // Near it: damped, usable, and the scaling still holds exactly (damped inverses are linear too).
   qs(4) = S(0.015);
-  const auto dm = slave_time_scaling(cell, master, qs, g, S(0.5));
+  const auto dm = slave_time_scaling(cell, master, ArmState(qs), g, S(0.5));
   ASSERT_EQ(dm.status, Status::damped) << to_string(dm.status);
   EXPECT_GT(dm.max_scale, S(0));
   const S s = S(0.7), sd = S(-0.4);
   CooperationOptions<S> nc;
   nc.check_limits = false;
-  const auto v = slave_velocity(cell, scaled(master, s, sd), qs, scaled(g, s, sd), nc);
+  const auto v = slave_velocity(cell, scaled(master, s, sd), ArmState(qs), scaled(g, s, sd), nc);
   const auto a = slave_acceleration(cell, scaled(master, s, sd), ArmState<S, 6>(qs, JointVector<S, 6>(s * dm.qdot_nominal)),
                                     scaled(g, s, sd), nc);
   EXPECT_LT(rel_err(v.qdot, JointVector<S, 6>(s * dm.qdot_nominal)), TsTol<S>::identity);
@@ -585,8 +585,8 @@ TYPED_TEST(TimeScalingTest, RunTimeSizesMatchFixedSizes) {
   const CooperativePair<S, Eigen::Dynamic, Eigen::Dynamic> pd(dyn(in.pair.master()), dyn(in.pair.slave()),
                                                                in.pair.slave_base());
   const ArmState<S, Eigen::Dynamic> md(Dyn(in.master.q), Dyn(in.master.qdot), Dyn(in.master.qddot));
-  const auto f = slave_time_scaling(in.pair, in.master, in.qs, in.grasp, S(0.8));
-  const auto d = slave_time_scaling(pd, md, Dyn(in.qs), in.grasp, S(0.8));
+  const auto f = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(0.8));
+  const auto d = slave_time_scaling(pd, md, ArmState(Dyn(in.qs)), in.grasp, S(0.8));
   ASSERT_EQ(d.status, f.status);
   ASSERT_EQ(d.qdot_nominal.size(), 7);
   EXPECT_LT(rel_err(d.qdot_nominal, f.qdot_nominal), S(100) * Constants<S>::epsilon());
@@ -595,9 +595,9 @@ TYPED_TEST(TimeScalingTest, RunTimeSizesMatchFixedSizes) {
   EXPECT_EQ(d.limiting_joint, f.limiting_joint);
   EXPECT_EQ(d.feasible, f.feasible);
   // Wrong sizes: refused before any solve.
-  EXPECT_EQ(slave_time_scaling(pd, md, Dyn(Dyn::Zero(6)), in.grasp, S(1)).status, Status::invalid_input);
+  EXPECT_EQ(slave_time_scaling(pd, md, ArmState(Dyn(Dyn::Zero(6))), in.grasp, S(1)).status, Status::invalid_input);
   const ArmState<S, Eigen::Dynamic> short_master(Dyn(Dyn::Zero(5)), Dyn(Dyn::Zero(5)), Dyn(Dyn::Zero(5)));
-  const auto w = slave_time_scaling(pd, short_master, Dyn(in.qs), in.grasp, S(1));
+  const auto w = slave_time_scaling(pd, short_master, ArmState(Dyn(in.qs)), in.grasp, S(1));
   EXPECT_EQ(w.status, Status::invalid_input);
   EXPECT_EQ(w.qdot_nominal.size(), 7);
   expect_no_scale(w);

@@ -73,8 +73,8 @@ TEST(Urdf, SevenDofArmWithFixedJoints) {
   int ok = 0;
   for (int k = 0; k < 100; ++k) {
     const auto q = random_q(arm, rng, 0.3);
-    const auto r = inverse_kinematics(arm, forward_kinematics(arm, q),
-                                      Eigen::Matrix<double, 7, 1>(q + random_vec<double, 7>(7, rng, 0.3)));
+    const auto r = inverse_kinematics(arm, Eigen::Matrix<double, 7, 1>(q + random_vec<double, 7>(7, rng, 0.3)),
+                                      forward_kinematics(arm, q));
     ok += r.ok() ? 1 : 0;
   }
   EXPECT_GE(ok, 98);
@@ -340,9 +340,9 @@ TEST(Urdf, ZeroVelocityLimitIsHonouredNotUnlimited) {
     const auto qm = random_q(master, rng, 0.3);
     const Eigen::VectorXd qs = random_q(master, rng, 0.3);
     const Eigen::Matrix<double, 6, 1> qdm = random_vec<double, 6>(6, rng, 0.05);
-    const Graspd g = closing_grasp(p_free, qm, qs);  // closed: only the status and the limits decide ok()
-    const auto rf = slave_velocity(p_free, qm, qdm, qs, g);
-    const auto rs = slave_velocity(p_still, qm, qdm, qs, g);
+    const Graspd g = closing_grasp(p_free, ArmState(qm), ArmState(qs));  // closed: only the status and the limits decide ok()
+    const auto rf = slave_velocity(p_free, ArmState(qm, qdm), ArmState(qs), g);
+    const auto rs = slave_velocity(p_still, ArmState(qm, qdm), ArmState(qs), g);
     if (!rf.ok()) continue;  // a free arm near a singularity or over another limit: no statement
     ASSERT_NE(rf.qdot(2), 0.0);
     ++moved;
@@ -350,7 +350,7 @@ TEST(Urdf, ZeroVelocityLimitIsHonouredNotUnlimited) {
     EXPECT_TRUE(rs.limits.has(2, Limit::velocity)) << "j3 moves at " << rs.qdot(2) << " rad/s with a bound of 0";
     EXPECT_FALSE(rs.ok());
     // Standing still is allowed.
-    EXPECT_TRUE(slave_velocity(p_still, qm, Eigen::Matrix<double, 6, 1>::Zero().eval(), qs, g).ok());
+    EXPECT_TRUE(slave_velocity(p_still, ArmState(qm, Eigen::Matrix<double, 6, 1>::Zero().eval()), ArmState(qs), g).ok());
   }
   EXPECT_GE(moved, 200);
 }
@@ -422,6 +422,20 @@ TEST(Urdf, XacroInputAndNonRigidToolOffsetsAreNamed) {
   dollar.replace(dollar.find("<link name=\"a\"/>"), 15,
                  "<link name=\"a\"><visual><geometry><mesh filename=\"m$5.stl\"/></geometry></visual></link>");
   EXPECT_EQ(load_urdf_string(dollar, "a", "b").size(), 1);
+  // xacro's escape "$${" is a literal, not a substitution (the review's false positive).
+  std::string escaped = head + body;
+  escaped.replace(escaped.find("<link name=\"a\"/>"), 15,
+                  "<link name=\"a\"><visual><geometry><mesh filename=\"m$${v}.stl\"/></geometry></visual></link>");
+  EXPECT_EQ(load_urdf_string(escaped, "a", "b").size(), 1);
+  // A namespace declaration inside a comment binds nothing: <y:macro> is then an unknown element, and loads as
+  // urdfdom reads it (ignored), while the same declaration outside the comment makes it xacro.
+  const std::string commented = "<robot name=\"arm\">\n<!-- xmlns:y=\"http://www.ros.org/wiki/xacro\" -->\n"
+                                "<y:macro name=\"m\"/>\n" + body;
+  EXPECT_EQ(load_urdf_string(commented, "a", "b").size(), 1);
+  std::string declared = commented;
+  declared.replace(declared.find("<robot name=\"arm\">"), 18,
+                   "<robot name=\"arm\" xmlns:y=\"http://www.ros.org/wiki/xacro\">");
+  EXPECT_THROW(load_urdf_string(declared, "a", "b"), UrdfError);
   const std::string plain = R"(<robot name="arm"><link name="a"/><link name="b"/>
   <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
     <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>)";

@@ -86,7 +86,7 @@ class Controller {
     // log
     log_.push_back({t_ + s_.dt, stage, qm, qs, servo_.master_q(), servo_.slave_q(), m.master_marker, m.slave_marker,
                     m.misalignment, world_.true_misalignment(),
-                    sample.cooperative ? coopkin::constraint_residual(cooperation_.pair(), sample.master_next, qs, sample.grasp_next).norm()
+                    sample.cooperative ? coopkin::constraint_residual(cooperation_.pair(), coopkin::ArmState(sample.master_next), coopkin::ArmState(qs), sample.grasp_next).norm()
                                        : std::nan(""),
                     solve});
     // the world runs for one period

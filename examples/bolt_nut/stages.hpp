@@ -102,7 +102,7 @@ class BoltNutRun {
     const auto ikm = coopkin::models::powercube_ik_nearest(nominal_.master(), facing(s_.bolt_start, 1.0), s_.home);
     coopkin::Grasp<double> g;
     g.r = Vec3(0, 0, s_.start_gap);
-    const Pose3 nut_start = coopkin::slave_target(nominal_, ikm.q, g);
+    const Pose3 nut_start = coopkin::slave_target(nominal_, coopkin::ArmState(ikm.q), g);
     const auto iks = coopkin::models::powercube_ik_nearest(nominal_.slave(), nut_start, s_.home);
     if (!ikm.ok() || !iks.ok())
       return fail(std::string("stage 1: no in-limit IK solution (master ") + to_string(ikm.status) + ", slave " +
@@ -176,18 +176,18 @@ class BoltNutRun {
     lo.step.max_joint_step = s_.rmrc_max_joint_step;
     lo.max_iterations = o_.adjust ? s_.max_rmrc : 0;
     const auto loop = coopkin::rmrc_loop_until(nominal_.master(), ctl_.master_command(), measure, within_target, lo);
-    r_.rmrc_iterations = loop.iterations;
+    r_.rmrc_iterations = loop.diagnostics.iterations;
     if (lost || !ctl_.error().empty()) {
       end_stage("3 RMRC adjustment", t0, 0);
       return fail(lost ? fmt("stage 3: too few valid marker frames after %.0f RMRC iterations: a tool has fewer "
-                             "than 3 markers visible in half of the frames", double(loop.iterations)) +
+                             "than 3 markers visible in half of the frames", double(loop.diagnostics.iterations)) +
                              fmt(" (--dropout %.2f)", s_.dropout)
                        : "stage 3: " + ctl_.error());
     }
     if (o_.adjust && !loop.ok()) {  // the adjustment did not reach its target: no feed
       end_stage("3 RMRC adjustment", t0, 0);
       return fail(std::string("stage 3: the misalignment did not reach the target: rmrc_loop_until ") +
-                  to_string(loop.status) + " after " + std::to_string(loop.iterations) + " iterations" +
+                  to_string(loop.status) + " after " + std::to_string(loop.diagnostics.iterations) + " iterations" +
                   fmt(", misalignment %.3f mm", 1e3 * last) + fmt(" (target %.3g mm)", o_.target_mm));
     }
     // The adjustment moved the master away from the nominal closed chain: the controller's slave base estimate is

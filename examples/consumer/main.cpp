@@ -13,8 +13,8 @@ int main() {
   qd << 0.05, -0.02, 0.03, 0.0, 0.01, 0.0;
   coopkin::Graspd g;
   g.r = Eigen::Vector3d(0, 0, 0.05);
-  const auto qs = coopkin::slave_position(cell, qm, g, seed);
-  const auto v = coopkin::slave_velocity(cell, qm, qd, qs.q, g);
+  const auto qs = coopkin::slave_position(cell, coopkin::ArmState(qm), coopkin::ArmState(seed), g);
+  const auto v = coopkin::slave_velocity(cell, coopkin::ArmState(qm, qd), coopkin::ArmState(qs.q), g);
   std::printf("consumer: coopkin %d.%d.%d, slave IK %s, slave_velocity %s\n", COOPKIN_VERSION_MAJOR,
               COOPKIN_VERSION_MINOR, COOPKIN_VERSION_PATCH, coopkin::to_string(qs.status), coopkin::to_string(v.status));
   const auto& master = cell.master();

@@ -14,7 +14,7 @@ namespace coopkin {
 
 /// Misalignment of the nut axis against the bolt axis. All lengths in m, angles in rad.
 template <typename Scalar>
-struct AxisMisalignment {
+struct AxisMisalignmentResult {
   /// ok; non_finite_input (a pose held NaN/Inf); invalid_input (a rotation is not orthonormal, the axis is zero or
   /// not finite, or the poses are so far apart that a length overflows). When not ok the lengths and angle are 0
   /// and fits() is false.
@@ -29,6 +29,10 @@ struct AxisMisalignment {
   }
 };
 
+/// The 0.2 name of AxisMisalignmentResult.
+template <typename Scalar>
+using AxisMisalignment [[deprecated("renamed AxisMisalignmentResult in 0.3")]] = AxisMisalignmentResult<Scalar>;
+
 /// Eq 19 generalised to any screw axis: bolt axis = line through the master tool origin along its axis
 /// `axis_in_tool` (default the tool z axis), nut axis = line through the slave tool origin along its own
 /// `axis_in_tool` (which faces the bolt: opposite direction when aligned, as eq 7's R(theta) implies). Both poses
@@ -42,11 +46,11 @@ struct AxisMisalignment {
 ///   fits() is false).
 /// - Eq: 19-20 (generalised from the printed Y-axis form).
 template <typename Scalar>
-AxisMisalignment<Scalar> axis_misalignment(const Pose<Scalar>& bolt_tool, const Pose<Scalar>& nut_tool,
+AxisMisalignmentResult<Scalar> axis_misalignment(const Pose<Scalar>& bolt_tool, const Pose<Scalar>& nut_tool,
                                            const Vector3<Scalar>& axis_in_tool =
                                                Vector3<Scalar>::UnitZ()) noexcept {
   using std::atan2;
-  AxisMisalignment<Scalar> m;
+  AxisMisalignmentResult<Scalar> m;
   if (!detail::all_finite(bolt_tool.matrix()) || !detail::all_finite(nut_tool.matrix())) {
     m.status = Status::non_finite_input;
     return m;

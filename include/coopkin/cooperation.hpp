@@ -117,19 +117,24 @@ struct AccelerationResult {
 /// `status` is the solve's numerical outcome (both levels share it); `limits` is the union of slave_velocity's
 /// flags on qdot and slave_acceleration's flags on qddot (see VelocityResult, AccelerationResult).
 template <typename Scalar, int N>
-struct SlaveRates {
+struct SlaveRatesResult {
   Status status{Status::ok};          ///< numerical outcome, see slave_rates
   JointVector<Scalar, N> qdot;        ///< slave joint velocities [rad/s or m/s] (eq 11)
   JointVector<Scalar, N> qddot;       ///< slave joint accelerations [rad/s^2 or m/s^2] (eq 13)
   JointFlags<N> limits{};             ///< limits qdot or qddot break, per joint (empty when check_limits is off)
-  Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping; residual_norm of the velocity solve
-  Scalar acceleration_residual_norm{0};  ///< ||J_s qddot - rhs|| of the acceleration solve
+  /// sigma_min, damping, the closure; residual_norm of the velocity solve, acceleration_residual_norm of the
+  /// acceleration solve
+  Diagnostics<Scalar> diagnostics{};
   /// The configuration closes the chain within options.closure_tolerance (by diagnostics.closure_position and
   /// closure_rotation); false also when the inputs were refused before the tool poses were formed.
   bool closed{false};
   /// Both rates may be commanded as they are: usable(status), no limit flag, and the chain closed.
   bool ok() const noexcept { return usable(status) && limits.none() && closed; }
 };
+
+/// The 0.2 name of SlaveRatesResult.
+template <typename Scalar, int N>
+using SlaveRates [[deprecated("renamed SlaveRatesResult in 0.3")]] = SlaveRatesResult<Scalar, N>;
 
 namespace detail {
 
@@ -410,45 +415,29 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
 
 }  // namespace detail
 
-/// Eqs 5-6: the slave tool pose O1_T_T1 (in the slave base frame) that closes the chain for master joints q_master
-/// and grasp (r, theta): O1_T_T1 = B^-1 * FK_master(q2) * [R(theta), r], R(theta) = grasp.rotation(). An
-/// evaluation: inputs are assumed finite and the grasp valid.
-/// - Frames: returns O1_T_T1 (slave tool in the slave base frame); q_master in the master's joint space; grasp in T2.
-/// - Units: m, rad.
-/// - Sizes: q_master has pair.master().size() entries.
-/// - Pre: pair.valid() and finite inputs (not checked: an evaluation; slave_position checks them).
-/// - Status: none (an evaluation).
-/// - Eq: 5-6 (with the grasp's R(theta); eq 7 by default).
+namespace detail {
+
+/// Bodies of the evaluations below, on joint vectors (the public forms take ArmState).
 template <typename Scalar, int NM, int NS, typename DM>
-Pose<Scalar> slave_target(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
-                          const Grasp<Scalar>& grasp) noexcept {
-  detail::PassOut<Scalar, NM> m;
-  detail::chain_pass<detail::kPose>(pair.master(), q_master, m);
-  const Pose<Scalar> T = detail::slave_target_in_reference(m.R, m.p, grasp);
+Pose<Scalar> slave_target_at(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+                             const Grasp<Scalar>& grasp) noexcept {
+  PassOut<Scalar, NM> m;
+  chain_pass<kPose>(pair.master(), q_master, m);
+  const Pose<Scalar> T = slave_target_in_reference(m.R, m.p, grasp);
   Pose<Scalar> out = Pose<Scalar>::Identity();
   out.linear().noalias() = pair.slave_base_rotation().transpose() * T.linear();
-  out.translation().noalias() = pair.slave_base_rotation().transpose() * (T.translation() - pair.slave_base_translation());
+  out.translation().noalias() =
+      pair.slave_base_rotation().transpose() * (T.translation() - pair.slave_base_translation());
   return out;
 }
 
-/// The grasp that closes the chain at master joints q_master and slave joints q_slave: r and rotation_offset are
-/// the slave tool pose in the master tool frame there (grasp_from_tool_poses), theta = 0, rates zero, the spin
-/// about spin_axis. constraint_residual(pair, q_master, q_slave, closing_grasp(...)) is zero to rounding.
-/// - Frames: joint spaces in; the grasp in T2 (spin_axis in T2 coordinates).
-/// - Units: m, rad.
-/// - Sizes: q_master pair.master().size(), q_slave pair.slave().size().
-/// - Pre: pair.valid(), finite inputs, spin_axis unit (not checked: an evaluation; the result's valid() tells).
-/// - Status: none (an evaluation).
-/// - Eq: 5-7 (the grasp that satisfies them at these configurations).
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
-Grasp<Scalar> closing_grasp(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
-                            const Eigen::MatrixBase<DS>& q_slave,
-                            const typename Pose<Scalar>::VectorType& spin_axis =
-                                Vector3<Scalar>::UnitZ()) noexcept {
-  detail::PassOut<Scalar, NM> m;
-  detail::chain_pass<detail::kPose>(pair.master(), q_master, m);
-  detail::PassOut<Scalar, NS> s;
-  detail::chain_pass<detail::kPose>(pair.slave(), q_slave, s);
+Grasp<Scalar> closing_grasp_at(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+                               const Eigen::MatrixBase<DS>& q_slave, const Vector3<Scalar>& spin_axis) noexcept {
+  PassOut<Scalar, NM> m;
+  chain_pass<kPose>(pair.master(), q_master, m);
+  PassOut<Scalar, NS> s;
+  chain_pass<kPose>(pair.slave(), q_slave, s);
   Pose<Scalar> T2 = Pose<Scalar>::Identity(), T1 = Pose<Scalar>::Identity();
   T2.linear() = m.R;
   T2.translation() = m.p;
@@ -457,31 +446,94 @@ Grasp<Scalar> closing_grasp(const CooperativePair<Scalar, NM, NS>& pair, const E
   return grasp_from_tool_poses(T2, T1, spin_axis);
 }
 
+template <typename Scalar, int NM, int NS, typename DM, typename DS>
+Vector6<Scalar> constraint_residual_at(const CooperativePair<Scalar, NM, NS>& pair,
+                                       const Eigen::MatrixBase<DM>& q_master, const Eigen::MatrixBase<DS>& q_slave,
+                                       const Grasp<Scalar>& grasp) noexcept {
+  PassOut<Scalar, NM> m;
+  chain_pass<kPose>(pair.master(), q_master, m);
+  PassOut<Scalar, NS> s;
+  chain_pass<kPose>(pair.slave(), q_slave, s);
+  const auto& Rb = pair.slave_base_rotation();
+  const Matrix3<Scalar> R1 = Rb * s.R;
+  const Vector3<Scalar> p1 = Rb * s.p + pair.slave_base_translation();
+  const Pose<Scalar> T = slave_target_in_reference(m.R, m.p, grasp);
+  return pose_difference<Scalar>(R1, p1, T.linear(), T.translation());
+}
+
+/// The velocity-level solve on vectors, with the size check a vector form needs before it binds fixed-size views.
+template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DS>
+VelocityResult<Scalar, NS> slave_velocity_at(const CooperativePair<Scalar, NM, NS>& pair,
+                                             const Eigen::MatrixBase<DM>& q_master,
+                                             const Eigen::MatrixBase<DMd>& qdot_master,
+                                             const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp,
+                                             const CooperationOptions<Scalar>& options,
+                                             NullSpaceInput<Scalar, NS> z) noexcept {
+  VelocityResult<Scalar, NS> res;
+  JointVector<Scalar, NS> unused;
+  Scalar unused_residual{0};
+  if (!sizes_are(pair.master().size(), q_master, qdot_master) || q_slave.size() != pair.slave().size()) {
+    res.qdot.setZero(pair.slave().size());
+    res.limits.reset(pair.slave().size());
+    res.status = Status::invalid_input;
+    return res;
+  }
+  SlaveScratch<Scalar, NM, NS> ws;
+  res.status = solve_slave<kVelocityLevel, Scalar, NM, NS>(
+      pair, q_master, qdot_master, qdot_master, q_slave, q_slave, grasp, options,
+      SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed}, ws, z);
+  return res;
+}
+
+}  // namespace detail
+
+/// Eqs 5-6: the slave tool pose O1_T_T1 (in the slave base frame) that closes the chain for the master's joints and
+/// the grasp (r, theta): O1_T_T1 = B^-1 * FK_master(q2) * [R(theta), r], R(theta) = grasp.rotation(). An
+/// evaluation: inputs are assumed finite and the grasp valid.
+/// - Frames: returns O1_T_T1 (slave tool in the slave base frame); master.q in the master's joint space (its rates
+///   are not read); grasp in T2.
+/// - Units: m, rad.
+/// - Sizes: master.q has pair.master().size() entries.
+/// - Pre: pair.valid() and finite inputs (not checked: an evaluation; slave_position checks them).
+/// - Status: none (an evaluation).
+/// - Eq: 5-6 (with the grasp's R(theta); eq 7 by default).
+template <typename Scalar, int NM, int NS>
+Pose<Scalar> slave_target(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                          const Grasp<Scalar>& grasp) noexcept {
+  return detail::slave_target_at(pair, master.q, grasp);
+}
+
+/// The grasp that closes the chain at the two arms' joints: r and rotation_offset are the slave tool pose in the
+/// master tool frame there (grasp_from_tool_poses), theta = 0, rates zero, the spin about spin_axis.
+/// constraint_residual(pair, master, slave, closing_grasp(pair, master, slave)) is zero to rounding.
+/// - Frames: joint spaces in (the states' rates are not read); the grasp in T2 (spin_axis in T2 coordinates).
+/// - Units: m, rad.
+/// - Sizes: master.q pair.master().size(), slave.q pair.slave().size().
+/// - Pre: pair.valid(), finite inputs, spin_axis unit (not checked: an evaluation; the result's valid() tells).
+/// - Status: none (an evaluation).
+/// - Eq: 5-7 (the grasp that satisfies them at these configurations).
+template <typename Scalar, int NM, int NS>
+Grasp<Scalar> closing_grasp(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                            const ArmState<Scalar, NS>& slave,
+                            const typename Pose<Scalar>::VectorType& spin_axis = Vector3<Scalar>::UnitZ()) noexcept {
+  return detail::closing_grasp_at(pair, master.q, slave.q, spin_axis);
+}
+
 /// Closed-chain residual in the reference frame O2 (6-vector): [p_target - p1; log(R_target R1^T)] where
 /// (R1, p1) = B * FK_slave(q1) is the actual slave tool and (R_target, p_target) = (R2 R(theta), p2 + R2 r) the
 /// tool pose eqs 5-6 demand. Position part [m] is eq 5's left side; orientation part [rad] is the rotation vector
 /// taking the actual slave tool to the demanded one (eq 6). Zero when the chain is closed. An evaluation: inputs
 /// are assumed finite.
-/// - Frames: reference frame O2 axes; position part at the slave tool origin.
+/// - Frames: reference frame O2 axes; position part at the slave tool origin. The states' rates are not read.
 /// - Units: m (rows 0-2), rad (rows 3-5).
-/// - Sizes: q_master and q_slave have the sizes of the pair's chains; the result is a 6-vector.
+/// - Sizes: master.q and slave.q have the sizes of the pair's chains; the result is a 6-vector.
 /// - Pre: pair.valid() and finite inputs (not checked: an evaluation).
 /// - Status: none (an evaluation).
 /// - Eq: 5-6 (their residual).
-template <typename Scalar, int NM, int NS, typename DM, typename DS>
-Vector6<Scalar> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair,
-                                                const Eigen::MatrixBase<DM>& q_master,
-                                                const Eigen::MatrixBase<DS>& q_slave,
-                                                const Grasp<Scalar>& grasp) noexcept {
-  detail::PassOut<Scalar, NM> m;
-  detail::chain_pass<detail::kPose>(pair.master(), q_master, m);
-  detail::PassOut<Scalar, NS> s;
-  detail::chain_pass<detail::kPose>(pair.slave(), q_slave, s);
-  const auto& Rb = pair.slave_base_rotation();
-  const Matrix3<Scalar> R1 = Rb * s.R;
-  const Vector3<Scalar> p1 = Rb * s.p + pair.slave_base_translation();
-  const Pose<Scalar> T = detail::slave_target_in_reference(m.R, m.p, grasp);
-  return detail::pose_difference<Scalar>(R1, p1, T.linear(), T.translation());
+template <typename Scalar, int NM, int NS>
+Vector6<Scalar> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                                    const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp) noexcept {
+  return detail::constraint_residual_at(pair, master.q, slave.q, grasp);
 }
 
 /// Eq 11 (with the consistent derivation of docs/math.md, including the +theta_dot sign): slave joint velocities
@@ -493,9 +545,10 @@ Vector6<Scalar> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair,
 /// sizes (SlaveSolver: none for run-time sizes either).
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot used) [rad or m, rad/s or m/s], pair.master().size() entries each
-/// \param q_slave slave joints [rad or m], pair.slave().size() (>= 6; more: minimum norm + options.null_space)
+/// \param slave slave state (q used) [rad or m], pair.slave().size() entries (>= 6; more: minimum norm +
+///        options.null_space)
 /// \param grasp slave tool in master tool coordinates (r, theta, offset, spin axis) and derivatives, in T2
-/// \param options damping, feedback gains, limit checks (CooperationOptions)
+/// \param options damping, feedback gains, limit checks, closure tolerance (CooperationOptions)
 /// - Frames: joint spaces; grasp in T2 (r, r_dot in T2 coordinates); the constraint is formed in O2, solved in O1.
 /// - Units: rad/m, rad/s or m/s; r m, r_dot m/s, theta_dot rad/s, pose_gain 1/s.
 /// - Sizes: as the parameters; the result has the slave's size.
@@ -503,50 +556,28 @@ Vector6<Scalar> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair,
 /// - Status: ok; damped (usable, near a singularity); singular (sigma_min below options.damping.singular_threshold,
 ///   on every path: finite but dominated by damping); invalid_input (invalid pair, options or grasp (see
 ///   Grasp::valid), size mismatch, or finite inputs so large the demanded twist overflows: qdot = 0);
-///   non_finite_input (NaN/Inf in an input: qdot = 0). Independently of the status, `limits` flags each joint whose speed limit qdot exceeds or whose
-///   position q + qdot * limit_horizon leaves its range (never clamped).
+///   non_finite_input (NaN/Inf in an input: qdot = 0). Independently of the status, `limits` flags each joint whose
+///   speed limit qdot exceeds or whose position q + qdot * limit_horizon leaves its range (never clamped).
 /// - Eq: 8-11 (eq 11 with +theta_dot, docs/math.md erratum).
-template <typename Scalar, int NM, int NS, typename DS>
+template <typename Scalar, int NM, int NS>
 VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
-                                          const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp,
+                                          const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
                                           const CooperationOptions<Scalar>& options = {}) noexcept {
-  VelocityResult<Scalar, NS> res;
-  JointVector<Scalar, NS> unused;
-  Scalar unused_residual{0};
-  detail::SlaveScratch<Scalar, NM, NS> ws;
-  res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
-      pair, master.q, master.qdot, master.qdot, q_slave, q_slave, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed},
-      ws);
-  return res;
+  return detail::slave_velocity_at(pair, master.q, master.qdot, slave.q, grasp, options, {});
 }
 
-/// slave_velocity with the master state as two vectors (q_master, qdot_master): the same solve.
-/// - Contract: as slave_velocity (the ArmState form: frames, units, preconditions, statuses).
-/// - Sizes: q_master, qdot_master pair.master().size(); q_slave pair.slave().size().
-/// - Eq: 8-11.
-template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DS>
-VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair,
-                                          const Eigen::MatrixBase<DM>& q_master,
-                                          const Eigen::MatrixBase<DMd>& qdot_master,
-                                          const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp,
+/// slave_velocity for a redundant slave with a secondary joint velocity z in the null space of J_s:
+/// qdot = J^+ b + (I - J^+ J) z (plus options.null_space's objective). No effect for a 6-joint slave.
+/// - Contract: as slave_velocity (frames, units, preconditions); z as slave_rates' z.
+/// - Sizes: z pair.slave().size().
+/// - Status: as slave_velocity; invalid_input for a z of the wrong size, non_finite_input for NaN/Inf in it.
+/// - Eq: 8-11, with the null-space term.
+template <typename Scalar, int NM, int NS>
+VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                                          const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
+                                          const JointVector<Scalar, NS>& z,
                                           const CooperationOptions<Scalar>& options = {}) noexcept {
-  VelocityResult<Scalar, NS> res;
-  JointVector<Scalar, NS> unused;
-  Scalar unused_residual{0};
-  // Sizes first: a wrong-sized vector must not be bound to a fixed-size view.
-  if (!detail::sizes_are(pair.master().size(), q_master, qdot_master) || q_slave.size() != pair.slave().size()) {
-    res.qdot.setZero(pair.slave().size());
-    res.limits.reset(pair.slave().size());
-    res.status = Status::invalid_input;
-    return res;
-  }
-  detail::SlaveScratch<Scalar, NM, NS> ws;
-  res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
-      pair, q_master, qdot_master, qdot_master, q_slave, q_slave, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed},
-      ws);
-  return res;
+  return detail::slave_velocity_at(pair, master.q, master.qdot, slave.q, grasp, options, detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
 }
 
 /// Eqs 12-13, correctly differentiated (docs/math.md; the paper's eq 12 is not a derivative of eq 11): slave joint
@@ -587,38 +618,6 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
   return res;
 }
 
-/// slave_acceleration with the states as five vectors (q_master, qdot_master, qddot_master, q_slave, qdot_slave):
-/// the same solve. Prefer the ArmState form: the vectors are easy to swap.
-/// - Contract: as slave_acceleration (the ArmState form: frames, units, preconditions, statuses).
-/// - Sizes: master vectors pair.master().size(), slave vectors pair.slave().size().
-/// - Eq: 12-13.
-template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DMdd, typename DS, typename DSd>
-AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, NM, NS>& pair,
-                                                  const Eigen::MatrixBase<DM>& q_master,
-                                                  const Eigen::MatrixBase<DMd>& qdot_master,
-                                                  const Eigen::MatrixBase<DMdd>& qddot_master,
-                                                  const Eigen::MatrixBase<DS>& q_slave,
-                                                  const Eigen::MatrixBase<DSd>& qdot_slave, const Grasp<Scalar>& grasp,
-                                                  const CooperationOptions<Scalar>& options = {}) noexcept {
-  AccelerationResult<Scalar, NS> res;
-  JointVector<Scalar, NS> unused;
-  Scalar unused_residual{0};
-  // Sizes first: a wrong-sized vector must not be bound to a fixed-size view.
-  if (!detail::sizes_are(pair.master().size(), q_master, qdot_master, qddot_master) ||
-      !detail::sizes_are(pair.slave().size(), q_slave, qdot_slave)) {
-    res.qddot.setZero(pair.slave().size());
-    res.limits.reset(pair.slave().size());
-    res.status = Status::invalid_input;
-    return res;
-  }
-  detail::SlaveScratch<Scalar, NM, NS> ws;
-  res.status = detail::solve_slave<detail::kAccelerationLevel, Scalar, NM, NS>(
-      pair, q_master, qdot_master, qddot_master, q_slave, qdot_slave, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual, res.closed},
-      ws);
-  return res;
-}
-
 /// One cooperation tick: slave_velocity and slave_acceleration in one call, from one master pass, one slave pass
 /// and one factorisation of J_s. qdot is eq 11's solution (with pose_gain feedback), qddot eqs 12-13's at the
 /// slave state (q1, q1dot) (with the PD feedback); both equal what the two separate calls return whenever both
@@ -637,15 +636,16 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
 ///   when either solution is not finite). `limits` = slave_velocity's flags on qdot | slave_acceleration's on qddot.
 /// - Eq: 8-13.
 template <typename Scalar, int NM, int NS>
-SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
-                                   const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
-                                   const CooperationOptions<Scalar>& options = {}) noexcept {
-  SlaveRates<Scalar, NS> res;
+SlaveRatesResult<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair,
+                                         const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+                                         const Grasp<Scalar>& grasp,
+                                         const CooperationOptions<Scalar>& options = {}) noexcept {
+  SlaveRatesResult<Scalar, NS> res;
   detail::SlaveScratch<Scalar, NM, NS> ws;
   res.status = detail::solve_slave<detail::kVelocityLevel | detail::kAccelerationLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
       detail::SlaveOutputs<Scalar, NS>{res.qdot, res.qddot, res.limits, res.diagnostics,
-                                       res.acceleration_residual_norm, res.closed},
+                                       res.diagnostics.acceleration_residual_norm, res.closed},
       ws);
   return res;
 }
@@ -660,9 +660,9 @@ SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, 
 /// \param master master state (q, qdot, qddot), pair.master().size() entries each
 /// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
 /// \param grasp slave tool in master tool coordinates, in T2
-/// \param options as slave_rates
 /// \param z secondary joint velocity, pair.slave().size() entries
 /// \param z_dot its time derivative along the motion, pair.slave().size() entries (zero for a constant z)
+/// \param options as slave_rates
 /// - Frames: joint spaces (z, z_dot in the slave's); the constraint in O2, solved in O1.
 /// - Units: as slave_rates; z rad/s or m/s, z_dot rad/s^2 or m/s^2.
 /// - Sizes: z, z_dot pair.slave().size(); the result has the slave's size.
@@ -671,79 +671,174 @@ SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, 
 ///   in them.
 /// - Eq: 8-13, with the null-space term (docs/math.md, "Redundant slaves").
 template <typename Scalar, int NM, int NS>
-SlaveRates<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
-                                   const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
-                                   const CooperationOptions<Scalar>& options, const JointVector<Scalar, NS>& z,
-                                   const JointVector<Scalar, NS>& z_dot) noexcept {
-  SlaveRates<Scalar, NS> res;
+SlaveRatesResult<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair,
+                                         const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+                                         const Grasp<Scalar>& grasp, const JointVector<Scalar, NS>& z,
+                                         const JointVector<Scalar, NS>& z_dot,
+                                         const CooperationOptions<Scalar>& options = {}) noexcept {
+  SlaveRatesResult<Scalar, NS> res;
   detail::SlaveScratch<Scalar, NM, NS> ws;
   res.status = detail::solve_slave<detail::kVelocityLevel | detail::kAccelerationLevel, Scalar, NM, NS>(
       pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
       detail::SlaveOutputs<Scalar, NS>{res.qdot, res.qddot, res.limits, res.diagnostics,
-                                       res.acceleration_residual_norm, res.closed},
-      ws,
-      detail::NullSpaceInput<Scalar, NS>{&z, &z_dot});
+                                       res.diagnostics.acceleration_residual_norm, res.closed},
+      ws, detail::NullSpaceInput<Scalar, NS>{&z, &z_dot});
   return res;
 }
 
-/// slave_velocity for a redundant slave with a user-given secondary joint velocity z in the null space of J_s:
-/// qdot = J^+ b + (I - J^+ J) z (plus options.null_space's objective). No effect for a 6-joint slave.
-/// - Contract: as slave_velocity (frames, units, preconditions); z as slave_rates' z.
-/// - Sizes: z pair.slave().size().
-/// - Status: as slave_velocity; invalid_input for a z of the wrong size, non_finite_input for NaN/Inf in it.
-/// - Eq: 8-11, with the null-space term.
+/// Slave joint values closing the chain for the master's joints and the grasp (eqs 5-6 solved by
+/// inverse_kinematics on the slave, from slave.q as the seed). Same status and diagnostics as inverse_kinematics.
+/// In a control tick pass options.max_restarts = 0: restarts are bounded only by max_total_iterations, and a
+/// restart's answer may lie far from the seed.
+/// - Frames: master.q in the master's joint space, slave.q (the seed) in the slave's, grasp in T2; the slave target
+///   is formed in O2 and solved in O1. The states' rates are not read.
+/// - Units: m, rad.
+/// - Sizes: master.q has pair.master().size() entries; slave.q and the result's q pair.slave().size().
+/// - Pre: none enforced by assertion; pair validity, sizes and finiteness are checked.
+/// - Status: as inverse_kinematics; invalid_input also for an invalid pair or grasp, or a size mismatch.
+/// - Eq: 5-6.
+template <typename Scalar, int NM, int NS>
+IkResult<Scalar, NS> slave_position(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                                    const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
+                                    const IkOptions<Scalar>& options = {}) noexcept {
+  const bool structure_ok =
+      pair.valid() && master.q.size() == pair.master().size() && slave.q.size() == pair.slave().size();
+  if (!structure_ok || !detail::all_finite(master.q) || !grasp.finite() || !grasp.valid()) {
+    IkResult<Scalar, NS> res;
+    res.q.setZero(pair.slave().size());
+    res.limits.reset(pair.slave().size());
+    res.at_limit.reset(pair.slave().size());
+    res.status = structure_ok && (!detail::all_finite(master.q) || !grasp.finite()) ? Status::non_finite_input
+                                                                                     : Status::invalid_input;
+    return res;
+  }
+  return inverse_kinematics(pair.slave(), slave.q, detail::slave_target_at(pair, master.q, grasp), options);
+}
+
+// ---- The 0.2 forms, kept for one release (CHANGELOG 0.3.0 "BREAKING" gives each one's replacement). -------------
+
+/// 0.2 form of slave_target.
+/// - Contract: as slave_target
+template <typename Scalar, int NM, int NS, typename DM>
+[[deprecated("0.3: slave_target(pair, ArmState(q_master), grasp)")]] Pose<Scalar> slave_target(
+    const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+    const Grasp<Scalar>& grasp) noexcept {
+  return detail::slave_target_at(pair, q_master, grasp);
+}
+
+/// 0.2 form of closing_grasp.
+/// - Contract: as closing_grasp
+template <typename Scalar, int NM, int NS, typename DM, typename DS>
+[[deprecated("0.3: closing_grasp(pair, ArmState(q_master), ArmState(q_slave)[, spin_axis])")]] Grasp<Scalar> closing_grasp(
+    const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+    const Eigen::MatrixBase<DS>& q_slave,
+    const typename Pose<Scalar>::VectorType& spin_axis = Vector3<Scalar>::UnitZ()) noexcept {
+  return detail::closing_grasp_at(pair, q_master, q_slave, spin_axis);
+}
+
+/// 0.2 form of constraint_residual.
+/// - Contract: as constraint_residual
+template <typename Scalar, int NM, int NS, typename DM, typename DS>
+[[deprecated("0.3: constraint_residual(pair, ArmState(q_master), ArmState(q_slave), grasp)")]] Vector6<Scalar>
+constraint_residual(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+                    const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp) noexcept {
+  return detail::constraint_residual_at(pair, q_master, q_slave, grasp);
+}
+
+/// 0.2 form of slave_velocity (slave joints as a vector).
+/// - Contract: as slave_velocity
 template <typename Scalar, int NM, int NS, typename DS>
-VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
-                                          const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp,
-                                          const CooperationOptions<Scalar>& options,
-                                          const JointVector<Scalar, NS>& z) noexcept {
-  VelocityResult<Scalar, NS> res;
+[[deprecated("0.3: slave_velocity(pair, master, ArmState(q_slave), grasp, options)")]] VelocityResult<Scalar, NS>
+slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+               const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp,
+               const CooperationOptions<Scalar>& options = {}) noexcept {
+  return detail::slave_velocity_at(pair, master.q, master.qdot, q_slave, grasp, options, {});
+}
+
+/// 0.2 form of slave_velocity (three vectors).
+/// - Contract: as slave_velocity
+template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DS>
+[[deprecated("0.3: slave_velocity(pair, ArmState(q_master, qdot_master), ArmState(q_slave), grasp, options)")]] VelocityResult<Scalar, NS>
+slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+               const Eigen::MatrixBase<DMd>& qdot_master, const Eigen::MatrixBase<DS>& q_slave,
+               const Grasp<Scalar>& grasp, const CooperationOptions<Scalar>& options = {}) noexcept {
+  return detail::slave_velocity_at(pair, q_master, qdot_master, q_slave, grasp, options, {});
+}
+
+/// 0.2 form of slave_velocity with z (z after the options).
+/// - Contract: as slave_velocity
+template <typename Scalar, int NM, int NS, typename DS>
+[[deprecated("0.3: slave_velocity(pair, master, ArmState(q_slave), grasp, z, options)")]] VelocityResult<Scalar, NS>
+slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+               const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp,
+               const CooperationOptions<Scalar>& options, const JointVector<Scalar, NS>& z) noexcept {
+  return detail::slave_velocity_at(pair, master.q, master.qdot, q_slave, grasp, options, detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
+}
+
+/// 0.2 form of slave_acceleration (five vectors).
+/// - Contract: as slave_acceleration
+template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DMdd, typename DS, typename DSd>
+[[deprecated("0.3: slave_acceleration(pair, ArmState(q_master, qdot_master, qddot_master), ArmState(q_slave, qdot_slave), grasp, options)")]]
+AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, NM, NS>& pair,
+                                                  const Eigen::MatrixBase<DM>& q_master,
+                                                  const Eigen::MatrixBase<DMd>& qdot_master,
+                                                  const Eigen::MatrixBase<DMdd>& qddot_master,
+                                                  const Eigen::MatrixBase<DS>& q_slave,
+                                                  const Eigen::MatrixBase<DSd>& qdot_slave, const Grasp<Scalar>& grasp,
+                                                  const CooperationOptions<Scalar>& options = {}) noexcept {
+  AccelerationResult<Scalar, NS> res;
   JointVector<Scalar, NS> unused;
   Scalar unused_residual{0};
-  // Sizes first: a wrong-sized vector must not be bound to a fixed-size view.
-  if (q_slave.size() != pair.slave().size() || master.q.size() != pair.master().size() ||
-      master.qdot.size() != pair.master().size()) {
-    res.qdot.setZero(pair.slave().size());
+  if (!detail::sizes_are(pair.master().size(), q_master, qdot_master, qddot_master) ||
+      !detail::sizes_are(pair.slave().size(), q_slave, qdot_slave)) {
+    res.qddot.setZero(pair.slave().size());
     res.limits.reset(pair.slave().size());
     res.status = Status::invalid_input;
     return res;
   }
   detail::SlaveScratch<Scalar, NM, NS> ws;
-  res.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
-      pair, master.q, master.qdot, master.qdot, q_slave, q_slave, grasp, options,
-      detail::SlaveOutputs<Scalar, NS>{res.qdot, unused, res.limits, res.diagnostics, unused_residual, res.closed},
-      ws,
-      detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
+  res.status = detail::solve_slave<detail::kAccelerationLevel, Scalar, NM, NS>(
+      pair, q_master, qdot_master, qddot_master, q_slave, qdot_slave, grasp, options,
+      detail::SlaveOutputs<Scalar, NS>{unused, res.qddot, res.limits, res.diagnostics, unused_residual, res.closed},
+      ws);
   return res;
 }
 
-/// Slave joint values closing the chain for master joints q_master and grasp (eqs 5-6 solved by
-/// inverse_kinematics on the slave, from seed). Same status and diagnostics as inverse_kinematics. In a control
-/// tick pass options.max_restarts = 0: restarts are bounded only by max_total_iterations, and a restart's answer
-/// may lie far from the seed.
-/// - Frames: q_master in the master's joint space, grasp in T2; the slave target is formed in O2 and solved in O1.
-/// - Units: m, rad.
-/// - Sizes: q_master has pair.master().size() entries; seed and q pair.slave().size().
-/// - Pre: none enforced by assertion; pair validity, sizes and finiteness are checked.
-/// - Status: as inverse_kinematics; invalid_input also for an invalid pair or grasp, or a q_master/seed size
-///   mismatch.
-/// - Eq: 5-6.
+/// 0.2 form of slave_rates with z, z_dot (after the options).
+/// - Contract: as slave_rates
+template <typename Scalar, int NM, int NS>
+[[deprecated("0.3: slave_rates(pair, master, slave, grasp, z, z_dot, options)")]] SlaveRatesResult<Scalar, NS>
+slave_rates(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+            const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp, const CooperationOptions<Scalar>& options,
+            const JointVector<Scalar, NS>& z, const JointVector<Scalar, NS>& z_dot) noexcept {
+  return slave_rates(pair, master, slave, grasp, z, z_dot, options);
+}
+
+/// 0.2 form of slave_position (q_master, grasp, seed).
+/// - Contract: as slave_position
 template <typename Scalar, int NM, int NS, typename DM, typename DSeed>
-IkResult<Scalar, NS> slave_position(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
-                                    const Grasp<Scalar>& grasp, const Eigen::MatrixBase<DSeed>& seed,
-                                    const IkOptions<Scalar>& options = {}) noexcept {
-  const bool structure_ok =
-      pair.valid() && q_master.size() == pair.master().size() && seed.size() == pair.slave().size();
-  if (!structure_ok || !detail::all_finite(q_master) || !grasp.finite() || !grasp.valid()) {
+[[deprecated("0.3: slave_position(pair, ArmState(q_master), ArmState(seed), grasp, options)")]] IkResult<Scalar, NS>
+slave_position(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+               const Grasp<Scalar>& grasp, const Eigen::MatrixBase<DSeed>& seed,
+               const IkOptions<Scalar>& options = {}) noexcept {
+  if (q_master.size() != pair.master().size() || seed.size() != pair.slave().size()) {
     IkResult<Scalar, NS> res;
     res.q.setZero(pair.slave().size());
     res.limits.reset(pair.slave().size());
     res.at_limit.reset(pair.slave().size());
-    res.status = structure_ok && (!detail::all_finite(q_master) || !grasp.finite()) ? Status::non_finite_input
-                                                                                     : Status::invalid_input;
+    res.status = Status::invalid_input;
     return res;
   }
-  return inverse_kinematics(pair.slave(), slave_target(pair, q_master, grasp), seed, options);
+  return slave_position(pair, ArmState<Scalar, NM>(q_master), ArmState<Scalar, NS>(seed), grasp, options);
 }
 
 }  // namespace coopkin
+
+// Precompiled instances (coopkin::instances, detail/instances.hpp): declared here, defined in the library.
+#if defined(COOPKIN_EXTERN_INSTANCES) && !defined(COOPKIN_DEFINE_INSTANCES)
+#include "detail/instances.hpp"
+namespace coopkin {
+COOPKIN_INSTANCES_FOR_PAIRS(COOPKIN_INSTANCES_COOPERATION, extern, double)
+COOPKIN_INSTANCES_FOR_PAIRS(COOPKIN_INSTANCES_COOPERATION, extern, float)
+}  // namespace coopkin
+#endif

@@ -118,27 +118,26 @@ struct DualTaskOptions : CooperationOptions<Scalar> {
   }
 };
 
-/// One arm's part of a DualTaskRates.
+/// One arm's part of a DualTaskRatesResult.
 template <typename Scalar, int N>
 struct ArmRates {
   JointVector<Scalar, N> qdot;   ///< joint velocities [rad/s or m/s]
   JointVector<Scalar, N> qddot;  ///< joint accelerations [rad/s^2 or m/s^2]
-  JointFlags<N> limits{};        ///< limits qdot or qddot break (as SlaveRates::limits; never clamped)
+  JointFlags<N> limits{};        ///< limits qdot or qddot break (as SlaveRatesResult::limits; never clamped)
 };
 
 /// Result of dual_task_rates: both arms' rates from one factorisation of the 12-row task Jacobian.
 template <typename Scalar, int NM, int NS>
-struct DualTaskRates {
+struct DualTaskRatesResult {
   Status status{Status::ok};        ///< numerical outcome, see dual_task_rates
   ArmRates<Scalar, NM> master{};    ///< master joint rates
   ArmRates<Scalar, NS> slave{};     ///< slave joint rates
   /// sigma_min (a certified lower bound on the fast paths, Diagnostics) and damping of the weighted task Jacobian;
   /// residual_norm = ||J qdot - (b + k_p e)|| (unweighted) of the velocity solve: b the commanded twists, e the
-  /// pose error, k_p = options.pose_gain (docs/math.md, "The symmetric formulation", the solve).
+  /// pose error, k_p = options.pose_gain (docs/math.md, "The symmetric formulation", the solve);
+  /// acceleration_residual_norm = ||J qddot - (bdot - Jdot qdot + k_s e + k_d (b - J qdot))|| of the acceleration
+  /// solve (k_s, k_d = options.accel_stiffness, accel_damping; qdot the state's rates); the closure.
   Diagnostics<Scalar> diagnostics{};
-  /// ||J qddot - (bdot - Jdot qdot + k_s e + k_d (b - J qdot))|| of the acceleration solve (k_s, k_d =
-  /// options.accel_stiffness, accel_damping; qdot the state's rates).
-  Scalar acceleration_residual_norm{0};
   /// Angle phi of the aligned relative rotation R2^T R1 C [rad], in [0, pi] (0 when the inputs were refused before
   /// it was formed). Beyond max_aligned_angle() the solve refuses (invalid_input): re-seat the alignment.
   Scalar aligned_angle{0};
@@ -150,6 +149,10 @@ struct DualTaskRates {
   /// held (`closed`).
   bool ok() const noexcept { return usable(status) && master.limits.none() && slave.limits.none() && closed; }
 };
+
+/// The 0.2 name of DualTaskRatesResult.
+template <typename Scalar, int NM, int NS>
+using DualTaskRates [[deprecated("renamed DualTaskRatesResult in 0.3")]] = DualTaskRatesResult<Scalar, NM, NS>;
 
 /// Largest aligned relative angle the symmetric solves accept [rad]: 2 acos(0.05), about 174.3 degrees. The
 /// midway rotation R_a is not defined at pi and turns by pi across it (two shortest arcs): a grasp that turns the
@@ -167,23 +170,27 @@ inline Scalar max_aligned_angle() noexcept {
   return Scalar(2) * acos(Scalar(0.05));
 }
 
-/// Result of dual_task_time_scaling: the per-arm scalings (TimeScaling's fields, for that arm's joints) and their
+/// Result of dual_task_time_scaling: the per-arm scalings (TimeScalingResult's fields, for that arm's joints) and their
 /// combination: the pair's largest scale is the smaller arm's, its sdot interval the intersection.
 template <typename Scalar, int NM, int NS>
-struct DualTaskScaling {
+struct DualTaskScalingResult {
   Status status{Status::ok};       ///< numerical outcome, see dual_task_time_scaling
-  TimeScaling<Scalar, NM> master;  ///< the master's V, A and bounds (its status is the pair's)
-  TimeScaling<Scalar, NS> slave;   ///< the slave's
+  TimeScalingResult<Scalar, NM> master;  ///< the master's V, A and bounds (its status is the pair's)
+  TimeScalingResult<Scalar, NS> slave;   ///< the slave's
   Scalar max_scale{0};             ///< min of the arms' max_scale [dimensionless]; 0 without a usable solve
   bool limited_by_master{false};   ///< the master's limit sets max_scale < 1 (else the slave's, or none)
   Scalar scale{0};                 ///< the scale s the fields below are for [dimensionless]
-  Scalar sdot_min{0};              ///< max of the arms' sdot_min [1/s] (+-infinity and 0 as TimeScaling)
+  Scalar sdot_min{0};              ///< max of the arms' sdot_min [1/s] (+-infinity and 0 as TimeScalingResult)
   Scalar sdot_max{0};              ///< min of the arms' sdot_max [1/s]
   bool feasible{false};            ///< [sdot_min, sdot_max] non-empty (both arms feasible, the intersection too)
   bool speed_feasible{false};      ///< both arms' speeds within their limits at scale s
   /// Scale s may be run as is: usable(status), feasible and speed_feasible.
   bool ok() const noexcept { return usable(status) && feasible && speed_feasible; }
 };
+
+/// The 0.2 name of DualTaskScalingResult.
+template <typename Scalar, int NM, int NS>
+using DualTaskScaling [[deprecated("renamed DualTaskScalingResult in 0.3")]] = DualTaskScalingResult<Scalar, NM, NS>;
 
 namespace detail {
 
@@ -363,17 +370,17 @@ FrameMotion<Scalar> relative_motion(const Grasp<Scalar>& grasp) noexcept {
 /// - Frames: absolute in O2, relative in T2 (see DualTaskMotion); joint spaces in.
 /// - Units: m, rad and their rates.
 /// - Sizes: master pair.master().size() entries (each vector), slave pair.slave().size().
-/// - Pre: pair.valid(), finite inputs, alignment a rotation, the aligned relative angle below pi (not checked: an
-///   evaluation; dual_task_rates checks them).
+/// - Pre: pair.valid(), finite inputs, options.alignment a rotation, the aligned relative angle below pi (not
+///   checked: an evaluation; dual_task_rates checks them). Only options.alignment is read.
 /// - Status: none (an evaluation).
 /// - Eq: the pose of eqs 5-6 and its rates, in absolute and relative coordinates (docs/math.md, "The symmetric
 ///   formulation").
 template <typename Scalar, int NM, int NS>
 DualTaskMotion<Scalar> dual_task_motion(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
                                         const ArmState<Scalar, NS>& slave,
-                                        const typename Pose<Scalar>::LinearMatrixType& alignment =
-                                            Matrix3<Scalar>::Identity()) noexcept {
+                                        const DualTaskOptions<Scalar>& options = {}) noexcept {
   using namespace detail;
+  const Matrix3<Scalar>& alignment = options.alignment;
   DualGeometry<Scalar, NM, NS> g;
   dual_geometry<kBias | kAccel>(pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, slave.qddot,
                                 alignment, g);
@@ -410,21 +417,12 @@ DualTaskMotion<Scalar> dual_task_motion(const CooperativePair<Scalar, NM, NS>& p
   return out;
 }
 
-/// The 12 x (nm + ns) Jacobian of the cooperative task space: J [q_master_dot; q_slave_dot] = [absolute twist (O2);
-/// relative twist (T2)] of dual_task_motion. Columns: master joints, then slave joints. An evaluation.
-/// - Frames: rows 0-5 O2 (absolute frame A), rows 6-11 T2 (relative pose); see the file comment.
-/// - Units: linear rows m/rad or m/m, angular rows rad/rad or 0 (as jacobian()).
-/// - Sizes: q_master pair.master().size(), q_slave pair.slave().size(); the result 12 x (nm + ns).
-/// - Pre: as dual_task_motion (not checked: an evaluation).
-/// - Status: none (an evaluation).
-/// - Eq: the Jacobians of eqs 8-9 in absolute and relative coordinates (docs/math.md, "The symmetric formulation").
+namespace detail {
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
-DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar, NM, NS>& pair,
-                                                    const Eigen::MatrixBase<DM>& q_master,
-                                                    const Eigen::MatrixBase<DS>& q_slave,
-                                                    const typename Pose<Scalar>::LinearMatrixType& alignment =
-                                                        Matrix3<Scalar>::Identity()) noexcept {
-  using namespace detail;
+DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian_at(const CooperativePair<Scalar, NM, NS>& pair,
+                                                       const Eigen::MatrixBase<DM>& q_master,
+                                                       const Eigen::MatrixBase<DS>& q_slave,
+                                                       const Matrix3<Scalar>& alignment) noexcept {
   DualGeometry<Scalar, NM, NS> g;
   dual_geometry<kJacobian>(pair, q_master, q_master, q_master, q_slave, q_slave, q_slave, alignment, g);
   DualTaskJacobian<Scalar, NM, NS> J;
@@ -436,6 +434,48 @@ DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar
   }
   return J;
 }
+}  // namespace detail
+
+/// The 12 x (nm + ns) Jacobian of the cooperative task space: J [q_master_dot; q_slave_dot] = [absolute twist (O2);
+/// relative twist (T2)] of dual_task_motion. Columns: master joints, then slave joints. An evaluation.
+/// - Frames: rows 0-5 O2 (absolute frame A), rows 6-11 T2 (relative pose); see the file comment.
+/// - Units: linear rows m/rad or m/m, angular rows rad/rad or 0 (as jacobian()).
+/// - Sizes: master.q pair.master().size(), slave.q pair.slave().size(); the result 12 x (nm + ns). The states'
+///   rates are not read.
+/// - Pre: as dual_task_motion (not checked: an evaluation; only options.alignment is read).
+/// - Status: none (an evaluation).
+/// - Eq: the Jacobians of eqs 8-9 in absolute and relative coordinates (docs/math.md, "The symmetric formulation").
+template <typename Scalar, int NM, int NS>
+DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar, NM, NS>& pair,
+                                                    const ArmState<Scalar, NM>& master,
+                                                    const ArmState<Scalar, NS>& slave,
+                                                    const DualTaskOptions<Scalar>& options = {}) noexcept {
+  return detail::dual_task_jacobian_at(pair, master.q, slave.q, options.alignment);
+}
+
+/// The 0.2 form of dual_task_motion (the alignment as an argument), kept for one release.
+/// - Contract: as dual_task_motion
+template <typename Scalar, int NM, int NS>
+[[deprecated("0.3: dual_task_motion(pair, master, slave, options) with options.alignment = C")]] DualTaskMotion<Scalar>
+dual_task_motion(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                 const ArmState<Scalar, NS>& slave, const Matrix3<Scalar>& alignment) noexcept {
+  DualTaskOptions<Scalar> o{};
+  o.alignment = alignment;
+  return dual_task_motion(pair, master, slave, o);
+}
+
+/// The 0.2 form of dual_task_jacobian (joint vectors, the alignment as an argument), kept for one release.
+/// - Contract: as dual_task_jacobian
+template <typename Scalar, int NM, int NS, typename DM, typename DS>
+[[deprecated("0.3: dual_task_jacobian(pair, ArmState(q_master), ArmState(q_slave), options) with options.alignment = C")]]
+DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar, NM, NS>& pair,
+                                                    const Eigen::MatrixBase<DM>& q_master,
+                                                    const Eigen::MatrixBase<DS>& q_slave,
+                                                    const Matrix3<Scalar>& alignment = Matrix3<Scalar>::Identity())
+    noexcept {
+  return detail::dual_task_jacobian_at(pair, q_master, q_slave, alignment);
+}
+
 
 namespace detail {
 
@@ -475,7 +515,7 @@ struct DualScratch {
 template <typename Scalar, int NM, int NS>
 Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
                        const ArmState<Scalar, NS>& slave, const DualTaskMotion<Scalar>& command,
-                       const DualTaskOptions<Scalar>& options, DualTaskRates<Scalar, NM, NS>& res,
+                       const DualTaskOptions<Scalar>& options, DualTaskRatesResult<Scalar, NM, NS>& res,
                        DualScratch<Scalar, NM, NS>& ws) noexcept;
 
 }  // namespace detail
@@ -511,14 +551,14 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
 ///   deficient on every tick), a command whose rotations are not orthonormal, an aligned relative angle beyond
 ///   max_aligned_angle() (the absolute frame is not defined at pi; `aligned_angle` says how far it is), or finite
 ///   inputs so large a term overflows: rates zero); non_finite_input (NaN/Inf in an input: rates zero). Independently, each arm's `limits`
-///   flags its joints as SlaveRates does (never clamped).
+///   flags its joints as SlaveRatesResult does (never clamped).
 /// - Eq: 8-13 in the cooperative task space (docs/math.md, "The symmetric formulation").
 template <typename Scalar, int NM, int NS>
-DualTaskRates<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, NS>& pair,
+DualTaskRatesResult<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, NS>& pair,
                                               const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                               const DualTaskMotion<Scalar>& command,
                                               const DualTaskOptions<Scalar>& options = {}) noexcept {
-  DualTaskRates<Scalar, NM, NS> res;
+  DualTaskRatesResult<Scalar, NM, NS> res;
   detail::DualScratch<Scalar, NM, NS> ws;
   res.status = detail::dual_task_solve(pair, master, slave, command, options, res, ws);
   return res;
@@ -530,13 +570,13 @@ namespace detail {
 template <typename Scalar, int NM, int NS>
 Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
                        const ArmState<Scalar, NS>& slave, const DualTaskMotion<Scalar>& command,
-                       const DualTaskOptions<Scalar>& options, DualTaskRates<Scalar, NM, NS>& res,
+                       const DualTaskOptions<Scalar>& options, DualTaskRatesResult<Scalar, NM, NS>& res,
                        DualScratch<Scalar, NM, NS>& ws) noexcept {
   constexpr int N = dual_size<NM, NS>;
   using Vec12 = Eigen::Matrix<Scalar, 12, 1>;
   const Eigen::Index nm = pair.master().size(), ns = pair.slave().size(), n = nm + ns;
   res.diagnostics = Diagnostics<Scalar>{};
-  res.acceleration_residual_norm = Scalar(0);
+  res.diagnostics.acceleration_residual_norm = Scalar(0);
   res.aligned_angle = Scalar(0);
   res.closed = false;
   res.master.qdot.setZero(nm);
@@ -678,7 +718,7 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
   x = dcol.cwiseProduct(y);
   xdd = dcol.cwiseProduct(ydd);
   res.diagnostics.residual_norm = safe_norm(J * x - bv);
-  res.acceleration_residual_norm = safe_norm(J * xdd - ba);
+  res.diagnostics.acceleration_residual_norm = safe_norm(J * xdd - ba);
   if (!all_finite(x) || !all_finite(xdd)) return Status::singular;
   res.master.qdot = x.head(nm);
   res.slave.qdot = x.tail(ns);
@@ -696,35 +736,18 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
 
 }  // namespace detail
 
-/// Limit-aware time scaling of a symmetric plan at one instant (as slave_time_scaling, for both arms): with the
-/// command's twists and accelerations taken with respect to plan time tau (tau_dot = s, tau_ddot = sdot), both arms'
-/// rates are q_dot = s V and q_ddot = s^2 A + sdot V, V = dual_task_rates' velocity of the nominal plan and A its
-/// acceleration at the state q_dot = V (the task twist is linear in the rates, its rate quadratic in the rates plus
-/// linear in the accelerations, and the weighted damped solve linear in its right side). Each arm's limits give its
-/// bounds (TimeScaling's rules); the pair's are the tighter ones. Feedback, the null-space objective and limit flags
-/// are not part of the scaling: the solves use options' damping, weights and alignment only.
-/// \param pair the two chains and the slave base O2_T_O1
-/// \param q_master master joints, pair.master().size() entries
-/// \param q_slave slave joints, pair.slave().size() entries
-/// \param command_nominal the plan's absolute and relative motion with rates per plan second
-/// \param scale current scale s = dtau/dt, finite and >= 0
-/// \param options as dual_task_rates (only damping, weights and alignment are used; it must be valid() as a whole)
-/// - Frames: joint spaces; the command as DualTaskMotion (absolute in O2, relative in T2), per plan second.
-/// - Units: scale dimensionless, sdot 1/s; V rad/s or m/s, A rad/s^2 or m/s^2 per plan second.
-/// - Sizes: q_master pair.master().size(), q_slave pair.slave().size(); the arms' parts their chains' sizes.
-/// - Pre: none enforced by assertion; checked as dual_task_rates, plus the scale.
-/// - Status: that of the two solves (the worse); invalid_input also for a scale that is negative or not finite. With
-///   a status that is not usable there is no scale (max_scale = 0, interval empty).
-/// - Eq: 8-13 in the cooperative task space under tau_dot = s (docs/math.md, "Limit-aware time scaling").
+namespace detail {
+
+/// The body of dual_task_time_scaling, on joint vectors.
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
-DualTaskScaling<Scalar, NM, NS> dual_task_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
-                                                       const Eigen::MatrixBase<DM>& q_master,
-                                                       const Eigen::MatrixBase<DS>& q_slave,
-                                                       const DualTaskMotion<Scalar>& command_nominal, Scalar scale,
-                                                       const DualTaskOptions<Scalar>& options = {}) noexcept {
+DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling_at(const CooperativePair<Scalar, NM, NS>& pair,
+                                                             const Eigen::MatrixBase<DM>& q_master,
+                                                             const Eigen::MatrixBase<DS>& q_slave,
+                                                             const DualTaskMotion<Scalar>& command_nominal,
+                                                             Scalar scale, const DualTaskOptions<Scalar>& options) noexcept {
   using std::isfinite;
   const Eigen::Index nm = pair.master().size(), ns = pair.slave().size();
-  DualTaskScaling<Scalar, NM, NS> r;
+  DualTaskScalingResult<Scalar, NM, NS> r;
   r.master.qdot_nominal.setZero(nm);
   r.master.qddot_nominal.setZero(nm);
   r.slave.qdot_nominal.setZero(ns);
@@ -744,21 +767,21 @@ DualTaskScaling<Scalar, NM, NS> dual_task_time_scaling(const CooperativePair<Sca
   o.check_limits = false;
   const ArmState<Scalar, NM> m0(q_master, JointVector<Scalar, NM>::Zero(nm));
   const ArmState<Scalar, NS> s0(q_slave, JointVector<Scalar, NS>::Zero(ns));
-  const DualTaskRates<Scalar, NM, NS> v = dual_task_rates(pair, m0, s0, command_nominal, o);
+  const DualTaskRatesResult<Scalar, NM, NS> v = dual_task_rates(pair, m0, s0, command_nominal, o);
   r.master.qdot_nominal = v.master.qdot;
   r.slave.qdot_nominal = v.slave.qdot;
   r.master.diagnostics = r.slave.diagnostics = v.diagnostics;
   if (!usable(v.status)) return fail(v.status);
   const ArmState<Scalar, NM> m1(q_master, v.master.qdot);
   const ArmState<Scalar, NS> s1(q_slave, v.slave.qdot);
-  const DualTaskRates<Scalar, NM, NS> a = dual_task_rates(pair, m1, s1, command_nominal, o);
+  const DualTaskRatesResult<Scalar, NM, NS> a = dual_task_rates(pair, m1, s1, command_nominal, o);
   r.master.qddot_nominal = a.master.qddot;
   r.slave.qddot_nominal = a.slave.qddot;
   const Status st = worst(v.status, a.status);
   if (!usable(st)) return fail(st);
   r.status = r.master.status = r.slave.status = st;
-  detail::scale_bounds<Scalar, NM>(pair.master(), r.scale, r.master);
-  detail::scale_bounds<Scalar, NS>(pair.slave(), r.scale, r.slave);
+  scale_bounds<Scalar, NM>(pair.master(), r.scale, r.master);
+  scale_bounds<Scalar, NS>(pair.slave(), r.scale, r.slave);
   r.max_scale = r.master.max_scale < r.slave.max_scale ? r.master.max_scale : r.slave.max_scale;
   r.limited_by_master = r.master.max_scale < Scalar(1) && r.master.max_scale <= r.slave.max_scale;
   r.speed_feasible = r.master.speed_feasible && r.slave.speed_feasible;
@@ -770,4 +793,58 @@ DualTaskScaling<Scalar, NM, NS> dual_task_time_scaling(const CooperativePair<Sca
   return r;
 }
 
+}  // namespace detail
+
+/// Limit-aware time scaling of a symmetric plan at one instant (as slave_time_scaling, for both arms): with the
+/// command's twists and accelerations taken with respect to plan time tau (tau_dot = s, tau_ddot = sdot), both arms'
+/// rates are q_dot = s V and q_ddot = s^2 A + sdot V, V = dual_task_rates' velocity of the nominal plan and A its
+/// acceleration at the state q_dot = V (the task twist is linear in the rates, its rate quadratic in the rates plus
+/// linear in the accelerations, and the weighted damped solve linear in its right side). Each arm's limits give its
+/// bounds (TimeScalingResult's rules); the pair's are the tighter ones. Feedback, the null-space objective and limit flags
+/// are not part of the scaling: the solves use options' damping, weights and alignment only.
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param master master state (q read; its rates are not: the scaling forms the nominal ones)
+/// \param slave slave state (q read, likewise)
+/// \param command_nominal the plan's absolute and relative motion with rates per plan second
+/// \param scale current scale s = dtau/dt, finite and >= 0
+/// \param options as dual_task_rates (only damping, weights and alignment are used; it must be valid() as a whole)
+/// - Frames: joint spaces; the command as DualTaskMotion (absolute in O2, relative in T2), per plan second.
+/// - Units: scale dimensionless, sdot 1/s; V rad/s or m/s, A rad/s^2 or m/s^2 per plan second.
+/// - Sizes: master.q pair.master().size(), slave.q pair.slave().size(); the arms' parts their chains' sizes.
+/// - Pre: none enforced by assertion; checked as dual_task_rates, plus the scale.
+/// - Status: that of the two solves (the worse); invalid_input also for a scale that is negative or not finite. With
+///   a status that is not usable there is no scale (max_scale = 0, interval empty).
+/// - Eq: 8-13 in the cooperative task space under tau_dot = s (docs/math.md, "Limit-aware time scaling").
+template <typename Scalar, int NM, int NS>
+DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
+                                                             const ArmState<Scalar, NM>& master,
+                                                             const ArmState<Scalar, NS>& slave,
+                                                             const DualTaskMotion<Scalar>& command_nominal,
+                                                             Scalar scale,
+                                                             const DualTaskOptions<Scalar>& options = {}) noexcept {
+  return detail::dual_task_time_scaling_at(pair, master.q, slave.q, command_nominal, scale, options);
+}
+
+/// The 0.2 form of dual_task_time_scaling (joint vectors), kept for one release.
+/// - Contract: as dual_task_time_scaling
+template <typename Scalar, int NM, int NS, typename DM, typename DS>
+[[deprecated("0.3: dual_task_time_scaling(pair, ArmState(q_master), ArmState(q_slave), command_nominal, scale, options)")]]
+DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
+                                                             const Eigen::MatrixBase<DM>& q_master,
+                                                             const Eigen::MatrixBase<DS>& q_slave,
+                                                             const DualTaskMotion<Scalar>& command_nominal,
+                                                             Scalar scale,
+                                                             const DualTaskOptions<Scalar>& options = {}) noexcept {
+  return detail::dual_task_time_scaling_at(pair, q_master, q_slave, command_nominal, scale, options);
+}
+
 }  // namespace coopkin
+
+// Precompiled instances (coopkin::instances, detail/instances.hpp): declared here, defined in the library.
+#if defined(COOPKIN_EXTERN_INSTANCES) && !defined(COOPKIN_DEFINE_INSTANCES)
+#include "detail/instances.hpp"
+namespace coopkin {
+COOPKIN_INSTANCES_FOR_PAIRS(COOPKIN_INSTANCES_DUAL_TASK, extern, double)
+COOPKIN_INSTANCES_FOR_PAIRS(COOPKIN_INSTANCES_DUAL_TASK, extern, float)
+}  // namespace coopkin
+#endif

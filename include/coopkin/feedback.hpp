@@ -20,7 +20,7 @@ namespace coopkin {
 
 /// A rigid transform fitted to point pairs. pose maps "from" coordinates into "to" coordinates.
 template <typename Scalar>
-struct RigidFit {
+struct RigidFitResult {
   /// ok; invalid_input (collinear_tolerance out of range, fewer than 3 usable points, collinear, or coordinates so
   /// large the fit overflows: pose is then the identity and rms_error 0)
   Status status{Status::invalid_input};
@@ -30,6 +30,10 @@ struct RigidFit {
   /// usable(status) (only ok is usable here).
   bool ok() const noexcept { return usable(status); }
 };
+
+/// The 0.2 name of RigidFitResult.
+template <typename Scalar>
+using RigidFit [[deprecated("renamed RigidFitResult in 0.3")]] = RigidFitResult<Scalar>;
 
 /// Least-squares rigid transform T (rotation + translation, no scale) with to_i ~ T from_i, over the columns i
 /// whose bit is set in `mask` and whose coordinates are finite (a missing marker can be NaN). Kabsch: centre both
@@ -45,11 +49,11 @@ struct RigidFit {
 ///   collinear, or overflow).
 /// - Eq: none (the tracker side of the paper's Optotrak feedback loop).
 template <typename Scalar, int K>
-RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, const Eigen::Matrix<Scalar, 3, K>& to,
+RigidFitResult<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, const Eigen::Matrix<Scalar, 3, K>& to,
                                      std::uint32_t mask = 0xffffffffu,
                                      Scalar collinear_tolerance = Scalar(1e-3)) noexcept {
   static_assert(K != Eigen::Dynamic && K <= 32, "fixed marker capacity, at most 32");
-  RigidFit<Scalar> fit;
+  RigidFitResult<Scalar> fit;
   Vector3<Scalar> cf = Vector3<Scalar>::Zero(), ct = Vector3<Scalar>::Zero();
   std::uint32_t used = 0;
   int n = 0;
@@ -111,7 +115,7 @@ RigidFit<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, co
 /// - Contract: as fit_rigid_transform (preconditions, statuses).
 /// - Eq: none (marker pose for the position-and-pose adjustment layer, eqs 14-15 input).
 template <typename Scalar, int K>
-RigidFit<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>& body_points,
+RigidFitResult<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>& body_points,
                                         const Eigen::Matrix<Scalar, 3, K>& measured, std::uint32_t mask = 0xffffffffu) noexcept {
   return fit_rigid_transform(body_points, measured, mask);
 }
@@ -124,7 +128,7 @@ RigidFit<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>& body_
 /// - Contract: as fit_rigid_transform (preconditions, statuses).
 /// - Eq: none (the registration the paper's Optotrak setup assumes).
 template <typename Scalar, int K>
-RigidFit<Scalar> register_tracker(const Eigen::Matrix<Scalar, 3, K>& tracker_points,
+RigidFitResult<Scalar> register_tracker(const Eigen::Matrix<Scalar, 3, K>& tracker_points,
                                   const Eigen::Matrix<Scalar, 3, K>& base_points, std::uint32_t mask = 0xffffffffu) noexcept {
   return fit_rigid_transform(tracker_points, base_points, mask);
 }

@@ -290,13 +290,23 @@ Status ik_solve(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose, 
 ///   non_finite_input (NaN/Inf in target or seed: q = zeros projected onto the limits).
 /// - Eq: 5-6 solved for one chain (the slave's closed-chain pose).
 template <typename Scalar, int N, typename DSeed>
-IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose,
-                                       const Eigen::MatrixBase<DSeed>& seed,
+IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DSeed>& seed,
+                                       const Pose<Scalar>& target_pose,
                                        const IkOptions<Scalar>& options = {}) noexcept {
   IkResult<Scalar, N> res;
   detail::IkScratch<Scalar, N> ws;
   res.status = detail::ik_solve(chain, target_pose, seed, options, res, ws);
   return res;
+}
+
+/// The 0.2 argument order of inverse_kinematics (target before seed), kept for one release.
+/// - Contract: as inverse_kinematics
+template <typename Scalar, int N, typename DSeed>
+[[deprecated("0.3: inverse_kinematics(chain, seed, target_pose, options): the state before the command")]]
+IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose,
+                                       const Eigen::MatrixBase<DSeed>& seed,
+                                       const IkOptions<Scalar>& options = {}) noexcept {
+  return inverse_kinematics(chain, seed, target_pose, options);
 }
 
 namespace detail {
@@ -546,3 +556,12 @@ Status ik_solve(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose, 
 }  // namespace detail
 
 }  // namespace coopkin
+
+// Precompiled instances (coopkin::instances, detail/instances.hpp): declared here, defined in the library.
+#if defined(COOPKIN_EXTERN_INSTANCES) && !defined(COOPKIN_DEFINE_INSTANCES)
+#include "detail/instances.hpp"
+namespace coopkin {
+COOPKIN_INSTANCES_FOR_CHAINS(COOPKIN_INSTANCES_IK, extern, double)
+COOPKIN_INSTANCES_FOR_CHAINS(COOPKIN_INSTANCES_IK, extern, float)
+}  // namespace coopkin
+#endif

@@ -55,7 +55,7 @@ Scalar rmrc_joint_bound(const Chain<Scalar, N>& chain, int i, const RmrcOptions<
 
 /// Result of one RMRC step. dq is the increment actually commanded (after scaling and clamping), q_next = q + dq.
 template <typename Scalar, int N>
-struct RmrcStep {
+struct RmrcStepResult {
   Status status{Status::ok};  ///< numerical outcome: ok, damped, singular (no move), invalid/non-finite input
   JointVector<Scalar, N> dq;      ///< commanded increment [rad or m], always finite
   JointVector<Scalar, N> q_next;  ///< q + dq [rad or m], always finite
@@ -69,6 +69,10 @@ struct RmrcStep {
   /// step only scaled by the bounds keeps its direction and is ok.
   bool ok() const noexcept { return usable(status) && !limits.any(Limit::position) && step_scale > Scalar(0); }
 };
+
+/// The 0.2 name of RmrcStepResult.
+template <typename Scalar, int N>
+using RmrcStep [[deprecated("renamed RmrcStepResult in 0.3")]] = RmrcStepResult<Scalar, N>;
 
 namespace detail {
 
@@ -93,7 +97,7 @@ struct RmrcScratch {
 /// The body of rmrc_step, in the buffers of ws; writes res (its vectors have the chain's size on return).
 template <typename Scalar, int N, typename DQ>
 Status rmrc_solve(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q, const Vector6<Scalar>& error,
-                  const RmrcOptions<Scalar>& options, RmrcStep<Scalar, N>& res, RmrcScratch<Scalar, N>& ws) noexcept {
+                  const RmrcOptions<Scalar>& options, RmrcStepResult<Scalar, N>& res, RmrcScratch<Scalar, N>& ws) noexcept {
   using std::abs;
   const int n = chain.size();
   res.diagnostics = Diagnostics<Scalar>{};
@@ -194,9 +198,9 @@ Status rmrc_solve(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
 ///   (any number of joints); a clamped step still moves (ok() is false).
 /// - Eq: 14-15 (dq = J^-1 dX, damped).
 template <typename Scalar, int N, typename DQ>
-RmrcStep<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+RmrcStepResult<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                               const Vector6<Scalar>& error, const RmrcOptions<Scalar>& options = {}) noexcept {
-  RmrcStep<Scalar, N> res;
+  RmrcStepResult<Scalar, N> res;
   detail::RmrcScratch<Scalar, N> ws;
   res.status = detail::rmrc_solve(chain, q, error, options, res, ws);
   return res;
@@ -230,7 +234,8 @@ template <typename Scalar, int N, int Capacity = 64>
 struct RmrcLoopResult {
   Status status{Status::not_converged};  ///< ok (tolerances met), not_converged (bound hit), or the failing step's
   JointVector<Scalar, N> q;  ///< last commanded configuration [rad or m]
-  int iterations{0};              ///< steps taken
+  /// iterations = steps taken; sigma_min, damping and residual_norm of the last step taken (0 before the first)
+  Diagnostics<Scalar> diagnostics{};
   std::array<RmrcHistoryEntry<Scalar>, Capacity> history{};  ///< finite measured errors, oldest first
   int count{0};                   ///< entries of history in use
   /// usable(status): the tolerances were met (the loop ends ok, or with a step's unusable status).
@@ -287,7 +292,8 @@ RmrcLoopResult<Scalar, N, Capacity> rmrc_loop_until(const Chain<Scalar, N>& chai
       return res;
     }
     res.q = step.q_next;
-    res.iterations = it + 1;
+    res.diagnostics = step.diagnostics;
+    res.diagnostics.iterations = it + 1;
   }
 }
 
@@ -315,3 +321,12 @@ RmrcLoopResult<Scalar, N, Capacity> rmrc_loop(const Chain<Scalar, N>& chain, con
 }
 
 }  // namespace coopkin
+
+// Precompiled instances (coopkin::instances, detail/instances.hpp): declared here, defined in the library.
+#if defined(COOPKIN_EXTERN_INSTANCES) && !defined(COOPKIN_DEFINE_INSTANCES)
+#include "detail/instances.hpp"
+namespace coopkin {
+COOPKIN_INSTANCES_FOR_CHAINS(COOPKIN_INSTANCES_RMRC, extern, double)
+COOPKIN_INSTANCES_FOR_CHAINS(COOPKIN_INSTANCES_RMRC, extern, float)
+}  // namespace coopkin
+#endif

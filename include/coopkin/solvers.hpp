@@ -45,32 +45,40 @@ class SlaveSolver {
   /// \param grasp slave tool in master tool coordinates and its derivatives, in T2
   /// \param options damping, feedback gains, limit checks, closure tolerance
   /// \return the result, valid until the next rates() call
-  const SlaveRates<Scalar, NS>& rates(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
-                                      const Grasp<Scalar>& grasp,
-                                      const CooperationOptions<Scalar>& options = {}) noexcept {
-    rates_.diagnostics = Diagnostics<Scalar>{};
-    rates_.acceleration_residual_norm = Scalar(0);
-    rates_.status = detail::solve_slave<detail::kVelocityLevel | detail::kAccelerationLevel, Scalar, NM, NS>(
-        pair_, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
-        detail::SlaveOutputs<Scalar, NS>{rates_.qdot, rates_.qddot, rates_.limits, rates_.diagnostics,
-                                         rates_.acceleration_residual_norm, rates_.closed},
-        ws_);
-    return rates_;
+  const SlaveRatesResult<Scalar, NS>& rates(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+                                            const Grasp<Scalar>& grasp,
+                                            const CooperationOptions<Scalar>& options = {}) noexcept {
+    return solve_rates(master, slave, grasp, options, detail::NullSpaceInput<Scalar, NS>{});
   }
 
-  /// slave_velocity(pair(), master, slave.q, grasp, options): eq 11 (slave.qdot and qddot are not read).
+  /// slave_rates(pair(), master, slave, grasp, z, z_dot, options): as rates(), with a secondary joint velocity z and
+  /// its rate z_dot in the null space of a redundant slave's J_s (no effect for a 6-joint slave).
+  /// \param z secondary joint velocity [rad/s or m/s], pair().slave().size() entries
+  /// \param z_dot its time derivative [rad/s^2 or m/s^2], pair().slave().size() entries
+  /// \return the result, valid until the next rates() call
+  const SlaveRatesResult<Scalar, NS>& rates(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+                                            const Grasp<Scalar>& grasp, const JointVector<Scalar, NS>& z,
+                                            const JointVector<Scalar, NS>& z_dot,
+                                            const CooperationOptions<Scalar>& options = {}) noexcept {
+    return solve_rates(master, slave, grasp, options, detail::NullSpaceInput<Scalar, NS>{&z, &z_dot});
+  }
+
+  /// slave_velocity(pair(), master, slave, grasp, options): eq 11 (slave.qdot and qddot are not read).
   /// \return the result, valid until the next velocity() call
   const VelocityResult<Scalar, NS>& velocity(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                              const Grasp<Scalar>& grasp,
                                              const CooperationOptions<Scalar>& options = {}) noexcept {
-    velocity_.diagnostics = Diagnostics<Scalar>{};
-    Scalar unused_residual{0};
-    velocity_.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
-        pair_, master.q, master.qdot, master.qdot, slave.q, slave.q, grasp, options,
-        detail::SlaveOutputs<Scalar, NS>{velocity_.qdot, unused_, velocity_.limits, velocity_.diagnostics,
-                                         unused_residual, velocity_.closed},
-        ws_);
-    return velocity_;
+    return solve_velocity(master, slave, grasp, options, nullptr);
+  }
+
+  /// slave_velocity(pair(), master, slave, grasp, z, options): as velocity(), with a secondary joint velocity z in
+  /// the null space of a redundant slave's J_s.
+  /// \param z secondary joint velocity [rad/s or m/s], pair().slave().size() entries
+  /// \return the result, valid until the next velocity() call
+  const VelocityResult<Scalar, NS>& velocity(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+                                             const Grasp<Scalar>& grasp, const JointVector<Scalar, NS>& z,
+                                             const CooperationOptions<Scalar>& options = {}) noexcept {
+    return solve_velocity(master, slave, grasp, options, &z);
   }
 
   /// slave_acceleration(pair(), master, slave, grasp, options): eqs 12-13 at the slave state (q, qdot).
@@ -91,10 +99,37 @@ class SlaveSolver {
  private:
   Pair pair_;
   detail::SlaveScratch<Scalar, NM, NS> ws_;
-  SlaveRates<Scalar, NS> rates_;
+  SlaveRatesResult<Scalar, NS> rates_;
   VelocityResult<Scalar, NS> velocity_;
   AccelerationResult<Scalar, NS> acceleration_;
   JointVector<Scalar, NS> unused_;  ///< the level a call does not solve
+
+  const SlaveRatesResult<Scalar, NS>& solve_rates(const ArmState<Scalar, NM>& master,
+                                                  const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
+                                                  const CooperationOptions<Scalar>& options,
+                                                  detail::NullSpaceInput<Scalar, NS> null_in) noexcept {
+    rates_.diagnostics = Diagnostics<Scalar>{};
+    rates_.status = detail::solve_slave<detail::kVelocityLevel | detail::kAccelerationLevel, Scalar, NM, NS>(
+        pair_, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
+        detail::SlaveOutputs<Scalar, NS>{rates_.qdot, rates_.qddot, rates_.limits, rates_.diagnostics,
+                                         rates_.diagnostics.acceleration_residual_norm, rates_.closed},
+        ws_, null_in);
+    return rates_;
+  }
+
+  const VelocityResult<Scalar, NS>& solve_velocity(const ArmState<Scalar, NM>& master,
+                                                   const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
+                                                   const CooperationOptions<Scalar>& options,
+                                                   const JointVector<Scalar, NS>* z) noexcept {
+    velocity_.diagnostics = Diagnostics<Scalar>{};
+    Scalar unused_residual{0};
+    velocity_.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
+        pair_, master.q, master.qdot, master.qdot, slave.q, slave.q, grasp, options,
+        detail::SlaveOutputs<Scalar, NS>{velocity_.qdot, unused_, velocity_.limits, velocity_.diagnostics,
+                                         unused_residual, velocity_.closed},
+        ws_, detail::NullSpaceInput<Scalar, NS>{z, nullptr});
+    return velocity_;
+  }
 };
 
 /// dual_task_rates (the symmetric formulation) on one pair, allocation-free after construction. Frames, units,
@@ -125,7 +160,7 @@ class DualTaskSolver {
   /// \param command commanded absolute (O2) and relative (T2) motion
   /// \param options damping, gains, limit checks, null-space objective, weights, alignment, closure tolerance
   /// \return the result, valid until the next rates() call
-  const DualTaskRates<Scalar, NM, NS>& rates(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+  const DualTaskRatesResult<Scalar, NM, NS>& rates(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                              const DualTaskMotion<Scalar>& command,
                                              const DualTaskOptions<Scalar>& options = {}) noexcept {
     rates_.status = detail::dual_task_solve(pair_, master, slave, command, options, rates_, ws_);
@@ -135,7 +170,7 @@ class DualTaskSolver {
  private:
   Pair pair_;
   detail::DualScratch<Scalar, NM, NS> ws_;
-  DualTaskRates<Scalar, NM, NS> rates_;
+  DualTaskRatesResult<Scalar, NM, NS> rates_;
 };
 
 /// rmrc_step (eq 15) on one chain, allocation-free after construction. Frames, units and statuses as rmrc_step;
@@ -161,7 +196,7 @@ class RmrcSolver {
   /// \param options gain, damping, step bounds, clamps
   /// \return the step, valid until the next step() call
   template <typename DQ>
-  const RmrcStep<Scalar, N>& step(const Eigen::MatrixBase<DQ>& q, const Vector6<Scalar>& error,
+  const RmrcStepResult<Scalar, N>& step(const Eigen::MatrixBase<DQ>& q, const Vector6<Scalar>& error,
                                   const RmrcOptions<Scalar>& options = {}) noexcept {
     step_.status = detail::rmrc_solve(chain_, q, error, options, step_, ws_);
     return step_;
@@ -170,7 +205,7 @@ class RmrcSolver {
  private:
   Chain<Scalar, N> chain_;
   detail::RmrcScratch<Scalar, N> ws_;
-  RmrcStep<Scalar, N> step_;
+  RmrcStepResult<Scalar, N> step_;
 };
 
 /// inverse_kinematics on one chain, allocation-free after construction (restarts included). Frames, units and
@@ -191,13 +226,13 @@ class IkSolver {
   /// The chain the solver was built for.
   const Chain<Scalar, N>& chain() const noexcept { return chain_; }
 
-  /// inverse_kinematics(chain(), target_pose, seed, options).
-  /// \param target_pose the tool frame wanted, in the chain's base frame
+  /// inverse_kinematics(chain(), seed, target_pose, options).
   /// \param seed joint values to start from, chain().size() entries
+  /// \param target_pose the tool frame wanted, in the chain's base frame
   /// \param options tolerances, iteration and restart bounds, limits
   /// \return the result, valid until the next solve() call
   template <typename DSeed>
-  const IkResult<Scalar, N>& solve(const Pose<Scalar>& target_pose, const Eigen::MatrixBase<DSeed>& seed,
+  const IkResult<Scalar, N>& solve(const Eigen::MatrixBase<DSeed>& seed, const Pose<Scalar>& target_pose,
                                    const IkOptions<Scalar>& options = {}) noexcept {
     result_.status = detail::ik_solve(chain_, target_pose, seed, options, result_, ws_);
     return result_;

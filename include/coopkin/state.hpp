@@ -24,6 +24,11 @@ struct ArmState {
       : q(JointVector<Scalar, N>::Zero(N == Eigen::Dynamic ? 0 : N)), qdot(q), qddot(q) {}
   /// n joints, all zero.
   explicit ArmState(Eigen::Index n) : q(JointVector<Scalar, N>::Zero(n)), qdot(q), qddot(q) {}
+  /// At rest at q (qdot = qddot = 0): the state of an arm whose rates a call does not read (slave_velocity's
+  /// slave, slave_target's master, a seed). Explicit: a vector is not silently taken for a state.
+  template <typename DQ>
+  explicit ArmState(const Eigen::MatrixBase<DQ>& q_)
+      : q(q_), qdot(JointVector<Scalar, N>::Zero(q_.size())), qddot(JointVector<Scalar, N>::Zero(q_.size())) {}
   /// From the three vectors (qddot zero when not given).
   template <typename DQ, typename DV>
   ArmState(const Eigen::MatrixBase<DQ>& q_, const Eigen::MatrixBase<DV>& qdot_)
@@ -40,5 +45,16 @@ struct ArmState {
   /// Every entry finite.
   bool finite() const noexcept { return detail::all_finite(q) && detail::all_finite(qdot) && detail::all_finite(qddot); }
 };
+
+/// Class template argument deduction from Eigen vectors: `ArmState(q)`, `ArmState(q, qdot)`,
+/// `ArmState(q, qdot, qddot)` take Scalar and N from q (a fixed-size q gives a fixed-size state).
+template <typename DQ>
+ArmState(const Eigen::MatrixBase<DQ>&) -> ArmState<typename DQ::Scalar, DQ::RowsAtCompileTime>;
+template <typename DQ, typename DV>
+ArmState(const Eigen::MatrixBase<DQ>&, const Eigen::MatrixBase<DV>&)
+    -> ArmState<typename DQ::Scalar, DQ::RowsAtCompileTime>;
+template <typename DQ, typename DV, typename DA>
+ArmState(const Eigen::MatrixBase<DQ>&, const Eigen::MatrixBase<DV>&, const Eigen::MatrixBase<DA>&)
+    -> ArmState<typename DQ::Scalar, DQ::RowsAtCompileTime>;
 
 }  // namespace coopkin

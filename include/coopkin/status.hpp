@@ -27,7 +27,7 @@ enum class Status : std::uint8_t {
 
 /// True when the numbers may be used by a controller (ok or damped). Limits are checked separately (JointFlags).
 /// Every result's ok() means the same: usable(status) and, for results that carry per-joint limit flags, no flag
-/// (RmrcStep: no position clamp, and some motion left; its step-bound flags only shorten the step); for the rate
+/// (RmrcStepResult: no position clamp, and some motion left; its step-bound flags only shorten the step); for the rate
 /// solves of a closed chain (slave_velocity, slave_acceleration, slave_rates, dual_task_rates) also `closed`: the
 /// configuration they were given closes the chain within options.closure_tolerance (Diagnostics::closure_position
 /// and closure_rotation say by how much it is open). Rates of an open chain are exact for the equations, but the
@@ -155,6 +155,9 @@ struct Diagnostics {
   Scalar min_singular_value{0};
   Scalar damping{0};        ///< damping lambda used (0 when undamped)
   Scalar residual_norm{0};  ///< ||J x - b||: how far the returned solution is from solving the equations exactly
+  /// The solves of both levels (slave_rates, dual_task_rates): ||J qddot - rhs|| of the acceleration solve, as
+  /// residual_norm is of the velocity solve (0 for solves of one level).
+  Scalar acceleration_residual_norm{0};
   /// The rate solves (and the time scalings built on them): how far the given configuration is from closing the
   /// chain [m]: |p_target - p1| between the tool pose the grasp (or the relative command) demands and the one the
   /// joints give (0 for solves of one chain).

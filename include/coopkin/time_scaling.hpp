@@ -29,7 +29,7 @@ namespace coopkin {
 /// or a bound overflows for a tiny V_i); every other field is always finite. When the status is not usable there is no
 /// scale: max_scale = 0, limiting_joint = -1, the interval is empty (sdot_min = sdot_max = 0, feasible false).
 template <typename Scalar, int N>
-struct TimeScaling {
+struct TimeScalingResult {
   Status status{Status::ok};  ///< numerical outcome, see slave_time_scaling
   /// V = dq1/dtau: slave joint velocities of the nominal plan (s = 1) [rad/s or m/s]; at scale s, q1dot = s V.
   JointVector<Scalar, N> qdot_nominal;
@@ -57,11 +57,15 @@ struct TimeScaling {
   bool ok() const noexcept { return usable(status) && feasible && speed_feasible; }
 };
 
+/// The 0.2 name of TimeScalingResult.
+template <typename Scalar, int N>
+using TimeScaling [[deprecated("renamed TimeScalingResult in 0.3")]] = TimeScalingResult<Scalar, N>;
+
 namespace detail {
 
 /// The limit arithmetic of slave_time_scaling (docs/math.md, "Limit-aware time scaling"), on finite V and A.
 template <typename Scalar, int NS>
-void scale_bounds(const Chain<Scalar, NS>& slave, Scalar s, TimeScaling<Scalar, NS>& r) noexcept {
+void scale_bounds(const Chain<Scalar, NS>& slave, Scalar s, TimeScalingResult<Scalar, NS>& r) noexcept {
   using std::abs;
   using std::sqrt;
   const Scalar inf = std::numeric_limits<Scalar>::infinity();
@@ -128,6 +132,49 @@ void scale_bounds(const Chain<Scalar, NS>& slave, Scalar s, TimeScaling<Scalar, 
 
 }  // namespace detail
 
+namespace detail {
+
+/// The body of slave_time_scaling, on the slave's joint vector.
+template <typename Scalar, int NM, int NS, typename DS>
+TimeScalingResult<Scalar, NS> slave_time_scaling_at(const CooperativePair<Scalar, NM, NS>& pair,
+                                                    const ArmState<Scalar, NM>& master_nominal,
+                                                    const Eigen::MatrixBase<DS>& q_slave,
+                                                    const Grasp<Scalar>& grasp_nominal, Scalar scale,
+                                                    const CooperationOptions<Scalar>& options) noexcept {
+  using std::isfinite;
+  const Eigen::Index ns = pair.slave().size();
+  TimeScalingResult<Scalar, NS> r;
+  r.qdot_nominal.setZero(ns);
+  r.qddot_nominal.setZero(ns);
+  r.scale = isfinite(scale) ? scale : Scalar(0);
+  // Sizes first: a wrong-sized vector must not be bound to a fixed-size state.
+  if (!(isfinite(scale) && scale >= Scalar(0)) || !options.valid() || q_slave.size() != ns ||
+      !master_nominal.has_size(pair.master().size())) {
+    r.status = Status::invalid_input;
+    return r;
+  }
+  // The scaling holds for the feed-forward solve only: every option but the damping keeps its default (no feedback
+  // gains, no null-space objective of a redundant slave; so also options added later, whose defaults are the plain
+  // solve), and no limit flags (the limits are this function's business).
+  CooperationOptions<Scalar> o{};
+  o.damping = options.damping;
+  o.check_limits = false;
+  const VelocityResult<Scalar, NS> v = slave_velocity_at(pair, master_nominal.q, master_nominal.qdot, q_slave, grasp_nominal, o, {});
+  r.diagnostics = v.diagnostics;
+  r.qdot_nominal = v.qdot;
+  r.status = v.status;
+  if (v.status == Status::invalid_input || v.status == Status::non_finite_input) return r;
+  const ArmState<Scalar, NS> at_nominal(q_slave, v.qdot);  // A is taken at slave qdot = V
+  const AccelerationResult<Scalar, NS> a = slave_acceleration(pair, master_nominal, at_nominal, grasp_nominal, o);
+  r.qddot_nominal = a.qddot;
+  r.status = worst(v.status, a.status);
+  if (!usable(r.status)) return r;
+  scale_bounds<Scalar, NS>(pair.slave(), scale, r);
+  return r;
+}
+
+}  // namespace detail
+
 /// Limit-aware time scaling of the master plan at one instant (docs/math.md, "Limit-aware time scaling"). The master
 /// follows a nominal plan q2(tau); real time runs with tau_dot = s, tau_ddot = sdot. With master_nominal = (q2, q2',
 /// q2'') and the grasp's r', r'', theta', theta'' taken with respect to plan time tau, the slave's rates are
@@ -152,14 +199,14 @@ void scale_bounds(const Chain<Scalar, NS>& slave, Scalar s, TimeScaling<Scalar, 
 /// sizes, no exceptions.
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master_nominal master state of the nominal plan: q2, q2' = dq2/dtau, q2'' = d2q2/dtau2
-/// \param q_slave slave joints [rad or m], pair.slave().size() entries
+/// \param slave slave state (q read [rad or m], pair.slave().size() entries; its rates are not: the scaling forms them)
 /// \param grasp_nominal the grasp (r, theta) with r', r'', theta', theta'' w.r.t. plan time tau, in T2
 /// \param scale current scale s = dtau/dt, finite and >= 0 (may exceed 1)
 /// \param options its damping (of the J_s inversion) is used; it must be valid() as a whole
 /// - Frames: joint spaces; grasp in T2; the constraint is formed in O2 and solved in O1 (as slave_velocity).
 /// - Units: scale dimensionless, sdot_min / sdot_max 1/s; master_nominal and grasp_nominal rates per plan second
 ///   (rad/s, m/s, rad/s^2, m/s^2 at s = 1); V rad/s or m/s, A rad/s^2 or m/s^2; limits as JointLimits.
-/// - Sizes: master_nominal pair.master().size() entries each, q_slave pair.slave().size(); V and A the slave's size.
+/// - Sizes: master_nominal pair.master().size() entries each, slave.q pair.slave().size(); V and A the slave's size.
 /// - Pre: none enforced by assertion; scale, options, pair validity, sizes and finiteness are checked.
 /// - Status: ok; damped (usable: the damped solves scale exactly the same way); singular, invalid_input (invalid
 ///   pair or options, size mismatch, or finite inputs whose demanded twist or acceleration overflows),
@@ -168,41 +215,33 @@ void scale_bounds(const Chain<Scalar, NS>& slave, Scalar s, TimeScaling<Scalar, 
 ///   negative or not finite (V = A = 0). A usable status with an empty interval, or a scale over the speed limits,
 ///   is reported by feasible / speed_feasible (ok() false), not by the status.
 /// - Eq: 8-13 under the time scaling tau_dot = s (docs/math.md, "Limit-aware time scaling").
+template <typename Scalar, int NM, int NS>
+TimeScalingResult<Scalar, NS> slave_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
+                                                 const ArmState<Scalar, NM>& master_nominal,
+                                                 const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp_nominal,
+                                                 Scalar scale, const CooperationOptions<Scalar>& options = {}) noexcept {
+  return detail::slave_time_scaling_at(pair, master_nominal, slave.q, grasp_nominal, scale, options);
+}
+
+/// The 0.2 form of slave_time_scaling (slave joints as a vector), kept for one release.
+/// - Contract: as slave_time_scaling
 template <typename Scalar, int NM, int NS, typename DS>
-TimeScaling<Scalar, NS> slave_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
-                                           const ArmState<Scalar, NM>& master_nominal,
-                                           const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp_nominal,
-                                           Scalar scale, const CooperationOptions<Scalar>& options = {}) noexcept {
-  using std::isfinite;
-  const Eigen::Index ns = pair.slave().size();
-  TimeScaling<Scalar, NS> r;
-  r.qdot_nominal.setZero(ns);
-  r.qddot_nominal.setZero(ns);
-  r.scale = isfinite(scale) ? scale : Scalar(0);
-  // Sizes first: a wrong-sized vector must not be bound to a fixed-size state.
-  if (!(isfinite(scale) && scale >= Scalar(0)) || !options.valid() || q_slave.size() != ns ||
-      !master_nominal.has_size(pair.master().size())) {
-    r.status = Status::invalid_input;
-    return r;
-  }
-  // The scaling holds for the feed-forward solve only: every option but the damping keeps its default (no feedback
-  // gains, no null-space objective of a redundant slave; so also options added later, whose defaults are the plain
-  // solve), and no limit flags (the limits are this function's business).
-  CooperationOptions<Scalar> o{};
-  o.damping = options.damping;
-  o.check_limits = false;
-  const VelocityResult<Scalar, NS> v = slave_velocity(pair, master_nominal, q_slave, grasp_nominal, o);
-  r.diagnostics = v.diagnostics;
-  r.qdot_nominal = v.qdot;
-  r.status = v.status;
-  if (v.status == Status::invalid_input || v.status == Status::non_finite_input) return r;
-  const ArmState<Scalar, NS> at_nominal(q_slave, v.qdot);  // A is taken at slave qdot = V
-  const AccelerationResult<Scalar, NS> a = slave_acceleration(pair, master_nominal, at_nominal, grasp_nominal, o);
-  r.qddot_nominal = a.qddot;
-  r.status = worst(v.status, a.status);
-  if (!usable(r.status)) return r;
-  detail::scale_bounds<Scalar, NS>(pair.slave(), scale, r);
-  return r;
+[[deprecated("0.3: slave_time_scaling(pair, master_nominal, ArmState(q_slave), grasp_nominal, scale, options)")]]
+TimeScalingResult<Scalar, NS> slave_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
+                                                 const ArmState<Scalar, NM>& master_nominal,
+                                                 const Eigen::MatrixBase<DS>& q_slave,
+                                                 const Grasp<Scalar>& grasp_nominal, Scalar scale,
+                                                 const CooperationOptions<Scalar>& options = {}) noexcept {
+  return detail::slave_time_scaling_at(pair, master_nominal, q_slave, grasp_nominal, scale, options);
 }
 
 }  // namespace coopkin
+
+// Precompiled instances (coopkin::instances, detail/instances.hpp): declared here, defined in the library.
+#if defined(COOPKIN_EXTERN_INSTANCES) && !defined(COOPKIN_DEFINE_INSTANCES)
+#include "detail/instances.hpp"
+namespace coopkin {
+COOPKIN_INSTANCES_FOR_PAIRS(COOPKIN_INSTANCES_TIME_SCALING, extern, double)
+COOPKIN_INSTANCES_FOR_PAIRS(COOPKIN_INSTANCES_TIME_SCALING, extern, float)
+}  // namespace coopkin
+#endif

@@ -61,6 +61,18 @@
 #include "fixed.hpp"  // to_fixed<N>(chain, out): the noexcept overload, Eigen only
 #include "pair.hpp"
 
+// Header-only by default: every function below is inline. A target linking coopkin::instances built with urdfdom
+// gets COOPKIN_EXTERN_URDF: this header then declares the loader's entry points only, and the library
+// (src/instances_urdf.cpp, COOPKIN_DEFINE_INSTANCES) holds their one definition.
+#if defined(COOPKIN_EXTERN_URDF) && !defined(COOPKIN_DEFINE_INSTANCES)
+#define COOPKIN_URDF_DECLARATIONS_ONLY
+#endif
+#if defined(COOPKIN_URDF_DECLARATIONS_ONLY) || defined(COOPKIN_DEFINE_INSTANCES)
+#define COOPKIN_URDF_API
+#else
+#define COOPKIN_URDF_API inline
+#endif
+
 namespace coopkin {
 
 /// Error while loading a URDF: what() says which element and why.
@@ -74,6 +86,7 @@ inline constexpr std::size_t urdf_max_document_bytes = std::size_t(64) << 20;
 /// Deepest element nesting the loader accepts (the `<robot>` element is level 1; real URDFs use fewer than 10).
 inline constexpr int urdf_max_nesting_depth = 256;
 
+#if !defined(COOPKIN_URDF_DECLARATIONS_ONLY)  // the loader's internals: the definitions need them
 namespace detail {
 
 /// Serialises urdfdom parses (the console_bridge handler is process-wide). One per program (inline function).
@@ -518,7 +531,16 @@ inline UrdfXacroFinding urdf_find_xacro(const std::string& xml) {
   // The prefixes bound to the xacro namespace (xmlns:PREFIX="http://www.ros.org/wiki/xacro", or ros.org/wiki/xacro);
   // "xacro" always counts, as xacro itself accepts it undeclared.
   std::unordered_set<std::string> prefixes{"xacro"};
+  // A declaration inside a comment binds nothing: skip the comments' spans (in order, as the search moves on).
+  std::size_t comment_begin = xml.find("<!--"), comment_end = 0;
   for (std::size_t at = xml.find("xmlns:"); at != std::string::npos; at = xml.find("xmlns:", at + 6)) {
+    while (comment_begin != std::string::npos && comment_begin < at) {
+      const std::size_t close = xml.find("-->", comment_begin + 4);
+      comment_end = close == std::string::npos ? xml.size() : close + 3;
+      if (comment_end > at) break;
+      comment_begin = xml.find("<!--", comment_end);
+    }
+    if (comment_begin != std::string::npos && comment_begin < at && at < comment_end) continue;
     std::size_t e = at + 6;
     while (e < xml.size() && urdf_name_char(static_cast<unsigned char>(xml[e])) && xml[e] != ':') ++e;
     std::size_t v = e;
@@ -570,6 +592,8 @@ inline UrdfXacroFinding urdf_find_xacro(const std::string& xml) {
       if (quote != 0) {
         if (c == quote) {
           quote = 0;
+        } else if (c == '$' && j + 1 < n && xml[j + 1] == '$') {
+          ++j;  // xacro's escape "$${" / "$$(": a literal "${" in xacro's output, not a substitution
         } else if (c == '$' && j + 1 < n && (xml[j + 1] == '{' || xml[j + 1] == '(')) {
           std::size_t e = j + 2;
           while (e < n && e < j + 40 && xml[e] != quote && xml[e] != (xml[j + 1] == '{' ? '}' : ')')) ++e;
@@ -647,6 +671,7 @@ inline ChainXd load_urdf_text(const std::string& xml, const std::string& base_li
 }
 
 }  // namespace detail
+#endif
 
 /// Chain from base_link to tip_link of the URDF text `xml`. Throws UrdfError (text too large, binary or not UTF-8,
 /// nested deeper than urdf_max_nesting_depth, malformed XML, xacro input, link not found, no path, kinematic loop,
@@ -660,11 +685,9 @@ inline ChainXd load_urdf_text(const std::string& xml, const std::string& base_li
 /// - Pre: none (throws on every malformed input; not for a real-time path: allocates).
 /// - Status: none: success returns the chain, failure throws UrdfError naming the element and the reason.
 /// - Eq: none (model input).
-inline ChainXd load_urdf_string(const std::string& xml, const std::string& base_link, const std::string& tip_link,
-                                const std::string& where = "URDF string",
-                                const Pose<double>& tool_offset = Pose<double>::Identity()) {
-  return detail::load_urdf_text(xml, base_link, tip_link, where, "string", tool_offset);
-}
+COOPKIN_URDF_API ChainXd load_urdf_string(const std::string& xml, const std::string& base_link,
+                                          const std::string& tip_link, const std::string& where = "URDF string",
+                                          const Pose<double>& tool_offset = Pose<double>::Identity());
 
 /// Chain from base_link to tip_link of the URDF file at `path`. Throws UrdfError (file missing, a directory,
 /// unreadable, larger than urdf_max_document_bytes, a binary file, and everything load_urdf_string reports).
@@ -673,12 +696,8 @@ inline ChainXd load_urdf_string(const std::string& xml, const std::string& base_
 /// - Pre: none (throws UrdfError; allocates).
 /// - Status: none: throws UrdfError.
 /// - Eq: none (model input).
-inline ChainXd load_urdf(const std::string& path, const std::string& base_link, const std::string& tip_link,
-                         const Pose<double>& tool_offset = Pose<double>::Identity()) {
-  const std::string where = "'" + path + "'";
-  const std::string text = detail::urdf_read_file(path, where);
-  return detail::load_urdf_text(text, base_link, tip_link, where, "file", tool_offset);
-}
+COOPKIN_URDF_API ChainXd load_urdf(const std::string& path, const std::string& base_link, const std::string& tip_link,
+                                   const Pose<double>& tool_offset = Pose<double>::Identity());
 
 /// The links of one arm in a robot description: the chain runs from `base` to `tip`, the tool frame is the tip
 /// link's frame times `tool_offset`.
@@ -704,39 +723,23 @@ class UrdfModel {
   /// True when the description has a link of this name.
   bool has_link(const std::string& link) const { return static_cast<bool>(model_->getLink(link)); }
   /// Every link name, sorted.
-  std::vector<std::string> link_names() const {
-    std::vector<std::string> out;
-    for (const auto& kv : model_->links_) out.push_back(kv.first);
-    std::sort(out.begin(), out.end());
-    return out;
-  }
+  std::vector<std::string> link_names() const;
 
   /// The chain from base_link to tip_link, with its joint names (as load_urdf: frames, units, limits, refusals).
   ChainXd chain(const std::string& base_link, const std::string& tip_link,
-                const Pose<double>& tool_offset = Pose<double>::Identity()) const {
-    detail::urdf_check_tool_offset(tool_offset, where_);
-    return detail::chain_from_urdf_model(*model_, base_link, tip_link, where_, tool_offset);
-  }
+                const Pose<double>& tool_offset = Pose<double>::Identity()) const;
   /// The chain of one arm.
   ChainXd chain(const ArmLinks& arm) const { return chain(arm.base, arm.tip, arm.tool_offset); }
 
   /// from_T_to: the pose of `to_link`'s frame in `from_link`'s frame, across fixed joints only (both links hang on
   /// fixed joints from their common ancestor). Throws UrdfError naming a link that is missing, or the first moving
   /// joint on the path (a transform across moving joints depends on joint values: take a chain).
-  Pose<double> fixed_transform(const std::string& from_link, const std::string& to_link) const {
-    return detail::urdf_fixed_transform(*model_, from_link, to_link, where_);
-  }
+  Pose<double> fixed_transform(const std::string& from_link, const std::string& to_link) const;
 
   /// The master/slave pair of a cell: both chains, and the slave base O2_T_O1 = fixed_transform(master.base,
   /// slave.base) read from the description (paper notation: O2 the master base, O1 the slave base). The two arms
   /// may share links (a common torso) only through fixed joints.
-  CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pair(const ArmLinks& master, const ArmLinks& slave) const {
-    const ChainXd m = chain(master), s = chain(slave);
-    if (s.size() < 6)
-      throw UrdfError(where_ + ": the slave chain from '" + slave.base + "' to '" + slave.tip + "' has " +
-                      std::to_string(s.size()) + " moving joints; a slave needs at least 6");
-    return CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic>(m, s, fixed_transform(master.base, slave.base));
-  }
+  CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pair(const ArmLinks& master, const ArmLinks& slave) const;
 
   /// The urdfdom model (for what coopkin does not expose: visuals, inertias).
   const urdf::ModelInterface& urdfdom() const noexcept { return *model_; }
@@ -757,9 +760,7 @@ class UrdfModel {
 /// - Frames: the file's link frames; UrdfModel::fixed_transform and pair() state theirs.
 /// - Status: none: throws UrdfError (the checks of load_urdf_string; chain errors come from UrdfModel::chain).
 /// - Eq: none (model input).
-inline UrdfModel load_urdf_model_string(const std::string& xml, const std::string& where = "URDF string") {
-  return UrdfModel(detail::urdf_parse_text(xml, where, "string"), where);
-}
+COOPKIN_URDF_API UrdfModel load_urdf_model_string(const std::string& xml, const std::string& where = "URDF string");
 
 /// Parse the URDF file at `path` once, as a whole (a robot or a cell with both arms).
 /// \param path file name
@@ -767,10 +768,58 @@ inline UrdfModel load_urdf_model_string(const std::string& xml, const std::strin
 /// - Frames: the file's link frames, as load_urdf_model_string.
 /// - Status: none: throws UrdfError.
 /// - Eq: none (model input).
-inline UrdfModel load_urdf_model(const std::string& path) {
+COOPKIN_URDF_API UrdfModel load_urdf_model(const std::string& path);
+
+#if !defined(COOPKIN_URDF_DECLARATIONS_ONLY)  // the definitions (inline, or the library's one copy)
+COOPKIN_URDF_API ChainXd load_urdf_string(const std::string& xml, const std::string& base_link,
+                                          const std::string& tip_link, const std::string& where,
+                                          const Pose<double>& tool_offset) {
+  return detail::load_urdf_text(xml, base_link, tip_link, where, "string", tool_offset);
+}
+
+COOPKIN_URDF_API ChainXd load_urdf(const std::string& path, const std::string& base_link, const std::string& tip_link,
+                                   const Pose<double>& tool_offset) {
+  const std::string where = "'" + path + "'";
+  const std::string text = detail::urdf_read_file(path, where);
+  return detail::load_urdf_text(text, base_link, tip_link, where, "file", tool_offset);
+}
+
+COOPKIN_URDF_API std::vector<std::string> UrdfModel::link_names() const {
+  std::vector<std::string> out;
+  for (const auto& kv : model_->links_) out.push_back(kv.first);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+COOPKIN_URDF_API ChainXd UrdfModel::chain(const std::string& base_link, const std::string& tip_link,
+                                          const Pose<double>& tool_offset) const {
+  detail::urdf_check_tool_offset(tool_offset, where_);
+  return detail::chain_from_urdf_model(*model_, base_link, tip_link, where_, tool_offset);
+}
+
+COOPKIN_URDF_API Pose<double> UrdfModel::fixed_transform(const std::string& from_link,
+                                                         const std::string& to_link) const {
+  return detail::urdf_fixed_transform(*model_, from_link, to_link, where_);
+}
+
+COOPKIN_URDF_API CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> UrdfModel::pair(const ArmLinks& master,
+                                                                                        const ArmLinks& slave) const {
+  const ChainXd m = chain(master), s = chain(slave);
+  if (s.size() < 6)
+    throw UrdfError(where_ + ": the slave chain from '" + slave.base + "' to '" + slave.tip + "' has " +
+                    std::to_string(s.size()) + " moving joints; a slave needs at least 6");
+  return CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic>(m, s, fixed_transform(master.base, slave.base));
+}
+
+COOPKIN_URDF_API UrdfModel load_urdf_model_string(const std::string& xml, const std::string& where) {
+  return UrdfModel(detail::urdf_parse_text(xml, where, "string"), where);
+}
+
+COOPKIN_URDF_API UrdfModel load_urdf_model(const std::string& path) {
   const std::string where = "'" + path + "'";
   return UrdfModel(detail::urdf_parse_text(detail::urdf_read_file(path, where), where, "file"), where);
 }
+#endif
 
 /// Fixed-size copy of a run-time-sized chain; throws UrdfError naming both counts on a mismatch (the noexcept
 /// overload `to_fixed<N>(chain, out)` is in coopkin/fixed.hpp, which needs no urdfdom).

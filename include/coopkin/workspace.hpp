@@ -37,7 +37,7 @@ struct WorkspaceOptions {
 };
 
 /// Answer of a reachability query.
-struct Reachability {
+struct ReachabilityResult {
   /// ok (an IK run reached the point); unreachable (provably: it lies beyond chain.reach()); not_converged (within
   /// the reach, but no seed's IK run reached it: outside the workspace or behind joint limits, as far as the seeds
   /// tell); invalid_input (invalid chain or options); non_finite_input (the point held NaN/Inf).
@@ -47,6 +47,9 @@ struct Reachability {
   /// Same as ok().
   explicit operator bool() const noexcept { return ok(); }
 };
+
+/// The 0.2 name of ReachabilityResult.
+using Reachability [[deprecated("renamed ReachabilityResult in 0.3")]] = ReachabilityResult;
 
 namespace detail {
 /// Small deterministic generator (xorshift32) so workspace results do not depend on the standard library.
@@ -69,9 +72,9 @@ inline double workspace_uniform(std::uint32_t& state) noexcept {
 ///   (point NaN/Inf).
 /// - Eq: none (workspace analysis behind the paper's section on the cooperative workspace).
 template <typename Scalar, int N>
-Reachability position_reachable(const Chain<Scalar, N>& chain, const Vector3<Scalar>& point,
+ReachabilityResult position_reachable(const Chain<Scalar, N>& chain, const Vector3<Scalar>& point,
                                 const WorkspaceOptions<Scalar>& options = {}) noexcept {
-  Reachability out;
+  ReachabilityResult out;
   if (!options.valid() || !chain.valid()) return out;  // invalid_input
   if (!detail::all_finite(point)) {
     out.status = Status::non_finite_input;
@@ -98,7 +101,7 @@ Reachability position_reachable(const Chain<Scalar, N>& chain, const Vector3<Sca
         seed(i) = Scalar(lo + (hi - lo) * detail::workspace_uniform(state));
       }
     }
-    const auto r = inverse_kinematics(chain, target, seed, ik);
+    const auto r = inverse_kinematics(chain, seed, target, ik);
     if (r.ok()) {
       out.status = Status::ok;
       return out;
@@ -120,10 +123,10 @@ Reachability position_reachable(const Chain<Scalar, N>& chain, const Vector3<Sca
 ///   the slave's (unreachable, not_converged, invalid_input for invalid options, non_finite_input).
 /// - Eq: none (the paper's cooperative workspace).
 template <typename Scalar, int NM, int NS>
-Reachability cooperatively_reachable(const CooperativePair<Scalar, NM, NS>& pair,
+ReachabilityResult cooperatively_reachable(const CooperativePair<Scalar, NM, NS>& pair,
                                      const Vector3<Scalar>& point,
                                      const WorkspaceOptions<Scalar>& options = {}) noexcept {
-  const Reachability m = position_reachable(pair.master(), point, options);
+  const ReachabilityResult m = position_reachable(pair.master(), point, options);
   if (!m.ok()) return m;
   const Vector3<Scalar> in_slave =
       pair.slave_base_rotation().transpose() * (point - pair.slave_base_translation());
@@ -132,7 +135,7 @@ Reachability cooperatively_reachable(const CooperativePair<Scalar, NM, NS>& pair
 
 /// Extent of a region along a line: the reachable interval [t_min, t_max] of the parameter t [m].
 template <typename Scalar>
-struct LineExtent {
+struct LineExtentResult {
   /// ok; unreachable or not_converged (the start point is not reachable: cooperatively_reachable's answer);
   /// not_converged also when the bisection could not narrow the boundary to options.resolution (t too large for
   /// the resolution to be representable there);
@@ -145,6 +148,10 @@ struct LineExtent {
   bool ok() const noexcept { return usable(status); }
 };
 
+/// The 0.2 name of LineExtentResult.
+template <typename Scalar>
+using LineExtent [[deprecated("renamed LineExtentResult in 0.3")]] = LineExtentResult<Scalar>;
+
 /// Extent of the cooperative workspace along the line inside + t * direction (reference frame): the largest
 /// t_max >= 0 and smallest t_min <= 0 such that the points up to them are reachable by both arms, to
 /// options.resolution, searching |t| <= max_distance (any finite max_distance > 0: the bisection runs until the
@@ -156,14 +163,14 @@ struct LineExtent {
 /// - Pre: none; malformed arguments are answered in the status.
 /// - Status: in the result: ok; unreachable, not_converged (start point not reachable, or the bisection could not
 ///   narrow the boundary); invalid_input (also for invalid options, see WorkspaceOptions::valid); non_finite_input
-///   (see LineExtent).
+///   (see LineExtentResult).
 /// - Eq: none (the paper's workspace extents, docs/powercube.md).
 template <typename Scalar, int NM, int NS>
-LineExtent<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pair,
+LineExtentResult<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pair,
                                       const Vector3<Scalar>& inside,
                                       const Vector3<Scalar>& direction, Scalar max_distance,
                                       const WorkspaceOptions<Scalar>& options = {}) noexcept {
-  LineExtent<Scalar> out;
+  LineExtentResult<Scalar> out;
   using std::isfinite;
   if (!detail::all_finite(inside) || !detail::all_finite(direction) || !isfinite(max_distance)) {
     out.status = Status::non_finite_input;
@@ -173,7 +180,7 @@ LineExtent<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pai
   if (!options.valid() || !pair.master().valid() || !pair.slave().valid() || !detail::unit_vector(direction, d) ||
       !(max_distance > Scalar(0)))
     return out;  // invalid_input
-  const Reachability start = cooperatively_reachable(pair, inside, options);
+  const ReachabilityResult start = cooperatively_reachable(pair, inside, options);
   if (!start.ok()) {
     out.status = start.status;
     return out;

@@ -159,7 +159,7 @@ void run(Bytes& in) {
     o.limit_horizon = S(in.value(0.2));
   }
 
-  const auto v = slave_velocity(pair, qm, qdm, qs, g, o);
+  const auto v = slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), g, o);
   if (!finite<S>(v.qdot)) fail("slave_velocity: non-finite qdot");
   if (v.limits.size() != ns) fail("slave_velocity: limit flags not sized to the slave");
   if (usable(v.status)) {
@@ -171,7 +171,7 @@ void run(Bytes& in) {
     Eigen::Matrix<S, 6, 1> b;
     b.template head<3>() = t2.template head<3>() + om.cross(w) + T2.linear() * g.r_dot;
     b.template tail<3>() = om + g.theta_dot * T2.linear().col(2);
-    if (o.pose_gain != S(0)) b += o.pose_gain * constraint_residual(pair, qm, qs, g);
+    if (o.pose_gain != S(0)) b += o.pose_gain * constraint_residual(pair, ArmState(qm), ArmState(qs), g);
     Eigen::Matrix<S, 6, 1> b1;
     b1.template head<3>() = base.linear().transpose() * b.template head<3>();
     b1.template tail<3>() = base.linear().transpose() * b.template tail<3>();
@@ -182,7 +182,7 @@ void run(Bytes& in) {
     }
     if (o.check_limits) check_velocity_limits<S>(slave, qs, v.qdot, o.limit_horizon, v.limits);
   }
-  const auto a = slave_acceleration(pair, qm, qdm, qddm, qs, qds, g, o);
+  const auto a = slave_acceleration(pair, ArmState(qm, qdm, qddm), ArmState(qs, qds), g, o);
   if (!finite<S>(a.qddot)) fail("slave_acceleration: non-finite qddot");
   if (usable(a.status) && a.diagnostics.damping == S(0) && a.status != Status::ok) fail("damped without damping");
 
@@ -219,7 +219,7 @@ void run(Bytes& in) {
   io.max_restarts = 2;  // the restart path too, within a fuzz-friendly time
   if (in.byte() & 1u) io.initial_damping = S(in.value(1));
   const Pose<S> target = forward_kinematics(slave, vec<S>(in, ns, 3));
-  const auto ik = inverse_kinematics(slave, target, qs, io);
+  const auto ik = inverse_kinematics(slave, qs, target, io);
   if (!finite<S>(ik.q)) fail("inverse_kinematics: non-finite q");
   if (ik.diagnostics.iterations > io.max_total_iterations ||
       ik.diagnostics.iterations > (io.max_restarts + 1) * io.max_iterations || ik.diagnostics.restarts > io.max_restarts)

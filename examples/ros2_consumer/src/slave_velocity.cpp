@@ -13,12 +13,12 @@ int main() {
   qdot_m << 0.05, -0.02, 0.03, 0.0, 0.01, 0.0;
   coopkin::Graspd grasp;
   grasp.r = Eigen::Vector3d(0, 0, 0.05);
-  const auto qs = coopkin::slave_position(cell, qm, grasp, seed);
+  const auto qs = coopkin::slave_position(cell, coopkin::ArmState(qm), coopkin::ArmState(seed), grasp);
   if (!qs.ok()) {
     std::printf("coopkin_ros2_consumer: slave_position %s\n", coopkin::to_string(qs.status));
     return 1;
   }
-  const auto v = coopkin::slave_velocity(cell, qm, qdot_m, qs.q, grasp);
+  const auto v = coopkin::slave_velocity(cell, coopkin::ArmState(qm, qdot_m), coopkin::ArmState(qs.q), grasp);
   std::printf("coopkin_ros2_consumer: coopkin %d.%d.%d, slave_velocity %s, qdot_s [rad/s] =", COOPKIN_VERSION_MAJOR,
               COOPKIN_VERSION_MINOR, COOPKIN_VERSION_PATCH, coopkin::to_string(v.status));
   for (int i = 0; i < 6; ++i) std::printf(" %.6f", v.qdot[i]);

@@ -82,3 +82,12 @@ CooperativePair<Scalar, 6, 6> powercube_cell() {
 
 }  // namespace models
 }  // namespace coopkin
+
+// Precompiled instances (coopkin::instances, detail/instances.hpp): declared here, defined in the library.
+#if defined(COOPKIN_EXTERN_INSTANCES) && !defined(COOPKIN_DEFINE_INSTANCES)
+#include "../detail/instances.hpp"
+namespace coopkin {
+COOPKIN_INSTANCES_POWERCUBE(extern, double)
+COOPKIN_INSTANCES_POWERCUBE(extern, float)
+}  // namespace coopkin
+#endif

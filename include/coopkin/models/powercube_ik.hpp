@@ -49,11 +49,15 @@ struct PowerCubeIkSolution {
 /// q_reference); unreachable (wrist centre out of the arm's reach: solutions
 /// hold the nearest stretched/folded arm, finite, count = 0); non_finite_input / invalid_input (count = 0).
 template <typename Scalar>
-struct PowerCubeIkAll {
+struct PowerCubeIkResult {
   Status status{Status::unreachable};                      ///< see above
   std::array<PowerCubeIkSolution<Scalar>, 8> solutions{};  ///< the branches, finite in every case
   int count{0};  ///< solutions[0 .. count) are exact (distinct branches; 4 when a singularity merges branches)
 };
+
+/// The 0.2 name of PowerCubeIkResult.
+template <typename Scalar>
+using PowerCubeIkAll [[deprecated("renamed PowerCubeIkResult in 0.3")]] = PowerCubeIkResult<Scalar>;
 
 namespace detail_pc {
 /// Largest |q_reference(i)| [rad] the closed-form IK accepts: analytic_singular / (4 epsilon), about 1.1e6 rad in
@@ -284,9 +288,9 @@ bool for_each_branch(const Chain<Scalar, 6>& arm, const Geometry<Scalar>& g, con
 ///   non_finite_input.
 /// - Eq: 5-6 solved in closed form for the slave (the paper solves them numerically).
 template <typename Scalar>
-PowerCubeIkAll<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target,
+PowerCubeIkResult<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target,
                                         const Vector6<Scalar>& q_reference = Vector6<Scalar>::Zero()) noexcept {
-  PowerCubeIkAll<Scalar> out;
+  PowerCubeIkResult<Scalar> out;
   detail_pc::Geometry<Scalar> g;
   const Status st = detail_pc::prepare(arm, target, q_reference, g);
   if (st != Status::ok) {
@@ -410,3 +414,12 @@ IkResult<Scalar, 6> powercube_ik_nearest(const Chain<Scalar, 6>& arm, const Pose
 
 }  // namespace models
 }  // namespace coopkin
+
+// Precompiled instances (coopkin::instances, detail/instances.hpp): declared here, defined in the library.
+#if defined(COOPKIN_EXTERN_INSTANCES) && !defined(COOPKIN_DEFINE_INSTANCES)
+#include "../detail/instances.hpp"
+namespace coopkin {
+COOPKIN_INSTANCES_POWERCUBE_IK(extern, double)
+COOPKIN_INSTANCES_POWERCUBE_IK(extern, float)
+}  // namespace coopkin
+#endif
