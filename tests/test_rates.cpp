@@ -460,8 +460,29 @@ TEST(DeprecatedForms, AnswerAsTheirReplacements) {
             dual_task_time_scaling(cell, m, s, cmd, 0.5, dopt).max_scale);
   const SlaveRates<double, 6> renamed = slave_rates(cell, m, s, g);  // the old names are aliases
   EXPECT_EQ(renamed.qdot, slave_rates(cell, m, s, g).qdot);
+  // The 0.2 forms took an alignment expression (not deduced): they still do.
+  EXPECT_EQ(dual_task_motion(cell, m, s, dopt.alignment.transpose().transpose()).relative.twist, cmd.relative.twist);
+  EXPECT_EQ(dual_task_jacobian(cell, qm, qs, Eigen::Matrix3d::Identity()), dual_task_jacobian(cell, m, s));
 }
 #pragma GCC diagnostic pop
+
+// Braced default options stay unambiguous beside the z and the deprecated overloads (a review found them ambiguous).
+TEST(CallingConvention, BracedOptionsAreTheOptions) {
+  const auto cell = models::powercube_cell<double>();
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  Vector6d qm, qs;
+  qm << -0.61, 1.82, -1.13, 0.83, -0.89, -0.61;
+  qs << 0.33, 1.29, -0.59, -0.49, -0.76, 0.37;
+  const ArmState m(qm, Vector6d::Constant(0.1)), s(qs);
+  static_assert(std::is_same_v<decltype(m), const ArmState<double, 6>>, "ArmState(q, qdot) deduces from q");
+  const Graspd g = closing_grasp(cell, m, s);
+  EXPECT_EQ(slave_velocity(cell, m, s, g, {}).qdot, slave_velocity(cell, m, s, g).qdot);
+  EXPECT_EQ(slave_rates(cell, m, s, g, {}).qddot, slave_rates(cell, m, s, g).qddot);
+  EXPECT_EQ(dual_task_motion(cell, m, s, {}).absolute.twist, dual_task_motion(cell, m, s).absolute.twist);
+  EXPECT_EQ(slave_position(cell, m, s, g, {}).q, slave_position(cell, m, s, g).q);
+  SlaveSolver<double, 6, 6> solver(cell);
+  EXPECT_EQ(solver.velocity(m, s, g, {}).qdot, slave_velocity(cell, m, s, g).qdot);
+}
 
 TEST(Issue12Review, RedundantFastPathOnlyWhereItIsAccurate) {
   // kappa^2 eps decides: float redundant slaves, and double ones at large link scales, must not answer ok with an

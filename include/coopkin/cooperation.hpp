@@ -572,12 +572,14 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
 /// - Sizes: z pair.slave().size().
 /// - Status: as slave_velocity; invalid_input for a z of the wrong size, non_finite_input for NaN/Inf in it.
 /// - Eq: 8-11, with the null-space term.
+/// (The options have no default here, so that `slave_velocity(pair, master, slave, grasp, {})` means the options.)
 template <typename Scalar, int NM, int NS>
 VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
                                           const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
                                           const JointVector<Scalar, NS>& z,
-                                          const CooperationOptions<Scalar>& options = {}) noexcept {
-  return detail::slave_velocity_at(pair, master.q, master.qdot, slave.q, grasp, options, detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
+                                          const CooperationOptions<Scalar>& options) noexcept {
+  return detail::slave_velocity_at(pair, master.q, master.qdot, slave.q, grasp, options,
+                                   detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
 }
 
 /// Eqs 12-13, correctly differentiated (docs/math.md; the paper's eq 12 is not a derivative of eq 11): slave joint

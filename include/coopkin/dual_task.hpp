@@ -455,10 +455,10 @@ DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar
 
 /// The 0.2 form of dual_task_motion (the alignment as an argument), kept for one release.
 /// - Contract: as dual_task_motion
-template <typename Scalar, int NM, int NS>
+template <typename Scalar, int NM, int NS, typename DC>
 [[deprecated("0.3: dual_task_motion(pair, master, slave, options) with options.alignment = C")]] DualTaskMotion<Scalar>
 dual_task_motion(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
-                 const ArmState<Scalar, NS>& slave, const Matrix3<Scalar>& alignment) noexcept {
+                 const ArmState<Scalar, NS>& slave, const Eigen::MatrixBase<DC>& alignment) noexcept {
   DualTaskOptions<Scalar> o{};
   o.alignment = alignment;
   return dual_task_motion(pair, master, slave, o);
@@ -471,8 +471,8 @@ template <typename Scalar, int NM, int NS, typename DM, typename DS>
 DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar, NM, NS>& pair,
                                                     const Eigen::MatrixBase<DM>& q_master,
                                                     const Eigen::MatrixBase<DS>& q_slave,
-                                                    const Matrix3<Scalar>& alignment = Matrix3<Scalar>::Identity())
-    noexcept {
+                                                    const typename Pose<Scalar>::LinearMatrixType& alignment =
+                                                        Matrix3<Scalar>::Identity()) noexcept {
   return detail::dual_task_jacobian_at(pair, q_master, q_slave, alignment);
 }
 

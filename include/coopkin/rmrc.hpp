@@ -234,7 +234,8 @@ template <typename Scalar, int N, int Capacity = 64>
 struct RmrcLoopResult {
   Status status{Status::not_converged};  ///< ok (tolerances met), not_converged (bound hit), or the failing step's
   JointVector<Scalar, N> q;  ///< last commanded configuration [rad or m]
-  /// iterations = steps taken; sigma_min, damping and residual_norm of the last step taken (0 before the first)
+  /// iterations = steps taken; sigma_min, damping and residual_norm of the last step solved (the one that ended the
+  /// loop when it was not usable; 0 before the first)
   Diagnostics<Scalar> diagnostics{};
   std::array<RmrcHistoryEntry<Scalar>, Capacity> history{};  ///< finite measured errors, oldest first
   int count{0};                   ///< entries of history in use
@@ -287,8 +288,11 @@ RmrcLoopResult<Scalar, N, Capacity> rmrc_loop_until(const Chain<Scalar, N>& chai
       return res;
     }
     const auto step = rmrc_step(chain, res.q, e, options.step);
-    if (!usable(step.status)) {
+    if (!usable(step.status)) {  // the diagnostics of the step that ended the loop, with the steps taken
       res.status = step.status;
+      const int taken = res.diagnostics.iterations;
+      res.diagnostics = step.diagnostics;
+      res.diagnostics.iterations = taken;
       return res;
     }
     res.q = step.q_next;

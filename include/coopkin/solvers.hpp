@@ -72,12 +72,12 @@ class SlaveSolver {
   }
 
   /// slave_velocity(pair(), master, slave, grasp, z, options): as velocity(), with a secondary joint velocity z in
-  /// the null space of a redundant slave's J_s.
+  /// the null space of a redundant slave's J_s (options without a default: `velocity(m, s, g, {})` means them).
   /// \param z secondary joint velocity [rad/s or m/s], pair().slave().size() entries
   /// \return the result, valid until the next velocity() call
   const VelocityResult<Scalar, NS>& velocity(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                              const Grasp<Scalar>& grasp, const JointVector<Scalar, NS>& z,
-                                             const CooperationOptions<Scalar>& options = {}) noexcept {
+                                             const CooperationOptions<Scalar>& options) noexcept {
     return solve_velocity(master, slave, grasp, options, &z);
   }
 

@@ -5,6 +5,8 @@
 /// The joint state of one arm at one instant: positions, velocities, accelerations (ruckig's InputParameter idea:
 /// one named struct instead of a row of same-typed vectors that are easy to swap).
 
+#include <type_traits>
+
 #include "detail/so3.hpp"
 #include "types.hpp"
 
@@ -48,12 +50,13 @@ struct ArmState {
 
 /// Class template argument deduction from Eigen vectors: `ArmState(q)`, `ArmState(q, qdot)`,
 /// `ArmState(q, qdot, qddot)` take Scalar and N from q (a fixed-size q gives a fixed-size state).
-template <typename DQ>
+/// Column vectors only: a row vector (q.transpose()) deduces nothing rather than a one-joint state.
+template <typename DQ, std::enable_if_t<DQ::ColsAtCompileTime == 1, int> = 0>
 ArmState(const Eigen::MatrixBase<DQ>&) -> ArmState<typename DQ::Scalar, DQ::RowsAtCompileTime>;
-template <typename DQ, typename DV>
+template <typename DQ, typename DV, std::enable_if_t<DQ::ColsAtCompileTime == 1, int> = 0>
 ArmState(const Eigen::MatrixBase<DQ>&, const Eigen::MatrixBase<DV>&)
     -> ArmState<typename DQ::Scalar, DQ::RowsAtCompileTime>;
-template <typename DQ, typename DV, typename DA>
+template <typename DQ, typename DV, typename DA, std::enable_if_t<DQ::ColsAtCompileTime == 1, int> = 0>
 ArmState(const Eigen::MatrixBase<DQ>&, const Eigen::MatrixBase<DV>&, const Eigen::MatrixBase<DA>&)
     -> ArmState<typename DQ::Scalar, DQ::RowsAtCompileTime>;
 

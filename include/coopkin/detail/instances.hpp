@@ -20,6 +20,8 @@ coopkin::instances (its solves would not be checked)"
 #endif
 #endif
 
+#include "../types.hpp"
+
 #define COOPKIN_INSTANCES_REF_(S, N) const Eigen::Ref<const JointVector<S, N>>&
 
 // ---- cooperation.hpp: the slave solve core (three levels) and the calls on a pair ----------------------------------
@@ -110,16 +112,18 @@ coopkin::instances (its solves would not be checked)"
 #define COOPKIN_INSTANCES_FOR_CHAINS(M, X, S) M(X, S, Eigen::Dynamic) M(X, S, 6) M(X, S, 7)
 
 // ---- the ABI check: a consumer whose Eigen alignment differs from the library's fails to link, naming it ----------
-#define COOPKIN_INSTANCES_ABI_TAG2_(a) instances_built_with_EIGEN_MAX_ALIGN_BYTES_##a
-#define COOPKIN_INSTANCES_ABI_TAG_(a) COOPKIN_INSTANCES_ABI_TAG2_(a)
-#define COOPKIN_INSTANCES_ABI_TAG COOPKIN_INSTANCES_ABI_TAG_(EIGEN_MAX_ALIGN_BYTES)
+#define COOPKIN_INSTANCES_ABI_TAG2_(a, s) instances_built_with_EIGEN_MAX_ALIGN_BYTES_##a##_STATIC_##s
+#define COOPKIN_INSTANCES_ABI_TAG_(a, s) COOPKIN_INSTANCES_ABI_TAG2_(a, s)
+#define COOPKIN_INSTANCES_ABI_TAG COOPKIN_INSTANCES_ABI_TAG_(EIGEN_MAX_ALIGN_BYTES, EIGEN_MAX_STATIC_ALIGN_BYTES)
 namespace coopkin {
 namespace detail {
 extern const int COOPKIN_INSTANCES_ABI_TAG;
 #if defined(COOPKIN_EXTERN_INSTANCES) && !defined(COOPKIN_DEFINE_INSTANCES)
 /// Referenced from every file that uses the instances: an undefined reference to
-/// instances_built_with_EIGEN_MAX_ALIGN_BYTES_<n> means coopkin::instances was compiled with another alignment
-/// (another -march, or EIGEN_MAX_ALIGN_BYTES set differently): build both with the same flags.
+/// instances_built_with_EIGEN_MAX_ALIGN_BYTES_<n>_STATIC_<m> means coopkin::instances was compiled with another
+/// alignment (another -march, or EIGEN_MAX_ALIGN_BYTES / EIGEN_MAX_STATIC_ALIGN_BYTES set differently): build both
+/// with the same flags. Not checked, and as binding: NDEBUG and a COOPKIN_ASSERT override must match too (the
+/// library's solves use its own).
 [[gnu::used]] static const int* const instances_abi_check = &COOPKIN_INSTANCES_ABI_TAG;
 #endif
 }  // namespace detail
