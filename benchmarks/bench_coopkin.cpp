@@ -74,9 +74,9 @@ struct Inputs {
       g.theta = u(rng);
       g.theta_dot = 3.14159 * u(rng);
       g.theta_ddot = u(rng);
-      const auto s = models::powercube_ik_nearest(cd.slave(), slave_target(cd, ArmState(m), g), base_s);
+      const auto s = models::powercube_ik_nearest(cd.slave(), slave_target(cd, ArmState<double, 6>(m), g), base_s);
       if (s.status != Status::ok) continue;
-      const auto v = slave_velocity(cd, ArmState(m, Eigen::Matrix<double, 6, 1>::Zero()), ArmState(s.q), g);
+      const auto v = slave_velocity(cd, ArmState<double, 6>(m, Eigen::Matrix<double, 6, 1>::Zero()), ArmState<double, 6>(s.q), g);
       if (v.diagnostics.min_singular_value < 0.05) continue;
       Eigen::Matrix<double, 6, 1> qd, qdd, qsd;
       for (int i = 0; i < 6; ++i) {
@@ -155,14 +155,14 @@ void BM_jacobian_dot_times_qdot(benchmark::State& state) {
 template <typename S>
 void BM_slave_velocity(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
-  RING_LOOP(in) { benchmark::DoNotOptimize(slave_velocity(in.cell, ArmState(in.qm[k], in.qdm[k]), ArmState(in.qs[k]), in.grasp[k])); }
+  RING_LOOP(in) { benchmark::DoNotOptimize(slave_velocity(in.cell, in.master[k], in.slave[k], in.grasp[k])); }
 }
 template <typename S>
 void BM_slave_acceleration(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
   RING_LOOP(in) {
     benchmark::DoNotOptimize(
-        slave_acceleration(in.cell, ArmState(in.qm[k], in.qdm[k], in.qddm[k]), ArmState(in.qs[k], in.qds[k]), in.grasp[k]));
+        slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k]));
   }
 }
 /// One tick's velocity and acceleration in one call (slave_rates), the job of the two calls above.
@@ -176,7 +176,7 @@ template <typename S>
 void BM_slave_velocity_and_acceleration(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
   RING_LOOP(in) {
-    const auto v = slave_velocity(in.cell, in.master[k], ArmState(in.qs[k]), in.grasp[k]);
+    const auto v = slave_velocity(in.cell, in.master[k], in.slave[k], in.grasp[k]);
     benchmark::DoNotOptimize(v);
     benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k]));
   }
@@ -224,7 +224,7 @@ template <typename S>
 void BM_slave_velocity_dynamic(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
   RING_LOOP(in) {
-    benchmark::DoNotOptimize(slave_velocity(in.dyn, ArmState(in.qm_d[k], in.qdm_d[k]), ArmState(in.qs_d[k]), in.grasp[k]));
+    benchmark::DoNotOptimize(slave_velocity(in.dyn, in.master_d[k], in.slave_d[k], in.grasp[k]));
   }
 }
 template <typename S>
@@ -235,7 +235,7 @@ void BM_powercube_ik_all(benchmark::State& state) {
 template <typename S>
 void BM_constraint_residual(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
-  RING_LOOP(in) { benchmark::DoNotOptimize(constraint_residual(in.cell, ArmState(in.qm[k]), ArmState(in.qs[k]), in.grasp[k])); }
+  RING_LOOP(in) { benchmark::DoNotOptimize(constraint_residual(in.cell, in.master[k], in.slave[k], in.grasp[k])); }
 }
 template <typename S>
 void BM_powercube_ik(benchmark::State& state) {
@@ -763,17 +763,17 @@ int check() {
     const auto jd = jacobian_dot_times_qdot(in.cell.master(), in.qm[k], in.qdm[k]);
     for (int r = 0; r < 3; ++r) e_jd = std::max({e_jd, std::fabs(t.vel(r) - jd(r)), std::fabs(t.rot(r) - jd(3 + r))});
     e_v = std::max(e_v, (K.slave_velocity(k, in.grasp[k]) -
-                         slave_velocity(in.cell, in.qm[k], in.qdm[k], in.qs[k], in.grasp[k]).qdot).cwiseAbs().maxCoeff());
+                         slave_velocity(in.cell, in.master[k], in.slave[k], in.grasp[k]).qdot).cwiseAbs().maxCoeff());
     Eigen::Matrix<double, 6, 1> qd_k, qdd_k;
     K.slave_rates(k, in.grasp[k], qd_k, qdd_k);
     const auto rates = slave_rates(in.cell, in.master[k], in.slave[k], in.grasp[k]);
     e_v = std::max(e_v, (qd_k - rates.qdot).cwiseAbs().maxCoeff());
     e_a = std::max(e_a, (qdd_k - rates.qddot).cwiseAbs().maxCoeff());
     e_v = std::max(e_v, (K.slave_velocity(k, in.grasp[k]) -
-                         slave_velocity(in.dyn, in.qm_d[k], in.qdm_d[k], in.qs_d[k], in.grasp[k]).qdot)
+                         slave_velocity(in.dyn, in.master_d[k], in.slave_d[k], in.grasp[k]).qdot)
                             .cwiseAbs().maxCoeff());
     e_a = std::max(e_a, (K.slave_acceleration(k, in.grasp[k]) -
-                         slave_acceleration(in.cell, in.qm[k], in.qdm[k], in.qddm[k], in.qs[k], in.qds[k], in.grasp[k])
+                         slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k])
                              .qddot).cwiseAbs().maxCoeff());
     Eigen::Matrix<double, 12, 1> dqd, dqdd;
     kdl_dual_rates(K, k, in.dual_options[k].alignment, in.dual_command[k], dqd, dqdd);
@@ -830,11 +830,11 @@ bool count_coopkin(const std::string& op, long n) {
   for (long i = 0; i < n; ++i) {  // the operation is chosen once, outside the counted loop body
     const std::size_t k = std::size_t(i % kRing);
     switch (which) {
-      case 0: benchmark::DoNotOptimize(slave_velocity(in.cell, in.master[k], ArmState(in.qs[k]), in.grasp[k])); break;
+      case 0: benchmark::DoNotOptimize(slave_velocity(in.cell, in.master[k], in.slave[k], in.grasp[k])); break;
       case 1: benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k])); break;
       case 2: benchmark::DoNotOptimize(slave_rates(in.cell, in.master[k], in.slave[k], in.grasp[k])); break;
       case 3:
-        benchmark::DoNotOptimize(slave_velocity(in.dyn, ArmState(in.qm_d[k], in.qdm_d[k]), ArmState(in.qs_d[k]), in.grasp[k]));
+        benchmark::DoNotOptimize(slave_velocity(in.dyn, in.master_d[k], in.slave_d[k], in.grasp[k]));
         break;
       case 4:
         benchmark::DoNotOptimize(models::powercube_ik_nearest(in.cell.slave(), in.target[k], in.seed[k]));

@@ -91,30 +91,31 @@ TYPED_TEST(Solvers, SlaveSolverIsTheFreeFunctionAndTheFixedSizeCall) {
       const auto free_f = slave_rates(c.fixed, mf, sf, c.grasp, o);
       EXPECT_EQ(r.status, free_d.status);
       EXPECT_EQ(r.status, free_f.status) << k;
-      // The solver is the free function on the same chains, bit for bit, on every path.
-      EXPECT_TRUE(same(r.qdot, free_d.qdot) && same(r.qddot, free_d.qddot)) << k;
-      EXPECT_EQ(r.diagnostics.min_singular_value, free_d.diagnostics.min_singular_value);
-      // Against the fixed-size call: bit for bit on the fast paths (double, away from the singularity); the SVD
-      // path (and float's redundant slaves, which mostly take it) to rounding.
+      // The solver runs the fixed-size code for arms of 6 and 7 joints (its fixed-size twin): the fixed-size
+      // call's answer, bit for bit, on every path.
+      EXPECT_TRUE(same(r.qdot, free_f.qdot) && same(r.qddot, free_f.qddot)) << "k " << k << ": solver and fixed differ";
+      EXPECT_EQ(r.diagnostics.min_singular_value, free_f.diagnostics.min_singular_value);
+      EXPECT_EQ(r.diagnostics.acceleration_residual_norm, free_f.diagnostics.acceleration_residual_norm);
+      // Against the run-time-size free function: bit for bit on the fast paths (double, away from the
+      // singularity); the SVD path (and float's redundant slaves, which mostly take it) to rounding.
       const bool svd_path = k == 19 || std::is_same<S, float>::value;
       const double tol = std::is_same<S, float>::value ? 2e-4 : 1e-11;
       if (!svd_path) {
-        EXPECT_TRUE(same(r.qdot, free_f.qdot) && same(r.qddot, free_f.qddot)) << "k " << k << ": fixed and Dynamic differ";
-        EXPECT_EQ(r.diagnostics.min_singular_value, free_f.diagnostics.min_singular_value);
-        EXPECT_EQ(r.diagnostics.acceleration_residual_norm, free_f.diagnostics.acceleration_residual_norm);
+        EXPECT_TRUE(same(r.qdot, free_d.qdot) && same(r.qddot, free_d.qddot)) << "k " << k << ": fixed and Dynamic differ";
+        EXPECT_EQ(r.diagnostics.min_singular_value, free_d.diagnostics.min_singular_value);
       } else {
-        EXPECT_TRUE(close(r.qdot, free_f.qdot, tol) && close(r.qddot, free_f.qddot, tol)) << "k " << k;
+        EXPECT_TRUE(close(r.qdot, free_d.qdot, tol) && close(r.qddot, free_d.qddot, tol)) << "k " << k;
       }
       EXPECT_EQ(r.closed, free_f.closed);
       EXPECT_EQ(r.diagnostics.closure_position, free_f.diagnostics.closure_position);
       const auto& v = solver.velocity(md, sd, c.grasp, o);
       const auto vf = slave_velocity(c.fixed, mf, ArmState(qs), c.grasp, o);
       EXPECT_EQ(v.status, vf.status);
-      EXPECT_TRUE(svd_path ? close(v.qdot, vf.qdot, tol) : same(v.qdot, vf.qdot)) << k;
+      EXPECT_TRUE(same(v.qdot, vf.qdot)) << k;
       const auto& a = solver.acceleration(md, sd, c.grasp, o);
       const auto af = slave_acceleration(c.fixed, mf, sf, c.grasp, o);
       EXPECT_EQ(a.status, af.status);
-      EXPECT_TRUE(svd_path ? close(a.qddot, af.qddot, tol) : same(a.qddot, af.qddot)) << k;
+      EXPECT_TRUE(same(a.qddot, af.qddot)) << k;
     }
   }
 }
@@ -289,7 +290,16 @@ TEST(SolversSizes, SixEightAndFortyJoints) {
     const auto f = slave_rates(pair, md, sd, g);
     EXPECT_TRUE(usable(r.status)) << n << " " << to_string(r.status);
     EXPECT_EQ(r.status, f.status) << n;
-    EXPECT_TRUE(same(r.qdot, f.qdot) && same(r.qddot, f.qddot)) << n;
+    if (n == 6) {  // the solver's fixed-size twin: the fixed-size call bit for bit, the run-time-size one to rounding
+      Chain<S, 6> m6, s6;
+      ASSERT_TRUE(to_fixed<6>(pair.master(), m6) && to_fixed<6>(pair.slave(), s6));
+      const CooperativePair<S, 6, 6> fixed(m6, s6, pair.slave_base());
+      const auto ff = slave_rates(fixed, ArmState<S, 6>(md.q, md.qdot, md.qddot), ArmState<S, 6>(sd.q, sd.qdot), g);
+      EXPECT_TRUE(same(r.qdot, ff.qdot) && same(r.qddot, ff.qddot));
+      EXPECT_TRUE(close(r.qdot, f.qdot, 1e-12) && close(r.qddot, f.qddot, 1e-12));
+    } else {  // 8 and 40 joints: the run-time-size code, the free function bit for bit
+      EXPECT_TRUE(same(r.qdot, f.qdot) && same(r.qddot, f.qddot)) << n;
+    }
     EXPECT_TRUE(r.closed) << n;
   }
 }

@@ -7,12 +7,112 @@
 /// solver objects). Each holds its own copy of the model and the last result; it answers exactly what the free
 /// function of the same name answers, bit for bit. One solver per thread: a call writes its buffers.
 
+#include <cstddef>
+#include <type_traits>
+
 #include "cooperation.hpp"
 #include "dual_task.hpp"
 #include "ik.hpp"
 #include "rmrc.hpp"
 
 namespace coopkin {
+
+namespace detail {
+
+/// Fixed-size copy of a run-time-sized chain when it has K joints (the bool says whether it had).
+template <typename Scalar, int K, int N>
+bool fixed_copy(const Chain<Scalar, N>& chain, Chain<Scalar, K>& out) noexcept {
+  if (chain.size() != K) return false;
+  typename Chain<Scalar, K>::Joints js{};
+  for (int i = 0; i < K; ++i) js[static_cast<std::size_t>(i)] = chain.joint(i);
+  out = Chain<Scalar, K>(js, chain.tool());
+  return true;
+}
+
+/// SlaveSolver's fixed-size twin for a run-time-sized pair of KM and KS joints: the fixed-size solve (unrolled, no
+/// run-time bounds) on copies of the states, its answer copied into the solver's run-time-sized result, bit for bit
+/// the fixed-size call's.
+template <typename Scalar, int KM, int KS>
+struct SlaveFixedTwin {
+  using RefM = Eigen::Ref<const JointVector<Scalar, Eigen::Dynamic>>;
+  bool active{false};
+  CooperativePair<Scalar, KM, KS> pair;
+  SlaveScratch<Scalar, KM, KS> ws;
+  JointVector<Scalar, KM> qm, qdm, qddm;
+  JointVector<Scalar, KS> qs, qds, qdot, qddot, z, z_dot;
+  JointFlags<KS> limits;
+
+  template <int NM, int NS>
+  void build(const CooperativePair<Scalar, NM, NS>& p) {
+    Chain<Scalar, KM> m;
+    Chain<Scalar, KS> s;
+    if (!fixed_copy(p.master(), m) || !fixed_copy(p.slave(), s)) return;
+    pair = CooperativePair<Scalar, KM, KS>(m, s, p.slave_base());
+    active = true;
+  }
+  /// The inputs have the twin's sizes (else the run-time-size solve answers, e.g. invalid_input).
+  bool fits(const RefM& a, const RefM& b, const RefM& c, const RefM& d, const RefM& e,
+            NullSpaceInput<Scalar, Eigen::Dynamic> ni) const noexcept {
+    return active && a.size() == KM && b.size() == KM && c.size() == KM && d.size() == KS && e.size() == KS &&
+           (!ni.velocity || ni.velocity->size() == KS) && (!ni.acceleration || ni.acceleration->size() == KS);
+  }
+  template <unsigned Levels>
+  Status solve(const RefM& a, const RefM& b, const RefM& c, const RefM& d, const RefM& e, const Grasp<Scalar>& g,
+               const CooperationOptions<Scalar>& o, SlaveOutputs<Scalar, Eigen::Dynamic> out,
+               NullSpaceInput<Scalar, Eigen::Dynamic> ni) noexcept {
+    qm = a;
+    qdm = b;
+    qddm = c;
+    qs = d;
+    qds = e;
+    NullSpaceInput<Scalar, KS> fixed_ni{};
+    if (ni.velocity) {
+      z = *ni.velocity;
+      fixed_ni.velocity = &z;
+    }
+    if (ni.acceleration) {
+      z_dot = *ni.acceleration;
+      fixed_ni.acceleration = &z_dot;
+    }
+    const Status st = solve_slave<Levels, Scalar, KM, KS>(
+        pair, qm, qdm, qddm, qs, qds, g, o,
+        SlaveOutputs<Scalar, KS>{qdot, qddot, limits, out.diagnostics, out.acceleration_residual, out.closed}, ws,
+        fixed_ni);
+    if constexpr ((Levels & kVelocityLevel) != 0u) out.qdot = qdot;
+    if constexpr ((Levels & kAccelerationLevel) != 0u) out.qddot = qddot;
+    out.limits.reset(KS);
+    for (int i = 0; i < KS; ++i) out.limits.set(i, limits[i]);
+    return st;
+  }
+};
+
+/// The twins of a run-time-sized SlaveSolver: the pairs of 6 and 7 joints (the common arms).
+template <typename Scalar>
+struct SlaveFixedTwins {
+  SlaveFixedTwin<Scalar, 6, 6> t66;
+  SlaveFixedTwin<Scalar, 6, 7> t67;
+  SlaveFixedTwin<Scalar, 7, 6> t76;
+  SlaveFixedTwin<Scalar, 7, 7> t77;
+  void build(const CooperativePair<Scalar, Eigen::Dynamic, Eigen::Dynamic>& p) {
+    t66.build(p);
+    t67.build(p);
+    t76.build(p);
+    t77.build(p);
+  }
+  /// Solves on the twin that fits the inputs; false when none does.
+  template <unsigned Levels, typename RefM>
+  bool solve(Status& st, const RefM& a, const RefM& b, const RefM& c, const RefM& d, const RefM& e,
+             const Grasp<Scalar>& g, const CooperationOptions<Scalar>& o, SlaveOutputs<Scalar, Eigen::Dynamic> out,
+             NullSpaceInput<Scalar, Eigen::Dynamic> ni) noexcept {
+    if (t66.fits(a, b, c, d, e, ni)) return st = t66.template solve<Levels>(a, b, c, d, e, g, o, out, ni), true;
+    if (t67.fits(a, b, c, d, e, ni)) return st = t67.template solve<Levels>(a, b, c, d, e, g, o, out, ni), true;
+    if (t76.fits(a, b, c, d, e, ni)) return st = t76.template solve<Levels>(a, b, c, d, e, g, o, out, ni), true;
+    if (t77.fits(a, b, c, d, e, ni)) return st = t77.template solve<Levels>(a, b, c, d, e, g, o, out, ni), true;
+    return false;
+  }
+};
+
+}  // namespace detail
 
 /// slave_rates, slave_velocity and slave_acceleration (eqs 8-13) on one pair, allocation-free after construction.
 /// Frames, units, statuses and `closed` as the free functions (states of the wrong size: invalid_input, zero
@@ -34,6 +134,7 @@ class SlaveSolver {
     acceleration_.qddot.setZero(ns);
     acceleration_.limits.reset(static_cast<int>(ns));
     unused_.setZero(ns);
+    if constexpr (kTwins) twins_.build(pair_);  // pairs of 6 and 7 joints run the fixed-size code
   }
 
   /// The pair the solver was built for.
@@ -88,11 +189,11 @@ class SlaveSolver {
                                                      const CooperationOptions<Scalar>& options = {}) noexcept {
     acceleration_.diagnostics = Diagnostics<Scalar>{};
     Scalar unused_residual{0};
-    acceleration_.status = detail::solve_slave<detail::kAccelerationLevel, Scalar, NM, NS>(
-        pair_, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
+    acceleration_.status = run<detail::kAccelerationLevel>(
+        master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
         detail::SlaveOutputs<Scalar, NS>{unused_, acceleration_.qddot, acceleration_.limits,
                                          acceleration_.diagnostics, unused_residual, acceleration_.closed},
-        ws_);
+        detail::NullSpaceInput<Scalar, NS>{});
     return acceleration_;
   }
 
@@ -109,11 +210,11 @@ class SlaveSolver {
                                                   const CooperationOptions<Scalar>& options,
                                                   detail::NullSpaceInput<Scalar, NS> null_in) noexcept {
     rates_.diagnostics = Diagnostics<Scalar>{};
-    rates_.status = detail::solve_slave<detail::kVelocityLevel | detail::kAccelerationLevel, Scalar, NM, NS>(
-        pair_, master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
+    rates_.status = run<detail::kVelocityLevel | detail::kAccelerationLevel>(
+        master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
         detail::SlaveOutputs<Scalar, NS>{rates_.qdot, rates_.qddot, rates_.limits, rates_.diagnostics,
                                          rates_.diagnostics.acceleration_residual_norm, rates_.closed},
-        ws_, null_in);
+        null_in);
     return rates_;
   }
 
@@ -123,13 +224,32 @@ class SlaveSolver {
                                                    const JointVector<Scalar, NS>* z) noexcept {
     velocity_.diagnostics = Diagnostics<Scalar>{};
     Scalar unused_residual{0};
-    velocity_.status = detail::solve_slave<detail::kVelocityLevel, Scalar, NM, NS>(
-        pair_, master.q, master.qdot, master.qdot, slave.q, slave.q, grasp, options,
+    velocity_.status = run<detail::kVelocityLevel>(
+        master.q, master.qdot, master.qdot, slave.q, slave.q, grasp, options,
         detail::SlaveOutputs<Scalar, NS>{velocity_.qdot, unused_, velocity_.limits, velocity_.diagnostics,
                                          unused_residual, velocity_.closed},
-        ws_, detail::NullSpaceInput<Scalar, NS>{z, nullptr});
+        detail::NullSpaceInput<Scalar, NS>{z, nullptr});
     return velocity_;
   }
+
+  /// The solve core on the run-time-sized buffers, or on the fixed-size twin that fits the states' sizes.
+  template <unsigned Levels>
+  Status run(const JointVector<Scalar, NM>& qm, const JointVector<Scalar, NM>& qdm, const JointVector<Scalar, NM>& qddm,
+             const JointVector<Scalar, NS>& qs, const JointVector<Scalar, NS>& qds, const Grasp<Scalar>& grasp,
+             const CooperationOptions<Scalar>& options, detail::SlaveOutputs<Scalar, NS> out,
+             detail::NullSpaceInput<Scalar, NS> null_in) noexcept {
+    if constexpr (kTwins) {
+      using RefM = Eigen::Ref<const JointVector<Scalar, Eigen::Dynamic>>;
+      Status st = Status::ok;
+      if (twins_.template solve<Levels, RefM>(st, qm, qdm, qddm, qs, qds, grasp, options, out, null_in)) return st;
+    }
+    return detail::solve_slave<Levels, Scalar, NM, NS>(pair_, qm, qdm, qddm, qs, qds, grasp, options, out, ws_,
+                                                       null_in);
+  }
+
+  static constexpr bool kTwins = NM == Eigen::Dynamic && NS == Eigen::Dynamic;
+  struct NoTwins {};
+  std::conditional_t<kTwins, detail::SlaveFixedTwins<Scalar>, NoTwins> twins_;
 };
 
 /// dual_task_rates (the symmetric formulation) on one pair, allocation-free after construction. Frames, units,
@@ -173,6 +293,63 @@ class DualTaskSolver {
   DualTaskRatesResult<Scalar, NM, NS> rates_;
 };
 
+namespace detail {
+
+/// RmrcSolver's fixed-size twin for a run-time-sized chain of K joints: the fixed-size code (unrolled, no run-time
+/// bounds), whose answer the solver copies into its run-time-sized result. The common arms (6 and 7 joints) then run
+/// at the fixed-size call's speed, bit for bit its answer.
+template <typename Scalar, int K>
+struct RmrcFixedTwin {
+  bool active{false};
+  Chain<Scalar, K> chain;
+  RmrcScratch<Scalar, K> ws;
+  RmrcStepResult<Scalar, K> res;
+  JointVector<Scalar, K> q;
+
+  /// Solve with q_in (K entries) and copy into out (sized for K joints).
+  template <typename DQ>
+  void step(const Eigen::MatrixBase<DQ>& q_in, const Vector6<Scalar>& error, const RmrcOptions<Scalar>& options,
+            RmrcStepResult<Scalar, Eigen::Dynamic>& out) noexcept {
+    q = q_in;
+    out.status = res.status = rmrc_solve(chain, q, error, options, res, ws);
+    out.dq = res.dq;
+    out.q_next = res.q_next;
+    out.limits.reset(K);
+    for (int i = 0; i < K; ++i) out.limits.set(i, res.limits[i]);
+    out.diagnostics = res.diagnostics;
+    out.step_scale = res.step_scale;
+  }
+};
+
+/// IkSolver's fixed-size twin for a run-time-sized chain of K joints (as RmrcFixedTwin: the fixed-size iterates,
+/// bit for bit, copied into the run-time-sized result).
+template <typename Scalar, int K>
+struct IkFixedTwin {
+  bool active{false};
+  Chain<Scalar, K> chain;
+  IkScratch<Scalar, K> ws;
+  IkResult<Scalar, K> res;
+  JointVector<Scalar, K> seed;
+
+  template <typename DSeed>
+  void solve(const Eigen::MatrixBase<DSeed>& seed_in, const Pose<Scalar>& target, const IkOptions<Scalar>& options,
+             IkResult<Scalar, Eigen::Dynamic>& out) noexcept {
+    seed = seed_in;
+    out.status = res.status = ik_solve(chain, target, seed, options, res, ws);
+    out.q = res.q;
+    out.residual = res.residual;
+    out.limits.reset(K);
+    out.at_limit.reset(K);
+    for (int i = 0; i < K; ++i) {
+      out.limits.set(i, res.limits[i]);
+      out.at_limit.set(i, res.at_limit[i]);
+    }
+    out.diagnostics = res.diagnostics;
+  }
+};
+
+}  // namespace detail
+
 /// rmrc_step (eq 15) on one chain, allocation-free after construction. Frames, units and statuses as rmrc_step;
 /// the result is held by the solver until its next call.
 template <typename Scalar, int N>
@@ -185,6 +362,10 @@ class RmrcSolver {
     step_.dq.setZero(n);
     step_.q_next.setZero(n);
     step_.limits.reset(static_cast<int>(n));
+    if constexpr (N == Eigen::Dynamic) {  // 6 and 7 joints run the fixed-size code
+      twin6_.active = detail::fixed_copy(chain_, twin6_.chain);
+      twin7_.active = detail::fixed_copy(chain_, twin7_.chain);
+    }
   }
 
   /// The chain the solver was built for.
@@ -198,14 +379,32 @@ class RmrcSolver {
   template <typename DQ>
   const RmrcStepResult<Scalar, N>& step(const Eigen::MatrixBase<DQ>& q, const Vector6<Scalar>& error,
                                   const RmrcOptions<Scalar>& options = {}) noexcept {
+    if constexpr (N == Eigen::Dynamic) {
+      constexpr int rows = DQ::RowsAtCompileTime;
+      if constexpr (rows == Eigen::Dynamic || rows == 6) {
+        if (twin6_.active && q.size() == 6) {
+          twin6_.step(q, error, options, step_);
+          return step_;
+        }
+      }
+      if constexpr (rows == Eigen::Dynamic || rows == 7) {
+        if (twin7_.active && q.size() == 7) {
+          twin7_.step(q, error, options, step_);
+          return step_;
+        }
+      }
+    }
     step_.status = detail::rmrc_solve(chain_, q, error, options, step_, ws_);
     return step_;
   }
 
  private:
+  struct NoTwin {};
   Chain<Scalar, N> chain_;
   detail::RmrcScratch<Scalar, N> ws_;
   RmrcStepResult<Scalar, N> step_;
+  std::conditional_t<N == Eigen::Dynamic, detail::RmrcFixedTwin<Scalar, 6>, NoTwin> twin6_;
+  std::conditional_t<N == Eigen::Dynamic, detail::RmrcFixedTwin<Scalar, 7>, NoTwin> twin7_;
 };
 
 /// inverse_kinematics on one chain, allocation-free after construction (restarts included). Frames, units and
@@ -221,6 +420,10 @@ class IkSolver {
     result_.q.setZero(n);
     result_.limits.reset(static_cast<int>(n));
     result_.at_limit.reset(static_cast<int>(n));
+    if constexpr (N == Eigen::Dynamic) {  // 6 and 7 joints run the fixed-size code
+      twin6_.active = detail::fixed_copy(chain_, twin6_.chain);
+      twin7_.active = detail::fixed_copy(chain_, twin7_.chain);
+    }
   }
 
   /// The chain the solver was built for.
@@ -234,14 +437,32 @@ class IkSolver {
   template <typename DSeed>
   const IkResult<Scalar, N>& solve(const Eigen::MatrixBase<DSeed>& seed, const Pose<Scalar>& target_pose,
                                    const IkOptions<Scalar>& options = {}) noexcept {
+    if constexpr (N == Eigen::Dynamic) {
+      constexpr int rows = DSeed::RowsAtCompileTime;
+      if constexpr (rows == Eigen::Dynamic || rows == 6) {
+        if (twin6_.active && seed.size() == 6) {
+          twin6_.solve(seed, target_pose, options, result_);
+          return result_;
+        }
+      }
+      if constexpr (rows == Eigen::Dynamic || rows == 7) {
+        if (twin7_.active && seed.size() == 7) {
+          twin7_.solve(seed, target_pose, options, result_);
+          return result_;
+        }
+      }
+    }
     result_.status = detail::ik_solve(chain_, target_pose, seed, options, result_, ws_);
     return result_;
   }
 
  private:
+  struct NoTwin {};
   Chain<Scalar, N> chain_;
   detail::IkScratch<Scalar, N> ws_;
   IkResult<Scalar, N> result_;
+  std::conditional_t<N == Eigen::Dynamic, detail::IkFixedTwin<Scalar, 6>, NoTwin> twin6_;
+  std::conditional_t<N == Eigen::Dynamic, detail::IkFixedTwin<Scalar, 7>, NoTwin> twin7_;
 };
 
 }  // namespace coopkin
