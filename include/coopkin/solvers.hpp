@@ -154,8 +154,12 @@ class SlaveSolver {
 
   /// slave_rates(pair(), master, slave, grasp, z, z_dot, options): as rates(), with a secondary joint velocity z and
   /// its rate z_dot in the null space of a redundant slave's J_s (no effect for a 6-joint slave).
+  /// \param master master state (q, qdot, qddot), pair().master().size() entries each
+  /// \param slave slave state (q, qdot; qddot is not read), pair().slave().size() entries each
+  /// \param grasp slave tool in master tool coordinates and its derivatives, in T2
   /// \param z secondary joint velocity [rad/s or m/s], pair().slave().size() entries
   /// \param z_dot its time derivative [rad/s^2 or m/s^2], pair().slave().size() entries
+  /// \param options damping, feedback gains, limit checks, closure tolerance
   /// \return the result, valid until the next rates() call
   const SlaveRatesResult<Scalar, NS>& rates(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                             const Grasp<Scalar>& grasp, const JointVector<Scalar, NS>& z,
@@ -174,7 +178,11 @@ class SlaveSolver {
 
   /// slave_velocity(pair(), master, slave, grasp, z, options): as velocity(), with a secondary joint velocity z in
   /// the null space of a redundant slave's J_s (options without a default: `velocity(m, s, g, {})` means them).
+  /// \param master master state (q, qdot used), pair().master().size() entries each
+  /// \param slave slave state (q used), pair().slave().size() entries
+  /// \param grasp slave tool in master tool coordinates and its derivatives, in T2
   /// \param z secondary joint velocity [rad/s or m/s], pair().slave().size() entries
+  /// \param options damping, feedback gains, limit checks, closure tolerance
   /// \return the result, valid until the next velocity() call
   const VelocityResult<Scalar, NS>& velocity(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                              const Grasp<Scalar>& grasp, const JointVector<Scalar, NS>& z,

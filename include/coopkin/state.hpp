@@ -53,9 +53,11 @@ struct ArmState {
 /// Column vectors only: a row vector (q.transpose()) deduces nothing rather than a one-joint state.
 template <typename DQ, std::enable_if_t<DQ::ColsAtCompileTime == 1, int> = 0>
 ArmState(const Eigen::MatrixBase<DQ>&) -> ArmState<typename DQ::Scalar, DQ::RowsAtCompileTime>;
+/// `ArmState(q, qdot)`: Scalar and N from q.
 template <typename DQ, typename DV, std::enable_if_t<DQ::ColsAtCompileTime == 1, int> = 0>
 ArmState(const Eigen::MatrixBase<DQ>&, const Eigen::MatrixBase<DV>&)
     -> ArmState<typename DQ::Scalar, DQ::RowsAtCompileTime>;
+/// `ArmState(q, qdot, qddot)`: Scalar and N from q.
 template <typename DQ, typename DV, typename DA, std::enable_if_t<DQ::ColsAtCompileTime == 1, int> = 0>
 ArmState(const Eigen::MatrixBase<DQ>&, const Eigen::MatrixBase<DV>&, const Eigen::MatrixBase<DA>&)
     -> ArmState<typename DQ::Scalar, DQ::RowsAtCompileTime>;

@@ -65,11 +65,14 @@
 // gets COOPKIN_EXTERN_URDF: this header then declares the loader's entry points only, and the library
 // (src/instances_urdf.cpp, COOPKIN_DEFINE_INSTANCES) holds their one definition.
 #if defined(COOPKIN_EXTERN_URDF) && !defined(COOPKIN_DEFINE_INSTANCES)
+/// Defined when the loader's definitions come from coopkin::instances (this header then declares them only).
 #define COOPKIN_URDF_DECLARATIONS_ONLY
 #endif
 #if defined(COOPKIN_URDF_DECLARATIONS_ONLY) || defined(COOPKIN_DEFINE_INSTANCES)
+/// The loader's entry points: plain declarations and the library's one definition.
 #define COOPKIN_URDF_API
 #else
+/// The loader's entry points: inline (header-only, the default).
 #define COOPKIN_URDF_API inline
 #endif
 
