@@ -26,7 +26,8 @@ int main() {
     const ArmState<double, 6> m6(qm, qd), s6(qs);
     const ArmState<double, Eigen::Dynamic> m(qm, qd), s(qs, Eigen::VectorXd::Zero(6));
     const Grasp<double> grasp = closing_grasp(cell, m, s);
-    const auto dynamic = slave_rates(cell, m, s, grasp), reference = slave_rates(fixed, m6, s6, grasp);
+    const auto dynamic = slave_rates(cell, m, s, grasp);
+    const auto reference = slave_rates(fixed, m6, s6, grasp);
     const double rates_err = (dynamic.qdot - reference.qdot).cwiseAbs().maxCoeff();
     DualTaskOptions<double> options;
     options.alignment = grasp.rotation().transpose();
