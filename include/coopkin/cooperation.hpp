@@ -343,7 +343,7 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
     JointVector<Scalar, NS>& Pu = ws.Pu;
     Pu.setZero(ns);
     for (int pass = 0; pass < 2; ++pass) {
-      const Vector6<Scalar> Ju = s.J * u;
+      const Vector6<Scalar> Ju = s.J.lazyProduct(u);
       inv.solve(Ju, Pu);
       u -= Pu;
     }
@@ -367,7 +367,7 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
         u = z;
         project_out(u);
         out.qdot += u;
-        out.diagnostics.residual_norm = safe_norm(s.J * out.qdot - bv);
+        out.diagnostics.residual_norm = safe_norm(s.J.lazyProduct(out.qdot) - bv);
         if (!all_finite(out.qdot)) {
           out.qdot.setZero();
           finite = false;
@@ -390,13 +390,13 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
         if (has_null) v -= z;
         const Vector6<Scalar> y = inv.solve_transpose(v);
         JointVector<Scalar, NS>& u = ws.u;
-        u.noalias() = s.Jd.transpose() * y;
+        u.noalias() = s.Jd.transpose().lazyProduct(y);
         if (has_null) u += zd;
         project_out(u);
         out.qddot += u;
       }
     }
-    r = safe_norm(s.J * out.qddot - ba);
+    r = safe_norm(s.J.lazyProduct(out.qddot) - ba);
     if (!all_finite(out.qddot)) {
       out.qddot.setZero();
       finite = false;

@@ -633,8 +633,8 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
     }
   }
   const Vec12 bv = b + options.pose_gain * e;
-  Vec12 ba = bd - Jd * xs + options.accel_stiffness * e;
-  if (options.accel_damping != Scalar(0)) ba += options.accel_damping * (b - J * xs);
+  Vec12 ba = bd - Jd.lazyProduct(xs) + options.accel_stiffness * e;
+  if (options.accel_damping != Scalar(0)) ba += options.accel_damping * (b - J.lazyProduct(xs));
 
   // Weights: J_w = W J D, b_w = W b; y = J_w^+ b_w (+ null space), x = D y.
   const DualTaskWeights<Scalar>& wt = options.weights;
@@ -689,7 +689,7 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
         JointVector<Scalar, N>& Pu = ws.Pu;
         Pu.resize(n);
         for (int pass = 0; pass < 2; ++pass) {
-          const Vec12 Ju = Jw * u;
+          const Vec12 Ju = Jw.lazyProduct(u);
           inv.solve(Ju, Pu);
           u -= Pu;
         }
@@ -706,7 +706,7 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
       v = xs.cwiseQuotient(dcol);
       if (has_null) v -= z;
       const Vec12 t = inv.solve_transpose(v);
-      ws.Pu.noalias() = Jd.transpose() * wrow.cwiseProduct(t);  // (Pu is free until project_out)
+      ws.Pu.noalias() = Jd.transpose().lazyProduct(wrow.cwiseProduct(t));  // (Pu is free until project_out)
       u = dcol.cwiseProduct(ws.Pu);
       if (has_null) u += zd;
       project_out(u);
@@ -717,8 +717,8 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
   JointVector<Scalar, N>& xdd = ws.xdd;
   x = dcol.cwiseProduct(y);
   xdd = dcol.cwiseProduct(ydd);
-  res.diagnostics.residual_norm = safe_norm(J * x - bv);
-  res.diagnostics.acceleration_residual_norm = safe_norm(J * xdd - ba);
+  res.diagnostics.residual_norm = safe_norm(J.lazyProduct(x) - bv);
+  res.diagnostics.acceleration_residual_norm = safe_norm(J.lazyProduct(xdd) - ba);
   if (!all_finite(x) || !all_finite(xdd)) return Status::singular;
   res.master.qdot = x.head(nm);
   res.slave.qdot = x.tail(ns);

@@ -55,8 +55,9 @@ inline void rotate_columns(Matrix3<Scalar>& R, int k, Scalar c, Scalar s) noexce
 }
 
 template <unsigned Flags, typename Scalar, int N, typename DQ, typename DQd, typename DQdd>
-inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q, const Eigen::MatrixBase<DQd>& qd,
-                       const Eigen::MatrixBase<DQdd>& qdd, PassOut<Scalar, N>& out) noexcept {
+inline void chain_pass_impl(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+                            const Eigen::MatrixBase<DQd>& qd, const Eigen::MatrixBase<DQdd>& qdd,
+                            PassOut<Scalar, N>& out) noexcept {
   constexpr bool want_jd = (Flags & kJdot) != 0u;
   constexpr bool want_jac = (Flags & kJacobian) != 0u || want_jd;
   constexpr bool want_bias = (Flags & kBias) != 0u || want_jd;
@@ -183,6 +184,28 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
   if constexpr (want_acc) {
     out.accel.template head<3>() = Tw.cross(p) - Tv + Tp;
     out.accel.template tail<3>() = Tw;
+  }
+}
+
+/// Direct-access vectors with unit stride (a Matrix, a Ref, a contiguous segment): viewed as an Eigen::Ref without
+/// a copy. An expression would be evaluated into a heap temporary there, so it is refused at compile time.
+template <typename D>
+constexpr bool is_contiguous_vector = (int(D::Flags) & Eigen::DirectAccessBit) != 0 && int(D::InnerStrideAtCompileTime) == 1;
+
+/// One pass along the chain (the flags select what it computes into out). Run-time sizes go through one instantiation
+/// per Flags whatever the argument types (each vector viewed as an Eigen::Ref): the solves pass Refs and Matrices, and
+/// each type would otherwise compile the whole pass again in a consumer's file.
+template <unsigned Flags, typename Scalar, int N, typename DQ, typename DQd, typename DQdd>
+inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q, const Eigen::MatrixBase<DQd>& qd,
+                       const Eigen::MatrixBase<DQdd>& qdd, PassOut<Scalar, N>& out) noexcept {
+  if constexpr (N == Eigen::Dynamic) {
+    static_assert(is_contiguous_vector<DQ> && is_contiguous_vector<DQd> && is_contiguous_vector<DQdd>,
+                  "chain_pass on run-time sizes takes stored vectors, not expressions");
+    using Ref = Eigen::Ref<const JointVector<Scalar, Eigen::Dynamic>>;
+    chain_pass_impl<Flags, Scalar, N, Ref, Ref, Ref>(chain, Ref(q.derived()), Ref(qd.derived()), Ref(qdd.derived()),
+                                                     out);
+  } else {
+    chain_pass_impl<Flags>(chain, q, qd, qdd, out);
   }
 }
 

@@ -129,7 +129,7 @@ class DampedInverse {
     if constexpr (N != M) {
       if (n > M) {
         path_ = Path::redundant;
-        small_.noalias() = J * J.transpose();
+        small_.noalias() = J.lazyProduct(J.transpose());
         if (gauss_jordan_inverse(small_) && certify(Scalar(0.5), opt, rank_floor, J.norm()))
           return status_ = Status::ok;
       }
@@ -220,25 +220,25 @@ class DampedInverse {
     switch (path_) {
       case Path::square:
         if constexpr (N == M || N == Eigen::Dynamic) {
-          x.noalias() = small_ * b;
+          x.noalias() = small_.lazyProduct(b);
           // One step of iterative refinement: an explicit inverse solves with a backward error of kappa eps; the
           // correction of the residual takes it to rounding, as `ok` promises.
           const RowVector r = residual(b, x);
-          x.noalias() += small_ * r;
+          x.noalias() += small_.lazyProduct(r);
         }
         break;
       case Path::redundant:
         if constexpr (N != M) {
-          const RowVector y = small_ * b;
-          x.noalias() = J_->transpose() * y;
+          const RowVector y = small_.lazyProduct(b);
+          x.noalias() = J_->transpose().lazyProduct(y);
           // One step of iterative refinement: (J J^T)^-1 carries kappa^2 eps, certify() bounds that by 1e-8, and
           // the correction of the residual takes the error to (kappa^2 eps)^2: rounding, as `ok` promises. The
           // solution stays J^T (...), the minimum-norm one.
-          const RowVector y2 = small_ * residual(b, x);
-          x.noalias() += J_->transpose() * y2;
+          const RowVector y2 = small_.lazyProduct(residual(b, x));
+          x.noalias() += J_->transpose().lazyProduct(y2);
         }
         break;
-      default: x.noalias() = pinv_ * b; break;
+      default: x.noalias() = pinv_.lazyProduct(b); break;
     }
   }
   /// b - J x in plain loops: the same arithmetic for fixed and run-time sizes.
@@ -256,12 +256,12 @@ class DampedInverse {
   /// y = J^+T x (the transpose of the damped inverse applied to an N-vector).
   RowVector solve_transpose(const ColVector& x) const noexcept {
     switch (path_) {
-      case Path::square: return small_.transpose() * x.template head<M>();
+      case Path::square: return small_.transpose().lazyProduct(x.template head<M>());
       case Path::redundant: {
-        const RowVector Jx = *J_ * x;
-        return small_ * Jx;  // (J J^T)^-1 is symmetric
+        const RowVector Jx = J_->lazyProduct(x);
+        return small_.lazyProduct(Jx);  // (J J^T)^-1 is symmetric
       }
-      default: return pinv_.transpose() * x;
+      default: return pinv_.transpose().lazyProduct(x);
     }
   }
 
@@ -328,10 +328,10 @@ class DampedInverse {
       w(i) = d > Scalar(0) ? s / d : Scalar(0);
     }
     if constexpr (N == Eigen::Dynamic) {  // V = Q^T W: pinv = Q^T (W diag(w) U^T), into the sized buffer
-      const Eigen::Matrix<Scalar, M, M> B = svd.matrixV() * w.asDiagonal() * svd.matrixU().transpose();
-      pinv_.noalias() = q_.transpose() * B;
+      const Eigen::Matrix<Scalar, M, M> B = (svd.matrixV() * w.asDiagonal()).lazyProduct(svd.matrixU().transpose());
+      pinv_.noalias() = q_.transpose().lazyProduct(B);
     } else {
-      pinv_.noalias() = svd.matrixV().template leftCols<M>() * w.asDiagonal() * svd.matrixU().transpose();
+      pinv_.noalias() = (svd.matrixV().template leftCols<M>() * w.asDiagonal()).lazyProduct(svd.matrixU().transpose());
     }
     if (sigma_min_ < opt.singular_threshold || !(sigma_min_ > rank_floor)) return Status::singular;
     // A damping at or above the largest singular value halves (or worse) every direction of the solution: the
@@ -357,7 +357,7 @@ template <typename Scalar, int N, int M>
 bool solve_checked(const DampedInverse<Scalar, N, M>& inv, const Eigen::Matrix<Scalar, M, N>& J,
                    const Eigen::Matrix<Scalar, M, 1>& b, JointVector<Scalar, N>& x, Scalar& residual_norm) noexcept {
   inv.solve(b, x);
-  residual_norm = safe_norm(J * x - b);
+  residual_norm = safe_norm(J.lazyProduct(x) - b);
   if (all_finite(x)) return true;
   x.setZero();
   return false;
