@@ -34,6 +34,7 @@ endif()
 option(COOPKIN_WITH_URDF "Provide coopkin::urdf (needs urdfdom)" ON)
 option(COOPKIN_BUILD_INSTANCES
        "Build and install coopkin::instances: the solves precompiled for double/float, Dynamic/6/7 joints" OFF)
+option(COOPKIN_BUILD_PYTHON "Build and install the Python module coopkin (pybind11, numpy; docs/python.md)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
@@ -66,7 +67,7 @@ endif()
 # declare the listed instances extern and the linker takes them from this library. Build it with the flags of its
 # consumers (-march, EIGEN_MAX_ALIGN_BYTES): a mismatch fails the link naming the alignment. The test suite uses it.
 set(COOPKIN_INSTANCES_WITH_URDF OFF)
-if(COOPKIN_BUILD_INSTANCES OR COOPKIN_BUILD_TESTS OR COOPKIN_DEVELOPER)
+if(COOPKIN_BUILD_INSTANCES OR COOPKIN_BUILD_TESTS OR COOPKIN_DEVELOPER OR COOPKIN_BUILD_PYTHON)
   add_library(coopkin_instances STATIC
     src/instances_double_dynamic.cpp src/instances_double_fixed.cpp
     src/instances_float_dynamic.cpp src/instances_float_fixed.cpp)
@@ -136,6 +137,9 @@ if(COOPKIN_TOP_LEVEL)
 endif()
 if(COOPKIN_BUILD_TESTS)
   enable_testing()
+endif()
+if(COOPKIN_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(COOPKIN_BUILD_EXAMPLES)
   add_subdirectory(examples)
