@@ -95,8 +95,7 @@ void bind_model(py::module_& m) {
       .value("joint_limit", Status::joint_limit)
       .value("invalid_input", Status::invalid_input)
       .value("non_finite_input", Status::non_finite_input)
-      .def_property_readonly("usable", [](Status s) { return usable(s); }, "ok or damped")
-      .def("__str__", [](Status s) { return std::string(to_string(s)); });
+      .def_property_readonly("usable", [](Status s) { return usable(s); }, "ok or damped");
   m.def("usable", &usable, py::arg("status"), "True for Status.ok and Status.damped.");
 
   py::enum_<Limit>(m, "Limit", "A kind of joint limit (a bit of JointFlags).", py::arithmetic())

@@ -30,14 +30,11 @@ inline py::array_t<double, py::array::c_style | py::array::forcecast> as_array(c
   if (obj.is_none()) throw py::type_error(std::string("argument '") + name + "' must be an array, not None");
   if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj))
     throw py::type_error(std::string("argument '") + name + "' must be a float array, not a string");
-  try {
-    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);
-    if (!a) throw py::error_already_set();
-    return a;
-  } catch (py::error_already_set&) {
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);  // clears its error
+  if (!a)
     throw py::type_error(std::string("argument '") + name + "' must be a float array-like (got " +
                          std::string(py::str(py::type::of(obj).attr("__name__"))) + ")");
-  }
+  return a;
 }
 
 inline std::string shape_of(const py::array& a) {

@@ -1,1 +1,0 @@
-# stubs: generated below
