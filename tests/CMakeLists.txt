@@ -228,3 +228,20 @@ if(NOT COOPKIN_SANITIZE)
             -P ${CMAKE_CURRENT_SOURCE_DIR}/doc_snippets.cmake)
   set_tests_properties(doc_snippets PROPERTIES TIMEOUT 600)
 endif()
+
+# The Python module (COOPKIN_BUILD_PYTHON): pytest from Debian (python3-pytest) on tests/python, with the package
+# from the build tree and the C++ reference program of the bit-for-bit test; the examples of examples/python run
+# headless (matplotlib's Agg backend) and write their plots.
+if(TARGET coopkin_python)
+  add_executable(python_cpp_reference python/cpp_reference.cpp)
+  target_link_libraries(python_cpp_reference PRIVATE coopkin_instances coopkin_urdf coopkin_warnings)
+  set(_py_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "COOPKIN_PY_REFERENCE=$<TARGET_FILE:python_cpp_reference>"
+      "MPLBACKEND=Agg" "PYTHONDONTWRITEBYTECODE=1")
+  add_test(NAME python_tests
+    COMMAND ${CMAKE_COMMAND} -E env ${_py_env} ${COOPKIN_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+            ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  add_test(NAME python_examples
+    COMMAND ${CMAKE_COMMAND} -E env ${_py_env} ${COOPKIN_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+            ${PROJECT_SOURCE_DIR}/examples/python/test_examples.py)
+  set_tests_properties(python_tests python_examples PROPERTIES TIMEOUT 600)
+endif()
