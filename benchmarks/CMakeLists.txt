@@ -51,3 +51,9 @@ if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
   add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)
   add_test(NAME bench_smoke COMMAND bench_coopkin --benchmark_min_time=0.001 --benchmark_filter=double)
 endif()
+
+# The C++ side of benchmarks/python/bench_python.py (the same slave_rates job as the Python module's, same flags).
+if(TARGET coopkin_python)
+  add_executable(bench_python_cpp python/cpp_loop.cpp)
+  target_link_libraries(bench_python_cpp PRIVATE coopkin_instances coopkin_urdf coopkin_warnings)
+endif()
