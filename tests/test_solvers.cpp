@@ -172,15 +172,25 @@ TYPED_TEST(Solvers, DualTaskSolverIsTheFreeFunctionAndTheFixedSizeCall) {
     const auto d = dual_task_rates(c.dyn, ArmState<S, Eigen::Dynamic>(c.qm, qdm), ArmState<S, Eigen::Dynamic>(qs, qds),
                                    cmd, o);
     EXPECT_EQ(r.status, f.status) << k;
-    EXPECT_TRUE(same(r.master.qdot, d.master.qdot) && same(r.slave.qddot, d.slave.qddot)) << k;
-    if (k < 9 && std::is_same<S, double>::value) {  // the fast path: bit for bit
-      EXPECT_TRUE(same(r.master.qdot, f.master.qdot) && same(r.slave.qdot, f.slave.qdot) &&
-                  same(r.master.qddot, f.master.qddot) && same(r.slave.qddot, f.slave.qddot))
+    EXPECT_EQ(r.status, d.status) << k;
+    // The solver runs the fixed-size code for arms of 6 and 7 joints (its fixed-size twin): the fixed-size call's
+    // answer, bit for bit, on every path.
+    EXPECT_TRUE(same(r.master.qdot, f.master.qdot) && same(r.slave.qdot, f.slave.qdot) &&
+                same(r.master.qddot, f.master.qddot) && same(r.slave.qddot, f.slave.qddot))
+        << "k " << k << ": solver and fixed differ";
+    EXPECT_EQ(r.diagnostics.min_singular_value, f.diagnostics.min_singular_value);
+    EXPECT_EQ(r.diagnostics.residual_norm, f.diagnostics.residual_norm);
+    EXPECT_TRUE(r.master.limits.kinds() == f.master.limits.kinds() && r.slave.limits.count() == f.slave.limits.count());
+    // Against the run-time-size free function: bit for bit on the fast path (double), to rounding on the SVD path
+    // (float's 13-joint pair mostly takes it).
+    if (k < 9 && std::is_same<S, double>::value) {
+      EXPECT_TRUE(same(r.master.qdot, d.master.qdot) && same(r.slave.qdot, d.slave.qdot) &&
+                  same(r.master.qddot, d.master.qddot) && same(r.slave.qddot, d.slave.qddot))
           << "k " << k << ": fixed and Dynamic differ";
-    } else {  // the SVD path (float's 13-joint pair mostly takes it): to rounding
+    } else {
       const double tol = std::is_same<S, float>::value ? 2e-4 : 1e-11;
-      EXPECT_TRUE(close(r.master.qdot, f.master.qdot, tol) && close(r.slave.qdot, f.slave.qdot, tol) &&
-                  close(r.master.qddot, f.master.qddot, tol) && close(r.slave.qddot, f.slave.qddot, tol))
+      EXPECT_TRUE(close(r.master.qdot, d.master.qdot, tol) && close(r.slave.qdot, d.slave.qdot, tol) &&
+                  close(r.master.qddot, d.master.qddot, tol) && close(r.slave.qddot, d.slave.qddot, tol))
           << "k " << k;
     }
     EXPECT_EQ(r.closed, f.closed);

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The probe of benchmarks/dynamic_vs_fixed/run: one per-tick solve per binary (-DWHICH=0..5), fixed-size or
+// The probe of benchmarks/dynamic_vs_fixed/run: one per-tick solve per binary (-DWHICH=0..7), fixed-size or
 // through a solver object on run-time-sized copies of the same chains.
 #include <coopkin/coopkin.hpp>
 #include <coopkin/models/powercube.hpp>
@@ -18,6 +18,10 @@ __attribute__((noinline)) double run_ik_fixed(const Chain<double,6>& c, const Ei
   double t = 0; IkOptions<double> o; o.max_restarts = 0; for (int i = 0; i < n; ++i) { t += inverse_kinematics(c, seed[i & 15], T[i & 15], o).q(0); } return t; }
 __attribute__((noinline)) double run_ik_dyn(IkSolver<double,-1>& solver, const Eigen::VectorXd* seed, const Pose<double>* T, int n) {
   double t = 0; IkOptions<double> o; o.max_restarts = 0; for (int i = 0; i < n; ++i) { t += solver.solve(seed[i & 15], T[i & 15], o).q(0); } return t; }
+__attribute__((noinline)) double run_dt_fixed(const CooperativePair<double,6,6>& p, const ArmState<double,6>* m, const ArmState<double,6>* s, const DualTaskMotion<double>* c, int n) {
+  double t = 0; for (int i = 0; i < n; ++i) { t += dual_task_rates(p, m[i & 15], s[i & 15], c[i & 15]).slave.qdot(0); } return t; }
+__attribute__((noinline)) double run_dt_dyn(DualTaskSolver<double,-1,-1>& solver, const ArmState<double,-1>* m, const ArmState<double,-1>* s, const DualTaskMotion<double>* c, int n) {
+  double t = 0; for (int i = 0; i < n; ++i) { t += solver.rates(m[i & 15], s[i & 15], c[i & 15]).slave.qdot(0); } return t; }
 int main(int argc, char** argv) {
   const int which = argc > 1 ? std::atoi(argv[1]) : 0, n = argc > 2 ? std::atoi(argv[2]) : 1000;
   const auto cell = models::powercube_cell<double>();
@@ -54,6 +58,15 @@ int main(int argc, char** argv) {
   Pose<double> T[16]; Eigen::Matrix<double,6,1> sdf[16];
   for (int k = 0; k < 16; ++k) { T[k] = forward_kinematics(cell.slave(), s6[k].q); sdf[k] = s6[k].q + Eigen::Matrix<double,6,1>::Constant(0.05); }
   r = run_ik_fixed(cell.slave(), sdf, T, n);
+#elif WHICH == 6 || WHICH == 7
+  DualTaskMotion<double> c[16];
+  for (int k = 0; k < 16; ++k) c[k] = dual_task_motion(cell, m6[k], s6[k]);
+#if WHICH == 6
+  r = run_dt_fixed(cell, m6, s6, c, n);
+#else
+  DualTaskSolver<double,-1,-1> ds(dyn);
+  r = run_dt_dyn(ds, md, sd, c, n);
+#endif
 #else
   Pose<double> T[16]; Eigen::VectorXd sdd[16]; IkSolver<double,-1> is(dyn.slave());
   for (int k = 0; k < 16; ++k) { T[k] = forward_kinematics(cell.slave(), s6[k].q); sdd[k] = s6[k].q + Eigen::Matrix<double,6,1>::Constant(0.05); }

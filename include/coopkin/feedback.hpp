@@ -81,10 +81,10 @@ RigidFitResult<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& fr
     H.noalias() += a * b.transpose();
     C.noalias() += a * a.transpose();
   }
-  Eigen::JacobiSVD<Matrix3<Scalar>> spread(C);
+  Eigen::JacobiSVD<Matrix3<Scalar>, Eigen::NoQRPreconditioner> spread(C);  // square: no preconditioning
   const auto sv = spread.singularValues();  // eigenvalues of C = squared spreads, descending
   if (!(sv(0) > Scalar(0)) || !(sqrt(sv(1) / sv(0)) > collinear_tolerance)) return fit;
-  Eigen::JacobiSVD<Matrix3<Scalar>> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::JacobiSVD<Matrix3<Scalar>, Eigen::NoQRPreconditioner> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Matrix3<Scalar> U = svd.matrixU(), V = svd.matrixV();
   Matrix3<Scalar> D = Matrix3<Scalar>::Identity();
   D(2, 2) = (V * U.transpose()).determinant() < Scalar(0) ? Scalar(-1) : Scalar(1);

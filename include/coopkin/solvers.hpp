@@ -29,6 +29,16 @@ bool fixed_copy(const Chain<Scalar, N>& chain, Chain<Scalar, K>& out) noexcept {
   return true;
 }
 
+/// Fixed-size copy of a run-time-sized pair when its chains have KM and KS joints (the bool says whether they had).
+template <typename Scalar, int KM, int KS, int NM, int NS>
+bool fixed_pair_copy(const CooperativePair<Scalar, NM, NS>& p, CooperativePair<Scalar, KM, KS>& out) {
+  Chain<Scalar, KM> m;
+  Chain<Scalar, KS> s;
+  if (!fixed_copy(p.master(), m) || !fixed_copy(p.slave(), s)) return false;
+  out = CooperativePair<Scalar, KM, KS>(m, s, p.slave_base());
+  return true;
+}
+
 /// SlaveSolver's fixed-size twin for a run-time-sized pair of KM and KS joints: the fixed-size solve (unrolled, no
 /// run-time bounds) on copies of the states, its answer copied into the solver's run-time-sized result, bit for bit
 /// the fixed-size call's.
@@ -44,11 +54,7 @@ struct SlaveFixedTwin {
 
   template <int NM, int NS>
   void build(const CooperativePair<Scalar, NM, NS>& p) {
-    Chain<Scalar, KM> m;
-    Chain<Scalar, KS> s;
-    if (!fixed_copy(p.master(), m) || !fixed_copy(p.slave(), s)) return;
-    pair = CooperativePair<Scalar, KM, KS>(m, s, p.slave_base());
-    active = true;
+    active = fixed_pair_copy(p, pair);
   }
   /// The inputs have the twin's sizes (else the run-time-size solve answers, e.g. invalid_input).
   bool fits(const RefM& a, const RefM& b, const RefM& c, const RefM& d, const RefM& e,
@@ -86,29 +92,98 @@ struct SlaveFixedTwin {
   }
 };
 
-/// The twins of a run-time-sized SlaveSolver: the pairs of 6 and 7 joints (the common arms).
-template <typename Scalar>
-struct SlaveFixedTwins {
-  SlaveFixedTwin<Scalar, 6, 6> t66;
-  SlaveFixedTwin<Scalar, 6, 7> t67;
-  SlaveFixedTwin<Scalar, 7, 6> t76;
-  SlaveFixedTwin<Scalar, 7, 7> t77;
+/// The fixed-size twins of a run-time-sized pair solver: one per pair of 6 and 7 joints (the common arms), built from
+/// the pair; each() offers them to f in turn until f answers true (f says whether it used that twin).
+template <template <typename, int, int> class Twin, typename Scalar>
+struct PairTwins {
+  Twin<Scalar, 6, 6> t66;
+  Twin<Scalar, 6, 7> t67;
+  Twin<Scalar, 7, 6> t76;
+  Twin<Scalar, 7, 7> t77;
   void build(const CooperativePair<Scalar, Eigen::Dynamic, Eigen::Dynamic>& p) {
-    t66.build(p);
-    t67.build(p);
-    t76.build(p);
-    t77.build(p);
+    each([&](auto& t) {
+      t.build(p);
+      return false;
+    });
   }
+  template <typename F>
+  bool each(F&& f) {
+    return f(t66) || f(t67) || f(t76) || f(t77);
+  }
+};
+
+/// The twins of a run-time-sized SlaveSolver.
+template <typename Scalar>
+struct SlaveFixedTwins : PairTwins<SlaveFixedTwin, Scalar> {
   /// Solves on the twin that fits the inputs; false when none does.
   template <unsigned Levels, typename RefM>
   bool solve(Status& st, const RefM& a, const RefM& b, const RefM& c, const RefM& d, const RefM& e,
              const Grasp<Scalar>& g, const CooperationOptions<Scalar>& o, SlaveOutputs<Scalar, Eigen::Dynamic> out,
              NullSpaceInput<Scalar, Eigen::Dynamic> ni) noexcept {
-    if (t66.fits(a, b, c, d, e, ni)) return st = t66.template solve<Levels>(a, b, c, d, e, g, o, out, ni), true;
-    if (t67.fits(a, b, c, d, e, ni)) return st = t67.template solve<Levels>(a, b, c, d, e, g, o, out, ni), true;
-    if (t76.fits(a, b, c, d, e, ni)) return st = t76.template solve<Levels>(a, b, c, d, e, g, o, out, ni), true;
-    if (t77.fits(a, b, c, d, e, ni)) return st = t77.template solve<Levels>(a, b, c, d, e, g, o, out, ni), true;
-    return false;
+    return this->each([&](auto& t) {
+      if (!t.fits(a, b, c, d, e, ni)) return false;
+      st = t.template solve<Levels>(a, b, c, d, e, g, o, out, ni);
+      return true;
+    });
+  }
+};
+
+/// DualTaskSolver's fixed-size twin for a run-time-sized pair of KM and KS joints (as SlaveFixedTwin): the fixed-size
+/// symmetric solve on copies of the states, its answer copied into the solver's result, bit for bit the fixed-size
+/// call's.
+template <typename Scalar, int KM, int KS>
+struct DualFixedTwin {
+  bool active{false};
+  CooperativePair<Scalar, KM, KS> pair;
+  DualScratch<Scalar, KM, KS> ws;
+  ArmState<Scalar, KM> master;
+  ArmState<Scalar, KS> slave;
+  DualTaskRatesResult<Scalar, KM, KS> res;
+
+  template <int NM, int NS>
+  void build(const CooperativePair<Scalar, NM, NS>& p) {
+    active = fixed_pair_copy(p, pair);
+  }
+  template <typename StateM, typename StateS>
+  bool fits(const StateM& m, const StateS& s) const noexcept {
+    return active && m.q.size() == KM && m.qdot.size() == KM && s.q.size() == KS && s.qdot.size() == KS;
+  }
+  /// Solves into out (whose vectors have the twin's sizes: the solver sized them at construction).
+  template <typename StateM, typename StateS, typename Out>
+  Status solve(const StateM& m, const StateS& s, const DualTaskMotion<Scalar>& command,
+               const DualTaskOptions<Scalar>& options, Out& out) noexcept {
+    master.q = m.q;
+    master.qdot = m.qdot;
+    slave.q = s.q;
+    slave.qdot = s.qdot;
+    const Status st = dual_task_solve<Scalar, KM, KS>(pair, master, slave, command, options, res, ws);
+    out.master.qdot = res.master.qdot;
+    out.master.qddot = res.master.qddot;
+    out.slave.qdot = res.slave.qdot;
+    out.slave.qddot = res.slave.qddot;
+    out.master.limits.reset(KM);
+    for (int i = 0; i < KM; ++i) out.master.limits.set(i, res.master.limits[i]);
+    out.slave.limits.reset(KS);
+    for (int i = 0; i < KS; ++i) out.slave.limits.set(i, res.slave.limits[i]);
+    out.diagnostics = res.diagnostics;
+    out.aligned_angle = res.aligned_angle;
+    out.closed = res.closed;
+    return st;
+  }
+};
+
+/// The twins of a run-time-sized DualTaskSolver.
+template <typename Scalar>
+struct DualFixedTwins : PairTwins<DualFixedTwin, Scalar> {
+  /// Solves on the twin that fits the states; false when none does.
+  template <typename StateM, typename StateS, typename Out>
+  bool solve(Status& st, const StateM& m, const StateS& s, const DualTaskMotion<Scalar>& command,
+             const DualTaskOptions<Scalar>& options, Out& out) noexcept {
+    return this->each([&](auto& t) {
+      if (!t.fits(m, s)) return false;
+      st = t.solve(m, s, command, options, out);
+      return true;
+    });
   }
 };
 
@@ -271,6 +346,7 @@ class DualTaskSolver {
   explicit DualTaskSolver(const Pair& pair) : pair_(pair) {
     const Eigen::Index nm = pair_.master().size(), ns = pair_.slave().size();
     ws_.reserve(nm, ns);
+    if constexpr (kTwins) twins_.build(pair_);
     rates_.master.qdot.setZero(nm);
     rates_.master.qddot.setZero(nm);
     rates_.master.limits.reset(static_cast<int>(nm));
@@ -291,6 +367,13 @@ class DualTaskSolver {
   const DualTaskRatesResult<Scalar, NM, NS>& rates(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                              const DualTaskMotion<Scalar>& command,
                                              const DualTaskOptions<Scalar>& options = {}) noexcept {
+    if constexpr (kTwins) {
+      Status st = Status::ok;
+      if (twins_.solve(st, master, slave, command, options, rates_)) {
+        rates_.status = st;
+        return rates_;
+      }
+    }
     rates_.status = detail::dual_task_solve(pair_, master, slave, command, options, rates_, ws_);
     return rates_;
   }
@@ -299,6 +382,9 @@ class DualTaskSolver {
   Pair pair_;
   detail::DualScratch<Scalar, NM, NS> ws_;
   DualTaskRatesResult<Scalar, NM, NS> rates_;
+  static constexpr bool kTwins = NM == Eigen::Dynamic && NS == Eigen::Dynamic;
+  struct NoTwins {};
+  std::conditional_t<kTwins, detail::DualFixedTwins<Scalar>, NoTwins> twins_;
 };
 
 namespace detail {

@@ -27,14 +27,6 @@ py::array_t<bool> flags_of(const JointFlags<Eigen::Dynamic>& f, Limit kind) {
   return out;
 }
 
-std::string vec_repr(const VecX& v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << "[";
-  for (Eigen::Index i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v(i);
-  s << "]";
-  return s.str();
-}
 
 ChainBox make_chain(const std::vector<Joint<double>>& joints, const py::object& tool, const py::object& names) {
   const Pose T = tool.is_none() ? Pose::Identity() : to_pose(tool, "tool");
@@ -45,19 +37,29 @@ ChainBox make_chain(const std::vector<Joint<double>>& joints, const py::object& 
                             " is not valid (zero or non-finite axis, origin not a rotation, or bad limits)");
   }
   if (joints.empty()) throw py::value_error("Chain: a chain needs at least one joint");
-  if (names.is_none()) return ChainBox(Chain(joints, T));
-  auto n = names.cast<std::vector<std::string>>();
+  std::vector<std::string> n;
+  if (!names.is_none()) {
+    if (py::isinstance<py::str>(names)) throw py::type_error("Chain: 'names' must be a list of strings, not a string");
+    try {
+      n = names.cast<std::vector<std::string>>();
+    } catch (const py::cast_error&) {
+      throw py::type_error("Chain: 'names' must be a list of strings (one per joint)");
+    }
+  }
+  Chain chain = names.is_none() ? Chain(joints, T) : Chain(joints, T, n);
+  if (!chain.valid()) throw py::value_error("Chain: 'tool' must be a rigid transform (a rotation and a translation)");
+  if (names.is_none()) return ChainBox(std::move(chain));
   if (n.size() != joints.size())
     throw py::value_error("Chain: 'names' must have one name per joint (" + std::to_string(joints.size()) + "), got " +
                           std::to_string(n.size()));
-  return ChainBox(Chain(joints, T, std::move(n)));
+  return ChainBox(std::move(chain));
 }
 
 ArmLinks arm_links(const py::handle& obj, const char* name) {
   if (py::isinstance<ArmLinks>(obj)) return obj.cast<ArmLinks>();
   if (py::isinstance<py::tuple>(obj) || py::isinstance<py::list>(obj)) {
     const py::sequence s = py::reinterpret_borrow<py::sequence>(obj);
-    if (s.size() == 2 || s.size() == 3) {
+    if ((s.size() == 2 || s.size() == 3) && py::isinstance<py::str>(s[0]) && py::isinstance<py::str>(s[1])) {
       ArmLinks a;
       a.base = s[0].cast<std::string>();
       a.tip = s[1].cast<std::string>();
@@ -66,7 +68,24 @@ ArmLinks arm_links(const py::handle& obj, const char* name) {
     }
   }
   throw py::type_error(std::string("argument '") + name +
-                       "' must be a coopkin.ArmLinks or a (base, tip[, tool_offset]) tuple");
+                       "' must be a coopkin.ArmLinks or a (base, tip[, tool_offset]) tuple of link names");
+}
+
+/// A status equals itself and its integer value (numpy's uint8 included).
+bool status_equals(Status a, const py::object& b) {
+  if (py::isinstance<Status>(b)) return a == b.cast<Status>();
+  if (py::isinstance<py::bool_>(b) || !py::hasattr(b, "__index__")) return false;
+  return py::int_(b.attr("__index__")()).cast<long long>() == static_cast<long long>(a);
+}
+
+/// A file path from a str or an os.PathLike; ValueError on an embedded NUL (which would cut the path short).
+std::string path_of(const py::object& p, const char* name) {
+  const py::object f = py::module_::import("os").attr("fspath")(p);
+  if (!py::isinstance<py::str>(f)) throw py::type_error(std::string("argument '") + name + "' must be a str path");
+  std::string s = f.cast<std::string>();
+  if (s.find('\0') != std::string::npos)
+    throw py::value_error(std::string("argument '") + name + "' holds a NUL character");
+  return s;
 }
 
 }  // namespace
@@ -86,7 +105,9 @@ State make_state(const Eigen::Index n, const py::object& q, const py::object& qd
 
 void bind_model(py::module_& m) {
   // ---- statuses and flags ------------------------------------------------------------------------------------------
-  py::enum_<Status>(m, "Status", "Outcome of a solve (status.hpp): ok and damped are usable, the rest are not.")
+  py::enum_<Status>(m, "Status",
+                    "Outcome of a solve (status.hpp): ok and damped are usable, the rest are not. Compares equal "
+                    "to its integer value (the batches' uint8 statuses: batch['status'] == Status.ok).")
       .value("ok", Status::ok)
       .value("damped", Status::damped)
       .value("singular", Status::singular)
@@ -96,9 +117,18 @@ void bind_model(py::module_& m) {
       .value("invalid_input", Status::invalid_input)
       .value("non_finite_input", Status::non_finite_input)
       .def_property_readonly("usable", [](Status s) { return usable(s); }, "ok or damped");
+  {  // replace (not overload) the enum's strict comparisons: a status also equals its integer value
+    py::object status_type = m.attr("Status");
+    status_type.attr("__eq__") = py::cpp_function([](Status a, const py::object& b) { return status_equals(a, b); },
+                                                  py::name("__eq__"), py::is_method(status_type), py::arg("other"));
+    status_type.attr("__ne__") = py::cpp_function([](Status a, const py::object& b) { return !status_equals(a, b); },
+                                                  py::name("__ne__"), py::is_method(status_type), py::arg("other"));
+    status_type.attr("__hash__") = py::cpp_function([](Status a) { return static_cast<int>(a); },
+                                                    py::name("__hash__"), py::is_method(status_type));
+  }
   m.def("usable", &usable, py::arg("status"), "True for Status.ok and Status.damped.");
 
-  py::enum_<Limit>(m, "Limit", "A kind of joint limit (a bit of JointFlags).", py::arithmetic())
+  py::enum_<Limit>(m, "Limit", "A kind of joint limit (a bit of JointFlags; flags[i] names the kinds as text).")
       .value("none", Limit::none)
       .value("position", Limit::position)
       .value("velocity", Limit::velocity)
@@ -121,12 +151,14 @@ void bind_model(py::module_& m) {
       .def_property_readonly("count", &JointFlags<Eigen::Dynamic>::count, "joints with a flag")
       .def_property_readonly("first", &JointFlags<Eigen::Dynamic>::first, "lowest flagged joint, -1 if none")
       .def_property_readonly("kinds", &JointFlags<Eigen::Dynamic>::kinds, "the union of the flags (a Limit)")
-      .def("__getitem__",
-           [](const JointFlags<Eigen::Dynamic>& f, int i) {
-             if (i < 0) i += f.size();
-             if (i < 0 || i >= f.size()) throw py::index_error("joint index out of range");
-             return f[i];
-           })
+      .def(
+          "__getitem__",
+          [](const JointFlags<Eigen::Dynamic>& f, int i) {
+            if (i < 0) i += f.size();
+            if (i < 0 || i >= f.size()) throw py::index_error("joint index out of range");
+            return std::string(to_string(f[i]));
+          },
+          "the kinds of joint i as text: 'none', 'velocity', 'position|acceleration', ...")
       .def("__repr__", [](const JointFlags<Eigen::Dynamic>& f) {
         std::string s = "JointFlags([";
         for (int i = 0; i < f.size(); ++i) s += std::string(i ? ", " : "") + to_string(f[i]);
@@ -365,13 +397,14 @@ void bind_model(py::module_& m) {
            py::arg("base"), py::arg("tip"), py::arg("tool_offset") = py::none())
       .def_readwrite("base", &ArmLinks::base)
       .def_readwrite("tip", &ArmLinks::tip)
-      .def_property_readonly("tool_offset", [](const ArmLinks& a) { return from_pose(a.tool_offset); });
+      .def_property_readonly("tool_offset", [](const ArmLinks& a) { return read_only(from_pose(a.tool_offset)); })
+      .def("__repr__", [](const ArmLinks& a) { return "ArmLinks(base='" + a.base + "', tip='" + a.tip + "')"; });
 
   m.def(
       "load_urdf",
-      [](const std::string& path, const std::string& base, const std::string& tip, const py::object& tool_offset) {
+      [](const py::object& path, const std::string& base, const std::string& tip, const py::object& tool_offset) {
         const Pose T = tool_offset.is_none() ? Pose::Identity() : to_pose(tool_offset, "tool_offset");
-        return ChainBox(load_urdf(path, base, tip, T));
+        return ChainBox(load_urdf(path_of(path, "path"), base, tip, T));
       },
       py::arg("path"), py::arg("base_link"), py::arg("tip_link"), py::arg("tool_offset") = py::none(),
       "The chain from base_link to tip_link of a URDF file (raises coopkin.UrdfError naming the element and why).");
@@ -415,7 +448,9 @@ void bind_model(py::module_& m) {
           "The master/slave pair: both chains and the slave base O2_T_O1 read from the description. master and "
           "slave are ArmLinks or (base, tip[, tool_offset]) tuples.")
       .def("__repr__", [](const UrdfModel& u) { return "UrdfModel('" + u.name() + "', root '" + u.root_link() + "')"; });
-  m.def("load_urdf_model", &load_urdf_model, py::arg("path"), "A whole URDF file as a UrdfModel.");
+  m.def(
+      "load_urdf_model", [](const py::object& path) { return load_urdf_model(path_of(path, "path")); },
+      py::arg("path"), "A whole URDF file as a UrdfModel (raises coopkin.UrdfError naming the element and why).");
   m.def("load_urdf_model_string", &load_urdf_model_string, py::arg("xml"), py::arg("where") = "URDF string",
         "A whole URDF description from a string.");
 
@@ -453,18 +488,18 @@ void bind_model(py::module_& m) {
            }),
            py::arg("q"), py::arg("qdot") = py::none(), py::arg("qddot") = py::none())
       .def_property(
-          "q", [](const State& s) { return s.q; },
+          "q", [](const State& s) { return read_only_copy(s.q); },
           [](State& s, const py::object& v) { s.q = to_vector(v, "q", s.size()); })
       .def_property(
-          "qdot", [](const State& s) { return s.qdot; },
+          "qdot", [](const State& s) { return read_only_copy(s.qdot); },
           [](State& s, const py::object& v) { s.qdot = to_vector(v, "qdot", s.size()); })
       .def_property(
-          "qddot", [](const State& s) { return s.qddot; },
+          "qddot", [](const State& s) { return read_only_copy(s.qddot); },
           [](State& s, const py::object& v) { s.qddot = to_vector(v, "qddot", s.size()); })
       .def("__len__", &State::size)
       .def("finite", &State::finite)
       .def("__repr__", [](const State& s) {
-        return "ArmState(q=" + vec_repr(s.q) + ", qdot=" + vec_repr(s.qdot) + ", qddot=" + vec_repr(s.qddot) + ")";
+        return "ArmState(q=" + vec_str(s.q) + ", qdot=" + vec_str(s.qdot) + ", qddot=" + vec_str(s.qddot) + ")";
       });
 
   py::class_<Grasp<double>>(m, "Grasp",
@@ -482,22 +517,22 @@ void bind_model(py::module_& m) {
            py::arg("r") = py::none(), py::arg("theta") = 0.0, py::arg("rotation_offset") = py::none(),
            py::arg("spin_axis") = py::none())
       .def_property(
-          "r", [](const Grasp<double>& g) { return Eigen::Vector3d(g.r); },
+          "r", [](const Grasp<double>& g) { return read_only_copy(Eigen::Vector3d(g.r)); },
           [](Grasp<double>& g, const py::object& v) { g.r = to_fixed_vector<3>(v, "r"); })
       .def_property(
-          "r_dot", [](const Grasp<double>& g) { return Eigen::Vector3d(g.r_dot); },
+          "r_dot", [](const Grasp<double>& g) { return read_only_copy(Eigen::Vector3d(g.r_dot)); },
           [](Grasp<double>& g, const py::object& v) { g.r_dot = to_fixed_vector<3>(v, "r_dot"); })
       .def_property(
-          "r_ddot", [](const Grasp<double>& g) { return Eigen::Vector3d(g.r_ddot); },
+          "r_ddot", [](const Grasp<double>& g) { return read_only_copy(Eigen::Vector3d(g.r_ddot)); },
           [](Grasp<double>& g, const py::object& v) { g.r_ddot = to_fixed_vector<3>(v, "r_ddot"); })
       .def_readwrite("theta", &Grasp<double>::theta)
       .def_readwrite("theta_dot", &Grasp<double>::theta_dot)
       .def_readwrite("theta_ddot", &Grasp<double>::theta_ddot)
       .def_property(
-          "rotation_offset", [](const Grasp<double>& g) { return Eigen::Matrix3d(g.rotation_offset); },
+          "rotation_offset", [](const Grasp<double>& g) { return read_only_copy(Eigen::Matrix3d(g.rotation_offset)); },
           [](Grasp<double>& g, const py::object& v) { g.rotation_offset = to_matrix3(v, "rotation_offset"); })
       .def_property(
-          "spin_axis", [](const Grasp<double>& g) { return Eigen::Vector3d(g.spin_axis); },
+          "spin_axis", [](const Grasp<double>& g) { return read_only_copy(Eigen::Vector3d(g.spin_axis)); },
           [](Grasp<double>& g, const py::object& v) { g.spin_axis = to_fixed_vector<3>(v, "spin_axis"); })
       .def("rotation", [](const Grasp<double>& g) { return Eigen::Matrix3d(g.rotation()); }, "T2_R_T1")
       .def("pose", [](const Grasp<double>& g) { return from_pose(g.pose()); }, "T2_T_T1 (4x4)")
@@ -530,7 +565,10 @@ void bind_model(py::module_& m) {
   m.def(
       "make_pose",
       [](const py::object& xyz, const py::object& rpy) {
-        return from_pose(make_pose<double>(to_fixed_vector<3>(xyz, "xyz"), to_fixed_vector<3>(rpy, "rpy")));
+        const Eigen::Vector3d p = to_fixed_vector<3>(xyz, "xyz"), a = to_fixed_vector<3>(rpy, "rpy");
+        require_finite(p, "xyz");
+        require_finite(a, "rpy");
+        return from_pose(make_pose<double>(p, a));
       },
       py::arg("xyz"), py::arg("rpy"), "A 4x4 pose from a URDF-style origin (xyz [m], roll-pitch-yaw [rad]).");
 }

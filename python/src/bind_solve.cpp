@@ -19,14 +19,6 @@ constexpr int D = Eigen::Dynamic;
 
 namespace {
 
-std::string vec_str(const VecX& v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << "[";
-  for (Eigen::Index i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v(i);
-  s << "]";
-  return s.str();
-}
 
 std::string flags_str(const JointFlags<D>& f) {
   if (f.none()) return "none";
@@ -38,26 +30,7 @@ std::string flags_str(const JointFlags<D>& f) {
   return s;
 }
 
-template <typename O, typename... Bases>
-void kwargs_init(py::class_<O, Bases...>& c, const char* name) {
-  c.def(py::init([name](const py::kwargs& kw) {
-          py::object o = py::cast(O{});
-          apply_kwargs<O>(o, kw, name);
-          return o.cast<O>();
-        }),
-        "Defaults, with any field given as a keyword argument.");
-}
 
-/// Fields by name for a readable repr of an options object.
-std::string attrs_repr(const py::object& o, const char* name, std::initializer_list<const char*> fields) {
-  std::string s = std::string(name) + "(";
-  bool first = true;
-  for (const char* f : fields) {
-    s += (first ? "" : ", ") + std::string(f) + "=" + std::string(py::repr(o.attr(f)));
-    first = false;
-  }
-  return s + ")";
-}
 
 VecX optional_vector(const py::object& v, const char* name, Eigen::Index n) {
   return v.is_none() ? VecX::Zero(n) : to_vector(v, name, n);
@@ -143,7 +116,7 @@ void bind_solve(py::module_& m) {
   kwargs_init(dopt, "DualTaskOptions");
   dopt.def_readwrite("weights", &DO::weights)
       .def_property(
-          "alignment", [](const DO& o) { return Eigen::Matrix3d(o.alignment); },
+          "alignment", [](const DO& o) { return read_only_copy(Eigen::Matrix3d(o.alignment)); },
           [](DO& o, const py::object& v) { o.alignment = to_matrix3(v, "alignment"); })
       .def("valid", &DO::valid)
       .def("__repr__", [](const py::object& o) {
@@ -227,13 +200,13 @@ void bind_solve(py::module_& m) {
            }),
            py::arg("pose") = py::none(), py::arg("twist") = py::none(), py::arg("acceleration") = py::none())
       .def_property(
-          "pose", [](const FrameMotion<double>& f) { return from_pose(f.pose); },
+          "pose", [](const FrameMotion<double>& f) { return read_only(from_pose(f.pose)); },
           [](FrameMotion<double>& f, const py::object& v) { f.pose = to_pose(v, "pose"); })
       .def_property(
-          "twist", [](const FrameMotion<double>& f) { return Vector6<double>(f.twist); },
+          "twist", [](const FrameMotion<double>& f) { return read_only_copy(Vector6<double>(f.twist)); },
           [](FrameMotion<double>& f, const py::object& v) { f.twist = to_fixed_vector<6>(v, "twist"); })
       .def_property(
-          "acceleration", [](const FrameMotion<double>& f) { return Vector6<double>(f.acceleration); },
+          "acceleration", [](const FrameMotion<double>& f) { return read_only_copy(Vector6<double>(f.acceleration)); },
           [](FrameMotion<double>& f, const py::object& v) { f.acceleration = to_fixed_vector<6>(v, "acceleration"); });
   py::class_<DualTaskMotion<double>>(m, "DualTaskMotion",
                                      "The symmetric task: the absolute frame in O2 and the relative frame (T1 in T2, "
@@ -246,13 +219,21 @@ void bind_solve(py::module_& m) {
            }),
            py::arg("absolute") = FrameMotion<double>{}, py::arg("relative") = FrameMotion<double>{})
       .def_readwrite("absolute", &DualTaskMotion<double>::absolute)
-      .def_readwrite("relative", &DualTaskMotion<double>::relative);
+      .def_readwrite("relative", &DualTaskMotion<double>::relative)
+      .def("__repr__", [](const DualTaskMotion<double>& d) {
+        return "DualTaskMotion(absolute twist=" + vec_str(d.absolute.twist) + ", relative twist=" +
+               vec_str(d.relative.twist) + ")";
+      });
 
   using AR2 = ArmRates<double, D>;
   py::class_<AR2>(m, "ArmRates", "One arm's rates in the symmetric solve.")
       .def_readonly("qdot", &AR2::qdot)
       .def_readonly("qddot", &AR2::qddot)
-      .def_readonly("limits", &AR2::limits);
+      .def_readonly("limits", &AR2::limits)
+      .def("__repr__", [](const AR2& a) {
+        return "ArmRates(qdot=" + vec_str(a.qdot) + ", qddot=" + vec_str(a.qddot) + ", limits=" + flags_str(a.limits) +
+               ")";
+      });
   using DR = DualTaskRatesResult<double, D, D>;
   py::class_<DR>(m, "DualTaskRatesResult", "dual_task_rates: both arms' rates from one factorisation.")
       .def_readonly("status", &DR::status)
@@ -416,6 +397,7 @@ void bind_solve(py::module_& m) {
         const MatX Qdm = to_matrix(qdm, "master_qdot", N, nm), Qddm = to_matrix(qddm, "master_qddot", N, nm);
         const MatX Qs = to_matrix(qs, "slave_q", N, ns), Qds = to_matrix(qds, "slave_qdot", N, ns);
         const CO o = options_from<CO>(options, kw, "CooperationOptions");
+        const Grasp<double> grasp_copy = grasp;  // read without the GIL: a copy no other thread can change
         py::array_t<double> qdot({N, ns}), qddot({N, ns});
         py::array_t<std::uint8_t> status(N);
         py::array_t<bool> closed(N), limited(N);
@@ -434,7 +416,7 @@ void bind_solve(py::module_& m) {
             m.qddot = Qddm.row(k).transpose();
             s.q = Qs.row(k).transpose();
             s.qdot = Qds.row(k).transpose();
-            const SR& r = solver.rates(m, s, grasp, o);
+            const SR& r = solver.rates(m, s, grasp_copy, o);
             for (Eigen::Index j = 0; j < ns; ++j) {
               pv[k * ns + j] = r.qdot(j);
               pa[k * ns + j] = r.qddot(j);
@@ -466,6 +448,7 @@ void bind_solve(py::module_& m) {
         const MatX Qdm = to_matrix(qdm, "master_qdot", N, nm);
         const MatX Qs = to_matrix(qs, "slave_q", N, ns), Qds = to_matrix(qds, "slave_qdot", N, ns);
         const DO o = options_from<DO>(options, kw, "DualTaskOptions");
+        const DualTaskMotion<double> command_copy = command;  // read without the GIL
         py::array_t<double> mqd({N, nm}), mqdd({N, nm}), sqd({N, ns}), sqdd({N, ns});
         py::array_t<std::uint8_t> status(N);
         py::array_t<bool> closed(N);
@@ -481,7 +464,7 @@ void bind_solve(py::module_& m) {
             m.qdot = Qdm.row(k).transpose();
             s.q = Qs.row(k).transpose();
             s.qdot = Qds.row(k).transpose();
-            const DR& r = solver.rates(m, s, command, o);
+            const DR& r = solver.rates(m, s, command_copy, o);
             for (Eigen::Index j = 0; j < nm; ++j) {
               a[k * nm + j] = r.master.qdot(j);
               bb[k * nm + j] = r.master.qddot(j);

@@ -24,24 +24,8 @@ constexpr int D = Eigen::Dynamic;
 
 namespace {
 
-std::string vec_str(const VecX& v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << "[";
-  for (Eigen::Index i = 0; i < v.size(); ++i) s << (i ? ", " : "") << v(i);
-  s << "]";
-  return s.str();
-}
 
-template <typename O, typename... Bases>
-void kwargs_init(py::class_<O, Bases...>& c, const char* name) {
-  c.def(py::init([name](const py::kwargs& kw) {
-          py::object o = py::cast(O{});
-          apply_kwargs<O>(o, kw, name);
-          return o.cast<O>();
-        }),
-        "Defaults, with any field given as a keyword argument.");
-}
+
 
 Chain<double, 6> powercube_arm_of(const ChainBox& b) {
   Chain<double, 6> arm;
@@ -71,7 +55,12 @@ void bind_tools(py::module_& m) {
       .def_readwrite("max_step", &IO::max_step)
       .def_readwrite("respect_limits", &IO::respect_limits)
       .def_readwrite("position_only", &IO::position_only)
-      .def("valid", &IO::valid);
+      .def("valid", &IO::valid)
+      .def("__repr__", [](const py::object& o) {
+        return attrs_repr(o, "IkOptions",
+                          {"max_iterations", "max_restarts", "max_total_iterations", "position_tolerance",
+                           "rotation_tolerance", "initial_damping", "max_step", "respect_limits", "position_only"});
+      });
   using IR = IkResult<double, D>;
   py::class_<IR>(m, "IkResult", "inverse_kinematics: joint values, the residual [position; rotation] and flags.")
       .def_readonly("status", &IR::status)
@@ -109,7 +98,10 @@ void bind_tools(py::module_& m) {
       .def_readwrite("max_joint_step", &RO::max_joint_step)
       .def_readwrite("period", &RO::period)
       .def_readwrite("clamp_to_limits", &RO::clamp_to_limits)
-      .def("valid", &RO::valid);
+      .def("valid", &RO::valid)
+      .def("__repr__", [](const py::object& o) {
+        return attrs_repr(o, "RmrcOptions", {"damping", "gain", "max_joint_step", "period", "clamp_to_limits"});
+      });
   using RS = RmrcStepResult<double, D>;
   py::class_<RS>(m, "RmrcStepResult", "rmrc_step: the increment dq, the next joint values, flags and the step scale.")
       .def_readonly("status", &RS::status)
@@ -141,12 +133,15 @@ void bind_tools(py::module_& m) {
       .def_readwrite("max_iterations", &LO::max_iterations)
       .def_readwrite("position_tolerance", &LO::position_tolerance)
       .def_readwrite("rotation_tolerance", &LO::rotation_tolerance)
-      .def("valid", &LO::valid);
+      .def("valid", &LO::valid)
+      .def("__repr__", [](const py::object& o) {
+        return attrs_repr(o, "RmrcLoopOptions", {"step", "max_iterations", "position_tolerance", "rotation_tolerance"});
+      });
   py::class_<RmrcLoop>(m, "RmrcLoopResult", "rmrc_loop: the final joint values and the measured error history.")
       .def_readonly("status", &RmrcLoop::status)
       .def_readonly("q", &RmrcLoop::q)
       .def_readonly("diagnostics", &RmrcLoop::diagnostics)
-      .def_readonly("count", &RmrcLoop::count)
+      .def_readonly("count", &RmrcLoop::count, "entries in history (at most 64: the first measurements)")
       .def_property_readonly("history",
                              [](const RmrcLoop& r) {
                                py::array_t<double> h({static_cast<py::ssize_t>(r.count), py::ssize_t(2)});
@@ -161,7 +156,8 @@ void bind_tools(py::module_& m) {
       .def_property_readonly("ok", &RmrcLoop::ok)
       .def("__repr__", [](const RmrcLoop& r) {
         return std::string("RmrcLoopResult(status=") + to_string(r.status) + ", q=" + vec_str(r.q) +
-               ", measurements=" + std::to_string(r.count) + ")";
+               ", steps=" + std::to_string(r.diagnostics.iterations) + ", history=" + std::to_string(r.count) +
+               " entries)";
       });
   m.def(
       "rmrc_loop",
@@ -210,10 +206,15 @@ void bind_tools(py::module_& m) {
       .def_property_readonly("q", [](const PS& s) { return Vector6<double>(s.q); })
       .def_readonly("branch", &PS::branch)
       .def_readonly("within_limits", &PS::within_limits)
-      .def_readonly("wrist_singular", &PS::wrist_singular);
+      .def_readonly("wrist_singular", &PS::wrist_singular)
+      .def("__repr__", [](const PS& p) {
+        return "PowerCubeIkSolution(q=" + vec_str(p.q) + ", branch=" + std::to_string(int(p.branch)) +
+               ", within_limits=" + (p.within_limits ? "True" : "False") + ")";
+      });
   using PR = PowerCubeIkResult<double>;
   py::class_<PR>(m, "PowerCubeIkResult", "powercube_ik_all: every closed-form solution (up to 8).")
       .def_readonly("status", &PR::status)
+      .def_property_readonly("ok", [](const PR& r) { return usable(r.status); })
       .def_readonly("count", &PR::count)
       .def_property_readonly("solutions",
                              [](const PR& r) {
@@ -270,7 +271,13 @@ void bind_tools(py::module_& m) {
       .def("feed_speed", &SC::feed_speed, py::arg("spin_rate"))
       .def("turns", &SC::turns, py::arg("feed_distance"))
       .def("feed_distance", &SC::feed_distance, py::arg("turns"))
-      .def("theta_dot_for", &SC::theta_dot_for, py::arg("r_z_dot"), "eq 18: the spin rate for an axial rate");
+      .def("theta_dot_for", &SC::theta_dot_for, py::arg("r_z_dot"), "eq 18: the spin rate for an axial rate")
+      .def("__repr__", [](const SC& c) {
+        std::ostringstream o;
+        o << "ScrewCoupling(pitch=" << c.pitch() << ", hand=" << (c.handedness() == Handedness::right ? "right" : "left")
+          << ", status=" << to_string(c.status()) << ")";
+        return o.str();
+      });
   using SF = ScrewFeedProfile<double>;
   py::class_<SF>(m, "ScrewFeedProfile",
                  "A feed of feed_distance [m] at feed_speed [m/s] with ramps of ramp_time [s], the spin coupled at "
@@ -287,7 +294,13 @@ void bind_tools(py::module_& m) {
       .def("master_feed_speed", &SF::master_feed_speed, py::arg("t"))
       .def("feed_acceleration", &SF::feed_acceleration, py::arg("t"))
       .def("grasp", &SF::grasp, py::arg("t"))
-      .def_property_readonly("coupling", &SF::coupling);
+      .def_property_readonly("coupling", &SF::coupling)
+      .def("__repr__", [](const SF& f) {
+        std::ostringstream o;
+        o << "ScrewFeedProfile(duration=" << f.duration() << ", peak_speed=" << f.peak_speed()
+          << ", status=" << to_string(f.status()) << ")";
+        return o.str();
+      });
 
   // ---- axis misalignment (alignment.hpp, eqs 19-20) ----------------------------------------------------------------
   using AM = AxisMisalignmentResult<double>;

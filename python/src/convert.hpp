@@ -13,6 +13,9 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <cstdio>
+#include <initializer_list>
+#include <limits>
 #include <string>
 
 #include <coopkin/types.hpp>
@@ -30,10 +33,17 @@ inline py::array_t<double, py::array::c_style | py::array::forcecast> as_array(c
   if (obj.is_none()) throw py::type_error(std::string("argument '") + name + "' must be an array, not None");
   if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj))
     throw py::type_error(std::string("argument '") + name + "' must be a float array, not a string");
-  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(obj);  // clears its error
-  if (!a)
-    throw py::type_error(std::string("argument '") + name + "' must be a float array-like (got " +
-                         std::string(py::str(py::type::of(obj).attr("__name__"))) + ")");
+  const auto refuse = [&](const std::string& what) {
+    return py::type_error(std::string("argument '") + name + "' must be a float array-like (got " + what + ")");
+  };
+  if (py::hasattr(obj, "mask") && py::hasattr(obj, "filled")) throw refuse("a masked array: fill it first");
+  const py::array raw = py::array::ensure(obj);  // as numpy sees it, no cast yet (clears its error)
+  if (!raw) throw refuse(std::string(py::str(py::type::of(obj).attr("__name__"))));
+  const char kind = raw.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u')  // not bool, complex, strings, dates, objects or records
+    throw refuse("dtype " + std::string(py::str(raw.dtype())));
+  auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(raw);
+  if (!a) throw refuse("dtype " + std::string(py::str(raw.dtype())));
   return a;
 }
 
@@ -106,6 +116,9 @@ inline Pose to_pose(const py::handle& obj, const char* name) {
                           "[0, 0, 0, 1]");
   T.linear() = M.topLeftCorner<3, 3>();
   T.translation() = M.topRightCorner<3, 1>();
+  // NaN or Inf in the last row must not vanish with it: the pose is then not finite (a solve answers
+  // non_finite_input, a model refuses it).
+  if (!last.allFinite()) T.translation().setConstant(std::numeric_limits<double>::quiet_NaN());
   return T;
 }
 
@@ -125,15 +138,70 @@ void require_finite(const Eigen::MatrixBase<D>& x, const char* name) {
   if (!x.allFinite()) throw py::value_error(std::string("argument '") + name + "' must be finite (no NaN or Inf)");
 }
 
-/// Keyword arguments applied to an options object as attributes; TypeError names an unknown one.
+/// Keyword arguments applied to an options object as attributes; TypeError names an unknown option, or one given a
+/// value of the wrong type.
 template <typename Options>
 void apply_kwargs(py::object& target, const py::kwargs& kwargs, const char* type_name) {
   for (const auto& kv : kwargs) {
     const std::string key = py::str(kv.first);
-    if (!py::hasattr(target, key.c_str()) || key.rfind("_", 0) == 0)
-      throw py::type_error(std::string(type_name) + ": unknown option '" + key + "'");
-    target.attr(key.c_str()) = kv.second;
+    const bool field = py::hasattr(target, key.c_str()) && key.rfind("_", 0) != 0 &&
+                       !py::isinstance<py::function>(target.attr(key.c_str())) &&
+                       !py::hasattr(target.attr(key.c_str()), "__func__") &&
+                       !PyCallable_Check(target.attr(key.c_str()).ptr());
+    if (!field) throw py::type_error(std::string(type_name) + ": unknown option '" + key + "'");
+    try {
+      target.attr(key.c_str()) = kv.second;
+    } catch (py::error_already_set& e) {
+      if (!e.matches(PyExc_TypeError)) throw;
+      const py::object current = target.attr(key.c_str());
+      throw py::type_error(std::string(type_name) + ": option '" + key + "' takes a " +
+                           std::string(py::str(py::type::of(current).attr("__name__"))) + ", got " +
+                           std::string(py::repr(kv.second)));
+    }
   }
+}
+
+/// Options fields by name, for a readable repr.
+inline std::string attrs_repr(const py::object& o, const char* name, std::initializer_list<const char*> fields) {
+  std::string s = std::string(name) + "(";
+  bool first = true;
+  for (const char* f : fields) {
+    s += (first ? "" : ", ") + std::string(f) + "=" + std::string(py::repr(o.attr(f)));
+    first = false;
+  }
+  return s + ")";
+}
+
+/// A vector as [a, b, ...] with 6 significant digits.
+inline std::string vec_str(const VecX& v) {
+  std::string s = "[";
+  char buf[32];
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%s%.6g", i ? ", " : "", v(i));
+    s += buf;
+  }
+  return s + "]";
+}
+
+/// The options constructor of every options class: defaults, with any field given as a keyword argument.
+template <typename O, typename... Bases>
+void kwargs_init(py::class_<O, Bases...>& c, const char* name) {
+  c.def(py::init([name](const py::kwargs& kw) {
+          py::object o = py::cast(O{});
+          apply_kwargs<O>(o, kw, name);
+          return o.cast<O>();
+        }),
+        "Defaults, with any field given as a keyword argument.");
+}
+
+/// A numpy array that refuses writes (a property's value is a copy: writing into it would be lost silently).
+inline py::object read_only(py::object a) {
+  a.attr("setflags")(py::arg("write") = false);
+  return a;
+}
+template <typename T>
+py::object read_only_copy(const T& value) {
+  return read_only(py::cast(value));
 }
 
 /// The options an entry point runs with: `options` (an Options object or None) with the keyword arguments applied

@@ -149,7 +149,7 @@ def test_results_read_as_in_cpp(cell, cell_states):
     fast = coopkin.ArmState(m.q, np.asarray(m.qdot) * 40, m.qddot)
     rf = coopkin.slave_rates(cell, fast, s, g)
     assert rf.limits.any() and rf.limits.velocity.any() and not rf.ok
-    assert rf.limits[rf.limits.first] != coopkin.Limit.none
+    assert rf.limits[rf.limits.first] != "none" and "velocity" in rf.limits[rf.limits.first]
 
 
 def test_help_explains_frames_and_units():
@@ -202,3 +202,55 @@ def test_sizes_1_and_33_joints(rng):
     J = coopkin.jacobian(long, s.q)
     tw = J @ r.qdot
     assert np.abs(tw - J @ r.qdot).max() == 0
+
+
+def test_review_findings(cell, cell_states, tmp_path):
+    """What a hostile review found (each a defect before its fix)."""
+    m, s = cell_states
+    T = coopkin.forward_kinematics(cell.slave, s.q)
+    # NaN or Inf in a pose's last row is not dropped: the solve says so, a model refuses it
+    for bad in (math.nan, math.inf):
+        Tb = T.copy()
+        Tb[3, 0] = bad
+        assert coopkin.inverse_kinematics(cell.slave, s.q, Tb).status == coopkin.Status.non_finite_input
+        with pytest.raises(ValueError, match="must be finite"):
+            coopkin.CooperativePair(cell.master, cell.slave, Tb)
+        with pytest.raises(ValueError, match="must be finite"):
+            coopkin.Chain(cell.master.joints, tool=Tb)
+    # a tool that is not a rigid transform
+    with pytest.raises(ValueError, match="rigid transform"):
+        coopkin.Chain(cell.master.joints, tool=np.diag([2.0, 2.0, 2.0, 1.0]))
+    # dtypes numpy would cast silently
+    for bad in (np.ones(6) * (1 + 2j), np.array(["0.5"] * 6), ["0.5"] * 6, np.ones(6, dtype=bool),
+                np.array([np.datetime64("2026-01-01")] * 6), np.ma.masked_array(np.zeros(6), mask=[1, 0, 0, 0, 0, 0])):
+        with pytest.raises(TypeError, match="argument 'q' must be a float array-like"):
+            coopkin.forward_kinematics(cell.master, bad)
+    np.testing.assert_array_equal(coopkin.forward_kinematics(cell.master, np.arange(6)),
+                                  coopkin.forward_kinematics(cell.master, np.arange(6.0)))  # integers are numbers
+    # property arrays are copies: writing into one fails loudly
+    for arr in (s.q, s.qdot, coopkin.Grasp().r, coopkin.DualTaskOptions().alignment):
+        with pytest.raises(ValueError, match="read-only"):
+            arr[0] = 1.0
+    # wrong-typed options name the option; methods are not options
+    g = coopkin.closing_grasp(cell, m, s)
+    with pytest.raises(TypeError, match="option 'damping' takes a DampingOptions, got 0.1"):
+        coopkin.slave_rates(cell, m, s, g, damping=0.1)
+    with pytest.raises(TypeError, match="option 'max_iterations' takes a int, got 1.5"):
+        coopkin.IkOptions(max_iterations=1.5)
+    with pytest.raises(TypeError, match="unknown option 'valid'"):
+        coopkin.slave_rates(cell, m, s, g, valid=1)
+    with pytest.raises(TypeError, match="'names' must be a list of strings"):
+        coopkin.Chain(cell.master.joints, names="abcdef")
+    # paths: os.PathLike accepted, a NUL refused
+    import pathlib
+    assert coopkin.load_urdf(pathlib.Path(ROBOTS / "ur5e.urdf"), "base_link", "flange").size == 6
+    with pytest.raises(ValueError, match="NUL"):
+        coopkin.load_urdf(str(ROBOTS / "ur5e.urdf") + "\0junk", "base_link", "flange")
+    with pytest.raises(ValueError, match="'rpy' must be finite"):
+        coopkin.make_pose([0, 0, 0], [math.inf, 0, 0])
+    # batch statuses compare with Status
+    assert coopkin.Status.ok == 0 and coopkin.Status.non_finite_input == int(coopkin.Status.non_finite_input)
+    assert coopkin.Status.ok != 1 and coopkin.Status.ok != "ok" and coopkin.Status.ok != coopkin.Status.damped
+    assert len({coopkin.Status.ok, coopkin.Status.ok, coopkin.Status.singular}) == 2
+    batch = np.array([0, 2, 0], dtype=np.uint8)
+    np.testing.assert_array_equal(batch == coopkin.Status.ok, [True, False, True])

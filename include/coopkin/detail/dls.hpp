@@ -302,10 +302,14 @@ class DampedInverse {
           L(i, i) = Scalar(0);
         }
       }
-      const Eigen::JacobiSVD<Eigen::Matrix<Scalar, M, M>> svd(L, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      // Square: Eigen's QR preconditioner would do nothing, NoQRPreconditioner does not compile it (the same answer).
+      const Eigen::JacobiSVD<Eigen::Matrix<Scalar, M, M>, Eigen::NoQRPreconditioner> svd(
+          L, Eigen::ComputeFullU | Eigen::ComputeFullV);
       return damped_pseudo_inverse(svd, opt, rank_floor);
     } else {
-      const Eigen::JacobiSVD<Matrix> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      using Svd = std::conditional_t<N == M, Eigen::JacobiSVD<Matrix, Eigen::NoQRPreconditioner>,
+                                     Eigen::JacobiSVD<Matrix>>;
+      const Svd svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
       return damped_pseudo_inverse(svd, opt, rank_floor);
     }
   }
