@@ -368,6 +368,9 @@ TEST(BoltNutServo, AModuleThatStopsAnsweringIsNamedAndExits1) {
   const Outcome h = run("--fail-module 3 --fail-at 0");
   EXPECT_EQ(h.status, 1) << h.out;
   EXPECT_NE(h.out.find("HOME: no reply from module 3"), std::string::npos) << h.out;
+  const Outcome alone = run("--fail-at 40");  // a time without a module did nothing before: now refused
+  EXPECT_EQ(alone.status, 2) << alone.out;
+  EXPECT_NE(alone.out.find("--fail-at needs --fail-module ID"), std::string::npos) << alone.out;
   for (const char* v : {"0", "13", "x", "-1"}) {
     const Outcome b = run(std::string("--fail-module ") + v);
     EXPECT_EQ(b.status, 2) << v << "\n" << b.out;
@@ -382,6 +385,9 @@ TEST(BoltNutStage3, ATargetNeverReachedFailsTheStage) {
   EXPECT_NE(r.out.find("stage 3: the misalignment did not reach the target: rmrc_loop_until not_converged after 15 "
                        "iterations"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("(target 0.001 mm)"), std::string::npos) << r.out;
+  // the test is the misalignment plus two standard errors: the message shows the margin it compared
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(misalignment [0-9.]+ mm \+ 2 x its standard error [0-9.]+ mm = [0-9.]+ mm \(target 0\.001 mm\))")))
+      << r.out;
   EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(the feed \(stage 4\) +not completed)"))) << r.out;
 }
 

@@ -106,6 +106,7 @@ void usage() {
 }
 
 bool parse(int argc, char** argv, Options& o) {
+  bool fail_at_given = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&](const char* what) -> const char* {
@@ -146,7 +147,10 @@ bool parse(int argc, char** argv, Options& o) {
       if (o.period_ms != std::floor(o.period_ms))  // the modules take the FSTEP time in whole milliseconds
         usage_error(std::string("--period: '") + argv[i] + "' is not a whole number of milliseconds; valid: " +
                     range_text(kPeriod));
-    } else if (a == "--fail-at") o.fail_at_s = num("--fail-at", kFailAt);
+    } else if (a == "--fail-at") {
+      o.fail_at_s = num("--fail-at", kFailAt);
+      fail_at_given = true;
+    }
     else if (a == "--fail-module") {
       const char* v = next("--fail-module");
       char* end = nullptr;
@@ -182,6 +186,8 @@ bool parse(int argc, char** argv, Options& o) {
   if (!o.can.empty() && o.period_ms < 7)
     usage_error("--can needs --period 7 ms or more: 24 frames of about 130 bits take 6.2 ms at 500 kbit/s");
   if (!o.can.empty() && o.fail_module > 0) usage_error("--fail-module simulates a fault: it takes no --can");
+  if (fail_at_given && o.fail_module == 0)
+    usage_error("--fail-at needs --fail-module ID: the time from which that simulated module stops answering");
   if (o.trials > 0 && (!o.csv.empty() || !o.can.empty()))
     usage_error("--trials runs many simulated seeds: it takes neither --csv nor --can");
   if (o.seed > 4294967295ull - unsigned(o.trials > 0 ? o.trials - 1 : 0))

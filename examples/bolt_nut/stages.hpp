@@ -188,7 +188,12 @@ class BoltNutRun {
       end_stage("3 RMRC adjustment", t0, 0);
       return fail(std::string("stage 3: the misalignment did not reach the target: rmrc_loop_until ") +
                   to_string(loop.status) + " after " + std::to_string(loop.diagnostics.iterations) + " iterations" +
-                  fmt(", misalignment %.3f mm", 1e3 * last) + fmt(" (target %.3g mm)", o_.target_mm));
+                  fmt(", misalignment %.3f mm", 1e3 * last) +
+                  // the test is the misalignment plus k standard errors of its average: say so, with the margin
+                  (k > 0 ? fmt(" + %g x its standard error ", k) + fmt("%.3f mm", 1e3 * last_se) +
+                               fmt(" = %.3f mm", 1e3 * (last + k * last_se))
+                         : std::string()) +
+                  fmt(" (target %.3g mm)", o_.target_mm));
     }
     // The adjustment moved the master away from the nominal closed chain: the controller's slave base estimate is
     // updated so that the adjusted configuration satisfies the constraint exactly (a calibration update).
