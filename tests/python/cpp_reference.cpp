@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The C++ side of tests/python/test_bitwise.py: reads a cell (URDF path, master base/tip, slave base/tip) and N ticks
-// of inputs as hexadecimal floats on stdin, answers with the C++ library's results (hexadecimal floats, exact) on
+// The C++ side of tests/python/test_bitwise.py: reads a cell (URDF path, master base/tip, slave base/tip), the
+// symmetric task's alignment C and N ticks of inputs as hexadecimal floats on stdin, answers with the C++ library's results (hexadecimal floats, exact) on
 // stdout: forward_kinematics and jacobian of the master, SlaveSolver::rates and DualTaskSolver::rates (the
 // allocation-free objects the Python module calls through), inverse_kinematics of the slave. The Python module must
 // print the same bits.
@@ -39,16 +39,14 @@ int main(int argc, char** argv) {
   IkSolver<double, Eigen::Dynamic> ik(pair.slave());
   ArmState<double, Eigen::Dynamic> m(nm), s(ns);
   DualTaskOptions<double> dopt;
-  // the alignment C of the symmetric task: the slave tool turned onto the master tool at the first tick
-  bool first = true;
+  // the alignment C of the symmetric task, row-major, first on stdin (the Python side computes it: a 3x3 product
+  // in numpy and in Eigen may round differently, and the inputs must be the same bits)
+  Eigen::VectorXd c(9);
+  if (!read(c)) return 3;
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) dopt.alignment(r, k) = c(3 * r + k);
   while (read(m.q) && read(m.qdot) && read(m.qddot) && read(s.q) && read(s.qdot)) {
     const Grasp<double> g = closing_grasp(pair, m, s);
-    if (first) {
-      const Pose<double> T2 = forward_kinematics(pair.master(), m.q);
-      const Pose<double> T1 = pair.slave_base() * forward_kinematics(pair.slave(), s.q);
-      dopt.alignment = T1.linear().transpose() * T2.linear();
-      first = false;
-    }
     print("fk", forward_kinematics(pair.master(), m.q).matrix());
     print("jac", jacobian(pair.master(), m.q));
     const auto& r = slave_solver.rates(m, s, g);

@@ -33,7 +33,13 @@ def test_python_equals_cpp_bit_for_bit(name, path, ma, sa, rng):
     for _ in range(25):
         qm, qs = random_q(pair.master, rng), random_q(pair.slave, rng)
         ticks.append((qm, rng.uniform(-0.5, 0.5, nm), rng.uniform(-0.5, 0.5, nm), qs, rng.uniform(-0.5, 0.5, ns)))
-    text = "\n".join(" ".join(hexes(v) for v in t) for t in ticks) + "\n"
+    # the alignment C of the symmetric task (the slave tool turned onto the master tool at the first tick), sent to
+    # the C++ side as bits: a 3x3 product rounds differently in numpy's BLAS and in Eigen
+    T2 = coopkin.forward_kinematics(pair.master, ticks[0][0])
+    T1 = pair.slave_base @ coopkin.forward_kinematics(pair.slave, ticks[0][3])
+    alignment = T1[:3, :3].T @ T2[:3, :3]
+    dopt = coopkin.DualTaskOptions(alignment=alignment)
+    text = hexes(alignment) + "\n" + "\n".join(" ".join(hexes(v) for v in t) for t in ticks) + "\n"
     out = subprocess.run([str(exe), str(path), *ma, *sa], input=text, capture_output=True, text=True, check=True)
     lines = iter(out.stdout.splitlines())
 
@@ -46,14 +52,9 @@ def test_python_equals_cpp_bit_for_bit(name, path, ma, sa, rng):
         same = (cpp == py) | (np.isnan(cpp) & np.isnan(py))
         assert same.all(), f"{name} {tag}: max difference {np.nanmax(np.abs(cpp - py))}"
 
-    dopt = None
     for qm, qdm, qddm, qs, qds in ticks:
         m, s = coopkin.ArmState(qm, qdm, qddm), coopkin.ArmState(qs, qds)
         g = coopkin.closing_grasp(pair, m, s)
-        if dopt is None:
-            T2 = coopkin.forward_kinematics(pair.master, qm)
-            T1 = pair.slave_base @ coopkin.forward_kinematics(pair.slave, qs)
-            dopt = coopkin.DualTaskOptions(alignment=T1[:3, :3].T @ T2[:3, :3])
         expect("fk", coopkin.forward_kinematics(pair.master, qm))
         expect("jac", coopkin.jacobian(pair.master, qm))
         r = coopkin.slave_rates(pair, m, s, g)
