@@ -290,16 +290,16 @@ void bind_model(py::module_& m) {
       "forward_kinematics",
       [](const ChainBox& b, const py::object& q) {
         const Chain& c = b.chain;
-        const VecX x = to_vector(q, "q", c.size());
-        return from_pose(forward_kinematics(c, x));
+        const auto x = view_vector(q, "q", c.size());
+        return from_pose(forward_kinematics(c, x.map));
       },
       py::arg("chain"), py::arg("q"), "The tool pose in the chain's base frame (4x4) at joint values q.");
   m.def(
       "jacobian",
       [](const ChainBox& b, const py::object& q) {
         const Chain& c = b.chain;
-        const VecX x = to_vector(q, "q", c.size());
-        return MatX(jacobian(c, x));
+        const auto x = view_vector(q, "q", c.size());
+        return jacobian(c, x.map);  // moved into the numpy array (no copy)
       },
       py::arg("chain"), py::arg("q"),
       "The 6 x n geometric Jacobian [linear; angular] at the tool origin, in the base frame.");
@@ -307,16 +307,18 @@ void bind_model(py::module_& m) {
       "tool_twist",
       [](const ChainBox& b, const py::object& q, const py::object& qdot) {
         const Chain& c = b.chain;
-        const VecX x = to_vector(q, "q", c.size()), v = to_vector(qdot, "qdot", c.size());
-        return Eigen::Matrix<double, 6, 1>(tool_twist(c, x, v));
+        const auto x = view_vector(q, "q", c.size());
+        const auto v = view_vector(qdot, "qdot", c.size());
+        return Eigen::Matrix<double, 6, 1>(tool_twist(c, x.map, v.map));
       },
       py::arg("chain"), py::arg("q"), py::arg("qdot"), "J(q) qdot: the tool twist [v; w] in the base frame.");
   m.def(
       "jacobian_dot_times_qdot",
       [](const ChainBox& b, const py::object& q, const py::object& qdot) {
         const Chain& c = b.chain;
-        const VecX x = to_vector(q, "q", c.size()), v = to_vector(qdot, "qdot", c.size());
-        return Eigen::Matrix<double, 6, 1>(jacobian_dot_times_qdot(c, x, v));
+        const auto x = view_vector(q, "q", c.size());
+        const auto v = view_vector(qdot, "qdot", c.size());
+        return Eigen::Matrix<double, 6, 1>(jacobian_dot_times_qdot(c, x.map, v.map));
       },
       py::arg("chain"), py::arg("q"), py::arg("qdot"),
       "Jdot(q, qdot) qdot: the tool acceleration at qddot = 0 (base frame, tool origin).");
@@ -324,17 +326,19 @@ void bind_model(py::module_& m) {
       "jacobian_derivative",
       [](const ChainBox& b, const py::object& q, const py::object& qdot) {
         const Chain& c = b.chain;
-        const VecX x = to_vector(q, "q", c.size()), v = to_vector(qdot, "qdot", c.size());
-        return MatX(jacobian_derivative(c, x, v));
+        const auto x = view_vector(q, "q", c.size());
+        const auto v = view_vector(qdot, "qdot", c.size());
+        return jacobian_derivative(c, x.map, v.map);
       },
       py::arg("chain"), py::arg("q"), py::arg("qdot"), "dJ/dt (6 x n) along qdot.");
   m.def(
       "tool_acceleration",
       [](const ChainBox& b, const py::object& q, const py::object& qdot, const py::object& qddot) {
         const Chain& c = b.chain;
-        const VecX x = to_vector(q, "q", c.size()), v = to_vector(qdot, "qdot", c.size()),
-                   a = to_vector(qddot, "qddot", c.size());
-        return Eigen::Matrix<double, 6, 1>(tool_acceleration(c, x, v, a));
+        const auto x = view_vector(q, "q", c.size());
+        const auto v = view_vector(qdot, "qdot", c.size());
+        const auto a = view_vector(qddot, "qddot", c.size());
+        return Eigen::Matrix<double, 6, 1>(tool_acceleration(c, x.map, v.map, a.map));
       },
       py::arg("chain"), py::arg("q"), py::arg("qdot"), py::arg("qddot"), "J qddot + Jdot qdot (base frame).");
 

@@ -322,7 +322,9 @@ void bind_solve(py::module_& m) {
   m.def(
       "slave_target",
       [](PairBox& b, const State& master, const Grasp<double>& grasp) {
-        if (!master.has_size(b.pair.master().size())) check_pair_states(b.pair, master, State(b.pair.slave().size()));
+        if (!master.has_size(b.pair.master().size()))
+          throw py::value_error("argument 'master': an ArmState of " + std::to_string(b.pair.master().size()) +
+                                " joints (the master chain's), got " + std::to_string(master.size()));
         return from_pose(slave_target(b.pair, master, grasp));
       },
       py::arg("pair"), py::arg("master"), py::arg("grasp"), "The slave tool pose O1_T_T1 the grasp asks for (4x4).");

@@ -78,10 +78,10 @@ void bind_tools(py::module_& m) {
       "inverse_kinematics",
       [](ChainBox& b, const py::object& seed, const py::object& target, const py::object& options,
          const py::kwargs& kw) {
-        const VecX s = to_vector(seed, "seed", b.chain.size());
+        const auto s = view_vector(seed, "seed", b.chain.size());
         const Pose T = to_pose(target, "target");
         const IO o = options_from<IO>(options, kw, "IkOptions");
-        return IR(b.ik().solve(s, T, o));
+        return IR(b.ik().solve(s.map, T, o));
       },
       py::arg("chain"), py::arg("seed"), py::arg("target"), py::arg("options") = py::none(),
       "Joint values that put the tool at target (4x4, base frame), from seed; bounded restarts. The status is "
@@ -118,10 +118,10 @@ void bind_tools(py::module_& m) {
   m.def(
       "rmrc_step",
       [](ChainBox& b, const py::object& q, const py::object& error, const py::object& options, const py::kwargs& kw) {
-        const VecX x = to_vector(q, "q", b.chain.size());
+        const auto x = view_vector(q, "q", b.chain.size());
         const Vector6<double> e = to_fixed_vector<6>(error, "error");
         const RO o = options_from<RO>(options, kw, "RmrcOptions");
-        return RS(b.rmrc().step(x, e, o));
+        return RS(b.rmrc().step(x.map, e, o));
       },
       py::arg("chain"), py::arg("q"), py::arg("error"), py::arg("options") = py::none(),
       "One resolved-motion-rate step (eqs 14-15): dq = gain J^+ error, bounded; error = [dp; dphi] in the base "

@@ -61,6 +61,19 @@ inline std::string shape_of(const py::array& a) {
   throw py::value_error(std::string("argument '") + name + "' must have shape " + want + ", got " + shape_of(got));
 }
 
+/// A 1-D vector of n entries, viewed in place: no copy in C++ when obj is already a contiguous float64 array (the
+/// per-tick calls pass these straight to the solvers). The view lives as long as this object.
+struct VectorView {
+  py::array_t<double, py::array::c_style | py::array::forcecast> array;
+  Eigen::Map<const VecX> map;
+};
+inline VectorView view_vector(const py::handle& obj, const char* name, Eigen::Index n) {
+  auto a = as_array(obj, name);
+  if (a.ndim() != 1 || a.shape(0) != n) shape_error(name, "(" + std::to_string(n) + ",)", a);
+  const double* p = a.data();
+  return VectorView{std::move(a), Eigen::Map<const VecX>(p, n)};
+}
+
 /// A 1-D vector of n entries (n < 0: any length, at least min_size).
 inline VecX to_vector(const py::handle& obj, const char* name, Eigen::Index n, Eigen::Index min_size = 0) {
   const auto a = as_array(obj, name);
