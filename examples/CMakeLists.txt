@@ -35,6 +35,10 @@ endif()
 
 coopkin_example(bolt_nut bolt_nut/main.cpp)
 target_include_directories(bolt_nut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+if(TARGET coopkin_viewer)  # --html fills the built viewer page
+  target_compile_definitions(bolt_nut PRIVATE COOPKIN_VIEWER_TEMPLATE="${COOPKIN_VIEWER_HTML}")
+  add_dependencies(bolt_nut coopkin_viewer)
+endif()
 
 if(NOT COOPKIN_SANITIZE)  # the firmware has its own toolchain; a sanitized host build has nothing to add to it
   add_subdirectory(firmware)

@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Shared dependency step of the Quick start commands: installs the Debian 12 packages a command needs, as root,
 # only when something is missing (so a machine that has them needs no network).
-#   bash scripts/deps.sh example   compiler, cmake, Eigen
+#   bash scripts/deps.sh example   compiler, cmake, Eigen, Node.js and npm (the viewer page is built with them)
 #   bash scripts/deps.sh quick     + what `scripts/test --quick` needs: clang, GoogleTest, urdfdom, KDL, kdl_parser,
 #                                  the Cortex-M toolchain and QEMU, and for the Python module Debian's python3-dev,
-#                                  pybind11, numpy, pytest, PyKDL and matplotlib (no valgrind, Doxygen, benchmark or
-#                                  colcon)
+#                                  pybind11, numpy, pytest, PyKDL and matplotlib, Chromium for the viewer's browser
+#                                  tests (no valgrind, Doxygen, benchmark or colcon)
 #   bash scripts/deps.sh test      + GoogleTest, Google Benchmark, urdfdom, KDL, kdl_parser, clang, the Cortex-M
-#                                  toolchain, QEMU, the Python packages above, valgrind, clang's sanitizer runtimes,
+#                                  toolchain, QEMU, the Python packages above, Chromium, valgrind, clang's sanitizer runtimes,
 #                                  Doxygen, colcon
 #                                  (cmake and ROS package.xml support, bash setup scripts) and ament_cmake
 set -euo pipefail
@@ -17,16 +17,18 @@ case "$set_name" in
   example | quick | test) ;;
   *) echo "deps: unknown set '$set_name' (valid: example, quick, test)" >&2; exit 2 ;;
 esac
+# Node.js and npm: a machine that has both commands (from any source) keeps them.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then pkgs+=(nodejs npm); fi
 python_pkgs=(python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest python3-pykdl python3-matplotlib)
 if [ "$set_name" = quick ]; then
   pkgs+=(clang libgtest-dev liburdfdom-dev libtinyxml-dev liborocos-kdl-dev libkdl-parser-dev
          gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi binutils-arm-none-eabi
-         qemu-system-arm "${python_pkgs[@]}")
+         qemu-system-arm chromium "${python_pkgs[@]}")
 fi
 if [ "$set_name" = test ]; then
   pkgs+=(clang libgtest-dev libbenchmark-dev liburdfdom-dev libtinyxml-dev liborocos-kdl-dev libkdl-parser-dev
          gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi binutils-arm-none-eabi
-         qemu-system-arm valgrind libclang-rt-14-dev doxygen
+         qemu-system-arm chromium valgrind libclang-rt-14-dev doxygen
          colcon python3-colcon-cmake python3-colcon-ros python3-colcon-bash ament-cmake pkgconf "${python_pkgs[@]}")
 fi
 missing=()

@@ -245,3 +245,44 @@ if(TARGET coopkin_python)
             ${PROJECT_SOURCE_DIR}/examples/python/test_examples.py)
   set_tests_properties(python_tests python_examples PROPERTIES TIMEOUT 600)
 endif()
+
+# The viewer (COOPKIN_BUILD_VIEWER) in Debian's Chromium, headless (viewer/tests, node --test with playwright-core):
+# the fixtures are pages written through coopkin::replay, coopkin-view and bolt_nut --html, with the joint frames
+# the library's forward kinematics gives (viewer/fixture). Skipped, saying so, only where no Chromium is installed.
+if(TARGET coopkin_viewer AND TARGET coopkin-view AND NOT COOPKIN_SANITIZE)
+  add_executable(viewer_fixture viewer/viewer_fixture.cpp)
+  target_link_libraries(viewer_fixture PRIVATE coopkin_urdf coopkin_warnings)
+  set(_vdir ${CMAKE_CURRENT_BINARY_DIR}/viewer_fixtures)
+  set(_robots ${PROJECT_SOURCE_DIR}/tests/data/robots)
+  set(_cell_links --master-base left_base_link --master-tip left_flange --slave-base right_link_0
+      --slave-tip right_flange)
+  add_test(NAME viewer_fixture_dir COMMAND ${CMAKE_COMMAND} -E make_directory ${_vdir})
+  add_test(NAME viewer_fixture_cell COMMAND viewer_fixture cell ${_vdir} ${COOPKIN_VIEWER_HTML})
+  add_test(NAME viewer_fixture_pose_hostile7
+    COMMAND ${CMAKE_COMMAND} -E chdir ${_vdir} $<TARGET_FILE:coopkin-view> ${_robots}/hostile7.urdf --base base
+            --tip tool -o pose_hostile7.html)
+  add_test(NAME viewer_fixture_pose_hostile7_expected
+    COMMAND viewer_fixture pose ${_robots}/hostile7.urdf base tool ${_vdir}/pose_hostile7.json)
+  add_test(NAME viewer_fixture_pose_cell
+    COMMAND coopkin-view ${_robots}/two_arm_cell.urdf ${_cell_links} -o ${_vdir}/pose_cell.html)
+  add_test(NAME viewer_fixture_pose_cell_expected
+    COMMAND viewer_fixture pose-cell ${_robots}/two_arm_cell.urdf left_base_link left_flange right_link_0
+            right_flange ${_vdir}/pose_cell.json)
+  add_test(NAME viewer_fixture_bolt_nut
+    COMMAND bolt_nut --html ${_vdir}/bolt_nut.html --replay ${_vdir}/bolt_nut.json)
+  add_test(NAME viewer_fixture_bolt_nut_expected
+    COMMAND viewer_fixture replay ${_vdir}/bolt_nut.json ${_vdir}/bolt_nut_expected.json)
+  set_tests_properties(viewer_fixture_dir PROPERTIES FIXTURES_SETUP viewer_dir)
+  set_tests_properties(viewer_fixture_cell viewer_fixture_pose_hostile7 viewer_fixture_pose_hostile7_expected
+    viewer_fixture_pose_cell viewer_fixture_pose_cell_expected viewer_fixture_bolt_nut
+    PROPERTIES FIXTURES_SETUP viewer FIXTURES_REQUIRED viewer_dir)
+  set_tests_properties(viewer_fixture_bolt_nut PROPERTIES FIXTURES_SETUP "viewer;viewer_bolt_nut")
+  set_tests_properties(viewer_fixture_bolt_nut_expected PROPERTIES FIXTURES_SETUP viewer
+    FIXTURES_REQUIRED viewer_bolt_nut)
+  add_test(NAME viewer_browser
+    COMMAND ${CMAKE_COMMAND} -E env COOPKIN_VIEWER_FIXTURES=${_vdir} COOPKIN_VIEWER_HTML=${COOPKIN_VIEWER_HTML}
+            COOPKIN_BOLT_NUT_HTML=${_vdir}/bolt_nut.html COOPKIN_SCREENSHOT_OUT=${_vdir}/bolt_nut_replay.png
+            ${COOPKIN_NODE} tests/run.mjs
+    WORKING_DIRECTORY ${COOPKIN_VIEWER_NPM_DIR})
+  set_tests_properties(viewer_browser PROPERTIES FIXTURES_REQUIRED viewer SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()

@@ -36,6 +36,8 @@ struct TickRecord {
                              ///< plan's master, before the adjustment layer's correction, and the slave; NaN when
                              ///< the arms are not cooperating [m or rad]
   double solve_time;         ///< the cooperation layer's solve [s], NaN when not cooperating
+  bool cooperative;          ///< the cooperation layer solved the slave this tick (grasp is set)
+  Pose3 grasp;               ///< T2_T_T1 the solve held at the end of the period (the viewer's grasp frame)
 };
 
 class Controller {
@@ -88,7 +90,7 @@ class Controller {
                     m.misalignment, world_.true_misalignment(),
                     sample.cooperative ? coopkin::constraint_residual(cooperation_.pair(), coopkin::ArmState(sample.master_next), coopkin::ArmState(qs), sample.grasp_next).norm()
                                        : std::nan(""),
-                    solve});
+                    solve, sample.cooperative, sample.grasp_next.pose()});
     // the world runs for one period
     world_.period_elapsed(s_.dt, servo_.master_q(), servo_.slave_q());
     if (paced_) {

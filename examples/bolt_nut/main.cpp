@@ -14,6 +14,7 @@
 
 #include "../adapters/socketcan.hpp"
 #include "report.hpp"
+#include "viewer_output.hpp"
 
 using namespace bolt_nut;
 
@@ -69,6 +70,14 @@ int main(int argc, char** argv) {
   if (!parse(argc, argv, o)) return 2;
 
   check_feed(o, make_scenario(o));
+  if (!o.html.empty()) {  // before the run: the page needs the built viewer
+    const std::string tpl = viewer_template();
+    if (tpl.empty())
+      usage_error("--html: this build has no viewer page (configure with -DCOOPKIN_BUILD_VIEWER=ON, which needs "
+                  "nodejs and npm; or set COOPKIN_VIEWER_TEMPLATE to a built coopkin-viewer.html)");
+    if (std::FILE* f = std::fopen(tpl.c_str(), "rb")) std::fclose(f);
+    else usage_error("--html: the viewer page " + tpl + " cannot be read: " + std::strerror(errno));
+  }
   if (o.trials > 0) {  // many seeds, one table
     TrialStats stats;
     int worst = 0;  // 1 (hardware, registration, stages 1-2) outranks 3 (not assembled)
@@ -110,6 +119,19 @@ int main(int argc, char** argv) {
     if (!write_plots(o.svg, r, s, failed)) return fail_output(failed);
     std::printf("wrote %s/{fig6_master,fig7_slave,rmrc,misalignment,joint_speeds_master,joint_speeds_slave}.svg\n",
                 o.svg.c_str());
+  }
+  if (!o.replay.empty() || !o.html.empty()) {
+    const coopkin::replay::Recorder rec = make_recording(r, s, o, replay_every(o.replay_hz, s.dt));
+    for (const std::string& path : {o.replay, o.html}) {
+      if (path.empty()) continue;
+      const coopkin::replay::WriteResult w = path == o.replay ? rec.write_json(path) : rec.write_html(path, viewer_template());
+      if (!w.ok) {
+        std::fprintf(stderr, "bolt_nut: writing %s failed: %s\n", path.c_str(), w.error.c_str());
+        return 1;
+      }
+      std::printf("wrote %s (%s, %zu frames, %.2f MB)\n", path.c_str(), path == o.replay ? "recording" : "viewer page",
+                  rec.size(), w.bytes / 1e6);
+    }
   }
   return finish(r.exit_code);
 }

@@ -31,7 +31,8 @@ struct Options {
   int trials = 0;              // 0: one verbose run; N: seeds seed .. seed + N - 1, a table
   int fail_module = 0;         // simulation: this module (CAN id 1-12) stops answering ...
   double fail_at_s = 0.0;      // ... from this simulated time on
-  std::string csv, svg, can;
+  double replay_hz = 100.0;    // frames per simulated second in --replay and --html
+  std::string csv, svg, can, replay, html;
 };
 
 /// The longest stage the program simulates [s] (stage 4's feed time is bounded by it; every tick count is checked
@@ -47,7 +48,7 @@ struct Range {
 };
 constexpr Range kNoise{0, 10, false, "mm"}, kDropout{0, 0.9, false, ""}, kPitch{0.1, 10, false, "mm"},
     kFeedSpeed{0.01, 100, false, "mm/s"}, kFeed{0.1, 40, false, "mm"}, kClearance{0, 10, true, "mm"},
-    kTarget{0, 10, true, "mm"}, kPeriod{1, 30, false, "ms"}, kFailAt{0, 600, false, "s"}, kRamp{0, 60, false, "s"},
+    kTarget{0, 10, true, "mm"}, kPeriod{1, 30, false, "ms"}, kReplayRate{0, 1000, true, "Hz"}, kFailAt{0, 600, false, "s"}, kRamp{0, 60, false, "s"},
     kErrorScale{0, 10, false, ""};
 
 std::string range_text(const Range& r) {
@@ -90,6 +91,10 @@ void usage() {
       "  --svg DIR         write misalignment.svg, fig6_master.svg, fig7_slave.svg, rmrc.svg,\n"
       "                    joint_speeds_master.svg, joint_speeds_slave.svg\n"
       "                    into DIR (with --trials: trials.svg, the histogram of the misalignments)\n"
+      "  --replay FILE     write the run as a recording for coopkin's viewer (JSON, docs/viewer.md)\n"
+      "  --html FILE       write the viewer page with the recording in it (open it in a browser, no network)\n"
+      "  --replay-rate HZ  frames per simulated second in --replay and --html, in (0, 1000] (default 100; at\n"
+      "                    most one frame per control period: the rate above 1 / --period gives every tick)\n"
       "  --help            this text\n\n"
       "The feed time, feed / feed-speed + 2 ramp, must not exceed %.0f s (the longest stage the program runs).\n"
       "Exit status: 0 assembled; 2 a usage error; 3 not assembled (a jam, too few valid marker frames, a failed\n"
@@ -106,7 +111,7 @@ void usage() {
 }
 
 bool parse(int argc, char** argv, Options& o) {
-  bool fail_at_given = false;
+  bool fail_at_given = false, replay_rate_given = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&](const char* what) -> const char* {
@@ -178,6 +183,12 @@ bool parse(int argc, char** argv, Options& o) {
     }
     else if (a == "--csv") o.csv = next("--csv");
     else if (a == "--svg") o.svg = next("--svg");
+    else if (a == "--replay") o.replay = next("--replay");
+    else if (a == "--html") o.html = next("--html");
+    else if (a == "--replay-rate") {
+      o.replay_hz = num("--replay-rate", kReplayRate);
+      replay_rate_given = true;
+    }
     else {
       std::fprintf(stderr, "bolt_nut: unknown option '%s' (see --help)\n", a.c_str());
       return false;
@@ -188,8 +199,10 @@ bool parse(int argc, char** argv, Options& o) {
   if (!o.can.empty() && o.fail_module > 0) usage_error("--fail-module simulates a fault: it takes no --can");
   if (fail_at_given && o.fail_module == 0)
     usage_error("--fail-at needs --fail-module ID: the time from which that simulated module stops answering");
-  if (o.trials > 0 && (!o.csv.empty() || !o.can.empty()))
-    usage_error("--trials runs many simulated seeds: it takes neither --csv nor --can");
+  if (replay_rate_given && o.replay.empty() && o.html.empty())
+    usage_error("--replay-rate needs --replay FILE or --html FILE: it sets their frame rate");
+  if (o.trials > 0 && (!o.csv.empty() || !o.can.empty() || !o.replay.empty() || !o.html.empty()))
+    usage_error("--trials runs many simulated seeds: it takes neither --csv, --replay, --html nor --can");
   if (o.seed > 4294967295ull - unsigned(o.trials > 0 ? o.trials - 1 : 0))
     usage_error("--seed + --trials - 1 exceeds 4294967295");
   // Checked here, from the flags alone (not from ScrewFeedProfile): an upper bound of the feed time.
