@@ -14,7 +14,10 @@
 // joint-limit margin. Exits non-zero if a URDF does not load, a start configuration is not found, a solve fails,
 // the avoidance run breaks a position, speed or acceleration limit, the grasp drifts by more than kDriftBound in
 // either run, or the plot cannot be written.
-// Usage: 07_dual_arm_carry MASTER.urdf SLAVE.urdf [plot.svg]   (default plot: dual_arm_carry.svg)
+// With --replay FILE and --html FILE it writes the avoidance run for coopkin's viewer (docs/viewer.md): the
+// recording, and the viewer page with the recording in it.
+// Usage: 07_dual_arm_carry MASTER.urdf SLAVE.urdf [plot.svg] [--replay FILE] [--html FILE]
+//        (default plot: dual_arm_carry.svg)
 #include <algorithm>
 #include <array>
 #include <cerrno>
@@ -25,8 +28,10 @@
 #include <vector>
 
 #include "coopkin/coopkin.hpp"
+#include "coopkin/replay.hpp"
 #include "coopkin/urdf.hpp"
 #include "svg_plot.hpp"
+#include "viewer_page.hpp"
 
 namespace {
 using namespace coopkin;
@@ -352,7 +357,8 @@ ScaleStep scale_rate(const Pair& planning, const Plan& plan, const DualTaskOptio
 /// Fold this tick's state (before the step) into the run: the grasp against the start's, the absolute frame against
 /// the plan, both arms' limits, the plotted samples.
 void record(const Cell& cell, const Plan& plan, const Motion& nominal, const ArmState<double, 6>& m,
-            const ArmState<double, 7>& sl, const DualTaskRatesResult<double, 6, 7>& rates, int tick, double s, Run& out) {
+            const ArmState<double, 7>& sl, const DualTaskRatesResult<double, 6, 7>& rates, int tick, double s, double tau,
+            Run& out, replay::Recorder* recording) {
   const Motion now = dual_task_motion(cell.pair, m, sl, cell.aligned);  // poses only are used
   double dp, dr;
   pose_gap(now.relative.pose, plan.relative, dp, dr);
@@ -372,11 +378,19 @@ void record(const Cell& cell, const Plan& plan, const Motion& nominal, const Arm
   out.t.push_back(tick * kDt);  // within the capacity reserved in run(): no allocation
   out.s.push_back(s);
   out.slave_margin.push_back(worst);
+  if (recording) {  // preallocated frames: no allocation either
+    replay::Extras x;
+    x.stage = tau < plan.legs[0].duration ? 0 : tau < plan.legs[0].duration + plan.legs[1].duration ? 1 : 2;
+    x.has_grasp = true;
+    x.grasp = plan.relative;
+    recording->record(tick * kDt, m.q, m.qdot, sl.q, sl.qdot, x);
+  }
 }
 
 /// One run of the plan at kDt ticks from the start joints, with the given null-space objective for the redundant
 /// pair. Both arms are integrated with a second-order Taylor step of the commanded rates, the plan clock with s.
-Run run(const char* name, const Cell& cell, const Plan& plan, NullSpaceObjective objective) {
+Run run(const char* name, const Cell& cell, const Plan& plan, NullSpaceObjective objective,
+        replay::Recorder* recording = nullptr) {
   DualTaskOptions<double> opts;
   opts.alignment = cell.alignment;
   opts.pose_gain = kPoseGain;
@@ -412,7 +426,7 @@ Run run(const char* name, const Cell& cell, const Plan& plan, NullSpaceObjective
       out.failed = true;
       break;
     }
-    record(cell, plan, nominal, m, sl, rates, tick, s, out);
+    record(cell, plan, nominal, m, sl, rates, tick, s, tau, out, recording);
     // Integrate: both arms (q and qdot), the plan clock with s and sdot.
     m.q += rates.master.qdot * kDt + 0.5 * rates.master.qddot * kDt * kDt;
     m.qdot = rates.master.qdot + rates.master.qddot * kDt;
@@ -475,13 +489,28 @@ bool write_plot(const std::string& path, const Run& avoid, const Run& plain) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3 && argc != 4) {
-    std::printf("usage: %s MASTER.urdf SLAVE.urdf [plot.svg]\n", argv[0]);
+  std::vector<std::string> files;
+  std::string replay_path, html_path;
+  bool bad_flag = false;  // an unknown flag, or one without its value
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if ((a == "--replay" || a == "--html") && i + 1 < argc) (a == "--replay" ? replay_path : html_path) = argv[++i];
+    else if (a.rfind("--", 0) == 0) bad_flag = true;
+    else files.push_back(a);
+  }
+  if (bad_flag || (files.size() != 2 && files.size() != 3)) {
+    std::printf("usage: %s MASTER.urdf SLAVE.urdf [plot.svg] [--replay FILE] [--html FILE]\n", argv[0]);
     return 1;
   }
-  const std::string plot_path = argc == 4 ? argv[3] : "dual_arm_carry.svg";
+  const std::string plot_path = files.size() == 3 ? files[2] : "dual_arm_carry.svg";
+  const std::string page = examples::viewer_template();
+  if (!html_path.empty() && page.empty()) {
+    std::printf("--html: this build has no viewer page (configure with -DCOOPKIN_BUILD_VIEWER=ON, or set "
+                "COOPKIN_VIEWER_TEMPLATE)\n");
+    return 1;
+  }
   Cell cell;
-  if (!make_cell(argv[1], argv[2], cell)) return 1;
+  if (!make_cell(files[0].c_str(), files[1].c_str(), cell)) return 1;
   // The plan starts where the arms are: A and T2_T_T1 measured at the start joints.
   const Motion start = dual_task_motion(cell.pair, ArmState<double, 6>(cell.q_master0, V6::Zero()),
                                         ArmState<double, 7>(cell.q_slave0, V7::Zero()), cell.aligned);
@@ -494,7 +523,19 @@ int main(int argc, char** argv) {
               plan.duration(), lift.move.norm(), lift.duration, carry.move.norm(), carry.turn * 180 / pi<double>,
               carry.duration, lower.move.norm(), lower.duration);
 
-  const Run avoid = run("joint-limit avoidance", cell, plan, NullSpaceObjective::joint_limit_avoidance);
+  replay::Recorder recording(cell.pair, kMaxTicks / kRecordEvery + 1);
+  recording.set_title("07 dual-arm carry: joint-limit avoidance");
+  recording.set_stages({"lift", "carry and turn", "lower"});
+  replay::Part box;  // between the tools, which face each other along the master tool's z axis
+  box.name = "box";
+  box.shape = "box";
+  box.in_tool.translation() = plan.relative.translation() / 2;
+  box.size = V3(0.2, 0.2, std::max(0.02, plan.relative.translation().norm() - 0.02));
+  box.color = "#a0783c";
+  recording.add_part(box);
+  const bool recorded = !replay_path.empty() || !html_path.empty();
+  const Run avoid = run("joint-limit avoidance", cell, plan, NullSpaceObjective::joint_limit_avoidance,
+                        recorded ? &recording : nullptr);
   const Run plain = run("minimum norm", cell, plan, NullSpaceObjective::none);
   print_run(avoid, plan.duration());
   print_run(plain, plan.duration());
@@ -511,5 +552,15 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::printf("plot: %s\n", plot_path.c_str());
+  for (const std::string& path : {replay_path, html_path}) {
+    if (path.empty()) continue;
+    const replay::WriteResult w = path == replay_path ? recording.write_json(path) : recording.write_html(path, page);
+    if (!w.ok) {
+      std::printf("cannot write %s\n", w.error.c_str());
+      return 1;
+    }
+    std::printf("%s: %s (%zu frames, %.2f MB)\n", path == replay_path ? "recording" : "viewer page", path.c_str(),
+                recording.size(), w.bytes / 1e6);
+  }
   return avoid.failed || plain.failed || broke || drifted ? 1 : 0;
 }

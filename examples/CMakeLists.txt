@@ -2,6 +2,13 @@ function(coopkin_example name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings)
 endfunction()
+# The examples with --html: they fill the viewer page the build made (viewer_page.hpp).
+function(coopkin_viewer_page name)
+  if(TARGET coopkin_viewer)
+    target_compile_definitions(${name} PRIVATE COOPKIN_VIEWER_TEMPLATE="${COOPKIN_VIEWER_HTML}")
+    add_dependencies(${name} coopkin_viewer)
+  endif()
+endfunction()
 
 # The numbered examples: each built, and run as a test (example_NN_name).
 foreach(name 00_getting_started 01_slave_velocity 02_rmrc_from_measured_pose 03_screw_feed 04_tracker_registration
@@ -25,6 +32,7 @@ if(TARGET coopkin::urdf)  # the URDF loader needs urdfdom (COOPKIN_HAVE_URDF)
              ${PROJECT_SOURCE_DIR}/tests/data/robots/abb_yumi.urdf)
   endif()
   coopkin_example(07_dual_arm_carry 07_dual_arm_carry.cpp)
+  coopkin_viewer_page(07_dual_arm_carry)
   target_link_libraries(07_dual_arm_carry PRIVATE coopkin::urdf)
   if(COOPKIN_BUILD_TESTS)
     add_test(NAME example_07_dual_arm_carry COMMAND 07_dual_arm_carry
@@ -35,10 +43,7 @@ endif()
 
 coopkin_example(bolt_nut bolt_nut/main.cpp)
 target_include_directories(bolt_nut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-if(TARGET coopkin_viewer)  # --html fills the built viewer page
-  target_compile_definitions(bolt_nut PRIVATE COOPKIN_VIEWER_TEMPLATE="${COOPKIN_VIEWER_HTML}")
-  add_dependencies(bolt_nut coopkin_viewer)
-endif()
+coopkin_viewer_page(bolt_nut)
 
 if(NOT COOPKIN_SANITIZE)  # the firmware has its own toolchain; a sanitized host build has nothing to add to it
   add_subdirectory(firmware)

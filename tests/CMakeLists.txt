@@ -31,6 +31,7 @@ coopkin_test(test_redundancy test_redundancy.cpp)
 coopkin_test(test_dual_task test_dual_task.cpp)
 coopkin_test(test_closure test_closure.cpp)
 coopkin_test(test_solvers test_solvers.cpp)
+coopkin_test(test_replay test_replay.cpp)
 # GCC 12 at -O3 reports a false -Wmaybe-uninitialized on PowerCubeIkResult's branch table when test_rates inlines
 # powercube_ik_all into a loop (header-only builds): every element is value-initialised, then written per branch.
 target_compile_options(test_rates PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
@@ -270,18 +271,22 @@ if(TARGET coopkin_viewer AND TARGET coopkin-view AND NOT COOPKIN_SANITIZE)
             right_flange ${_vdir}/pose_cell.json)
   add_test(NAME viewer_fixture_bolt_nut
     COMMAND bolt_nut --html ${_vdir}/bolt_nut.html --replay ${_vdir}/bolt_nut.json)
+  add_test(NAME viewer_fixture_carry
+    COMMAND 07_dual_arm_carry ${_robots}/ur5e.urdf ${_robots}/iiwa14.urdf ${_vdir}/carry.svg --replay
+            ${_vdir}/carry.json --html ${_vdir}/carry.html)
   add_test(NAME viewer_fixture_bolt_nut_expected
     COMMAND viewer_fixture replay ${_vdir}/bolt_nut.json ${_vdir}/bolt_nut_expected.json)
   set_tests_properties(viewer_fixture_dir PROPERTIES FIXTURES_SETUP viewer_dir)
   set_tests_properties(viewer_fixture_cell viewer_fixture_pose_hostile7 viewer_fixture_pose_hostile7_expected
-    viewer_fixture_pose_cell viewer_fixture_pose_cell_expected viewer_fixture_bolt_nut
+    viewer_fixture_pose_cell viewer_fixture_pose_cell_expected viewer_fixture_bolt_nut viewer_fixture_carry
     PROPERTIES FIXTURES_SETUP viewer FIXTURES_REQUIRED viewer_dir)
   set_tests_properties(viewer_fixture_bolt_nut PROPERTIES FIXTURES_SETUP "viewer;viewer_bolt_nut")
   set_tests_properties(viewer_fixture_bolt_nut_expected PROPERTIES FIXTURES_SETUP viewer
     FIXTURES_REQUIRED viewer_bolt_nut)
   add_test(NAME viewer_browser
     COMMAND ${CMAKE_COMMAND} -E env COOPKIN_VIEWER_FIXTURES=${_vdir} COOPKIN_VIEWER_HTML=${COOPKIN_VIEWER_HTML}
-            COOPKIN_BOLT_NUT_HTML=${_vdir}/bolt_nut.html COOPKIN_SCREENSHOT_OUT=${_vdir}/bolt_nut_replay.png
+            COOPKIN_BOLT_NUT_HTML=${_vdir}/bolt_nut.html COOPKIN_CARRY_HTML=${_vdir}/carry.html
+            COOPKIN_SCREENSHOT_OUT=${_vdir}/bolt_nut_replay.png
             ${COOPKIN_NODE} tests/run.mjs
     WORKING_DIRECTORY ${COOPKIN_VIEWER_NPM_DIR})
   set_tests_properties(viewer_browser PROPERTIES FIXTURES_REQUIRED viewer SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "coopkin/coopkin.hpp"
+#include "coopkin/replay.hpp"
 #include "robots.hpp"
 
 extern "C" void* __libc_malloc(std::size_t);
@@ -357,6 +358,20 @@ int main() {
   run_dynamic<double>();
   run_dynamic<float>();
   run<float>();
+  {  // the recorder's frames are allocated at construction: record() allocates nothing, also when it refuses
+    const auto pair = coopkin::models::powercube_cell<double>();
+    coopkin::replay::Recorder rec(pair, 150);
+    const Eigen::VectorXd q = Eigen::VectorXd::Constant(6, 0.1), qd = Eigen::VectorXd::Zero(6);
+    coopkin::replay::Extras x;
+    x.has_grasp = true;
+    x.stage = 1;
+    expect_no_alloc<double>("replay::Recorder::record", [&] { rec.record(0.0, q, qd, q, qd, x); });
+    expect_no_alloc<double>("replay::Recorder::record, full", [&] { rec.record(0.0, q, qd, q, qd, x); });
+    if (rec.size() != 150 || rec.dropped() != 50) {
+      ++failures;
+      std::printf("FAILED replay::Recorder: %zu frames, %zu dropped\n", rec.size(), rec.dropped());
+    }
+  }
   std::printf("alloc_count: %d passed, %d failed\n", passes, failures);
   return failures == 0 ? 0 : 1;
 }

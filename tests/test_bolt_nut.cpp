@@ -468,3 +468,52 @@ TEST(BoltNutDocs, DefaultRunReproducesTheDocumentedNumbers) {
 }
 
 }  // namespace
+
+// The viewer outputs (docs/viewer.md): --replay writes the recording, --html the page; their flags are checked.
+TEST(BoltNutReplay, FlagsAreCheckedAndAnUnwritableRecordingFails) {
+  const Outcome rate = run("--replay-rate 0 --replay x.json");
+  EXPECT_EQ(rate.status, 2) << rate.out;
+  EXPECT_NE(rate.out.find("--replay-rate: '0' is out of range; valid: (0, 1000] Hz"), std::string::npos) << rate.out;
+  for (const char* bad : {"-5", "nan", "1e9", "fast"}) {
+    const Outcome r = run(std::string("--replay x.json --replay-rate ") + bad);
+    EXPECT_EQ(r.status, 2) << bad << ": " << r.out;
+    EXPECT_NE(r.out.find("valid: (0, 1000] Hz"), std::string::npos) << r.out;
+  }
+  const Outcome alone = run("--replay-rate 50");
+  EXPECT_EQ(alone.status, 2) << alone.out;
+  EXPECT_NE(alone.out.find("--replay-rate needs --replay FILE or --html FILE"), std::string::npos) << alone.out;
+  const Outcome trials = run("--trials 2 --html x.html");
+  EXPECT_EQ(trials.status, 2) << trials.out;
+  const Outcome full = run("--replay /dev/full");
+  EXPECT_EQ(full.status, 1) << full.out;
+  EXPECT_NE(full.out.find("bolt_nut: writing /dev/full failed: /dev/full: No space left on device"), std::string::npos)
+      << full.out;
+  const Outcome tpl = run_shell("COOPKIN_VIEWER_TEMPLATE=/no/such/viewer.html " + std::string(BOLT_NUT_EXE) +
+                                " --html x.html 2>&1");
+  EXPECT_EQ(tpl.status, 2) << tpl.out;
+  EXPECT_NE(tpl.out.find("--html: the viewer page /no/such/viewer.html cannot be read: No such file or directory"),
+            std::string::npos) << tpl.out;
+}
+
+TEST(BoltNutReplay, TheRecordingHoldsTheFramesAtTheRateAsked) {
+  const std::string dir = ::testing::TempDir() + "/bolt_nut_replay";
+  ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
+  const Outcome r = run("--replay " + dir + "/r.json --replay-rate 20");
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::ifstream in(dir + "/r.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string j = ss.str();
+  ASSERT_EQ(j.rfind("{\"format\":\"coopkin-replay\",\"version\":1", 0), 0u) << j.substr(0, 80);
+  // 20 frames per simulated second at the 10 ms default period: one frame every 5 ticks (and the last tick).
+  const std::regex count_re(R"("frame_count":([0-9]+))");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(j, m, count_re));
+  const long frames = std::stol(m[1]);
+  EXPECT_GT(frames, 1000) << r.out;  // ~66 s at 20 Hz
+  EXPECT_LT(frames, 1400);
+  for (const char* stage : {"\"registration\"", "\"1 start positions\"", "\"4 screw-in\"", "\"5 release and home\""})
+    EXPECT_NE(j.find(stage), std::string::npos) << stage;
+  EXPECT_NE(r.out.find("wrote " + dir + "/r.json (recording, " + std::to_string(frames) + " frames"), std::string::npos)
+      << r.out;
+}

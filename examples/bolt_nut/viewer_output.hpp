@@ -13,20 +13,12 @@
 
 #include <coopkin/replay.hpp>
 
+#include "../viewer_page.hpp"
 #include "stages.hpp"
 
 namespace bolt_nut {
 
-/// The viewer page the build made (COOPKIN_VIEWER_TEMPLATE), or the file the environment variable of that name
-/// gives; empty when neither exists.
-inline std::string viewer_template() {
-  if (const char* env = std::getenv("COOPKIN_VIEWER_TEMPLATE")) return env;
-#ifdef COOPKIN_VIEWER_TEMPLATE
-  return COOPKIN_VIEWER_TEMPLATE;
-#else
-  return std::string();
-#endif
-}
+using coopkin::examples::viewer_template;
 
 /// The recording of run r, one frame every `every` ticks (and the last tick).
 inline coopkin::replay::Recorder make_recording(const RunResult& r, const Scenario& s, const Options& o, int every) {

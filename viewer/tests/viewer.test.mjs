@@ -12,6 +12,7 @@ const dir = process.env.COOPKIN_VIEWER_FIXTURES;
 const template = process.env.COOPKIN_VIEWER_HTML;
 const boltNut = process.env.COOPKIN_BOLT_NUT_HTML;
 const shotOut = process.env.COOPKIN_SCREENSHOT_OUT;
+const carry = process.env.COOPKIN_CARRY_HTML;
 if (!dir || !template) throw new Error('set COOPKIN_VIEWER_FIXTURES and COOPKIN_VIEWER_HTML (tests/CMakeLists.txt does)');
 const json = (f) => JSON.parse(readFileSync(f, 'utf8'));
 
@@ -152,6 +153,29 @@ test('bolt_nut --html: the five stages replay, the arms where the library puts t
       writeFileSync(shotOut, PNG.sync.write(png));
     }
   }
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test('07 --html: the dual-arm carry replays its three legs with the box between the tools', { skip: !carry && 'COOPKIN_CARRY_HTML not set' }, async () => {
+  const { page, errors } = await open(browser, carry);
+  assert.equal(await page.evaluate(() => window.coopkinViewer.state), 'ready');
+  assert.deepEqual(await page.evaluate(() => window.coopkinViewer.stages), ['lift', 'carry and turn', 'lower']);
+  const n = await page.evaluate(() => window.coopkinViewer.frameCount);
+  const end = await page.evaluate((k) => window.coopkinViewer.frameTime(k), n - 1);
+  const seen = new Set();
+  for (let k = 0; k <= 10; ++k) {
+    await page.evaluate((t) => window.coopkinViewer.setTime(t), (k / 10) * end);
+    seen.add(await page.evaluate(() => window.coopkinViewer.stageText()));
+  }
+  assert.deepEqual([...seen], ['stage: lift', 'stage: carry and turn', 'stage: lower']);
+  // The grasp the solve held closes in the model to well under a millimetre (the run's drift bound is 1 um).
+  const gap = await page.locator('#closure').innerText();
+  assert.match(gap, /^grasp gap \(model\) 0\.0\d mm$/);
+  const s = await scenePair(page);
+  let changed = 0;
+  for (let i = 0; i < s.withArms.data.length; i += 4) if (s.withArms.data[i] !== s.without.data[i]) ++changed;
+  assert.ok(changed > 5000, `the arms and the box change only ${changed} pixels`);
   assert.deepEqual(errors, []);
   await page.close();
 });
