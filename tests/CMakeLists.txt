@@ -283,6 +283,18 @@ if(TARGET coopkin_viewer AND TARGET coopkin-view AND NOT COOPKIN_SANITIZE)
   set_tests_properties(viewer_fixture_bolt_nut PROPERTIES FIXTURES_SETUP "viewer;viewer_bolt_nut")
   set_tests_properties(viewer_fixture_bolt_nut_expected PROPERTIES FIXTURES_SETUP viewer
     FIXTURES_REQUIRED viewer_bolt_nut)
+  # coopkin-view's refusals name the element, the flag or the file.
+  add_test(NAME coopkin_view_unknown_tip COMMAND coopkin-view ${_robots}/hostile7.urdf --base base --tip nope)
+  add_test(NAME coopkin_view_half_a_cell COMMAND coopkin-view ${_robots}/two_arm_cell.urdf --master-base
+           left_base_link --master-tip left_flange --slave-base right_link_0)
+  add_test(NAME coopkin_view_unwritable COMMAND coopkin-view ${_robots}/hostile7.urdf --base base --tip tool -o
+           ${_vdir}/no_such_dir/x.html)
+  set_tests_properties(coopkin_view_unknown_tip PROPERTIES
+    PASS_REGULAR_EXPRESSION "coopkin-view: '[^']*hostile7.urdf': tip link 'nope' not found in robot 'hostile7'")
+  set_tests_properties(coopkin_view_half_a_cell PROPERTIES
+    PASS_REGULAR_EXPRESSION "a cell needs all four of --master-base, --master-tip, --slave-base, --slave-tip")
+  set_tests_properties(coopkin_view_unwritable PROPERTIES
+    PASS_REGULAR_EXPRESSION "no_such_dir/x.html: No such file or directory" FIXTURES_REQUIRED viewer_dir)
   add_test(NAME viewer_browser
     COMMAND ${CMAKE_COMMAND} -E env COOPKIN_VIEWER_FIXTURES=${_vdir} COOPKIN_VIEWER_HTML=${COOPKIN_VIEWER_HTML}
             COOPKIN_BOLT_NUT_HTML=${_vdir}/bolt_nut.html COOPKIN_CARRY_HTML=${_vdir}/carry.html

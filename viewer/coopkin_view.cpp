@@ -38,19 +38,18 @@ bool readable(const std::string& path) {
   return f != nullptr;
 }
 
-/// The viewer template: --template, COOPKIN_VIEWER_TEMPLATE in the environment, the build tree's, the installed one
-/// beside this program (bin/../share/coopkin/viewer).
+/// The viewer template: --template, COOPKIN_VIEWER_TEMPLATE in the environment, the installed one beside this
+/// program (bin/../share/coopkin/viewer), the build tree's.
 std::string find_template(const std::string& given, const char* argv0) {
   if (!given.empty()) return given;
   if (const char* env = std::getenv("COOPKIN_VIEWER_TEMPLATE")) return env;
-  if (readable(COOPKIN_VIEWER_TEMPLATE)) return COOPKIN_VIEWER_TEMPLATE;
-  std::string self = argv0;
+  const std::string self = argv0;
   const std::size_t slash = self.rfind('/');
   if (slash != std::string::npos) {
     const std::string installed = self.substr(0, slash) + "/../" + COOPKIN_VIEWER_INSTALLED;
     if (readable(installed)) return installed;
   }
-  return COOPKIN_VIEWER_TEMPLATE;  // the error then names the build tree's page
+  return COOPKIN_VIEWER_TEMPLATE;  // the build tree's page (the error names it when it is gone)
 }
 
 /// The arm of chain `c` between links base and tip, its joint frames labelled by their child links.
@@ -153,7 +152,7 @@ int main(int argc, char** argv) {
     std::printf("wrote %s: %s", out.c_str(), model.name().c_str());
     for (const auto& a : arms) std::printf(", %s %zu joints (%s -> %s)", a.name.c_str(), a.joints.size(),
                                            a.base_label.c_str(), a.tool_label.c_str());
-    std::printf("\n");
+    std::printf(" (viewer page %s)\n", page.c_str());
     return 0;
   } catch (const coopkin::UrdfError& e) {
     std::fprintf(stderr, "coopkin-view: %s\n", e.what());

@@ -43,6 +43,9 @@ struct Arm {
 };
 
 /// The arm of a chain (any scalar, any size), with its base at `world_T_base`.
+/// - Frames: world_T_base in the recording's world frame (a cell's O2); joints and tool as the chain holds them.
+/// - Status: none (a copy in double; joint names from a run-time-sized chain, else j1, j2, ...).
+/// - Eq: none (the viewer's geometry).
 template <typename Scalar, int N>
 Arm arm_of(std::string name, const Chain<Scalar, N>& chain, const Pose<double>& world_T_base = Pose<double>::Identity()) {
   Arm a;

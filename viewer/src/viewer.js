@@ -378,6 +378,19 @@ class Viewer {
     return { center: sphere.center, radius: sphere.radius, zmin: box.min.z };
   }
 
+  /// A close-up of the tool frames (and the parts they hold), looking from the same side as the cell view.
+  tools() {
+    const pts = this.arms.map((a) => new THREE.Vector3().setFromMatrixPosition(a.frames[a.arm.n + 1]));
+    const c = pts.reduce((s, p) => s.add(p), new THREE.Vector3()).divideScalar(pts.length);
+    const spread = pts.length > 1 ? pts[0].distanceTo(pts[1]) : 0;
+    const d = Math.max(0.4 * this.bounds.radius, 3 * spread, 0.3);
+    const dir = this.camera.position.clone().sub(this.controls.target).normalize();
+    this.controls.target.copy(c);
+    this.camera.position.copy(c).addScaledVector(dir, d);
+    this.controls.update();
+    this.requestRender();
+  }
+
   home() {
     const c = this.bounds.center;
     const fit = this.rec.mode === 'pose' ? 0.75 : 0.9;  // a reach box's sphere is loose: come closer
@@ -393,6 +406,11 @@ class Viewer {
     $('title').textContent = rec.title || 'coopkin viewer';
     document.title = (rec.title || 'coopkin') + ' - coopkin viewer';
     const slider = $('time');
+    $('view-cell').addEventListener('click', () => {
+      this.home();
+      this.requestRender();
+    });
+    $('view-tools').addEventListener('click', () => this.tools());
     if (rec.mode === 'pose') {
       $('controls').style.display = 'none';
       this.jointSliders();

@@ -51,6 +51,17 @@ test('replay: the arms are drawn at the library\'s joint frames, at each tested 
   assert.equal(await page.evaluate(() => window.coopkinViewer.stageText()), 'stage: second half');
   await page.evaluate(() => window.coopkinViewer.setTime(0));
   assert.equal(await page.evaluate(() => window.coopkinViewer.stageText()), 'stage: first half');
+  // The tools close-up looks at the midpoint of the two tool origins; Cell returns to the whole cell.
+  const tools = expected[0].arms.points.map((p) => p[p.length - 1]);
+  await page.click('#view-tools');
+  let cam = await page.evaluate(() => window.coopkinViewer.camera());
+  const [cx, cy] = project(cam, tools.reduce((s, p) => s.map((v, i) => v + p[i] / 2), [0, 0, 0]));
+  assert.ok(Math.abs(cx - (cam.rect.x + cam.rect.width / 2)) < 2 && Math.abs(cy - (cam.rect.y + cam.rect.height / 2)) < 2,
+    `the tools' midpoint is drawn at ${cx}, ${cy}, not the view's centre`);
+  await page.click('#view-cell');
+  cam = await page.evaluate(() => window.coopkinViewer.camera());
+  const pts = jointPoints(expected[0].arms);
+  assertCovered(covered(first.withArms, first.without, cam, pts), pts, cam, 'back in the cell view');
   assert.deepEqual(errors, []);
   await page.close();
 });
@@ -149,8 +160,10 @@ test('bolt_nut --html: the five stages replay, the arms where the library puts t
     const pts = jointPoints(f.arms);
     assertCovered(covered(s.withArms, s.without, s.cam, pts), pts, s.cam, `stage ${f.stage}, t = ${f.t} s`);
     if (f.stage === 4 && shotOut) {
-      const png = await screenshot(page);
-      writeFileSync(shotOut, PNG.sync.write(png));
+      writeFileSync(shotOut, PNG.sync.write(await screenshot(page)));
+      await page.click('#view-tools');  // and the close-up of the bolt and the nut
+      writeFileSync(shotOut.replace(/\.png$/, '_tools.png'), PNG.sync.write(await screenshot(page)));
+      await page.click('#view-cell');
     }
   }
   assert.deepEqual(errors, []);
