@@ -29,7 +29,7 @@ if(COOPKIN_TOP_LEVEL)
   # GCC 12 reports a use-after-free inside Eigen's aligned_free on a vector assignment that cannot reallocate.
   target_compile_options(coopkin_python PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-use-after-free>)
 endif()
-set(_coopkin_py_files __init__.py)
+set(_coopkin_py_files __init__.py replay.py)
 foreach(f ${_coopkin_py_files})
   configure_file(coopkin/${f} ${CMAKE_BINARY_DIR}/python/coopkin/${f} COPYONLY)
 endforeach()

@@ -303,3 +303,8 @@ if(TARGET coopkin_viewer AND TARGET coopkin-view AND NOT COOPKIN_SANITIZE)
     WORKING_DIRECTORY ${COOPKIN_VIEWER_NPM_DIR})
   set_tests_properties(viewer_browser PROPERTIES FIXTURES_REQUIRED viewer SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
+# coopkin.replay writes the C++ Recorder's text: python_tests compares it with the viewer fixture's recording.
+if(TARGET coopkin_python AND TARGET viewer_fixture)
+  set_tests_properties(python_tests PROPERTIES FIXTURES_REQUIRED viewer
+    ENVIRONMENT "COOPKIN_VIEWER_FIXTURES=${CMAKE_CURRENT_BINARY_DIR}/viewer_fixtures")
+endif()

@@ -9,3 +9,4 @@ See docs/python.md.
 """
 from ._coopkin import *  # noqa: F401,F403
 from ._coopkin import __version__  # noqa: F401
+from . import replay  # noqa: F401,E402  (recordings for the viewer, docs/viewer.md)
