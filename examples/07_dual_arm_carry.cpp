@@ -494,20 +494,21 @@ int main(int argc, char** argv) {
   bool bad_flag = false;  // an unknown flag, or one without its value
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if ((a == "--replay" || a == "--html") && i + 1 < argc) (a == "--replay" ? replay_path : html_path) = argv[++i];
-    else if (a.rfind("--", 0) == 0) bad_flag = true;
+    const bool has_value = i + 1 < argc && argv[i + 1][0] != '\0' && std::string(argv[i + 1]).rfind("--", 0) != 0;
+    if ((a == "--replay" || a == "--html") && has_value) (a == "--replay" ? replay_path : html_path) = argv[++i];
+    else if (a.rfind("--", 0) == 0) bad_flag = true;  // unknown, or without its file name
     else files.push_back(a);
   }
   if (bad_flag || (files.size() != 2 && files.size() != 3)) {
-    std::printf("usage: %s MASTER.urdf SLAVE.urdf [plot.svg] [--replay FILE] [--html FILE]\n", argv[0]);
-    return 1;
+    std::fprintf(stderr, "usage: %s MASTER.urdf SLAVE.urdf [plot.svg] [--replay FILE] [--html FILE]\n", argv[0]);
+    return bad_flag ? 2 : 1;
   }
   const std::string plot_path = files.size() == 3 ? files[2] : "dual_arm_carry.svg";
   const std::string page = examples::viewer_template();
   if (!html_path.empty() && page.empty()) {
-    std::printf("--html: this build has no viewer page (configure with -DCOOPKIN_BUILD_VIEWER=ON, or set "
-                "COOPKIN_VIEWER_TEMPLATE)\n");
-    return 1;
+    std::fprintf(stderr, "--html: this build has no viewer page (configure with -DCOOPKIN_BUILD_VIEWER=ON, or set "
+                 "COOPKIN_VIEWER_TEMPLATE)\n");
+    return 2;
   }
   Cell cell;
   if (!make_cell(files[0].c_str(), files[1].c_str(), cell)) return 1;
@@ -556,7 +557,7 @@ int main(int argc, char** argv) {
     if (path.empty()) continue;
     const replay::WriteResult w = path == replay_path ? recording.write_json(path) : recording.write_html(path, page);
     if (!w.ok) {
-      std::printf("cannot write %s\n", w.error.c_str());
+      std::fprintf(stderr, "cannot write %s\n", w.error.c_str());
       return 1;
     }
     std::printf("%s: %s (%zu frames, %.2f MB)\n", path == replay_path ? "recording" : "viewer page", path.c_str(),

@@ -4,6 +4,7 @@
 // the format is tested in a browser (viewer/tests).
 #include <gtest/gtest.h>
 
+#include <clocale>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -107,18 +108,53 @@ TEST(Replay, LimitFlagsComeFromTheArmsLimits) {
   Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero(), qd = q;
   q(1) = arm.joint(1).limits().upper + 0.01;                   // beyond a position limit
   qd(2) = 1.5 * arm.joint(2).limits().velocity;                // beyond a speed limit
-  q(4) = std::nan("");                                         // not a position: flagged, written null
   ASSERT_TRUE(rec.record(0.0, q, qd));
   ASSERT_TRUE(rec.record(0.1, q, Eigen::VectorXd()));          // speeds unknown: no speed flag
   const auto f = frames_of(rec.json());
   ASSERT_EQ(f[0].size(), 2u + 18 + 9);
   EXPECT_EQ(f[0][14 + 1], replay::position_limit);
   EXPECT_EQ(f[0][14 + 2], replay::speed_limit);
-  EXPECT_EQ(f[0][14 + 4], replay::position_limit);
-  EXPECT_TRUE(std::isnan(f[0][2 + 4]));
   EXPECT_EQ(f[0][14 + 0], 0);
   EXPECT_EQ(f[1][14 + 2], 0);
   EXPECT_TRUE(std::isnan(f[1][8 + 2]));
+}
+
+TEST(Replay, FramesThatCannotBeShownAreRefusedNotWritten) {
+  Recorder rec({replay::arm_of("arm", models::powercube6<double>())}, 10);
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(6);
+  const Eigen::VectorXd none;
+  ASSERT_TRUE(rec.record(1.0, q, none));
+  q(4) = std::nan("");
+  EXPECT_FALSE(rec.record(1.1, q, none));  // a joint position that is not a number
+  q(4) = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(rec.record(1.1, q, none));
+  q(4) = 0;
+  EXPECT_FALSE(rec.record(std::nan(""), q, none));  // no time
+  EXPECT_FALSE(rec.record(0.5, q, none));           // earlier than the last frame
+  EXPECT_TRUE(rec.record(1.0, q, none));            // the same time again is a frame
+  Eigen::VectorXd qd = Eigen::VectorXd::Constant(6, std::nan(""));
+  EXPECT_TRUE(rec.record(1.2, q, qd));              // unknown speeds are written null
+  EXPECT_EQ(rec.size(), 3u);
+  EXPECT_EQ(rec.dropped(), 4u);
+  EXPECT_TRUE(std::isnan(frames_of(rec.json())[2][8]));
+}
+
+TEST(Replay, NumbersAreTheCLocalesWhateverLocaleTheProgramSet) {
+  Recorder rec({replay::arm_of("arm", models::powercube6<double>())}, 1);
+  const Eigen::VectorXd q = Eigen::VectorXd::Constant(6, 1.5707963);
+  ASSERT_TRUE(rec.record(0.5, q, Eigen::VectorXd()));
+  const std::string c = rec.json();
+  const char* comma_locales[] = {"de_DE.UTF-8", "de_DE.utf8", "fr_FR.UTF-8", "C.UTF-8"};
+  std::string used;
+  for (const char* l : comma_locales)
+    if (std::setlocale(LC_NUMERIC, l)) {
+      used = l;
+      break;
+    }
+  const std::string other = rec.json();
+  std::setlocale(LC_NUMERIC, "C");
+  EXPECT_EQ(other, c) << "in locale " << used;
+  EXPECT_NE(c.find("[0.5,-1,1.570796"), std::string::npos) << c.substr(c.find("\"frames\""), 80);
 }
 
 TEST(Replay, BoundsAreRefusedWithAStatusNeverOverrun) {
@@ -152,7 +188,8 @@ TEST(Replay, BoundsAreRefusedWithAStatusNeverOverrun) {
     a.joints.assign(std::size_t(n), a6.joints[0]);
     Recorder r({a}, 1);
     EXPECT_EQ(r.valid(), n <= 64) << n;
-    EXPECT_EQ(r.record(0.0, Eigen::VectorXd::Zero(n), Eigen::VectorXd()), n <= 64) << n;
+    const Eigen::VectorXd q = Eigen::VectorXd::Zero(n);
+    EXPECT_EQ(r.record(0.0, q, Eigen::VectorXd()), n <= 64) << n;
   }
 }
 

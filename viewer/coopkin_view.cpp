@@ -4,6 +4,7 @@
 // and every frame labelled by its link, so a reader sees at once whether the loaded chain is the robot they mean.
 //   coopkin-view ROBOT.urdf --base LINK --tip LINK [-o OUT.html]
 //   coopkin-view CELL.urdf --master-base LINK --master-tip LINK --slave-base LINK --slave-tip LINK [-o OUT.html]
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -99,7 +100,10 @@ int main(int argc, char** argv) {
     else if (a == "--master-tip") mtip = next();
     else if (a == "--slave-base") sbase = next();
     else if (a == "--slave-tip") stip = next();
-    else if (a == "-o" || a == "--output") out = next();
+    else if (a == "-o" || a == "--output") {
+      out = next();
+      if (out.empty()) usage_error(a + " needs a file name");
+    }
     else if (a == "--template") tpl = next();
     else if (a == "--links") links = true;
     else if (!a.empty() && a[0] == '-') usage_error("unknown option '" + a + "'");
@@ -142,8 +146,14 @@ int main(int argc, char** argv) {
     const Eigen::VectorXd none;
     if (cell) rec.record(0.0, q0, none, start_values(arms[1]), none);
     else rec.record(0.0, q0, none);
-    if (out.empty()) out = (model.name().empty() ? std::string("robot") : model.name()) + "_view.html";
+    if (out.empty()) {  // from the robot's name, as a file name in this directory (no path, no odd characters)
+      std::string name = model.name().empty() ? std::string("robot") : model.name();
+      for (char& c : name)
+        if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-') c = '_';
+      out = name + "_view.html";
+    }
     const std::string page = find_template(tpl, argv[0]);
+    if (out == page) usage_error("-o " + out + " is the viewer page itself: write the output elsewhere");
     const coopkin::replay::WriteResult w = rec.write_html(out, page);
     if (!w.ok) {
       std::fprintf(stderr, "coopkin-view: %s\n", w.error.c_str());

@@ -75,8 +75,16 @@ int main(int argc, char** argv) {
     if (tpl.empty())
       usage_error("--html: this build has no viewer page (configure with -DCOOPKIN_BUILD_VIEWER=ON, which needs "
                   "nodejs and npm; or set COOPKIN_VIEWER_TEMPLATE to a built coopkin-viewer.html)");
-    if (std::FILE* f = std::fopen(tpl.c_str(), "rb")) std::fclose(f);
-    else usage_error("--html: the viewer page " + tpl + " cannot be read: " + std::strerror(errno));
+    std::FILE* f = std::fopen(tpl.c_str(), "rb");
+    if (!f) usage_error("--html: the viewer page " + tpl + " cannot be read: " + std::strerror(errno));
+    std::string page;
+    char b[65536];
+    for (std::size_t n; (n = std::fread(b, 1, sizeof b, f)) > 0;) page.append(b, n);
+    std::fclose(f);
+    const std::size_t at = page.find(coopkin::replay::template_marker);
+    if (at == std::string::npos || page.find(coopkin::replay::template_marker, at + 1) != std::string::npos)
+      usage_error("--html: " + tpl + " is not a coopkin viewer page (it must hold " +
+                  coopkin::replay::template_marker + " once)");
   }
   if (o.trials > 0) {  // many seeds, one table
     TrialStats stats;

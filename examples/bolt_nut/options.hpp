@@ -93,8 +93,8 @@ void usage() {
       "                    into DIR (with --trials: trials.svg, the histogram of the misalignments)\n"
       "  --replay FILE     write the run as a recording for coopkin's viewer (JSON, docs/viewer.md)\n"
       "  --html FILE       write the viewer page with the recording in it (open it in a browser, no network)\n"
-      "  --replay-rate HZ  frames per simulated second in --replay and --html, in (0, 1000] (default 100; at\n"
-      "                    most one frame per control period: the rate above 1 / --period gives every tick)\n"
+      "  --replay-rate HZ  frames per simulated second in --replay and --html, in (0, 1000] (default 100): a\n"
+      "                    frame every round(1 / (HZ x period)) ticks, at least every tick, and the last tick\n"
       "  --help            this text\n\n"
       "The feed time, feed / feed-speed + 2 ramp, must not exceed %.0f s (the longest stage the program runs).\n"
       "Exit status: 0 assembled; 2 a usage error; 3 not assembled (a jam, too few valid marker frames, a failed\n"
@@ -183,8 +183,10 @@ bool parse(int argc, char** argv, Options& o) {
     }
     else if (a == "--csv") o.csv = next("--csv");
     else if (a == "--svg") o.svg = next("--svg");
-    else if (a == "--replay") o.replay = next("--replay");
-    else if (a == "--html") o.html = next("--html");
+    else if (a == "--replay" || a == "--html") {
+      (a == "--replay" ? o.replay : o.html) = next(a.c_str());
+      if ((a == "--replay" ? o.replay : o.html).empty()) usage_error(a + " needs a file name");
+    }
     else if (a == "--replay-rate") {
       o.replay_hz = num("--replay-rate", kReplayRate);
       replay_rate_given = true;

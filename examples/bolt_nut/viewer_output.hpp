@@ -6,6 +6,7 @@
 /// model, the joint positions the modules reported, the stage, the grasp the cooperation layer held, the measured
 /// and true misalignment; the bolt in the master's tool, the nut in the slave's.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -66,10 +67,13 @@ inline coopkin::replay::Recorder make_recording(const RunResult& r, const Scenar
   return rec;
 }
 
-/// Ticks per frame for a replay at `rate_hz` frames per second of simulated time (at least 1: one per tick).
+/// Ticks per frame for a replay at `rate_hz` frames per second of simulated time: round(1 / (rate_hz dt)), at
+/// least 1 (one frame per tick). A rate so low that no second frame falls in the longest run gives its first and
+/// last tick only.
 inline int replay_every(double rate_hz, double dt) {
   const double every = std::round(1.0 / (rate_hz * dt));
-  return every < 1 ? 1 : static_cast<int>(every);
+  const double most = kMaxStageSeconds * 8 / dt;  // more ticks than any run has
+  return !(every >= 1) ? 1 : every >= most ? static_cast<int>(std::min(most, 2e9)) : static_cast<int>(every);
 }
 
 }  // namespace bolt_nut

@@ -11,6 +11,7 @@
 /// slave tool in the master tool's frame, grasp.hpp). Units: m, rad, s.
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -134,9 +135,11 @@ class Recorder {
 
   /// Record one frame at time t [s]: each arm's q and qdot (arms() order; qdot of size 0 reads as unknown), the
   /// extras. The limit flags come from the arms' limits. False, and nothing recorded (dropped() counts it), when
-  /// the recorder is full, invalid, or a vector has the wrong size. No heap, no exceptions.
+  /// the recorder is full or invalid, a vector has the wrong size, a joint position or t is not finite, or t is
+  /// earlier than the last frame's. No heap, no exceptions (vectors, not expressions: a static_assert says so).
   template <typename Q0, typename D0>
   bool record(double t, const Eigen::MatrixBase<Q0>& q0, const Eigen::MatrixBase<D0>& qdot0, const Extras& x = {}) noexcept {
+    static_assert(readable_in_place<Q0>() && readable_in_place<D0>(), "record() takes vectors: .eval() an expression");
     if (arms_.size() != 1) return drop();
     return record_impl(t, q0, qdot0, q0, qdot0, x);
   }
@@ -144,6 +147,9 @@ class Recorder {
   template <typename Q0, typename D0, typename Q1, typename D1>
   bool record(double t, const Eigen::MatrixBase<Q0>& q0, const Eigen::MatrixBase<D0>& qdot0,
               const Eigen::MatrixBase<Q1>& q1, const Eigen::MatrixBase<D1>& qdot1, const Extras& x = {}) noexcept {
+    static_assert(readable_in_place<Q0>() && readable_in_place<D0>() && readable_in_place<Q1>() &&
+                      readable_in_place<D1>(),
+                  "record() takes vectors: .eval() an expression");
     if (arms_.size() != 2) return drop();
     return record_impl(t, q0, qdot0, q1, qdot1, x);
   }
@@ -191,13 +197,13 @@ class Recorder {
         s += ",\"origin\":";
         pose(s, j.origin());
         s += ",\"axis\":[";
-        for (int c = 0; c < 3; ++c) num(s, j.axis()(c), "%.9g", c > 0);
+        for (int c = 0; c < 3; ++c) num(s, j.axis()(c), 9, c > 0);
         s += "],\"lower\":";
-        num(s, j.limits().lower, "%.9g", false);
+        num(s, j.limits().lower, 9, false);
         s += ",\"upper\":";
-        num(s, j.limits().upper, "%.9g", false);
+        num(s, j.limits().upper, 9, false);
         s += ",\"velocity\":";
-        num(s, j.limits().velocity, "%.9g", false);
+        num(s, j.limits().velocity, 9, false);
         s += '}';
       }
       s += "]}";
@@ -213,7 +219,7 @@ class Recorder {
       s += ",\"arm\":" + std::to_string(p.arm) + ",\"in_tool\":";
       pose(s, p.in_tool);
       s += ",\"size\":[";
-      for (int c = 0; c < 3; ++c) num(s, p.size(c), "%.9g", c > 0);
+      for (int c = 0; c < 3; ++c) num(s, p.size(c), 9, c > 0);
       s += "],\"color\":";
       str(s, p.color);
       s += '}';
@@ -230,17 +236,17 @@ class Recorder {
       if (f) s += ',';
       s += '[';
       std::size_t i = 0;
-      num(s, d[i++], "%.9g", false);     // t
-      num(s, d[i++], "%.0f");            // stage
+      num(s, d[i++], 9, false);     // t
+      num(s, d[i++], 0);            // stage
       for (const Arm& a : arms_) {
         const std::size_t n = a.joints.size();
-        for (std::size_t j = 0; j < n; ++j) num(s, d[i++], "%.7g");  // q
-        for (std::size_t j = 0; j < n; ++j) num(s, d[i++], "%.4g");  // qdot
-        for (std::size_t j = 0; j < n; ++j) num(s, d[i++], "%.0f");  // flags
+        for (std::size_t j = 0; j < n; ++j) num(s, d[i++], 7);  // q
+        for (std::size_t j = 0; j < n; ++j) num(s, d[i++], 4);  // qdot
+        for (std::size_t j = 0; j < n; ++j) num(s, d[i++], 0);  // flags
       }
-      for (int j = 0; j < 7; ++j) num(s, d[i++], "%.7g");  // grasp
-      num(s, d[i++], "%.4g");
-      num(s, d[i++], "%.4g");
+      for (int j = 0; j < 7; ++j) num(s, d[i++], 7);  // grasp
+      num(s, d[i++], 4);
+      num(s, d[i++], 4);
       s += ']';
     }
     s += "]}";
@@ -274,13 +280,15 @@ class Recorder {
   template <typename Q0, typename D0, typename Q1, typename D1>
   bool record_impl(double t, const Eigen::MatrixBase<Q0>& q0, const Eigen::MatrixBase<D0>& qdot0,
                    const Eigen::MatrixBase<Q1>& q1, const Eigen::MatrixBase<D1>& qdot1, const Extras& x) noexcept {
-    if (!valid_ || frames_ >= capacity_) return drop();
+    if (!valid_ || frames_ >= capacity_ || !std::isfinite(t) || (frames_ > 0 && t < last_t_)) return drop();
     const auto n0 = static_cast<Eigen::Index>(arms_[0].joints.size());
     if (q0.size() != n0 || (qdot0.size() != 0 && qdot0.size() != n0)) return drop();
     if (arms_.size() == 2) {
       const auto n1 = static_cast<Eigen::Index>(arms_[1].joints.size());
       if (q1.size() != n1 || (qdot1.size() != 0 && qdot1.size() != n1)) return drop();
+      if (!finite(q1)) return drop();
     }
+    if (!finite(q0)) return drop();
     double* d = &data_[frames_ * stride_];
     std::size_t i = 0;
     d[i++] = t;
@@ -299,7 +307,21 @@ class Recorder {
     d[i++] = x.misalignment;
     d[i++] = x.true_misalignment;
     ++frames_;
+    last_t_ = t;
     return true;
+  }
+
+  template <typename Q>
+  static bool finite(const Eigen::MatrixBase<Q>& q) noexcept {
+    for (Eigen::Index j = 0; j < q.size(); ++j)
+      if (!std::isfinite(static_cast<double>(q(j)))) return false;
+    return true;
+  }
+  /// record() reads its vectors in place: an expression (J * x) would be evaluated once per coefficient, on the
+  /// heap; evaluate it into a vector first.
+  template <typename Q>
+  static constexpr bool readable_in_place() noexcept {
+    return (int(Q::Flags) & Eigen::DirectAccessBit) != 0;
   }
 
   template <typename Q, typename D>
@@ -320,15 +342,18 @@ class Recorder {
     }
   }
 
-  static void num(std::string& s, double v, const char* fmt, bool comma = true) {
+  /// v with `digits` significant digits (printf's %.*g), or an integer when digits is 0 (%.0f); null when not
+  /// finite. std::to_chars: the C locale's digits whatever locale the program set.
+  static void num(std::string& s, double v, int digits, bool comma = true) {
     if (comma) s += ',';
     if (!std::isfinite(v)) {
       s += "null";
       return;
     }
-    char b[40];
-    std::snprintf(b, sizeof b, fmt, v);
-    s += b;
+    char b[400];  // %.0f of 1e308 has 309 digits
+    const std::to_chars_result r = digits > 0 ? std::to_chars(b, b + sizeof b, v, std::chars_format::general, digits)
+                                              : std::to_chars(b, b + sizeof b, v, std::chars_format::fixed, 0);
+    s.append(b, r.ptr);
   }
   static void str(std::string& s, const std::string& v) {
     s += '"';
@@ -349,9 +374,9 @@ class Recorder {
   static void pose(std::string& s, const Pose<double>& T) {
     s += "{\"R\":[";
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) num(s, T.linear()(r, c), "%.12g", r + c > 0);
+      for (int c = 0; c < 3; ++c) num(s, T.linear()(r, c), 12, r + c > 0);
     s += "],\"p\":[";
-    for (int c = 0; c < 3; ++c) num(s, T.translation()(c), "%.12g", c > 0);
+    for (int c = 0; c < 3; ++c) num(s, T.translation()(c), 12, c > 0);
     s += "]}";
   }
   static bool read_file(const std::string& path, std::string& out, std::string& error) {
@@ -392,6 +417,7 @@ class Recorder {
   std::vector<std::string> stages_;
   std::string title_, mode_{"replay"};
   std::size_t capacity_{0}, stride_{0}, frames_{0}, dropped_{0};
+  double last_t_{0};
   std::vector<double> data_;
   bool valid_{true};
 };

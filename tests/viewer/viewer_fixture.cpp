@@ -111,7 +111,8 @@ int cell(const std::string& dir, const std::string& tpl) {
     x.grasp = coopkin::closing_grasp(pair, coopkin::ArmState<double, 6>(qm0), coopkin::ArmState<double, 6>(qs0)).pose();
     x.misalignment = 1e-3 * (1 + std::sin(k * 0.2));
     x.true_misalignment = 1e-3;
-    rec.record(t, qm, dm / 3.0, qs, ds / 3.0, x);
+    const VectorXd qdm = dm / 3.0, qds = ds / 3.0;
+    rec.record(t, qm, qdm, qs, qds, x);
     if (k % 20 == 0) {
       o << (k ? "," : "") << "{\"k\":" << k << ",\"t\":" << t << ",\"arms\":";
       arms_json(o, {{qm, joint_points(pair.master(), Pose<double>::Identity(), qm)},
@@ -140,8 +141,48 @@ int cell(const std::string& dir, const std::string& tpl) {
   v2.replace(v2.find("\"version\":1"), 11, "\"version\":2");
   future.replace(at, marker.size(), v2);
   write(dir + "/badversion.html", future);
-  std::printf("viewer_fixture: %s/cell.html (%zu frames), truncated.html, badversion.html, cell_expected.json\n",
-              dir.c_str(), rec.size());
+  // A run that went wrong at frame 40 (a joint that is not a number, written by another program than Recorder):
+  // the viewer shows frames 0-39. And a part on no arm (index 0.5): refused with a message.
+  std::string bad = json;
+  std::size_t f = bad.find("\"frames\":[");
+  for (int k = 0; k <= 41; ++k) f = bad.find('[', f + 1);  // the frames' array, then frames 0 to 40
+  const std::size_t c1 = bad.find(',', f), c2 = bad.find(',', c1 + 1), c3 = bad.find(',', c2 + 1);
+  bad.replace(c2 + 1, c3 - c2 - 1, "null");  // [t, stage, q_master_1 = null, ...]
+  std::string cut_page = p;
+  cut_page.replace(at, marker.size(), bad);
+  write(dir + "/cut_at_40.html", cut_page);
+  std::string half_arm = json;
+  half_arm.replace(half_arm.find("\"arm\":0"), 7, "\"arm\":0.5");
+  write(dir + "/part_on_no_arm.json", half_arm);
+  // Pose mode with a prismatic joint without limits (the slider shows +-1 m): a 3-joint arm, its expected points.
+  using J = coopkin::Joint<double>;
+  Pose<double> o1 = Pose<double>::Identity(), o2 = Pose<double>::Identity();
+  o1.translation() = Eigen::Vector3d(0, 0, 0.3);
+  o2.translation() = Eigen::Vector3d(0.25, 0, 0);
+  o2.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  ChainXd::Joints js{J::revolute(Pose<double>::Identity(), Eigen::Vector3d::UnitZ(), {-3, 3, 1, 1}),
+                     J::prismatic(o1, Eigen::Vector3d(1, 0, 1).normalized()),
+                     J::revolute(o2, Eigen::Vector3d::UnitY(), {-2, 2, 1, 1})};
+  Pose<double> tool = Pose<double>::Identity();
+  tool.translation() = Eigen::Vector3d(0.1, 0, 0);
+  const ChainXd unlimited(js, tool, {"turn", "slide", "tilt"});
+  coopkin::replay::Recorder pose_rec({coopkin::replay::arm_of("unlimited slide", unlimited)}, 1);
+  pose_rec.set_mode("pose");
+  const VectorXd q0 = VectorXd::Zero(3);
+  pose_rec.record(0.0, q0, VectorXd());
+  const coopkin::replay::WriteResult pw = pose_rec.write_html(dir + "/pose_unlimited.html", tpl);
+  if (!pw.ok) die(pw.error);
+  VectorXd q1(3);
+  q1 << 0.8, 0.6, -0.9;
+  std::ostringstream po;
+  po << "{\"start\":";
+  arms_json(po, {{q0, joint_points(unlimited, Pose<double>::Identity(), q0)}});
+  po << ",\"moved\":";
+  arms_json(po, {{q1, joint_points(unlimited, Pose<double>::Identity(), q1)}});
+  po << ",\"labels\":[\"turn\",\"slide\",\"tilt\",\"base\",\"tool\"]}";
+  write(dir + "/pose_unlimited.json", po.str());
+  std::printf("viewer_fixture: %s/cell.html (%zu frames), truncated.html, badversion.html, cut_at_40.html, "
+              "part_on_no_arm.json, pose_unlimited.html, cell_expected.json\n", dir.c_str(), rec.size());
   return 0;
 }
 

@@ -18,6 +18,15 @@ function checkPose(p, where) {
   if (!p || !Array.isArray(p.R) || p.R.length !== 9 || !Array.isArray(p.p) || p.p.length !== 3)
     fail(`${where}: a pose needs R (9 numbers, row-major) and p (3 numbers)`);
   for (const v of p.R.concat(p.p)) if (!isNum(v)) fail(`${where}: a pose entry is not a finite number (${v})`);
+  const R = p.R;
+  let off = 0;  // |R^T R - I| and det R: a rotation, to 1e-6
+  for (let i = 0; i < 3; ++i)
+    for (let j = 0; j < 3; ++j) {
+      const d = R[i] * R[j] + R[3 + i] * R[3 + j] + R[6 + i] * R[6 + j] - (i === j ? 1 : 0);
+      off = Math.max(off, Math.abs(d));
+    }
+  const det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) + R[2] * (R[3] * R[7] - R[4] * R[6]);
+  if (!(off <= 1e-6) || !(det > 0)) fail(`${where}: R is not a rotation (|R^T R - I| = ${off.toPrecision(2)}, det ${det.toPrecision(3)})`);
 }
 
 function limit(v, fallback) {
@@ -70,28 +79,44 @@ export function parseRecording(text) {
   r.misalignment = offset + 7;
   r.true_misalignment = offset + 8;
   const stride = offset + 9;
-  if (r.stride !== stride) fail(`"stride" is ${r.stride}, but the arms' joints give ${stride} numbers per frame`);
+  if (r.stride !== stride)
+    fail(`"stride" is ${JSON.stringify(r.stride)}, but the arms' joints give ${stride} numbers per frame`);
   if (!Array.isArray(r.frames)) fail('"frames" is missing');
   if (r.frames.length < 1) fail('the recording has no frames');
   if (r.frame_count !== undefined && r.frame_count !== r.frames.length)
-    fail(`"frame_count" says ${r.frame_count} frames, the file holds ${r.frames.length} (truncated?)`);
+    fail(`"frame_count" says ${JSON.stringify(r.frame_count)} frames, the file holds ${r.frames.length} (truncated?)`);
+  r.dropped = Number.isInteger(r.dropped) && r.dropped > 0 ? r.dropped : 0;
+  // Frames are shown up to the first one that cannot be: a run that went wrong is shown until it did.
   let last = -Infinity;
-  r.frames = r.frames.map((f, k) => {
-    if (!Array.isArray(f) || f.length !== stride) fail(`frame ${k}: ${f && f.length} numbers, expected ${stride}`);
-    const g = f.map((v) => (v === null ? NaN : v));
-    if (!g.every((v) => typeof v === 'number')) fail(`frame ${k}: an entry is not a number`);
-    if (!isNum(g[0]) || g[0] < last) fail(`frame ${k}: time ${f[0]} is not finite or runs backwards`);
+  const frames = [];
+  for (let k = 0; k < r.frames.length; ++k) {
+    const f = r.frames[k];
+    let why = null;
+    if (!Array.isArray(f) || f.length !== stride) why = `${f && f.length} numbers, expected ${stride}`;
+    const g = why ? [] : f.map((v) => (v === null ? NaN : v));
+    if (!why && !g.every((v) => typeof v === 'number')) why = 'an entry is not a number';
+    if (!why && (!isNum(g[0]) || g[0] < last)) why = `time ${f[0]} is not finite or runs backwards`;
+    for (const a of why ? [] : r.arms)
+      for (let i = 0; i < a.n && !why; ++i) if (!isNum(g[a.q + i])) why = `${a.name} joint ${i + 1} is not finite`;
+    if (why) {
+      if (k === 0) fail(`frame 0: ${why}`);
+      r.cut = `shown up to frame ${k - 1} of ${r.frames.length}: frame ${k}: ${why}`;
+      break;
+    }
     last = g[0];
-    for (const a of r.arms)
-      for (let i = 0; i < a.n; ++i) if (!isNum(g[a.q + i])) fail(`frame ${k}: ${a.name} joint ${i + 1} is not finite`);
-    return g;
-  });
+    frames.push(g);
+  }
+  r.frames = frames;
   r.stages = Array.isArray(r.stages) ? r.stages.map(String) : [];
   r.parts = Array.isArray(r.parts) ? r.parts : [];
   r.parts.forEach((p, k) => {
-    if (!p || !(p.arm >= 0 && p.arm < r.arms.length)) fail(`part ${k} (${p && p.name}): "arm" must name one of the arms`);
-    checkPose(p.in_tool, `part ${k} (${p.name})`);
-    if (!Array.isArray(p.size) || p.size.length !== 3) fail(`part ${k} (${p.name}): size needs 3 numbers`);
+    const where = `part ${k} (${p && p.name})`;
+    if (!p || !Number.isInteger(p.arm) || !(p.arm >= 0 && p.arm < r.arms.length))
+      fail(`${where}: "arm" must be the index of one of the ${r.arms.length} arms`);
+    checkPose(p.in_tool, where);
+    if (!Array.isArray(p.size) || p.size.length !== 3 || !p.size.every((v) => isNum(v) && v >= 0))
+      fail(`${where}: size needs 3 finite numbers >= 0`);
+    if (!['cylinder', 'hexagon', 'box'].includes(p.shape)) fail(`${where}: shape must be cylinder, hexagon or box`);
   });
   r.mode = r.mode === 'pose' ? 'pose' : 'replay';
   r.duration = r.frames[r.frames.length - 1][0] - r.frames[0][0];

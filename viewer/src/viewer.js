@@ -179,7 +179,7 @@ function partMesh(part) {
 // ---- traces ----
 
 class Trace {
-  constructor(parent, title, series, unit, t, onSeek, log = false) {
+  constructor(parent, title, series, unit, t, onSeek, log = false, signal = undefined) {
     const h = document.createElement('h2');
     h.textContent = title;
     parent.appendChild(h);
@@ -208,7 +208,7 @@ class Trace {
     this.canvas.addEventListener('pointerdown', (e) => {
       const r = this.canvas.getBoundingClientRect();
       onSeek(this.t0 + ((e.clientX - r.left - 34) / (r.width - 40)) * (this.t1 - this.t0));
-    });
+    }, { signal });
     this.cache = null;
   }
 
@@ -287,6 +287,13 @@ class Trace {
 class Viewer {
   constructor(rec) {
     this.rec = rec;
+    this.abort = new AbortController();  // every listener of this viewer: removed by dispose()
+    this.signal = this.abort.signal;
+  }
+
+  /// Build the scene and the controls (dispose() undoes any part of it, also after a failure here).
+  init() {
+    const rec = this.rec;
     const view = $('view');
     this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
     this.renderer.setPixelRatio(window.devicePixelRatio || 1);
@@ -341,6 +348,8 @@ class Viewer {
     this.camera.up.set(0, 0, 1);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.addEventListener('change', () => this.requestRender());
+    if (!Number.isFinite(this.bounds.radius) || !Number.isFinite(this.bounds.center.x + this.bounds.center.y + this.bounds.center.z))
+      throw new RecordingError('the cell has no finite size (a pose, joint value or limit near 1e308?)');
     this.home();
 
     this.time = rec.frames[0][0];
@@ -348,10 +357,24 @@ class Viewer {
     this.speed = 1;
     this.q = rec.arms.map((a) => rec.frames[0].slice(a.q, a.q + a.n));
     this.setupControls();
-    new ResizeObserver(() => this.resize()).observe(view);
+    this.resizer = new ResizeObserver(() => this.resize());
+    this.resizer.observe(view);
     this.resize();
     this.setTime(this.time);
     requestAnimationFrame((t) => this.loop(t));
+  }
+
+  /// Remove everything this viewer added to the page (before another recording is shown).
+  dispose() {
+    this.disposed = true;
+    this.abort.abort();
+    if (this.resizer) this.resizer.disconnect();
+    if (this.controls) this.controls.dispose();
+    if (this.renderer) {
+      this.renderer.dispose();
+      this.renderer.forceContextLoss();  // browsers keep only a few WebGL contexts alive
+    }
+    clearPage();
   }
 
   /// Centre and radius of everything the arms reach in the recording (a sample of frames).
@@ -368,7 +391,11 @@ class Viewer {
         let reach = Math.hypot(...a.tool.p);
         for (const j of a.joints) {
           reach += Math.hypot(...j.origin.p);
-          if (j.type === 'prismatic') reach += Math.max(Math.abs(j.lower), Math.abs(j.upper), 0) || 1;
+          if (j.type === 'prismatic') {  // the sliders' range: the limits, or +-1 m without them
+            const lo = Number.isFinite(j.lower) ? Math.abs(j.lower) : 1;
+            const hi = Number.isFinite(j.upper) ? Math.abs(j.upper) : 1;
+            reach += Math.max(lo, hi);
+          }
         }
         const c = new THREE.Vector3(...a.base.p);
         box.expandByPoint(c.clone().addScalar(reach)).expandByPoint(c.clone().addScalar(-reach));
@@ -406,11 +433,12 @@ class Viewer {
     $('title').textContent = rec.title || 'coopkin viewer';
     document.title = (rec.title || 'coopkin') + ' - coopkin viewer';
     const slider = $('time');
+    const signal = this.signal;
     $('view-cell').addEventListener('click', () => {
       this.home();
       this.requestRender();
-    });
-    $('view-tools').addEventListener('click', () => this.tools());
+    }, { signal });
+    $('view-tools').addEventListener('click', () => this.tools(), { signal });
     if (rec.mode === 'pose') {
       $('controls').style.display = 'none';
       this.jointSliders();
@@ -421,16 +449,16 @@ class Viewer {
         this.playing = false;
         $('play').textContent = 'Play';
         this.setTime(Number(slider.value));
-      });
+      }, { signal });
       $('play').addEventListener('click', () => {
         if (!this.playing && this.time >= rec.frames[rec.frames.length - 1][0]) this.setTime(rec.frames[0][0]);
         this.playing = !this.playing;
         $('play').textContent = this.playing ? 'Pause' : 'Play';
         this.last = undefined;
-      });
+      }, { signal });
       $('speed').addEventListener('change', () => {
         this.speed = Number($('speed').value);
-      });
+      }, { signal });
       this.traces();
     }
   }
@@ -465,7 +493,7 @@ class Viewer {
           this.q[k][i] = Number(input.value);
           show();
           this.pose();
-        });
+        }, { signal: this.signal });
         show();
         row.append(name, input, val);
         box.appendChild(row);
@@ -490,7 +518,7 @@ class Viewer {
       this.traceViews.push(new Trace(box, 'Misalignment', [
         { name: 'measured', color: '#2f6db5', y: mis },
         { name: 'true', color: '#c0562f', y: truth },
-      ], 'mm (log)', t, seek, true));
+      ], 'mm (log)', t, seek, true, this.signal));
     }
     const palette = ['#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd', '#8c564b', '#e377c2', '#7f7f7f'];
     rec.arms.forEach((a) => {
@@ -502,8 +530,9 @@ class Viewer {
           return Number.isFinite(j.velocity) && j.velocity > 0 ? (100 * v) / j.velocity : v;
         }),
       }));
-      const unit = a.joints.every((j) => Number.isFinite(j.velocity) && j.velocity > 0) ? '% of limit' : 'rad/s';
-      this.traceViews.push(new Trace(box, `${a.name} joint speeds`, series, unit, t, seek));
+      const limited = a.joints.filter((j) => Number.isFinite(j.velocity) && j.velocity > 0).length;
+      const unit = limited === a.n ? '% of limit' : limited === 0 ? 'rad/s, m/s' : '% of limit; rad/s, m/s without one';
+      this.traceViews.push(new Trace(box, `${a.name} joint speeds`, series, unit, t, seek, false, this.signal));
     });
   }
 
@@ -516,8 +545,10 @@ class Viewer {
     this.flags = rec.arms.map((a) => f.slice(a.flags, a.flags + a.n).map((v) => (Number.isFinite(v) ? v : 0)));
     $('time').value = String(this.time);
     const stage = f[1];
-    $('stage').textContent = stage >= 0 && stage < rec.stages.length ? `stage: ${rec.stages[stage]}` : '';
-    $('clock').textContent = `t = ${(this.time - rec.frames[0][0]).toFixed(2)} s of ${rec.duration.toFixed(2)} s`;
+    $('stage').textContent = Number.isInteger(stage) && stage >= 0 && stage < rec.stages.length ? `stage: ${rec.stages[stage]}` : '';
+    $('clock').textContent = rec.mode === 'pose' ? '' : `t = ${(this.time - rec.frames[0][0]).toFixed(2)} s of ${rec.duration.toFixed(2)} s` +
+      (rec.dropped > 0 ? ` (${rec.dropped} frames dropped while recording)` : '') +
+      (rec.cut ? ` (${rec.cut})` : '');
     this.pose();
   }
 
@@ -578,6 +609,7 @@ class Viewer {
   }
 
   loop(now) {
+    if (this.disposed) return;
     if (this.playing) {
       if (this.last !== undefined) {
         const end = this.rec.frames[this.rec.frames.length - 1][0];
@@ -597,6 +629,16 @@ class Viewer {
 
 // ---- page start: the embedded recording, or one the user opens ----
 
+/// The page without any viewer: the view holds only the message box, the panels are empty.
+function clearPage() {
+  for (const el of [...$('view').children]) if (el.id !== 'error') el.remove();
+  $('joints').replaceChildren();
+  $('traces').replaceChildren();
+  $('controls').style.display = '';
+  for (const id of ['stage', 'closure', 'clock']) $(id).textContent = '';
+  $('title').textContent = 'coopkin viewer';
+}
+
 function showError(err) {
   const box = $('error');
   box.style.display = 'block';
@@ -609,10 +651,14 @@ function showError(err) {
 }
 
 function start(text) {
+  if (window.coopkinViewer.viewer) window.coopkinViewer.viewer.dispose();  // another recording replaces it
+  window.coopkinViewer = { state: 'loading' };
+  let v;
   try {
     const rec = parseRecording(text);
     $('error').style.display = 'none';
-    const v = new Viewer(rec);
+    v = new Viewer(rec);
+    v.init();
     const api = window.coopkinViewer;
     api.viewer = v;
     api.state = 'ready';
@@ -641,6 +687,8 @@ function start(text) {
     };
     api.background = BACKGROUND;
   } catch (e) {
+    if (v) v.dispose();
+    window.coopkinViewer = { state: 'loading' };
     showError(e);
   }
 }
@@ -651,24 +699,9 @@ const marker = /^\/\*COOPKIN_RECORDING\*\/$/;  // a regular expression: the temp
 $('open').addEventListener('change', (e) => {
   const file = e.target.files && e.target.files[0];
   if (!file) return;
-  file.text().then((t) => {
-    if (!window.coopkinViewer.viewer) {
-      start(t);
-      return;
-    }
-    try {  // a second recording: a fresh page shows it
-      sessionStorage.setItem('coopkin-open', t);
-      window.location.reload();
-    } catch (err) {
-      showError(new RecordingError(`${file.name} is too large to swap in; reload the page and open it again`));
-    }
-  });
+  file.text().then((t) => start(t), (err) => showError(new RecordingError(`${file.name}: ${err.message}`)));
 });
-const reopened = sessionStorage.getItem('coopkin-open');
-if (reopened) {
-  sessionStorage.removeItem('coopkin-open');
-  start(reopened);
-} else if (marker.test(embedded.trim())) {
+if (marker.test(embedded.trim())) {
   window.coopkinViewer.state = 'empty';
   const box = $('error');
   box.style.display = 'block';

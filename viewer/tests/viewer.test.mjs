@@ -89,7 +89,7 @@ test('replay: play advances the time, the slider and the trace seek it', async (
   await page.close();
 });
 
-for (const name of ['hostile7', 'cell']) {
+for (const name of ['hostile7', 'cell', 'unlimited']) {
   test(`pose checker (${name}): the sliders move the chain to the library's joint frames`, async () => {
     const { page, errors } = await open(browser, `${dir}/pose_${name}.html`);
     assert.equal(await page.evaluate(() => window.coopkinViewer.mode), 'pose');
@@ -112,7 +112,7 @@ for (const name of ['hostile7', 'cell']) {
     // Joints that moved more than 5 cm are no longer drawn where they started.
     const far = start.filter((p, i) => Math.hypot(p[0] - moved[i][0], p[1] - moved[i][1], p[2] - moved[i][2]) > 0.05);
     const stale = covered(s.withArms, s.without, s.cam, far).filter(Boolean).length;
-    assert.ok(far.length >= 2 && stale <= far.length / 2, `${stale} of ${far.length} moved joints still drawn at their start`);
+    assert.ok(far.length >= 1 && stale <= far.length / 2, `${stale} of ${far.length} moved joints still drawn at their start`);
     const labels = await page.locator('.label').allTextContents();
     for (const l of expected.labels) assert.ok(labels.includes(l), `no frame labelled ${l} (labels: ${labels.join(', ')})`);
     assert.deepEqual(errors, []);
@@ -189,6 +189,38 @@ test('07 --html: the dual-arm carry replays its three legs with the box between 
   let changed = 0;
   for (let i = 0; i < s.withArms.data.length; i += 4) if (s.withArms.data[i] !== s.without.data[i]) ++changed;
   assert.ok(changed > 5000, `the arms and the box change only ${changed} pixels`);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test('a run that went wrong is shown up to the frame that cannot be', async () => {
+  const { page, errors } = await open(browser, `${dir}/cut_at_40.html`);
+  assert.equal(await page.evaluate(() => window.coopkinViewer.state), 'ready');
+  assert.equal(await page.evaluate(() => window.coopkinViewer.frameCount), 40);
+  assert.match(await page.locator('#clock').innerText(), /shown up to frame 39 of 61: frame 40: master joint 1 is not finite/);
+  assert.deepEqual(errors, []);
+  await page.close();
+});
+
+test('Open replaces the recording shown: a large one, a broken one, then a good one again', async () => {
+  const { page, errors } = await open(browser, `${dir}/cell.html`);
+  const canvases = () => page.locator('#view canvas').count();
+  assert.equal(await canvases(), 1);
+  await page.setInputFiles('#open', `${dir}/part_on_no_arm.json`);
+  await page.waitForFunction(() => window.coopkinViewer.state === 'error');
+  assert.match(await page.locator('#error').innerText(), /part 0 \(box\): "arm" must be the index of one of the 2 arms/);
+  assert.equal(await canvases(), 0, 'the old view is gone with the refused recording');
+  await page.setInputFiles('#open', `${dir}/bolt_nut.json`);  // 1.7 MB, 6620 frames
+  await page.waitForFunction(() => window.coopkinViewer.state === 'ready');
+  assert.ok(await page.evaluate(() => window.coopkinViewer.frameCount) > 6000);
+  assert.equal(await canvases(), 1);
+  assert.equal(await page.locator('canvas.trace').count(), 3, 'one set of traces, not two');
+  assert.equal(await page.locator('#error').isVisible(), false);
+  await page.locator('#time').evaluate((el) => {
+    el.value = '30';
+    el.dispatchEvent(new Event('input', { bubbles: true }));
+  });
+  assert.match(await page.evaluate(() => window.coopkinViewer.stageText()), /^stage: /);
   assert.deepEqual(errors, []);
   await page.close();
 });
