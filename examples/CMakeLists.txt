@@ -1,6 +1,9 @@
 function(coopkin_example name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings)
+  if(COOPKIN_BUILD_TESTS AND TARGET coopkin_instances)  # the test builds: the solves compiled once (header-only
+    target_link_libraries(${name} PRIVATE coopkin_instances)  # otherwise, as a user's first build)
+  endif()
 endfunction()
 # The examples with --html: they fill the viewer page the build made (viewer_page.hpp).
 function(coopkin_viewer_page name)

@@ -12,11 +12,16 @@ function(coopkin_shared_instances name)
   endif()
 endfunction()
 
+# Targets whose flags change the solves' code build their own (EIGEN_RUNTIME_NO_MALLOC, -UNDEBUG).
+set(_own_instances test_no_malloc test_adversarial)
 function(coopkin_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(NOT name IN_LIST _own_instances)  # every GoogleTest target takes the shared instances, but these two
+    coopkin_shared_instances(${name})
+  endif()
 endfunction()
 
 coopkin_test(test_kinematics test_kinematics.cpp)
@@ -210,10 +215,9 @@ endif()
 # ---- Hostile review of issue 11 (branch review): probes against independent references ------------------------------
 coopkin_test(test_review test_review.cpp)
 
-# The test files compiled with the library's usual flags that call the common solves take the shared instances
-# (see coopkin_shared_instances above; test_no_malloc, test_adversarial, no_exceptions and the fuzzers do not).
-foreach(_t test_kinematics test_cooperation test_closure test_solvers test_ik test_rates test_powercube test_urdf test_threads test_workspace
-           test_adjustment test_reference_kdl test_review test_property test_alloc_count test_time_scaling)
+# The other programs compiled with the library's usual flags take the shared instances too (coopkin_test's do;
+# test_no_malloc, test_adversarial, no_exceptions and the fuzzers do not: their flags change the solves' code).
+foreach(_t test_property test_alloc_count)
   if(TARGET ${_t})
     coopkin_shared_instances(${_t})
   endif()
@@ -253,6 +257,7 @@ endif()
 if(TARGET coopkin_viewer AND TARGET coopkin-view AND NOT COOPKIN_SANITIZE)
   add_executable(viewer_fixture viewer/viewer_fixture.cpp)
   target_link_libraries(viewer_fixture PRIVATE coopkin_urdf coopkin_warnings)
+  coopkin_shared_instances(viewer_fixture)
   set(_vdir ${CMAKE_CURRENT_BINARY_DIR}/viewer_fixtures)
   set(_robots ${PROJECT_SOURCE_DIR}/tests/data/robots)
   set(_cell_links --master-base left_base_link --master-tip left_flange --slave-base right_link_0
@@ -307,4 +312,24 @@ endif()
 if(TARGET coopkin_python AND TARGET viewer_fixture)
   set_tests_properties(python_tests PROPERTIES FIXTURES_REQUIRED viewer
     ENVIRONMENT "COOPKIN_VIEWER_FIXTURES=${CMAKE_CURRENT_BINARY_DIR}/viewer_fixtures")
+endif()
+
+# One precompiled header (GoogleTest, Eigen, coopkin.hpp, the test support) for the test programs whose compile
+# flags are the same (the shared instances, no definitions or options of their own): each would parse it again.
+if(TARGET test_kinematics AND COOPKIN_TEST_SHARED_INSTANCES)
+  target_precompile_headers(test_kinematics PRIVATE <gtest/gtest.h> <Eigen/Dense> <coopkin/coopkin.hpp>
+                            "${CMAKE_CURRENT_SOURCE_DIR}/support.hpp" "${CMAKE_CURRENT_SOURCE_DIR}/robots.hpp")
+  get_directory_property(_all_targets BUILDSYSTEM_TARGETS)
+  foreach(_t ${_all_targets})
+    get_target_property(_type ${_t} TYPE)
+    get_target_property(_libs ${_t} LINK_LIBRARIES)
+    if(NOT _t STREQUAL test_kinematics AND _type STREQUAL EXECUTABLE AND _t MATCHES "^test_" AND
+       "GTest::gtest_main" IN_LIST _libs AND "coopkin::instances" IN_LIST _libs)
+      get_target_property(_defs ${_t} COMPILE_DEFINITIONS)
+      get_target_property(_opts ${_t} COMPILE_OPTIONS)
+      if(NOT _defs AND NOT _opts)
+        target_precompile_headers(${_t} REUSE_FROM test_kinematics)
+      endif()
+    endif()
+  endforeach()
 endif()
