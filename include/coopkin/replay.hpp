@@ -39,7 +39,8 @@ struct Arm {
   std::vector<Joint<double>> joints;                 ///< as Chain::joints()
   std::vector<std::string> joint_names;              ///< one per joint (empty: j1, j2, ...)
   std::vector<std::string> frame_labels;             ///< label of each joint frame (e.g. its URDF child link)
-  std::string base_label{"base"}, tool_label{"tool"};  ///< labels of the base and tool frames
+  std::string base_label{"base"};                    ///< label of the base frame
+  std::string tool_label{"tool"};                    ///< label of the tool frame
   Pose<double> tool{Pose<double>::Identity()};       ///< last joint frame -> tool frame
 };
 
@@ -94,8 +95,8 @@ enum LimitFlag : int {
 
 /// Result of writing a file: ok, or the reason (the file name and the C library's message).
 struct WriteResult {
-  bool ok{false};
-  std::string error;
+  bool ok{false};        ///< the whole file was written and closed
+  std::string error;     ///< empty when ok: "<file>: <reason>"
   std::size_t bytes{0};  ///< bytes written
 };
 
@@ -154,7 +155,7 @@ class Recorder {
     return record_impl(t, q0, qdot0, q1, qdot1, x);
   }
 
-  const std::vector<Arm>& arms() const noexcept { return arms_; }
+  const std::vector<Arm>& arms() const noexcept { return arms_; }  ///< the arms, master first
   std::size_t size() const noexcept { return frames_; }          ///< frames recorded
   std::size_t capacity() const noexcept { return capacity_; }    ///< frames it has room for
   std::size_t dropped() const noexcept { return dropped_; }      ///< record() calls refused
