@@ -16,37 +16,15 @@
 #include <coopkin/coopkin.hpp>
 #include <coopkin/replay.hpp>
 
+#include "replay_frames.hpp"
+
 namespace {
 
 using namespace coopkin;
 using replay::Recorder;
 
 /// The numbers of each frame of a recording (null as NaN), read back from its text.
-std::vector<std::vector<double>> frames_of(const std::string& j) {
-  std::vector<std::vector<double>> out;
-  std::size_t i = j.find("\"frames\":[");
-  if (i == std::string::npos) return out;
-  i += 10;
-  while (i < j.size() && j[i] == '[') {
-    ++i;
-    std::vector<double> f;
-    while (j[i] != ']') {
-      if (j.compare(i, 4, "null") == 0) {
-        f.push_back(std::nan(""));
-        i += 4;
-      } else {
-        char* end = nullptr;
-        f.push_back(std::strtod(j.c_str() + i, &end));
-        i = static_cast<std::size_t>(end - j.c_str());
-      }
-      if (j[i] == ',') ++i;
-    }
-    ++i;
-    out.push_back(f);
-    if (j[i] == ',') ++i;
-  }
-  return out;
-}
+std::vector<std::vector<double>> frames_of(const std::string& j) { return test::recording_frames(j); }
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -18,6 +18,8 @@
 #include <coopkin/replay.hpp>
 #include <coopkin/urdf.hpp>
 
+#include "../replay_frames.hpp"
+
 namespace {
 
 using coopkin::ChainXd;
@@ -248,28 +250,7 @@ int replay(const std::string& path, const std::string& out) {
   std::stringstream ss;
   ss << in.rdbuf();
   const std::string s = ss.str();
-  std::size_t i = s.find("\"frames\":[");
-  if (i == std::string::npos) die(path + ": no frames");
-  i += 10;
-  std::vector<std::vector<double>> frames;
-  while (i < s.size() && s[i] == '[') {
-    std::vector<double> f;
-    ++i;
-    while (s[i] != ']') {
-      if (s.compare(i, 4, "null") == 0) {
-        f.push_back(NAN);
-        i += 4;
-      } else {
-        char* end = nullptr;
-        f.push_back(std::strtod(s.c_str() + i, &end));
-        i = static_cast<std::size_t>(end - s.c_str());
-      }
-      if (s[i] == ',') ++i;
-    }
-    ++i;
-    frames.push_back(f);
-    if (s[i] == ',') ++i;
-  }
+  const std::vector<std::vector<double>> frames = coopkin::test::recording_frames(s);
   if (frames.empty() || frames[0].size() != 2 + 36 + 9) die(path + ": not a recording of a 6+6 cell");
   const auto pair = coopkin::models::powercube_cell<double>();
   std::ostringstream o;
