@@ -378,6 +378,74 @@ void BM_latency(benchmark::State& state) {
   }
 }
 
+/// options.hold_limits (SNS) on a redundant slave (UR5e master, iiwa14 slave), double: the plain solve, then holding
+/// the limits on the same inputs where no limit is active (the boxes and one check), where joints saturate and the
+/// task stays whole (a factorisation per saturated set) and where the task must be scaled (the set search ends in a
+/// restore). Arg: 0 plain, 1 hold / none active, 2 hold / saturated, whole task, 3 hold / scaled.
+struct HoldInputs {
+  CooperativePair<double, 6, 7> pair;
+  std::vector<ArmState<double, 6>> master[4];
+  std::vector<ArmState<double, 7>> slave[4];
+  std::vector<Grasp<double>> grasp[4];
+  HoldInputs() : pair(test::robots::ur5e<double>(), test::robots::iiwa14<double>(), Pose<double>::Identity()) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-1, 1);
+    CooperationOptions<double> plain, hold;
+    hold.hold_limits = true;
+    for (int tries = 0; tries < 200000; ++tries) {
+      Eigen::Matrix<double, 6, 1> qm, qdm;
+      Eigen::Matrix<double, 7, 1> qs;
+      for (int i = 0; i < 6; ++i) {
+        qm(i) = 1.5 * u(rng);
+        qdm(i) = 1.2 * u(rng);
+      }
+      for (int i = 0; i < 7; ++i) qs(i) = 1.6 * u(rng);
+      const ArmState<double, 6> m(qm, qdm, Eigen::Matrix<double, 6, 1>::Zero());
+      const ArmState<double, 7> s(qs, Eigen::Matrix<double, 7, 1>::Zero());
+      const Grasp<double> g = closing_grasp(pair, ArmState<double, 6>(qm), ArmState<double, 7>(qs));
+      const auto a = slave_velocity(pair, m, s, g, plain);
+      if (a.status != Status::ok) continue;
+      const auto b = slave_velocity(pair, m, s, g, hold);
+      int kind = -1;
+      if (a.limits.none()) kind = 1;
+      else if (b.diagnostics.task_scale == 1) kind = 2;
+      else kind = 3;
+      auto& v = master[kind];
+      if (v.size() >= 64) continue;
+      v.push_back(m);
+      slave[kind].push_back(s);
+      grasp[kind].push_back(g);
+      if (kind == 1) {
+        master[0].push_back(m);
+        slave[0].push_back(s);
+        grasp[0].push_back(g);
+      }
+      if (master[1].size() >= 64 && master[2].size() >= 64 && master[3].size() >= 64) break;
+    }
+  }
+  static const HoldInputs& get() {
+    static const HoldInputs in;
+    return in;
+  }
+};
+void BM_slave_velocity_hold_limits(benchmark::State& state) {
+  const auto& in = HoldInputs::get();
+  const int kind = static_cast<int>(state.range(0));
+  CooperationOptions<double> o;
+  o.hold_limits = kind != 0;
+  const std::size_t n = in.master[kind].size();
+  if (n == 0) {
+    state.SkipWithError("no input of this kind found");
+    return;
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(slave_velocity(in.pair, in.master[kind][k], in.slave[kind][k], in.grasp[kind][k], o));
+    k = (k + 1) % n;
+  }
+}
+BENCHMARK(BM_slave_velocity_hold_limits)->Arg(0)->Arg(1)->Arg(2)->Arg(3);
+
 #define COOPKIN_BENCH(fn)                                 \
   BENCHMARK_TEMPLATE(fn, double)->Name(#fn "/double");   \
   BENCHMARK_TEMPLATE(fn, float)->Name(#fn "/float");

@@ -153,6 +153,12 @@ void run() {
   const ArmState<S, 6> ms(qm, qd, qdd), ss(qs, qd), ssing(qsing, qd);
   expect_no_alloc<S>("slave_rates", [&] { sink += slave_rates(cell, ms, ss, g, co).qddot.sum(); });
   expect_no_alloc<S>("slave_rates (singular)", [&] { sink += slave_rates(cell, ms, ssing, g, co).qddot.sum(); });
+  {
+    CooperationOptions<S> hold = co;
+    hold.hold_limits = true;
+    const ArmState<S, 6> fast(qm, Q::Constant(S(4)), Q::Constant(S(2)));
+    expect_no_alloc<S>("slave_rates, hold_limits (task scaled)", [&] { sink += slave_rates(cell, fast, ss, g, hold).qdot.sum(); });
+  }
   expect_no_alloc<S>("slave_time_scaling", [&] { sink += slave_time_scaling(cell, ms, ArmState(qs), g, S(0.7), co).max_scale; });
   expect_no_alloc<S>("slave_time_scaling (singular)",
                      [&] { sink += slave_time_scaling(cell, ms, ArmState(qsing), g, S(0.7), co).qdot_nominal.sum(); });
@@ -287,6 +293,16 @@ void run_dynamic() {
   count("SlaveSolver::rates, SVD path", [&] { sink += slave.rates(ms, ss, g, svd).qdot.sum(); });
   count("SlaveSolver::velocity", [&] { sink += slave.velocity(ms, ss, g, avoid).qdot.sum(); });
   count("SlaveSolver::acceleration", [&] { sink += slave.acceleration(ms, ss, g, svd).qddot.sum(); });
+  // Holding the limits with joints saturating (a master fast enough to break the slave's speed limits).
+  CooperationOptions<S> hold = avoid;
+  hold.hold_limits = true;
+  const ArmState<S, X> fast_m(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(2.5)), Eigen::Matrix<S, X, 1>::Constant(6, S(3)));
+  count("SlaveSolver::rates, hold_limits", [&] { sink += slave.rates(fast_m, ss, g, hold).qddot.sum(); });
+  count("SlaveSolver::acceleration, hold_limits", [&] { sink += slave.acceleration(fast_m, ss, g, hold).qddot.sum(); });
+  if (!slave.rates(fast_m, ss, g, avoid).limits.any()) {
+    ++failures;
+    std::printf("FAILED the hold_limits case breaks no limit unconstrained <%s>\n", scalar);
+  }
   if (slave.rates(ms, ss, g, svd).status != Status::damped && slave.rates(ms, ss, g, svd).status != Status::singular) {
     ++failures;
     std::printf("FAILED SVD path not taken <%s>\n", scalar);
@@ -332,6 +348,7 @@ void run_dynamic() {
   SlaveSolver<S, X, X> long_slave(long_pair);
   count("SlaveSolver::rates, 40 joints", [&] { sink += long_slave.rates(ms, s40, g40, avoid).qdot.sum(); });
   count("SlaveSolver::rates, 40 joints, SVD path", [&] { sink += long_slave.rates(ms, s40, g40, svd).qdot.sum(); });
+  count("SlaveSolver::rates, 40 joints, hold_limits", [&] { sink += long_slave.rates(fast_m, s40, g40, hold).qdot.sum(); });
   if (!(sink == sink)) std::printf("(sink NaN)\n");
   std::printf("run-time sizes <%s>: %d solver calls counted\n", scalar, calls);
 }

@@ -187,9 +187,13 @@ TYPED_TEST(NoMalloc, RunTimeSizesThroughSolvers) {
   DualTaskSolver<S, X, X> dual(pair);
   RmrcSolver<S, X> rmrc(pair.slave());
   IkSolver<S, X> ik(pair.slave());
+  CooperationOptions<S> hold = avoid;  // joints saturating: a master that breaks the slave's speed limits
+  hold.hold_limits = true;
+  const ArmState<S, X> fast(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(2.5)), Eigen::Matrix<S, X, 1>::Constant(6, S(3)));
   S sink = 0;
   Eigen::internal::set_is_malloc_allowed(false);
   for (int rep = 0; rep < 3; ++rep) {
+    sink += slave.rates(fast, ss, g, hold).qddot.sum() + slave.acceleration(fast, ss, g, hold).qddot.sum();
     sink += slave.rates(ms, ss, g, avoid).qddot.sum() + slave.rates(ms, ss, g, svd).qdot.sum();
     sink += slave.velocity(ms, ss, g, svd).qdot.sum() + slave.acceleration(ms, ss, g, avoid).qddot.sum();
     sink += dual.rates(ms, ss, cmd, dopt).slave.qdot.sum() + dual.rates(ms, ss, cmd, dsvd).master.qddot.sum();

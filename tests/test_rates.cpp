@@ -330,6 +330,46 @@ TEST(SphericalWrist, DetectedWhenTheLastThreeAxesMeet) {
   }
 }
 
+/// A wrist whose third axis misses the centre by less than the detection tolerance (0.4 nm in double, 4 um in
+/// float) is still detected as spherical, but the block inverse drops a block that is not zero: the fast path must
+/// check its answer and fall back, so that `ok` stays exact to rounding (it answered 1.5e-9 relative before).
+template <typename S>
+double near_spherical_wrist_residual(double offset) {
+  const auto arm = skew_spherical_wrist<S>(offset);
+  EXPECT_TRUE(arm.has_spherical_wrist()) << offset;
+  if (!arm.has_spherical_wrist()) return 1.0;
+  std::mt19937 rng(41);
+  double worst = 0;
+  int ok = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const Vec6<S> q = random_q(arm, rng, 0.0);
+    const auto fj = pose_and_jacobian(arm, q);
+    const Vec3<S> r = fj.pose.linear() * arm.wrist_center_in_tool();
+    detail::DampedInverse<S, 6> inv;
+    if (inv.compute(fj.jacobian, DampingOptions<S>{}, &r) != Status::ok) continue;
+    ++ok;
+    const Vec6<S> b = random_vec<S, 6>(6, rng, 1.0);
+    Vec6<S> x;
+    inv.solve(b, x);
+    worst = std::max(worst, rel_diff(fj.jacobian * x, b));
+  }
+  std::printf("[ spherical wrist ] %s, axis %.0e m off the centre: %d ok solves, worst |J x - b| / |b| %.1e\n",
+              std::is_same<S, double>::value ? "double" : "float", offset, ok, worst);
+  EXPECT_GT(ok, 1000);
+  return worst;
+}
+
+TEST(SphericalWrist, NearSphericalWristIsExactToRounding) {
+  // As exact as the truly spherical wrist's fast path (measured: double 2.2e-14 and 3.3e-14, float 2.2e-5 and
+  // 2.4e-5), not the dropped block's 1.5e-9 (double) or 1.5e-5 (float) on top.
+  const double d0 = near_spherical_wrist_residual<double>(0.0), d1 = near_spherical_wrist_residual<double>(4e-10);
+  const double f0 = near_spherical_wrist_residual<float>(0.0), f1 = near_spherical_wrist_residual<float>(4e-6);
+  EXPECT_LE(d0, 1e-13);
+  EXPECT_LE(d1, 2 * d0);
+  EXPECT_LE(f0, 1e-4);
+  EXPECT_LE(f1, 2 * f0);
+}
+
 TEST(SphericalWrist, BlockInverseIsTheGeneralInverse) {
   expect_block_inverse_matches_gauss_jordan(models::powercube6<double>(), 31, 20000);
   expect_block_inverse_matches_gauss_jordan(skew_spherical_wrist<double>(0.0), 32, 20000);

@@ -5,6 +5,7 @@
 // forced limit breach worse), and bad options and limits get a status or a documented cap.
 #include <cstdio>
 
+#include "redundant_plans.hpp"
 #include "robots.hpp"
 #include "support.hpp"
 
@@ -14,41 +15,6 @@ namespace {
 
 using V6 = Eigen::Matrix<double, 6, 1>;
 using V7 = Eigen::Matrix<double, 7, 1>;
-
-/// A smooth master plan: q(t) = q0 + amp sin(freq t + phase).
-struct Plan {
-  V6 q0, amp, freq, phase;
-  V6 q(double t) const { return q0 + amp.cwiseProduct((freq * t + phase).array().sin().matrix()); }
-  V6 qd(double t) const { return amp.cwiseProduct(freq).cwiseProduct((freq * t + phase).array().cos().matrix()); }
-  V6 qdd(double t) const {
-    return -amp.cwiseProduct(freq).cwiseProduct(freq).cwiseProduct((freq * t + phase).array().sin().matrix());
-  }
-  ArmState<double, 6> state(double t) const { return ArmState<double, 6>(q(t), qd(t), qdd(t)); }
-};
-
-double uniform(std::mt19937_64& rng, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
-
-template <int N>
-Eigen::Matrix<double, N, 1> mid_range_q(const Chain<double, N>& c, std::mt19937_64& rng, double fraction) {
-  Eigen::Matrix<double, N, 1> q(c.size());
-  for (int i = 0; i < c.size(); ++i) {
-    const auto& l = c.joint(i).limits();
-    const double m = 0.5 * (l.lower + l.upper), h = 0.5 * (l.upper - l.lower) * fraction;
-    q(i) = uniform(rng, m - h, m + h);
-  }
-  return q;
-}
-
-Plan random_plan(std::mt19937_64& rng, const Chain<double, 6>& master, double amp) {
-  Plan p;
-  p.q0 = mid_range_q(master, rng, 0.5);
-  for (int i = 0; i < 6; ++i) {
-    p.amp(i) = uniform(rng, 0.3, 1.0) * amp;
-    p.freq(i) = uniform(rng, 0.2, 0.6);
-    p.phase(i) = uniform(rng, -M_PI, M_PI);
-  }
-  return p;
-}
 
 /// A pair closed at t = 0: the slave base is placed so that the chain is closed with slave joints qs0 and a grasp
 /// 0.1 m along Z_T2 (eq 7).

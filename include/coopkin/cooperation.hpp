@@ -20,6 +20,7 @@
 #include "damping.hpp"
 #include "detail/chain_pass.hpp"
 #include "detail/dls.hpp"
+#include "detail/saturation.hpp"
 #include "detail/so3.hpp"
 #include "grasp.hpp"
 #include "ik.hpp"
@@ -65,6 +66,16 @@ struct CooperationOptions {
   /// q_i + qdot_i h + qddot_i h^2 / 2 does, or |qdot_i + qddot_i h| exceeds the speed limit. 0 checks the current
   /// state only. Set it to the time your controller needs to stop or react (one or a few ticks).
   Scalar limit_horizon{Scalar(0.1)};
+  /// Hold the limits as constraints (Saturation in the Null Space, docs/math.md "Limits held as constraints"):
+  /// a slave joint whose rate would break a limit the flags test is saturated on it, and the task is met with the
+  /// other joints; when no set of joints meets it, the demanded tool motion is scaled down, and
+  /// diagnostics.task_scale (acceleration_task_scale) says by how much (the result is then not ok(): run the plan
+  /// that much slower, time_scaling.hpp). Velocity boxes: the speed limit, q + qdot limit_horizon in range, and the
+  /// braking distance qdot^2 / (2 acceleration) to either limit; acceleration boxes: the acceleration flags' tests.
+  /// In slave_rates the acceleration keeps the velocity's saturated joints (it is the time derivative of that
+  /// velocity solution) and saturates more only where an acceleration box needs it. A 6-joint slave has no
+  /// freedom: the task is scaled. Off (the default): limits are only reported.
+  bool hold_limits{false};
   /// Secondary objective of a redundant slave (N > 6), in the null space of J_s (redundancy.hpp): the task is
   /// unchanged, velocity and acceleration stay consistent. Ignored for 6-joint slaves (no null space).
   NullSpaceOptions<Scalar> null_space{};
@@ -93,8 +104,9 @@ struct VelocityResult {
   /// The configuration closes the chain within options.closure_tolerance (by diagnostics.closure_position and
   /// closure_rotation); false also when the inputs were refused before the tool poses were formed.
   bool closed{false};
-  /// The solution may be commanded as is: usable(status), no limit flag, and the chain closed.
-  bool ok() const noexcept { return usable(status) && limits.none() && closed; }
+  /// The solution may be commanded as is: usable(status), no limit flag, the chain closed, and the whole task
+  /// (diagnostics.task_scale = 1; below 1 only with options.hold_limits).
+  bool ok() const noexcept { return usable(status) && limits.none() && closed && diagnostics.task_scale == Scalar(1); }
 };
 
 /// Result of slave_acceleration: `status` as VelocityResult; `limits` per joint: Limit::acceleration (|qddot_i|
@@ -109,8 +121,9 @@ struct AccelerationResult {
   /// The configuration closes the chain within options.closure_tolerance (by diagnostics.closure_position and
   /// closure_rotation); false also when the inputs were refused before the tool poses were formed.
   bool closed{false};
-  /// The solution may be commanded as is: usable(status), no limit flag, and the chain closed.
-  bool ok() const noexcept { return usable(status) && limits.none() && closed; }
+  /// The solution may be commanded as is: usable(status), no limit flag, the chain closed, and the whole task
+  /// (diagnostics.task_scale = 1; below 1 only with options.hold_limits).
+  bool ok() const noexcept { return usable(status) && limits.none() && closed && diagnostics.task_scale == Scalar(1); }
 };
 
 /// Result of slave_rates: this tick's slave velocity and acceleration from one factorisation of J_s.
@@ -128,8 +141,12 @@ struct SlaveRatesResult {
   /// The configuration closes the chain within options.closure_tolerance (by diagnostics.closure_position and
   /// closure_rotation); false also when the inputs were refused before the tool poses were formed.
   bool closed{false};
-  /// Both rates may be commanded as they are: usable(status), no limit flag, and the chain closed.
-  bool ok() const noexcept { return usable(status) && limits.none() && closed; }
+  /// Both rates may be commanded as they are: usable(status), no limit flag, the chain closed, and both levels'
+  /// whole task (diagnostics.task_scale = acceleration_task_scale = 1; below 1 only with options.hold_limits).
+  bool ok() const noexcept {
+    return usable(status) && limits.none() && closed && diagnostics.task_scale == Scalar(1) &&
+           diagnostics.acceleration_task_scale == Scalar(1);
+  }
 };
 
 /// The 0.2 name of SlaveRatesResult.
@@ -226,8 +243,11 @@ struct SlaveScratch {
   PassOut<Scalar, NS> s;
   DampedInverse<Scalar, NS> inv;
   JointVector<Scalar, NS> z, zd, u, v, Pu;  ///< null-space velocity, its rate, and work vectors (N > 6)
+  SaturationScratch<Scalar, NS> sat;        ///< options.hold_limits
+  JointVector<Scalar, NS> dlo, dhi;         ///< hold_limits: time derivatives of the velocity boxes' sides
   /// Size every buffer for nm master and ns slave joints (allocates; a no-op for fixed sizes).
   void reserve(Eigen::Index nm, Eigen::Index ns) {
+    sat.reserve(ns);
     if constexpr (NM == Eigen::Dynamic) {
       m.J.resize(6, nm);
       m.Jd.resize(6, nm);
@@ -236,10 +256,135 @@ struct SlaveScratch {
       s.J.resize(6, ns);
       s.Jd.resize(6, ns);
       inv.reserve(ns);
-      for (JointVector<Scalar, NS>* x : {&z, &zd, &u, &v, &Pu}) x->resize(ns);
+      for (JointVector<Scalar, NS>* x : {&z, &zd, &u, &v, &Pu, &dlo, &dhi}) x->resize(ns);
     }
   }
 };
+
+/// options.hold_limits: the levels of solve_slave by Saturation in the Null Space (detail/saturation.hpp,
+/// docs/math.md "Limits held as constraints"). Velocity: J x = s twist1 + (bv - twist1) in the velocity boxes.
+/// Acceleration: J x = s (s_v a_task) + rest in the acceleration boxes, seeded (both levels) with the velocity's
+/// saturated joints at their box side's time derivative, so that qddot is the time derivative of qdot while the
+/// set holds. st: the factorisation of J with every joint free on entry, the worst level's on return. False when a
+/// solution is not finite.
+template <bool Vel, bool Acc, typename Scalar, int NM, int NS, typename Project>
+bool hold_limits_solve(const Chain<Scalar, NS>& chain, const Eigen::Ref<const JointVector<Scalar, NS>>& q,
+                       const Eigen::Ref<const JointVector<Scalar, NS>>& qd, const CooperationOptions<Scalar>& o,
+                       const PassOut<Scalar, NS>& s, DampedInverse<Scalar, NS>& inv, Status& st, bool& has_null,
+                       Project&& project_out, const Vector6<Scalar>& twist1, const Vector6<Scalar>& bv,
+                       const Vector6<Scalar>& a_task, const Vector6<Scalar>& ba, SlaveOutputs<Scalar, NS>& out,
+                       SlaveScratch<Scalar, NM, NS>& ws) noexcept {
+  using std::abs;
+  const Eigen::Index n = chain.size();
+  const Scalar h = o.limit_horizon;
+  SaturationScratch<Scalar, NS>& w = ws.sat;
+  const Status st_all = st;
+  bool finite = true;
+  [[maybe_unused]] Status st_vel = Status::ok;
+  if constexpr (Vel) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const JointLimits<Scalar>& l = chain.joint(static_cast<int>(i)).limits();
+      int klo = 0, khi = 0;
+      const RateBox<Scalar> b = velocity_box(l, q(i), h, &klo, &khi);
+      w.lo(i) = b.lo;
+      w.hi(i) = b.hi;
+      if constexpr (Acc) {  // d/dt of each side along qd: the speed 0, the look-ahead -qd/h, braking -a qd/|side|
+        auto rate = [&](int kind, Scalar side) {
+          if (kind == 1) return -qd(i) / h;
+          if (kind == 2 && side != Scalar(0)) return -l.acceleration * qd(i) / abs(side);
+          return Scalar(0);
+        };
+        ws.dlo(i) = b.lo == b.hi ? Scalar(0) : rate(klo, b.lo);
+        ws.dhi(i) = b.lo == b.hi ? Scalar(0) : rate(khi, b.hi);
+      }
+    }
+    const Vector6<Scalar> rest = bv - twist1;  // the feedback (pose_gain), not scaled
+    auto null_velocity = [&](JointVector<Scalar, NS>& u) {
+      if constexpr (NS != 6) {
+        if (has_null) {
+          u = ws.z.cwiseProduct(w.free);
+          project_out(u);
+        }
+      }
+    };
+    w.release_all(n);
+    st_vel = hold(s.J, inv, st_all, o.damping, twist1, rest, null_velocity, w, out.qdot,
+                      out.diagnostics.task_scale);
+    // The null-space velocity is below the task: when it costs task (its self-motion drives joints into boxes the
+    // task then cannot keep), solve again without it, and keep it only if that is no better.
+    if (has_null && out.diagnostics.task_scale < Scalar(1)) {
+      const Scalar with_null = out.diagnostics.task_scale;
+      has_null = false;
+      w.release_all(n);
+      st_vel = hold(s.J, inv, inv.compute(s.J, o.damping), o.damping, twist1, rest, null_velocity, w, out.qdot,
+                        out.diagnostics.task_scale);
+      if (!(out.diagnostics.task_scale > with_null)) {
+        has_null = true;
+        w.release_all(n);
+        st_vel = hold(s.J, inv, inv.compute(s.J, o.damping), o.damping, twist1, rest, null_velocity, w,
+                          out.qdot, out.diagnostics.task_scale);
+      }
+    }
+    st = st_vel;
+    out.diagnostics.residual_norm = safe_norm(s.J.lazyProduct(out.qdot) - (out.diagnostics.task_scale * twist1 + rest));
+    if (!all_finite(out.qdot)) {
+      out.qdot.setZero();
+      finite = false;
+    }
+  }
+  if constexpr (Acc) {
+    Scalar sv = Scalar(1);
+    if constexpr (Vel) {
+      sv = out.diagnostics.task_scale;
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (w.free(i) == Scalar(0)) w.fixed(i) = w.fixed(i) == w.hi(i) ? ws.dhi(i) : ws.dlo(i);
+    } else {
+      w.release_all(n);
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {
+      // slave_rates: the velocity level holds speed and position each tick, the acceleration its own limit.
+      const JointLimits<Scalar>& l = chain.joint(static_cast<int>(i)).limits();
+      RateBox<Scalar> b = Vel ? RateBox<Scalar>{-l.acceleration, l.acceleration} : acceleration_box(l, q(i), qd(i), h);
+      if constexpr (Vel) {  // a free joint on a side of its velocity box may not leave it: qddot within that side's rate
+        const Scalar on = Scalar(64) * Constants<Scalar>::epsilon() * std::max(Scalar(1), abs(out.qdot(i)));
+        if (w.free(i) != Scalar(0) && out.qdot(i) >= w.hi(i) - on) b.hi = std::max(b.lo, std::min(b.hi, ws.dhi(i)));
+        if (w.free(i) != Scalar(0) && out.qdot(i) <= w.lo(i) + on) b.lo = std::min(b.hi, std::max(b.lo, ws.dlo(i)));
+      }
+      w.lo(i) = b.lo;
+      w.hi(i) = b.hi;
+      if (w.free(i) == Scalar(0)) w.fixed(i) = std::min(std::max(w.fixed(i), b.lo), b.hi);
+    }
+    const Vector6<Scalar> t = sv * a_task;
+    // ba = a_task + stiffness - bias + damping (twist1 - J qds); the damping's feed-forward is the scaled twist.
+    Vector6<Scalar> rest = ba - a_task;
+    if (sv != Scalar(1)) rest -= (Scalar(1) - sv) * o.accel_damping * twist1;
+    auto null_acceleration = [&](JointVector<Scalar, NS>& u) {
+      if constexpr (NS != 6) {
+        if (n > 6) {  // the consistent term of the free joints (docs/math.md, "Redundant slaves")
+          JointVector<Scalar, NS>& v = ws.v;
+          v = qd;
+          if (has_null) v -= ws.z;
+          v.array() *= w.free.array();
+          const Vector6<Scalar> y = inv.solve_transpose(v);
+          u.noalias() = s.Jd.transpose().lazyProduct(y);
+          if (has_null) u += ws.zd;
+          u.array() *= w.free.array();
+          project_out(u);
+        }
+      }
+    };
+    Scalar& scale = Vel ? out.diagnostics.acceleration_task_scale : out.diagnostics.task_scale;
+    Scalar& r = Vel ? out.acceleration_residual : out.diagnostics.residual_norm;
+    const Status st_acc = hold(s.J, inv, st_all, o.damping, t, rest, null_acceleration, w, out.qddot, scale);
+    st = Vel ? worst(st_vel, st_acc) : st_acc;
+    r = safe_norm(s.J.lazyProduct(out.qddot) - (scale * t + rest));
+    if (!all_finite(out.qddot)) {
+      out.qddot.setZero();
+      finite = false;
+    }
+  }
+  return finite;
+}
 
 /// The one implementation of eqs 11-13 behind slave_velocity, slave_acceleration and slave_rates: one validation,
 /// one master pass, one slave pass, one factorisation of J_s, the frame change into O1 and the overflow checks.
@@ -306,7 +451,7 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
     if (want_residual) e = pose_difference<Scalar>(R1, p1, R_target, p_target);
   }
   const Vector6<Scalar> twist1 = to_slave_base<Scalar>(Rb, twist);  // demanded slave twist, O1 coordinates
-  Vector6<Scalar> bv = twist1, ba = Vector6<Scalar>::Zero();
+  Vector6<Scalar> bv = twist1, ba = Vector6<Scalar>::Zero(), a_task = Vector6<Scalar>::Zero();
   if constexpr (vel) {
     if (o.pose_gain != Scalar(0)) bv += o.pose_gain * to_slave_base<Scalar>(Rb, e);
   }
@@ -317,6 +462,7 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
     a.template head<3>() =
         a2 + alpha2.cross(w) + omega2.cross(omega2.cross(w)) + Scalar(2) * omega2.cross(wd) + m.R * g.r_ddot;
     a.template tail<3>() = alpha2 + g.theta_ddot * o2 + g.theta_dot * omega2.cross(o2);
+    if (o.hold_limits) a_task = to_slave_base<Scalar>(Rb, a);  // the demanded tool acceleration alone
     if (o.accel_stiffness != Scalar(0)) a += o.accel_stiffness * e;
     ba = to_slave_base<Scalar>(Rb, a) - s.bias;
     // PD damping on the twist residual: demanded minus actual slave tool twist (J_s q1dot), O1 coordinates.
@@ -359,47 +505,54 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
                  (o.null_space.objective != NullSpaceObjective::none && o.null_space.gain != Scalar(0));
     }
   }
-  if constexpr (vel) {
-    finite = solve_checked(inv, s.J, bv, out.qdot, out.diagnostics.residual_norm);
-    if constexpr (NS != 6) {
-      if (has_null && finite) {
-        JointVector<Scalar, NS>& u = ws.u;
-        u = z;
-        project_out(u);
-        out.qdot += u;
-        out.diagnostics.residual_norm = safe_norm(s.J.lazyProduct(out.qdot) - bv);
-        if (!all_finite(out.qdot)) {
-          out.qdot.setZero();
-          finite = false;
+  if constexpr (vel) out.diagnostics.task_scale = Scalar(1);
+  if constexpr (acc) (vel ? out.diagnostics.acceleration_task_scale : out.diagnostics.task_scale) = Scalar(1);
+  if (o.hold_limits) {
+    finite = hold_limits_solve<vel, acc>(pair.slave(), qs, qds, o, s, inv, st, has_null, project_out, twist1, bv,
+                                         a_task, ba, out, ws);
+  } else {
+    if constexpr (vel) {
+      finite = solve_checked(inv, s.J, bv, out.qdot, out.diagnostics.residual_norm);
+      if constexpr (NS != 6) {
+        if (has_null && finite) {
+          JointVector<Scalar, NS>& u = ws.u;
+          u = z;
+          project_out(u);
+          out.qdot += u;
+          out.diagnostics.residual_norm = safe_norm(s.J.lazyProduct(out.qdot) - bv);
+          if (!all_finite(out.qdot)) {
+            out.qdot.setZero();
+            finite = false;
+          }
         }
       }
     }
-  }
-  if constexpr (acc) {
-    Scalar& r = vel ? out.acceleration_residual : out.diagnostics.residual_norm;
-    inv.solve(ba, out.qddot);
-    if constexpr (NS != 6) {
-      // Redundant slave (docs/math.md, "Redundant slaves"): slave_velocity returns qdot = J^+ b + N z with
-      // J^+ = J^T (J J^T)^-1, N = I - J^+ J and z the null-space velocity (0 by default), whose time derivative is
-      //   qddot = J^+ (bdot - Jdot qdot) + N (Jdot^T J^+T (qdot - z) + zdot).
-      // The second term lives in the null space of J: without it the accelerations integrate to self-motion that
-      // slave_velocity never commands.
-      if (ns > 6) {
-        JointVector<Scalar, NS>& v = ws.v;
-        v = qds;
-        if (has_null) v -= z;
-        const Vector6<Scalar> y = inv.solve_transpose(v);
-        JointVector<Scalar, NS>& u = ws.u;
-        u.noalias() = s.Jd.transpose().lazyProduct(y);
-        if (has_null) u += zd;
-        project_out(u);
-        out.qddot += u;
+    if constexpr (acc) {
+      Scalar& r = vel ? out.acceleration_residual : out.diagnostics.residual_norm;
+      inv.solve(ba, out.qddot);
+      if constexpr (NS != 6) {
+        // Redundant slave (docs/math.md, "Redundant slaves"): slave_velocity returns qdot = J^+ b + N z with
+        // J^+ = J^T (J J^T)^-1, N = I - J^+ J and z the null-space velocity (0 by default), whose time derivative is
+        //   qddot = J^+ (bdot - Jdot qdot) + N (Jdot^T J^+T (qdot - z) + zdot).
+        // The second term lives in the null space of J: without it the accelerations integrate to self-motion that
+        // slave_velocity never commands.
+        if (ns > 6) {
+          JointVector<Scalar, NS>& v = ws.v;
+          v = qds;
+          if (has_null) v -= z;
+          const Vector6<Scalar> y = inv.solve_transpose(v);
+          JointVector<Scalar, NS>& u = ws.u;
+          u.noalias() = s.Jd.transpose().lazyProduct(y);
+          if (has_null) u += zd;
+          project_out(u);
+          out.qddot += u;
+        }
       }
-    }
-    r = safe_norm(s.J.lazyProduct(out.qddot) - ba);
-    if (!all_finite(out.qddot)) {
-      out.qddot.setZero();
-      finite = false;
+      r = safe_norm(s.J.lazyProduct(out.qddot) - ba);
+      if (!all_finite(out.qddot)) {
+        out.qddot.setZero();
+        finite = false;
+      }
     }
   }
   if (!finite) {
@@ -408,7 +561,10 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   }
   if (o.check_limits) {
     if constexpr (vel) flag_velocity_limits(pair.slave(), qs, out.qdot, o.limit_horizon, out.limits);
-    if constexpr (acc) flag_acceleration_limits(pair.slave(), qs, qds, out.qddot, o.limit_horizon, out.limits);
+    // slave_rates holding limits: speed and position are held (and flagged) on qdot, so qddot's look-ahead is 0.
+    if constexpr (acc)
+      flag_acceleration_limits(pair.slave(), qs, qds, out.qddot, vel && o.hold_limits ? Scalar(0) : o.limit_horizon,
+                               out.limits);
   }
   return st;
 }

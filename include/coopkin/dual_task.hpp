@@ -112,9 +112,11 @@ struct DualTaskOptions : CooperationOptions<Scalar> {
   DualTaskWeights<Scalar> weights{};  ///< task and joint weights
   /// C = T1_R_T1': the slave tool frame turned so that it faces as T2 does (see the file comment); a rotation.
   Matrix3<Scalar> alignment{Matrix3<Scalar>::Identity()};
-  /// The CooperationOptions part, the weights and the alignment valid (Status::invalid_input otherwise).
+  /// The CooperationOptions part, the weights and the alignment valid, and hold_limits off: the symmetric solve does
+  /// not hold limits yet (it flags them), so asking it to answers Status::invalid_input rather than pretend.
   bool valid() const noexcept {
-    return CooperationOptions<Scalar>::valid() && weights.valid() && detail::is_rotation(alignment);
+    return CooperationOptions<Scalar>::valid() && !this->hold_limits && weights.valid() &&
+           detail::is_rotation(alignment);
   }
 };
 

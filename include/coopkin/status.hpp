@@ -158,6 +158,12 @@ struct Diagnostics {
   /// The solves of both levels (slave_rates, dual_task_rates): ||J qddot - rhs|| of the acceleration solve, as
   /// residual_norm is of the velocity solve (0 for solves of one level).
   Scalar acceleration_residual_norm{0};
+  /// The master/slave rate solves with options.hold_limits: the fraction s in [0, 1] of the demanded slave tool
+  /// motion the returned rates deliver (J x = s b_task + feedback), 1 when the whole task is met (always 1 without
+  /// hold_limits, and for every other solve). Of the first level solved, as residual_norm.
+  Scalar task_scale{1};
+  /// slave_rates with hold_limits: task_scale of the acceleration solve (1 otherwise).
+  Scalar acceleration_task_scale{1};
   /// The rate solves (and the time scalings built on them): how far the given configuration is from closing the
   /// chain [m]: |p_target - p1| between the tool pose the grasp (or the relative command) demands and the one the
   /// joints give (0 for solves of one chain).

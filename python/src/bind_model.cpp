@@ -170,6 +170,9 @@ void bind_model(py::module_& m) {
       .def_readonly("damping", &Diagnostics<double>::damping)
       .def_readonly("residual_norm", &Diagnostics<double>::residual_norm)
       .def_readonly("acceleration_residual_norm", &Diagnostics<double>::acceleration_residual_norm)
+      .def_readonly("task_scale", &Diagnostics<double>::task_scale,
+                    "fraction of the demanded tool motion delivered (hold_limits; 1 otherwise)")
+      .def_readonly("acceleration_task_scale", &Diagnostics<double>::acceleration_task_scale)
       .def_readonly("closure_position", &Diagnostics<double>::closure_position, "[m]")
       .def_readonly("closure_rotation", &Diagnostics<double>::closure_rotation, "[rad]")
       .def_readonly("iterations", &Diagnostics<double>::iterations)
@@ -179,6 +182,7 @@ void bind_model(py::module_& m) {
         s.precision(3);
         s << "Diagnostics(min_singular_value=" << d.min_singular_value << ", damping=" << d.damping
           << ", residual_norm=" << d.residual_norm << ", acceleration_residual_norm=" << d.acceleration_residual_norm
+          << ", task_scale=" << d.task_scale << ", acceleration_task_scale=" << d.acceleration_task_scale
           << ", closure_position=" << d.closure_position << ", closure_rotation=" << d.closure_rotation
           << ", iterations=" << d.iterations << ", restarts=" << d.restarts << ")";
         return s.str();

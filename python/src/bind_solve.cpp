@@ -85,13 +85,16 @@ void bind_solve(py::module_& m) {
       .def_readwrite("accel_damping", &CO::accel_damping)
       .def_readwrite("check_limits", &CO::check_limits)
       .def_readwrite("limit_horizon", &CO::limit_horizon)
+      .def_readwrite("hold_limits", &CO::hold_limits,
+                     "hold the limits as constraints (SNS): saturate joints, scale the task when no set meets it "
+                     "(diagnostics.task_scale); master/slave solves only")
       .def_readwrite("null_space", &CO::null_space)
       .def_readwrite("closure_tolerance", &CO::closure_tolerance)
       .def("valid", &CO::valid)
       .def("__repr__", [](const py::object& o) {
         return attrs_repr(o, "CooperationOptions",
                           {"damping", "pose_gain", "accel_stiffness", "accel_damping", "check_limits",
-                           "limit_horizon", "null_space", "closure_tolerance"});
+                           "limit_horizon", "hold_limits", "null_space", "closure_tolerance"});
       });
 
   py::class_<DualTaskWeights<double>> weights(m, "DualTaskWeights",

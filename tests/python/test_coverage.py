@@ -170,3 +170,42 @@ def test_marker_fit(rng):
     assert coopkin.fit_rigid_transform(line, line).status == coopkin.Status.invalid_input
     with pytest.raises(ValueError, match="at most 32 points"):
         coopkin.fit_rigid_transform(np.zeros((3, 33)), np.zeros((3, 33)))
+
+
+def test_hold_limits_saturates_then_scales():
+    """options.hold_limits (SNS): a 7-joint slave saturates joints and meets the task within the velocity boxes; a
+    6-joint slave has no freedom and scales its whole motion by the limiting joint's ratio (numpy's own check)."""
+    model = coopkin.load_urdf_model(str(ROBOTS / "two_arm_cell.urdf"))
+    pair = model.pair(("left_base_link", "left_flange"), ("right_link_0", "right_flange"))
+    s = coopkin.ArmState([0.4, 0.7, -0.3, -1.3, 0.2, 0.9, 0.1])
+    hold = coopkin.CooperationOptions(hold_limits=True)
+    assert "hold_limits=True" in repr(hold)
+    speeds = np.array([pair.slave.joint(i).limits.velocity for i in range(7)])
+    held = scaled = 0
+    rng = np.random.default_rng(3)
+    for k in range(200):  # master directions: some break the slave's speed limits, a few only where SNS can mend it
+        m = coopkin.ArmState([0.3, -1.2, 1.4, -1.7, -1.6, 0.2], rng.uniform(-1, 1, 6) * (0.5, 1.0, 2.0)[k % 3])
+        g = coopkin.closing_grasp(pair, m, s)
+        free = coopkin.slave_velocity(pair, m, s, g)
+        r = coopkin.slave_velocity(pair, m, s, g, options=hold)
+        assert np.all(np.abs(r.qdot) <= speeds * (1 + 1e-12)) or r.diagnostics.task_scale < 1
+        J = coopkin.jacobian(pair.slave, s.q)
+        # the task part: J qdot is task_scale times the unconstrained J qdot
+        np.testing.assert_allclose(J @ r.qdot, r.diagnostics.task_scale * (J @ free.qdot), atol=1e-9)
+        if not free.limits.velocity.any() and r.diagnostics.task_scale == 1.0:
+            np.testing.assert_allclose(r.qdot, free.qdot, atol=1e-12)
+        if free.limits.velocity.any() and r.diagnostics.task_scale == 1.0:
+            held += 1
+            assert r.ok and not r.limits.any()
+        scaled += r.diagnostics.task_scale < 1
+    assert held >= 5 and scaled >= 5  # measured 13 and 74: the elbow of this SRS arm has no self-motion
+    cell = coopkin.powercube_cell()
+    m6 = coopkin.ArmState([-0.61, 1.82, -1.13, 0.83, -0.89, -0.61], np.full(6, 3.0))
+    s6 = coopkin.ArmState([0.33, 1.29, -0.59, -0.49, -0.76, 0.37])
+    g6 = coopkin.closing_grasp(cell, m6, s6)
+    a = coopkin.slave_velocity(cell, m6, s6, g6)
+    b = coopkin.slave_velocity(cell, m6, s6, g6, options=hold)
+    v6 = np.array([cell.slave.joint(i).limits.velocity for i in range(6)])
+    assert 0 < b.diagnostics.task_scale < 1 and not b.ok
+    assert b.diagnostics.task_scale <= np.min(v6 / np.maximum(np.abs(a.qdot), 1e-300)) * (1 + 1e-12)
+    np.testing.assert_allclose(b.qdot, b.diagnostics.task_scale * a.qdot, atol=1e-12)

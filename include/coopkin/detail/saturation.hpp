@@ -1,0 +1,340 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#pragma once
+
+/// \file detail/saturation.hpp
+/// Saturation in the Null Space (SNS; Flacco, De Luca and Khatib, IEEE T-RO 31(3) 2015, Algorithm 1) for one task
+/// J x = s t + r on joint rates x (velocities or accelerations) held in a box lo <= x <= hi: joints that would
+/// leave their box are saturated at its side one by one and the task is met with the others; when no such set
+/// meets it, the task part t is scaled by the largest s the best set found allows. Internal; docs/math.md,
+/// "Limits held as constraints".
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "../chain.hpp"
+#include "../types.hpp"
+#include "dls.hpp"
+
+namespace coopkin {
+namespace detail {
+
+/// The boxes of one joint's rates: the flags' limits (cooperation.hpp) as bounds on qdot or qddot.
+/// Each side is moved inward by whole rounding steps until the flag's own test passes at it, so that a rate on its
+/// bound is never flagged. A box that is empty (a joint already past what any rate within its speed or
+/// acceleration limit can mend) becomes the one point of it nearest zero: the speed or acceleration limit holds,
+/// the position flag reports the rest.
+template <typename Scalar>
+struct RateBox {
+  Scalar lo, hi;
+};
+
+/// Move b toward the inside (-1: down, +1: up) in doubling rounding steps until ok(b) holds; at most 64 steps.
+template <typename Scalar, typename Ok>
+Scalar nudge_until(Scalar b, Scalar direction, Ok&& ok) noexcept {
+  using std::abs;
+  Scalar step = Constants<Scalar>::epsilon() * std::max(Scalar(1), abs(b));
+  for (int k = 0; k < 64 && !ok(b); ++k) {
+    b += direction * step;
+    step *= Scalar(2);
+  }
+  return b;
+}
+
+template <typename Scalar>
+RateBox<Scalar> fix_empty(RateBox<Scalar> b) noexcept {
+  using std::abs;
+  if (!(b.lo <= b.hi)) b.lo = b.hi = abs(b.lo) < abs(b.hi) ? b.lo : b.hi;
+  return b;
+}
+
+/// Bounds on qdot_i: |qdot| <= velocity, q + qdot h in [lower, upper] (h > 0), and the braking distance
+/// qdot^2 / (2 acceleration) to either limit. kind_hi / kind_lo say which bound is the active side
+/// (0 speed, 1 position look-ahead, 2 braking), for the bound's time derivative.
+template <typename Scalar>
+RateBox<Scalar> velocity_box(const JointLimits<Scalar>& l, Scalar q, Scalar h, int* kind_lo = nullptr,
+                             int* kind_hi = nullptr) noexcept {
+  using std::sqrt;
+  Scalar lo = -l.velocity, hi = l.velocity;
+  int klo = 0, khi = 0;
+  if (h > Scalar(0)) {
+    if (std::isfinite(l.upper)) {
+      const Scalar b = nudge_until((l.upper - q) / h, Scalar(-1), [&](Scalar x) { return q + x * h <= l.upper; });
+      if (b < hi) hi = b, khi = 1;
+    }
+    if (std::isfinite(l.lower)) {
+      const Scalar b = nudge_until((l.lower - q) / h, Scalar(1), [&](Scalar x) { return q + x * h >= l.lower; });
+      if (b > lo) lo = b, klo = 1;
+    }
+  }
+  if (std::isfinite(l.acceleration)) {
+    if (std::isfinite(l.upper) && l.upper > q) {
+      const Scalar b = sqrt(Scalar(2) * l.acceleration * (l.upper - q));
+      if (b < hi) hi = b, khi = 2;
+    }
+    if (std::isfinite(l.lower) && l.lower < q) {
+      const Scalar b = -sqrt(Scalar(2) * l.acceleration * (q - l.lower));
+      if (b > lo) lo = b, klo = 2;
+    }
+  }
+  if (kind_lo) *kind_lo = klo;
+  if (kind_hi) *kind_hi = khi;
+  return fix_empty(RateBox<Scalar>{lo, hi});
+}
+
+/// Bounds on qddot_i at the state (q, qd): |qddot| <= acceleration and, looked ahead by h > 0,
+/// |qd + qddot h| <= velocity and q + (qd + qddot h / 2) h in [lower, upper] (the tests of
+/// flag_acceleration_limits).
+template <typename Scalar>
+RateBox<Scalar> acceleration_box(const JointLimits<Scalar>& l, Scalar q, Scalar qd, Scalar h) noexcept {
+  Scalar lo = -l.acceleration, hi = l.acceleration;
+  if (h > Scalar(0)) {
+    using std::abs;
+    if (std::isfinite(l.velocity)) {
+      const Scalar bh = nudge_until((l.velocity - qd) / h, Scalar(-1), [&](Scalar x) { return abs(qd + x * h) <= l.velocity; });
+      const Scalar bl = nudge_until((-l.velocity - qd) / h, Scalar(1), [&](Scalar x) { return abs(qd + x * h) <= l.velocity; });
+      hi = std::min(hi, bh);
+      lo = std::max(lo, bl);
+    }
+    const Scalar k = Scalar(2) / (h * h);
+    auto x_of = [&](Scalar a) { return q + (qd + Scalar(0.5) * a * h) * h; };
+    if (std::isfinite(l.upper)) {
+      const Scalar b = nudge_until(k * (l.upper - q - qd * h), Scalar(-1), [&](Scalar a) { return x_of(a) <= l.upper; });
+      hi = std::min(hi, b);
+    }
+    if (std::isfinite(l.lower)) {
+      const Scalar b = nudge_until(k * (l.lower - q - qd * h), Scalar(1), [&](Scalar a) { return x_of(a) >= l.lower; });
+      lo = std::max(lo, b);
+    }
+  }
+  return fix_empty(RateBox<Scalar>{lo, hi});
+}
+
+/// The buffers of saturate(): sized once by reserve() for run-time sizes.
+template <typename Scalar, int N>
+struct SaturationScratch {
+  Eigen::Matrix<Scalar, 6, N> Jw;  ///< J with the saturated joints' columns zeroed (J W)
+  JointVector<Scalar, N> lo, hi;   ///< the box of each joint's rate
+  JointVector<Scalar, N> fixed;    ///< the saturated joints' rates (0 for free joints)
+  JointVector<Scalar, N> free;     ///< 1 for a free joint, 0 for a saturated one (the diagonal of W)
+  JointVector<Scalar, N> a, c;     ///< x = s a + c: a = (J W)^+ t, c the rest
+  JointVector<Scalar, N> best_fixed, best_free;
+  JointVector<Scalar, N> released;  ///< 1 for a joint a swap has released (never saturated again by a swap)
+  JointVector<Scalar, N> seed_fixed, seed_free;  ///< the set hold() started from
+  void reserve(Eigen::Index n) {
+    if constexpr (N == Eigen::Dynamic) {
+      Jw.resize(6, n);
+      for (JointVector<Scalar, N>* v : {&lo, &hi, &fixed, &free, &a, &c, &best_fixed, &best_free, &released, &seed_fixed,
+                                     &seed_free})
+        v->resize(n);
+    }
+  }
+  /// Every joint free, none fixed.
+  void release_all(Eigen::Index n) {
+    free.setOnes(n);
+    fixed.setZero(n);
+  }
+};
+
+/// How a saturated set's J W is inverted: without damping (damping is for speeds near a singularity, and the boxes
+/// bound every speed here; an exact solution that leaves a box is handled as any other), refused below
+/// sigma_min = sqrt(eps) ||J||_F or the user's singular_threshold if that is lower (kappa eps stays below sqrt(eps),
+/// far from where the solve stops being exact).
+template <typename Scalar, int N>
+DampingOptions<Scalar> saturated_set_damping(const DampingOptions<Scalar>& damping,
+                                             const Eigen::Matrix<Scalar, 6, N>& J) noexcept {
+  DampingOptions<Scalar> exact = damping;
+  exact.damping_threshold = Scalar(0);
+  exact.singular_threshold = std::min(damping.singular_threshold, std::sqrt(Constants<Scalar>::epsilon()) * J.norm());
+  return exact;
+}
+
+/// J W into w.Jw.
+template <typename Scalar, int N>
+void mask_columns(const Eigen::Matrix<Scalar, 6, N>& J, SaturationScratch<Scalar, N>& w) noexcept {
+  w.Jw = J;
+  for (Eigen::Index i = 0; i < J.cols(); ++i)
+    if (w.free(i) == Scalar(0)) w.Jw.col(i).setZero();
+}
+
+/// SNS on x: J x = s t + r with the saturated joints at their w.fixed rates and the free ones solved by the damped
+/// inverse of J W (inv, factorised on w.Jw, or on J when every joint is free, by the caller), plus the null-space
+/// term null_term(u) adds for the current set (u on entry: 0; it must write only free joints and project with
+/// inv). On return x holds the rates, scale the task's s in [0, 1] (1 when the task is met), and the result the
+/// status of the last factorisation. Bounded: at most 2 N + 3 factorisations (N - 6 saturations, at most N swaps).
+/// st0 is the factorisation status with every joint free (with `damping`); a saturated set's J W is factorised
+/// without damping, and one that is singular (or worse than st0) has lost rank.
+template <typename Scalar, int N, typename NullTerm>
+Status saturate(const Eigen::Matrix<Scalar, 6, N>& J, DampedInverse<Scalar, N>& inv, Status st0,
+                const DampingOptions<Scalar>& damping, const Vector6<Scalar>& t, const Vector6<Scalar>& r,
+                NullTerm&& null_term, SaturationScratch<Scalar, N>& w, JointVector<Scalar, N>& x,
+                Scalar& scale) noexcept {
+  using std::abs;
+  const Eigen::Index n = J.cols();
+  constexpr Scalar kInf = std::numeric_limits<Scalar>::infinity();
+  const Scalar eps = Constants<Scalar>::epsilon();
+  Status st = st0;
+  // a and c of the current set: x = s a + c.
+  auto split = [&]() {
+    inv.solve(t, w.a);
+    const Vector6<Scalar> rr = r - J.lazyProduct(w.fixed);
+    inv.solve(rr, w.c);
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (w.free(i) == Scalar(0)) w.a(i) = w.c(i) = Scalar(0);
+    w.c += w.fixed;
+    x.setZero(n);
+    null_term(x);
+    w.c += x;
+  };
+  // Rates within rounding of their box are put on it (the flags test the box exactly).
+  auto tolerance = [&](Eigen::Index i) {  // of the rate's own size and its finite sides
+    auto finite_abs = [](Scalar v) { return std::isfinite(v) ? abs(v) : Scalar(0); };
+    return Scalar(64) * eps *
+           std::max({Scalar(1), finite_abs(w.a(i)) + finite_abs(w.c(i)), finite_abs(w.lo(i)), finite_abs(w.hi(i))});
+  };
+  auto finish = [&](Scalar s) {
+    x = s * w.a + w.c;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (w.free(i) == Scalar(0)) {  // exactly on its side (a damped J W leaves rounding in its zero columns)
+        x(i) = w.fixed(i);
+        continue;
+      }
+      const Scalar tol = tolerance(i);
+      if (x(i) > w.hi(i) && x(i) <= w.hi(i) + tol) x(i) = w.hi(i);
+      if (x(i) < w.lo(i) && x(i) >= w.lo(i) - tol) x(i) = w.lo(i);
+    }
+    scale = s;
+    return st;
+  };
+  Scalar best = -1, best_left = kInf;
+  Status best_status = st0;
+  int free_count = 0;
+  for (Eigen::Index i = 0; i < n; ++i) free_count += w.free(i) != Scalar(0) ? 1 : 0;
+  w.released.setZero(n);
+  Eigen::Index last = -1;  // the joint saturated last in this call (joints seeded by the caller are never released)
+  int round = 0;
+  const DampingOptions<Scalar> exact = saturated_set_damping(damping, J);
+  const int max_rounds = 2 * static_cast<int>(n) + 2;
+  for (;;) {
+    split();
+    // The joint whose box the full task breaks first as s grows (Flacco's most critical joint), the task scale of
+    // this set, and whether s = 1 fits.
+    Scalar smax = kInf, smin = -kInf, worst_violation = 0;
+    Eigen::Index critical = -1, most_violated = -1;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (w.free(i) == Scalar(0)) continue;
+      const Scalar ai = w.a(i), ci = w.c(i), xi = ai + ci, tol = tolerance(i);
+      const Scalar v = std::max(xi - w.hi(i) - tol, w.lo(i) - tol - xi);
+      if (v > worst_violation) worst_violation = v, most_violated = i;
+      Scalar up = kInf, dn = -kInf;
+      if (ai > Scalar(0)) {  // the exact sides: finish() puts a rate within rounding of one on it
+        up = (w.hi(i) - ci) / ai;
+        dn = (w.lo(i) - ci) / ai;
+      } else if (ai < Scalar(0)) {
+        up = (w.lo(i) - ci) / ai;
+        dn = (w.hi(i) - ci) / ai;
+      } else if (!(ci <= w.hi(i) + tol && ci >= w.lo(i) - tol)) {
+        dn = kInf;  // the rest alone leaves the box: no scale mends it
+      }
+      if (up < smax) smax = up, critical = i;
+      smin = std::max(smin, dn);
+    }
+    if (most_violated < 0) return finish(Scalar(1));  // the whole task fits
+    const Scalar s = (smin > smax || smax < Scalar(0) || smin > Scalar(1)) ? Scalar(0) : std::min(smax, Scalar(1));
+    // What the set leaves broken at its scale (> 0 only when the rest alone leaves a box): between sets of one
+    // scale, the one that breaks less is kept.
+    Scalar left = 0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (w.free(i) == Scalar(0)) continue;
+      const Scalar xi = s * w.a(i) + w.c(i);
+      left = std::max({left, xi - w.hi(i) - tolerance(i), w.lo(i) - tolerance(i) - xi});
+    }
+    bool best_is_current = false;  // inv and a, c are still the best set's
+    if (s > best || (s == best && left < best_left)) {
+      best = s;
+      best_left = left;
+      best_status = st;
+      w.best_free = w.free;
+      w.best_fixed = w.fixed;
+      best_is_current = true;
+    }
+    const Eigen::Index j = (critical >= 0 && smax < Scalar(1)) ? critical : most_violated;
+    const Scalar xj = w.a(j) + w.c(j);
+    const Scalar side = xj > w.hi(j) ? w.hi(j) : w.lo(j);
+    bool rank_kept = false;
+    if (++round <= max_rounds) {
+      if (free_count > 6) {  // room in the null space: saturate j as well
+        w.fixed(j) = side;
+        w.free(j) = Scalar(0);
+        --free_count;
+        last = j;
+        rank_kept = true;
+      } else if (last >= 0 && w.released(j) == Scalar(0)) {
+        // No room: the joint saturated last makes way for j (the set SNS's greedy order misses when two joints
+        // compete for one free direction). A released joint is not saturated again by a swap: at most n swaps.
+        w.released(last) = Scalar(1);
+        w.free(last) = Scalar(1);
+        w.fixed(last) = Scalar(0);
+        w.fixed(j) = side;
+        w.free(j) = Scalar(0);
+        last = j;
+        rank_kept = true;
+      }
+    }
+    if (rank_kept) {
+      mask_columns(J, w);
+      st = inv.compute(w.Jw, exact);
+      best_is_current = false;
+      rank_kept = usable(st) && static_cast<int>(st) <= static_cast<int>(st0);
+    }
+    if (!rank_kept) {  // back to the best set found, with its scale
+      w.free = w.best_free;
+      w.fixed = w.best_fixed;
+      if (best_is_current) {
+        st = best_status;
+      } else {
+        mask_columns(J, w);
+        st = inv.compute(w.Jw, w.best_free.minCoeff() == Scalar(0) ? exact : damping);
+        split();
+      }
+      return finish(best);
+    }
+  }
+}
+
+/// saturate(), and when even the task dropped entirely (scale 0) leaves a joint outside its box, once more with the
+/// rest r scaled as well (J x = s2 r, s2 the largest the boxes allow): the feedback gives way before a limit does.
+/// The returned scale stays 0 (the demanded motion is not delivered). The caller's set (w.free, w.fixed) is the seed
+/// of both runs; inv holds the seed's factorisation on entry (st0 its status).
+template <typename Scalar, int N, typename NullTerm>
+Status hold(const Eigen::Matrix<Scalar, 6, N>& J, DampedInverse<Scalar, N>& inv, Status st0,
+            const DampingOptions<Scalar>& damping, const Vector6<Scalar>& t, const Vector6<Scalar>& r,
+            NullTerm&& null_term, SaturationScratch<Scalar, N>& w, JointVector<Scalar, N>& x, Scalar& scale) noexcept {
+  using std::abs;
+  w.seed_free = w.free;
+  w.seed_fixed = w.fixed;
+  Status st = saturate(J, inv, st0, damping, t, r, null_term, w, x, scale);
+  if (scale != Scalar(0) || r.isZero(Scalar(0))) return st;
+  bool inside = true;
+  for (Eigen::Index i = 0; i < J.cols(); ++i) {
+    const Scalar tol = Scalar(64) * Constants<Scalar>::epsilon() * std::max(Scalar(1), abs(x(i)));
+    if (w.free(i) != Scalar(0) && !(x(i) <= w.hi(i) + tol && x(i) >= w.lo(i) - tol)) inside = false;
+  }
+  if (inside) return st;
+  w.free = w.seed_free;
+  w.fixed = w.seed_fixed;
+  Status st_seed = st0;
+  if (w.free.minCoeff() == Scalar(0)) {
+    mask_columns(J, w);
+    st_seed = inv.compute(w.Jw, saturated_set_damping(damping, J));
+  } else {
+    st_seed = inv.compute(J, damping);
+  }
+  Scalar s2 = 0;
+  st = saturate(J, inv, st_seed, damping, r, Vector6<Scalar>::Zero().eval(), null_term, w, x, s2);
+  scale = Scalar(0);
+  return st;
+}
+
+}  // namespace detail
+}  // namespace coopkin

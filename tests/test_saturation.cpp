@@ -1,0 +1,554 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Limits held as constraints (CooperationOptions::hold_limits, Saturation in the Null Space, detail/saturation.hpp):
+// redundant slaves following master plans stay inside their limits, the task is scaled only where no joint set can
+// meet it (checked against an exact feasibility test of the one-dimensional null space), the acceleration integrates
+// to the velocity while joints saturate and release, a 6-joint slave scales its task by the limiting joint's ratio,
+// and options and sizes at their bounds answer with a status and finite rates.
+#include <cstdio>
+
+#include <Eigen/LU>
+
+#include "redundant_plans.hpp"
+#include "robots.hpp"
+#include "support.hpp"
+
+namespace coopkin {
+namespace test {
+namespace {
+
+using V6 = Eigen::Matrix<double, 6, 1>;
+using V7 = Eigen::Matrix<double, 7, 1>;
+using M67 = Eigen::Matrix<double, 6, 7>;
+
+/// Smallest distance of q inside its limits, as a fraction of the half range (negative: outside).
+template <int N>
+double limit_margin(const Chain<double, N>& c, const Eigen::Matrix<double, N, 1>& q) {
+  double worst = 1;
+  for (int i = 0; i < c.size(); ++i) {
+    const auto& l = c.joint(i).limits();
+    const double h = 0.5 * (l.upper - l.lower);
+    worst = std::min({worst, (q(i) - l.lower) / h, (l.upper - q(i)) / h});
+  }
+  return worst;
+}
+
+/// The velocity box of one joint, written here from the documentation of hold_limits (not from the library's
+/// code): the speed limit, q + qdot h within [lower, upper], and the braking distance to either limit.
+std::pair<double, double> velocity_box(const JointLimits<double>& l, double q, double h) {
+  double lo = -l.velocity, hi = l.velocity;
+  if (h > 0) {
+    hi = std::min(hi, (l.upper - q) / h);
+    lo = std::max(lo, (l.lower - q) / h);
+  }
+  if (std::isfinite(l.acceleration)) {
+    if (l.upper > q) hi = std::min(hi, std::sqrt(2 * l.acceleration * (l.upper - q)));
+    if (l.lower < q) lo = std::max(lo, -std::sqrt(2 * l.acceleration * (q - l.lower)));
+  }
+  return {lo, hi};
+}
+
+/// The 10 s scenario of test_redundancy (24 plans: a UR5e master swinging by up to 0.35 rad, an iiwa14 or Panda
+/// slave mid-range but for one joint at 85 % of its half range), each a closed pair at tau = 0.
+struct Scenario {
+  Plan plan;
+  V7 qs0;
+  Graspd grasp;
+  CooperativePair<double, 6, 7> pair;
+};
+
+std::vector<Scenario> scenarios() {
+  const auto master = robots::ur5e<double>();
+  std::vector<Scenario> out;
+  for (const Chain<double, 7>& slave : {robots::iiwa14<double>(), robots::panda<double>()}) {
+    std::mt19937_64 rng(1217);
+    for (int k = 0; k < 12; ++k) {
+      const Plan plan = random_plan(rng, master, 0.35);
+      V7 qs0 = mid_range_q(slave, rng, 0.6);
+      const int j = k % 7;
+      const auto& l = slave.joint(j).limits();
+      const double side = (k / 7) % 2 == 0 ? 1.0 : -1.0;
+      qs0(j) = 0.5 * (l.lower + l.upper) + side * 0.85 * 0.5 * (l.upper - l.lower);
+      Graspd g;
+      g.r = Vector3<double>(0, 0, 0.1);
+      const Pose<double> base = forward_kinematics(master, plan.q(0)) * g.pose() * forward_kinematics(slave, qs0).inverse();
+      out.push_back(Scenario{plan, qs0, g, CooperativePair<double, 6, 7>(master, slave, base)});
+    }
+  }
+  return out;
+}
+
+CooperationOptions<double> holding(NullSpaceObjective objective = NullSpaceObjective::none) {
+  CooperationOptions<double> o;
+  o.pose_gain = 40;
+  o.hold_limits = true;
+  o.null_space.objective = objective;
+  o.null_space.gain = objective == NullSpaceObjective::none ? 0.0 : 2.0;
+  return o;
+}
+
+/// One run of a plan runner that slows the master when the slave reports a task scale below 1 (the use
+/// hold_limits documents): each tick the master is solved at scale s (recovering toward 1 at 0.5/s); a result with
+/// task_scale < 1 lowers s by that factor and the tick is solved again (up to 4 times). The slave integrates
+/// q += dt qdot + dt^2 qddot / 2 (the second term only when the acceleration's task is whole) and takes the commanded
+/// qdot as its next state. Per tick, `check` sees the inputs and the first result.
+struct RunStats {
+  bool usable{true};
+  double tau{0};              ///< plan time reached [s]
+  double min_margin{1};       ///< over every tick
+  double max_residual{0};     ///< closure residual after ticks whose result was ok()
+  double min_scale{1};
+  int flagged_ticks{0};       ///< ticks whose final result has a limit flag
+  int flagged_ok_ticks{0};    ///< of those, ticks solved exactly (status ok) at full task scale, from a state inside
+};
+
+template <typename Check>
+RunStats run(const Scenario& sc, const CooperationOptions<double>& o, double seconds, Check&& check) {
+  RunStats r;
+  V7 q = sc.qs0, qd = V7::Zero();
+  double s = 1;
+  const double dt = 1e-3;
+  for (int i = 0; i < static_cast<int>(seconds / dt); ++i) {
+    double s_try = std::min(1.0, s + 0.5 * dt);
+    auto res = slave_rates(sc.pair, sc.plan.state(r.tau, s_try), ArmState<double, 7>(q, qd), sc.grasp, o);
+    check(r.tau, s_try, q, qd, res);
+    for (int rep = 0; rep < 4 && usable(res.status) && res.diagnostics.task_scale < 1; ++rep) {
+      s_try *= res.diagnostics.task_scale;
+      res = slave_rates(sc.pair, sc.plan.state(r.tau, s_try), ArmState<double, 7>(q, qd), sc.grasp, o);
+    }
+    if (!usable(res.status)) {
+      r.usable = false;
+      return r;
+    }
+    s = s_try;
+    r.min_scale = std::min(r.min_scale, s);
+    const bool whole = res.status == Status::ok && res.diagnostics.task_scale == 1 &&
+                       res.diagnostics.acceleration_task_scale == 1;
+    if (res.limits.any()) {
+      ++r.flagged_ticks;
+      // A state the integration left beyond a limit by rounding (it cannot step by less than an ulp) is flagged as
+      // given: not the solve's doing.
+      if (whole && limit_margin(sc.pair.slave(), q) >= 0) ++r.flagged_ok_ticks;
+    }
+    // The acceleration as feed-forward only when it is whole (a scaled one is not the velocity's derivative).
+    q += dt * res.qdot;
+    if (res.diagnostics.acceleration_task_scale == 1) q += 0.5 * dt * dt * res.qddot;
+    qd = res.qdot;
+    r.tau += s * dt;
+    r.min_margin = std::min(r.min_margin, limit_margin(sc.pair.slave(), q));
+    if (res.ok())
+      r.max_residual = std::max(r.max_residual,
+                                constraint_residual(sc.pair, ArmState(sc.plan.q(r.tau)), ArmState(q), sc.grasp).norm());
+  }
+  return r;
+}
+
+auto no_check = [](double, double, const V7&, const V7&, const SlaveRatesResult<double, 7>&) {};
+
+/// The measure: in the runs where the minimum-norm solution leaves a joint range, holding the limits keeps
+/// every joint inside in all of them (the infeasible stretches slow the plan instead), with and without limit
+/// avoidance in the null space.
+TEST(HoldLimits, RedundantPlansStayInsideWhereMinimumNormLeaves) {
+  int runs = 0, leaves = 0, held = 0, held_avoid = 0, slowed = 0, full = 0;
+  double worst_plain = 1, worst_held = 1, worst_avoid = 1, worst_residual = 0, worst_full_residual = 0,
+         lowest_scale = 1;
+  for (const Scenario& sc : scenarios()) {
+    CooperationOptions<double> plain;
+    plain.pose_gain = 40;
+    const RunStats a = run(sc, plain, 10, no_check);
+    if (!a.usable) continue;  // the plan crosses a singularity of this slave: not this test's subject
+    ++runs;
+    if (a.min_margin >= 0) continue;
+    ++leaves;
+    worst_plain = std::min(worst_plain, a.min_margin);
+    for (NullSpaceObjective obj : {NullSpaceObjective::none, NullSpaceObjective::joint_limit_avoidance}) {
+      const RunStats b = run(sc, holding(obj), 10, no_check);
+      ASSERT_TRUE(b.usable);
+      // Inside to the integration's rounding: the second-order step of a joint on its position box.
+      const bool inside = b.min_margin > -1e-6;
+      EXPECT_TRUE(inside) << "margin " << b.min_margin;
+      EXPECT_EQ(b.flagged_ok_ticks, 0) << "an exact, full-task result broke a limit";
+      if (obj == NullSpaceObjective::none) {
+        held += inside;
+        worst_held = std::min(worst_held, b.min_margin);
+        slowed += b.min_scale < 1;
+        full += b.tau >= 10 - 1e-9;
+        if (b.tau >= 10 - 1e-9) worst_full_residual = std::max(worst_full_residual, b.max_residual);
+      } else {
+        held_avoid += inside;
+        worst_avoid = std::min(worst_avoid, b.min_margin);
+      }
+      lowest_scale = std::min(lowest_scale, b.min_scale);
+      worst_residual = std::max(worst_residual, b.max_residual);
+    }
+  }
+  std::printf("[ hold limits ] %d 10-s runs; minimum norm left a joint range in %d (worst margin %.3f); holding the "
+              "limits kept every joint inside in %d of them (worst margin %.1e), %d with limit avoidance (worst "
+              "%.1e); %d slowed the plan (lowest scale %.3f), %d ran it at full speed; closure residual after ok() "
+              "ticks %.2e (%.2e in the runs at full speed)\n",
+              runs, leaves, worst_plain, held, worst_held, held_avoid, worst_avoid, slowed, lowest_scale, full,
+              worst_residual, worst_full_residual);
+  EXPECT_GE(leaves, 8) << "the scenario must make the minimum-norm solution leave its limits";
+  EXPECT_EQ(held, leaves);
+  EXPECT_EQ(held_avoid, leaves);
+  EXPECT_GE(full, 1) << "some runs must be feasible at full speed with joints saturated";
+  EXPECT_GE(slowed, 1) << "some runs must need the plan slowed";
+  EXPECT_LT(worst_full_residual, 1e-6);
+  EXPECT_LT(worst_residual, 1e-4);  // measured 3.7e-6: drift while the plan is stalled, closed again by pose_gain
+}
+
+/// SNS scales the task only where no joint set meets it. For a 7-joint slave the rates meeting the full task are
+/// x(lambda) = J^+ b + lambda n (n spans the null space of J), so feasibility within the velocity boxes is an
+/// interval intersection, exact and independent of the solver: every tick where that interval is non-empty must be
+/// solved at task_scale 1 within the boxes, every tick where it is empty must report task_scale < 1.
+TEST(HoldLimits, ScalesOnlyWhenNoJointSetMeetsTheTask) {
+  int feasible = 0, infeasible = 0, saturated = 0, missed = 0, scaled_feasible = 0, unscaled_infeasible = 0;
+  double worst_box = 0;
+  for (const Scenario& sc : scenarios()) {
+    CooperationOptions<double> o = holding();
+    o.pose_gain = 0;  // the task is then the demanded twist alone: b = J x for the minimum-norm x
+    CooperationOptions<double> mn = o;
+    mn.hold_limits = false;
+    mn.check_limits = false;
+    auto check = [&](double tau, double s, const V7& q, const V7& qd, const SlaveRatesResult<double, 7>& res) {
+      if (res.status != Status::ok || limit_margin(sc.pair.slave(), q) < 0) return;
+      const auto m = slave_rates(sc.pair, sc.plan.state(tau, s), ArmState<double, 7>(q, qd), sc.grasp, mn);
+      if (m.status != Status::ok) return;
+      const M67 J = jacobian(sc.pair.slave(), q);
+      const Eigen::FullPivLU<M67> lu(J);
+      if (lu.rank() != 6) return;
+      const V7 n = lu.kernel().col(0).normalized();
+      double lam_lo = -1e300, lam_hi = 1e300;
+      int out_of_box = 0;
+      for (int i = 0; i < 7; ++i) {
+        const auto [lo, hi] = velocity_box(sc.pair.slave().joint(i).limits(), q(i), o.limit_horizon);
+        const double x = m.qdot(i);
+        if (x > hi || x < lo) ++out_of_box;
+        worst_box = std::max(worst_box, std::max(res.qdot(i) - hi, lo - res.qdot(i)));
+        if (std::abs(n(i)) < 1e-12) {
+          if (x > hi || x < lo) lam_lo = 1e300;
+          continue;
+        }
+        const double a = (lo - x) / n(i), b = (hi - x) / n(i);
+        lam_lo = std::max(lam_lo, std::min(a, b));
+        lam_hi = std::min(lam_hi, std::max(a, b));
+      }
+      const double width = lam_hi - lam_lo;
+      if (width > 1e-9) {
+        ++feasible;
+        saturated += out_of_box > 0;
+        if (res.diagnostics.task_scale < 1) ++scaled_feasible;
+      } else if (width < -1e-9) {
+        ++infeasible;
+        if (res.diagnostics.task_scale == 1) ++unscaled_infeasible;
+      }
+    };
+    const RunStats r = run(sc, o, 10, check);
+    (void)r;
+  }
+  missed = scaled_feasible + unscaled_infeasible;
+  std::printf("[ hold limits ] %d ticks feasible (%d of them with the minimum-norm rates outside a box), %d "
+              "infeasible; scaled although feasible: %d, unscaled although infeasible: %d; worst box excess %.1e\n",
+              feasible, saturated, infeasible, scaled_feasible, unscaled_infeasible, worst_box);
+  EXPECT_GE(saturated, 1000) << "the runs must exercise saturation";
+  EXPECT_GE(infeasible, 100) << "the runs must reach infeasible ticks";
+  EXPECT_EQ(unscaled_infeasible, 0);
+  EXPECT_EQ(missed, 0);
+  EXPECT_LE(worst_box, 1e-12);
+}
+
+/// qddot is the time derivative of qdot while joints saturate, and qdot stays continuous as they switch. Along
+/// q' = qdot(t, q) (RK4, 1 ms, the master at full speed, no feedback, joint centering in the null space), at every
+/// 10th step: the central difference of qdot over t +- 1e-6 s along the motion against qddot(t, q, qdot), wherever
+/// the set of joints on a velocity box is the same at the three points (the test's own boxes) and no acceleration
+/// limit binds; and over the step that follows, |qdot(t + h) - qdot(t)| / h against |qddot| (a jump of qdot where a
+/// joint saturates or is released would be of order 1/h).
+TEST(HoldLimits, AccelerationIsTheDerivativeOfTheVelocityWhileJointsSaturate) {
+  int points = 0, active_points = 0, steps = 0;
+  double worst = 0, worst_active = 0, worst_jump = 0;
+  for (const Scenario& sc : scenarios()) {
+    CooperationOptions<double> o = holding(NullSpaceObjective::joint_centering);
+    o.pose_gain = 0;
+    o.check_limits = false;
+    auto velocity = [&](double t, const V7& q) {
+      return slave_velocity(sc.pair, sc.plan.state(t), ArmState<double, 7>(q), sc.grasp, o);
+    };
+    // Bit i: joint i on a side of its velocity box.
+    auto on_box = [&](const V7& q, const V7& v) {
+      unsigned set = 0;
+      for (int i = 0; i < 7; ++i) {
+        const auto [lo, hi] = velocity_box(sc.pair.slave().joint(i).limits(), q(i), o.limit_horizon);
+        if (std::abs(v(i) - hi) < 1e-9 || std::abs(v(i) - lo) < 1e-9) set |= 1u << i;
+      }
+      return set;
+    };
+    const double h = 1e-3, d = 1e-6;
+    V7 q = sc.qs0;
+    for (int k = 0; k < 5000; ++k) {  // 5 s
+      const double t = k * h;
+      const auto v0 = velocity(t, q);
+      if (v0.status != Status::ok || v0.diagnostics.task_scale < 1) break;  // not this test's subject
+      if (k % 10 == 0) {
+        const auto r = slave_rates(sc.pair, sc.plan.state(t), ArmState<double, 7>(q, v0.qdot), sc.grasp, o);
+        const V7 qp = q + d * v0.qdot, qm = q - d * v0.qdot;
+        const auto vp = velocity(t + d, qp), vm = velocity(t - d, qm);
+        const unsigned set = on_box(q, v0.qdot);
+        bool acc_bound = false;
+        for (int i = 0; i < 7; ++i)
+          acc_bound |= std::abs(std::abs(r.qddot(i)) - sc.pair.slave().joint(i).limits().acceleration) < 1e-9;
+        if (r.status == Status::ok && vp.diagnostics.task_scale == 1 && vm.diagnostics.task_scale == 1 &&
+            r.diagnostics.acceleration_task_scale == 1 && !acc_bound) {
+          const V7 fd = (vp.qdot - vm.qdot) / (2 * d);
+          if (on_box(qp, vp.qdot) == set && on_box(qm, vm.qdot) == set) {
+            const double e = (fd - r.qddot).norm() / std::max(1.0, r.qddot.norm());
+            ++points;
+            worst = std::max(worst, e);
+            if (set != 0) {
+              ++active_points;
+              worst_active = std::max(worst_active, e);
+            }
+          }
+        }
+      }
+      const V7 k1 = v0.qdot, k2 = velocity(t + h / 2, q + h / 2 * k1).qdot, k3 = velocity(t + h / 2, q + h / 2 * k2).qdot,
+               k4 = velocity(t + h, q + h * k3).qdot;
+      q += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+      if (k % 10 == 0) {
+        const auto r = slave_rates(sc.pair, sc.plan.state(t), ArmState<double, 7>(q - h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), v0.qdot), sc.grasp, o);
+        const auto v1 = velocity(t + h, q);
+        if (v1.status == Status::ok) {
+          ++steps;
+          worst_jump = std::max(worst_jump, (v1.qdot - v0.qdot).norm() / (h * (1 + r.qddot.norm())));
+        }
+      }
+    }
+  }
+  std::printf("[ hold limits ] qddot against the central difference of qdot: %d points, %d with joints on their "
+              "velocity boxes: worst relative error %.1e (%.1e on the boxes); over %d steps of 1 ms, |dqdot| / (h (1 + "
+              "|qddot|)) at most %.2f\n",
+              points, active_points, worst, worst_active, steps, worst_jump);
+  EXPECT_GE(active_points, 100);
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_LT(worst_active, 1e-6);
+  EXPECT_LT(worst_jump, 10.0);  // measured 2.4; a jump of qdot would show as 1 / h = 1000 times its size
+}
+
+/// A 6-joint slave has no freedom: holding the limits scales the whole demanded motion by the largest s that keeps
+/// every joint in its box, s = min_i (side_i / qdot_i) of the unconstrained solution, and says so.
+TEST(HoldLimits, SixJointSlaveScalesItsTask) {
+  const auto cell = models::powercube_cell<double>();
+  using Q = Eigen::Matrix<double, 6, 1>;
+  const Q qm = (Q() << -0.61, 1.82, -1.13, 0.83, -0.89, -0.61).finished();
+  const Q qs = (Q() << 0.33, 1.29, -0.59, -0.49, -0.76, 0.37).finished();
+  const Graspd g = closing_grasp(cell, ArmState<double, 6>(qm), ArmState<double, 6>(qs));
+  int scaled = 0;
+  for (double speed : {0.01, 0.5, 2.0, 8.0}) {
+    const ArmState<double, 6> m(qm, Q::Constant(speed), Q::Zero());
+    CooperationOptions<double> free_opt, hold;
+    hold.hold_limits = true;
+    const auto a = slave_velocity(cell, m, ArmState<double, 6>(qs), g, free_opt);
+    const auto b = slave_velocity(cell, m, ArmState<double, 6>(qs), g, hold);
+    ASSERT_EQ(a.status, Status::ok);
+    ASSERT_EQ(b.status, Status::ok);
+    double s = 1;
+    for (int i = 0; i < 6; ++i) {
+      const auto [lo, hi] = velocity_box(cell.slave().joint(i).limits(), qs(i), hold.limit_horizon);
+      if (a.qdot(i) > hi) s = std::min(s, hi / a.qdot(i));
+      if (a.qdot(i) < lo) s = std::min(s, lo / a.qdot(i));
+    }
+    EXPECT_NEAR(b.diagnostics.task_scale, s, 1e-12) << speed;
+    EXPECT_LT((b.qdot - s * a.qdot).norm(), 1e-12 * (1 + a.qdot.norm())) << speed;
+    EXPECT_TRUE(b.limits.none()) << speed;
+    EXPECT_EQ(b.ok(), s == 1) << speed;
+    EXPECT_EQ(a.limits.none(), s == 1) << speed;
+    scaled += s < 1;
+  }
+  EXPECT_GE(scaled, 2);
+}
+
+/// The rates x(lambda) = x0 + lambda n of a 7-joint slave that meet a task exactly, within boxes [lo_i, hi_i]: the
+/// width of the interval of lambda (negative: none), n the unit null vector of J.
+double feasible_width(const V7& x0, const V7& n, const V7& lo, const V7& hi) {
+  double lam_lo = -1e300, lam_hi = 1e300;
+  for (int i = 0; i < 7; ++i) {
+    if (std::abs(n(i)) < 1e-12) {
+      if (x0(i) > hi(i) || x0(i) < lo(i)) return -1;
+      continue;
+    }
+    const double a = (lo(i) - x0(i)) / n(i), b = (hi(i) - x0(i)) / n(i);
+    lam_lo = std::max(lam_lo, std::min(a, b));
+    lam_hi = std::min(lam_hi, std::max(a, b));
+  }
+  return lam_hi - lam_lo;
+}
+
+/// slave_acceleration on its own holds the acceleration boxes (|qddot| within the acceleration limit, the speed and
+/// position looked ahead by limit_horizon; the test's own boxes from the documentation), Panda slaves (they carry
+/// acceleration limits) in random states: where some qddot meeting the task fits the boxes (the exact interval test
+/// above), the result meets the whole task within them; where none does, it reports task_scale < 1.
+TEST(HoldLimits, SlaveAccelerationHoldsItsBoxes) {
+  int broke = 0, held = 0, scaled = 0, wrong = 0;
+  for (const Scenario& sc : scenarios()) {
+    if (sc.pair.slave().joint(0).limits().acceleration == std::numeric_limits<double>::infinity()) continue;  // iiwa
+    std::mt19937_64 rng(7);
+    for (int k = 0; k < 200; ++k) {
+      const double tau = uniform(rng, 0, 10), s = uniform(rng, 2, 8);
+      const V7 q = mid_range_q(sc.pair.slave(), rng, 0.9);
+      V7 qd;
+      for (int i = 0; i < 7; ++i) qd(i) = uniform(rng, -0.3, 0.3) * sc.pair.slave().joint(i).limits().velocity;
+      const Graspd g = closing_grasp(sc.pair, ArmState(sc.plan.q(tau)), ArmState(q));
+      CooperationOptions<double> plain, hold;
+      hold.hold_limits = true;
+      const auto a = slave_acceleration(sc.pair, sc.plan.state(tau, s), ArmState<double, 7>(q, qd), g, plain);
+      const auto b = slave_acceleration(sc.pair, sc.plan.state(tau, s), ArmState<double, 7>(q, qd), g, hold);
+      if (a.status != Status::ok || b.status != Status::ok) continue;
+      if (a.limits.none()) {  // nothing to hold: the same answer
+        EXPECT_EQ(b.diagnostics.task_scale, 1);
+        EXPECT_LT((a.qddot - b.qddot).norm(), 1e-9 * (1 + a.qddot.norm()));
+        continue;
+      }
+      ++broke;
+      V7 lo, hi;
+      const double h = hold.limit_horizon;
+      for (int i = 0; i < 7; ++i) {
+        const auto& l = sc.pair.slave().joint(i).limits();
+        lo(i) = std::max({-l.acceleration, (-l.velocity - qd(i)) / h, 2 * (l.lower - q(i) - qd(i) * h) / (h * h)});
+        hi(i) = std::min({l.acceleration, (l.velocity - qd(i)) / h, 2 * (l.upper - q(i) - qd(i) * h) / (h * h)});
+      }
+      const Eigen::FullPivLU<M67> lu(jacobian(sc.pair.slave(), q));
+      const double width = feasible_width(a.qddot, lu.kernel().col(0).normalized(), lo, hi);
+      if (b.diagnostics.task_scale == 1) {
+        ++held;
+        EXPECT_TRUE(b.limits.none()) << to_string(b.limits.kinds());
+        EXPECT_LT(b.diagnostics.residual_norm, 1e-9 * (1 + b.qddot.norm()));
+        wrong += width < -1e-9;
+      } else {
+        ++scaled;
+        wrong += width > 1e-9;
+      }
+    }
+  }
+  std::printf("[ hold limits ] slave_acceleration, Panda: %d random states broke a limit unconstrained; %d held at "
+              "the full task, %d scaled; %d disagree with the exact feasibility test\n", broke, held, scaled, wrong);
+  EXPECT_GE(held, 3);
+  EXPECT_GE(scaled, 3);
+  EXPECT_EQ(wrong, 0);
+}
+
+/// Options and sizes at their bounds: no limits at all (the same rates as without holding), a horizon of 0 or
+/// huge, 6, 7 and 33 joints (run-time sizes), and refused inputs keep their statuses.
+TEST(HoldLimits, OptionsAndSizesAtTheirBounds) {
+  const auto pc = models::powercube_cell<double>();
+  using Q = Eigen::Matrix<double, 6, 1>;
+  const Q qm = (Q() << -0.61, 1.82, -1.13, 0.83, -0.89, -0.61).finished();
+  const Q qs = (Q() << 0.33, 1.29, -0.59, -0.49, -0.76, 0.37).finished();
+  const Graspd g = closing_grasp(pc, ArmState<double, 6>(qm), ArmState<double, 6>(qs));
+  const ArmState<double, 6> m(qm, Q::Constant(3.0), Q::Constant(-1.0)), s(qs, Q::Constant(0.2));
+  for (double h : {0.0, 1e-9, 0.1, 1e300}) {
+    CooperationOptions<double> o;
+    o.hold_limits = true;
+    o.limit_horizon = h;
+    const auto r = slave_rates(pc, m, s, g, o);
+    EXPECT_TRUE(usable(r.status)) << h;
+    EXPECT_TRUE(detail::all_finite(r.qdot) && detail::all_finite(r.qddot)) << h;
+    EXPECT_GE(r.diagnostics.task_scale, 0);
+    EXPECT_LE(r.diagnostics.task_scale, 1);
+    EXPECT_TRUE(r.limits.none() || r.diagnostics.task_scale < 1) << h << " " << to_string(r.limits.kinds());
+  }
+  CooperationOptions<double> o;
+  o.hold_limits = true;
+  EXPECT_EQ(slave_rates(pc, ArmState<double, 6>(Q::Constant(NAN)), s, g, o).status, Status::non_finite_input);
+  EXPECT_EQ(slave_rates(pc, m, ArmState<double, 6>(qs), g, o).limits.none(), true);
+  // The symmetric solve does not hold limits yet: it says so instead of ignoring the option.
+  DualTaskOptions<double> d = aligned_options<double>(g.rotation().transpose());
+  d.hold_limits = true;
+  EXPECT_FALSE(d.valid());
+  EXPECT_EQ(dual_task_rates(pc, m, s, dual_task_motion(pc, m, s, d), d).status, Status::invalid_input);
+  // Unlimited joints: holding changes nothing.
+  {
+    typename Chain<double, 7>::Joints js = robots::hostile7<double>().joints();
+    for (auto& j : js) j = Joint<double>::revolute(j.origin(), j.axis());
+    const Chain<double, 7> unl(js, robots::hostile7<double>().tool());
+    const V7 q7 = (V7() << 0.3, -0.4, 0.5, 0.6, -0.7, 0.8, 0.2).finished();
+    const CooperativePair<double, 6, 7> pair(pc.master(), unl, Pose<double>::Identity());
+    const Graspd g7 = closing_grasp(pair, ArmState<double, 6>(qm), ArmState<double, 7>(q7));
+    CooperationOptions<double> plain = o;
+    plain.hold_limits = false;
+    const ArmState<double, 7> s7(q7, V7::Constant(0.1));
+    const auto a = slave_rates(pair, m, s7, g7, plain), b = slave_rates(pair, m, s7, g7, o);
+    EXPECT_EQ(a.status, b.status);
+    EXPECT_LT((a.qdot - b.qdot).norm(), 1e-13 * (1 + a.qdot.norm()));
+    EXPECT_LT((a.qddot - b.qddot).norm(), 1e-12 * (1 + a.qddot.norm()));
+    EXPECT_EQ(b.diagnostics.task_scale, 1);
+  }
+  // 33 joints at run time, every joint with tight speed limits: bounded, finite, scaled or held.
+  {
+    constexpr int X = Eigen::Dynamic;
+    typename Chain<double, X>::Joints js;
+    for (int i = 0; i < 33; ++i) {
+      Pose<double> p = Pose<double>::Identity();
+      p.translation() = Vector3<double>(0.03, 0, 0.02);
+      p.linear() = Eigen::AngleAxisd(0.3 * i, Vector3<double>(1, 0.5, 0.2).normalized()).toRotationMatrix();
+      js.push_back(Joint<double>::revolute(p, Vector3<double>::UnitZ(), JointLimits<double>{-1, 1, 0.05, 1}));
+    }
+    Chain<double, X> master(typename Chain<double, X>::Joints(pc.master().joints().begin(), pc.master().joints().end()),
+                            pc.master().tool());
+    const CooperativePair<double, X, X> pair(master, Chain<double, X>(js), Pose<double>::Identity());
+    const Eigen::VectorXd q33 = Eigen::VectorXd::Constant(33, 0.1);
+    const Graspd g33 = closing_grasp(pair, ArmState<double, X>(Eigen::VectorXd(qm)), ArmState<double, X>(q33));
+    SlaveSolver<double, X, X> solver(pair);
+    const ArmState<double, X> mx(Eigen::VectorXd(qm), Eigen::VectorXd::Constant(6, 0.5), Eigen::VectorXd::Zero(6));
+    const ArmState<double, X> sx(q33, Eigen::VectorXd::Zero(33));
+    const auto& r = solver.rates(mx, sx, g33, o);
+    EXPECT_TRUE(usable(r.status)) << to_string(r.status);
+    EXPECT_TRUE(detail::all_finite(r.qdot) && detail::all_finite(r.qddot));
+    EXPECT_TRUE(r.limits.none() || r.diagnostics.task_scale < 1) << to_string(r.limits.kinds());
+    for (int i = 0; i < 33; ++i) EXPECT_LE(std::abs(r.qdot(i)), 0.05 * (1 + 1e-12)) << i;
+    std::printf("[ hold limits ] 33 joints, speed limit 0.05 rad/s: task scale %.4f, status %s\n",
+                r.diagnostics.task_scale, to_string(r.status));
+  }
+}
+
+/// Float: the 7-joint scenario's first runs hold the boxes too.
+TEST(HoldLimits, FloatHoldsTheBoxes) {
+  const auto master = robots::ur5e<float>();
+  const auto slave = robots::panda<float>();
+  const std::vector<Scenario> scs = scenarios();
+  int flagged = 0, ticks = 0, scaled = 0;
+  for (int k = 12; k < 16; ++k) {  // Panda runs
+    const Scenario& sc = scs[static_cast<std::size_t>(k)];
+    Pose<float> base = sc.pair.slave_base().cast<float>();
+    const CooperativePair<float, 6, 7> pair(master, slave, base);
+    Grasp<float> g;
+    g.r = Vector3<float>(0, 0, 0.1f);
+    CooperationOptions<float> o;
+    o.hold_limits = true;
+    o.pose_gain = 40;
+    Eigen::Matrix<float, 7, 1> q = sc.qs0.cast<float>(), qd = Eigen::Matrix<float, 7, 1>::Zero();
+    for (int i = 0; i < 3000; ++i) {
+      const double t = i * 1e-3;
+      const auto st = sc.plan.state(t);
+      const ArmState<float, 6> m(st.q.cast<float>(), st.qdot.cast<float>(), st.qddot.cast<float>());
+      const auto r = slave_rates(pair, m, ArmState<float, 7>(q, qd), g, o);
+      if (!usable(r.status)) break;
+      ++ticks;
+      scaled += r.diagnostics.task_scale < 1;
+      const bool f = r.limits.any() && r.diagnostics.task_scale == 1 && r.diagnostics.acceleration_task_scale == 1 &&
+                     r.status == Status::ok;
+      flagged += f;
+      for (int j = 0; j < 7; ++j) {
+        const auto& l = slave.joint(j).limits();
+        EXPECT_LE(std::abs(r.qdot(j)), l.velocity) << j;
+      }
+      q += 1e-3f * r.qdot + 0.5e-6f * r.qddot;
+      qd = r.qdot;
+    }
+  }
+  std::printf("[ hold limits ] float, Panda (the master not slowed): %d ticks, %d scaled, %d exact ticks at both "
+              "levels' full task flagged\n", ticks, scaled, flagged);
+  EXPECT_GE(ticks, 3000);
+  EXPECT_EQ(flagged, 0);
+}
+
+}  // namespace
+}  // namespace test
+}  // namespace coopkin
