@@ -20,6 +20,7 @@
 #include "damping.hpp"
 #include "detail/chain_pass.hpp"
 #include "detail/dls.hpp"
+#include "detail/limits.hpp"
 #include "detail/saturation.hpp"
 #include "detail/so3.hpp"
 #include "grasp.hpp"
@@ -59,7 +60,7 @@ struct CooperationOptions {
   Scalar accel_stiffness{0};  ///< [1/s^2] on the pose residual
   Scalar accel_damping{0};    ///< [1/s] on the twist residual
   /// Report (never clamp) the joint limits a result breaks, in its `limits` flags (see VelocityResult and
-  /// AccelerationResult for what is checked).
+  /// AccelerationResult for what is checked). To hold them instead, see hold_limits.
   bool check_limits{true};
   /// Look-ahead [s] of the position (and, at acceleration level, speed) limit checks: slave_velocity flags joint i
   /// when q_i + qdot_i * limit_horizon leaves [lower, upper]; slave_acceleration when
@@ -94,7 +95,8 @@ struct CooperationOptions {
 
 /// Result of slave_velocity. Two independent facts: `status` says how exact qdot is (ok, damped, or why there is
 /// none); `limits` says which joints it would drive over a limit (Limit::velocity: |qdot_i| above the speed limit;
-/// Limit::position: q_i + qdot_i * options.limit_horizon outside [lower, upper]). Values are never clamped.
+/// Limit::position: q_i + qdot_i * options.limit_horizon outside [lower, upper]). Values are never clamped; with
+/// options.hold_limits the solve saturates joints on these limits itself and solves the task with the others.
 template <typename Scalar, int N>
 struct VelocityResult {
   Status status{Status::ok};          ///< numerical outcome, see slave_velocity
@@ -162,36 +164,6 @@ Pose<Scalar> slave_target_in_reference(const Matrix3<Scalar>& R2, const Vector3<
   T.translation() = p2 + R2 * g.r;
   return T;
 }
-
-/// Flags of slave_velocity: speed limits, and position limits looked ahead by h [s].
-template <typename Scalar, int N, typename DQ, typename DV>
-void flag_velocity_limits(const Chain<Scalar, N>& c, const Eigen::MatrixBase<DQ>& q, const Eigen::MatrixBase<DV>& qd,
-                          Scalar h, JointFlags<N>& f) noexcept {
-  using std::abs;
-  for (int i = 0; i < c.size(); ++i) {
-    const JointLimits<Scalar>& l = c.joint(i).limits();
-    if (!(abs(qd(i)) <= l.velocity)) f.set(i, Limit::velocity);
-    const Scalar x = q(i) + qd(i) * h;
-    if (!(x >= l.lower && x <= l.upper)) f.set(i, Limit::position);
-  }
-}
-
-/// Flags of slave_acceleration: acceleration limits, and speed and position limits looked ahead by h [s].
-template <typename Scalar, int N, typename DQ, typename DV, typename DA>
-void flag_acceleration_limits(const Chain<Scalar, N>& c, const Eigen::MatrixBase<DQ>& q,
-                              const Eigen::MatrixBase<DV>& qd, const Eigen::MatrixBase<DA>& qdd, Scalar h,
-                              JointFlags<N>& f) noexcept {
-  using std::abs;
-  for (int i = 0; i < c.size(); ++i) {
-    const JointLimits<Scalar>& l = c.joint(i).limits();
-    if (!(abs(qdd(i)) <= l.acceleration)) f.set(i, Limit::acceleration);
-    if (!(abs(qd(i) + qdd(i) * h) <= l.velocity)) f.set(i, Limit::velocity);
-    const Scalar x = q(i) + (qd(i) + Scalar(0.5) * qdd(i) * h) * h;
-    if (!(x >= l.lower && x <= l.upper)) f.set(i, Limit::position);
-  }
-}
-
-
 
 /// Sizes of the vectors in one call, for the shared validation.
 template <typename... V>
@@ -482,18 +454,7 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   [[maybe_unused]] bool has_null = false;
   JointVector<Scalar, NS>& z = ws.z;
   JointVector<Scalar, NS>& zd = ws.zd;
-  // u -= J^+ (J u), twice: J^+ goes through (J J^T)^-1, whose rounding (the condition number squared) would
-  // otherwise leak a task-space component into the null-space terms (float, corpus pairs against KDL: task-part
-  // error 8.1e-3 relative after one pass, 2.6e-4 after two, as without the term).
-  [[maybe_unused]] auto project_out = [&](JointVector<Scalar, NS>& u) {
-    JointVector<Scalar, NS>& Pu = ws.Pu;
-    Pu.setZero(ns);
-    for (int pass = 0; pass < 2; ++pass) {
-      const Vector6<Scalar> Ju = s.J.lazyProduct(u);
-      inv.solve(Ju, Pu);
-      u -= Pu;
-    }
-  };
+  [[maybe_unused]] auto project_out = [&](JointVector<Scalar, NS>& u) { project_out_twice(s.J, inv, u, ws.Pu); };
   if constexpr (NS != 6) {
     if (ns > 6) {
       z.setZero(ns);
@@ -713,7 +674,8 @@ Vector6<Scalar> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair,
 ///   on every path: finite but dominated by damping); invalid_input (invalid pair, options or grasp (see
 ///   Grasp::valid), size mismatch, or finite inputs so large the demanded twist overflows: qdot = 0);
 ///   non_finite_input (NaN/Inf in an input: qdot = 0). Independently of the status, `limits` flags each joint whose
-///   speed limit qdot exceeds or whose position q + qdot * limit_horizon leaves its range (never clamped).
+///   speed limit qdot exceeds or whose position q + qdot * limit_horizon leaves its range (never clamped; with
+///   options.hold_limits held instead, diagnostics.task_scale < 1 where the task had to give way).
 /// - Eq: 8-11 (eq 11 with +theta_dot, docs/math.md erratum).
 template <typename Scalar, int NM, int NS>
 VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,

@@ -28,6 +28,7 @@
 #include "cooperation.hpp"
 #include "detail/chain_pass.hpp"
 #include "detail/dls.hpp"
+#include "detail/limits.hpp"
 #include "detail/so3.hpp"
 #include "grasp.hpp"
 #include "pair.hpp"
@@ -203,14 +204,6 @@ Vector6<Scalar> to_o2(const Matrix3<Scalar>& R, const Vector6<Scalar>& v) noexce
   out.template head<3>().noalias() = R * v.template head<3>();
   out.template tail<3>().noalias() = R * v.template tail<3>();
   return out;
-}
-
-/// [v]x.
-template <typename Scalar>
-Matrix3<Scalar> skew(const Vector3<Scalar>& v) noexcept {
-  Matrix3<Scalar> S;
-  S << Scalar(0), -v.z(), v.y(), v.z(), Scalar(0), -v.x(), -v.y(), v.x(), Scalar(0);
-  return S;
 }
 
 /// Both tools in O2 and the absolute frame's geometry, from one pass of each chain (Flags as chain_pass).
@@ -687,15 +680,7 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
       zd << zdm, zds;
       z.array() /= dcol.array();
       zd.array() /= dcol.array();
-      auto project_out = [&](JointVector<Scalar, N>& u) {
-        JointVector<Scalar, N>& Pu = ws.Pu;
-        Pu.resize(n);
-        for (int pass = 0; pass < 2; ++pass) {
-          const Vec12 Ju = Jw.lazyProduct(u);
-          inv.solve(Ju, Pu);
-          u -= Pu;
-        }
-      };
+      auto project_out = [&](JointVector<Scalar, N>& u) { project_out_twice(Jw, inv, u, ws.Pu); };
       const bool has_null = !z.isZero(0) || !zd.isZero(0);
       JointVector<Scalar, N>& u = ws.u;
       if (has_null) {

@@ -41,8 +41,7 @@ template <typename Scalar>
 Matrix3<Scalar> axis_angle_rotation(const Vector3<Scalar>& a, Scalar theta) noexcept {
   using std::cos;
   using std::sin;
-  Matrix3<Scalar> K;
-  K << Scalar(0), -a.z(), a.y(), a.z(), Scalar(0), -a.x(), -a.y(), a.x(), Scalar(0);
+  const Matrix3<Scalar> K = detail::skew<Scalar>(a);
   const Scalar s = sin(theta), v = Scalar(1) - cos(theta);
   Matrix3<Scalar> R = Matrix3<Scalar>::Identity() + s * K;
   R.noalias() += v * (K * K);

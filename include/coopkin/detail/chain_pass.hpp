@@ -16,6 +16,7 @@
 
 #include "../chain.hpp"
 #include "sincos.hpp"
+#include "so3.hpp"
 
 namespace coopkin {
 namespace detail {
@@ -130,8 +131,7 @@ inline void chain_pass_impl(const Chain<Scalar, N>& chain, const Eigen::MatrixBa
       } else {
         // Rodrigues: R <- R (c I + s [u]x + (1 - c) u u^T), u the joint-frame axis.
         const Vector3<Scalar>& u = jt.axis();
-        Matrix3<Scalar> K;
-        K << Scalar(0), -u.z(), u.y(), u.z(), Scalar(0), -u.x(), -u.y(), u.x(), Scalar(0);
+        const Matrix3<Scalar> K = skew<Scalar>(u);
         const Matrix3<Scalar> Rot = c * Matrix3<Scalar>::Identity() + s * K + (Scalar(1) - c) * (u * u.transpose());
         R = R * Rot;
       }

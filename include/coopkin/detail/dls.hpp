@@ -167,8 +167,7 @@ class DampedInverse {
     Matrix3<Scalar> Ai, Ci;
     if (!inverse3(A, Ai) || !inverse3(C, Ci)) return false;
     const Matrix3<Scalar> Q = -(Ci * (B * Ai));
-    Matrix3<Scalar> rx;  // [r]x
-    rx << Scalar(0), -r.z(), r.y(), r.z(), Scalar(0), -r.x(), -r.y(), r.x(), Scalar(0);
+    const Matrix3<Scalar> rx = skew<Scalar>(r);
     // J^-1 = J_c^-1 T, T = [I, -[r]x; 0, I]
     small_.template topLeftCorner<3, 3>() = Ai;
     small_.template topRightCorner<3, 3>().noalias() = -Ai * rx;
@@ -365,6 +364,21 @@ bool solve_checked(const DampedInverse<Scalar, N, M>& inv, const Eigen::Matrix<S
   if (all_finite(x)) return true;
   x.setZero();
   return false;
+}
+
+/// u -= J^+ (J u), twice: u's component in the row space of J removed, leaving its null-space part. J^+ goes through
+/// (J J^T)^-1, whose rounding (the condition number squared) would otherwise leak a task-space component into a
+/// null-space term (float, corpus pairs against KDL: task-part error 8.1e-3 relative after one pass, 2.6e-4 after
+/// two, as without the term). work: a buffer of u's size (not allocated when it has it).
+template <typename Scalar, int N, int M>
+void project_out_twice(const Eigen::Matrix<Scalar, M, N>& J, const DampedInverse<Scalar, N, M>& inv,
+                       JointVector<Scalar, N>& u, JointVector<Scalar, N>& work) noexcept {
+  work.resize(u.size());
+  for (int pass = 0; pass < 2; ++pass) {
+    const Eigen::Matrix<Scalar, M, 1> Ju = J.lazyProduct(u);
+    inv.solve(Ju, work);
+    u -= work;
+  }
 }
 
 }  // namespace detail

@@ -15,100 +15,10 @@
 #include "../chain.hpp"
 #include "../types.hpp"
 #include "dls.hpp"
+#include "limits.hpp"
 
 namespace coopkin {
 namespace detail {
-
-/// The boxes of one joint's rates: the flags' limits (cooperation.hpp) as bounds on qdot or qddot.
-/// Each side is moved inward by whole rounding steps until the flag's own test passes at it, so that a rate on its
-/// bound is never flagged. A box that is empty (a joint already past what any rate within its speed or
-/// acceleration limit can mend) becomes the one point of it nearest zero: the speed or acceleration limit holds,
-/// the position flag reports the rest.
-template <typename Scalar>
-struct RateBox {
-  Scalar lo, hi;
-};
-
-/// Move b toward the inside (-1: down, +1: up) in doubling rounding steps until ok(b) holds; at most 64 steps.
-template <typename Scalar, typename Ok>
-Scalar nudge_until(Scalar b, Scalar direction, Ok&& ok) noexcept {
-  using std::abs;
-  Scalar step = Constants<Scalar>::epsilon() * std::max(Scalar(1), abs(b));
-  for (int k = 0; k < 64 && !ok(b); ++k) {
-    b += direction * step;
-    step *= Scalar(2);
-  }
-  return b;
-}
-
-template <typename Scalar>
-RateBox<Scalar> fix_empty(RateBox<Scalar> b) noexcept {
-  using std::abs;
-  if (!(b.lo <= b.hi)) b.lo = b.hi = abs(b.lo) < abs(b.hi) ? b.lo : b.hi;
-  return b;
-}
-
-/// Bounds on qdot_i: |qdot| <= velocity, q + qdot h in [lower, upper] (h > 0), and the braking distance
-/// qdot^2 / (2 acceleration) to either limit. kind_hi / kind_lo say which bound is the active side
-/// (0 speed, 1 position look-ahead, 2 braking), for the bound's time derivative.
-template <typename Scalar>
-RateBox<Scalar> velocity_box(const JointLimits<Scalar>& l, Scalar q, Scalar h, int* kind_lo = nullptr,
-                             int* kind_hi = nullptr) noexcept {
-  using std::sqrt;
-  Scalar lo = -l.velocity, hi = l.velocity;
-  int klo = 0, khi = 0;
-  if (h > Scalar(0)) {
-    if (std::isfinite(l.upper)) {
-      const Scalar b = nudge_until((l.upper - q) / h, Scalar(-1), [&](Scalar x) { return q + x * h <= l.upper; });
-      if (b < hi) hi = b, khi = 1;
-    }
-    if (std::isfinite(l.lower)) {
-      const Scalar b = nudge_until((l.lower - q) / h, Scalar(1), [&](Scalar x) { return q + x * h >= l.lower; });
-      if (b > lo) lo = b, klo = 1;
-    }
-  }
-  if (std::isfinite(l.acceleration)) {
-    if (std::isfinite(l.upper) && l.upper > q) {
-      const Scalar b = sqrt(Scalar(2) * l.acceleration * (l.upper - q));
-      if (b < hi) hi = b, khi = 2;
-    }
-    if (std::isfinite(l.lower) && l.lower < q) {
-      const Scalar b = -sqrt(Scalar(2) * l.acceleration * (q - l.lower));
-      if (b > lo) lo = b, klo = 2;
-    }
-  }
-  if (kind_lo) *kind_lo = klo;
-  if (kind_hi) *kind_hi = khi;
-  return fix_empty(RateBox<Scalar>{lo, hi});
-}
-
-/// Bounds on qddot_i at the state (q, qd): |qddot| <= acceleration and, looked ahead by h > 0,
-/// |qd + qddot h| <= velocity and q + (qd + qddot h / 2) h in [lower, upper] (the tests of
-/// flag_acceleration_limits).
-template <typename Scalar>
-RateBox<Scalar> acceleration_box(const JointLimits<Scalar>& l, Scalar q, Scalar qd, Scalar h) noexcept {
-  Scalar lo = -l.acceleration, hi = l.acceleration;
-  if (h > Scalar(0)) {
-    using std::abs;
-    if (std::isfinite(l.velocity)) {
-      const Scalar bh = nudge_until((l.velocity - qd) / h, Scalar(-1), [&](Scalar x) { return abs(qd + x * h) <= l.velocity; });
-      const Scalar bl = nudge_until((-l.velocity - qd) / h, Scalar(1), [&](Scalar x) { return abs(qd + x * h) <= l.velocity; });
-      hi = std::min(hi, bh);
-      lo = std::max(lo, bl);
-    }
-    const Scalar k = Scalar(2) / (h * h);
-    auto x_of = [&](Scalar a) { return q + (qd + Scalar(0.5) * a * h) * h; };
-    if (std::isfinite(l.upper)) {
-      const Scalar b = nudge_until(k * (l.upper - q - qd * h), Scalar(-1), [&](Scalar a) { return x_of(a) <= l.upper; });
-      hi = std::min(hi, b);
-    }
-    if (std::isfinite(l.lower)) {
-      const Scalar b = nudge_until(k * (l.lower - q - qd * h), Scalar(1), [&](Scalar a) { return x_of(a) >= l.lower; });
-      lo = std::max(lo, b);
-    }
-  }
-  return fix_empty(RateBox<Scalar>{lo, hi});
-}
 
 /// The buffers of saturate(): sized once by reserve() for run-time sizes.
 template <typename Scalar, int N>

@@ -14,6 +14,14 @@
 namespace coopkin {
 namespace detail {
 
+/// [v]x, the cross-product matrix: [v]x u = v x u.
+template <typename Scalar>
+Matrix3<Scalar> skew(const Vector3<Scalar>& v) noexcept {
+  Matrix3<Scalar> S;
+  S << Scalar(0), -v.z(), v.y(), v.z(), Scalar(0), -v.x(), -v.y(), v.x(), Scalar(0);
+  return S;
+}
+
 /// Rotation vector phi (axis * angle, angle in [0, pi]) with exp([phi]x) = R. Robust at 0 and pi: goes through
 /// Eigen's Shepperd quaternion conversion.
 template <typename Derived>
