@@ -44,6 +44,8 @@ std::pair<double, double> velocity_box(const JointLimits<double>& l, double q, d
     if (l.upper > q) hi = std::min(hi, std::sqrt(2 * l.acceleration * (l.upper - q)));
     if (l.lower < q) lo = std::max(lo, -std::sqrt(2 * l.acceleration * (q - l.lower)));
   }
+  if (q >= l.upper) hi = std::min(hi, 0.0);  // on or past a limit: not further out
+  if (q <= l.lower) lo = std::max(lo, 0.0);
   return {lo, hi};
 }
 
@@ -505,6 +507,95 @@ TEST(HoldLimits, OptionsAndSizesAtTheirBounds) {
     for (int i = 0; i < 33; ++i) EXPECT_LE(std::abs(r.qdot(i)), 0.05 * (1 + 1e-12)) << i;
     std::printf("[ hold limits ] 33 joints, speed limit 0.05 rad/s: task scale %.4f, status %s\n",
                 r.diagnostics.task_scale, to_string(r.status));
+  }
+}
+
+/// Regressions of a hostile review, each on the state it found (the review's reproducers, tests/test_saturation.cpp).
+/// The free functions on run-time-sized chains (what load_urdf gives) sized their buffers only in SlaveSolver: with
+/// hold_limits they wrote past empty vectors. They must answer as the solver and the fixed-size call do.
+TEST(HoldLimits, FreeFunctionsOnRunTimeSizesAnswerAsTheFixedSizeCall) {
+  constexpr int X = Eigen::Dynamic;
+  auto dyn = [](const auto& c) {
+    return Chain<double, X>(typename Chain<double, X>::Joints(c.joints().begin(), c.joints().end()), c.tool());
+  };
+  const CooperativePair<double, 6, 7> fixed(robots::ur5e<double>(), robots::panda<double>(), Pose<double>::Identity());
+  const CooperativePair<double, X, X> pair(dyn(fixed.master()), dyn(fixed.slave()), Pose<double>::Identity());
+  Eigen::VectorXd qm(6), qdm(6), qs(7);
+  qm << 0.1, -1.2, 1.3, -0.5, 0.7, 0.2;
+  qs << 0.3, 0.2, -0.4, -1.6, 0.5, 1.8, 0.3;
+  const Graspd g = closing_grasp(pair, ArmState<double, X>(qm), ArmState<double, X>(qs));
+  CooperationOptions<double> o;
+  o.hold_limits = true;
+  SlaveSolver<double, X, X> solver(pair);
+  for (double speed : {0.3, 3.0}) {  // no limit active, and joints saturating
+    qdm << 0.2, -0.1, 0.3, 0.1, -0.2, 0.25;
+    qdm *= speed;
+    const ArmState<double, X> m(qm, qdm, Eigen::VectorXd::Constant(6, 0.5)), s(qs, Eigen::VectorXd::Constant(7, 0.1));
+    const ArmState<double, 6> m6(V6(qm), V6(qdm), V6::Constant(0.5));
+    const ArmState<double, 7> s7(V7(qs), V7::Constant(0.1));
+    const auto v = slave_velocity(pair, m, s, g, o);
+    const auto a = slave_acceleration(pair, m, s, g, o);
+    const auto r = slave_rates(pair, m, s, g, o);
+    const auto r6 = slave_rates(fixed, m6, s7, g, o);
+    const auto& rs = solver.rates(m, s, g, o);
+    EXPECT_EQ(r.status, r6.status);
+    EXPECT_EQ(r.diagnostics.task_scale, r6.diagnostics.task_scale);
+    EXPECT_LT((r.qdot - r6.qdot).norm(), 1e-12 * (1 + r6.qdot.norm())) << speed;
+    EXPECT_LT((r.qddot - r6.qddot).norm(), 1e-10 * (1 + r6.qddot.norm())) << speed;
+    EXPECT_LT((rs.qdot - r.qdot).norm(), 1e-12 * (1 + r.qdot.norm())) << speed;
+    EXPECT_LT((v.qdot - r.qdot).norm(), 1e-12 * (1 + r.qdot.norm())) << speed;
+    EXPECT_TRUE(usable(a.status) && detail::all_finite(a.qddot)) << speed;
+  }
+}
+
+/// A joint on its limit does not move further out, at every horizon (with limit_horizon = 0 the braking side was
+/// dropped at q = upper and the joint ran out at full speed, 102 of 200 master directions answering ok()); a joint
+/// with lower = upper does not move at all.
+TEST(HoldLimits, AJointOnItsLimitDoesNotMoveFurtherOut) {
+  const auto slave = robots::panda<double>();
+  const CooperativePair<double, 6, 7> pair(robots::ur5e<double>(), slave, Pose<double>::Identity());
+  std::mt19937_64 rng(11);
+  V7 q;
+  q << slave.joint(0).limits().upper, 0.2, -0.4, -1.6, 0.5, 1.8, 0.3;
+  const Eigen::Matrix<double, 6, 1> qm = (Eigen::Matrix<double, 6, 1>() << 0.1, -1.2, 1.3, -0.5, 0.7, 0.2).finished();
+  const Graspd g = closing_grasp(pair, ArmState<double, 6>(qm), ArmState<double, 7>(q));
+  int moved_out = 0, answered = 0;
+  for (double h : {0.0, 0.1}) {
+    CooperationOptions<double> o;
+    o.hold_limits = true;
+    o.limit_horizon = h;
+    for (int k = 0; k < 200; ++k) {
+      V6 qdm;
+      for (int i = 0; i < 6; ++i) qdm(i) = uniform(rng, -1, 1);
+      const auto r = slave_velocity(pair, ArmState<double, 6>(qm, qdm), ArmState<double, 7>(q), g, o);
+      if (!usable(r.status)) continue;
+      ++answered;
+      moved_out += r.qdot(0) > 0;
+    }
+  }
+  EXPECT_GE(answered, 300);
+  EXPECT_EQ(moved_out, 0);
+  // lower = upper = q: pinned
+  typename Chain<double, 7>::Joints js = slave.joints();
+  JointLimits<double> pin = js[2].limits();
+  pin.lower = pin.upper = 0.3;
+  js[2] = Joint<double>::revolute(js[2].origin(), js[2].axis(), pin);
+  const Chain<double, 7> pinned(js, slave.tool());
+  const CooperativePair<double, 6, 7> pp(robots::ur5e<double>(), pinned, Pose<double>::Identity());
+  V7 qp = q;
+  qp(0) = 0.1;
+  qp(2) = 0.3;
+  const Graspd gp = closing_grasp(pp, ArmState<double, 6>(qm), ArmState<double, 7>(qp));
+  CooperationOptions<double> o;
+  o.hold_limits = true;
+  o.limit_horizon = 0;
+  for (int k = 0; k < 50; ++k) {
+    V6 qdm;
+    for (int i = 0; i < 6; ++i) qdm(i) = uniform(rng, -1, 1);
+    const auto r = slave_velocity(pp, ArmState<double, 6>(qm, qdm), ArmState<double, 7>(qp), gp, o);
+    if (usable(r.status)) {
+      EXPECT_EQ(r.qdot(2), 0.0) << k;
+    }
   }
 }
 

@@ -250,6 +250,11 @@ bool hold_limits_solve(const Chain<Scalar, NS>& chain, const Eigen::Ref<const Jo
   const Eigen::Index n = chain.size();
   const Scalar h = o.limit_horizon;
   SaturationScratch<Scalar, NS>& w = ws.sat;
+  w.reserve(n);  // the free functions' scratch on the stack (run-time sizes); a no-op once sized (SlaveSolver)
+  if constexpr (NS == Eigen::Dynamic) {
+    ws.dlo.resize(n);
+    ws.dhi.resize(n);
+  }
   const Status st_all = st;
   bool finite = true;
   [[maybe_unused]] Status st_vel = Status::ok;
@@ -289,12 +294,12 @@ bool hold_limits_solve(const Chain<Scalar, NS>& chain, const Eigen::Ref<const Jo
       has_null = false;
       w.release_all(n);
       st_vel = hold(s.J, inv, inv.compute(s.J, o.damping), o.damping, twist1, rest, null_velocity, w, out.qdot,
-                        out.diagnostics.task_scale);
+                    out.diagnostics.task_scale);
       if (!(out.diagnostics.task_scale > with_null)) {
         has_null = true;
         w.release_all(n);
-        st_vel = hold(s.J, inv, inv.compute(s.J, o.damping), o.damping, twist1, rest, null_velocity, w,
-                          out.qdot, out.diagnostics.task_scale);
+        st_vel = hold(s.J, inv, inv.compute(s.J, o.damping), o.damping, twist1, rest, null_velocity, w, out.qdot,
+                      out.diagnostics.task_scale);
       }
     }
     st = st_vel;

@@ -92,15 +92,19 @@ RateBox<Scalar> velocity_box(const JointLimits<Scalar>& l, Scalar q, Scalar h, i
       if (b > lo) lo = b, klo = 1;
     }
   }
-  if (std::isfinite(l.acceleration)) {
-    if (std::isfinite(l.upper) && l.upper > q) {
-      const Scalar b = sqrt(Scalar(2) * l.acceleration * (l.upper - q));
-      if (b < hi) hi = b, khi = 2;
-    }
-    if (std::isfinite(l.lower) && l.lower < q) {
-      const Scalar b = -sqrt(Scalar(2) * l.acceleration * (q - l.lower));
-      if (b > lo) lo = b, klo = 2;
-    }
+  // The braking distance qdot^2 / (2 a) to either limit; a joint on or past a limit does not move further out,
+  // whatever the acceleration limit and the horizon (h = 0 has no look-ahead to say so).
+  if (std::isfinite(l.upper)) {
+    const Scalar b = l.upper > q && std::isfinite(l.acceleration) ? sqrt(Scalar(2) * l.acceleration * (l.upper - q))
+                     : l.upper > q                                  ? hi
+                                                                    : Scalar(0);
+    if (b < hi) hi = b, khi = 2;
+  }
+  if (std::isfinite(l.lower)) {
+    const Scalar b = l.lower < q && std::isfinite(l.acceleration) ? -sqrt(Scalar(2) * l.acceleration * (q - l.lower))
+                     : l.lower < q                                  ? lo
+                                                                    : Scalar(0);
+    if (b > lo) lo = b, klo = 2;
   }
   if (kind_lo) *kind_lo = klo;
   if (kind_hi) *kind_hi = khi;

@@ -4,8 +4,11 @@
 /// \file detail/saturation.hpp
 /// Saturation in the Null Space (SNS; Flacco, De Luca and Khatib, IEEE T-RO 31(3) 2015, Algorithm 1) for one task
 /// J x = s t + r on joint rates x (velocities or accelerations) held in a box lo <= x <= hi: joints that would
-/// leave their box are saturated at its side one by one and the task is met with the others; when no such set
-/// meets it, the task part t is scaled by the largest s the best set found allows. Internal; docs/math.md,
+/// leave their box are saturated at its side one by one and the task is met with the others; when the search finds
+/// no such set, the task part t is scaled by the largest s the best set found allows. With one redundant degree of
+/// freedom (7 joints) the search is exact: it scales only where no set exists (test_saturation checks every tick
+/// against an exact interval test). With more it is SNS's greedy order with swaps, and can scale where a set exists
+/// (a review measured 20 of 3,000 random 8-joint states, 23 of 3,000 9-joint ones). Internal; docs/math.md,
 /// "Limits held as constraints".
 
 #include <algorithm>
@@ -150,7 +153,8 @@ Status saturate(const Eigen::Matrix<Scalar, 6, N>& J, DampedInverse<Scalar, N>& 
       smin = std::max(smin, dn);
     }
     if (most_violated < 0) return finish(Scalar(1));  // the whole task fits
-    const Scalar s = (smin > smax || smax < Scalar(0) || smin > Scalar(1)) ? Scalar(0) : std::min(smax, Scalar(1));
+    Scalar s = (smin > smax || smax < Scalar(0) || smin > Scalar(1)) ? Scalar(0) : std::min(smax, Scalar(1));
+    if (!(s > Scalar(0))) s = Scalar(0);  // +0, also for a -0 from (hi - c) / a
     // What the set leaves broken at its scale (> 0 only when the rest alone leaves a box): between sets of one
     // scale, the one that breaks less is kept.
     Scalar left = 0;
@@ -212,6 +216,18 @@ Status saturate(const Eigen::Matrix<Scalar, 6, N>& J, DampedInverse<Scalar, N>& 
   }
 }
 
+/// How far x leaves the boxes of w: the largest excess over a side beyond rounding, 0 when every joint is inside.
+template <typename Scalar, int N>
+Scalar box_excess(const SaturationScratch<Scalar, N>& w, const JointVector<Scalar, N>& x) noexcept {
+  using std::abs;
+  Scalar e = 0;
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    const Scalar tol = Scalar(64) * Constants<Scalar>::epsilon() * std::max(Scalar(1), abs(x(i)));
+    e = std::max({e, x(i) - w.hi(i) - tol, w.lo(i) - tol - x(i)});
+  }
+  return e;
+}
+
 /// saturate(), and when even the task dropped entirely (scale 0) leaves a joint outside its box, once more with the
 /// rest r scaled as well (J x = s2 r, s2 the largest the boxes allow): the feedback gives way before a limit does.
 /// The returned scale stays 0 (the demanded motion is not delivered). The caller's set (w.free, w.fixed) is the seed
@@ -220,17 +236,10 @@ template <typename Scalar, int N, typename NullTerm>
 Status hold(const Eigen::Matrix<Scalar, 6, N>& J, DampedInverse<Scalar, N>& inv, Status st0,
             const DampingOptions<Scalar>& damping, const Vector6<Scalar>& t, const Vector6<Scalar>& r,
             NullTerm&& null_term, SaturationScratch<Scalar, N>& w, JointVector<Scalar, N>& x, Scalar& scale) noexcept {
-  using std::abs;
   w.seed_free = w.free;
   w.seed_fixed = w.fixed;
   Status st = saturate(J, inv, st0, damping, t, r, null_term, w, x, scale);
-  if (scale != Scalar(0) || r.isZero(Scalar(0))) return st;
-  bool inside = true;
-  for (Eigen::Index i = 0; i < J.cols(); ++i) {
-    const Scalar tol = Scalar(64) * Constants<Scalar>::epsilon() * std::max(Scalar(1), abs(x(i)));
-    if (w.free(i) != Scalar(0) && !(x(i) <= w.hi(i) + tol && x(i) >= w.lo(i) - tol)) inside = false;
-  }
-  if (inside) return st;
+  if (scale != Scalar(0) || r.isZero(Scalar(0)) || !(box_excess(w, x) > Scalar(0))) return st;
   w.free = w.seed_free;
   w.fixed = w.seed_fixed;
   Status st_seed = st0;
