@@ -76,7 +76,8 @@ struct Inputs {
       g.theta_ddot = u(rng);
       const auto s = models::powercube_ik_nearest(cd.slave(), slave_target(cd, ArmState<double, 6>(m), g), base_s);
       if (s.status != Status::ok) continue;
-      const auto v = slave_velocity(cd, ArmState<double, 6>(m, Eigen::Matrix<double, 6, 1>::Zero()), ArmState<double, 6>(s.q), g);
+      const auto v =
+          slave_velocity(cd, ArmState<double, 6>(m, Eigen::Matrix<double, 6, 1>::Zero()), ArmState<double, 6>(s.q), g);
       if (v.diagnostics.min_singular_value < 0.05) continue;
       Eigen::Matrix<double, 6, 1> qd, qdd, qsd;
       for (int i = 0; i < 6; ++i) {
@@ -115,7 +116,7 @@ struct Inputs {
       return Chain<S, Eigen::Dynamic>(j, c.tool());
     };
     dyn = CooperativePair<S, Eigen::Dynamic, Eigen::Dynamic>(dynamic(cell.master()), dynamic(cell.slave()),
-                                                               cell.slave_base());
+                                                             cell.slave_base());
     for (int k = 0; k < kRing; ++k) {
       master_d.emplace_back(master[std::size_t(k)].q, master[std::size_t(k)].qdot, master[std::size_t(k)].qddot);
       slave_d.emplace_back(slave[std::size_t(k)].q, slave[std::size_t(k)].qdot, slave[std::size_t(k)].qddot);
@@ -127,9 +128,9 @@ struct Inputs {
   }
 };
 
-#define RING_LOOP(in)                      \
-  std::size_t k = 0;                       \
-  for (auto _ : state)                     \
+#define RING_LOOP(in)  \
+  std::size_t k = 0;   \
+  for (auto _ : state) \
     for (bool once = true; once; once = false, k = (k + 1) % kRing)
 
 template <typename S>
@@ -160,10 +161,7 @@ void BM_slave_velocity(benchmark::State& state) {
 template <typename S>
 void BM_slave_acceleration(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
-  RING_LOOP(in) {
-    benchmark::DoNotOptimize(
-        slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k]));
-  }
+  RING_LOOP(in) { benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k])); }
 }
 /// One tick's velocity and acceleration in one call (slave_rates), the job of the two calls above.
 template <typename S>
@@ -187,7 +185,8 @@ template <typename S>
 void BM_dual_task_rates(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
   RING_LOOP(in) {
-    benchmark::DoNotOptimize(dual_task_rates(in.cell, in.master[k], in.slave[k], in.dual_command[k], in.dual_options[k]));
+    benchmark::DoNotOptimize(
+        dual_task_rates(in.cell, in.master[k], in.slave[k], in.dual_command[k], in.dual_options[k]));
   }
 }
 /// The solver objects (solvers.hpp) on Eigen::Dynamic chains (the same cell, as load_urdf would build it): the
@@ -223,9 +222,7 @@ void BM_inverse_kinematics_solver_dynamic(benchmark::State& state) {
 template <typename S>
 void BM_slave_velocity_dynamic(benchmark::State& state) {
   const auto& in = Inputs<S>::get();
-  RING_LOOP(in) {
-    benchmark::DoNotOptimize(slave_velocity(in.dyn, in.master_d[k], in.slave_d[k], in.grasp[k]));
-  }
+  RING_LOOP(in) { benchmark::DoNotOptimize(slave_velocity(in.dyn, in.master_d[k], in.slave_d[k], in.grasp[k])); }
 }
 template <typename S>
 void BM_powercube_ik_all(benchmark::State& state) {
@@ -279,7 +276,8 @@ void BM_cooperation_tick(benchmark::State& state) {
     const Pose<S> Tm = forward_kinematics(in.cell.master(), in.qm[k]);  // the planned master pose of this tick
     const auto m = models::powercube_ik_nearest(in.cell.master(), Tm, in.qm[(k + 1) % kRing]);
     const auto v = slave_velocity(in.cell, ArmState(m.q, in.qdm[k]), ArmState(in.qs[k]), in.grasp[k], co);
-    const auto a = slave_acceleration(in.cell, ArmState(m.q, in.qdm[k], in.qddm[k]), ArmState(in.qs[k], v.qdot), in.grasp[k], co);
+    const auto a =
+        slave_acceleration(in.cell, ArmState(m.q, in.qdm[k], in.qddm[k]), ArmState(in.qs[k], v.qdot), in.grasp[k], co);
     benchmark::DoNotOptimize(a);
   }
 }
@@ -359,12 +357,14 @@ void BM_latency(benchmark::State& state) {
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     if (Which == 0) {
-      benchmark::DoNotOptimize(slave_velocity(in.cell, ArmState(in.qm[k], in.qdm[k]), ArmState(in.qs[k]), in.grasp[k], co));
+      benchmark::DoNotOptimize(
+          slave_velocity(in.cell, ArmState(in.qm[k], in.qdm[k]), ArmState(in.qs[k]), in.grasp[k], co));
     } else {
       const Pose<S> Tm = forward_kinematics(in.cell.master(), in.qm[k]);
       const auto m = models::powercube_ik_nearest(in.cell.master(), Tm, in.qm[(k + 1) % kRing]);
       const auto v = slave_velocity(in.cell, ArmState(m.q, in.qdm[k]), ArmState(in.qs[k]), in.grasp[k], co);
-      benchmark::DoNotOptimize(slave_acceleration(in.cell, ArmState(m.q, in.qdm[k], in.qddm[k]), ArmState(in.qs[k], v.qdot), in.grasp[k], co));
+      benchmark::DoNotOptimize(slave_acceleration(in.cell, ArmState(m.q, in.qdm[k], in.qddm[k]),
+                                                  ArmState(in.qs[k], v.qdot), in.grasp[k], co));
     }
     const auto t1 = std::chrono::steady_clock::now();
     if (t.size() < t.capacity()) t.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
@@ -407,9 +407,12 @@ struct HoldInputs {
       if (a.status != Status::ok) continue;
       const auto b = slave_velocity(pair, m, s, g, hold);
       int kind = -1;
-      if (a.limits.none()) kind = 1;
-      else if (b.diagnostics.task_scale == 1) kind = 2;
-      else kind = 3;
+      if (a.limits.none())
+        kind = 1;
+      else if (b.diagnostics.task_scale == 1)
+        kind = 2;
+      else
+        kind = 3;
       auto& v = master[kind];
       if (v.size() >= 64) continue;
       v.push_back(m);
@@ -446,8 +449,8 @@ void BM_slave_velocity_hold_limits(benchmark::State& state) {
 }
 BENCHMARK(BM_slave_velocity_hold_limits)->Arg(0)->Arg(1)->Arg(2)->Arg(3);
 
-#define COOPKIN_BENCH(fn)                                 \
-  BENCHMARK_TEMPLATE(fn, double)->Name(#fn "/double");   \
+#define COOPKIN_BENCH(fn)                              \
+  BENCHMARK_TEMPLATE(fn, double)->Name(#fn "/double"); \
   BENCHMARK_TEMPLATE(fn, float)->Name(#fn "/float");
 COOPKIN_BENCH(BM_forward_kinematics)
 COOPKIN_BENCH(BM_jacobian)
@@ -471,13 +474,17 @@ COOPKIN_BENCH(BM_rmrc_step_solver_dynamic)
 COOPKIN_BENCH(BM_inverse_kinematics_solver_dynamic)
 // At least one pass over the targets (the per-call max and the success rate cover the whole set).
 BENCHMARK_TEMPLATE(BM_ik_zero_seed, double, 6, test::robots::ur5e<double>)
-    ->Name("BM_inverse_kinematics_zero_seed/ur5e/double")->Iterations(4 * kIkTargets);
+    ->Name("BM_inverse_kinematics_zero_seed/ur5e/double")
+    ->Iterations(4 * kIkTargets);
 BENCHMARK_TEMPLATE(BM_ik_zero_seed, float, 6, test::robots::ur5e<float>)
-    ->Name("BM_inverse_kinematics_zero_seed/ur5e/float")->Iterations(4 * kIkTargets);
+    ->Name("BM_inverse_kinematics_zero_seed/ur5e/float")
+    ->Iterations(4 * kIkTargets);
 BENCHMARK_TEMPLATE(BM_ik_zero_seed, double, 7, test::robots::panda<double>)
-    ->Name("BM_inverse_kinematics_zero_seed/panda/double")->Iterations(4 * kIkTargets);
+    ->Name("BM_inverse_kinematics_zero_seed/panda/double")
+    ->Iterations(4 * kIkTargets);
 BENCHMARK_TEMPLATE(BM_ik_zero_seed, float, 7, test::robots::panda<float>)
-    ->Name("BM_inverse_kinematics_zero_seed/panda/float")->Iterations(4 * kIkTargets);
+    ->Name("BM_inverse_kinematics_zero_seed/panda/float")
+    ->Iterations(4 * kIkTargets);
 BENCHMARK_TEMPLATE(BM_latency, double, 0)->Name("BM_latency_slave_velocity/double");
 BENCHMARK_TEMPLATE(BM_latency, double, 1)->Name("BM_latency_cooperation_tick/double");
 
@@ -510,8 +517,15 @@ struct Kdl {
   KDL::ChainIkSolverPos_LMA lma;
   std::vector<KDL::JntArray> qm, qs, qdm, qddm, qds, seed;
   Kdl(const Inputs<double>& in)
-      : master(kdl_chain(in.cell.master())), slave(kdl_chain(in.cell.slave())), base(to_kdl(in.cell.slave_base())),
-        fk_m(master), fk_s(slave), jac_m(master), jac_s(slave), jd_m(master), jd_s(slave),
+      : master(kdl_chain(in.cell.master())),
+        slave(kdl_chain(in.cell.slave())),
+        base(to_kdl(in.cell.slave_base())),
+        fk_m(master),
+        fk_s(slave),
+        jac_m(master),
+        jac_s(slave),
+        jd_m(master),
+        jd_s(slave),
         lma(slave, (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 1, 1, 1).finished(), 1e-5, 500, 1e-15) {
     jd_m.setHybridRepresentation();
     jd_s.setHybridRepresentation();
@@ -830,8 +844,10 @@ int check() {
     K.jd_m.JntToJacDot(KDL::JntArrayVel(K.qm[k], K.qdm[k]), t);
     const auto jd = jacobian_dot_times_qdot(in.cell.master(), in.qm[k], in.qdm[k]);
     for (int r = 0; r < 3; ++r) e_jd = std::max({e_jd, std::fabs(t.vel(r) - jd(r)), std::fabs(t.rot(r) - jd(3 + r))});
-    e_v = std::max(e_v, (K.slave_velocity(k, in.grasp[k]) -
-                         slave_velocity(in.cell, in.master[k], in.slave[k], in.grasp[k]).qdot).cwiseAbs().maxCoeff());
+    e_v = std::max(
+        e_v, (K.slave_velocity(k, in.grasp[k]) - slave_velocity(in.cell, in.master[k], in.slave[k], in.grasp[k]).qdot)
+                 .cwiseAbs()
+                 .maxCoeff());
     Eigen::Matrix<double, 6, 1> qd_k, qdd_k;
     K.slave_rates(k, in.grasp[k], qd_k, qdd_k);
     const auto rates = slave_rates(in.cell, in.master[k], in.slave[k], in.grasp[k]);
@@ -839,10 +855,12 @@ int check() {
     e_a = std::max(e_a, (qdd_k - rates.qddot).cwiseAbs().maxCoeff());
     e_v = std::max(e_v, (K.slave_velocity(k, in.grasp[k]) -
                          slave_velocity(in.dyn, in.master_d[k], in.slave_d[k], in.grasp[k]).qdot)
-                            .cwiseAbs().maxCoeff());
+                            .cwiseAbs()
+                            .maxCoeff());
     e_a = std::max(e_a, (K.slave_acceleration(k, in.grasp[k]) -
-                         slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k])
-                             .qddot).cwiseAbs().maxCoeff());
+                         slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k]).qddot)
+                            .cwiseAbs()
+                            .maxCoeff());
     Eigen::Matrix<double, 12, 1> dqd, dqdd;
     kdl_dual_rates(K, k, in.dual_options[k].alignment, in.dual_command[k], dqd, dqdd);
     const auto dual = dual_task_rates(in.cell, in.master[k], in.slave[k], in.dual_command[k], in.dual_options[k]);
@@ -855,14 +873,15 @@ int check() {
     const Eigen::Matrix<double, 6, 1> q_kdl = out.data;
     const auto ours = models::powercube_ik_nearest(in.cell.slave(), in.target[k], in.seed[k]);
     e_ik = std::max(e_ik, (q_kdl - ours.q).cwiseAbs().maxCoeff());
-    e_ik_res_kdl = std::max(e_ik_res_kdl,
-                            pose_error(forward_kinematics(in.cell.slave(), q_kdl), in.target[k]).norm());
+    e_ik_res_kdl = std::max(e_ik_res_kdl, pose_error(forward_kinematics(in.cell.slave(), q_kdl), in.target[k]).norm());
     e_ik_res = std::max(e_ik_res, ours.diagnostics.residual_norm);
   }
-  std::printf("coopkin vs KDL on the %d benchmark inputs (max abs difference): FK %.1e, Jacobian %.1e, Jdot*qdot %.1e, "
-              "slave velocity %.1e, slave acceleration %.1e (fixed, dynamic, fused), IK joints (LMA vs closed form) %.1e; IK pose residual "
-              "closed form %.1e, KDL LMA %.1e; symmetric solve (both arms' rates) %.1e\n",
-              kRing, e_fk, e_j, e_jd, e_v, e_a, e_ik, e_ik_res, e_ik_res_kdl, e_dual);
+  std::printf(
+      "coopkin vs KDL on the %d benchmark inputs (max abs difference): FK %.1e, Jacobian %.1e, Jdot*qdot %.1e, "
+      "slave velocity %.1e, slave acceleration %.1e (fixed, dynamic, fused), IK joints (LMA vs closed form) %.1e; IK "
+      "pose residual "
+      "closed form %.1e, KDL LMA %.1e; symmetric solve (both arms' rates) %.1e\n",
+      kRing, e_fk, e_j, e_jd, e_v, e_a, e_ik, e_ik_res, e_ik_res_kdl, e_dual);
   const bool ok = e_fk < 1e-12 && e_j < 1e-12 && e_jd < 1e-11 && e_v < 1e-9 && e_a < 1e-8 && e_ik < 1e-4 &&
                   e_ik_res < 1e-12 && e_ik_res_kdl < 1e-5 && e_dual < 1e-8;
   std::printf("check: %s\n", ok ? "1 passed, 0 failed" : "0 passed, 1 failed");
@@ -880,8 +899,8 @@ int check() {
 template <typename S>
 bool count_coopkin(const std::string& op, long n) {
   const auto& in = Inputs<S>::get();
-  const char* names[] = {"slave_velocity", "slave_acceleration", "slave_rates", "slave_velocity_dynamic", "powercube_ik",
-                         "powercube_ik_all", "forward_kinematics", "jacobian", "rmrc_step",
+  const char* names[] = {"slave_velocity", "slave_acceleration", "slave_rates", "slave_velocity_dynamic",
+                         "powercube_ik", "powercube_ik_all", "forward_kinematics", "jacobian", "rmrc_step",
                          // run-time sizes: the free function, and the solver objects (built before the loop)
                          "slave_rates_dynamic", "slave_rates_solver_dynamic", "dual_task_rates",
                          "dual_task_rates_dynamic", "dual_task_rates_solver_dynamic", "rmrc_step_dynamic",
@@ -898,20 +917,36 @@ bool count_coopkin(const std::string& op, long n) {
   for (long i = 0; i < n; ++i) {  // the operation is chosen once, outside the counted loop body
     const std::size_t k = std::size_t(i % kRing);
     switch (which) {
-      case 0: benchmark::DoNotOptimize(slave_velocity(in.cell, in.master[k], in.slave[k], in.grasp[k])); break;
-      case 1: benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k])); break;
-      case 2: benchmark::DoNotOptimize(slave_rates(in.cell, in.master[k], in.slave[k], in.grasp[k])); break;
+      case 0:
+        benchmark::DoNotOptimize(slave_velocity(in.cell, in.master[k], in.slave[k], in.grasp[k]));
+        break;
+      case 1:
+        benchmark::DoNotOptimize(slave_acceleration(in.cell, in.master[k], in.slave[k], in.grasp[k]));
+        break;
+      case 2:
+        benchmark::DoNotOptimize(slave_rates(in.cell, in.master[k], in.slave[k], in.grasp[k]));
+        break;
       case 3:
         benchmark::DoNotOptimize(slave_velocity(in.dyn, in.master_d[k], in.slave_d[k], in.grasp[k]));
         break;
       case 4:
         benchmark::DoNotOptimize(models::powercube_ik_nearest(in.cell.slave(), in.target[k], in.seed[k]));
         break;
-      case 5: benchmark::DoNotOptimize(models::powercube_ik_all(in.cell.slave(), in.target[k])); break;
-      case 6: benchmark::DoNotOptimize(forward_kinematics(in.cell.master(), in.qm[k])); break;
-      case 7: benchmark::DoNotOptimize(jacobian(in.cell.master(), in.qm[k])); break;
-      case 8: benchmark::DoNotOptimize(rmrc_step(in.cell.master(), in.qm[k], in.err[k])); break;
-      case 9: benchmark::DoNotOptimize(slave_rates(in.dyn, in.master_d[k], in.slave_d[k], in.grasp[k])); break;
+      case 5:
+        benchmark::DoNotOptimize(models::powercube_ik_all(in.cell.slave(), in.target[k]));
+        break;
+      case 6:
+        benchmark::DoNotOptimize(forward_kinematics(in.cell.master(), in.qm[k]));
+        break;
+      case 7:
+        benchmark::DoNotOptimize(jacobian(in.cell.master(), in.qm[k]));
+        break;
+      case 8:
+        benchmark::DoNotOptimize(rmrc_step(in.cell.master(), in.qm[k], in.err[k]));
+        break;
+      case 9:
+        benchmark::DoNotOptimize(slave_rates(in.dyn, in.master_d[k], in.slave_d[k], in.grasp[k]));
+        break;
       case 10:
         benchmark::DoNotOptimize(slave_solver.rates(in.master_d[k], in.slave_d[k], in.grasp[k]).qdot.data());
         break;
@@ -925,16 +960,25 @@ bool count_coopkin(const std::string& op, long n) {
         break;
       case 13:
         benchmark::DoNotOptimize(
-            dual_solver.rates(in.master_d[k], in.slave_d[k], in.dual_command[k], in.dual_options[k]).master.qdot.data());
+            dual_solver.rates(in.master_d[k], in.slave_d[k], in.dual_command[k], in.dual_options[k])
+                .master.qdot.data());
         break;
-      case 14: benchmark::DoNotOptimize(rmrc_step(in.dyn.master(), in.qm_d[k], in.err[k])); break;
-      case 15: benchmark::DoNotOptimize(rmrc_solver.step(in.qm_d[k], in.err[k]).q_next.data()); break;
-      case 16: benchmark::DoNotOptimize(inverse_kinematics(in.cell.slave(), in.seed[k], in.target[k])); break;
+      case 14:
+        benchmark::DoNotOptimize(rmrc_step(in.dyn.master(), in.qm_d[k], in.err[k]));
+        break;
+      case 15:
+        benchmark::DoNotOptimize(rmrc_solver.step(in.qm_d[k], in.err[k]).q_next.data());
+        break;
+      case 16:
+        benchmark::DoNotOptimize(inverse_kinematics(in.cell.slave(), in.seed[k], in.target[k]));
+        break;
       case 17:
         benchmark::DoNotOptimize(
             inverse_kinematics(in.dyn.slave(), Eigen::Matrix<S, Eigen::Dynamic, 1>(in.seed[k]), in.target[k]));
         break;
-      default: benchmark::DoNotOptimize(ik_solver.solve(in.seed[k], in.target[k]).q.data()); break;
+      default:
+        benchmark::DoNotOptimize(ik_solver.solve(in.seed[k], in.target[k]).q.data());
+        break;
     }
   }
   return true;
@@ -945,8 +989,10 @@ int count(const std::string& op, long n) {
   Inputs<double>::get();  // built before the counted loop in both runs
   Inputs<float>::get();
   bool known = false;
-  if (kind == "double") known = count_coopkin<double>(name, n);
-  else if (kind == "float") known = count_coopkin<float>(name, n);
+  if (kind == "double")
+    known = count_coopkin<double>(name, n);
+  else if (kind == "float")
+    known = count_coopkin<float>(name, n);
 #ifdef COOPKIN_BENCH_WITH_KDL
   else if (kind == "kdl") {
     auto& K = Kdl::get();

@@ -21,21 +21,21 @@ std::string fmt(const Eigen::Matrix<double, 6, 1>& v) {
 
 int main() {
   using namespace coopkin;
-  const auto cell = models::powercube_cell<double>();        // master base O2 = reference, slave base O1
+  const auto cell = models::powercube_cell<double>();  // master base O2 = reference, slave base O1
   Eigen::Matrix<double, 6, 1> q_master, qdot_master = Eigen::Matrix<double, 6, 1>::Constant(0.1);
   q_master << -0.61, 1.82, -1.13, 0.83, -0.89, -0.61;
-  Graspd grasp;                                              // slave tool T1 in master tool T2
-  grasp.r = Eigen::Vector3d(0, 0, 0.05);                     // 5 cm along the bolt axis z_T2
-  grasp.theta_dot = 3.14;                                    // nut spinning about z_T2 [rad/s]
+  Graspd grasp;                           // slave tool T1 in master tool T2
+  grasp.r = Eigen::Vector3d(0, 0, 0.05);  // 5 cm along the bolt axis z_T2
+  grasp.theta_dot = 3.14;                 // nut spinning about z_T2 [rad/s]
 
   // Slave position closing the chain (eqs 5-7), closed form, nearest to a reference configuration.
-  const ArmState master(q_master, qdot_master);             // every call on a pair takes one state per arm
+  const ArmState master(q_master, qdot_master);  // every call on a pair takes one state per arm
   const auto ik = models::powercube_ik_nearest(cell.slave(), slave_target(cell, master, grasp),
                                                Eigen::Matrix<double, 6, 1>::Zero().eval());
-  if (!ik.ok()) return 1;                                    // ik.status says why (to_string(ik.status))
+  if (!ik.ok()) return 1;  // ik.status says why (to_string(ik.status))
   // Slave joint velocities that keep it closed (eq 11).
   const auto v = slave_velocity(cell, master, ArmState(ik.q), grasp);
-  if (!v.ok()) return 1;                                     // singular, or a limit flagged: never NaN
+  if (!v.ok()) return 1;  // singular, or a limit flagged: never NaN
   // v.qdot: slave joint rates [rad/s]; v.limits (joints over a limit), v.diagnostics.min_singular_value
   std::printf("slave qdot = [%s] rad/s, status %s\n", fmt(v.qdot).c_str(), to_string(v.status));
   return 0;

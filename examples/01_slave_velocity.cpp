@@ -37,6 +37,7 @@ int main() {
   for (int i = 0; i < 6; ++i) std::printf(" %+8.4f", slave.q(i));
   std::printf("\nqdot_slave [rad/s]:");
   for (int i = 0; i < 6; ++i) std::printf(" %+8.4f", v.qdot(i));
-  std::printf("\nclosed-chain residual: %.2e\n", constraint_residual(cell, ArmState(q_master), ArmState(slave.q), grasp).norm());
+  std::printf("\nclosed-chain residual: %.2e\n",
+              constraint_residual(cell, ArmState(q_master), ArmState(slave.q), grasp).norm());
   return v.ok() ? 0 : 1;
 }

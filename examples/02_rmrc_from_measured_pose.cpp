@@ -34,9 +34,12 @@ int main() {
   options.position_tolerance = 1e-6;  // [m]
   options.rotation_tolerance = 1e-6;  // [rad]
   options.max_iterations = 10;
-  const auto r = rmrc_loop(arm, q, [&](const Eigen::Matrix<double, 6, 1>& q_cmd) {
-    return pose_error(measure(q_cmd), desired);  // [dp; dphi] in O2 after commanding q_cmd, eq 14
-  }, options);
+  const auto r = rmrc_loop(
+      arm, q,
+      [&](const Eigen::Matrix<double, 6, 1>& q_cmd) {
+        return pose_error(measure(q_cmd), desired);  // [dp; dphi] in O2 after commanding q_cmd, eq 14
+      },
+      options);
   for (int k = 0; k < r.count; ++k)
     std::printf("measurement %d: |dp| = %.3e m, |dphi| = %.3e rad\n", k,
                 r.history[static_cast<std::size_t>(k)].position_error,

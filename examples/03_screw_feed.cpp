@@ -12,8 +12,8 @@
 int main() {
   using namespace coopkin;
   const double pitch = 0.002, feed = 0.010, speed = 0.001, ramp = 0.5;  // m, m, m/s, s
-  const ScrewCoupling<double> coupling(pitch);                           // right-hand thread
-  Graspd start;                                                          // nut 12 mm along the bolt axis z_T2
+  const ScrewCoupling<double> coupling(pitch);                          // right-hand thread
+  Graspd start;                                                         // nut 12 mm along the bolt axis z_T2
   start.r = Eigen::Vector3d(0, 0, 0.012);
   const ScrewFeedProfile<double> profile(coupling, start, feed, speed, ramp);
   if (!profile.valid()) {

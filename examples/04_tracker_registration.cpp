@@ -16,7 +16,7 @@ int main() {
   const auto arm = models::powercube6<double>();
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0.0, 1e-4);  // [m] per coordinate
-  const auto seen = [&](const Eigen::Vector3d& p) {  // a tracker reading of the point p (tracker coordinates)
+  const auto seen = [&](const Eigen::Vector3d& p) {   // a tracker reading of the point p (tracker coordinates)
     Eigen::Vector3d reading = p;
     for (int i = 0; i < 3; ++i) reading(i) += noise(rng);  // x, y, z in this order on every compiler
     return reading;

@@ -44,7 +44,7 @@ int main(int argc, char** argv) {
   qdot_master << 0.05, -0.02, 0.03, 0.0, 0.01, 0.0;
   Graspd grasp;
   grasp.r = Eigen::Vector3d(0, 0, 0.05);
-  grasp.theta_dot = 3.14159265358979;  // the nut spins at pi rad/s about the bolt axis
+  grasp.theta_dot = 3.14159265358979;                                  // the nut spins at pi rad/s about the bolt axis
   if (slave.size() == 7) seed << 0.0, 0.5, 0.0, -1.5, 0.0, -0.5, 0.0;  // iiwa: elbow up, bent towards the nut
 
   // Slave joints closing the chain (generic IK from the seed), then eq 11.

@@ -21,7 +21,7 @@ using V6 = Eigen::Matrix<double, 6, 1>;
 // acceleration) at both ends; the master joints move by dq and the nut spins by `spin` along it.
 struct Plan {
   V6 q0, dq;
-  double T = 1.2;            // nominal duration [s]
+  double T = 1.2;                      // nominal duration [s]
   double spin = 2 * 3.14159265358979;  // one turn of the nut [rad]
 
   // b, db/dtau, d2b/dtau2 of the quintic 10u^3 - 15u^4 + 6u^5.
@@ -64,19 +64,19 @@ Graspd in_real_time(const Graspd& g, double s, double sdot) {
 }
 
 struct Run {
-  bool failed = false;        // a solve was not usable, or the plan did not finish
-  double duration = 0;        // real time the plan took [s]
-  double slowest = 1;         // smallest scale used
+  bool failed = false;          // a solve was not usable, or the plan did not finish
+  double duration = 0;          // real time the plan took [s]
+  double slowest = 1;           // smallest scale used
   double speed = 0, accel = 0;  // worst |qdot_i| / v_i and |qddot_i| / a_i over the run
   int speed_joint = -1, accel_joint = -1;
-  int empty_intervals = 0;    // ticks where no sdot kept the accelerations within limits
-  double residual = 0;        // closed-chain residual at the end [m, rad]
+  int empty_intervals = 0;  // ticks where no sdot kept the accelerations within limits
+  double residual = 0;      // closed-chain residual at the end [m, rad]
 };
 
 // One run of the plan at 1 ms ticks; with `scaled` false the plan runs as is (s = 1, sdot = 0).
 Run run(const CooperativePair<double, 6, 6>& cell, const Plan& plan, const V6& q_slave0, bool scaled) {
   const double dt = 1e-3;
-  const double k = 25;  // [1/s] how fast s follows its target (a first-order response of 40 ms)
+  const double k = 25;           // [1/s] how fast s follows its target (a first-order response of 40 ms)
   const double lookahead = 0.3;  // [s of plan time] how far the law looks ahead for slower stretches
   const int samples = 6;         // plan points it samples there
   CooperationOptions<double> opts;
@@ -144,9 +144,10 @@ Run run(const CooperativePair<double, 6, 6>& cell, const Plan& plan, const V6& q
 }
 
 void print(const char* name, const Run& r) {
-  std::printf("%-9s %.3f s, slowest scale %.3f, max |qdot|/v %.6f (joint %d), max |qddot|/a %.6f (joint %d), "
-              "residual %.1e\n",
-              name, r.duration, r.slowest, r.speed, r.speed_joint + 1, r.accel, r.accel_joint + 1, r.residual);
+  std::printf(
+      "%-9s %.3f s, slowest scale %.3f, max |qdot|/v %.6f (joint %d), max |qddot|/a %.6f (joint %d), "
+      "residual %.1e\n",
+      name, r.duration, r.slowest, r.speed, r.speed_joint + 1, r.accel, r.accel_joint + 1, r.residual);
 }
 }  // namespace
 

@@ -75,8 +75,8 @@ Chain<double, N> with_rate_limits(const Chain<double, N>& chain, double ramp_tim
 // to O2's, so its x axis points at the master. The box's centre starts 0.55 m in front of the UR5e (along -x),
 // 0.25 m along -y and 0.3 m up: the UR5e's tool 0.47 m from its base, the iiwa's 0.79 m from its own (its links are
 // longer; nearer, its elbow A4 would bend toward its limit, farther, the carry would stretch it straight).
-constexpr double kBaseDistance = 1.45;  // [m]
-constexpr double kBoxWidth = 0.3;       // [m] tool to tool, across the box
+constexpr double kBaseDistance = 1.45;   // [m]
+constexpr double kBoxWidth = 0.3;        // [m] tool to tool, across the box
 const V3 kBoxStart(-0.55, -0.25, 0.30);  // [m] the box centre (the absolute frame's origin) at the start
 
 /// T2_T_T1, the rigid grasp: the iiwa's tool kBoxWidth along the master tool's z, its z axis opposite
@@ -150,10 +150,11 @@ bool make_cell(const char* master_urdf, const char* slave_urdf, Cell& cell) {
     return false;
   }
   const Chain<double, 7>& iiwa = cell.pair.slave();
-  std::printf("acceleration limits (assumed: rated speed in %.1f s): UR5e %.2f rad/s^2, iiwa %.2f to %.2f rad/s^2; "
-              "time scaling plans with %.0f %% of each speed and acceleration limit\n",
-              kRampTime, cell.pair.master().joint(0).limits().acceleration, iiwa.acceleration_limits().minCoeff(),
-              iiwa.acceleration_limits().maxCoeff(), 100 * kPlanningFraction);
+  std::printf(
+      "acceleration limits (assumed: rated speed in %.1f s): UR5e %.2f rad/s^2, iiwa %.2f to %.2f rad/s^2; "
+      "time scaling plans with %.0f %% of each speed and acceleration limit\n",
+      kRampTime, cell.pair.master().joint(0).limits().acceleration, iiwa.acceleration_limits().minCoeff(),
+      iiwa.acceleration_limits().maxCoeff(), 100 * kPlanningFraction);
   // C = the transpose of the grasp's T2_R_T1: the aligned relative rotation is then the identity, far from pi where
   // the absolute frame is not defined, and A's rotation starts as T2's.
   cell.alignment = box_grasp().rotation_offset.transpose();
@@ -179,9 +180,9 @@ struct Plan {
   Pose<double> start{Pose<double>::Identity()};     // O2_T_A at tau = 0
   Pose<double> relative{Pose<double>::Identity()};  // T2_T_T1, constant
   std::array<Leg, 3> legs{{
-      {V3(0, 0, 0.20), 0.0, 0.45},                             // lift 0.2 m
-      {V3(0.05, 0.30, 0), -40 * pi<double> / 180, 1.6},        // carry 0.3 m sideways, turn 40 deg clockwise
-      {V3(0, 0, -0.15), 0.0, 0.8},                             // lower 0.15 m
+      {V3(0, 0, 0.20), 0.0, 0.45},                       // lift 0.2 m
+      {V3(0.05, 0.30, 0), -40 * pi<double> / 180, 1.6},  // carry 0.3 m sideways, turn 40 deg clockwise
+      {V3(0, 0, -0.15), 0.0, 0.8},                       // lower 0.15 m
   }};
 
   double duration() const {
@@ -238,8 +239,8 @@ Motion in_real_time(const Motion& m, double s, double sdot) {
 
 // ---- one run -----------------------------------------------------------------------------------------------------
 
-constexpr double kDt = 1e-3;           // [s] control period
-constexpr double kPoseGain = 20;       // [1/s] closed loop on the absolute and relative pose
+constexpr double kDt = 1e-3;      // [s] control period
+constexpr double kPoseGain = 20;  // [1/s] closed loop on the absolute and relative pose
 /// [1/s] joint_limit_avoidance's k. Its null-space motion does not scale with s and is not in the time scaling: at
 /// 0.1 it takes up to a tenth of an acceleration limit here (inside the planning reserve); at 0.5 it took 1.1 limits.
 constexpr double kNullGain = 0.1;
@@ -251,8 +252,8 @@ constexpr double kScaleMargin = 0.98;  // s aims at this fraction of the smalles
 /// 1 ms Taylor step's error over the loop gain; 2e-7 m, 5e-7 rad open loop, pose_gain = 0). A wrong relative row of
 /// the solve drifts by millimetres; 1e-6 is 20 times the measured value and above the open-loop drift.
 constexpr double kDriftBound = 1e-6;
-constexpr int kRecordEvery = 10;      // ticks between plotted samples
-constexpr int kMaxTicks = 20000;      // 20 s: a run that has not finished by then has failed
+constexpr int kRecordEvery = 10;  // ticks between plotted samples
+constexpr int kMaxTicks = 20000;  // 20 s: a run that has not finished by then has failed
 
 /// Margin of joint i at q: min(q_i - l_i, u_i - q_i) / rho_i, rho_i the half range (1 at mid-range, 0 at a limit,
 /// negative beyond).
@@ -307,12 +308,12 @@ struct Run {
   int empty_intervals = 0;  // ticks where no sdot kept both arms' accelerations within their planning limits
   int trapped = 0;          // ticks where only a rising s would have (ScaleStep::trapped)
   int bound_master = 0, bound_slave = 0;  // ticks where that arm's limits set max_scale < 1
-  int flagged = 0;          // ticks whose DualTaskRatesResult is not ok(): a limit flagged, or the grasp not held
+  int flagged = 0;           // ticks whose DualTaskRatesResult is not ok(): a limit flagged, or the grasp not held
   double sigma_min = 1e300;  // smallest sigma_min of the weighted task Jacobian
   ArmStats<6> master;
   ArmStats<7> slave;
-  double drift_p = 0, drift_r = 0;  // worst relative pose T2_T_T1 against the start's [m, rad]
-  double track_p = 0, track_r = 0;  // worst absolute pose O2_T_A against the plan's [m, rad]
+  double drift_p = 0, drift_r = 0;         // worst relative pose T2_T_T1 against the start's [m, rad]
+  double track_p = 0, track_r = 0;         // worst absolute pose O2_T_A against the plan's [m, rad]
   std::vector<double> t, s, slave_margin;  // plotted every kRecordEvery ticks: time [s], s, iiwa's worst margin
 };
 
@@ -337,8 +338,8 @@ enum class ScaleStep { clamped, empty, trapped };
 /// only a rising s would keep the accelerations within their limits, and it would rise further: the trap of
 /// time-optimal path parameterisation), the law brakes unclamped too (ScaleStep::trapped): a limit is then broken
 /// for a while, and the run reports it, instead of s running away.
-ScaleStep scale_rate(const Pair& planning, const Plan& plan, const DualTaskOptions<double>& opts, double tau,
-                     double s, const V6& qm, const V7& qs, const DualTaskScalingResult<double, 6, 7>& ts, double& sdot) {
+ScaleStep scale_rate(const Pair& planning, const Plan& plan, const DualTaskOptions<double>& opts, double tau, double s,
+                     const V6& qm, const V7& qs, const DualTaskScalingResult<double, 6, 7>& ts, double& sdot) {
   double target = ts.max_scale;
   for (int j = 1; j <= kSamples; ++j) {
     const double tj = std::min(tau + kLookahead * j / kSamples, plan.duration());
@@ -357,8 +358,8 @@ ScaleStep scale_rate(const Pair& planning, const Plan& plan, const DualTaskOptio
 /// Fold this tick's state (before the step) into the run: the grasp against the start's, the absolute frame against
 /// the plan, both arms' limits, the plotted samples.
 void record(const Cell& cell, const Plan& plan, const Motion& nominal, const ArmState<double, 6>& m,
-            const ArmState<double, 7>& sl, const DualTaskRatesResult<double, 6, 7>& rates, int tick, double s, double tau,
-            Run& out, replay::Recorder* recording) {
+            const ArmState<double, 7>& sl, const DualTaskRatesResult<double, 6, 7>& rates, int tick, double s,
+            double tau, Run& out, replay::Recorder* recording) {
   const Motion now = dual_task_motion(cell.pair, m, sl, cell.aligned);  // poses only are used
   double dp, dr;
   pose_gap(now.relative.pose, plan.relative, dp, dr);
@@ -454,17 +455,18 @@ template <int N>
 void print_arm(const char* arm, const ArmStats<N>& a) {
   int mj = -1;
   const double margin = a.worst_margin(&mj);
-  std::printf("  %-6s worst margin %.3f (joint %d), |qdot|/v %.3f (joint %d), |qddot|/a %.3f (joint %d)\n", arm,
-              margin, mj + 1, a.speed, a.speed_joint + 1, a.accel, a.accel_joint + 1);
+  std::printf("  %-6s worst margin %.3f (joint %d), |qdot|/v %.3f (joint %d), |qddot|/a %.3f (joint %d)\n", arm, margin,
+              mj + 1, a.speed, a.speed_joint + 1, a.accel, a.accel_joint + 1);
 }
 
 void print_run(const Run& r, double nominal) {
-  std::printf("%s: %.3f s (%.2fx the nominal %.2f s), slowest scale %.3f%s\n", r.name, r.duration,
-              r.duration / nominal, nominal, r.slowest, r.failed ? ", FAILED" : "");
-  std::printf("  max_scale < 1 on %d ticks (master's limits %d, iiwa's %d); ticks without an admissible sdot %d, "
-              "trapped %d; ticks with a limit flag %d; sigma_min >= %.4f\n",
-              r.bound_master + r.bound_slave, r.bound_master, r.bound_slave, r.empty_intervals, r.trapped, r.flagged,
-              r.sigma_min);
+  std::printf("%s: %.3f s (%.2fx the nominal %.2f s), slowest scale %.3f%s\n", r.name, r.duration, r.duration / nominal,
+              nominal, r.slowest, r.failed ? ", FAILED" : "");
+  std::printf(
+      "  max_scale < 1 on %d ticks (master's limits %d, iiwa's %d); ticks without an admissible sdot %d, "
+      "trapped %d; ticks with a limit flag %d; sigma_min >= %.4f\n",
+      r.bound_master + r.bound_slave, r.bound_master, r.bound_slave, r.empty_intervals, r.trapped, r.flagged,
+      r.sigma_min);
   print_arm("master", r.master);
   print_arm("iiwa", r.slave);
   std::printf("  iiwa margins A1-A7:");
@@ -495,9 +497,12 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc && argv[i + 1][0] != '\0' && std::string(argv[i + 1]).rfind("--", 0) != 0;
-    if ((a == "--replay" || a == "--html") && has_value) (a == "--replay" ? replay_path : html_path) = argv[++i];
-    else if (a.rfind("--", 0) == 0) bad_flag = true;  // unknown, or without its file name
-    else files.push_back(a);
+    if ((a == "--replay" || a == "--html") && has_value)
+      (a == "--replay" ? replay_path : html_path) = argv[++i];
+    else if (a.rfind("--", 0) == 0)
+      bad_flag = true;  // unknown, or without its file name
+    else
+      files.push_back(a);
   }
   if (bad_flag || (files.size() != 2 && files.size() != 3)) {
     std::fprintf(stderr, "usage: %s MASTER.urdf SLAVE.urdf [plot.svg] [--replay FILE] [--html FILE]\n", argv[0]);
@@ -506,7 +511,8 @@ int main(int argc, char** argv) {
   const std::string plot_path = files.size() == 3 ? files[2] : "dual_arm_carry.svg";
   const std::string page = examples::viewer_template();
   if (!html_path.empty() && page.empty()) {
-    std::fprintf(stderr, "--html: this build has no viewer page (configure with -DCOOPKIN_BUILD_VIEWER=ON, or set "
+    std::fprintf(stderr,
+                 "--html: this build has no viewer page (configure with -DCOOPKIN_BUILD_VIEWER=ON, or set "
                  "COOPKIN_VIEWER_TEMPLATE)\n");
     return 2;
   }
@@ -519,10 +525,11 @@ int main(int argc, char** argv) {
   plan.start = start.absolute.pose;
   plan.relative = start.relative.pose;
   const Leg &lift = plan.legs[0], &carry = plan.legs[1], &lower = plan.legs[2];
-  std::printf("plan: %.2f s nominal: lift %.2f m in %.2f s; carry %.2f m and turn %.0f deg in %.2f s; lower %.2f m "
-              "in %.2f s\n",
-              plan.duration(), lift.move.norm(), lift.duration, carry.move.norm(), carry.turn * 180 / pi<double>,
-              carry.duration, lower.move.norm(), lower.duration);
+  std::printf(
+      "plan: %.2f s nominal: lift %.2f m in %.2f s; carry %.2f m and turn %.0f deg in %.2f s; lower %.2f m "
+      "in %.2f s\n",
+      plan.duration(), lift.move.norm(), lift.duration, carry.move.norm(), carry.turn * 180 / pi<double>,
+      carry.duration, lower.move.norm(), lower.duration);
 
   replay::Recorder recording(cell.pair, kMaxTicks / kRecordEvery + 1);
   recording.set_title("07 dual-arm carry: joint-limit avoidance");
@@ -544,10 +551,11 @@ int main(int argc, char** argv) {
   const double tol = 1e-9;  // rounding of the limit arithmetic
   const bool broke = !avoid.master.within_limits(tol) || !avoid.slave.within_limits(tol);
   const bool drifted = std::max({avoid.drift_p, avoid.drift_r, plain.drift_p, plain.drift_r}) > kDriftBound;
-  std::printf("avoidance run %s; iiwa worst margin %.3f with avoidance, %.3f minimum norm; grasp drift %s %.0e m, "
-              "rad\n",
-              broke ? "BREAKS a limit" : "within every limit", avoid.slave.worst_margin(), plain.slave.worst_margin(),
-              drifted ? "ABOVE" : "within", kDriftBound);
+  std::printf(
+      "avoidance run %s; iiwa worst margin %.3f with avoidance, %.3f minimum norm; grasp drift %s %.0e m, "
+      "rad\n",
+      broke ? "BREAKS a limit" : "within every limit", avoid.slave.worst_margin(), plain.slave.worst_margin(),
+      drifted ? "ABOVE" : "within", kDriftBound);
   if (!write_plot(plot_path, avoid, plain)) {
     std::printf("cannot write %s: %s\n", plot_path.c_str(), std::strerror(errno));
     return 1;

@@ -51,11 +51,11 @@ class CooperativeController {
     slave_ = ArmState<double, Eigen::Dynamic>(s.size());
     q_master_start_.resize(m.size());
     q_master_start_ << 0.6, -1.2, -0.8, 0.5, 1.0, 0.4, 0.2;  // right arm in front of the body
-    slave_.q << -0.6, -1.2, 0.8, 0.5, -1.0, 0.4, -0.2;         // left arm, roughly mirrored
+    slave_.q << -0.6, -1.2, 0.8, 0.5, -1.0, 0.4, -0.2;       // left arm, roughly mirrored
     master_.q = q_master_start_;
     // The held part: the grasp that closes the chain here (left flange in right flange coordinates, rigid).
     grasp_ = coopkin::closing_grasp(pair, ArmState(master_.q), ArmState(slave_.q));
-    options_.pose_gain = 20;        // [1/s] pulls integration drift back
+    options_.pose_gain = 20;  // [1/s] pulls integration drift back
   }
 
   /// One tick at `time` [s], `period` [s] after the last: sample the master's plan, solve the slave, integrate.
@@ -124,9 +124,10 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  std::printf("%d ticks at 1 kHz: at most %ld heap allocations per tick; worst closure %.2e m; %d ticks over a "
-              "limit, %d open\n",
-              ticks, worst_allocations, controller.worst_closure(), controller.limit_ticks(), controller.open_ticks());
+  std::printf(
+      "%d ticks at 1 kHz: at most %ld heap allocations per tick; worst closure %.2e m; %d ticks over a "
+      "limit, %d open\n",
+      ticks, worst_allocations, controller.worst_closure(), controller.limit_ticks(), controller.open_ticks());
   if (controller.limit_ticks() > 0) std::printf("the first flagged joint: %d\n", controller.first_limit());
   return worst_allocations == 0 && controller.open_ticks() == 0 && controller.limit_ticks() == 0 ? 0 : 1;
 }

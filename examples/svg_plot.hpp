@@ -29,10 +29,14 @@ struct HLine {
 inline std::string xml_escape(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else
+      o += c;
   }
   return o;
 }
@@ -40,8 +44,10 @@ inline std::string xml_escape(const std::string& s) {
 /// The XML declaration, the <svg> element of W x H and its title, on a white background.
 inline void svg_begin(FILE* f, double W, double H, const std::string& title) {
   std::fprintf(f, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-  std::fprintf(f, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" viewBox=\"0 0 %g %g\" "
-                  "font-family=\"sans-serif\" font-size=\"12\">\n", W, H, W, H);
+  std::fprintf(f,
+               "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%g\" height=\"%g\" viewBox=\"0 0 %g %g\" "
+               "font-family=\"sans-serif\" font-size=\"12\">\n",
+               W, H, W, H);
   std::fprintf(f, "<title>%s</title>\n<rect width=\"100%%\" height=\"100%%\" fill=\"white\"/>\n",
                xml_escape(title).c_str());
 }
@@ -89,13 +95,15 @@ inline bool write_svg_plot(const std::string& path, const std::string& title, co
   for (const auto& b : bands) {
     const double x0 = X(std::max(b.x0, xmin)), x1 = X(std::min(b.x1, xmax));
     if (x1 <= x0) continue;
-    std::fprintf(f, "<g class=\"band\"><rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"%s\" "
-                    "fill-opacity=\"0.35\"/><text x=\"%.2f\" y=\"%.2f\" text-anchor=\"middle\">%s</text></g>\n",
+    std::fprintf(f,
+                 "<g class=\"band\"><rect x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"%s\" "
+                 "fill-opacity=\"0.35\"/><text x=\"%.2f\" y=\"%.2f\" text-anchor=\"middle\">%s</text></g>\n",
                  x0, T, x1 - x0, H - T - B, b.color.c_str(), 0.5 * (x0 + x1), T + 14, xml_escape(b.label).c_str());
   }
   // axes and ticks
-  std::fprintf(f, "<g class=\"axes\" stroke=\"black\"><line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\"/>"
-                  "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\"/></g>\n",
+  std::fprintf(f,
+               "<g class=\"axes\" stroke=\"black\"><line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\"/>"
+               "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\"/></g>\n",
                L, H - B, W - R, H - B, L, T, L, H - B);
   double xs = integer_x ? std::max(1.0, std::round(nice_step(xmax - xmin))) : nice_step(xmax - xmin);
   double ys = nice_step(ymax - ymin);
@@ -105,13 +113,16 @@ inline bool write_svg_plot(const std::string& path, const std::string& title, co
   auto clean = [](double v, double step) { return std::fabs(v) < 1e-9 * step ? 0.0 : v; };
   for (int n = 0; n <= 13; ++n)
     if (const double x = (std::ceil(xmin / xs) + n) * xs; x <= xmax + 1e-9 * xs)
-    std::fprintf(f, "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\" stroke=\"black\"/><text x=\"%.2f\" "
-                    "y=\"%g\" text-anchor=\"middle\">%g</text>\n", X(x), H - B, X(x), H - B + 5, X(x), H - B + 18,
-                 clean(x, xs));
+      std::fprintf(f,
+                   "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\" stroke=\"black\"/><text x=\"%.2f\" "
+                   "y=\"%g\" text-anchor=\"middle\">%g</text>\n",
+                   X(x), H - B, X(x), H - B + 5, X(x), H - B + 18, clean(x, xs));
   for (int n = 0; n <= 13; ++n)
     if (const double y = (std::ceil(ymin / ys) + n) * ys; y <= ymax + 1e-9 * ys)
-    std::fprintf(f, "<line x1=\"%g\" y1=\"%.2f\" x2=\"%g\" y2=\"%.2f\" stroke=\"#ddd\"/><text x=\"%g\" y=\"%.2f\" "
-                    "text-anchor=\"end\">%g</text>\n", L, Y(y), W - R, Y(y), L - 6, Y(y) + 4, clean(y, ys));
+      std::fprintf(f,
+                   "<line x1=\"%g\" y1=\"%.2f\" x2=\"%g\" y2=\"%.2f\" stroke=\"#ddd\"/><text x=\"%g\" y=\"%.2f\" "
+                   "text-anchor=\"end\">%g</text>\n",
+                   L, Y(y), W - R, Y(y), L - 6, Y(y) + 4, clean(y, ys));
   std::fprintf(f, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">%s</text>\n", 0.5 * (L + W - R), H - 15,
                xml_escape(xlabel).c_str());
   std::fprintf(f, "<text x=\"18\" y=\"%g\" text-anchor=\"middle\" transform=\"rotate(-90 18 %g)\">%s</text>\n",
@@ -119,22 +130,27 @@ inline bool write_svg_plot(const std::string& path, const std::string& title, co
   std::fprintf(f, "<text x=\"%g\" y=\"24\" text-anchor=\"middle\" font-size=\"15\">%s</text>\n", 0.5 * W,
                xml_escape(title).c_str());
   for (const auto& h : hlines)
-    std::fprintf(f, "<g class=\"hline\"><line x1=\"%g\" y1=\"%.2f\" x2=\"%g\" y2=\"%.2f\" stroke=\"%s\" "
-                    "stroke-dasharray=\"6 4\"/><text x=\"%g\" y=\"%.2f\">%s</text></g>\n",
+    std::fprintf(f,
+                 "<g class=\"hline\"><line x1=\"%g\" y1=\"%.2f\" x2=\"%g\" y2=\"%.2f\" stroke=\"%s\" "
+                 "stroke-dasharray=\"6 4\"/><text x=\"%g\" y=\"%.2f\">%s</text></g>\n",
                  L, Y(h.y), W - R, Y(h.y), h.color.c_str(), W - R + 4, Y(h.y) + 4, xml_escape(h.label).c_str());
   int k = 0;
   for (const auto& s : series) {
-    std::fprintf(f, "<g class=\"series\" id=\"%s\"><polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.6\" "
-                    "points=\"", xml_escape(s.name).c_str(), s.color.c_str());
+    std::fprintf(f,
+                 "<g class=\"series\" id=\"%s\"><polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.6\" "
+                 "points=\"",
+                 xml_escape(s.name).c_str(), s.color.c_str());
     for (std::size_t i = 0; i < s.x.size(); ++i)
       if (std::isfinite(s.y[i])) std::fprintf(f, "%.2f,%.2f ", X(s.x[i]), Y(s.y[i]));
     std::fprintf(f, "\"/>");
     if (s.markers)
       for (std::size_t i = 0; i < s.x.size(); ++i)
         if (std::isfinite(s.y[i]))
-          std::fprintf(f, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"3\" fill=\"%s\"/>", X(s.x[i]), Y(s.y[i]), s.color.c_str());
-    std::fprintf(f, "</g>\n<g class=\"legend\"><line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\" stroke=\"%s\" "
-                    "stroke-width=\"3\"/><text x=\"%g\" y=\"%g\">%s</text></g>\n",
+          std::fprintf(f, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"3\" fill=\"%s\"/>", X(s.x[i]), Y(s.y[i]),
+                       s.color.c_str());
+    std::fprintf(f,
+                 "</g>\n<g class=\"legend\"><line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\" stroke=\"%s\" "
+                 "stroke-width=\"3\"/><text x=\"%g\" y=\"%g\">%s</text></g>\n",
                  W - R + 10, T + 30 + 18.0 * k, W - R + 35, T + 30 + 18.0 * k, s.color.c_str(), W - R + 40,
                  T + 34 + 18.0 * k, xml_escape(s.name).c_str());
     ++k;
@@ -173,22 +189,26 @@ inline bool write_svg_histogram(const std::string& path, const std::string& titl
   FILE* f = std::fopen(path.c_str(), "w");
   if (!f) return false;
   svg_begin(f, W, H, title);
-  std::fprintf(f, "<g class=\"axes\" stroke=\"black\"><line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\"/>"
-                  "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\"/></g>\n",
+  std::fprintf(f,
+               "<g class=\"axes\" stroke=\"black\"><line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\"/>"
+               "<line x1=\"%g\" y1=\"%g\" x2=\"%g\" y2=\"%g\"/></g>\n",
                L, H - B, W - R, H - B, L, T, L, H - B);
   // x ticks at 1, 2, 5 x 10^k inside [lo, hi]
   for (int e = int(std::floor(llo)); e <= int(std::ceil(lhi)); ++e)
     for (double m : {1.0, 2.0, 5.0}) {
       const double v = m * std::pow(10.0, e);
       if (v < lo * (1 - 1e-9) || v > hi * (1 + 1e-9)) continue;
-      std::fprintf(f, "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\" stroke=\"black\"/><text x=\"%.2f\" "
-                      "y=\"%g\" text-anchor=\"middle\">%g</text>\n", X(std::log10(v)), H - B, X(std::log10(v)),
-                   H - B + 5, X(std::log10(v)), H - B + 18, v);
+      std::fprintf(f,
+                   "<line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\" stroke=\"black\"/><text x=\"%.2f\" "
+                   "y=\"%g\" text-anchor=\"middle\">%g</text>\n",
+                   X(std::log10(v)), H - B, X(std::log10(v)), H - B + 5, X(std::log10(v)), H - B + 18, v);
     }
   const double ys = std::max(1.0, std::round(nice_step(1.05 * cmax)));
   for (int n = 0; n <= 13 && n * ys <= 1.05 * cmax; ++n)
-    std::fprintf(f, "<line x1=\"%g\" y1=\"%.2f\" x2=\"%g\" y2=\"%.2f\" stroke=\"#ddd\"/><text x=\"%g\" y=\"%.2f\" "
-                    "text-anchor=\"end\">%g</text>\n", L, Y(n * ys), W - R, Y(n * ys), L - 6, Y(n * ys) + 4, n * ys);
+    std::fprintf(f,
+                 "<line x1=\"%g\" y1=\"%.2f\" x2=\"%g\" y2=\"%.2f\" stroke=\"#ddd\"/><text x=\"%g\" y=\"%.2f\" "
+                 "text-anchor=\"end\">%g</text>\n",
+                 L, Y(n * ys), W - R, Y(n * ys), L - 6, Y(n * ys) + 4, n * ys);
   std::fprintf(f, "<text x=\"%g\" y=\"%g\" text-anchor=\"middle\">%s</text>\n", 0.5 * (L + W - R), H - 15,
                xml_escape(xlabel).c_str());
   std::fprintf(f, "<text x=\"18\" y=\"%g\" text-anchor=\"middle\" transform=\"rotate(-90 18 %g)\">count</text>\n",
@@ -204,15 +224,17 @@ inline bool write_svg_histogram(const std::string& path, const std::string& titl
       std::fprintf(f, "<rect class=\"bar\" x=\"%.2f\" y=\"%.2f\" width=\"%.2f\" height=\"%.2f\" fill=\"%s\"/>",
                    L + b * bw + double(g) * gw, Y(c), gw, H - B - Y(c), groups[g].color.c_str());
     }
-    std::fprintf(f, "</g>\n<g class=\"legend\"><rect x=\"%g\" y=\"%g\" width=\"20\" height=\"10\" fill=\"%s\"/>"
-                    "<text x=\"%g\" y=\"%g\">%s</text></g>\n",
+    std::fprintf(f,
+                 "</g>\n<g class=\"legend\"><rect x=\"%g\" y=\"%g\" width=\"20\" height=\"10\" fill=\"%s\"/>"
+                 "<text x=\"%g\" y=\"%g\">%s</text></g>\n",
                  W - R + 10, T + 25 + 18.0 * double(g), groups[g].color.c_str(), W - R + 35, T + 34 + 18.0 * double(g),
                  xml_escape(groups[g].name).c_str());
   }
   for (const auto& m : marks) {
     if (!(m.y >= lo && m.y <= hi)) continue;
-    std::fprintf(f, "<g class=\"mark\"><line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\" stroke=\"%s\" "
-                    "stroke-dasharray=\"6 4\"/><text x=\"%.2f\" y=\"%g\">%s</text></g>\n",
+    std::fprintf(f,
+                 "<g class=\"mark\"><line x1=\"%.2f\" y1=\"%g\" x2=\"%.2f\" y2=\"%g\" stroke=\"%s\" "
+                 "stroke-dasharray=\"6 4\"/><text x=\"%.2f\" y=\"%g\">%s</text></g>\n",
                  X(std::log10(m.y)), T, X(std::log10(m.y)), H - B, m.color.c_str(), X(std::log10(m.y)) + 3, T + 12,
                  xml_escape(m.label).c_str());
   }

@@ -18,14 +18,15 @@
 namespace {
 
 void usage(std::FILE* f) {
-  std::fprintf(f,
-               "usage: coopkin-view ROBOT.urdf --base LINK --tip LINK [-o OUT.html] [--template FILE]\n"
-               "       coopkin-view CELL.urdf --master-base LINK --master-tip LINK --slave-base LINK --slave-tip LINK\n"
-               "                    [-o OUT.html] [--template FILE]\n"
-               "       coopkin-view ROBOT.urdf --links     (list the description's links)\n"
-               "Writes a self-contained viewer page (default: ROBOTNAME_view.html) showing the chain from base to\n"
-               "tip, one slider per joint within its limits, each joint frame labelled by its link (docs/viewer.md).\n"
-               "Exit status: 0 written, 1 the description or the page could not be read or written, 2 a usage error.\n");
+  std::fprintf(
+      f,
+      "usage: coopkin-view ROBOT.urdf --base LINK --tip LINK [-o OUT.html] [--template FILE]\n"
+      "       coopkin-view CELL.urdf --master-base LINK --master-tip LINK --slave-base LINK --slave-tip LINK\n"
+      "                    [-o OUT.html] [--template FILE]\n"
+      "       coopkin-view ROBOT.urdf --links     (list the description's links)\n"
+      "Writes a self-contained viewer page (default: ROBOTNAME_view.html) showing the chain from base to\n"
+      "tip, one slider per joint within its limits, each joint frame labelled by its link (docs/viewer.md).\n"
+      "Exit status: 0 written, 1 the description or the page could not be read or written, 2 a usage error.\n");
 }
 
 [[noreturn]] void usage_error(const std::string& m) {
@@ -55,7 +56,8 @@ std::string find_template(const std::string& given, const char* argv0) {
 
 /// The arm of chain `c` between links base and tip, its joint frames labelled by their child links.
 coopkin::replay::Arm arm_of(const coopkin::UrdfModel& model, const std::string& name, const coopkin::ChainXd& c,
-                            const std::string& base, const std::string& tip, const coopkin::Pose<double>& world_T_base) {
+                            const std::string& base, const std::string& tip,
+                            const coopkin::Pose<double>& world_T_base) {
   coopkin::replay::Arm a = coopkin::replay::arm_of(name, c, world_T_base);
   for (int i = 0; i < c.size(); ++i) {
     const auto j = model.urdfdom().getJoint(c.joint_name(i));
@@ -94,28 +96,39 @@ int main(int argc, char** argv) {
     if (a == "-h" || a == "--help") {
       usage(stdout);
       return 0;
-    } else if (a == "--base") base = next();
-    else if (a == "--tip") tip = next();
-    else if (a == "--master-base") mbase = next();
-    else if (a == "--master-tip") mtip = next();
-    else if (a == "--slave-base") sbase = next();
-    else if (a == "--slave-tip") stip = next();
+    } else if (a == "--base")
+      base = next();
+    else if (a == "--tip")
+      tip = next();
+    else if (a == "--master-base")
+      mbase = next();
+    else if (a == "--master-tip")
+      mtip = next();
+    else if (a == "--slave-base")
+      sbase = next();
+    else if (a == "--slave-tip")
+      stip = next();
     else if (a == "-o" || a == "--output") {
       out = next();
       if (out.empty()) usage_error(a + " needs a file name");
-    }
-    else if (a == "--template") tpl = next();
-    else if (a == "--links") links = true;
-    else if (!a.empty() && a[0] == '-') usage_error("unknown option '" + a + "'");
-    else if (urdf.empty()) urdf = a;
-    else usage_error("one robot description only (got '" + urdf + "' and '" + a + "')");
+    } else if (a == "--template")
+      tpl = next();
+    else if (a == "--links")
+      links = true;
+    else if (!a.empty() && a[0] == '-')
+      usage_error("unknown option '" + a + "'");
+    else if (urdf.empty())
+      urdf = a;
+    else
+      usage_error("one robot description only (got '" + urdf + "' and '" + a + "')");
   }
   if (urdf.empty()) usage_error("no robot description given");
   const bool cell = !mbase.empty() || !mtip.empty() || !sbase.empty() || !stip.empty();
   if (!links) {
     if (cell && (mbase.empty() || mtip.empty() || sbase.empty() || stip.empty()))
       usage_error("a cell needs all four of --master-base, --master-tip, --slave-base, --slave-tip");
-    if (cell && (!base.empty() || !tip.empty())) usage_error("--base/--tip are for one arm; a cell takes --master-*/--slave-*");
+    if (cell && (!base.empty() || !tip.empty()))
+      usage_error("--base/--tip are for one arm; a cell takes --master-*/--slave-*");
     if (!cell && (base.empty() || tip.empty())) usage_error("give --base LINK and --tip LINK (--links lists them)");
   }
   try {
@@ -140,12 +153,14 @@ int main(int argc, char** argv) {
       return 1;
     }
     rec.set_mode("pose");
-    rec.set_title(model.name() + (cell ? ": " + mbase + " -> " + mtip + " and " + sbase + " -> " + stip
-                                       : ": " + base + " -> " + tip));
+    rec.set_title(model.name() +
+                  (cell ? ": " + mbase + " -> " + mtip + " and " + sbase + " -> " + stip : ": " + base + " -> " + tip));
     const Eigen::VectorXd q0 = start_values(arms[0]);
     const Eigen::VectorXd none;
-    if (cell) rec.record(0.0, q0, none, start_values(arms[1]), none);
-    else rec.record(0.0, q0, none);
+    if (cell)
+      rec.record(0.0, q0, none, start_values(arms[1]), none);
+    else
+      rec.record(0.0, q0, none);
     if (out.empty()) {  // from the robot's name, as a file name in this directory (no path, no odd characters)
       std::string name = model.name().empty() ? std::string("robot") : model.name();
       for (char& c : name)
@@ -160,8 +175,9 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::printf("wrote %s: %s", out.c_str(), model.name().c_str());
-    for (const auto& a : arms) std::printf(", %s %zu joints (%s -> %s)", a.name.c_str(), a.joints.size(),
-                                           a.base_label.c_str(), a.tool_label.c_str());
+    for (const auto& a : arms)
+      std::printf(", %s %zu joints (%s -> %s)", a.name.c_str(), a.joints.size(), a.base_label.c_str(),
+                  a.tool_label.c_str());
     std::printf(" (viewer page %s)\n", page.c_str());
     return 0;
   } catch (const coopkin::UrdfError& e) {

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   coopkin::DualTaskOptions<double> options;
   const coopkin::DualTaskMotion<double> command = coopkin::dual_task_motion(pair, master, slave, options);
   const auto both = coopkin::dual_task_rates(pair, master, slave, command, options);
-  std::printf("slave_rates %s, dual_task_rates %s\n", coopkin::to_string(rates.status), coopkin::to_string(both.status));
+  std::printf("slave_rates %s, dual_task_rates %s\n", coopkin::to_string(rates.status),
+              coopkin::to_string(both.status));
   return 0;
 }

@@ -33,10 +33,10 @@ template <int N>
 struct ArmReading {
   Eigen::Matrix<double, N, 1> q{Eigen::Matrix<double, N, 1>::Constant(std::nan(""))};  ///< [rad], NaN when missing
   std::array<std::uint32_t, N> state{};  ///< CubeState of each module (request_state()), 0 otherwise
-  std::uint32_t answered{0};     ///< bit i: module i (0-based in the arm) sent a well-formed acknowledgement
-  std::uint32_t not_ok{0};       ///< bit i: its short state said NOT_OK (error, halted or not homed)
-  std::uint32_t malformed{0};    ///< bit i: a reply of module i failed decoding (wrong length, command or motion)
-  std::uint32_t commanded{0};    ///< bit i: a command was sent to module i
+  std::uint32_t answered{0};             ///< bit i: module i (0-based in the arm) sent a well-formed acknowledgement
+  std::uint32_t not_ok{0};               ///< bit i: its short state said NOT_OK (error, halted or not homed)
+  std::uint32_t malformed{0};  ///< bit i: a reply of module i failed decoding (wrong length, command or motion)
+  std::uint32_t commanded{0};  ///< bit i: a command was sent to module i
   /// Every commanded module answered, well formed and OK.
   bool ok() const noexcept { return commanded != 0 && answered == commanded && not_ok == 0 && malformed == 0; }
   /// "", or what went wrong, naming the modules by CAN id (first_id + i).
@@ -134,9 +134,7 @@ class PowerCubeArm {
     return true;
   }
   /// Every commanded module answered (well formed or not).
-  bool complete() const noexcept {
-    return (reading_.answered | reading_.malformed) == reading_.commanded;
-  }
+  bool complete() const noexcept { return (reading_.answered | reading_.malformed) == reading_.commanded; }
   /// The answers to the last write() or home().
   const ArmReading<N>& read() const noexcept { return reading_; }
   /// Replies that were not asked for, or came twice (counted, not used).
@@ -194,7 +192,8 @@ ReceiveReport receive_replies(CanBus& bus, int timeout_ms, Arms&... arms) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms > 0 ? timeout_ms : 0);
   constexpr int max_frames = 31 * 4;
   for (int n = 0; n < max_frames && !detail::all_complete(arms...); ++n) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     CanFrame f;
     if (!bus.receive(f, left.count() > 0 ? int(left.count()) : 0)) {
       r.error = bus.error();

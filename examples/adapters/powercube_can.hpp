@@ -46,10 +46,10 @@ enum class Command : std::uint8_t {
 };
 
 enum class Motion : std::uint8_t {
-  framp = 0x04,   ///< float target position
-  fstep = 0x06,   ///< float target + uint16 time [ms]
-  fvel = 0x07,    ///< float velocity [rad/s or m/s]
-  fcur = 0x08,    ///< float current [A]
+  framp = 0x04,  ///< float target position
+  fstep = 0x06,  ///< float target + uint16 time [ms]
+  fvel = 0x07,   ///< float velocity [rad/s or m/s]
+  fcur = 0x08,   ///< float current [A]
   framp_ack = 0x0E,
   fstep_ack = 0x10,
   fvel_ack = 0x11,
@@ -126,11 +126,16 @@ enum class DecodeError : std::uint8_t {
 
 constexpr const char* to_string(DecodeError e) noexcept {
   switch (e) {
-    case DecodeError::none: return "none";
-    case DecodeError::wrong_id: return "wrong_id";
-    case DecodeError::bad_length: return "bad_length";
-    case DecodeError::wrong_command: return "wrong_command";
-    case DecodeError::not_acknowledged: return "not_acknowledged";
+    case DecodeError::none:
+      return "none";
+    case DecodeError::wrong_id:
+      return "wrong_id";
+    case DecodeError::bad_length:
+      return "bad_length";
+    case DecodeError::wrong_command:
+      return "wrong_command";
+    case DecodeError::not_acknowledged:
+      return "not_acknowledged";
   }
   return "unknown";
 }
@@ -144,8 +149,8 @@ inline void put_f32(std::uint8_t* p, float v) noexcept {
   p[3] = static_cast<std::uint8_t>(u >> 24);
 }
 inline float get_f32(const std::uint8_t* p) noexcept {
-  const std::uint32_t u = std::uint32_t(p[0]) | (std::uint32_t(p[1]) << 8) | (std::uint32_t(p[2]) << 16) |
-                          (std::uint32_t(p[3]) << 24);
+  const std::uint32_t u =
+      std::uint32_t(p[0]) | (std::uint32_t(p[1]) << 8) | (std::uint32_t(p[2]) << 16) | (std::uint32_t(p[3]) << 24);
   float v;
   std::memcpy(&v, &u, 4);
   return v;
@@ -160,9 +165,7 @@ inline void put_u16(std::uint8_t* p, std::uint16_t u) noexcept {
   p[0] = static_cast<std::uint8_t>(u);
   p[1] = static_cast<std::uint8_t>(u >> 8);
 }
-inline std::uint16_t get_u16(const std::uint8_t* p) noexcept {
-  return static_cast<std::uint16_t>(p[0] | (p[1] << 8));
-}
+inline std::uint16_t get_u16(const std::uint8_t* p) noexcept { return static_cast<std::uint16_t>(p[0] | (p[1] << 8)); }
 
 // ---- encoders (host -> module) -----------------------------------------------------------------------------------
 
@@ -173,14 +176,17 @@ inline std::uint16_t get_u16(const std::uint8_t* p) noexcept {
 inline int required_dlc(const CanFrame& f) noexcept {
   if (f.dlc < 1) return 1;
   switch (static_cast<Command>(f.data[0])) {
-    case Command::get_extended: return 2;
-    case Command::set_extended: return 6;
+    case Command::get_extended:
+      return 2;
+    case Command::set_extended:
+      return 6;
     case Command::set_motion: {
       if (f.dlc < 2) return 2;
       const auto m = static_cast<Motion>(f.data[1]);
       return (m == Motion::fstep || m == Motion::fstep_ack) ? 8 : 6;
     }
-    default: return 1;
+    default:
+      return 1;
   }
 }
 
@@ -193,9 +199,12 @@ enum class EncodeError : std::uint8_t {
 
 constexpr const char* to_string(EncodeError e) noexcept {
   switch (e) {
-    case EncodeError::none: return "none";
-    case EncodeError::bad_module_id: return "bad_module_id (module ids are 1..31)";
-    case EncodeError::wrong_encoder: return "wrong_encoder (the command needs a longer frame than this encoder's)";
+    case EncodeError::none:
+      return "none";
+    case EncodeError::bad_module_id:
+      return "bad_module_id (module ids are 1..31)";
+    case EncodeError::wrong_encoder:
+      return "wrong_encoder (the command needs a longer frame than this encoder's)";
   }
   return "unknown";
 }
@@ -275,7 +284,8 @@ inline Encoded motion_frame(int n, Motion m, float v, std::uint8_t dlc) noexcept
   return e;
 }
 /// SetMotion FSTEP / FSTEP_ACK: float target + uint16 time [ms], DLC 8, to module n (1..31); bad_module_id otherwise.
-[[nodiscard]] inline Encoded encode_fstep(int n, float target, std::uint16_t time_ms, bool extended_ack = true) noexcept {
+[[nodiscard]] inline Encoded encode_fstep(int n, float target, std::uint16_t time_ms,
+                                          bool extended_ack = true) noexcept {
   Encoded e = detail::motion_frame(n, extended_ack ? Motion::fstep_ack : Motion::fstep, target, 8);
   if (!e.ok()) return e;
   put_u16(e.frame.data + 6, time_ms);
@@ -325,7 +335,8 @@ inline DecodeError decode_command_ack(const CanFrame& f, int n, Command cmd) noe
 /// Reply to GetExtended carrying a float [0x0A][param][f32] (DLC >= 6).
 inline DecodeError decode_get_float(const CanFrame& f, int n, Param p, float& out) noexcept {
   const auto get = static_cast<std::uint8_t>(Command::get_extended);
-  if (const DecodeError e = check_reply(f, n, 6, 8, get, static_cast<std::uint8_t>(p)); e != DecodeError::none) return e;
+  if (const DecodeError e = check_reply(f, n, 6, 8, get, static_cast<std::uint8_t>(p)); e != DecodeError::none)
+    return e;
   out = get_f32(f.data + 2);
   return DecodeError::none;
 }
@@ -333,7 +344,8 @@ inline DecodeError decode_get_float(const CanFrame& f, int n, Param p, float& ou
 /// Reply to GetExtended carrying a uint32 [0x0A][param][u32] (DLC >= 6), e.g. CubeState.
 inline DecodeError decode_get_u32(const CanFrame& f, int n, Param p, std::uint32_t& out) noexcept {
   const auto get = static_cast<std::uint8_t>(Command::get_extended);
-  if (const DecodeError e = check_reply(f, n, 6, 8, get, static_cast<std::uint8_t>(p)); e != DecodeError::none) return e;
+  if (const DecodeError e = check_reply(f, n, 6, 8, get, static_cast<std::uint8_t>(p)); e != DecodeError::none)
+    return e;
   out = get_u32(f.data + 2);
   return DecodeError::none;
 }

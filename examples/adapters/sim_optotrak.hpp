@@ -20,10 +20,10 @@ namespace adapters {
 namespace optotrak {
 
 struct SimulatorOptions {
-  double noise_rms{1e-4};          ///< [m] 3D RMS of the position error of each marker
-  double frame_rate{100.0};        ///< [Hz]
-  double latency{0.01};            ///< [s] from capture to availability
-  double dropout{0.0};             ///< probability that a marker is missing in a frame
+  double noise_rms{1e-4};                                           ///< [m] 3D RMS of the position error of each marker
+  double frame_rate{100.0};                                         ///< [Hz]
+  double latency{0.01};                                             ///< [s] from capture to availability
+  double dropout{0.0};                                              ///< probability that a marker is missing in a frame
   Eigen::Isometry3d camera_T_world{Eigen::Isometry3d::Identity()};  ///< where the camera really is
   unsigned seed{1u};
 };
@@ -38,12 +38,12 @@ class SimulatedOptotrak : public MarkerSource {
   SimulatedOptotrak(Scene scene, const SimulatorOptions& o = {}) : scene_(std::move(scene)), o_(o), rng_(o.seed) {}
 
   /// The newest frame captured at or before now - latency; the scene is asked for the markers at the capture time,
-  /// and a frame read again is the same frame (its noise and dropouts are drawn once). False, with `out` untouched, when there is none: before
-  /// the first frame is available, for a `now` that is NaN or infinite, when the frame number would not fit the
-  /// 32-bit frame counter (frames are numbered 0 .. kMaxFrame = 2^32 - 1; at 100 Hz that is 497 days, so the
-  /// simulated run ends there and `now` beyond it has no frame), and for a frame_rate or latency that is not a finite
-  /// number (frame_rate > 0, latency >= 0). Every conversion is range-checked first: no input reaches an undefined
-  /// float -> integer cast.
+  /// and a frame read again is the same frame (its noise and dropouts are drawn once). False, with `out` untouched,
+  /// when there is none: before the first frame is available, for a `now` that is NaN or infinite, when the frame
+  /// number would not fit the 32-bit frame counter (frames are numbered 0 .. kMaxFrame = 2^32 - 1; at 100 Hz that is
+  /// 497 days, so the simulated run ends there and `now` beyond it has no frame), and for a frame_rate or latency that
+  /// is not a finite number (frame_rate > 0, latency >= 0). Every conversion is range-checked first: no input reaches
+  /// an undefined float -> integer cast.
   bool latest(double now, MarkerFrame& out) override {
     if (!std::isfinite(now) || !std::isfinite(o_.frame_rate) || !(o_.frame_rate > 0) || !std::isfinite(o_.latency) ||
         !(o_.latency >= 0))

@@ -155,9 +155,7 @@ class SimulatedModule {
     vel_ = 0.0f;
     mode_ = Mode::idle;
   }
-  bool may_move() const noexcept {
-    return (state_ & state_home_ok) && !(state_ & (state_halted | state_error));
-  }
+  bool may_move() const noexcept { return (state_ & state_home_ok) && !(state_ & (state_halted | state_error)); }
   std::uint8_t short_state() const noexcept {
     std::uint8_t s = 0;
     if ((state_ & state_error) || !(state_ & state_home_ok) || (state_ & state_halted)) s |= short_not_ok;
@@ -189,27 +187,61 @@ class SimulatedModule {
     r.data[0] = static_cast<std::uint8_t>(Command::get_extended);
     r.data[1] = static_cast<std::uint8_t>(p);
     switch (p) {
-      case Param::cube_state: put_u32(r.data + 2, state_); break;
-      case Param::act_pos: put_f32(r.data + 2, pos_); break;
-      case Param::act_vel: put_f32(r.data + 2, vel_); break;
-      case Param::min_pos: case Param::def_min_pos: put_f32(r.data + 2, min_pos_); break;
-      case Param::max_pos: case Param::def_max_pos: put_f32(r.data + 2, max_pos_); break;
-      case Param::max_vel: case Param::def_max_vel: put_f32(r.data + 2, max_vel_); break;
-      case Param::max_acc: case Param::def_max_acc: put_f32(r.data + 2, max_acc_); break;
-      case Param::target_vel: put_f32(r.data + 2, ramp_vel_); break;
-      default: put_u32(r.data + 2, 0); break;
+      case Param::cube_state:
+        put_u32(r.data + 2, state_);
+        break;
+      case Param::act_pos:
+        put_f32(r.data + 2, pos_);
+        break;
+      case Param::act_vel:
+        put_f32(r.data + 2, vel_);
+        break;
+      case Param::min_pos:
+      case Param::def_min_pos:
+        put_f32(r.data + 2, min_pos_);
+        break;
+      case Param::max_pos:
+      case Param::def_max_pos:
+        put_f32(r.data + 2, max_pos_);
+        break;
+      case Param::max_vel:
+      case Param::def_max_vel:
+        put_f32(r.data + 2, max_vel_);
+        break;
+      case Param::max_acc:
+      case Param::def_max_acc:
+        put_f32(r.data + 2, max_acc_);
+        break;
+      case Param::target_vel:
+        put_f32(r.data + 2, ramp_vel_);
+        break;
+      default:
+        put_u32(r.data + 2, 0);
+        break;
     }
     return r;
   }
   void set_param(Param p, float v) noexcept {
     switch (p) {
-      case Param::min_pos: min_pos_ = v; break;
-      case Param::max_pos: max_pos_ = v; break;
-      case Param::max_vel: max_vel_ = std::fabs(v); break;
-      case Param::max_acc: max_acc_ = std::fabs(v); break;
-      case Param::target_vel: ramp_vel_ = std::fmin(std::fabs(v), max_vel_); break;
-      case Param::target_acc: break;
-      default: break;
+      case Param::min_pos:
+        min_pos_ = v;
+        break;
+      case Param::max_pos:
+        max_pos_ = v;
+        break;
+      case Param::max_vel:
+        max_vel_ = std::fabs(v);
+        break;
+      case Param::max_acc:
+        max_acc_ = std::fabs(v);
+        break;
+      case Param::target_vel:
+        ramp_vel_ = std::fmin(std::fabs(v), max_vel_);
+        break;
+      case Param::target_acc:
+        break;
+      default:
+        break;
     }
   }
   void motion(const CanFrame& f, std::vector<CanFrame>& replies) {  // handle() checked dlc >= required_dlc(f)

@@ -73,21 +73,23 @@ class SocketCanBus : public CanBus {
       if (::write(fd_, &cf, sizeof(cf)) == static_cast<ssize_t>(sizeof(cf))) return true;
       if (errno == EINTR) continue;
       if (errno != ENOBUFS && errno != EAGAIN) return fail(std::string("write: ") + std::strerror(errno));
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
       if (left.count() <= 0) return fail(std::string("write: the transmit queue stayed full: ") + std::strerror(errno));
       pollfd p{fd_, POLLOUT, 0};
       ::poll(&p, 1, int(left.count()));
     }
   }
   /// Wait up to timeout_ms for a standard data frame. Extended (29-bit), remote and error frames of other nodes are
-  /// skipped and counted (skipped(); more than kMaxSkipped in one call is a failure); a poll interrupted by a signal is resumed. False on timeout (error() empty) or
-  /// failure (error() set).
+  /// skipped and counted (skipped(); more than kMaxSkipped in one call is a failure); a poll interrupted by a signal is
+  /// resumed. False on timeout (error() empty) or failure (error() set).
   bool receive(CanFrame& f, int timeout_ms) override {
     error_.clear();
     if (fd_ < 0) return fail("not open");
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms > 0 ? timeout_ms : 0);
     for (int skipped_now = 0;;) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
       pollfd p{fd_, POLLIN, 0};
       const int r = ::poll(&p, 1, left.count() > 0 ? int(left.count()) : 0);
       if (r == 0) return false;

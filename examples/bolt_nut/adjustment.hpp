@@ -72,7 +72,8 @@ class AdjustmentLayer {
   /// The last observe() read a frame the layer had not seen before.
   bool new_frame() const { return last_new_; }
 
-  // ---- averaging (registration, Stage 3) -------------------------------------------------------------------------------
+  // ---- averaging (registration, Stage 3)
+  // -------------------------------------------------------------------------------
   void begin_average() {
     averaging_ = true;
     off_sum_.setZero();
@@ -109,7 +110,8 @@ class AdjustmentLayer {
     return a;
   }
 
-  // ---- registration ----------------------------------------------------------------------------------------------------
+  // ---- registration
+  // ----------------------------------------------------------------------------------------------------
   /// One registration pose: the averaged frame while the master held q.
   void add_registration_pose(const ot::MarkerFrame& avg, const Q& q) {
     const int k = poses_++;
@@ -121,7 +123,8 @@ class AdjustmentLayer {
   /// Fit base_T_tracker to the registration poses. The RMS fit error [m], or -1 when the marker was seen at fewer
   /// than 3 poses or they were collinear.
   double register_tracker() {
-    const auto fit = coopkin::register_tracker<double, Scenario::kRegistrationPoses>(reg_tracker_, reg_base_, reg_seen_);
+    const auto fit =
+        coopkin::register_tracker<double, Scenario::kRegistrationPoses>(reg_tracker_, reg_base_, reg_seen_);
     base_T_tracker_ = fit.pose;
     registered_ = fit.ok();
     return fit.ok() ? fit.rms_error : -1.0;
@@ -159,7 +162,8 @@ class AdjustmentLayer {
            coopkin::forward_kinematics(pair.slave(), qs).inverse();
   }
 
-  // ---- the closed-loop feed (beyond the paper) ------------------------------------------------------------------------
+  // ---- the closed-loop feed (beyond the paper)
+  // ------------------------------------------------------------------------
   void reset_correction() { correction_.setZero(); }
   /// The master's joint correction [rad], added to the plan's command.
   const Q& correction() const { return correction_; }

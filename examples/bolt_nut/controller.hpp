@@ -25,19 +25,19 @@ namespace bolt_nut {
 
 /// One logged tick.
 struct TickRecord {
-  double t;                  ///< [s] end of the period
-  int stage;                 ///< 0 registration, 1-5 the paper's stages
-  Q qm, qs;                  ///< commanded joints for the end of the period [rad]
-  Q qm_read, qs_read;        ///< joints the modules reported in their acknowledgements [rad]
+  double t;                          ///< [s] end of the period
+  int stage;                         ///< 0 registration, 1-5 the paper's stages
+  Q qm, qs;                          ///< commanded joints for the end of the period [rad]
+  Q qm_read, qs_read;                ///< joints the modules reported in their acknowledgements [rad]
   Vec3 master_marker, slave_marker;  ///< marker 0 of each tool, tracker registered into the base frame [m]
-  double misalignment;       ///< measured this tick [m], NaN when a tool was not visible
-  double true_misalignment;  ///< the plant's oracle [m]
-  double residual;           ///< closed-chain residual (controller's model) of the cooperation layer's commands: the
-                             ///< plan's master, before the adjustment layer's correction, and the slave; NaN when
-                             ///< the arms are not cooperating [m or rad]
-  double solve_time;         ///< the cooperation layer's solve [s], NaN when not cooperating
-  bool cooperative;          ///< the cooperation layer solved the slave this tick (grasp is set)
-  Pose3 grasp;               ///< T2_T_T1 the solve held at the end of the period (the viewer's grasp frame)
+  double misalignment;               ///< measured this tick [m], NaN when a tool was not visible
+  double true_misalignment;          ///< the plant's oracle [m]
+  double residual;    ///< closed-chain residual (controller's model) of the cooperation layer's commands: the
+                      ///< plan's master, before the adjustment layer's correction, and the slave; NaN when
+                      ///< the arms are not cooperating [m or rad]
+  double solve_time;  ///< the cooperation layer's solve [s], NaN when not cooperating
+  bool cooperative;   ///< the cooperation layer solved the slave this tick (grasp is set)
+  Pose3 grasp;        ///< T2_T_T1 the solve held at the end of the period (the viewer's grasp frame)
 };
 
 class Controller {
@@ -50,8 +50,15 @@ class Controller {
   /// tick lasts one period of wall-clock time; a tick that overruns its period is counted (overruns()).
   Controller(const Scenario& s, const CooperationLayer::Pair& nominal, pc::CanBus& bus, ot::MarkerSource& tracker,
              World& world, bool paced)
-      : s_(s), world_(world), paced_(paced), servo_(bus, s), cooperation_(nominal, s.gains),
-        adjustment_(tracker, nominal.master(), s), plan_(nominal.master(), nominal.slave(), s), qm_(s.home), qs_(s.home) {}
+      : s_(s),
+        world_(world),
+        paced_(paced),
+        servo_(bus, s),
+        cooperation_(nominal, s.gains),
+        adjustment_(tracker, nominal.master(), s),
+        plan_(nominal.master(), nominal.slave(), s),
+        qm_(s.home),
+        qs_(s.home) {}
 
   /// Home the modules, wait until they are homed and still, and start from the positions they report.
   bool start() {
@@ -88,8 +95,11 @@ class Controller {
     // log
     log_.push_back({t_ + s_.dt, stage, qm, qs, servo_.master_q(), servo_.slave_q(), m.master_marker, m.slave_marker,
                     m.misalignment, world_.true_misalignment(),
-                    sample.cooperative ? coopkin::constraint_residual(cooperation_.pair(), coopkin::ArmState(sample.master_next), coopkin::ArmState(qs), sample.grasp_next).norm()
-                                       : std::nan(""),
+                    sample.cooperative
+                        ? coopkin::constraint_residual(cooperation_.pair(), coopkin::ArmState(sample.master_next),
+                                                       coopkin::ArmState(qs), sample.grasp_next)
+                              .norm()
+                        : std::nan(""),
                     solve, sample.cooperative, sample.grasp_next.pose()});
     // the world runs for one period
     world_.period_elapsed(s_.dt, servo_.master_q(), servo_.slave_q());

@@ -23,7 +23,8 @@ struct SolveReport {
   std::string text() const {
     std::string t = coopkin::to_string(status);
     if (joint >= 0)
-      t += std::string(", ") + coopkin::to_string(limits) + " limit flagged on slave joint " + std::to_string(joint + 1);
+      t +=
+          std::string(", ") + coopkin::to_string(limits) + " limit flagged on slave joint " + std::to_string(joint + 1);
     return t;
   }
 };

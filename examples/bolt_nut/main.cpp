@@ -39,15 +39,19 @@ void check_feed(const Options& o, const Scenario& s) {
   const double w = coopkin::ScrewCoupling<double>(s.pitch).spin_rate(s.feed_speed);
   char b[320];
   if (!(std::fabs(w) <= l.velocity)) {
-    std::snprintf(b, sizeof b, "--feed-speed %g mm/s on a --pitch %g mm spins the nut at %.3g rad/s (eq 18), beyond "
-                  "the slave wrist's %.3g rad/s", o.feed_speed_mm, o.pitch_mm, std::fabs(w), l.velocity);
+    std::snprintf(b, sizeof b,
+                  "--feed-speed %g mm/s on a --pitch %g mm spins the nut at %.3g rad/s (eq 18), beyond "
+                  "the slave wrist's %.3g rad/s",
+                  o.feed_speed_mm, o.pitch_mm, std::fabs(w), l.velocity);
     usage_error(b);
   }
   const double ramp_min = std::fabs(w) / l.acceleration;
   if (!(s.ramp >= ramp_min)) {
-    std::snprintf(b, sizeof b, "--ramp %g s: reaching %.3g rad/s of spin needs at least %.3g s under the slave "
+    std::snprintf(b, sizeof b,
+                  "--ramp %g s: reaching %.3g rad/s of spin needs at least %.3g s under the slave "
                   "wrist's %.3g rad/s^2 (the paper's velocity steps, --ramp 0, no joint with an acceleration limit "
-                  "can follow)", o.ramp_s, std::fabs(w), ramp_min, l.acceleration);
+                  "can follow)",
+                  o.ramp_s, std::fabs(w), ramp_min, l.acceleration);
     usage_error(b);
   }
 }
@@ -73,8 +77,9 @@ int main(int argc, char** argv) {
   if (!o.html.empty()) {  // before the run: the page needs the built viewer
     const std::string tpl = viewer_template();
     if (tpl.empty())
-      usage_error("--html: this build has no viewer page (configure with -DCOOPKIN_BUILD_VIEWER=ON, which needs "
-                  "nodejs and npm; or set COOPKIN_VIEWER_TEMPLATE to a built coopkin-viewer.html)");
+      usage_error(
+          "--html: this build has no viewer page (configure with -DCOOPKIN_BUILD_VIEWER=ON, which needs "
+          "nodejs and npm; or set COOPKIN_VIEWER_TEMPLATE to a built coopkin-viewer.html)");
     std::FILE* f = std::fopen(tpl.c_str(), "rb");
     if (!f) usage_error("--html: the viewer page " + tpl + " cannot be read: " + std::strerror(errno));
     std::string page;
@@ -83,8 +88,8 @@ int main(int argc, char** argv) {
     std::fclose(f);
     const std::size_t at = page.find(coopkin::replay::template_marker);
     if (at == std::string::npos || page.find(coopkin::replay::template_marker, at + 1) != std::string::npos)
-      usage_error("--html: " + tpl + " is not a coopkin viewer page (it must hold " +
-                  coopkin::replay::template_marker + " once)");
+      usage_error("--html: " + tpl + " is not a coopkin viewer page (it must hold " + coopkin::replay::template_marker +
+                  " once)");
   }
   if (o.trials > 0) {  // many seeds, one table
     TrialStats stats;
@@ -95,7 +100,8 @@ int main(int argc, char** argv) {
       const Scenario s = make_scenario(ok);
       const RunResult r = run_once(ok, s, false);
       add_trial(stats, r);
-      if (!r.assembled()) std::printf("seed %u: NOT ASSEMBLED (exit %d): %s\n", ok.seed, r.exit_code, r.failure.c_str());
+      if (!r.assembled())
+        std::printf("seed %u: NOT ASSEMBLED (exit %d): %s\n", ok.seed, r.exit_code, r.failure.c_str());
       if (r.exit_code == 1 || (r.exit_code == 3 && worst == 0)) worst = r.exit_code;
     }
     print_trials(stats, o);
@@ -107,10 +113,11 @@ int main(int argc, char** argv) {
   }
 
   const Scenario s = make_scenario(o);
-  std::printf("coopkin bolt_nut: seed %u, control period %.0f ms, Optotrak noise %.2f mm RMS, pitch %.2f mm, "
-              "feed %.2f mm at %.2f mm/s, clearance %.2f mm, %s feed%s\n",
-              o.seed, o.period_ms, o.noise_mm, o.pitch_mm, o.feed_mm, o.feed_speed_mm, o.clearance_mm,
-              s.closed_loop_feed ? "closed-loop" : "open-loop", o.can.empty() ? "" : (", CAN " + o.can).c_str());
+  std::printf(
+      "coopkin bolt_nut: seed %u, control period %.0f ms, Optotrak noise %.2f mm RMS, pitch %.2f mm, "
+      "feed %.2f mm at %.2f mm/s, clearance %.2f mm, %s feed%s\n",
+      o.seed, o.period_ms, o.noise_mm, o.pitch_mm, o.feed_mm, o.feed_speed_mm, o.clearance_mm,
+      s.closed_loop_feed ? "closed-loop" : "open-loop", o.can.empty() ? "" : (", CAN " + o.can).c_str());
   const RunResult r = run_once(o, s, true);
   if (r.exit_code == 1 && r.stages.size() < 2) {  // registration, the CAN bus or stages 1-2: no summary to give
     std::printf("FAILED: %s\n", r.failure.c_str());
@@ -132,7 +139,8 @@ int main(int argc, char** argv) {
     const coopkin::replay::Recorder rec = make_recording(r, s, o, replay_every(o.replay_hz, s.dt));
     for (const std::string& path : {o.replay, o.html}) {
       if (path.empty()) continue;
-      const coopkin::replay::WriteResult w = path == o.replay ? rec.write_json(path) : rec.write_html(path, viewer_template());
+      const coopkin::replay::WriteResult w =
+          path == o.replay ? rec.write_json(path) : rec.write_html(path, viewer_template());
       if (!w.ok) {
         std::fprintf(stderr, "bolt_nut: writing %s failed: %s\n", path.c_str(), w.error.c_str());
         return 1;

@@ -60,7 +60,8 @@ class MasterPlan {
   MasterPlan(const coopkin::Chain<double, 6>& master, const coopkin::Chain<double, 6>& slave, const Scenario& s)
       : arm_(master), slave_(slave), s_(s) {}
 
-  // ---- segments ------------------------------------------------------------------------------------------------------
+  // ---- segments
+  // ------------------------------------------------------------------------------------------------------
   /// Both arms from where they are commanded to (qm1, qs1), quintic; T is stretched so that the peak speed
   /// (1.875 d / T) and acceleration (5.774 d / T^2) stay within speed_margin of every joint's limits.
   void joint_move(const Q& qm0, const Q& qs0, const Q& qm1, const Q& qs1, double T) {
@@ -91,7 +92,8 @@ class MasterPlan {
     bolt0_ = coopkin::forward_kinematics(arm_, qm_start);
     feed_ = profile;
     T_ = profile.duration();
-    if (!coopkin::usable(profile.status())) return fail(std::string("the feed profile is ") + to_string(profile.status()));
+    if (!coopkin::usable(profile.status()))
+      return fail(std::string("the feed profile is ") + to_string(profile.status()));
     return true;
   }
   /// Ticks of the current segment, -1 when it lasts longer than the longest stage (error() says so).

@@ -16,22 +16,22 @@ namespace bolt_nut {
 // ---- options -------------------------------------------------------------------------------------------------------
 struct Options {
   unsigned seed = 1;
-  double noise_mm = 0.1;       // Optotrak 3D RMS noise per marker
-  double dropout = 0.0;        // probability that a marker is missing in a tracker frame
-  double pitch_mm = 2.0;       // thread pitch
-  double feed_speed_mm = 1.0;  // Stage-4 feed speed [mm/s]
-  double feed_mm = 10.0;       // Stage-4 feed distance (bolt length 44 mm; 5 turns at 2 mm)
-  double clearance_mm = 0.6;   // eq 20
-  double target_mm = 0.1;      // Stage-3 adjustment target
-  double period_ms = 10.0;     // control period
-  double ramp_s = 0.5;         // Stage-4 speed ramps (0 = the paper's velocity steps)
-  double error_scale = 1.0;    // scale of the real arms' kinematic errors
-  bool adjust = true;          // run Stage 3
+  double noise_mm = 0.1;         // Optotrak 3D RMS noise per marker
+  double dropout = 0.0;          // probability that a marker is missing in a tracker frame
+  double pitch_mm = 2.0;         // thread pitch
+  double feed_speed_mm = 1.0;    // Stage-4 feed speed [mm/s]
+  double feed_mm = 10.0;         // Stage-4 feed distance (bolt length 44 mm; 5 turns at 2 mm)
+  double clearance_mm = 0.6;     // eq 20
+  double target_mm = 0.1;        // Stage-3 adjustment target
+  double period_ms = 10.0;       // control period
+  double ramp_s = 0.5;           // Stage-4 speed ramps (0 = the paper's velocity steps)
+  double error_scale = 1.0;      // scale of the real arms' kinematic errors
+  bool adjust = true;            // run Stage 3
   bool closed_loop_feed = true;  // the adjustment layer keeps correcting during Stage 4
-  int trials = 0;              // 0: one verbose run; N: seeds seed .. seed + N - 1, a table
-  int fail_module = 0;         // simulation: this module (CAN id 1-12) stops answering ...
-  double fail_at_s = 0.0;      // ... from this simulated time on
-  double replay_hz = 100.0;    // frames per simulated second in --replay and --html
+  int trials = 0;                // 0: one verbose run; N: seeds seed .. seed + N - 1, a table
+  int fail_module = 0;           // simulation: this module (CAN id 1-12) stops answering ...
+  double fail_at_s = 0.0;        // ... from this simulated time on
+  double replay_hz = 100.0;      // frames per simulated second in --replay and --html
   std::string csv, svg, can, replay, html;
 };
 
@@ -48,8 +48,8 @@ struct Range {
 };
 constexpr Range kNoise{0, 10, false, "mm"}, kDropout{0, 0.9, false, ""}, kPitch{0.1, 10, false, "mm"},
     kFeedSpeed{0.01, 100, false, "mm/s"}, kFeed{0.1, 40, false, "mm"}, kClearance{0, 10, true, "mm"},
-    kTarget{0, 10, true, "mm"}, kPeriod{1, 30, false, "ms"}, kReplayRate{0, 1000, true, "Hz"}, kFailAt{0, 600, false, "s"}, kRamp{0, 60, false, "s"},
-    kErrorScale{0, 10, false, ""};
+    kTarget{0, 10, true, "mm"}, kPeriod{1, 30, false, "ms"}, kReplayRate{0, 1000, true, "Hz"},
+    kFailAt{0, 600, false, "s"}, kRamp{0, 60, false, "s"}, kErrorScale{0, 10, false, ""};
 
 std::string range_text(const Range& r) {
   char b[96];
@@ -78,8 +78,7 @@ void usage() {
       {"--error-scale X", "scale of the real arms' kinematic errors", range_text(kErrorScale), "1"},
   };
   std::printf("bolt_nut: the paper's bolt-nut assembly by two cooperating PowerCube arms, simulated.\n\n");
-  for (const Row& r : rows)
-    std::printf("  %-17s %-48s %-24s (default %s)\n", r.flag, r.what, r.range.c_str(), r.def);
+  for (const Row& r : rows) std::printf("  %-17s %-48s %-24s (default %s)\n", r.flag, r.what, r.range.c_str(), r.def);
   std::printf(
       "  --trials N        run seeds seed .. seed+N-1 (N in [1, %d]) and print a table instead of one report\n"
       "  --no-adjust       skip Stage 3 (the open-loop misalignment then jams the feed)\n"
@@ -140,34 +139,43 @@ bool parse(int argc, char** argv, Options& o) {
       if (!digits || v > 4294967295ull)
         usage_error(std::string("--seed: '") + s + "' is not an integer in [0, 4294967295]");
       o.seed = static_cast<unsigned>(v);
-    } else if (a == "--noise") o.noise_mm = num("--noise", kNoise);
-    else if (a == "--dropout") o.dropout = num("--dropout", kDropout);
-    else if (a == "--pitch") o.pitch_mm = num("--pitch", kPitch);
-    else if (a == "--feed-speed") o.feed_speed_mm = num("--feed-speed", kFeedSpeed);
-    else if (a == "--feed") o.feed_mm = num("--feed", kFeed);
-    else if (a == "--clearance") o.clearance_mm = num("--clearance", kClearance);
-    else if (a == "--target") o.target_mm = num("--target", kTarget);
+    } else if (a == "--noise")
+      o.noise_mm = num("--noise", kNoise);
+    else if (a == "--dropout")
+      o.dropout = num("--dropout", kDropout);
+    else if (a == "--pitch")
+      o.pitch_mm = num("--pitch", kPitch);
+    else if (a == "--feed-speed")
+      o.feed_speed_mm = num("--feed-speed", kFeedSpeed);
+    else if (a == "--feed")
+      o.feed_mm = num("--feed", kFeed);
+    else if (a == "--clearance")
+      o.clearance_mm = num("--clearance", kClearance);
+    else if (a == "--target")
+      o.target_mm = num("--target", kTarget);
     else if (a == "--period") {
       o.period_ms = num("--period", kPeriod);
       if (o.period_ms != std::floor(o.period_ms))  // the modules take the FSTEP time in whole milliseconds
-        usage_error(std::string("--period: '") + argv[i] + "' is not a whole number of milliseconds; valid: " +
-                    range_text(kPeriod));
+        usage_error(std::string("--period: '") + argv[i] +
+                    "' is not a whole number of milliseconds; valid: " + range_text(kPeriod));
     } else if (a == "--fail-at") {
       o.fail_at_s = num("--fail-at", kFailAt);
       fail_at_given = true;
-    }
-    else if (a == "--fail-module") {
+    } else if (a == "--fail-module") {
       const char* v = next("--fail-module");
       char* end = nullptr;
       const long id = std::strtol(v, &end, 10);
       if (end == v || *end != '\0' || id < 1 || id > 12)
         usage_error(std::string("--fail-module: '") + v + "' is not a module id in [1, 12]");
       o.fail_module = static_cast<int>(id);
-    }
-    else if (a == "--ramp") o.ramp_s = num("--ramp", kRamp);
-    else if (a == "--error-scale") o.error_scale = num("--error-scale", kErrorScale);
-    else if (a == "--no-adjust") o.adjust = false;
-    else if (a == "--open-loop-feed") o.closed_loop_feed = false;
+    } else if (a == "--ramp")
+      o.ramp_s = num("--ramp", kRamp);
+    else if (a == "--error-scale")
+      o.error_scale = num("--error-scale", kErrorScale);
+    else if (a == "--no-adjust")
+      o.adjust = false;
+    else if (a == "--open-loop-feed")
+      o.closed_loop_feed = false;
     else if (a == "--trials") {
       const char* s = next("--trials");
       char* end = nullptr;
@@ -180,18 +188,17 @@ bool parse(int argc, char** argv, Options& o) {
       o.can = next("--can");
       if (o.can.empty() || o.can.size() >= 16)
         usage_error("--can: '" + o.can + "' is not a network interface name (1 to 15 characters)");
-    }
-    else if (a == "--csv") o.csv = next("--csv");
-    else if (a == "--svg") o.svg = next("--svg");
+    } else if (a == "--csv")
+      o.csv = next("--csv");
+    else if (a == "--svg")
+      o.svg = next("--svg");
     else if (a == "--replay" || a == "--html") {
       (a == "--replay" ? o.replay : o.html) = next(a.c_str());
       if ((a == "--replay" ? o.replay : o.html).empty()) usage_error(a + " needs a file name");
-    }
-    else if (a == "--replay-rate") {
+    } else if (a == "--replay-rate") {
       o.replay_hz = num("--replay-rate", kReplayRate);
       replay_rate_given = true;
-    }
-    else {
+    } else {
       std::fprintf(stderr, "bolt_nut: unknown option '%s' (see --help)\n", a.c_str());
       return false;
     }

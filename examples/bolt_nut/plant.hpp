@@ -100,8 +100,8 @@ class SimulatedPlant : public World {
         const auto& l = (arm == 0 ? nominal.master() : nominal.slave()).joint(i).limits();
         const float lo = std::isfinite(l.lower) ? float(l.lower) : -1e6f;
         const float hi = std::isfinite(l.upper) ? float(l.upper) : 1e6f;
-        bus_.add(pc::SimulatedModule(1 + 6 * arm + i, lo, hi, float(l.velocity), float(l.acceleration),
-                                     float(s.home(i))));
+        bus_.add(
+            pc::SimulatedModule(1 + 6 * arm + i, lo, hi, float(l.velocity), float(l.acceleration), float(s.home(i))));
       }
     qm_ = qs_ = s.home;
     history_.push_back({0.0, qm_, qs_});

@@ -196,8 +196,8 @@ inline bool write_plots(const std::string& dir, const RunResult& r, const Scenar
       const Q& b = arm == 0 ? r.log[n - 1].qm_read : r.log[n - 1].qs_read;
       for (int i = 0; i < 6; ++i) {
         js[static_cast<std::size_t>(i)].x.push_back(r.log[n].t - t0);
-        js[static_cast<std::size_t>(i)].y.push_back(std::fabs(a(i) - b(i)) / s.dt /
-                                                    (arm == 0 ? cell.master() : cell.slave()).joint(i).limits().velocity);
+        js[static_cast<std::size_t>(i)].y.push_back(
+            std::fabs(a(i) - b(i)) / s.dt / (arm == 0 ? cell.master() : cell.slave()).joint(i).limits().velocity);
       }
     }
     if (!ex::write_svg_plot(out(arm == 0 ? "joint_speeds_master.svg" : "joint_speeds_slave.svg"),
@@ -210,7 +210,8 @@ inline bool write_plots(const std::string& dir, const RunResult& r, const Scenar
   return true;
 }
 
-// ---- trials -------------------------------------------------------------------------------------------------------------
+// ---- trials
+// -------------------------------------------------------------------------------------------------------------
 
 /// One row of the trials table: statistics over the trials.
 struct TrialStats {
@@ -264,8 +265,9 @@ inline bool write_trials_svg(const std::string& path, const TrialStats& t, const
     return o;
   };
   return ex::write_svg_histogram(
-      path, "Misalignment over " + std::to_string(t.n) + " trials (" + (s.closed_loop_feed ? "closed" : "open") +
-                "-loop feed)",
+      path,
+      "Misalignment over " + std::to_string(t.n) + " trials (" + (s.closed_loop_feed ? "closed" : "open") +
+          "-loop feed)",
       "misalignment [mm], log scale",
       {{"open loop, measured", "#c0392b", mm(t.open_loop)},
        {"after adjustment, true", "#27ae60", mm(t.adjusted_true)},

@@ -23,67 +23,75 @@ constexpr double kPi = 3.14159265358979323846;
 
 struct Scenario {
   // ---- timing -------------------------------------------------------------------------------------------------------
-  double dt;              ///< control period [s] (--period)
-  int period_ms;          ///< the same, for the FSTEP commands [ms]
-  int reply_timeout_ms;   ///< how long the servo layer waits for the modules' acknowledgements [ms]
+  double dt;             ///< control period [s] (--period)
+  int period_ms;         ///< the same, for the FSTEP commands [ms]
+  int reply_timeout_ms;  ///< how long the servo layer waits for the modules' acknowledgements [ms]
 
-  // ---- stage 1: start positions (paper Section 4) --------------------------------------------------------------------
-  Q home;                 ///< both arms' joint home [rad]
-  Vec3 bolt_start;        ///< master tool (bolt) position, base frame [m]; bolt axis (tool z) along +y
-  double start_gap;       ///< nut in front of the bolt along its axis [m]
-  double start_time;      ///< joint move to the start positions [s] (stretched to 80 % of the joint limits)
+  // ---- stage 1: start positions (paper Section 4)
+  // --------------------------------------------------------------------
+  Q home;             ///< both arms' joint home [rad]
+  Vec3 bolt_start;    ///< master tool (bolt) position, base frame [m]; bolt axis (tool z) along +y
+  double start_gap;   ///< nut in front of the bolt along its axis [m]
+  double start_time;  ///< joint move to the start positions [s] (stretched to 80 % of the joint limits)
 
-  // ---- stage 2: cooperative approach ---------------------------------------------------------------------------------
+  // ---- stage 2: cooperative approach
+  // ---------------------------------------------------------------------------------
   double approach_distance;  ///< the master moves this far along +y [m] ...
   double approach_time;      ///< ... in this time [s] (quintic), the gap closing at the same time
   double engage_gap;         ///< gap at the end of Stage 2, where Stage 3 measures and Stage 4 starts [m]
   double gap_travel() const { return start_gap - engage_gap; }  ///< how far the slave closes the gap [m]
 
-  // ---- cooperation layer gains (slave_rates, eqs 11-13 with residual feedback) ----------------------------------------
+  // ---- cooperation layer gains (slave_rates, eqs 11-13 with residual feedback)
+  // ----------------------------------------
   coopkin::CooperationOptions<double> gains;
 
-  // ---- stage 3: adjustment layer (Optotrak, eqs 14-15, 19) -----------------------------------------------------------
-  double settle_time;      ///< hold before the first measurement [s]
-  int measure_frames;      ///< tracker frames averaged per Stage-3 measurement
-  double rmrc_hold_time;   ///< hold after each RMRC step before measuring again [s]
-  double target;           ///< misalignment target [m] (--target)
+  // ---- stage 3: adjustment layer (Optotrak, eqs 14-15, 19)
+  // -----------------------------------------------------------
+  double settle_time;     ///< hold before the first measurement [s]
+  int measure_frames;     ///< tracker frames averaged per Stage-3 measurement
+  double rmrc_hold_time;  ///< hold after each RMRC step before measuring again [s]
+  double target;          ///< misalignment target [m] (--target)
   /// With the closed-loop feed, Stage 3 stops only when the measured misalignment plus this many standard errors of
   /// the measurement is within the target (the true misalignment must be within it when the feed starts); the
   /// paper's procedure (--open-loop-feed) stops when the measurement alone is.
   double target_confidence;
-  int max_rmrc;            ///< bound on the RMRC iterations
+  int max_rmrc;                ///< bound on the RMRC iterations
   double rmrc_max_joint_step;  ///< [rad] per RMRC step
 
-  // ---- stage 4: screw-in (eqs 16-18) and the closed-loop feed ---------------------------------------------------------
+  // ---- stage 4: screw-in (eqs 16-18) and the closed-loop feed
+  // ---------------------------------------------------------
   double pitch, feed, feed_speed, ramp;  ///< [m], [m], [m/s], [s] (--pitch, --feed, --feed-speed, --ramp)
-  double clearance;        ///< eq 20 [m] (--clearance)
-  bool closed_loop_feed;   ///< the adjustment layer corrects the master during the feed (--open-loop-feed: no)
-  double feed_gain;        ///< fraction of the measured misalignment corrected per tracker frame
-  double feed_max_step;    ///< rate limit of the correction [m per tracker frame] (and feed_max_step / 0.05 m rad)
-  int jam_window;          ///< the jam check averages the measured misalignment over this many measured frames
-  double jam_blind_time;   ///< [s] the feed fails when no frame had both tools measured for this long
+  double clearance;                      ///< eq 20 [m] (--clearance)
+  bool closed_loop_feed;  ///< the adjustment layer corrects the master during the feed (--open-loop-feed: no)
+  double feed_gain;       ///< fraction of the measured misalignment corrected per tracker frame
+  double feed_max_step;   ///< rate limit of the correction [m per tracker frame] (and feed_max_step / 0.05 m rad)
+  int jam_window;         ///< the jam check averages the measured misalignment over this many measured frames
+  double jam_blind_time;  ///< [s] the feed fails when no frame had both tools measured for this long
 
-  // ---- stage 5: release, retreat, put down, home ---------------------------------------------------------------------
-  double retreat;          ///< the slave backs off along its tool axis [m]
-  Vec3 put_down;           ///< the master puts the assembly down here, tool axis vertical [m]
+  // ---- stage 5: release, retreat, put down, home
+  // ---------------------------------------------------------------------
+  double retreat;  ///< the slave backs off along its tool axis [m]
+  Vec3 put_down;   ///< the master puts the assembly down here, tool axis vertical [m]
   double retreat_time, put_down_time, release_time, home_time;  ///< [s]
 
-  // ---- registration of the tracker to the master base -----------------------------------------------------------------
+  // ---- registration of the tracker to the master base
+  // -----------------------------------------------------------------
   static constexpr int kRegistrationPoses = 8;
   Q registration_offsets[kRegistrationPoses];  ///< joint offsets from home [rad]
   int registration_frames;                     ///< tracker frames averaged per pose
 
-  // ---- the simulated hardware ------------------------------------------------------------------------------------------
+  // ---- the simulated hardware
+  // ------------------------------------------------------------------------------------------
   unsigned seed;
-  double error_scale;      ///< scale of the real arms' kinematic errors (--error-scale)
-  double link_error;       ///< [m] standard deviation per perturbed link length
-  double zero_error;       ///< [rad] per joint zero
+  double error_scale;                               ///< scale of the real arms' kinematic errors (--error-scale)
+  double link_error;                                ///< [m] standard deviation per perturbed link length
+  double zero_error;                                ///< [rad] per joint zero
   double base_position_error, base_rotation_error;  ///< slave base [m], [rad]
   double noise_rms, dropout, tracker_rate, tracker_latency;  ///< Optotrak [m], [1], [Hz], [s]
-  Pose3 camera_T_world;    ///< where the camera is (the program does not know it: it registers)
-  double speed_margin;     ///< joint moves are stretched to stay within this fraction of the speed/acc limits
-  int fail_module;         ///< a simulated module (CAN id) that stops answering (--fail-module), 0 = none ...
-  double fail_at;          ///< ... from this simulated time on [s] (--fail-at)
+  Pose3 camera_T_world;  ///< where the camera is (the program does not know it: it registers)
+  double speed_margin;   ///< joint moves are stretched to stay within this fraction of the speed/acc limits
+  int fail_module;       ///< a simulated module (CAN id) that stops answering (--fail-module), 0 = none ...
+  double fail_at;        ///< ... from this simulated time on [s] (--fail-at)
 };
 
 /// The marker bodies on both tools (tool frame, metres; the same rigid body on the bolt and on the nut gripper):

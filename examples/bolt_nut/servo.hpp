@@ -26,7 +26,10 @@ class ServoLayer {
   static constexpr int kMasterFirstId = 1, kSlaveFirstId = 7;
 
   ServoLayer(pc::CanBus& bus, const Scenario& s)
-      : bus_(bus), master_(bus, kMasterFirstId), slave_(bus, kSlaveFirstId), period_ms_(s.period_ms),
+      : bus_(bus),
+        master_(bus, kMasterFirstId),
+        slave_(bus, kSlaveFirstId),
+        period_ms_(s.period_ms),
         timeout_ms_(s.reply_timeout_ms) {}
 
   /// HOME every module and check every acknowledgement; then poll the state words (every 10 ms when `paced`, at
@@ -78,7 +81,8 @@ class ServoLayer {
     const auto r = pc::receive_replies(bus_, timeout_ms_, master_, slave_);
     const auto& m = master_.read();
     const auto& s = slave_.read();
-    frames_ += long(std::bitset<32>(m.answered | m.malformed).count() + std::bitset<32>(s.answered | s.malformed).count());
+    frames_ +=
+        long(std::bitset<32>(m.answered | m.malformed).count() + std::bitset<32>(s.answered | s.malformed).count());
     if (!r.error.empty()) return fail(std::string(what) + ": CAN bus: " + r.error);
     if (!m.ok() || !s.ok()) {
       std::string t = m.message(kMasterFirstId);

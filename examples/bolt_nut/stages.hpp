@@ -31,24 +31,24 @@ struct StageInfo {
 
 /// Everything a run measured.
 struct RunResult {
-  int exit_code = 1;            ///< 0 assembled, 3 not assembled (stages 3-5), 1 another failure
-  std::string failure;          ///< why not assembled, empty when assembled
+  int exit_code = 1;    ///< 0 assembled, 3 not assembled (stages 3-5), 1 another failure
+  std::string failure;  ///< why not assembled, empty when assembled
   double registration_rms = std::nan("");
   double open_loop = std::nan(""), open_loop_true = std::nan("");  ///< misalignment after Stage 2 [m]
   std::vector<double> rmrc_history;       ///< measured misalignment before each RMRC step, and after the last [m]
   std::vector<double> rmrc_true_history;  ///< the same, true [m]
   int rmrc_iterations = 0;
-  double max_feed = 0, max_feed_true = 0;  ///< during Stage 4: jam-window average of the measured, and true [m]
+  double max_feed = 0, max_feed_true = 0;      ///< during Stage 4: jam-window average of the measured, and true [m]
   double turns = 0, moved = 0, feed_time = 0;  ///< Stage 4: nut turns, how far the bolt moved [m], profile time [s]
   double spin_rate = 0;                        ///< [rad/s]
   double min_distance1 = 1e9, min_distance5 = 1e9;  ///< between the arms, stages 1 and 5 [m]
-  long feed_corrections = 0;                   ///< closed-loop corrections applied in Stage 4
+  long feed_corrections = 0;                        ///< closed-loop corrections applied in Stage 4
   std::vector<StageInfo> stages;
   std::vector<TickRecord> log;
   long can_frames = 0;
-  long overruns = 0;            ///< --can: ticks that overran their period
-  bool fed = false;             ///< stage 4 ran to its end or to a jam (not stopped by the hardware or the tracker)
-  double time = 0;              ///< simulated time at the end [s]
+  long overruns = 0;  ///< --can: ticks that overran their period
+  bool fed = false;   ///< stage 4 ran to its end or to a jam (not stopped by the hardware or the tracker)
+  double time = 0;    ///< simulated time at the end [s]
   bool assembled() const { return exit_code == 0; }
 };
 
@@ -57,8 +57,11 @@ class BoltNutRun {
   /// The run on the simulated plant, or with `bus` (SocketCAN) on real modules: then the plant's tracker follows the
   /// joints they report.
   BoltNutRun(const Options& o, const Scenario& s, SimulatedPlant& plant, pc::CanBus* bus, bool verbose)
-      : o_(o), s_(s), nominal_(cell_with_continuous_nut_wrist()),
-        ctl_(s, nominal_, bus ? *bus : plant.bus(), plant.tracker(), plant, bus != nullptr), verbose_(verbose) {
+      : o_(o),
+        s_(s),
+        nominal_(cell_with_continuous_nut_wrist()),
+        ctl_(s, nominal_, bus ? *bus : plant.bus(), plant.tracker(), plant, bus != nullptr),
+        verbose_(verbose) {
     plant.follow_reported_joints(bus != nullptr);
   }
 
@@ -82,21 +85,24 @@ class BoltNutRun {
         const auto& l = nominal_.master().joint(i).limits();
         q(i) = std::clamp(q(i), l.lower + 0.1, l.upper - 0.1);  // poses inside the limits by 0.1 rad
       }
-      if (!ctl_.move(q, ctl_.slave_command(), 1.0, 0) || !ctl_.hold(0.3, 0)) return fail("registration: " + ctl_.error());
+      if (!ctl_.move(q, ctl_.slave_command(), 1.0, 0) || !ctl_.hold(0.3, 0))
+        return fail("registration: " + ctl_.error());
       ctl_.adjustment().add_registration_pose(ctl_.average_frames(s_.registration_frames, 0), q);
       if (!ctl_.error().empty()) return fail("registration: " + ctl_.error());
     }
     if (!ctl_.move(s_.home, ctl_.slave_command(), 1.0, 0)) return fail("registration: " + ctl_.error());
     r_.registration_rms = ctl_.adjustment().register_tracker();
     if (r_.registration_rms < 0)
-      return fail("registration failed: the marker was visible in half of the frames at fewer than 3 of the 8 poses, "
-                  "or they were collinear");
+      return fail(
+          "registration failed: the marker was visible in half of the frames at fewer than 3 of the 8 poses, "
+          "or they were collinear");
     say(fmt("tracker registered to the master base from 8 marker positions: RMS fit error %.3f mm\n",
             1e3 * r_.registration_rms));
     return true;
   }
 
-  // ---- stage 1 -------------------------------------------------------------------------------------------------------
+  // ---- stage 1
+  // -------------------------------------------------------------------------------------------------------
   bool stage1() {
     const double t0 = ctl_.time();
     const auto ikm = coopkin::models::powercube_ik_nearest(nominal_.master(), facing(s_.bolt_start, 1.0), s_.home);
@@ -111,12 +117,14 @@ class BoltNutRun {
     if (!ctl_.move(ikm.q, iks.q, s_.start_time, 1)) return fail("stage 1: " + ctl_.error());
     r_.min_distance1 = min_distance(first);
     end_stage("1 start positions", t0, 0);
-    progress(1, "approach start", t0, fmt("min distance between the arms %.1f mm", 1e3 * r_.min_distance1) +
-                                          misalignment_text(ctl_.log().back().misalignment));
+    progress(1, "approach start", t0,
+             fmt("min distance between the arms %.1f mm", 1e3 * r_.min_distance1) +
+                 misalignment_text(ctl_.log().back().misalignment));
     return true;
   }
 
-  // ---- stage 2 -------------------------------------------------------------------------------------------------------
+  // ---- stage 2
+  // -------------------------------------------------------------------------------------------------------
   bool stage2() {
     const double t0 = ctl_.time();
     const std::size_t first = ctl_.log().size();
@@ -125,12 +133,14 @@ class BoltNutRun {
     const bool ok = ctl_.run_segment(2);
     end_stage("2 cooperative approach", t0, max_residual(first));
     if (!ok) return fail("stage 2: " + ctl_.error());
-    progress(2, "cooperative approach", t0, fmt("max closed-chain residual %.2e", r_.stages.back().max_residual) +
-                                                misalignment_text(ctl_.log().back().misalignment));
+    progress(2, "cooperative approach", t0,
+             fmt("max closed-chain residual %.2e", r_.stages.back().max_residual) +
+                 misalignment_text(ctl_.log().back().misalignment));
     return true;
   }
 
-  // ---- stage 3 -------------------------------------------------------------------------------------------------------
+  // ---- stage 3
+  // -------------------------------------------------------------------------------------------------------
   bool stage3() {
     const double t0 = ctl_.time();
     coopkin::Grasp<double> gap;
@@ -180,7 +190,8 @@ class BoltNutRun {
     if (lost || !ctl_.error().empty()) {
       end_stage("3 RMRC adjustment", t0, 0);
       return fail(lost ? fmt("stage 3: too few valid marker frames after %.0f RMRC iterations: a tool has fewer "
-                             "than 3 markers visible in half of the frames", double(loop.diagnostics.iterations)) +
+                             "than 3 markers visible in half of the frames",
+                             double(loop.diagnostics.iterations)) +
                              fmt(" (--dropout %.2f)", s_.dropout)
                        : "stage 3: " + ctl_.error());
     }
@@ -206,7 +217,8 @@ class BoltNutRun {
     return true;
   }
 
-  // ---- stage 4 -------------------------------------------------------------------------------------------------------
+  // ---- stage 4
+  // -------------------------------------------------------------------------------------------------------
   bool stage4() {
     const double t0 = ctl_.time();
     coopkin::Grasp<double> gap;
@@ -264,23 +276,23 @@ class BoltNutRun {
     r_.feed_corrections = ctl_.adjustment().corrections() - corrections0;
     // How far the plan's master commands moved the bolt along its axis (not the profile's word; without the
     // adjustment layer's correction, which moves it across the nut axis, not along the feed).
-    r_.moved = (coopkin::forward_kinematics(nominal_.master(), ctl_.plan_master_command()).translation() -
-                bolt0.translation())
-                   .dot(bolt0.linear().col(2));
+    r_.moved =
+        (coopkin::forward_kinematics(nominal_.master(), ctl_.plan_master_command()).translation() - bolt0.translation())
+            .dot(bolt0.linear().col(2));
     r_.fed = !aborted && n > 0;
     // The feed is done only when the bolt really moved --feed (a profile that ends early or never moves is no
     // assembly); the closed loop's corrections move it by at most a fraction of a millimetre.
     if (failure.empty() && !(std::fabs(r_.moved - s_.feed) <= 1e-5))
-      failure = fmt("stage 4: the feed moved the bolt %.3f mm", 1e3 * r_.moved) + fmt(" of the %.3f mm asked", o_.feed_mm);
+      failure =
+          fmt("stage 4: the feed moved the bolt %.3f mm", 1e3 * r_.moved) + fmt(" of the %.3f mm asked", o_.feed_mm);
     const bool done = failure.empty();
     // The turns the nut made: from the grasp of the last tick run.
     const double t_last = double(ctl_.log().size() - first) * s_.dt;
     r_.turns = std::fabs(feed.grasp(std::min(t_last, feed.duration())).theta - gap.theta) / (2 * kPi);
     end_stage("4 screw-in", t0, max_residual(first));
     progress(4, "screw-in", t0,
-             fmt("fed %.2f mm", 1e3 * r_.moved) + fmt(", %.2f turns", r_.turns) +
-                 fmt(" at %.4f rad/s", r_.spin_rate) + fmt(", max misalignment %.3f mm", 1e3 * r_.max_feed) +
-                 fmt(" (true %.3f mm)", 1e3 * r_.max_feed_true) +
+             fmt("fed %.2f mm", 1e3 * r_.moved) + fmt(", %.2f turns", r_.turns) + fmt(" at %.4f rad/s", r_.spin_rate) +
+                 fmt(", max misalignment %.3f mm", 1e3 * r_.max_feed) + fmt(" (true %.3f mm)", 1e3 * r_.max_feed_true) +
                  fmt(", max residual %.2e", r_.stages.back().max_residual) +
                  (s_.closed_loop_feed ? fmt(", %.0f closed-loop corrections", double(r_.feed_corrections))
                                       : std::string(", open loop")));
@@ -291,7 +303,8 @@ class BoltNutRun {
     return true;
   }
 
-  // ---- stage 5 -------------------------------------------------------------------------------------------------------
+  // ---- stage 5
+  // -------------------------------------------------------------------------------------------------------
   bool stage5() {
     const double t0 = ctl_.time();
     const std::size_t first = ctl_.log().size();
@@ -322,7 +335,8 @@ class BoltNutRun {
     return true;
   }
 
-  // ---- helpers -------------------------------------------------------------------------------------------------------
+  // ---- helpers
+  // -------------------------------------------------------------------------------------------------------
   static Vec6 nan6() { return Vec6::Constant(std::nan("")); }
   double min_distance(std::size_t first) const {
     double d = 1e9;
@@ -336,7 +350,9 @@ class BoltNutRun {
       if (std::isfinite(ctl_.log()[i].residual)) m = std::max(m, ctl_.log()[i].residual);
     return m;
   }
-  void end_stage(const char* name, double t0, double residual) { r_.stages.push_back({name, t0, ctl_.time(), residual}); }
+  void end_stage(const char* name, double t0, double residual) {
+    r_.stages.push_back({name, t0, ctl_.time(), residual});
+  }
   static std::string misalignment_text(double m) {
     return std::isfinite(m) ? fmt(", misalignment %.2f mm", 1e3 * m) : ", misalignment not measured (markers missing)";
   }

@@ -28,8 +28,8 @@ inline coopkin::replay::Recorder make_recording(const RunResult& r, const Scenar
   const std::size_t step = static_cast<std::size_t>(every < 1 ? 1 : every);
   rp::Recorder rec(cell_with_continuous_nut_wrist(), n / step + 2);
   char title[160];
-  std::snprintf(title, sizeof title, "bolt_nut seed %u: pitch %g mm, feed %g mm, %g ms%s", o.seed,
-                o.pitch_mm, o.feed_mm, o.period_ms, r.assembled() ? ", assembled" : ", NOT assembled");
+  std::snprintf(title, sizeof title, "bolt_nut seed %u: pitch %g mm, feed %g mm, %g ms%s", o.seed, o.pitch_mm,
+                o.feed_mm, o.period_ms, r.assembled() ? ", assembled" : ", NOT assembled");
   rec.set_title(title);
   rec.set_stages({"registration", "1 start positions", "2 cooperative approach", "3 RMRC adjustment", "4 screw-in",
                   "5 release and home"});

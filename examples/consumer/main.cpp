@@ -16,7 +16,8 @@ int main() {
   const auto qs = coopkin::slave_position(cell, coopkin::ArmState(qm), coopkin::ArmState(seed), g);
   const auto v = coopkin::slave_velocity(cell, coopkin::ArmState(qm, qd), coopkin::ArmState(qs.q), g);
   std::printf("consumer: coopkin %d.%d.%d, slave IK %s, slave_velocity %s\n", COOPKIN_VERSION_MAJOR,
-              COOPKIN_VERSION_MINOR, COOPKIN_VERSION_PATCH, coopkin::to_string(qs.status), coopkin::to_string(v.status));
+              COOPKIN_VERSION_MINOR, COOPKIN_VERSION_PATCH, coopkin::to_string(qs.status),
+              coopkin::to_string(v.status));
   const auto& master = cell.master();
   const coopkin::ChainXd dynamic({master.joints().begin(), master.joints().end()}, master.tool());
   coopkin::Chaind<6> fixed;

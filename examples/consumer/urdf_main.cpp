@@ -15,8 +15,9 @@ int main() {
     const auto ref = coopkin::models::powercube6<double>();
     Eigen::Matrix<double, 6, 1> q;
     q << -0.613556, 1.82229, -1.12872, 0.833694, -0.890901, -0.605725;
-    const double err =
-        (coopkin::forward_kinematics(arm, q).matrix() - coopkin::forward_kinematics(ref, q).matrix()).cwiseAbs().maxCoeff();
+    const double err = (coopkin::forward_kinematics(arm, q).matrix() - coopkin::forward_kinematics(ref, q).matrix())
+                           .cwiseAbs()
+                           .maxCoeff();
     std::printf("consumer_urdf: loaded %s: %d joints, FK differs from models::powercube6 by %.1e\n", path.c_str(),
                 arm.size(), err);
     return err < 1e-12 ? 0 : 1;

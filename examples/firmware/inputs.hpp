@@ -37,8 +37,10 @@ template <typename S>
 Results<S> solve(const coopkin::CooperativePair<S, 6, 6>& cell, const Inputs<S>& in) {
   Results<S> r;
   const auto v = coopkin::slave_velocity(cell, coopkin::ArmState(in.qm, in.qdm), coopkin::ArmState(in.qs), in.grasp);
-  const auto a = coopkin::slave_acceleration(cell, coopkin::ArmState(in.qm, in.qdm, in.qddm), coopkin::ArmState(in.qs, in.qds), in.grasp);
-  const auto k = coopkin::models::powercube_ik_nearest(cell.slave(), in.ik_target, Eigen::Matrix<S, 6, 1>(in.qs.array() + S(0.05)));
+  const auto a = coopkin::slave_acceleration(cell, coopkin::ArmState(in.qm, in.qdm, in.qddm),
+                                             coopkin::ArmState(in.qs, in.qds), in.grasp);
+  const auto k = coopkin::models::powercube_ik_nearest(cell.slave(), in.ik_target,
+                                                       Eigen::Matrix<S, 6, 1>(in.qs.array() + S(0.05)));
   const auto s = coopkin::rmrc_step(cell.master(), in.qm, in.err);
   r.qdot = v.qdot;
   r.qddot = a.qddot;

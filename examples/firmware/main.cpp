@@ -60,17 +60,22 @@ extern "C" int fw_main() {
   put("\n");
   // Instruction-count sections: REPEAT calls of each solve between markers.
   put("mark slave_velocity\n");
-  for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::slave_velocity(cell, coopkin::ArmState(in.qm, in.qdm), coopkin::ArmState(in.qs), in.grasp).qdot(0);
+  for (int i = 0; i < REPEAT; ++i)
+    g_sink =
+        coopkin::slave_velocity(cell, coopkin::ArmState(in.qm, in.qdm), coopkin::ArmState(in.qs), in.grasp).qdot(0);
   put("mark slave_acceleration\n");
   for (int i = 0; i < REPEAT; ++i)
-    g_sink = coopkin::slave_acceleration(cell, coopkin::ArmState(in.qm, in.qdm, in.qddm), coopkin::ArmState(in.qs, in.qds), in.grasp).qddot(0);
+    g_sink = coopkin::slave_acceleration(cell, coopkin::ArmState(in.qm, in.qdm, in.qddm),
+                                         coopkin::ArmState(in.qs, in.qds), in.grasp)
+                 .qddot(0);
   put("mark slave_rates\n");
   {
     const coopkin::ArmState<float, 6> master(in.qm, in.qdm, in.qddm), slave(in.qs, in.qds);
     for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::slave_rates(cell, master, slave, in.grasp).qddot(0);
   }
   put("mark powercube_ik\n");
-  for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::models::powercube_ik_nearest(cell.slave(), in.ik_target, in.qs).q(0);
+  for (int i = 0; i < REPEAT; ++i)
+    g_sink = coopkin::models::powercube_ik_nearest(cell.slave(), in.ik_target, in.qs).q(0);
   put("mark rmrc_step\n");
   for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::rmrc_step(cell.master(), in.qm, in.err).dq(0);
   put("mark end\n");

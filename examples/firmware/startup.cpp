@@ -54,7 +54,19 @@ extern "C" __attribute__((naked)) void Reset_Handler() {
       "b start_c\n");
 }
 
-__attribute__((section(".isr_vector"), used)) void (*const g_vectors[16])() = {
-    reinterpret_cast<void (*)()>(&_estack), Reset_Handler, Default_Handler, Default_Handler,
-    Default_Handler, Default_Handler, Default_Handler, nullptr, nullptr, nullptr, nullptr,
-    Default_Handler, Default_Handler, nullptr, Default_Handler, Default_Handler};
+__attribute__((section(".isr_vector"), used)) void (*const g_vectors[16])() = {reinterpret_cast<void (*)()>(&_estack),
+                                                                               Reset_Handler,
+                                                                               Default_Handler,
+                                                                               Default_Handler,
+                                                                               Default_Handler,
+                                                                               Default_Handler,
+                                                                               Default_Handler,
+                                                                               nullptr,
+                                                                               nullptr,
+                                                                               nullptr,
+                                                                               nullptr,
+                                                                               Default_Handler,
+                                                                               Default_Handler,
+                                                                               nullptr,
+                                                                               Default_Handler,
+                                                                               Default_Handler};

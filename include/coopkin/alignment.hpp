@@ -46,9 +46,9 @@ using AxisMisalignment [[deprecated("renamed AxisMisalignmentResult in 0.3")]] =
 ///   fits() is false).
 /// - Eq: 19-20 (generalised from the printed Y-axis form).
 template <typename Scalar>
-AxisMisalignmentResult<Scalar> axis_misalignment(const Pose<Scalar>& bolt_tool, const Pose<Scalar>& nut_tool,
-                                           const Vector3<Scalar>& axis_in_tool =
-                                               Vector3<Scalar>::UnitZ()) noexcept {
+AxisMisalignmentResult<Scalar> axis_misalignment(
+    const Pose<Scalar>& bolt_tool, const Pose<Scalar>& nut_tool,
+    const Vector3<Scalar>& axis_in_tool = Vector3<Scalar>::UnitZ()) noexcept {
   using std::atan2;
   AxisMisalignmentResult<Scalar> m;
   if (!detail::all_finite(bolt_tool.matrix()) || !detail::all_finite(nut_tool.matrix())) {

@@ -31,7 +31,8 @@ namespace coopkin {
 /// - Eq: none (URDF convention).
 template <typename Scalar>
 Matrix3<Scalar> rpy_to_rotation(Scalar roll, Scalar pitch, Scalar yaw) noexcept {
-  return (Eigen::AngleAxis<Scalar>(yaw, Vector3<Scalar>::UnitZ()) * Eigen::AngleAxis<Scalar>(pitch, Vector3<Scalar>::UnitY()) *
+  return (Eigen::AngleAxis<Scalar>(yaw, Vector3<Scalar>::UnitZ()) *
+          Eigen::AngleAxis<Scalar>(pitch, Vector3<Scalar>::UnitY()) *
           Eigen::AngleAxis<Scalar>(roll, Vector3<Scalar>::UnitX()))
       .toRotationMatrix();
 }
@@ -70,23 +71,27 @@ struct JointLimits {
 template <typename Scalar>
 class Joint {
  public:
-
   /// A revolute joint about +z with zero origin and no limits.
   Joint() = default;
 
-  /// Revolute joint: `origin` = parent_T_joint (the URDF origin element), `axis` in the joint frame (normalised here; a zero
-  /// or non-finite axis makes the joint invalid), limits in rad, rad/s, rad/s^2.
-  static Joint revolute(const Pose<Scalar>& origin, const Vector3<Scalar>& axis, const JointLimits<Scalar>& limits = {}) {
+  /// Revolute joint: `origin` = parent_T_joint (the URDF origin element), `axis` in the joint frame (normalised here; a
+  /// zero or non-finite axis makes the joint invalid), limits in rad, rad/s, rad/s^2.
+  static Joint revolute(const Pose<Scalar>& origin, const Vector3<Scalar>& axis,
+                        const JointLimits<Scalar>& limits = {}) {
     return Joint(JointType::revolute, origin.linear(), origin.translation(), axis, limits);
   }
   /// Prismatic joint: as revolute, with limits in m, m/s, m/s^2.
-  static Joint prismatic(const Pose<Scalar>& origin, const Vector3<Scalar>& axis, const JointLimits<Scalar>& limits = {}) {
+  static Joint prismatic(const Pose<Scalar>& origin, const Vector3<Scalar>& axis,
+                         const JointLimits<Scalar>& limits = {}) {
     return Joint(JointType::prismatic, origin.linear(), origin.translation(), axis, limits);
   }
   /// General constructor from a rotation and translation (origin of the joint frame in the parent joint frame).
-  Joint(JointType type, const Matrix3<Scalar>& origin_rotation, const Vector3<Scalar>& origin_translation, const Vector3<Scalar>& axis,
-        const JointLimits<Scalar>& limits)
-      : origin_rotation_(origin_rotation), origin_translation_(origin_translation), axis_(axis), limits_(limits),
+  Joint(JointType type, const Matrix3<Scalar>& origin_rotation, const Vector3<Scalar>& origin_translation,
+        const Vector3<Scalar>& axis, const JointLimits<Scalar>& limits)
+      : origin_rotation_(origin_rotation),
+        origin_translation_(origin_translation),
+        axis_(axis),
+        limits_(limits),
         type_(type) {
     using std::sqrt;
     // Scale by the largest component before normalising, so that a huge finite axis (|a| ~ 1e200) neither
@@ -111,11 +116,11 @@ class Joint {
     // A range needs a finite side to hold any finite position: lower = upper = +inf (or -inf) is invalid.
     const Scalar inf = std::numeric_limits<Scalar>::infinity();
     const bool range_holds_a_value = !(limits_.lower == inf) && !(limits_.upper == -inf);
-    valid_ = n > Scalar(0) && range_holds_a_value && detail::all_finite(axis) && detail::is_rotation(origin_rotation_) &&
-             detail::all_finite(origin_translation_) && !(limits_.lower > limits_.upper) &&
-             !(limits_.velocity < Scalar(0)) && !(limits_.acceleration < Scalar(0)) && limits_.lower == limits_.lower &&
-             limits_.upper == limits_.upper && limits_.velocity == limits_.velocity &&
-             limits_.acceleration == limits_.acceleration;
+    valid_ = n > Scalar(0) && range_holds_a_value && detail::all_finite(axis) &&
+             detail::is_rotation(origin_rotation_) && detail::all_finite(origin_translation_) &&
+             !(limits_.lower > limits_.upper) && !(limits_.velocity < Scalar(0)) &&
+             !(limits_.acceleration < Scalar(0)) && limits_.lower == limits_.lower && limits_.upper == limits_.upper &&
+             limits_.velocity == limits_.velocity && limits_.acceleration == limits_.acceleration;
     // Accepted near-rotations (6-digit URDF origins) are made exactly rigid: a product of many of them would
     // otherwise drift out of SO(3) (7 such joints: |R^T R - I| = 4e-6, beyond what the solves accept).
     if (valid_) {
@@ -187,9 +192,9 @@ struct NoJointNames {};
 template <typename Scalar_, int N>
 class Chain {
  public:
-  using Scalar = Scalar_;                         ///< float, double or an autodiff scalar
+  using Scalar = Scalar_;                           ///< float, double or an autodiff scalar
   static constexpr int joints_at_compile_time = N;  ///< N, or Eigen::Dynamic
-  using JointT = Joint<Scalar>;                    ///< the joint type
+  using JointT = Joint<Scalar>;                     ///< the joint type
   /// Joint storage: std::array for fixed N (no heap), std::vector for Eigen::Dynamic.
   using Joints = std::conditional_t<N == Eigen::Dynamic, std::vector<JointT>, std::array<JointT, (N > 0 ? N : 1)>>;
   using Configuration = JointVector<Scalar, N>;  ///< joint vector (size N)
@@ -291,17 +296,22 @@ class Chain {
   }
 
   /// True for a 6-joint chain whose last three joints are revolute with axes through one point, the wrist centre
-  /// (decided when the chain is built, to Constants::analytic_singular() [m] times 1 + the wrist's link offsets). The constraint solves then invert the
-  /// Jacobian by blocks at the wrist centre (two 3x3 inverses) instead of as a whole; the result is the same.
+  /// (decided when the chain is built, to Constants::analytic_singular() [m] times 1 + the wrist's link offsets). The
+  /// constraint solves then invert the Jacobian by blocks at the wrist centre (two 3x3 inverses) instead of as a whole;
+  /// the result is the same.
   bool has_spherical_wrist() const noexcept { return spherical_wrist_; }
   /// The wrist centre in tool-frame coordinates [m] (constant: every wrist joint rotates about it); zero when
   /// has_spherical_wrist() is false.
   const Vector3<Scalar>& wrist_center_in_tool() const noexcept { return wrist_center_tool_; }
 
   /// Lower position limits [rad or m] (-inf where unlimited).
-  Configuration lower_limits() const { return limit_vector([](const JointLimits<Scalar>& l) { return l.lower; }); }
+  Configuration lower_limits() const {
+    return limit_vector([](const JointLimits<Scalar>& l) { return l.lower; });
+  }
   /// Upper position limits [rad or m] (+inf where unlimited).
-  Configuration upper_limits() const { return limit_vector([](const JointLimits<Scalar>& l) { return l.upper; }); }
+  Configuration upper_limits() const {
+    return limit_vector([](const JointLimits<Scalar>& l) { return l.upper; });
+  }
   /// Speed limits [rad/s or m/s].
   Configuration velocity_limits() const {
     return limit_vector([](const JointLimits<Scalar>& l) { return l.velocity; });
@@ -372,7 +382,7 @@ class Chain {
     const Vector3<Scalar> c0 = A.col(1).cross(A.col(2)), c1 = A.col(2).cross(A.col(0)), c2 = A.col(0).cross(A.col(1));
     const Scalar det = A.col(0).dot(c0);
     if (!(abs(det) > Scalar(1e-3))) return;  // (near-)parallel axes: no single point
-    Matrix3<Scalar> Ainv;  // rows are the cofactor cross products / det
+    Matrix3<Scalar> Ainv;                    // rows are the cofactor cross products / det
     Ainv.row(0) = c0.transpose() / det;
     Ainv.row(1) = c1.transpose() / det;
     Ainv.row(2) = c2.transpose() / det;

@@ -87,9 +87,9 @@ struct CooperationOptions {
   bool valid() const noexcept {
     using std::isfinite;
     return damping.valid() && null_space.valid() && closure_tolerance.valid() && isfinite(pose_gain) &&
-           isfinite(accel_stiffness) && isfinite(accel_damping) &&
-           pose_gain >= Scalar(0) && accel_stiffness >= Scalar(0) && accel_damping >= Scalar(0) &&
-           isfinite(limit_horizon) && limit_horizon >= Scalar(0);
+           isfinite(accel_stiffness) && isfinite(accel_damping) && pose_gain >= Scalar(0) &&
+           accel_stiffness >= Scalar(0) && accel_damping >= Scalar(0) && isfinite(limit_horizon) &&
+           limit_horizon >= Scalar(0);
   }
 };
 
@@ -100,7 +100,7 @@ struct CooperationOptions {
 template <typename Scalar, int N>
 struct VelocityResult {
   Status status{Status::ok};          ///< numerical outcome, see slave_velocity
-  JointVector<Scalar, N> qdot;   ///< slave joint velocities [rad/s or m/s]
+  JointVector<Scalar, N> qdot;        ///< slave joint velocities [rad/s or m/s]
   JointFlags<N> limits{};             ///< limits the solution breaks, per joint (empty when check_limits is off)
   Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping, residual
   /// The configuration closes the chain within options.closure_tolerance (by diagnostics.closure_position and
@@ -117,7 +117,7 @@ struct VelocityResult {
 template <typename Scalar, int N>
 struct AccelerationResult {
   Status status{Status::ok};          ///< numerical outcome, see slave_acceleration
-  JointVector<Scalar, N> qddot;  ///< slave joint accelerations [rad/s^2 or m/s^2]
+  JointVector<Scalar, N> qddot;       ///< slave joint accelerations [rad/s^2 or m/s^2]
   JointFlags<N> limits{};             ///< limits the solution breaks, per joint (empty when check_limits is off)
   Diagnostics<Scalar> diagnostics{};  ///< sigma_min, damping, residual
   /// The configuration closes the chain within options.closure_tolerance (by diagnostics.closure_position and
@@ -133,10 +133,10 @@ struct AccelerationResult {
 /// flags on qdot and slave_acceleration's flags on qddot (see VelocityResult, AccelerationResult).
 template <typename Scalar, int N>
 struct SlaveRatesResult {
-  Status status{Status::ok};          ///< numerical outcome, see slave_rates
-  JointVector<Scalar, N> qdot;        ///< slave joint velocities [rad/s or m/s] (eq 11)
-  JointVector<Scalar, N> qddot;       ///< slave joint accelerations [rad/s^2 or m/s^2] (eq 13)
-  JointFlags<N> limits{};             ///< limits qdot or qddot break, per joint (empty when check_limits is off)
+  Status status{Status::ok};     ///< numerical outcome, see slave_rates
+  JointVector<Scalar, N> qdot;   ///< slave joint velocities [rad/s or m/s] (eq 11)
+  JointVector<Scalar, N> qddot;  ///< slave joint accelerations [rad/s^2 or m/s^2] (eq 13)
+  JointFlags<N> limits{};        ///< limits qdot or qddot break, per joint (empty when check_limits is off)
   /// sigma_min, damping, the closure; residual_norm of the velocity solve, acceleration_residual_norm of the
   /// acceleration solve
   Diagnostics<Scalar> diagnostics{};
@@ -158,7 +158,8 @@ using SlaveRates [[deprecated("renamed SlaveRatesResult in 0.3")]] = SlaveRatesR
 namespace detail {
 
 template <typename Scalar>
-Pose<Scalar> slave_target_in_reference(const Matrix3<Scalar>& R2, const Vector3<Scalar>& p2, const Grasp<Scalar>& g) noexcept {
+Pose<Scalar> slave_target_in_reference(const Matrix3<Scalar>& R2, const Vector3<Scalar>& p2,
+                                       const Grasp<Scalar>& g) noexcept {
   Pose<Scalar> T = Pose<Scalar>::Identity();
   T.linear().noalias() = R2 * g.rotation();
   T.translation() = p2 + R2 * g.r;
@@ -203,7 +204,7 @@ struct SlaveOutputs {
   JointFlags<NS>& limits;
   Diagnostics<Scalar>& diagnostics;  ///< sigma_min, damping, closure; residual_norm of the first level solved
   Scalar& acceleration_residual;
-  bool& closed;                      ///< the configuration closes the chain within options.closure_tolerance
+  bool& closed;  ///< the configuration closes the chain within options.closure_tolerance
 };
 
 /// Every buffer solve_slave works in: both passes, the factorisation, the null-space vectors. Built on the stack
@@ -285,8 +286,7 @@ bool hold_limits_solve(const Chain<Scalar, NS>& chain, const Eigen::Ref<const Jo
       }
     };
     w.release_all(n);
-    st_vel = hold(s.J, inv, st_all, o.damping, twist1, rest, null_velocity, w, out.qdot,
-                      out.diagnostics.task_scale);
+    st_vel = hold(s.J, inv, st_all, o.damping, twist1, rest, null_velocity, w, out.qdot, out.diagnostics.task_scale);
     // The null-space velocity is below the task: when it costs task (its self-motion drives joints into boxes the
     // task then cannot keep), solve again without it, and keep it only if that is no better.
     if (has_null && out.diagnostics.task_scale < Scalar(1)) {
@@ -322,7 +322,8 @@ bool hold_limits_solve(const Chain<Scalar, NS>& chain, const Eigen::Ref<const Jo
       // slave_rates: the velocity level holds speed and position each tick, the acceleration its own limit.
       const JointLimits<Scalar>& l = chain.joint(static_cast<int>(i)).limits();
       RateBox<Scalar> b = Vel ? RateBox<Scalar>{-l.acceleration, l.acceleration} : acceleration_box(l, q(i), qd(i), h);
-      if constexpr (Vel) {  // a free joint on a side of its velocity box may not leave it: qddot within that side's rate
+      if constexpr (Vel) {  // a free joint on a side of its velocity box may not leave it: qddot within that side's
+                            // rate
         const Scalar on = Scalar(64) * Constants<Scalar>::epsilon() * std::max(Scalar(1), abs(out.qdot(i)));
         if (w.free(i) != Scalar(0) && out.qdot(i) >= w.hi(i) - on) b.hi = std::max(b.lo, std::min(b.hi, ws.dhi(i)));
         if (w.free(i) != Scalar(0) && out.qdot(i) <= w.lo(i) + on) b.lo = std::min(b.hi, std::max(b.lo, ws.dlo(i)));
@@ -683,8 +684,9 @@ Vector6<Scalar> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair,
 ///   options.hold_limits held instead, diagnostics.task_scale < 1 where the task had to give way).
 /// - Eq: 8-11 (eq 11 with +theta_dot, docs/math.md erratum).
 template <typename Scalar, int NM, int NS>
-VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
-                                          const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
+VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair,
+                                          const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+                                          const Grasp<Scalar>& grasp,
                                           const CooperationOptions<Scalar>& options = {}) noexcept {
   return detail::slave_velocity_at(pair, master.q, master.qdot, slave.q, grasp, options, {});
 }
@@ -697,9 +699,9 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
 /// - Eq: 8-11, with the null-space term.
 /// (The options have no default here, so that `slave_velocity(pair, master, slave, grasp, {})` means the options.)
 template <typename Scalar, int NM, int NS>
-VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
-                                          const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
-                                          const JointVector<Scalar, NS>& z,
+VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair,
+                                          const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+                                          const Grasp<Scalar>& grasp, const JointVector<Scalar, NS>& z,
                                           const CooperationOptions<Scalar>& options) noexcept {
   return detail::slave_velocity_at(pair, master.q, master.qdot, slave.q, grasp, options,
                                    detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
@@ -834,7 +836,7 @@ IkResult<Scalar, NS> slave_position(const CooperativePair<Scalar, NM, NS>& pair,
     res.limits.reset(pair.slave().size());
     res.at_limit.reset(pair.slave().size());
     res.status = structure_ok && (!detail::all_finite(master.q) || !grasp.finite()) ? Status::non_finite_input
-                                                                                     : Status::invalid_input;
+                                                                                    : Status::invalid_input;
     return res;
   }
   return inverse_kinematics(pair.slave(), slave.q, detail::slave_target_at(pair, master.q, grasp), options);
@@ -854,10 +856,10 @@ template <typename Scalar, int NM, int NS, typename DM>
 /// 0.2 form of closing_grasp.
 /// - Contract: as closing_grasp
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
-[[deprecated("0.3: closing_grasp(pair, ArmState(q_master), ArmState(q_slave)[, spin_axis])")]] Grasp<Scalar> closing_grasp(
-    const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
-    const Eigen::MatrixBase<DS>& q_slave,
-    const typename Pose<Scalar>::VectorType& spin_axis = Vector3<Scalar>::UnitZ()) noexcept {
+[[deprecated("0.3: closing_grasp(pair, ArmState(q_master), ArmState(q_slave)[, spin_axis])")]] Grasp<Scalar>
+closing_grasp(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+              const Eigen::MatrixBase<DS>& q_slave,
+              const typename Pose<Scalar>::VectorType& spin_axis = Vector3<Scalar>::UnitZ()) noexcept {
   return detail::closing_grasp_at(pair, q_master, q_slave, spin_axis);
 }
 
@@ -883,7 +885,8 @@ slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scala
 /// 0.2 form of slave_velocity (three vectors).
 /// - Contract: as slave_velocity
 template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DS>
-[[deprecated("0.3: slave_velocity(pair, ArmState(q_master, qdot_master), ArmState(q_slave), grasp, options)")]] VelocityResult<Scalar, NS>
+[[deprecated(
+    "0.3: slave_velocity(pair, ArmState(q_m, qdot_m), ArmState(q_s), grasp, options)")]] VelocityResult<Scalar, NS>
 slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
                const Eigen::MatrixBase<DMd>& qdot_master, const Eigen::MatrixBase<DS>& q_slave,
                const Grasp<Scalar>& grasp, const CooperationOptions<Scalar>& options = {}) noexcept {
@@ -897,20 +900,20 @@ template <typename Scalar, int NM, int NS, typename DS>
 slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
                const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp,
                const CooperationOptions<Scalar>& options, const JointVector<Scalar, NS>& z) noexcept {
-  return detail::slave_velocity_at(pair, master.q, master.qdot, q_slave, grasp, options, detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
+  return detail::slave_velocity_at(pair, master.q, master.qdot, q_slave, grasp, options,
+                                   detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
 }
 
 /// 0.2 form of slave_acceleration (five vectors).
 /// - Contract: as slave_acceleration
 template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DMdd, typename DS, typename DSd>
-[[deprecated("0.3: slave_acceleration(pair, ArmState(q_master, qdot_master, qddot_master), ArmState(q_slave, qdot_slave), grasp, options)")]]
-AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, NM, NS>& pair,
-                                                  const Eigen::MatrixBase<DM>& q_master,
-                                                  const Eigen::MatrixBase<DMd>& qdot_master,
-                                                  const Eigen::MatrixBase<DMdd>& qddot_master,
-                                                  const Eigen::MatrixBase<DS>& q_slave,
-                                                  const Eigen::MatrixBase<DSd>& qdot_slave, const Grasp<Scalar>& grasp,
-                                                  const CooperationOptions<Scalar>& options = {}) noexcept {
+[[deprecated(
+    "0.3: slave_acceleration(pair, ArmState(q_master, qdot_master, qddot_master), ArmState(q_slave, qdot_slave), "
+    "grasp, options)")]] AccelerationResult<Scalar, NS>
+slave_acceleration(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+                   const Eigen::MatrixBase<DMd>& qdot_master, const Eigen::MatrixBase<DMdd>& qddot_master,
+                   const Eigen::MatrixBase<DS>& q_slave, const Eigen::MatrixBase<DSd>& qdot_slave,
+                   const Grasp<Scalar>& grasp, const CooperationOptions<Scalar>& options = {}) noexcept {
   AccelerationResult<Scalar, NS> res;
   JointVector<Scalar, NS> unused;
   Scalar unused_residual{0};

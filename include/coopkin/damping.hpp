@@ -19,9 +19,9 @@ namespace coopkin {
 /// Units of the thresholds are those of the Jacobian's singular values (mixed m/rad and rad/rad).
 template <typename Scalar>
 struct DampingOptions {
-  Scalar damping_threshold{Scalar(0.02)};   ///< sigma_min below which damping starts
-  Scalar max_damping{Scalar(0.02)};         ///< lambda at sigma_min = 0
-  Scalar singular_threshold{Scalar(0.002)}; ///< sigma_min below which the status is singular
+  Scalar damping_threshold{Scalar(0.02)};    ///< sigma_min below which damping starts
+  Scalar max_damping{Scalar(0.02)};          ///< lambda at sigma_min = 0
+  Scalar singular_threshold{Scalar(0.002)};  ///< sigma_min below which the status is singular
   /// Largest accepted max_damping: lambda^2 must stay finite in float, and a damping far above the Jacobian's
   /// scale (links of metres, singular values of order 1) would return ~0 while saying `damped`.
   static constexpr double max_damping_bound = 1e3;

@@ -53,9 +53,9 @@ using DualTaskJacobian = Eigen::Matrix<Scalar, 12, dual_size<NM, NS>>;
 /// names (DualTaskMotion: O2 for the absolute frame, T2 for the relative pose).
 template <typename Scalar>
 struct FrameMotion {
-  Pose<Scalar> pose{Pose<Scalar>::Identity()};              ///< the frame's pose [m]
-  Vector6<Scalar> twist{Vector6<Scalar>::Zero()};           ///< [linear velocity m/s; angular velocity rad/s]
-  Vector6<Scalar> acceleration{Vector6<Scalar>::Zero()};    ///< d/dt of twist [m/s^2; rad/s^2]
+  Pose<Scalar> pose{Pose<Scalar>::Identity()};            ///< the frame's pose [m]
+  Vector6<Scalar> twist{Vector6<Scalar>::Zero()};         ///< [linear velocity m/s; angular velocity rad/s]
+  Vector6<Scalar> acceleration{Vector6<Scalar>::Zero()};  ///< d/dt of twist [m/s^2; rad/s^2]
   /// Every entry finite.
   bool finite() const noexcept {
     return detail::all_finite(pose.matrix()) && detail::all_finite(twist) && detail::all_finite(acceleration);
@@ -132,9 +132,9 @@ struct ArmRates {
 /// Result of dual_task_rates: both arms' rates from one factorisation of the 12-row task Jacobian.
 template <typename Scalar, int NM, int NS>
 struct DualTaskRatesResult {
-  Status status{Status::ok};        ///< numerical outcome, see dual_task_rates
-  ArmRates<Scalar, NM> master{};    ///< master joint rates
-  ArmRates<Scalar, NS> slave{};     ///< slave joint rates
+  Status status{Status::ok};      ///< numerical outcome, see dual_task_rates
+  ArmRates<Scalar, NM> master{};  ///< master joint rates
+  ArmRates<Scalar, NS> slave{};   ///< slave joint rates
   /// sigma_min (a certified lower bound on the fast paths, Diagnostics) and damping of the weighted task Jacobian;
   /// residual_norm = ||J qdot - (b + k_p e)|| (unweighted) of the velocity solve: b the commanded twists, e the
   /// pose error, k_p = options.pose_gain (docs/math.md, "The symmetric formulation", the solve);
@@ -177,16 +177,16 @@ inline Scalar max_aligned_angle() noexcept {
 /// combination: the pair's largest scale is the smaller arm's, its sdot interval the intersection.
 template <typename Scalar, int NM, int NS>
 struct DualTaskScalingResult {
-  Status status{Status::ok};       ///< numerical outcome, see dual_task_time_scaling
+  Status status{Status::ok};             ///< numerical outcome, see dual_task_time_scaling
   TimeScalingResult<Scalar, NM> master;  ///< the master's V, A and bounds (its status is the pair's)
   TimeScalingResult<Scalar, NS> slave;   ///< the slave's
-  Scalar max_scale{0};             ///< min of the arms' max_scale [dimensionless]; 0 without a usable solve
-  bool limited_by_master{false};   ///< the master's limit sets max_scale < 1 (else the slave's, or none)
-  Scalar scale{0};                 ///< the scale s the fields below are for [dimensionless]
-  Scalar sdot_min{0};              ///< max of the arms' sdot_min [1/s] (+-infinity and 0 as TimeScalingResult)
-  Scalar sdot_max{0};              ///< min of the arms' sdot_max [1/s]
-  bool feasible{false};            ///< [sdot_min, sdot_max] non-empty (both arms feasible, the intersection too)
-  bool speed_feasible{false};      ///< both arms' speeds within their limits at scale s
+  Scalar max_scale{0};                   ///< min of the arms' max_scale [dimensionless]; 0 without a usable solve
+  bool limited_by_master{false};         ///< the master's limit sets max_scale < 1 (else the slave's, or none)
+  Scalar scale{0};                       ///< the scale s the fields below are for [dimensionless]
+  Scalar sdot_min{0};                    ///< max of the arms' sdot_min [1/s] (+-infinity and 0 as TimeScalingResult)
+  Scalar sdot_max{0};                    ///< min of the arms' sdot_max [1/s]
+  bool feasible{false};                  ///< [sdot_min, sdot_max] non-empty (both arms feasible, the intersection too)
+  bool speed_feasible{false};            ///< both arms' speeds within their limits at scale s
   /// Scale s may be run as is: usable(status), feasible and speed_feasible.
   bool ok() const noexcept { return usable(status) && feasible && speed_feasible; }
 };
@@ -225,7 +225,8 @@ template <unsigned Flags, typename Scalar, int NM, int NS, typename DQM, typenam
 void dual_geometry(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DQM>& qm,
                    const Eigen::MatrixBase<DVM>& qdm, const Eigen::MatrixBase<DAM>& qddm,
                    const Eigen::MatrixBase<DQS>& qs, const Eigen::MatrixBase<DVS>& qds,
-                   const Eigen::MatrixBase<DAS>& qdds, const Matrix3<Scalar>& C, DualGeometry<Scalar, NM, NS>& g) noexcept {
+                   const Eigen::MatrixBase<DAS>& qdds, const Matrix3<Scalar>& C,
+                   DualGeometry<Scalar, NM, NS>& g) noexcept {
   chain_pass<Flags>(pair.master(), qm, qdm, qddm, g.m);
   chain_pass<Flags>(pair.slave(), qs, qds, qdds, g.s);
   const auto& Rb = pair.slave_base_rotation();
@@ -377,8 +378,8 @@ DualTaskMotion<Scalar> dual_task_motion(const CooperativePair<Scalar, NM, NS>& p
   using namespace detail;
   const Matrix3<Scalar>& alignment = options.alignment;
   DualGeometry<Scalar, NM, NS> g;
-  dual_geometry<kBias | kAccel>(pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, slave.qddot,
-                                alignment, g);
+  dual_geometry<kBias | kAccel>(pair, master.q, master.qdot, master.qddot, slave.q, slave.qdot, slave.qddot, alignment,
+                                g);
   const auto& Rb = pair.slave_base_rotation();
   const Vector6<Scalar> t2 = g.m.twist, t1 = to_o2(Rb, g.s.twist);
   const Vector6<Scalar> a2 = g.m.accel + g.m.bias, a1 = to_o2(Rb, Vector6<Scalar>(g.s.accel + g.s.bias));
@@ -462,15 +463,14 @@ dual_task_motion(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Sca
 /// The 0.2 form of dual_task_jacobian (joint vectors, the alignment as an argument), kept for one release.
 /// - Contract: as dual_task_jacobian
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
-[[deprecated("0.3: dual_task_jacobian(pair, ArmState(q_master), ArmState(q_slave), options) with options.alignment = C")]]
-DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar, NM, NS>& pair,
-                                                    const Eigen::MatrixBase<DM>& q_master,
-                                                    const Eigen::MatrixBase<DS>& q_slave,
-                                                    const typename Pose<Scalar>::LinearMatrixType& alignment =
-                                                        Matrix3<Scalar>::Identity()) noexcept {
+[[deprecated(
+    "0.3: dual_task_jacobian(pair, ArmState(q_master), ArmState(q_slave), options) with options.alignment = "
+    "C")]] DualTaskJacobian<Scalar, NM, NS>
+dual_task_jacobian(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+                   const Eigen::MatrixBase<DS>& q_slave,
+                   const typename Pose<Scalar>::LinearMatrixType& alignment = Matrix3<Scalar>::Identity()) noexcept {
   return detail::dual_task_jacobian_at(pair, q_master, q_slave, alignment);
 }
-
 
 namespace detail {
 
@@ -545,14 +545,15 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
 ///   (invalid pair or options, a wrong size, an arm with fewer than 6 joints (the 12-row task would be rank
 ///   deficient on every tick), a command whose rotations are not orthonormal, an aligned relative angle beyond
 ///   max_aligned_angle() (the absolute frame is not defined at pi; `aligned_angle` says how far it is), or finite
-///   inputs so large a term overflows: rates zero); non_finite_input (NaN/Inf in an input: rates zero). Independently, each arm's `limits`
-///   flags its joints as SlaveRatesResult does (never clamped).
+///   inputs so large a term overflows: rates zero); non_finite_input (NaN/Inf in an input: rates zero). Independently,
+///   each arm's `limits` flags its joints as SlaveRatesResult does (never clamped).
 /// - Eq: 8-13 in the cooperative task space (docs/math.md, "The symmetric formulation").
 template <typename Scalar, int NM, int NS>
 DualTaskRatesResult<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, NS>& pair,
-                                              const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
-                                              const DualTaskMotion<Scalar>& command,
-                                              const DualTaskOptions<Scalar>& options = {}) noexcept {
+                                                    const ArmState<Scalar, NM>& master,
+                                                    const ArmState<Scalar, NS>& slave,
+                                                    const DualTaskMotion<Scalar>& command,
+                                                    const DualTaskOptions<Scalar>& options = {}) noexcept {
   DualTaskRatesResult<Scalar, NM, NS> res;
   detail::DualScratch<Scalar, NM, NS> ws;
   res.status = detail::dual_task_solve(pair, master, slave, command, options, res, ws);
@@ -589,8 +590,7 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
   if (!command.valid()) return Status::invalid_input;
 
   DualGeometry<Scalar, NM, NS>& g = ws.g;
-  dual_geometry<kJdot>(pair, master.q, master.qdot, master.qdot, slave.q, slave.qdot, slave.qdot, options.alignment,
-                       g);
+  dual_geometry<kJdot>(pair, master.q, master.qdot, master.qdot, slave.q, slave.qdot, slave.qdot, options.alignment, g);
   {
     using std::atan2;  // well conditioned at every angle (acos of cos(phi/2) loses half the digits near 0)
     res.aligned_angle = Scalar(2) * atan2(g.sin_half, g.cos_half);
@@ -728,10 +728,11 @@ namespace detail {
 /// The body of dual_task_time_scaling, on joint vectors.
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
 DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling_at(const CooperativePair<Scalar, NM, NS>& pair,
-                                                             const Eigen::MatrixBase<DM>& q_master,
-                                                             const Eigen::MatrixBase<DS>& q_slave,
-                                                             const DualTaskMotion<Scalar>& command_nominal,
-                                                             Scalar scale, const DualTaskOptions<Scalar>& options) noexcept {
+                                                                const Eigen::MatrixBase<DM>& q_master,
+                                                                const Eigen::MatrixBase<DS>& q_slave,
+                                                                const DualTaskMotion<Scalar>& command_nominal,
+                                                                Scalar scale,
+                                                                const DualTaskOptions<Scalar>& options) noexcept {
   using std::isfinite;
   const Eigen::Index nm = pair.master().size(), ns = pair.slave().size();
   DualTaskScalingResult<Scalar, NM, NS> r;
@@ -787,14 +788,12 @@ DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling_at(const Cooperativ
 /// rates are q_dot = s V and q_ddot = s^2 A + sdot V, V = dual_task_rates' velocity of the nominal plan and A its
 /// acceleration at the state q_dot = V (the task twist is linear in the rates, its rate quadratic in the rates plus
 /// linear in the accelerations, and the weighted damped solve linear in its right side). Each arm's limits give its
-/// bounds (TimeScalingResult's rules); the pair's are the tighter ones. Feedback, the null-space objective and limit flags
-/// are not part of the scaling: the solves use options' damping, weights and alignment only.
-/// \param pair the two chains and the slave base O2_T_O1
-/// \param master master state (q read; its rates are not: the scaling forms the nominal ones)
-/// \param slave slave state (q read, likewise)
-/// \param command_nominal the plan's absolute and relative motion with rates per plan second
-/// \param scale current scale s = dtau/dt, finite and >= 0
-/// \param options as dual_task_rates (only damping, weights and alignment are used; it must be valid() as a whole)
+/// bounds (TimeScalingResult's rules); the pair's are the tighter ones. Feedback, the null-space objective and limit
+/// flags are not part of the scaling: the solves use options' damping, weights and alignment only. \param pair the two
+/// chains and the slave base O2_T_O1 \param master master state (q read; its rates are not: the scaling forms the
+/// nominal ones) \param slave slave state (q read, likewise) \param command_nominal the plan's absolute and relative
+/// motion with rates per plan second \param scale current scale s = dtau/dt, finite and >= 0 \param options as
+/// dual_task_rates (only damping, weights and alignment are used; it must be valid() as a whole)
 /// - Frames: joint spaces; the command as DualTaskMotion (absolute in O2, relative in T2), per plan second.
 /// - Units: scale dimensionless, sdot 1/s; V rad/s or m/s, A rad/s^2 or m/s^2 per plan second.
 /// - Sizes: master.q pair.master().size(), slave.q pair.slave().size(); the arms' parts their chains' sizes.
@@ -803,25 +802,21 @@ DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling_at(const Cooperativ
 ///   a status that is not usable there is no scale (max_scale = 0, interval empty).
 /// - Eq: 8-13 in the cooperative task space under tau_dot = s (docs/math.md, "Limit-aware time scaling").
 template <typename Scalar, int NM, int NS>
-DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
-                                                             const ArmState<Scalar, NM>& master,
-                                                             const ArmState<Scalar, NS>& slave,
-                                                             const DualTaskMotion<Scalar>& command_nominal,
-                                                             Scalar scale,
-                                                             const DualTaskOptions<Scalar>& options = {}) noexcept {
+DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling(
+    const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+    const DualTaskMotion<Scalar>& command_nominal, Scalar scale, const DualTaskOptions<Scalar>& options = {}) noexcept {
   return detail::dual_task_time_scaling_at(pair, master.q, slave.q, command_nominal, scale, options);
 }
 
 /// The 0.2 form of dual_task_time_scaling (joint vectors), kept for one release.
 /// - Contract: as dual_task_time_scaling
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
-[[deprecated("0.3: dual_task_time_scaling(pair, ArmState(q_master), ArmState(q_slave), command_nominal, scale, options)")]]
-DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
-                                                             const Eigen::MatrixBase<DM>& q_master,
-                                                             const Eigen::MatrixBase<DS>& q_slave,
-                                                             const DualTaskMotion<Scalar>& command_nominal,
-                                                             Scalar scale,
-                                                             const DualTaskOptions<Scalar>& options = {}) noexcept {
+[[deprecated(
+    "0.3: dual_task_time_scaling(pair, ArmState(q_master), ArmState(q_slave), command_nominal, scale, "
+    "options)")]] DualTaskScalingResult<Scalar, NM, NS>
+dual_task_time_scaling(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
+                       const Eigen::MatrixBase<DS>& q_slave, const DualTaskMotion<Scalar>& command_nominal,
+                       Scalar scale, const DualTaskOptions<Scalar>& options = {}) noexcept {
   return detail::dual_task_time_scaling_at(pair, q_master, q_slave, command_nominal, scale, options);
 }
 

@@ -25,8 +25,8 @@ struct RigidFitResult {
   /// large the fit overflows: pose is then the identity and rms_error 0)
   Status status{Status::invalid_input};
   Pose<Scalar> pose{Pose<Scalar>::Identity()};  ///< to_T_from (identity unless ok)
-  Scalar rms_error{0};  ///< sqrt(mean |to_i - pose * from_i|^2) over the used points [m]
-  int points_used{0};   ///< points that were selected by the mask and finite
+  Scalar rms_error{0};                          ///< sqrt(mean |to_i - pose * from_i|^2) over the used points [m]
+  int points_used{0};                           ///< points that were selected by the mask and finite
   /// usable(status) (only ok is usable here).
   bool ok() const noexcept { return usable(status); }
 };
@@ -49,9 +49,9 @@ using RigidFit [[deprecated("renamed RigidFitResult in 0.3")]] = RigidFitResult<
 ///   collinear, or overflow).
 /// - Eq: none (the tracker side of the paper's Optotrak feedback loop).
 template <typename Scalar, int K>
-RigidFitResult<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from, const Eigen::Matrix<Scalar, 3, K>& to,
-                                     std::uint32_t mask = 0xffffffffu,
-                                     Scalar collinear_tolerance = Scalar(1e-3)) noexcept {
+RigidFitResult<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from,
+                                           const Eigen::Matrix<Scalar, 3, K>& to, std::uint32_t mask = 0xffffffffu,
+                                           Scalar collinear_tolerance = Scalar(1e-3)) noexcept {
   static_assert(K != Eigen::Dynamic && K <= 32, "fixed marker capacity, at most 32");
   RigidFitResult<Scalar> fit;
   Vector3<Scalar> cf = Vector3<Scalar>::Zero(), ct = Vector3<Scalar>::Zero();
@@ -116,7 +116,8 @@ RigidFitResult<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& fr
 /// - Eq: none (marker pose for the position-and-pose adjustment layer, eqs 14-15 input).
 template <typename Scalar, int K>
 RigidFitResult<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>& body_points,
-                                        const Eigen::Matrix<Scalar, 3, K>& measured, std::uint32_t mask = 0xffffffffu) noexcept {
+                                              const Eigen::Matrix<Scalar, 3, K>& measured,
+                                              std::uint32_t mask = 0xffffffffu) noexcept {
   return fit_rigid_transform(body_points, measured, mask);
 }
 
@@ -129,7 +130,8 @@ RigidFitResult<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>&
 /// - Eq: none (the registration the paper's Optotrak setup assumes).
 template <typename Scalar, int K>
 RigidFitResult<Scalar> register_tracker(const Eigen::Matrix<Scalar, 3, K>& tracker_points,
-                                  const Eigen::Matrix<Scalar, 3, K>& base_points, std::uint32_t mask = 0xffffffffu) noexcept {
+                                        const Eigen::Matrix<Scalar, 3, K>& base_points,
+                                        std::uint32_t mask = 0xffffffffu) noexcept {
   return fit_rigid_transform(tracker_points, base_points, mask);
 }
 
@@ -154,9 +156,8 @@ Vector3<Scalar> marker_position(const Pose<Scalar>& tool, const Vector3<Scalar>&
 /// - Status: none (an evaluation).
 /// - Eq: none (converts the paper's marker tracks to tool origins).
 template <typename Scalar>
-Vector3<Scalar> tool_origin_from_marker(const Vector3<Scalar>& marker,
-                                                    const Matrix3<Scalar>& R_tool,
-                                                    const Vector3<Scalar>& marker_in_tool) noexcept {
+Vector3<Scalar> tool_origin_from_marker(const Vector3<Scalar>& marker, const Matrix3<Scalar>& R_tool,
+                                        const Vector3<Scalar>& marker_in_tool) noexcept {
   return marker - R_tool * marker_in_tool;
 }
 

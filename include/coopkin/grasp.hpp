@@ -60,9 +60,9 @@ struct Grasp {
   Vector3<Scalar> r{Vector3<Scalar>::Zero()};       ///< T1 origin in T2 coordinates [m]
   Vector3<Scalar> r_dot{Vector3<Scalar>::Zero()};   ///< d/dt of r in T2 [m/s]
   Vector3<Scalar> r_ddot{Vector3<Scalar>::Zero()};  ///< d2/dt2 of r in T2 [m/s^2]
-  Scalar theta{0};       ///< spin of T1 about spin_axis (Z_T2 in eq 7) [rad]
-  Scalar theta_dot{0};   ///< [rad/s]
-  Scalar theta_ddot{0};  ///< [rad/s^2]
+  Scalar theta{0};                                  ///< spin of T1 about spin_axis (Z_T2 in eq 7) [rad]
+  Scalar theta_dot{0};                              ///< [rad/s]
+  Scalar theta_ddot{0};                             ///< [rad/s^2]
   /// T2_R_T1 at theta = 0 (any rotation; default diag(-1, 1, -1): eq 7's R(0), T1's z opposite T2's).
   Matrix3<Scalar> rotation_offset{Vector3<Scalar>(Scalar(-1), Scalar(1), Scalar(-1)).asDiagonal()};
   /// Unit spin axis in T2 coordinates (default Z_T2, eq 7). theta_dot * spin_axis is T1's angular velocity in T2.

@@ -8,7 +8,6 @@
 #include <cstdint>
 #include <limits>
 
-
 #include "chain.hpp"
 #include "constants.hpp"
 #include "detail/chain_pass.hpp"
@@ -40,7 +39,7 @@ struct IkOptions {
   /// (2 pi) into its limits when that is possible, else clamped. Off: the iterates are free; only the answer's
   /// revolute joints are moved by whole turns into their limits where possible.
   bool respect_limits{true};
-  bool position_only{false};             ///< solve for the tool position only (orientation free)
+  bool position_only{false};  ///< solve for the tool position only (orientation free)
   /// max_iterations, max_restarts, max_total_iterations >= 0, tolerances finite and > 0, initial_damping finite
   /// and >= 0, max_step > 0 (infinite = no bound). inverse_kinematics answers Status::invalid_input otherwise.
   bool valid() const noexcept {
@@ -55,8 +54,8 @@ struct IkOptions {
 /// diagnostics.residual_norm = its norm, iterations (summed over all runs), restarts, damping = final mu.
 template <typename Scalar, int N>
 struct IkResult {
-  Status status{Status::not_converged};  ///< see inverse_kinematics
-  JointVector<Scalar, N> q;          ///< joint values [rad or m], always finite
+  Status status{Status::not_converged};               ///< see inverse_kinematics
+  JointVector<Scalar, N> q;                           ///< joint values [rad or m], always finite
   Vector6<Scalar> residual{Vector6<Scalar>::Zero()};  ///< [m; rad] at q, base frame
   /// Limit::position for each joint of q outside [lower, upper] (only possible with respect_limits off, or for a
   /// joint_limit answer of the closed-form IK).
@@ -64,7 +63,7 @@ struct IkResult {
   /// Limit::position for each joint of q resting on (or beyond) a position limit: with respect_limits, the joints
   /// a not_converged answer may be stuck against.
   JointFlags<N> at_limit{};
-  Diagnostics<Scalar> diagnostics{};      ///< iterations, restarts, final damping, residual norm
+  Diagnostics<Scalar> diagnostics{};  ///< iterations, restarts, final damping, residual norm
   /// q may be commanded: usable(status) and no joint outside its limits.
   bool ok() const noexcept { return usable(status) && limits.none(); }
 };
@@ -190,9 +189,9 @@ class RestartSeeds {
 template <typename Scalar, int N>
 struct IkScratch {
   PassOut<Scalar, N> pass;
-  Eigen::Matrix<Scalar, N, N> H, A;                 ///< J^T J and the damped system
-  JointVector<Scalar, N> q, g, gg, dq, xn, x, w;    ///< iterates, gradient, step
-  Eigen::Matrix<std::uint8_t, N, 1> frozen;         ///< joints held by the active set
+  Eigen::Matrix<Scalar, N, N> H, A;               ///< J^T J and the damped system
+  JointVector<Scalar, N> q, g, gg, dq, xn, x, w;  ///< iterates, gradient, step
+  Eigen::Matrix<std::uint8_t, N, 1> frozen;       ///< joints held by the active set
   RestartSeeds<Scalar, N> seeds;
   /// Size every buffer for n joints (allocates; a no-op for fixed sizes).
   void reserve(Eigen::Index n) {
@@ -274,9 +273,9 @@ Status ik_solve(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose, 
 /// the tolerances is returned, else the run with the lowest residual. The seed run is always run to its end, so
 /// whenever it succeeds its answer is returned (restarts never replace it); a restart run whose |e| does not
 /// halve within 5 iterations is abandoned for the next seed. Bounded: at most max_total_iterations LM steps, and
-/// as many Jacobian evaluations plus one per run (at its seed) (each step retries with tenfold damping until mu > 1/eps: at most 32
-/// solves in double, 15 in float, times n + 1 active-set passes). No allocation for fixed N (IkSolver: none for
-/// run-time sizes either).
+/// as many Jacobian evaluations plus one per run (at its seed) (each step retries with tenfold damping until mu >
+/// 1/eps: at most 32 solves in double, 15 in float, times n + 1 active-set passes). No allocation for fixed N
+/// (IkSolver: none for run-time sizes either).
 /// - Frames: target_pose = base_T_tool in the chain's base frame; the residual is in that frame.
 /// - Units: m and rad (tolerances too); seed and q in rad/m.
 /// - Sizes: seed and q have chain.size() entries; residual is a 6-vector.
@@ -302,10 +301,10 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Eige
 /// The 0.2 argument order of inverse_kinematics (target before seed), kept for one release.
 /// - Contract: as inverse_kinematics
 template <typename Scalar, int N, typename DSeed>
-[[deprecated("0.3: inverse_kinematics(chain, seed, target_pose, options): the state before the command")]]
-IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose,
-                                       const Eigen::MatrixBase<DSeed>& seed,
-                                       const IkOptions<Scalar>& options = {}) noexcept {
+[[deprecated(
+    "0.3: inverse_kinematics(chain, seed, target_pose, options): the state before the command")]] IkResult<Scalar, N>
+inverse_kinematics(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose, const Eigen::MatrixBase<DSeed>& seed,
+                   const IkOptions<Scalar>& options = {}) noexcept {
   return inverse_kinematics(chain, seed, target_pose, options);
 }
 

@@ -17,8 +17,8 @@ namespace coopkin {
 /// Tool pose and Jacobian from one pass.
 template <typename Scalar, int N>
 struct PoseJacobian {
-  Pose<Scalar> pose;                      ///< tool frame in the base frame
-  JacobianMatrix<Scalar, N> jacobian;   ///< 6xN, base axes, tool-origin reference point, [linear; angular]
+  Pose<Scalar> pose;                   ///< tool frame in the base frame
+  JacobianMatrix<Scalar, N> jacobian;  ///< 6xN, base axes, tool-origin reference point, [linear; angular]
 };
 
 /// Tool pose in the chain's base frame (base_T_tool), for joint values q (size N).
@@ -83,7 +83,7 @@ PoseJacobian<Scalar, N> pose_and_jacobian(const Chain<Scalar, N>& chain, const E
 /// - Eq: (v, omega) = J(q) qdot, the left sides of eqs 8-9.
 template <typename Scalar, int N, typename DQ, typename DQd>
 Vector6<Scalar> tool_twist(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
-                                       const Eigen::MatrixBase<DQd>& qdot) noexcept {
+                           const Eigen::MatrixBase<DQd>& qdot) noexcept {
   detail::PassOut<Scalar, N> out;
   detail::chain_pass<detail::kTwist>(chain, q, qdot, qdot, out);
   return out.twist;
@@ -101,7 +101,7 @@ Vector6<Scalar> tool_twist(const Chain<Scalar, N>& chain, const Eigen::MatrixBas
 /// - Eq: the Jdot qdot term of eqs 12-13.
 template <typename Scalar, int N, typename DQ, typename DQd>
 Vector6<Scalar> jacobian_dot_times_qdot(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
-                                                    const Eigen::MatrixBase<DQd>& qdot) noexcept {
+                                        const Eigen::MatrixBase<DQd>& qdot) noexcept {
   detail::PassOut<Scalar, N> out;
   detail::chain_pass<detail::kBias>(chain, q, qdot, qdot, out);
   return out.bias;
@@ -119,7 +119,7 @@ Vector6<Scalar> jacobian_dot_times_qdot(const Chain<Scalar, N>& chain, const Eig
 /// - Eq: the Jdot of eqs 12-13 (and of the redundant slave's consistent acceleration, docs/math.md).
 template <typename Scalar, int N, typename DQ, typename DQd>
 JacobianMatrix<Scalar, N> jacobian_derivative(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
-                                                const Eigen::MatrixBase<DQd>& qdot) noexcept {
+                                              const Eigen::MatrixBase<DQd>& qdot) noexcept {
   detail::PassOut<Scalar, N> out;
   detail::chain_pass<detail::kJdot>(chain, q, qdot, qdot, out);
   return out.Jd;
@@ -136,8 +136,7 @@ JacobianMatrix<Scalar, N> jacobian_derivative(const Chain<Scalar, N>& chain, con
 /// - Eq: the left side of eqs 12-13, J qddot + Jdot qdot.
 template <typename Scalar, int N, typename DQ, typename DQd, typename DQdd>
 Vector6<Scalar> tool_acceleration(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
-                                              const Eigen::MatrixBase<DQd>& qdot,
-                                              const Eigen::MatrixBase<DQdd>& qddot) noexcept {
+                                  const Eigen::MatrixBase<DQd>& qdot, const Eigen::MatrixBase<DQdd>& qddot) noexcept {
   detail::PassOut<Scalar, N> out;
   detail::chain_pass<detail::kBias | detail::kAccel>(chain, q, qdot, qddot, out);
   return out.accel + out.bias;

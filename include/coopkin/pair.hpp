@@ -27,7 +27,10 @@ class CooperativePair {
   CooperativePair() = default;
   /// master (base O2 = reference frame), slave (base O1), slave_base = O2_T_O1. Check valid() after building.
   CooperativePair(const Master& master, const Slave& slave, const Pose<Scalar>& slave_base)
-      : master_(master), slave_(slave), base_rotation_(slave_base.linear()), base_translation_(slave_base.translation()) {
+      : master_(master),
+        slave_(slave),
+        base_rotation_(slave_base.linear()),
+        base_translation_(slave_base.translation()) {
     if (detail::is_rotation(base_rotation_)) base_rotation_ = detail::orthonormalized<Scalar>(base_rotation_);
     valid_ = master_.valid() && slave_.valid() && slave_.size() >= 6 && detail::is_rotation(base_rotation_) &&
              detail::all_finite(base_translation_);

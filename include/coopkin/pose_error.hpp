@@ -42,8 +42,7 @@ Vector6<Scalar> pose_error(const Pose<Scalar>& current, const Pose<Scalar>& desi
 /// - Status: none (an evaluation).
 /// - Eq: 14-15 (error measured in T1, expressed in O2 before eq 15).
 template <typename Scalar>
-Vector6<Scalar> express_error(const Matrix3<Scalar>& R_B_A,
-                                          const Vector6<Scalar>& error_in_A) noexcept {
+Vector6<Scalar> express_error(const Matrix3<Scalar>& R_B_A, const Vector6<Scalar>& error_in_A) noexcept {
   Vector6<Scalar> e;
   e.template head<3>() = R_B_A * error_in_A.template head<3>();
   e.template tail<3>() = R_B_A * error_in_A.template tail<3>();
@@ -79,8 +78,7 @@ Matrix3<Scalar> euler_rpy_rate_matrix(Scalar pitch, Scalar yaw) noexcept {
 /// - Status: none (an evaluation).
 /// - Eq: 14 (Euler-angle error of the paper converted for eq 15).
 template <typename Scalar>
-Vector3<Scalar> euler_rpy_error_to_rotation_vector(const Vector3<Scalar>& rpy,
-                                                               const Vector3<Scalar>& d_rpy) noexcept {
+Vector3<Scalar> euler_rpy_error_to_rotation_vector(const Vector3<Scalar>& rpy, const Vector3<Scalar>& d_rpy) noexcept {
   return euler_rpy_rate_matrix(rpy.y(), rpy.z()) * d_rpy;
 }
 

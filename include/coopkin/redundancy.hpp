@@ -21,7 +21,7 @@ namespace coopkin {
 /// i indexes the joints with a finite range [l_i, u_i], c_i = (l_i + u_i) / 2, rho_i = (u_i - l_i) / 2,
 /// k = NullSpaceOptions::gain [1/s]:
 enum class NullSpaceObjective : std::uint8_t {
-  none = 0,           ///< z = 0: the minimum-norm solution (the default)
+  none = 0,  ///< z = 0: the minimum-norm solution (the default)
   /// H = sum (q_i - c_i)^2 / 2, z_i = -k (q_i - c_i): each joint drawn toward the middle of its range.
   joint_centering,
   /// H = sum rho_i^2 / ((u_i - q_i)(q_i - l_i)) (Zghal et al. 1990: 1 at mid-range, infinite at a limit),
@@ -34,7 +34,7 @@ enum class NullSpaceObjective : std::uint8_t {
 template <typename Scalar>
 struct NullSpaceOptions {
   NullSpaceObjective objective{NullSpaceObjective::none};  ///< what z(q) is
-  Scalar gain{Scalar(1)};  ///< k [1/s], finite and >= 0 (0 = no secondary motion)
+  Scalar gain{Scalar(1)};                                  ///< k [1/s], finite and >= 0 (0 = no secondary motion)
   /// gain finite and >= 0, objective a listed value (the solves answer Status::invalid_input otherwise).
   bool valid() const noexcept {
     using std::isfinite;
@@ -70,8 +70,7 @@ void add_null_space_objective(const Chain<Scalar, N>& chain, const NullSpaceOpti
   auto ranged = [&](int i) {
     const JointLimits<Scalar>& l = chain.joint(i).limits();
     const Scalar rho = half_range(i);
-    return isfinite(l.lower) && isfinite(l.upper) && rho > Scalar(0) && rho <= kMaxHalfRange &&
-           l.velocity != Scalar(0);
+    return isfinite(l.lower) && isfinite(l.upper) && rho > Scalar(0) && rho <= kMaxHalfRange && l.velocity != Scalar(0);
   };
   auto cap_of = [&](int i) {
     const Scalar v = chain.joint(i).limits().velocity;

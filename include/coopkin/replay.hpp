@@ -34,14 +34,14 @@ inline constexpr const char* template_marker = "/*COOPKIN_RECORDING*/";
 /// One arm as the viewer draws it: its base in the world frame, its joints (the chain's own: origin in the parent
 /// joint frame, axis in the joint frame, limits), its tool, and a label per frame.
 struct Arm {
-  std::string name;                                  ///< "master", "slave", or a robot's name
-  Pose<double> base{Pose<double>::Identity()};       ///< world_T_base
-  std::vector<Joint<double>> joints;                 ///< as Chain::joints()
-  std::vector<std::string> joint_names;              ///< one per joint (empty: j1, j2, ...)
-  std::vector<std::string> frame_labels;             ///< label of each joint frame (e.g. its URDF child link)
-  std::string base_label{"base"};                    ///< label of the base frame
-  std::string tool_label{"tool"};                    ///< label of the tool frame
-  Pose<double> tool{Pose<double>::Identity()};       ///< last joint frame -> tool frame
+  std::string name;                             ///< "master", "slave", or a robot's name
+  Pose<double> base{Pose<double>::Identity()};  ///< world_T_base
+  std::vector<Joint<double>> joints;            ///< as Chain::joints()
+  std::vector<std::string> joint_names;         ///< one per joint (empty: j1, j2, ...)
+  std::vector<std::string> frame_labels;        ///< label of each joint frame (e.g. its URDF child link)
+  std::string base_label{"base"};               ///< label of the base frame
+  std::string tool_label{"tool"};               ///< label of the tool frame
+  Pose<double> tool{Pose<double>::Identity()};  ///< last joint frame -> tool frame
 };
 
 /// The arm of a chain (any scalar, any size), with its base at `world_T_base`.
@@ -49,7 +49,8 @@ struct Arm {
 /// - Status: none (a copy in double; joint names from a run-time-sized chain, else j1, j2, ...).
 /// - Eq: none (the viewer's geometry).
 template <typename Scalar, int N>
-Arm arm_of(std::string name, const Chain<Scalar, N>& chain, const Pose<double>& world_T_base = Pose<double>::Identity()) {
+Arm arm_of(std::string name, const Chain<Scalar, N>& chain,
+           const Pose<double>& world_T_base = Pose<double>::Identity()) {
   Arm a;
   a.name = std::move(name);
   a.base = world_T_base;
@@ -70,20 +71,20 @@ Arm arm_of(std::string name, const Chain<Scalar, N>& chain, const Pose<double>& 
 /// A held part drawn in an arm's tool frame: a cylinder (size: radius, length, -) along the tool z axis, a
 /// hexagonal prism (across-flats width, length, -) or a box (x, y, z).
 struct Part {
-  std::string name;                               ///< e.g. "bolt"
-  std::string shape{"cylinder"};                  ///< "cylinder", "hexagon" or "box"
-  int arm{0};                                     ///< index of the arm whose tool holds it
+  std::string name;                                ///< e.g. "bolt"
+  std::string shape{"cylinder"};                   ///< "cylinder", "hexagon" or "box"
+  int arm{0};                                      ///< index of the arm whose tool holds it
   Pose<double> in_tool{Pose<double>::Identity()};  ///< tool_T_part (the part's centre and axes)
-  Vector3<double> size{0.01, 0.05, 0.0};          ///< [m], as the shape says
-  std::string color{"#c8a040"};                   ///< CSS colour
+  Vector3<double> size{0.01, 0.05, 0.0};           ///< [m], as the shape says
+  std::string color{"#c8a040"};                    ///< CSS colour
 };
 
 /// What a frame carries besides the joints: every field may stay at its default (not shown).
 struct Extras {
-  int stage{-1};                                                   ///< index into Recording::stages, -1 none
-  bool has_grasp{false};                                           ///< grasp is set
-  Pose<double> grasp{Pose<double>::Identity()};                    ///< T2_T_T1, the grasp the solve held
-  double misalignment{std::numeric_limits<double>::quiet_NaN()};   ///< measured [m]
+  int stage{-1};                                                       ///< index into Recording::stages, -1 none
+  bool has_grasp{false};                                               ///< grasp is set
+  Pose<double> grasp{Pose<double>::Identity()};                        ///< T2_T_T1, the grasp the solve held
+  double misalignment{std::numeric_limits<double>::quiet_NaN()};       ///< measured [m]
   double true_misalignment{std::numeric_limits<double>::quiet_NaN()};  ///< the simulation's truth [m]
 };
 
@@ -105,7 +106,7 @@ class Recorder {
  public:
   /// One or two arms, room for `capacity` frames (allocated here, once).
   Recorder(std::vector<Arm> arms, std::size_t capacity) : arms_(std::move(arms)), capacity_(capacity) {
-    stride_ = 2;  // t, stage
+    stride_ = 2;                                                // t, stage
     for (const Arm& a : arms_) stride_ += 3 * a.joints.size();  // q, qdot, flags
     stride_ += 7 + 2;                                           // grasp (p, quaternion xyzw), misalignments
     for (const Arm& a : arms_) valid_ = valid_ && !a.joints.empty() && a.joints.size() <= 64;
@@ -115,8 +116,9 @@ class Recorder {
   /// The pair's two arms: the master at the world origin (O2), the slave at O2_T_O1.
   template <typename Scalar, int NM, int NS>
   Recorder(const CooperativePair<Scalar, NM, NS>& pair, std::size_t capacity)
-      : Recorder({arm_of("master", pair.master()), arm_of("slave", pair.slave(), pair.slave_base().template cast<double>())},
-                 capacity) {}
+      : Recorder(
+            {arm_of("master", pair.master()), arm_of("slave", pair.slave(), pair.slave_base().template cast<double>())},
+            capacity) {}
 
   /// Most numbers a recorder holds (2^28 doubles, 2 GiB): a larger capacity leaves the recorder invalid.
   static constexpr std::size_t max_numbers = std::size_t(1) << 28;
@@ -139,7 +141,8 @@ class Recorder {
   /// the recorder is full or invalid, a vector has the wrong size, a joint position or t is not finite, or t is
   /// earlier than the last frame's. No heap, no exceptions (vectors, not expressions: a static_assert says so).
   template <typename Q0, typename D0>
-  bool record(double t, const Eigen::MatrixBase<Q0>& q0, const Eigen::MatrixBase<D0>& qdot0, const Extras& x = {}) noexcept {
+  bool record(double t, const Eigen::MatrixBase<Q0>& q0, const Eigen::MatrixBase<D0>& qdot0,
+              const Extras& x = {}) noexcept {
     static_assert(readable_in_place<Q0>() && readable_in_place<D0>(), "record() takes vectors: .eval() an expression");
     if (arms_.size() != 1) return drop();
     return record_impl(t, q0, qdot0, q0, qdot0, x);
@@ -148,17 +151,17 @@ class Recorder {
   template <typename Q0, typename D0, typename Q1, typename D1>
   bool record(double t, const Eigen::MatrixBase<Q0>& q0, const Eigen::MatrixBase<D0>& qdot0,
               const Eigen::MatrixBase<Q1>& q1, const Eigen::MatrixBase<D1>& qdot1, const Extras& x = {}) noexcept {
-    static_assert(readable_in_place<Q0>() && readable_in_place<D0>() && readable_in_place<Q1>() &&
-                      readable_in_place<D1>(),
-                  "record() takes vectors: .eval() an expression");
+    static_assert(
+        readable_in_place<Q0>() && readable_in_place<D0>() && readable_in_place<Q1>() && readable_in_place<D1>(),
+        "record() takes vectors: .eval() an expression");
     if (arms_.size() != 2) return drop();
     return record_impl(t, q0, qdot0, q1, qdot1, x);
   }
 
   const std::vector<Arm>& arms() const noexcept { return arms_; }  ///< the arms, master first
-  std::size_t size() const noexcept { return frames_; }          ///< frames recorded
-  std::size_t capacity() const noexcept { return capacity_; }    ///< frames it has room for
-  std::size_t dropped() const noexcept { return dropped_; }      ///< record() calls refused
+  std::size_t size() const noexcept { return frames_; }            ///< frames recorded
+  std::size_t capacity() const noexcept { return capacity_; }      ///< frames it has room for
+  std::size_t dropped() const noexcept { return dropped_; }        ///< record() calls refused
   /// Numbers per frame (docs/viewer.md, "Frames").
   std::size_t stride() const noexcept { return stride_; }
 
@@ -237,8 +240,8 @@ class Recorder {
       if (f) s += ',';
       s += '[';
       std::size_t i = 0;
-      num(s, d[i++], 9, false);     // t
-      num(s, d[i++], 0);            // stage
+      num(s, d[i++], 9, false);  // t
+      num(s, d[i++], 0);         // stage
       for (const Arm& a : arms_) {
         const std::size_t n = a.joints.size();
         for (std::size_t j = 0; j < n; ++j) num(s, d[i++], 7);  // q

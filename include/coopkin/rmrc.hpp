@@ -23,9 +23,9 @@ namespace coopkin {
 /// Options of rmrc_step.
 template <typename Scalar>
 struct RmrcOptions {
-  DampingOptions<Scalar> damping{};  ///< singularity handling of the J inversion
-  Scalar gain{Scalar(1)};              ///< fraction of the error removed per step (1 = full Newton step)
-  Scalar max_joint_step{Scalar(0.05)}; ///< [rad or m] bound on |dq_i|; a longer step is scaled down as a whole
+  DampingOptions<Scalar> damping{};     ///< singularity handling of the J inversion
+  Scalar gain{Scalar(1)};               ///< fraction of the error removed per step (1 = full Newton step)
+  Scalar max_joint_step{Scalar(0.05)};  ///< [rad or m] bound on |dq_i|; a longer step is scaled down as a whole
   /// [s] when > 0, joint i's step is also bounded by its speed limit times this period (per-joint bounds that let
   /// the servo finish the step within one period)
   Scalar period{Scalar(0)};
@@ -35,8 +35,8 @@ struct RmrcOptions {
   /// Damping valid, gain finite and >= 0, max_joint_step > 0 (infinite = no bound), period finite and >= 0.
   bool valid() const noexcept {
     using std::isfinite;
-    return damping.valid() && isfinite(gain) && gain >= Scalar(0) && max_joint_step > Scalar(0) &&
-           isfinite(period) && period >= Scalar(0);
+    return damping.valid() && isfinite(gain) && gain >= Scalar(0) && max_joint_step > Scalar(0) && isfinite(period) &&
+           period >= Scalar(0);
   }
 };
 
@@ -56,7 +56,7 @@ Scalar rmrc_joint_bound(const Chain<Scalar, N>& chain, int i, const RmrcOptions<
 /// Result of one RMRC step. dq is the increment actually commanded (after scaling and clamping), q_next = q + dq.
 template <typename Scalar, int N>
 struct RmrcStepResult {
-  Status status{Status::ok};  ///< numerical outcome: ok, damped, singular (no move), invalid/non-finite input
+  Status status{Status::ok};      ///< numerical outcome: ok, damped, singular (no move), invalid/non-finite input
   JointVector<Scalar, N> dq;      ///< commanded increment [rad or m], always finite
   JointVector<Scalar, N> q_next;  ///< q + dq [rad or m], always finite
   /// Per joint, what shaped the step: Limit::step (its unscaled step exceeded max_joint_step), Limit::velocity (it
@@ -97,7 +97,8 @@ struct RmrcScratch {
 /// The body of rmrc_step, in the buffers of ws; writes res (its vectors have the chain's size on return).
 template <typename Scalar, int N, typename DQ>
 Status rmrc_solve(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q, const Vector6<Scalar>& error,
-                  const RmrcOptions<Scalar>& options, RmrcStepResult<Scalar, N>& res, RmrcScratch<Scalar, N>& ws) noexcept {
+                  const RmrcOptions<Scalar>& options, RmrcStepResult<Scalar, N>& res,
+                  RmrcScratch<Scalar, N>& ws) noexcept {
   using std::abs;
   const int n = chain.size();
   res.diagnostics = Diagnostics<Scalar>{};
@@ -199,7 +200,7 @@ Status rmrc_solve(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
 /// - Eq: 14-15 (dq = J^-1 dX, damped).
 template <typename Scalar, int N, typename DQ>
 RmrcStepResult<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
-                              const Vector6<Scalar>& error, const RmrcOptions<Scalar>& options = {}) noexcept {
+                                    const Vector6<Scalar>& error, const RmrcOptions<Scalar>& options = {}) noexcept {
   RmrcStepResult<Scalar, N> res;
   detail::RmrcScratch<Scalar, N> ws;
   res.status = detail::rmrc_solve(chain, q, error, options, res, ws);
@@ -209,10 +210,10 @@ RmrcStepResult<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::
 /// Options of rmrc_loop.
 template <typename Scalar>
 struct RmrcLoopOptions {
-  RmrcOptions<Scalar> step{};  ///< options of every step
-  int max_iterations{20};      ///< bound on the steps (measurements: max_iterations + 1)
-  Scalar position_tolerance{Scalar(5e-5)};   ///< [m] stop when |dp| is below this ...
-  Scalar rotation_tolerance{Scalar(1e-3)};   ///< [rad] ... and |dphi| below this
+  RmrcOptions<Scalar> step{};               ///< options of every step
+  int max_iterations{20};                   ///< bound on the steps (measurements: max_iterations + 1)
+  Scalar position_tolerance{Scalar(5e-5)};  ///< [m] stop when |dp| is below this ...
+  Scalar rotation_tolerance{Scalar(1e-3)};  ///< [rad] ... and |dphi| below this
   /// Step options valid, max_iterations >= 0, tolerances finite and > 0.
   bool valid() const noexcept {
     using std::isfinite;
@@ -233,12 +234,12 @@ struct RmrcHistoryEntry {
 template <typename Scalar, int N, int Capacity = 64>
 struct RmrcLoopResult {
   Status status{Status::not_converged};  ///< ok (tolerances met), not_converged (bound hit), or the failing step's
-  JointVector<Scalar, N> q;  ///< last commanded configuration [rad or m]
+  JointVector<Scalar, N> q;              ///< last commanded configuration [rad or m]
   /// iterations = steps taken; sigma_min, damping and residual_norm of the last step solved (the one that ended the
   /// loop when it was not usable; 0 before the first)
   Diagnostics<Scalar> diagnostics{};
   std::array<RmrcHistoryEntry<Scalar>, Capacity> history{};  ///< finite measured errors, oldest first
-  int count{0};                   ///< entries of history in use
+  int count{0};                                              ///< entries of history in use
   /// usable(status): the tolerances were met (the loop ends ok, or with a step's unusable status).
   bool ok() const noexcept { return usable(status); }
 };

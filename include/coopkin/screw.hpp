@@ -122,8 +122,8 @@ class ScrewFeedProfile {
       const Scalar accel = ramp_ > Scalar(0) ? speed_ / ramp_ : Scalar(0);
       const Scalar end_spin = coupling_.theta_dot_for(-distance_);
       const Vector3<Scalar> end_r = start_.r - distance_ * start_.spin_axis;
-      if (!fin(duration_) || !fin(cruise_time) || !fin(accel) || !fin(start_.theta + end_spin) || !detail::all_finite(end_r) ||
-          !fin(coupling_.theta_dot_for(speed_)) || !fin(coupling_.theta_dot_for(accel)))
+      if (!fin(duration_) || !fin(cruise_time) || !fin(accel) || !fin(start_.theta + end_spin) ||
+          !detail::all_finite(end_r) || !fin(coupling_.theta_dot_for(speed_)) || !fin(coupling_.theta_dot_for(accel)))
         status_ = Status::invalid_input;  // the profile overflows
     }
     valid_ = status_ == Status::ok;

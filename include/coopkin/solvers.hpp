@@ -274,8 +274,8 @@ class SlaveSolver {
     Scalar unused_residual{0};
     acceleration_.status = run<detail::kAccelerationLevel>(
         master.q, master.qdot, master.qddot, slave.q, slave.qdot, grasp, options,
-        detail::SlaveOutputs<Scalar, NS>{unused_, acceleration_.qddot, acceleration_.limits,
-                                         acceleration_.diagnostics, unused_residual, acceleration_.closed},
+        detail::SlaveOutputs<Scalar, NS>{unused_, acceleration_.qddot, acceleration_.limits, acceleration_.diagnostics,
+                                         unused_residual, acceleration_.closed},
         detail::NullSpaceInput<Scalar, NS>{});
     return acceleration_;
   }
@@ -288,9 +288,8 @@ class SlaveSolver {
   AccelerationResult<Scalar, NS> acceleration_;
   JointVector<Scalar, NS> unused_;  ///< the level a call does not solve
 
-  const SlaveRatesResult<Scalar, NS>& solve_rates(const ArmState<Scalar, NM>& master,
-                                                  const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
-                                                  const CooperationOptions<Scalar>& options,
+  const SlaveRatesResult<Scalar, NS>& solve_rates(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
+                                                  const Grasp<Scalar>& grasp, const CooperationOptions<Scalar>& options,
                                                   detail::NullSpaceInput<Scalar, NS> null_in) noexcept {
     rates_.diagnostics = Diagnostics<Scalar>{};
     rates_.status = run<detail::kVelocityLevel | detail::kAccelerationLevel>(
@@ -364,9 +363,10 @@ class DualTaskSolver {
   /// \param command commanded absolute (O2) and relative (T2) motion
   /// \param options damping, gains, limit checks, null-space objective, weights, alignment, closure tolerance
   /// \return the result, valid until the next rates() call
-  const DualTaskRatesResult<Scalar, NM, NS>& rates(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
-                                             const DualTaskMotion<Scalar>& command,
-                                             const DualTaskOptions<Scalar>& options = {}) noexcept {
+  const DualTaskRatesResult<Scalar, NM, NS>& rates(const ArmState<Scalar, NM>& master,
+                                                   const ArmState<Scalar, NS>& slave,
+                                                   const DualTaskMotion<Scalar>& command,
+                                                   const DualTaskOptions<Scalar>& options = {}) noexcept {
     if constexpr (kTwins) {
       Status st = Status::ok;
       if (twins_.solve(st, master, slave, command, options, rates_)) {
@@ -472,7 +472,7 @@ class RmrcSolver {
   /// \return the step, valid until the next step() call
   template <typename DQ>
   const RmrcStepResult<Scalar, N>& step(const Eigen::MatrixBase<DQ>& q, const Vector6<Scalar>& error,
-                                  const RmrcOptions<Scalar>& options = {}) noexcept {
+                                        const RmrcOptions<Scalar>& options = {}) noexcept {
     if constexpr (N == Eigen::Dynamic) {
       constexpr int rows = DQ::RowsAtCompileTime;
       if constexpr (rows == Eigen::Dynamic || rows == 6) {

@@ -22,8 +22,7 @@ struct ArmState {
   JointVector<Scalar, N> qddot;  ///< joint accelerations [rad/s^2 or m/s^2]
 
   /// Zero for fixed N, empty for Eigen::Dynamic.
-  ArmState() noexcept
-      : q(JointVector<Scalar, N>::Zero(N == Eigen::Dynamic ? 0 : N)), qdot(q), qddot(q) {}
+  ArmState() noexcept : q(JointVector<Scalar, N>::Zero(N == Eigen::Dynamic ? 0 : N)), qdot(q), qddot(q) {}
   /// n joints, all zero.
   explicit ArmState(Eigen::Index n) : q(JointVector<Scalar, N>::Zero(n)), qdot(q), qddot(q) {}
   /// At rest at q (qdot = qddot = 0): the state of an arm whose rates a call does not read (slave_velocity's
@@ -45,7 +44,9 @@ struct ArmState {
   /// q, qdot and qddot have the same size n.
   bool has_size(Eigen::Index n) const noexcept { return q.size() == n && qdot.size() == n && qddot.size() == n; }
   /// Every entry finite.
-  bool finite() const noexcept { return detail::all_finite(q) && detail::all_finite(qdot) && detail::all_finite(qddot); }
+  bool finite() const noexcept {
+    return detail::all_finite(q) && detail::all_finite(qdot) && detail::all_finite(qddot);
+  }
 };
 
 /// Class template argument deduction from Eigen vectors: `ArmState(q)`, `ArmState(q, qdot)`,

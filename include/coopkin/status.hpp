@@ -37,20 +37,30 @@ constexpr bool usable(Status s) noexcept { return s == Status::ok || s == Status
 /// A stable lower-case name for logs ("ok", "damped", "singular", ...).
 constexpr const char* to_string(Status s) noexcept {
   switch (s) {
-    case Status::ok: return "ok";
-    case Status::damped: return "damped";
-    case Status::singular: return "singular";
-    case Status::not_converged: return "not_converged";
-    case Status::unreachable: return "unreachable";
-    case Status::joint_limit: return "joint_limit";
-    case Status::invalid_input: return "invalid_input";
-    case Status::non_finite_input: return "non_finite_input";
+    case Status::ok:
+      return "ok";
+    case Status::damped:
+      return "damped";
+    case Status::singular:
+      return "singular";
+    case Status::not_converged:
+      return "not_converged";
+    case Status::unreachable:
+      return "unreachable";
+    case Status::joint_limit:
+      return "joint_limit";
+    case Status::invalid_input:
+      return "invalid_input";
+    case Status::non_finite_input:
+      return "non_finite_input";
   }
   return "unknown";
 }
 
 /// Keep the more severe of two statuses.
-constexpr Status worst(Status a, Status b) noexcept { return static_cast<std::uint8_t>(a) >= static_cast<std::uint8_t>(b) ? a : b; }
+constexpr Status worst(Status a, Status b) noexcept {
+  return static_cast<std::uint8_t>(a) >= static_cast<std::uint8_t>(b) ? a : b;
+}
 
 /// Kinds of joint limit, as bit flags of one joint's entry in JointFlags.
 enum class Limit : std::uint8_t {
@@ -170,8 +180,8 @@ struct Diagnostics {
   Scalar closure_position{0};
   /// The rate solves: the rotation angle between those two tool orientations [rad], in [0, pi] (0 for one chain).
   Scalar closure_rotation{0};
-  int iterations{0};        ///< iterations used (iterative solves only; inverse_kinematics: summed over its runs)
-  int restarts{0};          ///< inverse_kinematics: restarts from new seeds after the run from the given seed
+  int iterations{0};  ///< iterations used (iterative solves only; inverse_kinematics: summed over its runs)
+  int restarts{0};    ///< inverse_kinematics: restarts from new seeds after the run from the given seed
 };
 
 }  // namespace coopkin

@@ -101,7 +101,7 @@ void scale_bounds(const Chain<Scalar, NS>& slave, Scalar s, TimeScalingResult<Sc
     // Speed at the given scale (s V_i overflows to infinity only beyond any finite limit).
     if (!(V == Scalar(0) || aV * s <= l.velocity)) r.speed_feasible = false;
     // Path acceleration interval: -a_i - s^2 A_i <= sdot V_i <= a_i - s^2 A_i.
-    if (!(l.acceleration < inf)) continue;  // no acceleration limit: no bound from this joint
+    if (!(l.acceleration < inf)) continue;                      // no acceleration limit: no bound from this joint
     const Scalar c = A == Scalar(0) ? Scalar(0) : (A * s) * s;  // s^2 A_i, +-inf only on overflow
     if (V == Scalar(0)) {
       if (!(abs(c) <= l.acceleration)) feasible = false;
@@ -159,7 +159,8 @@ TimeScalingResult<Scalar, NS> slave_time_scaling_at(const CooperativePair<Scalar
   CooperationOptions<Scalar> o{};
   o.damping = options.damping;
   o.check_limits = false;
-  const VelocityResult<Scalar, NS> v = slave_velocity_at(pair, master_nominal.q, master_nominal.qdot, q_slave, grasp_nominal, o, {});
+  const VelocityResult<Scalar, NS> v =
+      slave_velocity_at(pair, master_nominal.q, master_nominal.qdot, q_slave, grasp_nominal, o, {});
   r.diagnostics = v.diagnostics;
   r.qdot_nominal = v.qdot;
   r.status = v.status;
@@ -219,19 +220,20 @@ template <typename Scalar, int NM, int NS>
 TimeScalingResult<Scalar, NS> slave_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
                                                  const ArmState<Scalar, NM>& master_nominal,
                                                  const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp_nominal,
-                                                 Scalar scale, const CooperationOptions<Scalar>& options = {}) noexcept {
+                                                 Scalar scale,
+                                                 const CooperationOptions<Scalar>& options = {}) noexcept {
   return detail::slave_time_scaling_at(pair, master_nominal, slave.q, grasp_nominal, scale, options);
 }
 
 /// The 0.2 form of slave_time_scaling (slave joints as a vector), kept for one release.
 /// - Contract: as slave_time_scaling
 template <typename Scalar, int NM, int NS, typename DS>
-[[deprecated("0.3: slave_time_scaling(pair, master_nominal, ArmState(q_slave), grasp_nominal, scale, options)")]]
-TimeScalingResult<Scalar, NS> slave_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
-                                                 const ArmState<Scalar, NM>& master_nominal,
-                                                 const Eigen::MatrixBase<DS>& q_slave,
-                                                 const Grasp<Scalar>& grasp_nominal, Scalar scale,
-                                                 const CooperationOptions<Scalar>& options = {}) noexcept {
+[[deprecated(
+    "0.3: slave_time_scaling(pair, master_nominal, ArmState(q_slave), grasp_nominal, scale, "
+    "options)")]] TimeScalingResult<Scalar, NS>
+slave_time_scaling(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master_nominal,
+                   const Eigen::MatrixBase<DS>& q_slave, const Grasp<Scalar>& grasp_nominal, Scalar scale,
+                   const CooperationOptions<Scalar>& options = {}) noexcept {
   return detail::slave_time_scaling_at(pair, master_nominal, q_slave, grasp_nominal, scale, options);
 }
 

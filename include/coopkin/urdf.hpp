@@ -251,8 +251,8 @@ inline void urdf_prescan(const std::string& xml, const std::string& where, const
     throw UrdfError(where + ": is UTF-16 text (byte-order mark " + urdf_hex_byte(static_cast<unsigned char>(xml[0])) +
                     " " + urdf_hex_byte(static_cast<unsigned char>(xml[1])) +
                     "); URDF is read as UTF-8: convert it (e.g. iconv -f UTF-16 -t UTF-8)");
-  const std::string binary = std::string(": is ") + (noun[0] == 'f' ? "a binary file" : "binary data") +
-                             ", not URDF XML";
+  const std::string binary =
+      std::string(": is ") + (noun[0] == 'f' ? "a binary file" : "binary data") + ", not URDF XML";
   const std::size_t nul = xml.find('\0');
   if (nul != std::string::npos)
     throw UrdfError(where + binary + " (NUL byte at offset " + std::to_string(nul) + ", line " +
@@ -351,13 +351,20 @@ inline bool urdf_pose_finite(const urdf::Pose& p) {
 
 inline const char* urdf_joint_type_name(int type) {
   switch (type) {
-    case urdf::Joint::REVOLUTE: return "revolute";
-    case urdf::Joint::CONTINUOUS: return "continuous";
-    case urdf::Joint::PRISMATIC: return "prismatic";
-    case urdf::Joint::FLOATING: return "floating";
-    case urdf::Joint::PLANAR: return "planar";
-    case urdf::Joint::FIXED: return "fixed";
-    default: return "unknown";
+    case urdf::Joint::REVOLUTE:
+      return "revolute";
+    case urdf::Joint::CONTINUOUS:
+      return "continuous";
+    case urdf::Joint::PRISMATIC:
+      return "prismatic";
+    case urdf::Joint::FLOATING:
+      return "floating";
+    case urdf::Joint::PLANAR:
+      return "planar";
+    case urdf::Joint::FIXED:
+      return "fixed";
+    default:
+      return "unknown";
   }
 }
 
@@ -372,13 +379,14 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
   // Walk from the tip up to the root, remembering every ancestor. urdfdom checks that the model has one root, not
   // that every link reaches it: links in a loop apart from the root tree (b -> c -> b) are accepted, so a visited
   // set finds loops exactly (no step bound: a chain of any length below urdf_max_document_bytes is walked).
-  std::vector<urdf::JointConstSharedPtr> up;       // tip's parent joint first
-  std::vector<const urdf::Link*> tip_ancestors;    // tip, its parent, ... (the root last)
+  std::vector<urdf::JointConstSharedPtr> up;     // tip's parent joint first
+  std::vector<const urdf::Link*> tip_ancestors;  // tip, its parent, ... (the root last)
   std::unordered_set<const urdf::Link*> visited;
   for (urdf::LinkConstSharedPtr link = tip; link; link = link->getParent()) {
     if (!visited.insert(link.get()).second)
-      throw UrdfError(where + ": kinematic loop: link '" + link->name + "' is its own ancestor (walking up from tip link '" +
-                      tip_link + "'); a serial chain needs a tree");
+      throw UrdfError(where + ": kinematic loop: link '" + link->name +
+                      "' is its own ancestor (walking up from tip link '" + tip_link +
+                      "'); a serial chain needs a tree");
     tip_ancestors.push_back(link.get());
     if (link->name == base_link) break;
     if (!link->parent_joint) break;
@@ -398,8 +406,10 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
         break;
       }
       if (!seen.insert(link.get()).second)
-        throw UrdfError(where + ": kinematic loop: link '" + link->name + "' is its own ancestor (walking up from base "
-                        "link '" + base_link + "'); a serial chain needs a tree");
+        throw UrdfError(where + ": kinematic loop: link '" + link->name +
+                        "' is its own ancestor (walking up from base "
+                        "link '" +
+                        base_link + "'); a serial chain needs a tree");
       if (!link->parent_joint) break;
       const urdf::Joint& j = *link->parent_joint;
       if (j.type != urdf::Joint::FIXED)
@@ -463,8 +473,7 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
     names.push_back(j.name);
     pending = Pose<double>::Identity();
   }
-  if (joints.empty())
-    throw UrdfError(where + ": no moving joint between '" + base_link + "' and '" + tip_link + "'");
+  if (joints.empty()) throw UrdfError(where + ": no moving joint between '" + base_link + "' and '" + tip_link + "'");
   return ChainXd(joints, pending * tool_offset, std::move(names));
 }
 
@@ -511,8 +520,7 @@ inline Pose<double> urdf_fixed_transform(const urdf::ModelInterface& model, cons
         break;
       }
   }
-  if (common == nullptr)
-    throw UrdfError(where + ": links '" + from_link + "' and '" + to_link + "' share no ancestor");
+  if (common == nullptr) throw UrdfError(where + ": links '" + from_link + "' and '" + to_link + "' share no ancestor");
   const Pose<double> c_T_a = urdf_fixed_up(model, a.get(), common, where, from_link, to_link);
   const Pose<double> c_T_b = urdf_fixed_up(model, b.get(), common, where, from_link, to_link);
   return c_T_a.inverse() * c_T_b;
@@ -705,9 +713,9 @@ COOPKIN_URDF_API ChainXd load_urdf(const std::string& path, const std::string& b
 /// The links of one arm in a robot description: the chain runs from `base` to `tip`, the tool frame is the tip
 /// link's frame times `tool_offset`.
 struct ArmLinks {
-  std::string base;                                        ///< the arm's base link (its chain's base frame)
-  std::string tip;                                         ///< the link whose frame is the tool frame
-  Pose<double> tool_offset{Pose<double>::Identity()};      ///< tip_T_tool (identity: the tip link's frame)
+  std::string base;                                    ///< the arm's base link (its chain's base frame)
+  std::string tip;                                     ///< the link whose frame is the tool frame
+  Pose<double> tool_offset{Pose<double>::Identity()};  ///< tip_T_tool (identity: the tip link's frame)
 };
 
 /// A whole robot description parsed once: one arm, or a cell with both arms (under `world`, or a two-arm robot).
@@ -806,7 +814,7 @@ COOPKIN_URDF_API Pose<double> UrdfModel::fixed_transform(const std::string& from
 }
 
 COOPKIN_URDF_API CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> UrdfModel::pair(const ArmLinks& master,
-                                                                                        const ArmLinks& slave) const {
+                                                                                         const ArmLinks& slave) const {
   const ChainXd m = chain(master), s = chain(slave);
   if (s.size() < 6)
     throw UrdfError(where_ + ": the slave chain from '" + slave.base + "' to '" + slave.tip + "' has " +

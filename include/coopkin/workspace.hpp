@@ -22,11 +22,11 @@ namespace coopkin {
 /// an option is outside its range.
 template <typename Scalar>
 struct WorkspaceOptions {
-  int seeds{24};                          ///< multi-start seeds per reachability test (uniform in the limits), [1, 10000]
-  std::uint32_t rng_seed{12345u};         ///< the seeds are reproducible; != 0 (0 is xorshift32's fixed point)
+  int seeds{24};                   ///< multi-start seeds per reachability test (uniform in the limits), [1, 10000]
+  std::uint32_t rng_seed{12345u};  ///< the seeds are reproducible; != 0 (0 is xorshift32's fixed point)
   Scalar position_tolerance{Scalar(1e-6)};  ///< [m] a point counts as reached within this distance; finite, > 0
-  Scalar resolution{Scalar(1e-4)};        ///< [m] bisection stops at this interval length; finite, > 0
-  int ik_iterations{200};                 ///< iteration bound of each position-only IK run, [1, 100000]
+  Scalar resolution{Scalar(1e-4)};          ///< [m] bisection stops at this interval length; finite, > 0
+  int ik_iterations{200};                   ///< iteration bound of each position-only IK run, [1, 100000]
   /// True when every option is in the range stated at its member.
   bool valid() const noexcept {
     const auto fin = [](Scalar x) { return x - x == Scalar(0); };
@@ -73,7 +73,7 @@ inline double workspace_uniform(std::uint32_t& state) noexcept {
 /// - Eq: none (workspace analysis behind the paper's section on the cooperative workspace).
 template <typename Scalar, int N>
 ReachabilityResult position_reachable(const Chain<Scalar, N>& chain, const Vector3<Scalar>& point,
-                                const WorkspaceOptions<Scalar>& options = {}) noexcept {
+                                      const WorkspaceOptions<Scalar>& options = {}) noexcept {
   ReachabilityResult out;
   if (!options.valid() || !chain.valid()) return out;  // invalid_input
   if (!detail::all_finite(point)) {
@@ -123,13 +123,11 @@ ReachabilityResult position_reachable(const Chain<Scalar, N>& chain, const Vecto
 ///   the slave's (unreachable, not_converged, invalid_input for invalid options, non_finite_input).
 /// - Eq: none (the paper's cooperative workspace).
 template <typename Scalar, int NM, int NS>
-ReachabilityResult cooperatively_reachable(const CooperativePair<Scalar, NM, NS>& pair,
-                                     const Vector3<Scalar>& point,
-                                     const WorkspaceOptions<Scalar>& options = {}) noexcept {
+ReachabilityResult cooperatively_reachable(const CooperativePair<Scalar, NM, NS>& pair, const Vector3<Scalar>& point,
+                                           const WorkspaceOptions<Scalar>& options = {}) noexcept {
   const ReachabilityResult m = position_reachable(pair.master(), point, options);
   if (!m.ok()) return m;
-  const Vector3<Scalar> in_slave =
-      pair.slave_base_rotation().transpose() * (point - pair.slave_base_translation());
+  const Vector3<Scalar> in_slave = pair.slave_base_rotation().transpose() * (point - pair.slave_base_translation());
   return position_reachable(pair.slave(), in_slave, options);
 }
 
@@ -166,10 +164,9 @@ using LineExtent [[deprecated("renamed LineExtentResult in 0.3")]] = LineExtentR
 ///   (see LineExtentResult).
 /// - Eq: none (the paper's workspace extents, docs/powercube.md).
 template <typename Scalar, int NM, int NS>
-LineExtentResult<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pair,
-                                      const Vector3<Scalar>& inside,
-                                      const Vector3<Scalar>& direction, Scalar max_distance,
-                                      const WorkspaceOptions<Scalar>& options = {}) noexcept {
+LineExtentResult<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pair, const Vector3<Scalar>& inside,
+                                            const Vector3<Scalar>& direction, Scalar max_distance,
+                                            const WorkspaceOptions<Scalar>& options = {}) noexcept {
   LineExtentResult<Scalar> out;
   using std::isfinite;
   if (!detail::all_finite(inside) || !detail::all_finite(direction) || !isfinite(max_distance)) {

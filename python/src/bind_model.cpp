@@ -27,7 +27,6 @@ py::array_t<bool> flags_of(const JointFlags<Eigen::Dynamic>& f, Limit kind) {
   return out;
 }
 
-
 ChainBox make_chain(const std::vector<Joint<double>>& joints, const py::object& tool, const py::object& names) {
   const Pose T = tool.is_none() ? Pose::Identity() : to_pose(tool, "tool");
   require_finite(T.matrix(), "tool");
@@ -116,15 +115,16 @@ void bind_model(py::module_& m) {
       .value("joint_limit", Status::joint_limit)
       .value("invalid_input", Status::invalid_input)
       .value("non_finite_input", Status::non_finite_input)
-      .def_property_readonly("usable", [](Status s) { return usable(s); }, "ok or damped");
+      .def_property_readonly(
+          "usable", [](Status s) { return usable(s); }, "ok or damped");
   {  // replace (not overload) the enum's strict comparisons: a status also equals its integer value
     py::object status_type = m.attr("Status");
     status_type.attr("__eq__") = py::cpp_function([](Status a, const py::object& b) { return status_equals(a, b); },
                                                   py::name("__eq__"), py::is_method(status_type), py::arg("other"));
     status_type.attr("__ne__") = py::cpp_function([](Status a, const py::object& b) { return !status_equals(a, b); },
                                                   py::name("__ne__"), py::is_method(status_type), py::arg("other"));
-    status_type.attr("__hash__") = py::cpp_function([](Status a) { return static_cast<int>(a); },
-                                                    py::name("__hash__"), py::is_method(status_type));
+    status_type.attr("__hash__") = py::cpp_function([](Status a) { return static_cast<int>(a); }, py::name("__hash__"),
+                                                    py::is_method(status_type));
   }
   m.def("usable", &usable, py::arg("status"), "True for Status.ok and Status.damped.");
 
@@ -139,14 +139,17 @@ void bind_model(py::module_& m) {
                                          "Which joints would leave which limit; one entry per joint. The arrays "
                                          "position, velocity, acceleration, step and any_limit are numpy bools.")
       .def("__len__", &JointFlags<Eigen::Dynamic>::size)
-      .def_property_readonly("position", [](const JointFlags<Eigen::Dynamic>& f) { return flags_of(f, Limit::position); })
-      .def_property_readonly("velocity", [](const JointFlags<Eigen::Dynamic>& f) { return flags_of(f, Limit::velocity); })
+      .def_property_readonly("position",
+                             [](const JointFlags<Eigen::Dynamic>& f) { return flags_of(f, Limit::position); })
+      .def_property_readonly("velocity",
+                             [](const JointFlags<Eigen::Dynamic>& f) { return flags_of(f, Limit::velocity); })
       .def_property_readonly("acceleration",
                              [](const JointFlags<Eigen::Dynamic>& f) { return flags_of(f, Limit::acceleration); })
       .def_property_readonly("step", [](const JointFlags<Eigen::Dynamic>& f) { return flags_of(f, Limit::step); })
       .def_property_readonly("any_limit",
                              [](const JointFlags<Eigen::Dynamic>& f) { return flags_of(f, static_cast<Limit>(0xFF)); })
-      .def("any", [](const JointFlags<Eigen::Dynamic>& f) { return f.any(); }, "True when a joint has a flag")
+      .def(
+          "any", [](const JointFlags<Eigen::Dynamic>& f) { return f.any(); }, "True when a joint has a flag")
       .def("none", &JointFlags<Eigen::Dynamic>::none, "True when no joint has a flag")
       .def_property_readonly("count", &JointFlags<Eigen::Dynamic>::count, "joints with a flag")
       .def_property_readonly("first", &JointFlags<Eigen::Dynamic>::first, "lowest flagged joint, -1 if none")
@@ -238,46 +241,74 @@ void bind_model(py::module_& m) {
       .def("valid", &Joint<double>::valid)
       .def("__repr__", [](const Joint<double>& j) {
         std::ostringstream s;
-        s << "Joint." << (j.type() == JointType::revolute ? "revolute" : "prismatic") << "(axis=["
-          << j.axis().x() << ", " << j.axis().y() << ", " << j.axis().z() << "])";
+        s << "Joint." << (j.type() == JointType::revolute ? "revolute" : "prismatic") << "(axis=[" << j.axis().x()
+          << ", " << j.axis().y() << ", " << j.axis().z() << "])";
         return s.str();
       });
 
   py::class_<ChainBox>(m, "Chain",
-                    "A serial chain, run-time sized (what load_urdf returns): joints base to tip, then the tool "
-                    "(4x4, in the last joint's frame). Joint names are kept when given (URDF chains have them).")
+                       "A serial chain, run-time sized (what load_urdf returns): joints base to tip, then the tool "
+                       "(4x4, in the last joint's frame). Joint names are kept when given (URDF chains have them).")
       .def(py::init(&make_chain), py::arg("joints"), py::arg("tool") = py::none(), py::arg("names") = py::none())
       .def("__len__", [](const ChainBox& b) { return b.chain.size(); })
-      .def_property_readonly("size", [](const ChainBox& b) { return b.chain.size(); }, "joint count n")
-      .def_property_readonly("joints", [](const ChainBox& b) { const Chain& c = b.chain; return c.joints(); })
-      .def("joint", [](const ChainBox& b, int i) {
-        const Chain& c = b.chain;
-        if (i < 0 || i >= c.size()) throw py::index_error("joint index out of range");
-        return c.joint(i);
-      }, py::arg("i"))
-      .def_property_readonly("joint_names", [](const ChainBox& b) { const Chain& c = b.chain; return c.joint_names(); })
-      .def("joint_name", [](const ChainBox& b, int i) {
-        const Chain& c = b.chain;
-        if (i < 0 || i >= c.size()) throw py::index_error("joint index out of range");
-        return c.joint_name(i);
-      }, py::arg("i"))
-      .def("joint_index", [](const ChainBox& b, const std::string& n) { const Chain& c = b.chain; return c.joint_index(n); }, py::arg("name"),
-           "index of the named joint, -1 if none")
-      .def_property_readonly("tool", [](const ChainBox& b) { const Chain& c = b.chain; return from_pose(c.tool()); })
-      .def_property_readonly("reach", [](const ChainBox& b) { return b.chain.reach(); }, "an upper bound of the tool's distance from the base [m]")
+      .def_property_readonly(
+          "size", [](const ChainBox& b) { return b.chain.size(); }, "joint count n")
+      .def_property_readonly("joints",
+                             [](const ChainBox& b) {
+                               const Chain& c = b.chain;
+                               return c.joints();
+                             })
+      .def(
+          "joint",
+          [](const ChainBox& b, int i) {
+            const Chain& c = b.chain;
+            if (i < 0 || i >= c.size()) throw py::index_error("joint index out of range");
+            return c.joint(i);
+          },
+          py::arg("i"))
+      .def_property_readonly("joint_names",
+                             [](const ChainBox& b) {
+                               const Chain& c = b.chain;
+                               return c.joint_names();
+                             })
+      .def(
+          "joint_name",
+          [](const ChainBox& b, int i) {
+            const Chain& c = b.chain;
+            if (i < 0 || i >= c.size()) throw py::index_error("joint index out of range");
+            return c.joint_name(i);
+          },
+          py::arg("i"))
+      .def(
+          "joint_index",
+          [](const ChainBox& b, const std::string& n) {
+            const Chain& c = b.chain;
+            return c.joint_index(n);
+          },
+          py::arg("name"), "index of the named joint, -1 if none")
+      .def_property_readonly("tool",
+                             [](const ChainBox& b) {
+                               const Chain& c = b.chain;
+                               return from_pose(c.tool());
+                             })
+      .def_property_readonly(
+          "reach", [](const ChainBox& b) { return b.chain.reach(); },
+          "an upper bound of the tool's distance from the base [m]")
       .def_property_readonly("has_spherical_wrist", [](const ChainBox& b) { return b.chain.has_spherical_wrist(); })
-      .def_property_readonly("lower", [](const ChainBox& b) {
-        const Chain& c = b.chain;
-        VecX v(c.size());
-        for (int i = 0; i < c.size(); ++i) v(i) = c.joint(i).limits().lower;
-        return v;
-      })
-      .def_property_readonly("upper", [](const ChainBox& b) {
-        const Chain& c = b.chain;
-        VecX v(c.size());
-        for (int i = 0; i < c.size(); ++i) v(i) = c.joint(i).limits().upper;
-        return v;
-      })
+      .def_property_readonly("lower",
+                             [](const ChainBox& b) {
+                               const Chain& c = b.chain;
+                               VecX v(c.size());
+                               for (int i = 0; i < c.size(); ++i) v(i) = c.joint(i).limits().lower;
+                               return v;
+                             })
+      .def_property_readonly("upper",
+                             [](const ChainBox& b) {
+                               const Chain& c = b.chain;
+                               VecX v(c.size());
+                               for (int i = 0; i < c.size(); ++i) v(i) = c.joint(i).limits().upper;
+                               return v;
+                             })
       .def("valid", [](const ChainBox& b) { return b.chain.valid(); })
       .def("__repr__", [](const ChainBox& b) {
         const Chain& c = b.chain;
@@ -455,16 +486,17 @@ void bind_model(py::module_& m) {
           py::arg("master"), py::arg("slave"),
           "The master/slave pair: both chains and the slave base O2_T_O1 read from the description. master and "
           "slave are ArmLinks or (base, tip[, tool_offset]) tuples.")
-      .def("__repr__", [](const UrdfModel& u) { return "UrdfModel('" + u.name() + "', root '" + u.root_link() + "')"; });
+      .def("__repr__",
+           [](const UrdfModel& u) { return "UrdfModel('" + u.name() + "', root '" + u.root_link() + "')"; });
   m.def(
-      "load_urdf_model", [](const py::object& path) { return load_urdf_model(path_of(path, "path")); },
-      py::arg("path"), "A whole URDF file as a UrdfModel (raises coopkin.UrdfError naming the element and why).");
+      "load_urdf_model", [](const py::object& path) { return load_urdf_model(path_of(path, "path")); }, py::arg("path"),
+      "A whole URDF file as a UrdfModel (raises coopkin.UrdfError naming the element and why).");
   m.def("load_urdf_model_string", &load_urdf_model_string, py::arg("xml"), py::arg("where") = "URDF string",
         "A whole URDF description from a string.");
 
   // ---- pairs, states, grasps ---------------------------------------------------------------------------------------
   py::class_<PairBox>(m, "CooperativePair",
-                   "Master chain (base O2), slave chain (base O1) and the slave base O2_T_O1 (4x4, in O2).")
+                      "Master chain (base O2), slave chain (base O1) and the slave base O2_T_O1 (4x4, in O2).")
       .def(py::init([](const ChainBox& master_box, const ChainBox& slave_box, const py::object& slave_base) {
              const Chain& master = master_box.chain;
              const Chain& slave = slave_box.chain;
@@ -475,8 +507,9 @@ void bind_model(py::module_& m) {
                                      std::to_string(slave.size()) + ")");
              Pair p(master, slave, T);
              if (!p.valid())
-               throw py::value_error("CooperativePair: not a valid pair (a chain is not valid, or slave_base is not a "
-                                     "rigid transform)");
+               throw py::value_error(
+                   "CooperativePair: not a valid pair (a chain is not valid, or slave_base is not a "
+                   "rigid transform)");
              return PairBox(std::move(p));
            }),
            py::arg("master"), py::arg("slave"), py::arg("slave_base"))
@@ -513,15 +546,15 @@ void bind_model(py::module_& m) {
   py::class_<Grasp<double>>(m, "Grasp",
                             "The relative motion of the slave tool T1 in the master tool T2 (eq 7): r and its "
                             "rates [m] in T2, the spin theta [rad] about spin_axis, and rotation_offset.")
-      .def(py::init([](const py::object& r, double theta, const py::object& rotation_offset,
-                       const py::object& spin_axis) {
-             Grasp<double> g;
-             if (!r.is_none()) g.r = to_fixed_vector<3>(r, "r");
-             g.theta = theta;
-             if (!rotation_offset.is_none()) g.rotation_offset = to_matrix3(rotation_offset, "rotation_offset");
-             if (!spin_axis.is_none()) g.spin_axis = to_fixed_vector<3>(spin_axis, "spin_axis");
-             return g;
-           }),
+      .def(py::init(
+               [](const py::object& r, double theta, const py::object& rotation_offset, const py::object& spin_axis) {
+                 Grasp<double> g;
+                 if (!r.is_none()) g.r = to_fixed_vector<3>(r, "r");
+                 g.theta = theta;
+                 if (!rotation_offset.is_none()) g.rotation_offset = to_matrix3(rotation_offset, "rotation_offset");
+                 if (!spin_axis.is_none()) g.spin_axis = to_fixed_vector<3>(spin_axis, "spin_axis");
+                 return g;
+               }),
            py::arg("r") = py::none(), py::arg("theta") = 0.0, py::arg("rotation_offset") = py::none(),
            py::arg("spin_axis") = py::none())
       .def_property(
@@ -542,8 +575,10 @@ void bind_model(py::module_& m) {
       .def_property(
           "spin_axis", [](const Grasp<double>& g) { return read_only_copy(Eigen::Vector3d(g.spin_axis)); },
           [](Grasp<double>& g, const py::object& v) { g.spin_axis = to_fixed_vector<3>(v, "spin_axis"); })
-      .def("rotation", [](const Grasp<double>& g) { return Eigen::Matrix3d(g.rotation()); }, "T2_R_T1")
-      .def("pose", [](const Grasp<double>& g) { return from_pose(g.pose()); }, "T2_T_T1 (4x4)")
+      .def(
+          "rotation", [](const Grasp<double>& g) { return Eigen::Matrix3d(g.rotation()); }, "T2_R_T1")
+      .def(
+          "pose", [](const Grasp<double>& g) { return from_pose(g.pose()); }, "T2_T_T1 (4x4)")
       .def("valid", &Grasp<double>::valid)
       .def("finite", &Grasp<double>::finite)
       .def("__repr__", [](const Grasp<double>& g) {
@@ -564,8 +599,8 @@ void bind_model(py::module_& m) {
   m.def(
       "grasp_from_tool_poses",
       [](const py::object& T2, const py::object& T1, const py::object& spin_axis) {
-        const Eigen::Vector3d a =
-            spin_axis.is_none() ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d(to_fixed_vector<3>(spin_axis, "spin_axis"));
+        const Eigen::Vector3d a = spin_axis.is_none() ? Eigen::Vector3d::UnitZ()
+                                                      : Eigen::Vector3d(to_fixed_vector<3>(spin_axis, "spin_axis"));
         return grasp_from_tool_poses(to_pose(T2, "ref_T_T2"), to_pose(T1, "ref_T_T1"), a);
       },
       py::arg("ref_T_T2"), py::arg("ref_T_T1"), py::arg("spin_axis") = py::none(),

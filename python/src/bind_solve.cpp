@@ -19,7 +19,6 @@ constexpr int D = Eigen::Dynamic;
 
 namespace {
 
-
 std::string flags_str(const JointFlags<D>& f) {
   if (f.none()) return "none";
   std::string s;
@@ -29,8 +28,6 @@ std::string flags_str(const JointFlags<D>& f) {
   }
   return s;
 }
-
-
 
 VecX optional_vector(const py::object& v, const char* name, Eigen::Index n) {
   return v.is_none() ? VecX::Zero(n) : to_vector(v, name, n);
@@ -62,7 +59,9 @@ void bind_solve(py::module_& m) {
   null_space.def_readwrite("objective", &NullSpaceOptions<double>::objective)
       .def_readwrite("gain", &NullSpaceOptions<double>::gain)
       .def("valid", &NullSpaceOptions<double>::valid)
-      .def("__repr__", [](const py::object& o) { return attrs_repr(o, "NullSpaceOptions", {"objective", "gain"}); });
+      .def("__repr__", [](const py::object& o) {
+        return attrs_repr(o, "NullSpaceOptions", {"objective", "gain"});
+      });
 
   py::class_<ClosureTolerance<double>> closure(m, "ClosureTolerance",
                                                "How far the closed chain may be open for a result to be closed: "
@@ -71,7 +70,9 @@ void bind_solve(py::module_& m) {
   closure.def_readwrite("position", &ClosureTolerance<double>::position)
       .def_readwrite("rotation", &ClosureTolerance<double>::rotation)
       .def("valid", &ClosureTolerance<double>::valid)
-      .def("__repr__", [](const py::object& o) { return attrs_repr(o, "ClosureTolerance", {"position", "rotation"}); });
+      .def("__repr__", [](const py::object& o) {
+        return attrs_repr(o, "ClosureTolerance", {"position", "rotation"});
+      });
 
   using CO = CooperationOptions<double>;
   py::class_<CO> co(m, "CooperationOptions",
@@ -93,8 +94,8 @@ void bind_solve(py::module_& m) {
       .def("valid", &CO::valid)
       .def("__repr__", [](const py::object& o) {
         return attrs_repr(o, "CooperationOptions",
-                          {"damping", "pose_gain", "accel_stiffness", "accel_damping", "check_limits",
-                           "limit_horizon", "hold_limits", "null_space", "closure_tolerance"});
+                          {"damping", "pose_gain", "accel_stiffness", "accel_damping", "check_limits", "limit_horizon",
+                           "hold_limits", "null_space", "closure_tolerance"});
       });
 
   py::class_<DualTaskWeights<double>> weights(m, "DualTaskWeights",
@@ -108,9 +109,9 @@ void bind_solve(py::module_& m) {
       .def_readwrite("slave", &DualTaskWeights<double>::slave)
       .def("valid", &DualTaskWeights<double>::valid)
       .def("__repr__", [](const py::object& o) {
-        return attrs_repr(o, "DualTaskWeights",
-                          {"absolute_linear", "absolute_angular", "relative_linear", "relative_angular", "master",
-                           "slave"});
+        return attrs_repr(
+            o, "DualTaskWeights",
+            {"absolute_linear", "absolute_angular", "relative_linear", "relative_angular", "master", "slave"});
       });
 
   using DO = DualTaskOptions<double>;
@@ -151,9 +152,9 @@ void bind_solve(py::module_& m) {
       .def_readonly("closed", &AR::closed)
       .def_property_readonly("ok", &AR::ok, "usable, no limit flag, and the chain closed")
       .def("__repr__", [](const AR& r) {
-        return std::string("AccelerationResult(status=") + to_string(r.status) +
-               ", ok=" + (r.ok() ? "True" : "False") + ", closed=" + (r.closed ? "True" : "False") +
-               ", qddot=" + vec_str(r.qddot) + ", limits=" + flags_str(r.limits) + ")";
+        return std::string("AccelerationResult(status=") + to_string(r.status) + ", ok=" + (r.ok() ? "True" : "False") +
+               ", closed=" + (r.closed ? "True" : "False") + ", qddot=" + vec_str(r.qddot) +
+               ", limits=" + flags_str(r.limits) + ")";
       });
   using SR = SlaveRatesResult<double, D>;
   py::class_<SR>(m, "SlaveRatesResult", "slave_rates: slave velocities and accelerations from one factorisation.")
@@ -188,8 +189,7 @@ void bind_solve(py::module_& m) {
       .def("__repr__", [](const TR& r) {
         std::ostringstream s;
         s << "TimeScalingResult(status=" << to_string(r.status) << ", ok=" << (r.ok() ? "True" : "False")
-          << ", scale=" << r.scale << ", max_scale=" << r.max_scale << ", limiting_joint=" << r.limiting_joint
-          << ")";
+          << ", scale=" << r.scale << ", max_scale=" << r.max_scale << ", limiting_joint=" << r.limiting_joint << ")";
         return s.str();
       });
 
@@ -224,8 +224,8 @@ void bind_solve(py::module_& m) {
       .def_readwrite("absolute", &DualTaskMotion<double>::absolute)
       .def_readwrite("relative", &DualTaskMotion<double>::relative)
       .def("__repr__", [](const DualTaskMotion<double>& d) {
-        return "DualTaskMotion(absolute twist=" + vec_str(d.absolute.twist) + ", relative twist=" +
-               vec_str(d.relative.twist) + ")";
+        return "DualTaskMotion(absolute twist=" + vec_str(d.absolute.twist) +
+               ", relative twist=" + vec_str(d.relative.twist) + ")";
       });
 
   using AR2 = ArmRates<double, D>;

@@ -24,9 +24,6 @@ constexpr int D = Eigen::Dynamic;
 
 namespace {
 
-
-
-
 Chain<double, 6> powercube_arm_of(const ChainBox& b) {
   Chain<double, 6> arm;
   if (!to_fixed<6>(b.chain, arm))
@@ -142,17 +139,18 @@ void bind_tools(py::module_& m) {
       .def_readonly("q", &RmrcLoop::q)
       .def_readonly("diagnostics", &RmrcLoop::diagnostics)
       .def_readonly("count", &RmrcLoop::count, "entries in history (at most 64: the first measurements)")
-      .def_property_readonly("history",
-                             [](const RmrcLoop& r) {
-                               py::array_t<double> h({static_cast<py::ssize_t>(r.count), py::ssize_t(2)});
-                               auto a = h.mutable_unchecked<2>();
-                               for (int k = 0; k < r.count; ++k) {
-                                 a(k, 0) = r.history[static_cast<std::size_t>(k)].position_error;
-                                 a(k, 1) = r.history[static_cast<std::size_t>(k)].rotation_error;
-                               }
-                               return h;
-                             },
-                             "count x 2: the position [m] and rotation [rad] error of each measurement")
+      .def_property_readonly(
+          "history",
+          [](const RmrcLoop& r) {
+            py::array_t<double> h({static_cast<py::ssize_t>(r.count), py::ssize_t(2)});
+            auto a = h.mutable_unchecked<2>();
+            for (int k = 0; k < r.count; ++k) {
+              a(k, 0) = r.history[static_cast<std::size_t>(k)].position_error;
+              a(k, 1) = r.history[static_cast<std::size_t>(k)].rotation_error;
+            }
+            return h;
+          },
+          "count x 2: the position [m] and rotation [rad] error of each measurement")
       .def_property_readonly("ok", &RmrcLoop::ok)
       .def("__repr__", [](const RmrcLoop& r) {
         return std::string("RmrcLoopResult(status=") + to_string(r.status) + ", q=" + vec_str(r.q) +
@@ -238,9 +236,8 @@ void bind_tools(py::module_& m) {
   m.def(
       "powercube_ik_nearest",
       [](const ChainBox& arm, const py::object& target, const py::object& q_reference) {
-        const IkResult<double, 6> r =
-            powercube_ik_nearest(powercube_arm_of(arm), to_pose(target, "target"),
-                                 to_fixed_vector<6>(q_reference, "q_reference"));
+        const IkResult<double, 6> r = powercube_ik_nearest(powercube_arm_of(arm), to_pose(target, "target"),
+                                                           to_fixed_vector<6>(q_reference, "q_reference"));
         IR out;
         out.status = r.status;
         out.q = r.q;
@@ -274,7 +271,8 @@ void bind_tools(py::module_& m) {
       .def("theta_dot_for", &SC::theta_dot_for, py::arg("r_z_dot"), "eq 18: the spin rate for an axial rate")
       .def("__repr__", [](const SC& c) {
         std::ostringstream o;
-        o << "ScrewCoupling(pitch=" << c.pitch() << ", hand=" << (c.handedness() == Handedness::right ? "right" : "left")
+        o << "ScrewCoupling(pitch=" << c.pitch()
+          << ", hand=" << (c.handedness() == Handedness::right ? "right" : "left")
           << ", status=" << to_string(c.status()) << ")";
         return o.str();
       });
@@ -312,15 +310,15 @@ void bind_tools(py::module_& m) {
       .def("fits", &AM::fits, py::arg("clearance"), py::arg("max_angle") = pi<double>)
       .def("__repr__", [](const AM& r) {
         std::ostringstream s;
-        s << "AxisMisalignmentResult(status=" << to_string(r.status) << ", offset=" << r.offset
-          << ", angle=" << r.angle << ", axial_gap=" << r.axial_gap << ")";
+        s << "AxisMisalignmentResult(status=" << to_string(r.status) << ", offset=" << r.offset << ", angle=" << r.angle
+          << ", axial_gap=" << r.axial_gap << ")";
         return s.str();
       });
   m.def(
       "axis_misalignment",
       [](const py::object& bolt, const py::object& nut, const py::object& axis) {
-        const Eigen::Vector3d a = axis.is_none() ? Eigen::Vector3d::UnitZ()
-                                                 : Eigen::Vector3d(to_fixed_vector<3>(axis, "axis_in_tool"));
+        const Eigen::Vector3d a =
+            axis.is_none() ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d(to_fixed_vector<3>(axis, "axis_in_tool"));
         return axis_misalignment(to_pose(bolt, "bolt_tool"), to_pose(nut, "nut_tool"), a);
       },
       py::arg("bolt_tool"), py::arg("nut_tool"), py::arg("axis_in_tool") = py::none(),
@@ -345,8 +343,8 @@ void bind_tools(py::module_& m) {
       [](const py::object& from, const py::object& to, std::uint32_t mask, double collinear_tolerance) {
         const MatX F = to_matrix(from, "from_points", 3, -1);
         const Eigen::Index K = F.cols();
-        if (K > 32) throw py::value_error("argument 'from_points': at most 32 points (3 x K, K <= 32), got " +
-                                          std::to_string(K));
+        if (K > 32)
+          throw py::value_error("argument 'from_points': at most 32 points (3 x K, K <= 32), got " + std::to_string(K));
         const MatX T = to_matrix(to, "to_points", 3, K);
         Eigen::Matrix<double, 3, 32> f = Eigen::Matrix<double, 3, 32>::Zero(), t = f;
         f.leftCols(K) = F;

@@ -106,7 +106,7 @@ inline MatX to_matrix(const py::handle& obj, const char* name, Eigen::Index rows
                     (cols >= 0 ? std::to_string(cols) : std::string("K")) + ")",
                 a);
   return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(a.data(), a.shape(0),
-                                                                                                 a.shape(1));
+                                                                                                  a.shape(1));
 }
 
 /// A rigid transform from a 4x4 homogeneous matrix (last row 0 0 0 1 to 1e-9) or a (rotation 3x3, translation 3)

@@ -52,18 +52,17 @@ struct PairBox {
   std::unique_ptr<coopkin::DualTaskSolver<double, Eigen::Dynamic, Eigen::Dynamic>> dual_;
 };
 
-void bind_model(py::module_& m);   // bind_model.cpp: statuses, chains, kinematics, URDF, pairs, states, grasps
-void bind_solve(py::module_& m);   // bind_solve.cpp: the master/slave and symmetric solves, time scaling, batches
-void bind_tools(py::module_& m);   // bind_tools.cpp: IK, RMRC, PowerCube, screw, misalignment, marker fitting
+void bind_model(py::module_& m);  // bind_model.cpp: statuses, chains, kinematics, URDF, pairs, states, grasps
+void bind_solve(py::module_& m);  // bind_solve.cpp: the master/slave and symmetric solves, time scaling, batches
+void bind_tools(py::module_& m);  // bind_tools.cpp: IK, RMRC, PowerCube, screw, misalignment, marker fitting
 
 /// ValueError unless q has the chain's joint count.
 void check_chain_q(const coopkin::ChainXd& chain, const VecX& q, const char* name);
 /// ValueError unless both states have their chain's joint count.
-void check_pair_states(const PairXd& p,
-                       const coopkin::ArmState<double, Eigen::Dynamic>& master,
+void check_pair_states(const PairXd& p, const coopkin::ArmState<double, Eigen::Dynamic>& master,
                        const coopkin::ArmState<double, Eigen::Dynamic>& slave);
 /// An ArmState of n joints (n < 0: any) from array-likes (qdot, qddot: None for zeros).
 coopkin::ArmState<double, Eigen::Dynamic> make_state(Eigen::Index n, const py::object& q, const py::object& qdot,
-                                                    const py::object& qddot);
+                                                     const py::object& qddot);
 
 }  // namespace coopkin_py

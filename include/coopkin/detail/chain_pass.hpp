@@ -26,13 +26,13 @@ enum PassFlags : unsigned { kPose = 0u, kJacobian = 1u, kTwist = 2u, kBias = 4u,
 
 template <typename Scalar, int N>
 struct PassOut {
-  Matrix3<Scalar> R;                       ///< tool rotation in the base frame
-  Vector3<Scalar> p;                       ///< tool origin in the base frame
-  JacobianMatrix<Scalar, N> J;        ///< geometric Jacobian (kJacobian)
-  Vector6<Scalar> twist;                   ///< J qdot (kTwist or kBias)
-  Vector6<Scalar> bias;                    ///< Jdot qdot (kBias)
-  Vector6<Scalar> accel;                   ///< J qddot (kAccel); the caller adds bias
-  JacobianMatrix<Scalar, N> Jd;       ///< dJ/dt (kJdot): column i is d/dt of J's column i
+  Matrix3<Scalar> R;             ///< tool rotation in the base frame
+  Vector3<Scalar> p;             ///< tool origin in the base frame
+  JacobianMatrix<Scalar, N> J;   ///< geometric Jacobian (kJacobian)
+  Vector6<Scalar> twist;         ///< J qdot (kTwist or kBias)
+  Vector6<Scalar> bias;          ///< Jdot qdot (kBias)
+  Vector6<Scalar> accel;         ///< J qddot (kAccel); the caller adds bias
+  JacobianMatrix<Scalar, N> Jd;  ///< dJ/dt (kJdot): column i is d/dt of J's column i
 };
 
 /// R <- R * Rot_k(angle) for the coordinate axis k whose other two columns are A, B (x: 1,2; y: 2,0; z: 0,1).
@@ -49,9 +49,15 @@ inline void rotate_columns_ab(Matrix3<Scalar>& R, Scalar c, Scalar s) noexcept {
 template <typename Scalar>
 inline void rotate_columns(Matrix3<Scalar>& R, int k, Scalar c, Scalar s) noexcept {
   switch (k) {
-    case 0: rotate_columns_ab<1, 2>(R, c, s); break;
-    case 1: rotate_columns_ab<2, 0>(R, c, s); break;
-    default: rotate_columns_ab<0, 1>(R, c, s); break;
+    case 0:
+      rotate_columns_ab<1, 2>(R, c, s);
+      break;
+    case 1:
+      rotate_columns_ab<2, 0>(R, c, s);
+      break;
+    default:
+      rotate_columns_ab<0, 1>(R, c, s);
+      break;
   }
 }
 
@@ -72,7 +78,7 @@ inline void chain_pass_impl(const Chain<Scalar, N>& chain, const Eigen::MatrixBa
   // Velocity accumulators (see the file comment).
   Vector3<Scalar> Sw = Vector3<Scalar>::Zero(), Sv = Vector3<Scalar>::Zero(), Pv = Vector3<Scalar>::Zero();
   Vector3<Scalar> Aw = Vector3<Scalar>::Zero(), C1 = Vector3<Scalar>::Zero(), C2 = Vector3<Scalar>::Zero(),
-               Pb = Vector3<Scalar>::Zero();
+                  Pb = Vector3<Scalar>::Zero();
   Vector3<Scalar> Tw = Vector3<Scalar>::Zero(), Tv = Vector3<Scalar>::Zero(), Tp = Vector3<Scalar>::Zero();
   if constexpr (want_jac) {
     if constexpr (N == Eigen::Dynamic) out.J.resize(6, n);
@@ -190,7 +196,8 @@ inline void chain_pass_impl(const Chain<Scalar, N>& chain, const Eigen::MatrixBa
 /// Direct-access vectors with unit stride (a Matrix, a Ref, a contiguous segment): viewed as an Eigen::Ref without
 /// a copy. An expression would be evaluated into a heap temporary there, so it is refused at compile time.
 template <typename D>
-constexpr bool is_contiguous_vector = (int(D::Flags) & Eigen::DirectAccessBit) != 0 && int(D::InnerStrideAtCompileTime) == 1;
+constexpr bool is_contiguous_vector = (int(D::Flags) & Eigen::DirectAccessBit) != 0 &&
+                                      int(D::InnerStrideAtCompileTime) == 1;
 
 /// One pass along the chain (the flags select what it computes into out). Run-time sizes go through one instantiation
 /// per Flags whatever the argument types (each vector viewed as an Eigen::Ref): the solves pass Refs and Matrices, and
@@ -210,7 +217,8 @@ inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ
 }
 
 template <unsigned Flags, typename Scalar, int N, typename DQ>
-inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q, PassOut<Scalar, N>& out) noexcept {
+inline void chain_pass(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
+                       PassOut<Scalar, N>& out) noexcept {
   chain_pass<Flags>(chain, q, q, q, out);
 }
 

@@ -87,9 +87,9 @@ bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A_io) noexcept {
 template <typename Scalar, int N, int M = 6>
 class DampedInverse {
  public:
-  using Matrix = Eigen::Matrix<Scalar, M, N>;      ///< the Jacobian J (M x N)
-  using RowVector = Eigen::Matrix<Scalar, M, 1>;   ///< a right side b (task space)
-  using ColVector = Eigen::Matrix<Scalar, N, 1>;   ///< a solution x (joint space)
+  using Matrix = Eigen::Matrix<Scalar, M, N>;     ///< the Jacobian J (M x N)
+  using RowVector = Eigen::Matrix<Scalar, M, 1>;  ///< a right side b (task space)
+  using ColVector = Eigen::Matrix<Scalar, N, 1>;  ///< a solution x (joint space)
 
   /// Size the SVD path's buffers for n columns once (run-time sizes; a no-op for fixed N), so that compute() on an
   /// M x n Jacobian allocates nothing. Allocates.
@@ -213,7 +213,6 @@ class DampedInverse {
   }
 
  public:
-
   /// x = J^+ b (damped as computed); x has J's column count.
   void solve(const RowVector& b, ColVector& x) const noexcept {
     switch (path_) {
@@ -237,7 +236,9 @@ class DampedInverse {
           x.noalias() += J_->transpose().lazyProduct(y2);
         }
         break;
-      default: x.noalias() = pinv_.lazyProduct(b); break;
+      default:
+        x.noalias() = pinv_.lazyProduct(b);
+        break;
     }
   }
   /// b - J x in plain loops: the same arithmetic for fixed and run-time sizes.
@@ -255,12 +256,14 @@ class DampedInverse {
   /// y = J^+T x (the transpose of the damped inverse applied to an N-vector).
   RowVector solve_transpose(const ColVector& x) const noexcept {
     switch (path_) {
-      case Path::square: return small_.transpose().lazyProduct(x.template head<M>());
+      case Path::square:
+        return small_.transpose().lazyProduct(x.template head<M>());
       case Path::redundant: {
         const RowVector Jx = J_->lazyProduct(x);
         return small_.lazyProduct(Jx);  // (J J^T)^-1 is symmetric
       }
-      default: return pinv_.transpose().lazyProduct(x);
+      default:
+        return pinv_.transpose().lazyProduct(x);
     }
   }
 
@@ -306,8 +309,8 @@ class DampedInverse {
           L, Eigen::ComputeFullU | Eigen::ComputeFullV);
       return damped_pseudo_inverse(svd, opt, rank_floor);
     } else {
-      using Svd = std::conditional_t<N == M, Eigen::JacobiSVD<Matrix, Eigen::NoQRPreconditioner>,
-                                     Eigen::JacobiSVD<Matrix>>;
+      using Svd =
+          std::conditional_t<N == M, Eigen::JacobiSVD<Matrix, Eigen::NoQRPreconditioner>, Eigen::JacobiSVD<Matrix>>;
       const Svd svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
       return damped_pseudo_inverse(svd, opt, rank_floor);
     }
@@ -344,8 +347,8 @@ class DampedInverse {
   }
 
   const Matrix* J_{nullptr};
-  Eigen::Matrix<Scalar, M, M> small_;     ///< J^-1 (square) or (J J^T)^-1 (redundant)
-  Eigen::Matrix<Scalar, N, M> pinv_;      ///< damped pseudo-inverse (SVD path)
+  Eigen::Matrix<Scalar, M, M> small_;  ///< J^-1 (square) or (J J^T)^-1 (redundant)
+  Eigen::Matrix<Scalar, N, M> pinv_;   ///< damped pseudo-inverse (SVD path)
   /// Run-time sizes: Q of J = L Q (the SVD path), kept between calls (reserve()); nothing for fixed sizes.
   struct NoBuffer {};
   std::conditional_t<N == Eigen::Dynamic, Eigen::Matrix<Scalar, M, N>, NoBuffer> q_{};

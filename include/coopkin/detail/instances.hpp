@@ -15,7 +15,8 @@
 
 #if defined(COOPKIN_EXTERN_INSTANCES) && !defined(COOPKIN_DEFINE_INSTANCES)
 #if defined(EIGEN_RUNTIME_NO_MALLOC)
-#error "coopkin::instances was compiled without EIGEN_RUNTIME_NO_MALLOC: a target that defines it must not link \
+#error \
+    "coopkin::instances was compiled without EIGEN_RUNTIME_NO_MALLOC: a target that defines it must not link \
 coopkin::instances (its solves would not be checked)"
 #endif
 #endif
@@ -25,89 +26,87 @@ coopkin::instances (its solves would not be checked)"
 #define COOPKIN_INSTANCES_REF_(S, N) const Eigen::Ref<const JointVector<S, N>>&
 
 // ---- cooperation.hpp: the slave solve core (three levels) and the calls on a pair ----------------------------------
-#define COOPKIN_INSTANCES_SOLVE_SLAVE_(X, L, S, NM, NS)                                                               \
-  X template Status detail::solve_slave<L, S, NM, NS>(                                                               \
-      const CooperativePair<S, NM, NS>&, COOPKIN_INSTANCES_REF_(S, NM), COOPKIN_INSTANCES_REF_(S, NM),                \
-      COOPKIN_INSTANCES_REF_(S, NM), COOPKIN_INSTANCES_REF_(S, NS), COOPKIN_INSTANCES_REF_(S, NS), const Grasp<S>&,   \
-      const CooperationOptions<S>&, detail::SlaveOutputs<S, NS>, detail::SlaveScratch<S, NM, NS>&,                    \
+#define COOPKIN_INSTANCES_SOLVE_SLAVE_(X, L, S, NM, NS)                                                             \
+  X template Status detail::solve_slave<L, S, NM, NS>(                                                              \
+      const CooperativePair<S, NM, NS>&, COOPKIN_INSTANCES_REF_(S, NM), COOPKIN_INSTANCES_REF_(S, NM),              \
+      COOPKIN_INSTANCES_REF_(S, NM), COOPKIN_INSTANCES_REF_(S, NS), COOPKIN_INSTANCES_REF_(S, NS), const Grasp<S>&, \
+      const CooperationOptions<S>&, detail::SlaveOutputs<S, NS>, detail::SlaveScratch<S, NM, NS>&,                  \
       detail::NullSpaceInput<S, NS>);
-#define COOPKIN_INSTANCES_COOPERATION(X, S, NM, NS)                                                                   \
-  COOPKIN_INSTANCES_SOLVE_SLAVE_(X, 1u, S, NM, NS)                                                                    \
-  COOPKIN_INSTANCES_SOLVE_SLAVE_(X, 2u, S, NM, NS)                                                                    \
-  COOPKIN_INSTANCES_SOLVE_SLAVE_(X, 3u, S, NM, NS)                                                                    \
-  X template VelocityResult<S, NS> slave_velocity<S, NM, NS>(const CooperativePair<S, NM, NS>&,                      \
-                                                             const ArmState<S, NM>&, const ArmState<S, NS>&,         \
-                                                             const Grasp<S>&, const CooperationOptions<S>&);         \
-  X template VelocityResult<S, NS> slave_velocity<S, NM, NS>(                                                        \
-      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const Grasp<S>&,            \
-      const JointVector<S, NS>&, const CooperationOptions<S>&);                                                       \
-  X template AccelerationResult<S, NS> slave_acceleration<S, NM, NS>(                                                \
-      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const Grasp<S>&,            \
-      const CooperationOptions<S>&);                                                                                  \
-  X template SlaveRatesResult<S, NS> slave_rates<S, NM, NS>(const CooperativePair<S, NM, NS>&,                       \
-                                                            const ArmState<S, NM>&, const ArmState<S, NS>&,          \
-                                                            const Grasp<S>&, const CooperationOptions<S>&);          \
-  X template SlaveRatesResult<S, NS> slave_rates<S, NM, NS>(                                                         \
-      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const Grasp<S>&,            \
-      const JointVector<S, NS>&, const JointVector<S, NS>&, const CooperationOptions<S>&);                            \
-  X template IkResult<S, NS> slave_position<S, NM, NS>(const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&,   \
-                                                       const ArmState<S, NS>&, const Grasp<S>&, const IkOptions<S>&); \
-  X template Pose<S> slave_target<S, NM, NS>(const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&,              \
-                                             const Grasp<S>&);                                                        \
-  X template Grasp<S> closing_grasp<S, NM, NS>(const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&,            \
-                                               const ArmState<S, NS>&, const Vector3<S>&);                           \
-  X template Vector6<S> constraint_residual<S, NM, NS>(const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&,   \
+#define COOPKIN_INSTANCES_COOPERATION(X, S, NM, NS)                                                                    \
+  COOPKIN_INSTANCES_SOLVE_SLAVE_(X, 1u, S, NM, NS)                                                                     \
+  COOPKIN_INSTANCES_SOLVE_SLAVE_(X, 2u, S, NM, NS)                                                                     \
+  COOPKIN_INSTANCES_SOLVE_SLAVE_(X, 3u, S, NM, NS)                                                                     \
+  X template VelocityResult<S, NS> slave_velocity<S, NM, NS>(const CooperativePair<S, NM, NS>&,                        \
+                                                             const ArmState<S, NM>&, const ArmState<S, NS>&,           \
+                                                             const Grasp<S>&, const CooperationOptions<S>&);           \
+  X template VelocityResult<S, NS> slave_velocity<S, NM, NS>(                                                          \
+      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const Grasp<S>&,              \
+      const JointVector<S, NS>&, const CooperationOptions<S>&);                                                        \
+  X template AccelerationResult<S, NS> slave_acceleration<S, NM, NS>(const CooperativePair<S, NM, NS>&,                \
+                                                                     const ArmState<S, NM>&, const ArmState<S, NS>&,   \
+                                                                     const Grasp<S>&, const CooperationOptions<S>&);   \
+  X template SlaveRatesResult<S, NS> slave_rates<S, NM, NS>(const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, \
+                                                            const ArmState<S, NS>&, const Grasp<S>&,                   \
+                                                            const CooperationOptions<S>&);                             \
+  X template SlaveRatesResult<S, NS> slave_rates<S, NM, NS>(                                                           \
+      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const Grasp<S>&,              \
+      const JointVector<S, NS>&, const JointVector<S, NS>&, const CooperationOptions<S>&);                             \
+  X template IkResult<S, NS> slave_position<S, NM, NS>(const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&,      \
+                                                       const ArmState<S, NS>&, const Grasp<S>&, const IkOptions<S>&);  \
+  X template Pose<S> slave_target<S, NM, NS>(const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&,                \
+                                             const Grasp<S>&);                                                         \
+  X template Grasp<S> closing_grasp<S, NM, NS>(const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&,              \
+                                               const ArmState<S, NS>&, const Vector3<S>&);                             \
+  X template Vector6<S> constraint_residual<S, NM, NS>(const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&,      \
                                                        const ArmState<S, NS>&, const Grasp<S>&);
 
 // ---- time_scaling.hpp --------------------------------------------------------------------------------------------
-#define COOPKIN_INSTANCES_TIME_SCALING(X, S, NM, NS)                                                                  \
-  X template TimeScalingResult<S, NS> slave_time_scaling<S, NM, NS>(const CooperativePair<S, NM, NS>&,               \
-                                                                    const ArmState<S, NM>&, const ArmState<S, NS>&,  \
+#define COOPKIN_INSTANCES_TIME_SCALING(X, S, NM, NS)                                                                \
+  X template TimeScalingResult<S, NS> slave_time_scaling<S, NM, NS>(const CooperativePair<S, NM, NS>&,              \
+                                                                    const ArmState<S, NM>&, const ArmState<S, NS>&, \
                                                                     const Grasp<S>&, S, const CooperationOptions<S>&);
 
 // ---- dual_task.hpp: the symmetric solve core and its calls --------------------------------------------------------
 #define COOPKIN_INSTANCES_DUAL_TASK(X, S, NM, NS)                                                                     \
-  X template Status detail::dual_task_solve<S, NM, NS>(                                                              \
-      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const DualTaskMotion<S>&,   \
+  X template Status detail::dual_task_solve<S, NM, NS>(                                                               \
+      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const DualTaskMotion<S>&,    \
       const DualTaskOptions<S>&, DualTaskRatesResult<S, NM, NS>&, detail::DualScratch<S, NM, NS>&);                   \
-  X template DualTaskRatesResult<S, NM, NS> dual_task_rates<S, NM, NS>(                                              \
-      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const DualTaskMotion<S>&,   \
+  X template DualTaskRatesResult<S, NM, NS> dual_task_rates<S, NM, NS>(                                               \
+      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const DualTaskMotion<S>&,    \
       const DualTaskOptions<S>&);                                                                                     \
   X template DualTaskMotion<S> dual_task_motion<S, NM, NS>(const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, \
-                                                           const ArmState<S, NS>&, const DualTaskOptions<S>&);       \
-  X template DualTaskJacobian<S, NM, NS> dual_task_jacobian<S, NM, NS>(                                              \
-      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const DualTaskOptions<S>&); \
-  X template DualTaskScalingResult<S, NM, NS> dual_task_time_scaling<S, NM, NS>(                                     \
-      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const DualTaskMotion<S>&,   \
-      S, const DualTaskOptions<S>&);
+                                                           const ArmState<S, NS>&, const DualTaskOptions<S>&);        \
+  X template DualTaskJacobian<S, NM, NS> dual_task_jacobian<S, NM, NS>(                                               \
+      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const DualTaskOptions<S>&);  \
+  X template DualTaskScalingResult<S, NM, NS> dual_task_time_scaling<S, NM, NS>(                                      \
+      const CooperativePair<S, NM, NS>&, const ArmState<S, NM>&, const ArmState<S, NS>&, const DualTaskMotion<S>&, S, \
+      const DualTaskOptions<S>&);
 
 // ---- ik.hpp and rmrc.hpp: one chain, joint vectors of the chain's own type ----------------------------------------
-#define COOPKIN_INSTANCES_IK(X, S, N)                                                                                 \
-  X template Status detail::ik_solve<S, N, JointVector<S, N>>(const Chain<S, N>&, const Pose<S>&,                    \
-                                                              const Eigen::MatrixBase<JointVector<S, N>>&,            \
-                                                              const IkOptions<S>&, IkResult<S, N>&,                   \
-                                                              detail::IkScratch<S, N>&);                             \
-  X template IkResult<S, N> inverse_kinematics<S, N, JointVector<S, N>>(                                             \
+#define COOPKIN_INSTANCES_IK(X, S, N)                                                                       \
+  X template Status detail::ik_solve<S, N, JointVector<S, N>>(                                              \
+      const Chain<S, N>&, const Pose<S>&, const Eigen::MatrixBase<JointVector<S, N>>&, const IkOptions<S>&, \
+      IkResult<S, N>&, detail::IkScratch<S, N>&);                                                           \
+  X template IkResult<S, N> inverse_kinematics<S, N, JointVector<S, N>>(                                    \
       const Chain<S, N>&, const Eigen::MatrixBase<JointVector<S, N>>&, const Pose<S>&, const IkOptions<S>&);
-#define COOPKIN_INSTANCES_RMRC(X, S, N)                                                                               \
-  X template Status detail::rmrc_solve<S, N, JointVector<S, N>>(const Chain<S, N>&,                                  \
-                                                                const Eigen::MatrixBase<JointVector<S, N>>&,          \
-                                                                const Vector6<S>&, const RmrcOptions<S>&,             \
-                                                                RmrcStepResult<S, N>&, detail::RmrcScratch<S, N>&);   \
-  X template RmrcStepResult<S, N> rmrc_step<S, N, JointVector<S, N>>(                                                \
+#define COOPKIN_INSTANCES_RMRC(X, S, N)                                                                          \
+  X template Status detail::rmrc_solve<S, N, JointVector<S, N>>(                                                 \
+      const Chain<S, N>&, const Eigen::MatrixBase<JointVector<S, N>>&, const Vector6<S>&, const RmrcOptions<S>&, \
+      RmrcStepResult<S, N>&, detail::RmrcScratch<S, N>&);                                                        \
+  X template RmrcStepResult<S, N> rmrc_step<S, N, JointVector<S, N>>(                                            \
       const Chain<S, N>&, const Eigen::MatrixBase<JointVector<S, N>>&, const Vector6<S>&, const RmrcOptions<S>&);
 
 // ---- models/powercube.hpp and models/powercube_ik.hpp -------------------------------------------------------------
-#define COOPKIN_INSTANCES_POWERCUBE(X, S)                                                                             \
-  X template Chain<S, 6> models::powercube6<S>();                                                                     \
+#define COOPKIN_INSTANCES_POWERCUBE(X, S)         \
+  X template Chain<S, 6> models::powercube6<S>(); \
   X template CooperativePair<S, 6, 6> models::powercube_cell<S>();
-#define COOPKIN_INSTANCES_POWERCUBE_IK(X, S)                                                                          \
-  X template IkResult<S, 6> models::powercube_ik_nearest<S>(const Chain<S, 6>&, const Pose<S>&, const Vector6<S>&);   \
-  X template models::PowerCubeIkResult<S> models::powercube_ik_all<S>(const Chain<S, 6>&, const Pose<S>&,            \
+#define COOPKIN_INSTANCES_POWERCUBE_IK(X, S)                                                                        \
+  X template IkResult<S, 6> models::powercube_ik_nearest<S>(const Chain<S, 6>&, const Pose<S>&, const Vector6<S>&); \
+  X template models::PowerCubeIkResult<S> models::powercube_ik_all<S>(const Chain<S, 6>&, const Pose<S>&,           \
                                                                       const Vector6<S>&);
 
 // ---- the sizes ---------------------------------------------------------------------------------------------------
-#define COOPKIN_INSTANCES_FOR_PAIRS(M, X, S)                                                                          \
+#define COOPKIN_INSTANCES_FOR_PAIRS(M, X, S) \
   M(X, S, Eigen::Dynamic, Eigen::Dynamic) M(X, S, 6, 6) M(X, S, 6, 7) M(X, S, 7, 6) M(X, S, 7, 7)
 #define COOPKIN_INSTANCES_FOR_CHAINS(M, X, S) M(X, S, Eigen::Dynamic) M(X, S, 6) M(X, S, 7)
 

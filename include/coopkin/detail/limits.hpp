@@ -96,14 +96,14 @@ RateBox<Scalar> velocity_box(const JointLimits<Scalar>& l, Scalar q, Scalar h, i
   // whatever the acceleration limit and the horizon (h = 0 has no look-ahead to say so).
   if (std::isfinite(l.upper)) {
     const Scalar b = l.upper > q && std::isfinite(l.acceleration) ? sqrt(Scalar(2) * l.acceleration * (l.upper - q))
-                     : l.upper > q                                  ? hi
-                                                                    : Scalar(0);
+                     : l.upper > q                                ? hi
+                                                                  : Scalar(0);
     if (b < hi) hi = b, khi = 2;
   }
   if (std::isfinite(l.lower)) {
     const Scalar b = l.lower < q && std::isfinite(l.acceleration) ? -sqrt(Scalar(2) * l.acceleration * (q - l.lower))
-                     : l.lower < q                                  ? lo
-                                                                    : Scalar(0);
+                     : l.lower < q                                ? lo
+                                                                  : Scalar(0);
     if (b > lo) lo = b, klo = 2;
   }
   if (kind_lo) *kind_lo = klo;
@@ -120,15 +120,18 @@ RateBox<Scalar> acceleration_box(const JointLimits<Scalar>& l, Scalar q, Scalar 
   if (h > Scalar(0)) {
     using std::abs;
     if (std::isfinite(l.velocity)) {
-      const Scalar bh = nudge_until((l.velocity - qd) / h, Scalar(-1), [&](Scalar x) { return abs(qd + x * h) <= l.velocity; });
-      const Scalar bl = nudge_until((-l.velocity - qd) / h, Scalar(1), [&](Scalar x) { return abs(qd + x * h) <= l.velocity; });
+      const Scalar bh =
+          nudge_until((l.velocity - qd) / h, Scalar(-1), [&](Scalar x) { return abs(qd + x * h) <= l.velocity; });
+      const Scalar bl =
+          nudge_until((-l.velocity - qd) / h, Scalar(1), [&](Scalar x) { return abs(qd + x * h) <= l.velocity; });
       hi = std::min(hi, bh);
       lo = std::max(lo, bl);
     }
     const Scalar k = Scalar(2) / (h * h);
     auto x_of = [&](Scalar a) { return q + (qd + Scalar(0.5) * a * h) * h; };
     if (std::isfinite(l.upper)) {
-      const Scalar b = nudge_until(k * (l.upper - q - qd * h), Scalar(-1), [&](Scalar a) { return x_of(a) <= l.upper; });
+      const Scalar b =
+          nudge_until(k * (l.upper - q - qd * h), Scalar(-1), [&](Scalar a) { return x_of(a) <= l.upper; });
       hi = std::min(hi, b);
     }
     if (std::isfinite(l.lower)) {

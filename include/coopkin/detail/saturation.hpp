@@ -37,8 +37,8 @@ struct SaturationScratch {
   void reserve(Eigen::Index n) {
     if constexpr (N == Eigen::Dynamic) {
       Jw.resize(6, n);
-      for (JointVector<Scalar, N>* v : {&lo, &hi, &fixed, &free, &a, &c, &best_fixed, &best_free, &released, &seed_fixed,
-                                     &seed_free})
+      for (JointVector<Scalar, N>* v :
+           {&lo, &hi, &fixed, &free, &a, &c, &best_fixed, &best_free, &released, &seed_fixed, &seed_free})
         v->resize(n);
     }
   }

@@ -81,10 +81,22 @@ inline void sincos(Scalar x, Scalar& s, Scalar& c) noexcept {
       const Scalar z = r * r;
       const Scalar sr = K::sin_poly(r, z), cr = K::cos_poly(z);
       switch (static_cast<long>(kf) & 3) {
-        case 0: s = sr; c = cr; break;
-        case 1: s = cr; c = -sr; break;
-        case 2: s = -sr; c = -cr; break;
-        default: s = -cr; c = sr; break;
+        case 0:
+          s = sr;
+          c = cr;
+          break;
+        case 1:
+          s = cr;
+          c = -sr;
+          break;
+        case 2:
+          s = -sr;
+          c = -cr;
+          break;
+        default:
+          s = -cr;
+          c = sr;
+          break;
       }
       return;
     }

@@ -111,8 +111,8 @@ Matrix3<Scalar> orthonormalized(const Matrix3<Scalar>& R) noexcept {
 
 /// [p_target - p_actual; log(R_target R_actual^T)] in the reference frame.
 template <typename Scalar>
-Vector6<Scalar> pose_difference(const Matrix3<Scalar>& R_actual, const Vector3<Scalar>& p_actual, const Matrix3<Scalar>& R_target,
-                             const Vector3<Scalar>& p_target) noexcept {
+Vector6<Scalar> pose_difference(const Matrix3<Scalar>& R_actual, const Vector3<Scalar>& p_actual,
+                                const Matrix3<Scalar>& R_target, const Vector3<Scalar>& p_target) noexcept {
   Vector6<Scalar> e;
   e.template head<3>() = p_target - p_actual;
   e.template tail<3>() = log_so3(R_target * R_actual.transpose());

@@ -51,12 +51,18 @@ Chain<Scalar, 6> powercube6() {
     return T;
   };
   typename Chain<Scalar, 6>::Joints j{
-      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitZ(), lim(Scalar(266), Scalar(2.6), a_arm)),              // j1 PR090
-      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitX(), lim(Scalar(266), Scalar(2.6), a_arm)),              // j2 PR090
-      Joint<Scalar>::revolute(at(Vector3<Scalar>(0, G::shoulder_to_elbow(), 0)), Vector3<Scalar>::UnitX(), lim(Scalar(118), Scalar(2.6), a_arm)),  // j3
-      Joint<Scalar>::revolute(at(Vector3<Scalar>(0, G::elbow_to_wrist(), 0)), Vector3<Scalar>::UnitY(), lim(Scalar(266), Scalar(2.6), a_arm)),  // j4 PR070
-      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitX(), lim(Scalar(107), Scalar(4.1), a_wrist)),            // j5 PW070
-      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitY(), lim(Scalar(266), two_pi, a_wrist)),                 // j6 PW070
+      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitZ(),
+                              lim(Scalar(266), Scalar(2.6), a_arm)),  // j1 PR090
+      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitX(),
+                              lim(Scalar(266), Scalar(2.6), a_arm)),  // j2 PR090
+      Joint<Scalar>::revolute(at(Vector3<Scalar>(0, G::shoulder_to_elbow(), 0)), Vector3<Scalar>::UnitX(),
+                              lim(Scalar(118), Scalar(2.6), a_arm)),  // j3
+      Joint<Scalar>::revolute(at(Vector3<Scalar>(0, G::elbow_to_wrist(), 0)), Vector3<Scalar>::UnitY(),
+                              lim(Scalar(266), Scalar(2.6), a_arm)),  // j4 PR070
+      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitX(),
+                              lim(Scalar(107), Scalar(4.1), a_wrist)),  // j5 PW070
+      Joint<Scalar>::revolute(at(Vector3<Scalar>::Zero()), Vector3<Scalar>::UnitY(),
+                              lim(Scalar(266), two_pi, a_wrist)),  // j6 PW070
   };
   Pose<Scalar> tool = Pose<Scalar>::Identity();
   tool.linear() = Eigen::AngleAxis<Scalar>(-pi<Scalar> / Scalar(2), Vector3<Scalar>::UnitX()).toRotationMatrix();

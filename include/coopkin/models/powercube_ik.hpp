@@ -38,7 +38,7 @@ enum PowerCubeBranch : std::uint8_t {
 template <typename Scalar>
 struct PowerCubeIkSolution {
   Vector6<Scalar> q{Vector6<Scalar>::Zero()};  ///< joint values [rad]
-  std::uint8_t branch{0};      ///< PowerCubeBranch bits
+  std::uint8_t branch{0};                      ///< PowerCubeBranch bits
   bool within_limits{false};   ///< every joint inside [lower, upper] (roll joints use the 2 pi equivalent that fits)
   bool wrist_singular{false};  ///< q5 = 0 or pi on this branch: q4, q6 only determined as a sum/difference
   JointFlags<6> limits{};      ///< Limit::position on the joints with no in-limit 2 pi equivalent
@@ -79,8 +79,8 @@ Scalar wrap_pi(Scalar a) noexcept {
 /// The 2 pi equivalent of a that lies in [lo, hi] and is nearest to ref; returns false if none lies there.
 template <typename Scalar>
 bool nearest_equivalent(Scalar a, Scalar ref, Scalar lo, Scalar hi, Scalar& out) noexcept {
-  using std::floor;
   using std::abs;
+  using std::floor;
   const Scalar two_pi = Scalar(2) * pi<Scalar>;
   // candidate nearest to ref
   Scalar k = floor((ref - a) / two_pi + Scalar(0.5));
@@ -120,13 +120,13 @@ namespace detail_pc {
 /// What every branch shares: the validated target, the wrist centre and the arm geometry.
 template <typename Scalar>
 struct Geometry {
-  Scalar L1{0}, L2{0};                  ///< upper and lower arm lengths [m]
+  Scalar L1{0}, L2{0};                                   ///< upper and lower arm lengths [m]
   Matrix3<Scalar> R{Matrix3<Scalar>::Identity()};        ///< target rotation
   Matrix3<Scalar> Rtool_t{Matrix3<Scalar>::Identity()};  ///< tool rotation, transposed
-  Scalar rho_abs{0}, h{0};              ///< wrist centre: distance from the j1 axis, height [m]
-  Scalar D{0}, Dc{0};                   ///< cos q3 (law of cosines), and clamped to [-1, 1]
+  Scalar rho_abs{0}, h{0};                               ///< wrist centre: distance from the j1 axis, height [m]
+  Scalar D{0}, Dc{0};                                    ///< cos q3 (law of cosines), and clamped to [-1, 1]
   bool reachable{false}, shoulder_singular{false}, elbow_singular{false};
-  Scalar q1_front{0};                   ///< q1 of the front shoulder branch [rad]
+  Scalar q1_front{0};  ///< q1 of the front shoulder branch [rad]
 };
 
 /// Validation and the shared geometry. Returns ok, invalid_input or non_finite_input.
@@ -140,7 +140,8 @@ Status prepare(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target, const Ve
   if (!detail::all_finite(target.matrix()) || !detail::all_finite(q_reference)) return Status::non_finite_input;
   if (!detail::is_rotation(target.linear())) return Status::invalid_input;
   for (int i = 0; i < 6; ++i)
-    if (abs(q_reference(i)) > reference_bound<Scalar>()) return Status::invalid_input;  // its 2 pi equivalents are not exact
+    if (abs(q_reference(i)) > reference_bound<Scalar>())
+      return Status::invalid_input;  // its 2 pi equivalents are not exact
   g.L1 = arm.joint(2).origin_translation().y();
   g.L2 = arm.joint(3).origin_translation().y();
   const Scalar L3 = arm.tool_translation().y();
@@ -263,8 +264,8 @@ bool for_each_branch(const Chain<Scalar, 6>& arm, const Geometry<Scalar>& g, con
       for (int wb = 0; wb < (a.wrist_singular ? 1 : 2); ++wb) {  // the flip is the same family at a singularity
         Scalar raw[6] = {a.q1, a.q2, a.q3, Scalar(0), Scalar(0), Scalar(0)};
         wrist_angles(a, wb, q_reference, raw[3], raw[4], raw[5]);
-        const unsigned bits = (sb ? unsigned(shoulder_back) : 0u) | (eb ? unsigned(elbow_down) : 0u) |
-                              (wb ? unsigned(wrist_flip) : 0u);
+        const unsigned bits =
+            (sb ? unsigned(shoulder_back) : 0u) | (eb ? unsigned(elbow_down) : 0u) | (wb ? unsigned(wrist_flip) : 0u);
         f(make_solution(arm, raw, q_reference, bits, a.wrist_singular));
       }
     }
@@ -289,7 +290,7 @@ bool for_each_branch(const Chain<Scalar, 6>& arm, const Geometry<Scalar>& g, con
 /// - Eq: 5-6 solved in closed form for the slave (the paper solves them numerically).
 template <typename Scalar>
 PowerCubeIkResult<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target,
-                                        const Vector6<Scalar>& q_reference = Vector6<Scalar>::Zero()) noexcept {
+                                           const Vector6<Scalar>& q_reference = Vector6<Scalar>::Zero()) noexcept {
   PowerCubeIkResult<Scalar> out;
   detail_pc::Geometry<Scalar> g;
   const Status st = detail_pc::prepare(arm, target, q_reference, g);
@@ -299,7 +300,8 @@ PowerCubeIkResult<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Po
   }
   int n = 0;
   const bool any_wrist_singular = detail_pc::for_each_branch(
-      arm, g, q_reference, [&](const PowerCubeIkSolution<Scalar>& sol) { out.solutions[static_cast<std::size_t>(n++)] = sol; });
+      arm, g, q_reference,
+      [&](const PowerCubeIkSolution<Scalar>& sol) { out.solutions[static_cast<std::size_t>(n++)] = sol; });
   out.count = g.reachable ? n : 0;
   if (!g.reachable)
     out.status = Status::unreachable;
@@ -316,8 +318,8 @@ PowerCubeIkResult<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Po
 /// outside the limits or another branch could be nearer (a bound on their distance decides). status: ok; singular
 /// (the returned solution is at a wrist, shoulder or elbow singularity, free joint from q_reference: usable with
 /// care, ok() is false); joint_limit (solutions exist, none within limits; q = the
-/// nearest anyway, res.limits flags the joints outside); unreachable (q = nearest stretched/folded configuration, finite);
-/// non_finite_input / invalid_input (q = q_reference if finite, else 0; invalid_input also for a q_reference
+/// nearest anyway, res.limits flags the joints outside); unreachable (q = nearest stretched/folded configuration,
+/// finite); non_finite_input / invalid_input (q = q_reference if finite, else 0; invalid_input also for a q_reference
 /// beyond the bound of powercube_ik_all). Whenever the status is ok, FK(q) matches the target to rounding.
 /// - Contract: as powercube_ik_all (frames, preconditions).
 /// - Units: m, rad.
@@ -345,19 +347,19 @@ IkResult<Scalar, 6> powercube_ik_nearest(const Chain<Scalar, 6>& arm, const Pose
   bool found = false;
   if (g.reachable && !g.shoulder_singular && !g.elbow_singular) {
     using detail_pc::wrap_pi;
-    const int sb = wrap_pi(q_reference(0) - g.q1_front) * wrap_pi(q_reference(0) - g.q1_front) >
-                           wrap_pi(q_reference(0) - g.q1_front - pi<Scalar>) *
-                               wrap_pi(q_reference(0) - g.q1_front - pi<Scalar>)
-                       ? 1
-                       : 0;
+    const int sb =
+        wrap_pi(q_reference(0) - g.q1_front) * wrap_pi(q_reference(0) - g.q1_front) >
+                wrap_pi(q_reference(0) - g.q1_front - pi<Scalar>) * wrap_pi(q_reference(0) - g.q1_front - pi<Scalar>)
+            ? 1
+            : 0;
     const int eb = sin(q_reference(2)) < Scalar(0) ? 1 : 0;
     const detail_pc::ArmBranch<Scalar> a = detail_pc::arm_branch(g, sb, eb);
     if (!a.wrist_singular) {
       const int wb = sin(q_reference(4)) < Scalar(0) ? 1 : 0;
       Scalar raw[6] = {a.q1, a.q2, a.q3, Scalar(0), Scalar(0), Scalar(0)};
       detail_pc::wrist_angles(a, wb, q_reference, raw[3], raw[4], raw[5]);
-      const unsigned bits = (sb ? unsigned(shoulder_back) : 0u) | (eb ? unsigned(elbow_down) : 0u) |
-                            (wb ? unsigned(wrist_flip) : 0u);
+      const unsigned bits =
+          (sb ? unsigned(shoulder_back) : 0u) | (eb ? unsigned(elbow_down) : 0u) | (wb ? unsigned(wrist_flip) : 0u);
       const PowerCubeIkSolution<Scalar> s = detail_pc::make_solution(arm, raw, q_reference, bits, false);
       if (s.within_limits) {
         auto sq = [](Scalar x) { return x * x; };
