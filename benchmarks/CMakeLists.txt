@@ -24,12 +24,21 @@ if(COOPKIN_SANITIZE)
   # full test run's clang build), in the configuration without KDL (bench_coopkin_native_only's, which the default
   # build does not compile); -fsyntax-only: no object file (so it runs again on every build), nothing instrumented
   # (107 CPU s of clang saved against building bench_coopkin here).
+  # The shared instances' extern declarations spare the instantiation of the solves they hold (nothing is linked).
   add_library(bench_coopkin_syntax OBJECT bench_coopkin.cpp)
   target_link_libraries(bench_coopkin_syntax PRIVATE coopkin::coopkin coopkin_warnings benchmark::benchmark)
+  target_compile_definitions(bench_coopkin_syntax PRIVATE COOPKIN_EXTERN_INSTANCES)
   target_compile_options(bench_coopkin_syntax PRIVATE -fsyntax-only)
   return()
 endif()
 coopkin_bench(bench_coopkin ON -O2)
+# The test runs (scripts/test) link bench_coopkin against the shared instances: its checks against KDL and the smoke
+# run measure nothing, and header-only it was the largest file of the gcc build (394 CPU s against about 60).
+# Measurements (benchmarks/compare, benchmarks/count) keep it header-only, the solves inlined as a user's build does.
+option(COOPKIN_BENCH_SHARED_INSTANCES "bench_coopkin links coopkin::instances (test runs; not for measurements)" OFF)
+if(COOPKIN_BENCH_SHARED_INSTANCES AND TARGET coopkin::instances)
+  target_link_libraries(bench_coopkin PRIVATE coopkin::instances)
+endif()
 # GCC 12 reports false -Wmaybe-uninitialized and -Wuninitialized inside its own avx512fintrin.h when Eigen's AVX-512
 # kernels are inlined at -march=native (the undefined pass-through vector of _mm512_extractf64x4_pd, GCC PR 105593),
 # and a false -Warray-bounds on an unaligned 512-bit load of a 3-vector there:
@@ -50,6 +59,7 @@ set_target_properties(bench_coopkin_native bench_coopkin_native_only bench_coopk
 if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
   add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)
   add_test(NAME bench_smoke COMMAND bench_coopkin --benchmark_min_time=0.001 --benchmark_filter=double)
+  set_tests_properties(bench_check_vs_kdl bench_smoke PROPERTIES LABELS reference)  # against KDL, same binary
 endif()
 
 # The C++ side of benchmarks/python/bench_python.py (the same slave_rates job as the Python module's, same flags).

@@ -48,6 +48,12 @@ coopkin_example(bolt_nut bolt_nut/main.cpp)
 target_include_directories(bolt_nut PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 coopkin_viewer_page(bolt_nut)
 
+# Every example's test is labelled example (tests/CMakeLists.txt, COOPKIN_TEST_LABELS).
+get_property(_example_tests DIRECTORY PROPERTY TESTS)
+if(_example_tests)
+  set_tests_properties(${_example_tests} PROPERTIES LABELS example)
+endif()
+
 if(NOT COOPKIN_SANITIZE)  # the firmware has its own toolchain; a sanitized host build has nothing to add to it
   add_subdirectory(firmware)
 endif()

@@ -1,5 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# Sanitized builds run a smaller sample in the tests whose cost is their sample size (tests/support.hpp, kSanitized;
+# docs/testing.md, "Sanitized builds"): the plain builds run the whole sample.
+if(COOPKIN_SANITIZE)
+  add_compile_definitions(COOPKIN_SANITIZED=1)
+endif()
 
 # The precompiled instances (coopkin::instances, include/coopkin/detail/instances.hpp): a test target compiled with
 # the library's usual flags links them, and the headers declare those solves extern there, so they are compiled
@@ -14,11 +19,33 @@ endfunction()
 
 # Targets whose flags change the solves' code build their own (EIGEN_RUNTIME_NO_MALLOC, -UNDEBUG).
 set(_own_instances test_no_malloc test_adversarial)
+# The labels of the suite (docs/testing.md, "Labels"): unit (one header or concept, the inner loop: ctest -L unit),
+# reference (against KDL, PyKDL or the C++ library from Python), property (randomized, adversarial, fuzzed),
+# example (the examples, adapters, firmware and viewer), slow (over 5 s). Every test carries at least one: the
+# configure fails on a test without.
+set(COOPKIN_TEST_LABELS unit reference property example slow)
+# The programs of the unit-labelled tests, and the header check: `cmake --build <dir> --target coopkin_unit_tests`
+# then `ctest --test-dir <dir> -L unit` (what scripts/test --quick runs).
+add_custom_target(coopkin_unit_tests)
+# coopkin_test(<name> <sources>... [LABELS <label>...]): a GoogleTest program, its tests discovered with the labels
+# (default unit).
 function(coopkin_test name)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(T "" "" "LABELS" ${ARGN})
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
+  foreach(l ${T_LABELS})
+    if(NOT l IN_LIST COOPKIN_TEST_LABELS)
+      message(FATAL_ERROR "coopkin_test(${name}): label '${l}' is not one of ${COOPKIN_TEST_LABELS}")
+    endif()
+  endforeach()
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  if("unit" IN_LIST T_LABELS)
+    add_dependencies(coopkin_unit_tests ${name})
+  endif()
   target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
   if(NOT name IN_LIST _own_instances)  # every GoogleTest target takes the shared instances, but these two
     coopkin_shared_instances(${name})
   endif()
@@ -27,9 +54,6 @@ endfunction()
 coopkin_test(test_kinematics test_kinematics.cpp)
 coopkin_test(test_cooperation test_cooperation.cpp)
 coopkin_test(test_ik test_ik.cpp)
-if(COOPKIN_SANITIZE)  # the corpus acceptance test solves 200 targets per robot there, 1000 in the plain builds
-  target_compile_definitions(test_ik PRIVATE COOPKIN_SANITIZED=1)
-endif()
 coopkin_test(test_rates test_rates.cpp)
 coopkin_test(test_time_scaling test_time_scaling.cpp)
 coopkin_test(test_redundancy test_redundancy.cpp)
@@ -41,9 +65,21 @@ coopkin_test(test_replay test_replay.cpp)
 # GCC 12 at -O3 reports a false -Wmaybe-uninitialized on PowerCubeIkResult's branch table when test_rates inlines
 # powercube_ik_all into a loop (header-only builds): every element is value-initialised, then written per branch.
 target_compile_options(test_rates PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
-coopkin_test(test_no_malloc test_no_malloc.cpp)
-# The allocation guard only asserts when asserts are on: keep them on for this binary in every build type.
-target_compile_options(test_no_malloc PRIVATE -UNDEBUG)
+# Eigen's allocation guard (EIGEN_RUNTIME_NO_MALLOC) compiled into every solve of this binary: it builds its own
+# instances and is the suite's largest file (322 CPU s of gcc, 200 s of clang with ASan). The unsanitized builds run
+# it; under ASan it would check the same allocations again, and the memory of the paths it runs is checked there by
+# test_saturation, test_solvers and test_dual_task.
+if(COOPKIN_SANITIZE)
+  set(_no_malloc_default OFF)
+else()
+  set(_no_malloc_default ON)
+endif()
+option(COOPKIN_TEST_NO_MALLOC "Build test_no_malloc (default: in the unsanitized builds)" ${_no_malloc_default})
+if(COOPKIN_TEST_NO_MALLOC)
+  coopkin_test(test_no_malloc test_no_malloc.cpp)
+  # The allocation guard only asserts when asserts are on: keep them on for this binary in every build type.
+  target_compile_options(test_no_malloc PRIVATE -UNDEBUG)
+endif()
 
 if(NOT COOPKIN_SANITIZE)  # compile-time properties: the unsanitized builds check them
   add_executable(no_exceptions no_exceptions.cpp)
@@ -132,7 +168,7 @@ if(COOPKIN_SANITIZE)
     set_tests_properties(sanitizer_selfcheck_${mode} PROPERTIES WILL_FAIL TRUE)
   endforeach()
 endif()
-coopkin_test(test_adversarial test_adversarial.cpp)
+coopkin_test(test_adversarial test_adversarial.cpp LABELS property)
 # Asserts on (eigen_assert, COOPKIN_ASSERT) in every build type: adversarial input must not trip one either.
 target_compile_options(test_adversarial PRIVATE -UNDEBUG)
 # Randomized property suite (10^6 cases by default; COOPKIN_PROPERTY_COUNT / _SEED or --count / --seed override).
@@ -150,15 +186,19 @@ target_link_libraries(doc_contracts PRIVATE coopkin_warnings)
 target_compile_features(doc_contracts PRIVATE cxx_std_17)
 add_test(NAME doc_contracts COMMAND doc_contracts ${PROJECT_SOURCE_DIR}/include/coopkin)
 coopkin_test(test_workspace test_workspace.cpp)
-coopkin_test(test_adjustment test_adjustment.cpp)
-coopkin_test(test_adapters test_adapters.cpp)
+coopkin_test(test_pose_error test_pose_error.cpp)
+coopkin_test(test_rmrc test_rmrc.cpp)
+coopkin_test(test_screw test_screw.cpp)
+coopkin_test(test_alignment test_alignment.cpp)
+coopkin_test(test_feedback test_feedback.cpp)
+coopkin_test(test_adapters test_adapters.cpp LABELS example)
 target_include_directories(test_adapters PRIVATE ${PROJECT_SOURCE_DIR}/examples/adapters)
 if(COOPKIN_BUILD_EXAMPLES AND COOPKIN_HAVE_URDF)
   # TinyXML comes with urdfdom (Debian's liburdfdom-dev depends on libtinyxml-dev).
   find_path(TINYXML_INCLUDE_DIR tinyxml.h)
   find_library(TINYXML_LIBRARY tinyxml)
   if(TINYXML_INCLUDE_DIR AND TINYXML_LIBRARY)
-    coopkin_test(test_bolt_nut test_bolt_nut.cpp)
+    coopkin_test(test_bolt_nut test_bolt_nut.cpp LABELS example slow)
     target_include_directories(test_bolt_nut PRIVATE ${TINYXML_INCLUDE_DIR})
     target_link_libraries(test_bolt_nut PRIVATE ${TINYXML_LIBRARY})
     target_compile_definitions(test_bolt_nut PRIVATE BOLT_NUT_EXE="$<TARGET_FILE:bolt_nut>")
@@ -174,7 +214,7 @@ if(NOT COOPKIN_SANITIZE)  # it interposes malloc/new, as the sanitizers' runtime
   add_test(NAME alloc_count COMMAND test_alloc_count)
 endif()
 if(COOPKIN_FIRMWARE_ELF)
-  coopkin_test(test_firmware test_firmware.cpp)
+  coopkin_test(test_firmware test_firmware.cpp LABELS example)
   target_include_directories(test_firmware PRIVATE ${PROJECT_SOURCE_DIR}/examples/firmware)
   target_compile_definitions(test_firmware PRIVATE COOPKIN_FIRMWARE_ELF="${COOPKIN_FIRMWARE_ELF}"
     COOPKIN_QEMU_ARM="${COOPKIN_QEMU_ARM}" COOPKIN_ARM_NM="${COOPKIN_ARM_NM}" COOPKIN_ARM_SIZE="${COOPKIN_ARM_SIZE}")
@@ -195,7 +235,7 @@ if(VALGRIND AND NOT COOPKIN_SANITIZE)
   set_tests_properties(valgrind_selfcheck PROPERTIES WILL_FAIL TRUE)
 endif()
 
-# ---- Robot corpus against Orocos KDL + kdl_parser (issue 11 section 1) ---------------------------------------------
+# ---- Robot corpus against Orocos KDL + kdl_parser ---------------------------------------------
 # Test-only dependencies (Debian liborocos-kdl-dev, libkdl-parser-dev). kdl_parser is found by find_path /
 # find_library: its CMake config pulls in ROS packages.
 if(COOPKIN_HAVE_URDF)
@@ -203,7 +243,7 @@ if(COOPKIN_HAVE_URDF)
   find_path(KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp)
   find_library(KDL_PARSER_LIBRARY kdl_parser)
   if(orocos_kdl_FOUND AND KDL_PARSER_INCLUDE_DIR AND KDL_PARSER_LIBRARY)
-    coopkin_test(test_reference_kdl test_reference_kdl.cpp)
+    coopkin_test(test_reference_kdl test_reference_kdl.cpp LABELS reference)
     target_include_directories(test_reference_kdl SYSTEM PRIVATE ${KDL_PARSER_INCLUDE_DIR} ${orocos_kdl_INCLUDE_DIRS})
     target_link_libraries(test_reference_kdl PRIVATE coopkin::urdf ${KDL_PARSER_LIBRARY} ${orocos_kdl_LIBRARIES})
     target_compile_definitions(test_reference_kdl PRIVATE COOPKIN_ROBOTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/robots"
@@ -213,8 +253,6 @@ if(COOPKIN_HAVE_URDF)
   endif()
 endif()
 
-# ---- Hostile review of issue 11 (branch review): probes against independent references ------------------------------
-coopkin_test(test_review test_review.cpp)
 
 # The other programs compiled with the library's usual flags take the shared instances too (coopkin_test's do;
 # test_no_malloc, test_adversarial, no_exceptions and the fuzzers do not: their flags change the solves' code).
@@ -224,7 +262,7 @@ foreach(_t test_property test_alloc_count)
   endif()
 endforeach()
 
-# Every ```cpp block of README.md and docs/ compiles as printed; one with a main() also links and runs (issue 14).
+# Every ```cpp block of README.md and docs/ compiles as printed; one with a main() also links and runs.
 # (Not in sanitized builds: the snippets are compiled uninstrumented there too.)
 get_target_property(_eigen_include Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
 if(NOT COOPKIN_SANITIZE)
@@ -334,3 +372,31 @@ if(TARGET test_kinematics AND COOPKIN_TEST_SHARED_INSTANCES)
     endif()
   endforeach()
 endif()
+
+# The labels of the tests added here with add_test (the GoogleTest programs label theirs above).
+foreach(_t no_exceptions header_standalone doc_contracts test_alloc_count sanitizer_selfcheck)
+  if(TARGET ${_t})
+    add_dependencies(coopkin_unit_tests ${_t})
+  endif()
+endforeach()
+get_property(_plain_tests DIRECTORY PROPERTY TESTS)
+foreach(_t ${_plain_tests})
+  if(_t MATCHES "^(no_exceptions|doc_contracts|alloc_count|sanitizer_selfcheck_.*|valgrind_selfcheck)$")
+    set(_l unit)
+  elseif(_t MATCHES "^fuzz_.*_regressions$")
+    set(_l property)
+  elseif(_t MATCHES "^(property|fuzz_.*)$")
+    set(_l property slow)
+  elseif(_t MATCHES "^valgrind_")
+    set(_l example slow)
+  elseif(_t STREQUAL "doc_snippets" OR _t STREQUAL "viewer_browser")
+    set(_l example slow)
+  elseif(_t STREQUAL "python_tests")
+    set(_l reference)
+  elseif(_t MATCHES "^(python_examples|viewer_fixture.*|coopkin_view_.*)$")
+    set(_l example)
+  else()
+    message(FATAL_ERROR "tests/CMakeLists.txt: test '${_t}' has no label (one of ${COOPKIN_TEST_LABELS})")
+  endif()
+  set_tests_properties(${_t} PROPERTIES LABELS "${_l}")
+endforeach()

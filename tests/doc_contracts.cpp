@@ -67,14 +67,15 @@ int main(int argc, char** argv) {
         continue;
       }
       std::smatch m;
-      if (depth_detail == 0 && std::regex_search(line, m, function_line) && (line.find(';') == std::string::npos || !doc.empty()) &&
-          line.rfind("  ", 0) != 0 && line.rfind("#", 0) != 0 && line.find("operator") == std::string::npos)
-      {
+      if (depth_detail == 0 && std::regex_search(line, m, function_line) &&
+          (line.find(';') == std::string::npos || !doc.empty()) && line.rfind("  ", 0) != 0 &&
+          line.rfind("#", 0) != 0 && line.find("operator") == std::string::npos) {
         // An undocumented out-of-line definition of a function documented at its declaration in the same header
         // (urdf.hpp's entry points, declared once and defined below) is that function, not a new entry.
-        const bool defines_declared = doc.empty() && std::any_of(entries.begin(), entries.end(), [&](const Entry& x) {
-          return x.file == h.filename().string() && x.name == m[1].str() && !x.doc.empty();
-        });
+        const bool defines_declared =
+            doc.empty() && std::any_of(entries.begin(), entries.end(), [&](const Entry& x) {
+              return x.file == h.filename().string() && x.name == m[1].str() && !x.doc.empty();
+            });
         if (!defines_declared) entries.push_back({h.filename().string(), m[1].str(), doc, lineno});
       }
       doc.clear();

@@ -90,9 +90,8 @@ Chain<S, 6> ur5e() {
   typename Chain<S, 6>::Joints j{};
   Pose<S> origin = Pose<S>::Identity();  // joint 1 sits at the base frame (DH frame 0)
   for (int i = 0; i < 6; ++i) {
-    j[static_cast<std::size_t>(i)] =
-        Joint<S>::revolute(origin, axis<S>(0, 0, 1), limits<S>(-2 * 3.141592653589793, 2 * 3.141592653589793,
-                                                                3.141592653589793));
+    j[static_cast<std::size_t>(i)] = Joint<S>::revolute(
+        origin, axis<S>(0, 0, 1), limits<S>(-2 * 3.141592653589793, 2 * 3.141592653589793, 3.141592653589793));
     origin = dh_standard<S>(d[i], a[i], alpha[i]);
   }
   return Chain<S, 6>(j, origin);  // the last DH link is the flange
@@ -111,8 +110,8 @@ Chain<S, 7> iiwa14() {
                        axis<S>(0, 0, 1), axis<S>(0, 1, 0), axis<S>(0, 0, 1)};
   typename Chain<S, 7>::Joints j{};
   for (int i = 0; i < 7; ++i)
-    j[static_cast<std::size_t>(i)] = Joint<S>::revolute(xyz_rpy<S>(0, 0, z[i]), ax[i],
-                                                        limits<S>(-lim[i] * deg, lim[i] * deg, speed[i] * deg));
+    j[static_cast<std::size_t>(i)] =
+        Joint<S>::revolute(xyz_rpy<S>(0, 0, z[i]), ax[i], limits<S>(-lim[i] * deg, lim[i] * deg, speed[i] * deg));
   return Chain<S, 7>(j, xyz_rpy<S>(0, 0, 0.126));
 }
 
@@ -132,9 +131,9 @@ Chain<S, 7> panda() {
   for (int i = 0; i < 7; ++i)
     j[static_cast<std::size_t>(i)] = Joint<S>::revolute(dh_modified<S>(a[i], alpha[i], d[i]), axis<S>(0, 0, 1),
                                                         limits<S>(qmin[i], qmax[i], speed[i], accel[i]));
-  Pose<S> tool = dh_modified<S>(a[7], alpha[7], d[7]);  // flange
+  Pose<S> tool = dh_modified<S>(a[7], alpha[7], d[7]);             // flange
   tool.rotate(Eigen::AngleAxis<S>(-pi<S>() / 4, V3<S>::UnitZ()));  // hand
-  tool.translate(V3<S>(S(0), S(0), S(0.1034)));  // TCP
+  tool.translate(V3<S>(S(0), S(0), S(0.1034)));                    // TCP
   return Chain<S, 7>(j, tool);
 }
 

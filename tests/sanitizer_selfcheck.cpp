@@ -14,8 +14,12 @@ int counter = 0;  // written by two threads without synchronisation
 int main(int argc, char** argv) {
   const char* mode = argc > 1 ? argv[1] : "";
   if (std::strcmp(mode, "race") == 0) {
-    std::thread a([] { for (int i = 0; i < 1000; ++i) ++counter; });
-    std::thread b([] { for (int i = 0; i < 1000; ++i) ++counter; });
+    std::thread a([] {
+      for (int i = 0; i < 1000; ++i) ++counter;
+    });
+    std::thread b([] {
+      for (int i = 0; i < 1000; ++i) ++counter;
+    });
     a.join();
     b.join();
     std::printf("counter = %d\n", counter);

@@ -17,6 +17,15 @@
 namespace coopkin {
 namespace test {
 
+/// True in the sanitized builds (COOPKIN_SANITIZE defines COOPKIN_SANITIZED): there, ASan + UBSan at -O1 run 10-30x
+/// slower, and the tests whose cost is the size of their sample run a smaller sample of the same checks; the plain
+/// builds run the whole sample (docs/testing.md, "Sanitized builds").
+#ifdef COOPKIN_SANITIZED
+inline constexpr bool kSanitized = true;
+#else
+inline constexpr bool kSanitized = false;
+#endif
+
 /// Names typed tests by scalar ("Suite/double", "Suite/float").
 struct ScalarName {
   template <typename T>
@@ -36,13 +45,13 @@ template <typename S>
 struct Tol;
 template <>
 struct Tol<double> {
-  static constexpr double fd_step = 1e-6;      // central differences of FK
-  static constexpr double jacobian = 1e-7;     // |J - J_fd| relative to max(1, |J|)
-  static constexpr double fk_exact = 1e-12;    // two exact formulations of the same FK
-  static constexpr double traj_step = 1e-2;    // 5-point stencil step along trajectories [s]
+  static constexpr double fd_step = 1e-6;            // central differences of FK
+  static constexpr double jacobian = 1e-7;           // |J - J_fd| relative to max(1, |J|)
+  static constexpr double fk_exact = 1e-12;          // two exact formulations of the same FK
+  static constexpr double traj_step = 1e-2;          // 5-point stencil step along trajectories [s]
   static constexpr double traj_velocity = 1e-6;      // relative, slave velocity vs IK finite differences
   static constexpr double traj_acceleration = 1e-4;  // relative, slave acceleration vs IK finite differences
-  static constexpr double residual = 1e-10;    // closed-chain residual after IK
+  static constexpr double residual = 1e-10;          // closed-chain residual after IK
 };
 template <>
 struct Tol<float> {
@@ -161,6 +170,23 @@ template <typename DA, typename DB>
 double rel_err(const Eigen::MatrixBase<DA>& a, const Eigen::MatrixBase<DB>& b) {
   const double scale = std::max(1.0, double(b.cwiseAbs().maxCoeff()));
   return double((a - b).cwiseAbs().maxCoeff()) / scale;
+}
+
+/// The paper's bolt pose for the PowerCube master, and a pose moved by dist along a fixed unit direction and turned
+/// by angle about a fixed unit axis (the adjustment layer's tests start from it).
+template <typename S>
+Eigen::Matrix<S, 6, 1> bolt_pose_q() {
+  Eigen::Matrix<S, 6, 1> q;  // master tool at (0.10, 0.40, 0.45) m, tool z along +y
+  q << S(-0.613556), S(1.82229), S(-1.12872), S(0.833694), S(-0.890901), S(-0.605725);
+  return q;
+}
+
+template <typename S>
+Pose<S> perturbed(const Pose<S>& T, S dist, S angle) {
+  Pose<S> D = T;
+  D.translation() += dist * Vec3<S>(S(0.6), S(-0.48), S(0.64));  // unit direction
+  D.linear() = Eigen::AngleAxis<S>(angle, Vec3<S>(S(0.36), S(0.48), S(0.8))) * T.linear();
+  return D;
 }
 
 }  // namespace test

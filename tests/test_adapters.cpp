@@ -181,7 +181,7 @@ TEST(PowerCubeProtocol, SimulatedModuleAnswersAsTheTableSays) {
   EXPECT_FALSE(bus.receive(f, 0));
 }
 
-// Issue 11 section 3: encode_command(32, halt) built 0x0E0 + 32 = 0x100, the broadcast id, and halted every module.
+// Regression: encode_command(32, halt) built 0x0E0 + 32 = 0x100, the broadcast id, and halted every module.
 TEST(PowerCubeProtocol, EncodeCommandToModule32IsRefusedNotTheBroadcastHalt) {
   const pc::Encoded e = pc::encode_command(32, pc::Command::halt);
   EXPECT_FALSE(e.ok());
@@ -234,7 +234,7 @@ TEST(PowerCubeProtocol, EncodersNeverBuildATruncatedCommand) {
   }
 }
 
-// Issue 11 section 3: reply_module computed int(id) - 0xA0, signed overflow (UB) for ids 0x80000000-0x8000009F
+// Regression: reply_module computed int(id) - 0xA0, signed overflow (UB) for ids 0x80000000-0x8000009F
 // (SocketCAN's extended-frame flag set). Found by UBSan; the answer must be 0 for every id with a flag bit.
 TEST(PowerCubeProtocol, ReplyModuleOfExtendedFlagIdsIsZeroWithoutSignedOverflow) {
   pc::CanFrame f;
@@ -243,8 +243,8 @@ TEST(PowerCubeProtocol, ReplyModuleOfExtendedFlagIdsIsZeroWithoutSignedOverflow)
     f.id = id;
     EXPECT_EQ(pc::reply_module(f), 0) << std::hex << id;
   }
-  for (const std::uint32_t id : {0x20000000u | 0x0A1u, 0x40000000u | 0x0A1u, 0xFFFFFFFFu, 0x7FFFFFFFu, 0x0A0u, 0x0C0u,
-                                 0x09Fu, 0u}) {
+  for (const std::uint32_t id :
+       {0x20000000u | 0x0A1u, 0x40000000u | 0x0A1u, 0xFFFFFFFFu, 0x7FFFFFFFu, 0x0A0u, 0x0C0u, 0x09Fu, 0u}) {
     f.id = id;
     EXPECT_EQ(pc::reply_module(f), 0) << std::hex << id;
   }
@@ -254,7 +254,7 @@ TEST(PowerCubeProtocol, ReplyModuleOfExtendedFlagIdsIsZeroWithoutSignedOverflow)
   }
 }
 
-// Issue 11 section 3: a truncated FSTEP (dlc 6-7, no time) ran as a full-speed FRAMP. A frame shorter than its
+// Regression: a truncated FSTEP (dlc 6-7, no time) ran as a full-speed FRAMP. A frame shorter than its
 // command needs is refused (no reply, no effect) and counted.
 TEST(PowerCubeProtocol, SimulatedModuleRejectsTruncatedFstepInsteadOfRampingAtFullSpeed) {
   pc::SimulatedBus bus;
@@ -338,7 +338,7 @@ TEST(Optotrak, BadFloatMapsToMissing) {
   EXPECT_TRUE(ot::ndi_coordinate_valid(-2.9e28f));
 }
 
-// Issue 11 section 3: latest(1.7e9) or latest(NaN) cast a float beyond uint32 (UB) to the frame number. Now: no
+// Regression: latest(1.7e9) or latest(NaN) cast a float beyond uint32 (UB) to the frame number. Now: no
 // frame (false, `out` untouched) for a time that is not finite or beyond the 32-bit frame counter.
 TEST(Optotrak, LatestOfHugeOrNanTimeHasNoFrameInsteadOfUndefinedCast) {
   ot::SimulatorOptions o;  // 100 Hz, 10 ms latency
@@ -409,7 +409,8 @@ TEST(Optotrak, SimulatorNoiseLatencyDropoutsAndCameraFrame) {
   EXPECT_NEAR(missing / 1000.0, 0.3, 0.05);
 }
 
-// ---- the PowerCube arm driver over CanBus ----------------------------------------------------------------------------
+// ---- the PowerCube arm driver over CanBus
+// ----------------------------------------------------------------------------
 
 pc::SimulatedBus bus_with_modules(int first, int n, float pos = 0.1f) {
   pc::SimulatedBus bus;

@@ -152,12 +152,18 @@ class Adversarial : public ::testing::Test {
     for (S v : Bad<S>::malformed()) {
       for (int f = 0; f < 12; ++f) {
         Grasp<S> g = grasp;
-        if (f < 3) g.r(f) = v;
-        else if (f < 6) g.r_dot(f - 3) = v;
-        else if (f < 9) g.r_ddot(f - 6) = v;
-        else if (f == 9) g.theta = v;
-        else if (f == 10) g.theta_dot = v;
-        else g.theta_ddot = v;
+        if (f < 3)
+          g.r(f) = v;
+        else if (f < 6)
+          g.r_dot(f - 3) = v;
+        else if (f < 9)
+          g.r_ddot(f - 6) = v;
+        else if (f == 9)
+          g.theta = v;
+        else if (f == 10)
+          g.theta_dot = v;
+        else
+          g.theta_ddot = v;
         out.push_back(g);
       }
     }
@@ -170,8 +176,8 @@ class Adversarial : public ::testing::Test {
 };
 TYPED_TEST_SUITE(Adversarial, Scalars, ScalarName);
 
-#define EXPECT_REFUSED(result, what)                                                              \
-  do {                                                                                            \
+#define EXPECT_REFUSED(result, what)                                                            \
+  do {                                                                                          \
     EXPECT_FALSE(usable((result).status)) << what << ": status " << to_string((result).status); \
   } while (0)
 
@@ -186,7 +192,9 @@ TYPED_TEST(Adversarial, SlaveVelocity) {
   };
   auto& t = *this;
   const auto v = [&](const auto& p, const auto& a, const auto& b, const auto& c, const Grasp<S>& g,
-                     const CooperationOptions<S>& o = {}) { return slave_velocity(p, ArmState(a, b), ArmState(c), g, o); };
+                     const CooperationOptions<S>& o = {}) {
+    return slave_velocity(p, ArmState(a, b), ArmState(c), g, o);
+  };
   for (const auto& p : t.malformed_pairs()) {
     const auto r = v(p, t.qm, t.qmd, t.qs, t.grasp);
     check(r, true, "malformed pair");
@@ -196,8 +204,9 @@ TYPED_TEST(Adversarial, SlaveVelocity) {
   for (int which = 0; which < 3; ++which) {
     const auto base = which == 0 ? t.qm : which == 1 ? t.qmd : t.qs;
     auto call = [&](const typename TestFixture::V6& x) {
-      return which == 0 ? v(t.pair, x, t.qmd, t.qs, t.grasp)
-                        : which == 1 ? v(t.pair, t.qm, x, t.qs, t.grasp) : v(t.pair, t.qm, t.qmd, x, t.grasp);
+      return which == 0   ? v(t.pair, x, t.qmd, t.qs, t.grasp)
+             : which == 1 ? v(t.pair, t.qm, x, t.qs, t.grasp)
+                          : v(t.pair, t.qm, t.qmd, x, t.grasp);
     };
     perturb_joint_input<S>(base, call, check);
   }
@@ -352,9 +361,11 @@ TYPED_TEST(Adversarial, InverseKinematicsAndSlavePosition) {
     check(r, true, "malformed pair");
     EXPECT_EQ(r.status, Status::invalid_input);
   }
-  for (const auto& g : t.malformed_grasps()) check(slave_position(t.pair, ArmState(t.qm), ArmState(seed), g), true, "grasp");
-  for_each_perturbation(t.qm, Bad<S>::malformed(),
-                        [&](const auto& x, int, S) { check(slave_position(t.pair, ArmState(x), ArmState(seed), t.grasp), true, "qm"); });
+  for (const auto& g : t.malformed_grasps())
+    check(slave_position(t.pair, ArmState(t.qm), ArmState(seed), g), true, "grasp");
+  for_each_perturbation(t.qm, Bad<S>::malformed(), [&](const auto& x, int, S) {
+    check(slave_position(t.pair, ArmState(x), ArmState(seed), t.grasp), true, "qm");
+  });
   Grasp<S> far = t.grasp;
   far.r = Vec3<S>(0, S(1e6), 0);
   const auto r = slave_position(t.pair, ArmState(t.qm), ArmState(seed), far);
@@ -422,9 +433,12 @@ TYPED_TEST(Adversarial, RmrcStepAndLoop) {
     if (must_refuse) EXPECT_REFUSED(r, what);
   };
   for (const auto& bad_arm : malformed_arms<S>()) check(rmrc_step(bad_arm, t.qs, e), true, "malformed arm");
-  for_each_perturbation(t.qs, Bad<S>::malformed(), [&](const auto& x, int, S) { check(rmrc_step(arm, x, e), true, "q"); });
-  for_each_perturbation(e, Bad<S>::malformed(), [&](const auto& x, int, S) { check(rmrc_step(arm, t.qs, x), true, "e"); });
-  for_each_perturbation(t.qs, Bad<S>::extreme(), [&](const auto& x, int, S) { check(rmrc_step(arm, x, e), false, "q"); });
+  for_each_perturbation(t.qs, Bad<S>::malformed(),
+                        [&](const auto& x, int, S) { check(rmrc_step(arm, x, e), true, "q"); });
+  for_each_perturbation(e, Bad<S>::malformed(),
+                        [&](const auto& x, int, S) { check(rmrc_step(arm, t.qs, x), true, "e"); });
+  for_each_perturbation(t.qs, Bad<S>::extreme(),
+                        [&](const auto& x, int, S) { check(rmrc_step(arm, x, e), false, "q"); });
   for_each_perturbation(e, Bad<S>::extreme(), [&](const auto& x, int, S) {
     const auto r = rmrc_step(arm, t.qs, x);
     check(r, false, "extreme error");
@@ -457,10 +471,16 @@ TYPED_TEST(Adversarial, RmrcStepAndLoop) {
   for (int i = 0; i < huge.count; ++i) EXPECT_TRUE(std::isfinite(huge.history[std::size_t(i)].position_error));
   RmrcLoopOptions<S> lo;
   lo.max_iterations = -1;
-  EXPECT_EQ(rmrc_loop(arm, t.qs, [&](const V6&) { return e; }, lo).status, Status::invalid_input);
+  EXPECT_EQ(rmrc_loop(
+                arm, t.qs, [&](const V6&) { return e; }, lo)
+                .status,
+            Status::invalid_input);
   lo.max_iterations = 5;
   lo.position_tolerance = Bad<S>::nan();
-  EXPECT_EQ(rmrc_loop(arm, t.qs, [&](const V6&) { return e; }, lo).status, Status::invalid_input);
+  EXPECT_EQ(rmrc_loop(
+                arm, t.qs, [&](const V6&) { return e; }, lo)
+                .status,
+            Status::invalid_input);
 }
 
 TYPED_TEST(Adversarial, CouplingAlignmentFeedbackWorkspace) {

@@ -101,8 +101,9 @@ DualInputs<S> dual_inputs(const coopkin::CooperativePair<S, NM, NS>& pair, const
   in.C = Eigen::Quaternion<S>(Eigen::Matrix<S, 3, 3>(T1.linear().transpose() * T2.linear() * turn))
              .normalized()
              .toRotationMatrix();
-  in.command = dual_task_motion(pair, ArmState<S, NM>(qm, Eigen::Matrix<S, NM, 1>::Zero()),
-                                ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), coopkin::test::aligned_options(in.C));
+  in.command =
+      dual_task_motion(pair, ArmState<S, NM>(qm, Eigen::Matrix<S, NM, 1>::Zero()),
+                       ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), coopkin::test::aligned_options(in.C));
   in.command.absolute.twist << S(0.05), S(-0.02), S(0.01), S(0.1), S(0), S(-0.1);
   in.command.relative.twist << S(0.01), S(0), S(-0.01), S(0), S(0.05), S(0);
   in.command.absolute.acceleration << S(0.1), S(0), S(0), S(0), S(-0.2), S(0.1);
@@ -144,12 +145,18 @@ void run() {
   expect_no_alloc<S>("pose_and_jacobian", [&] { sink += pose_and_jacobian(cell.master(), qm).jacobian.sum(); });
   expect_no_alloc<S>("jacobian_dot_times_qdot", [&] { sink += jacobian_dot_times_qdot(cell.master(), qm, qd).sum(); });
   expect_no_alloc<S>("slave_target", [&] { sink += slave_target(cell, ArmState(qm), g).translation().sum(); });
-  expect_no_alloc<S>("constraint_residual", [&] { sink += constraint_residual(cell, ArmState(qm), ArmState(qs), g).sum(); });
-  expect_no_alloc<S>("slave_velocity", [&] { sink += slave_velocity(cell, ArmState(qm, qd), ArmState(qs), g, co).qdot.sum(); });
-  expect_no_alloc<S>("slave_velocity (singular)", [&] { sink += slave_velocity(cell, ArmState(qm, qd), ArmState(qsing), g, co).qdot.sum(); });
-  expect_no_alloc<S>("slave_acceleration", [&] { sink += slave_acceleration(cell, ArmState(qm, qd, qdd), ArmState(qs, qd), g, co).qddot.sum(); });
-  expect_no_alloc<S>("slave_acceleration (singular)",
-                     [&] { sink += slave_acceleration(cell, ArmState(qm, qd, qdd), ArmState(qsing, qd), g, co).qddot.sum(); });
+  expect_no_alloc<S>("constraint_residual",
+                     [&] { sink += constraint_residual(cell, ArmState(qm), ArmState(qs), g).sum(); });
+  expect_no_alloc<S>("slave_velocity",
+                     [&] { sink += slave_velocity(cell, ArmState(qm, qd), ArmState(qs), g, co).qdot.sum(); });
+  expect_no_alloc<S>("slave_velocity (singular)",
+                     [&] { sink += slave_velocity(cell, ArmState(qm, qd), ArmState(qsing), g, co).qdot.sum(); });
+  expect_no_alloc<S>("slave_acceleration", [&] {
+    sink += slave_acceleration(cell, ArmState(qm, qd, qdd), ArmState(qs, qd), g, co).qddot.sum();
+  });
+  expect_no_alloc<S>("slave_acceleration (singular)", [&] {
+    sink += slave_acceleration(cell, ArmState(qm, qd, qdd), ArmState(qsing, qd), g, co).qddot.sum();
+  });
   const ArmState<S, 6> ms(qm, qd, qdd), ss(qs, qd), ssing(qsing, qd);
   expect_no_alloc<S>("slave_rates", [&] { sink += slave_rates(cell, ms, ss, g, co).qddot.sum(); });
   expect_no_alloc<S>("slave_rates (singular)", [&] { sink += slave_rates(cell, ms, ssing, g, co).qddot.sum(); });
@@ -157,9 +164,11 @@ void run() {
     CooperationOptions<S> hold = co;
     hold.hold_limits = true;
     const ArmState<S, 6> fast(qm, Q::Constant(S(4)), Q::Constant(S(2)));
-    expect_no_alloc<S>("slave_rates, hold_limits (task scaled)", [&] { sink += slave_rates(cell, fast, ss, g, hold).qdot.sum(); });
+    expect_no_alloc<S>("slave_rates, hold_limits (task scaled)",
+                       [&] { sink += slave_rates(cell, fast, ss, g, hold).qdot.sum(); });
   }
-  expect_no_alloc<S>("slave_time_scaling", [&] { sink += slave_time_scaling(cell, ms, ArmState(qs), g, S(0.7), co).max_scale; });
+  expect_no_alloc<S>("slave_time_scaling",
+                     [&] { sink += slave_time_scaling(cell, ms, ArmState(qs), g, S(0.7), co).max_scale; });
   expect_no_alloc<S>("slave_time_scaling (singular)",
                      [&] { sink += slave_time_scaling(cell, ms, ArmState(qsing), g, S(0.7), co).qdot_nominal.sum(); });
   expect_no_alloc<S>("powercube_ik_nearest (far reference)",
@@ -171,11 +180,14 @@ void run() {
   never.max_total_iterations = 60;
   expect_no_alloc<S>("inverse_kinematics (restarts)",
                      [&] { sink += inverse_kinematics(cell.slave(), Q::Zero().eval(), T, never).q.sum(); });
-  expect_no_alloc<S>("powercube_ik_nearest", [&] { sink += models::powercube_ik_nearest(cell.slave(), T, qs).q.sum(); });
+  expect_no_alloc<S>("powercube_ik_nearest",
+                     [&] { sink += models::powercube_ik_nearest(cell.slave(), T, qs).q.sum(); });
   expect_no_alloc<S>("powercube_ik_all", [&] { sink += S(models::powercube_ik_all(cell.slave(), T, qs).count); });
   expect_no_alloc<S>("rmrc_step", [&] { sink += rmrc_step(cell.master(), qm, e).dq.sum(); });
   expect_no_alloc<S>("rmrc_loop", [&] {
-    sink += S(rmrc_loop(cell.master(), qm, [&](const Q& q) { return pose_error(forward_kinematics(cell.master(), q), T); }).count);
+    sink += S(rmrc_loop(cell.master(), qm, [&](const Q& q) {
+                return pose_error(forward_kinematics(cell.master(), q), T);
+              }).count);
   });
   expect_no_alloc<S>("screw feed profile", [&] { sink += feed.grasp(S(3)).theta; });
   expect_no_alloc<S>("axis_misalignment", [&] { sink += axis_misalignment(T, T).offset; });
@@ -183,9 +195,9 @@ void run() {
   // The symmetric formulation (dual_task.hpp): the square 6+6 cell and a redundant 6+7 pair (UR5e + iiwa14), with
   // feedback, the joint-limit objective, and singular cases (the cell's wrist-singular slave, a UR5e master with
   // q5 = 0) that take the SVD path (checked: they do not solve ok).
-  const CooperativePair<S, 6, 7> pair67(test::robots::ur5e<S>(), test::robots::iiwa14<S>(),
-                                        make_pose<S>(Eigen::Matrix<S, 3, 1>(S(0.9), S(0.1), S(0)),
-                                                     Eigen::Matrix<S, 3, 1>(S(0), S(0), S(3))));
+  const CooperativePair<S, 6, 7> pair67(
+      test::robots::ur5e<S>(), test::robots::iiwa14<S>(),
+      make_pose<S>(Eigen::Matrix<S, 3, 1>(S(0.9), S(0.1), S(0)), Eigen::Matrix<S, 3, 1>(S(0), S(0), S(3))));
   Q qu;
   qu << S(0.2), S(-1.2), S(1.4), S(-0.9), S(1.1), S(0.3);
   Q qusing = qu;
@@ -218,14 +230,18 @@ void run() {
   expect_status("dual_task_rates 6+7", dual_task_rates(pair67, ums, iss, d67.command, o67).status, false);
   expect_status("dual_task_rates 6+7 (limit avoidance)", dual_task_rates(pair67, ums, iss, d67.command, o67n).status,
                 false);
-  expect_status("dual_task_rates 6+7 (singular)", dual_task_rates(pair67, umsing, iss, d67.command, o67n).status,
-                true);
+  expect_status("dual_task_rates 6+7 (singular)", dual_task_rates(pair67, umsing, iss, d67.command, o67n).status, true);
   expect_status("dual_task_time_scaling 6+7 (singular)",
                 dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67).status, true);
-  expect_no_alloc<S>("dual_task_jacobian", [&] { sink += dual_task_jacobian(cell, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(d66.C)).sum(); });
-  expect_no_alloc<S>("dual_task_jacobian 6+7", [&] { sink += dual_task_jacobian(pair67, ArmState(qu), ArmState(qi), coopkin::test::aligned_options(d67.C)).sum(); });
-  expect_no_alloc<S>("dual_task_motion 6+7",
-                     [&] { sink += dual_task_motion(pair67, umacc, iss, coopkin::test::aligned_options(d67.C)).absolute.acceleration.sum(); });
+  expect_no_alloc<S>("dual_task_jacobian", [&] {
+    sink += dual_task_jacobian(cell, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(d66.C)).sum();
+  });
+  expect_no_alloc<S>("dual_task_jacobian 6+7", [&] {
+    sink += dual_task_jacobian(pair67, ArmState(qu), ArmState(qi), coopkin::test::aligned_options(d67.C)).sum();
+  });
+  expect_no_alloc<S>("dual_task_motion 6+7", [&] {
+    sink += dual_task_motion(pair67, umacc, iss, coopkin::test::aligned_options(d67.C)).absolute.acceleration.sum();
+  });
   expect_no_alloc<S>("dual_task_rates",
                      [&] { sink += dual_task_rates(cell, ms, ss, d66.command, o66).master.qddot.sum(); });
   expect_no_alloc<S>("dual_task_rates (singular)",
@@ -245,7 +261,8 @@ void run() {
     sink += ts.max_scale + S(ts.feasible) + ts.slave.qddot_nominal.sum();  // sdot bounds: +-inf (no accel limits)
   });
   expect_no_alloc<S>("dual_task_time_scaling 6+7 (singular)", [&] {
-    sink += dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67).master.qdot_nominal.sum();
+    sink += dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67)
+                .master.qdot_nominal.sum();
   });
   if (!(sink == sink)) std::printf("(sink NaN)\n");
 }
@@ -270,7 +287,8 @@ void run_dynamic() {
   Eigen::Matrix<S, X, 1> qm(6), qs(7);
   qm << S(0.1), S(-1.2), S(1.3), S(-0.4), S(0.5), S(0.6);
   qs << S(0.2), S(0.5), S(-0.3), S(-1.2), S(0.4), S(0.7), S(0.1);
-  const ArmState<S, X> ms(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(0.1)), Eigen::Matrix<S, X, 1>::Constant(6, S(-0.2)));
+  const ArmState<S, X> ms(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(0.1)),
+                          Eigen::Matrix<S, X, 1>::Constant(6, S(-0.2)));
   const ArmState<S, X> ss(qs, Eigen::Matrix<S, X, 1>::Constant(7, S(0.05)));
   const Grasp<S> g = closing_grasp(pair, ArmState(qm), ArmState(qs));
   CooperationOptions<S> fast, avoid, svd;
@@ -296,7 +314,8 @@ void run_dynamic() {
   // Holding the limits with joints saturating (a master fast enough to break the slave's speed limits).
   CooperationOptions<S> hold = avoid;
   hold.hold_limits = true;
-  const ArmState<S, X> fast_m(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(2.5)), Eigen::Matrix<S, X, 1>::Constant(6, S(3)));
+  const ArmState<S, X> fast_m(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(2.5)),
+                              Eigen::Matrix<S, X, 1>::Constant(6, S(3)));
   count("SlaveSolver::rates, hold_limits", [&] { sink += slave.rates(fast_m, ss, g, hold).qddot.sum(); });
   count("SlaveSolver::acceleration, hold_limits", [&] { sink += slave.acceleration(fast_m, ss, g, hold).qddot.sum(); });
   if (!slave.rates(fast_m, ss, g, avoid).limits.any()) {
@@ -331,7 +350,8 @@ void run_dynamic() {
   io.max_restarts = 4;
   io.max_total_iterations = 200;
   count("IkSolver::solve", [&] { sink += ik.solve(qs, target, io).q.sum(); });
-  count("IkSolver::solve with restarts", [&] { sink += ik.solve(qs, far, io).q.sum() + S(ik.solve(qs, far, io).diagnostics.restarts); });
+  count("IkSolver::solve with restarts",
+        [&] { sink += ik.solve(qs, far, io).q.sum() + S(ik.solve(qs, far, io).diagnostics.restarts); });
   // 40 joints: wider than any real arm, the SVD path included.
   typename Chain<S, X>::Joints js;
   for (int i = 0; i < 40; ++i) {
@@ -348,7 +368,8 @@ void run_dynamic() {
   SlaveSolver<S, X, X> long_slave(long_pair);
   count("SlaveSolver::rates, 40 joints", [&] { sink += long_slave.rates(ms, s40, g40, avoid).qdot.sum(); });
   count("SlaveSolver::rates, 40 joints, SVD path", [&] { sink += long_slave.rates(ms, s40, g40, svd).qdot.sum(); });
-  count("SlaveSolver::rates, 40 joints, hold_limits", [&] { sink += long_slave.rates(fast_m, s40, g40, hold).qdot.sum(); });
+  count("SlaveSolver::rates, 40 joints, hold_limits",
+        [&] { sink += long_slave.rates(fast_m, s40, g40, hold).qdot.sum(); });
   if (!(sink == sink)) std::printf("(sink NaN)\n");
   std::printf("run-time sizes <%s>: %d solver calls counted\n", scalar, calls);
 }

@@ -146,7 +146,7 @@ TEST(BoltNutOutputs, SvgParsesAndCsvHasEveryTick) {
   EXPECT_GT(rows, 3000);
 }
 
-// Issue 11 section 3: a tick whose markers were not visible had a NaN misalignment; one NaN made the 10-tick
+// Regression: a tick whose markers were not visible had a NaN misalignment; one NaN made the 10-tick
 // average NaN and "NaN > clearance" is false, so with 30 % dropout and --clearance 0.08 the run printed ASSEMBLED
 // where the same run without dropout jams. Unmeasured ticks are now skipped; too few measured ones fail the stage.
 TEST(BoltNutDropout, NanMarkerFramesAreSkippedSoDropoutNeverHidesAJam) {
@@ -173,7 +173,7 @@ TEST(BoltNutDropout, TooFewValidMarkerFramesSaySoAndFailTheStage) {
   EXPECT_NE(r.out.find("NOT ASSEMBLED"), std::string::npos) << r.out;
 }
 
-// Issue 14: the feed is robust to dropouts (unmeasured frames are skipped, the jam check averages measured ones):
+// Regression: the feed is robust to dropouts (unmeasured frames are skipped, the jam check averages measured ones):
 // with 20 % dropout every one of seeds 1-20 assembles.
 TEST(BoltNutDropout, TwentyPercentDropoutAssemblesOnSeeds1To20) {
   const Outcome r = run("--trials 20 --dropout 0.2");
@@ -181,7 +181,7 @@ TEST(BoltNutDropout, TwentyPercentDropoutAssemblesOnSeeds1To20) {
   EXPECT_NE(r.out.find("20 / 20 (100.0 %)"), std::string::npos) << r.out;
 }
 
-// Issue 11 section 3: --ramp -1 "assembled" with 0 mm fed.
+// Regression: --ramp -1 "assembled" with 0 mm fed.
 TEST(BoltNutFlags, NegativeRampIsRefusedNotAssembledWithZeroFeed) {
   const Outcome r = run("--ramp -1");
   EXPECT_EQ(r.status, 2) << r.out;
@@ -189,7 +189,7 @@ TEST(BoltNutFlags, NegativeRampIsRefusedNotAssembledWithZeroFeed) {
   EXPECT_EQ(r.out.find("ASSEMBLED"), std::string::npos) << r.out;
 }
 
-// Issue 11 section 3: --feed 1e9, --feed-speed 1e-300, --ramp 1e9 overflowed the stage-4 tick count (UB) and
+// Regression: --feed 1e9, --feed-speed 1e-300, --ramp 1e9 overflowed the stage-4 tick count (UB) and
 // skipped stage 4 with exit 0.
 TEST(BoltNutFlags, HugeFeedTinySpeedOrHugeRampIsRefusedNotATickCountOverflow) {
   for (const char* a : {"--feed 1e9", "--feed-speed 1e-300", "--ramp 1e9"}) {
@@ -205,7 +205,7 @@ TEST(BoltNutFlags, HugeFeedTinySpeedOrHugeRampIsRefusedNotATickCountOverflow) {
   EXPECT_NE(r.out.find("exceeds the longest stage, 600 s"), std::string::npos) << r.out;
 }
 
-// Issue 11 section 3: --seed -1 / 1e20 / 1.5 were accepted (cast to unsigned).
+// Regression: --seed -1 / 1e20 / 1.5 were accepted (cast to unsigned).
 TEST(BoltNutFlags, SeedMustBeAnUnsigned32BitInteger) {
   for (const char* v : {"-1", "1e20", "1.5", "4294967296", "", "0x10", "+3", " 7"}) {
     const Outcome r = run(std::string("--seed '") + v + "'");
@@ -215,7 +215,7 @@ TEST(BoltNutFlags, SeedMustBeAnUnsigned32BitInteger) {
   }
 }
 
-// Issue 11 section 3: --error-scale -1 was accepted.
+// Regression: --error-scale -1 was accepted.
 TEST(BoltNutFlags, NegativeErrorScaleIsRefused) {
   const Outcome r = run("--error-scale -1");
   EXPECT_EQ(r.status, 2) << r.out;
@@ -230,12 +230,12 @@ TEST(BoltNutFlags, EveryNumericFlagIsRangeCheckedWithItsRangeInTheMessage) {
     const char* above;
     const char* range;
   };
-  for (const Case& c : {Case{"--noise", "-0.01", "10.5", "[0, 10] mm"}, Case{"--dropout", "-0.1", "0.95", "[0, 0.9]"},
-                        Case{"--pitch", "0.05", "11", "[0.1, 10] mm"},
-                        Case{"--feed-speed", "0.001", "101", "[0.01, 100] mm/s"},
-                        Case{"--feed", "0.05", "41", "[0.1, 40] mm"}, Case{"--clearance", "0", "11", "(0, 10] mm"},
-                        Case{"--target", "-1", "11", "(0, 10] mm"}, Case{"--period", "0.5", "31", "[1, 30] ms"},
-                        Case{"--ramp", "-0.1", "61", "[0, 60] s"}, Case{"--error-scale", "-1", "11", "[0, 10]"}}) {
+  for (const Case& c :
+       {Case{"--noise", "-0.01", "10.5", "[0, 10] mm"}, Case{"--dropout", "-0.1", "0.95", "[0, 0.9]"},
+        Case{"--pitch", "0.05", "11", "[0.1, 10] mm"}, Case{"--feed-speed", "0.001", "101", "[0.01, 100] mm/s"},
+        Case{"--feed", "0.05", "41", "[0.1, 40] mm"}, Case{"--clearance", "0", "11", "(0, 10] mm"},
+        Case{"--target", "-1", "11", "(0, 10] mm"}, Case{"--period", "0.5", "31", "[1, 30] ms"},
+        Case{"--ramp", "-0.1", "61", "[0, 60] s"}, Case{"--error-scale", "-1", "11", "[0, 10]"}}) {
     for (const char* v : {c.below, c.above, "nan", "inf", "x1", "1e999"}) {
       const Outcome r = run(std::string(c.flag) + " " + v);
       EXPECT_EQ(r.status, 2) << c.flag << " " << v << "\n" << r.out;
@@ -246,7 +246,7 @@ TEST(BoltNutFlags, EveryNumericFlagIsRangeCheckedWithItsRangeInTheMessage) {
   }
 }
 
-// Issue 11 section 3: --csv /dev/full printed "wrote" and exited 0. Writes and close are checked.
+// Regression: --csv /dev/full printed "wrote" and exited 0. Writes and close are checked.
 TEST(BoltNutOutputs, CsvToAFullDeviceFailsInsteadOfSayingWrote) {
   const Outcome r = run("--csv /dev/full");
   EXPECT_EQ(r.status, 1) << r.out;
@@ -265,7 +265,7 @@ TEST(BoltNutOutputs, SvgIntoAMissingDirectoryOrStdoutToAFullDeviceFails) {
   EXPECT_NE(out.out.find("writing the report to stdout failed"), std::string::npos) << out.out;
 }
 
-// Issue 14: the closed-loop feed keeps the true misalignment within 0.1 mm throughout the feed on seeds 1-20
+// Regression: the closed-loop feed keeps the true misalignment within 0.1 mm throughout the feed on seeds 1-20
 // (0.1 mm RMS tracker noise); the paper's open-loop procedure does not (its drift is what the closed loop removes).
 double true_feed_max(const std::string& out) {
   const std::regex re(R"(max misalignment during the feed\s+[0-9.]+ mm \(true ([0-9.]+) mm\))");
@@ -337,7 +337,8 @@ TEST(BoltNutTrials, TableAndHistogram) {
   for (const char* v : {"0", "-1", "1001", "x", "2.5", ""}) {
     const Outcome b = run(std::string("--trials '") + v + "'");
     EXPECT_EQ(b.status, 2) << v << "\n" << b.out;
-    EXPECT_NE(b.out.find("--trials: '" + std::string(v) + "' is not an integer in [1, 1000]"), std::string::npos) << b.out;
+    EXPECT_NE(b.out.find("--trials: '" + std::string(v) + "' is not an integer in [1, 1000]"), std::string::npos)
+        << b.out;
   }
   EXPECT_EQ(run("--trials 2 --csv /tmp/x.csv").status, 2);
   EXPECT_EQ(run("--trials 2 --seed 4294967295").status, 2);
@@ -383,10 +384,14 @@ TEST(BoltNutStage3, ATargetNeverReachedFailsTheStage) {
   const Outcome r = run("--target 0.001");
   EXPECT_EQ(r.status, 3) << r.out;
   EXPECT_NE(r.out.find("stage 3: the misalignment did not reach the target: rmrc_loop_until not_converged after 15 "
-                       "iterations"), std::string::npos) << r.out;
+                       "iterations"),
+            std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("(target 0.001 mm)"), std::string::npos) << r.out;
   // the test is the misalignment plus two standard errors: the message shows the margin it compared
-  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(misalignment [0-9.]+ mm \+ 2 x its standard error [0-9.]+ mm = [0-9.]+ mm \(target 0\.001 mm\))")))
+  EXPECT_TRUE(std::regex_search(
+      r.out,
+      std::regex(R"(misalignment [0-9.]+ mm \+ 2 x its standard error [0-9.]+ mm = [0-9.]+ mm \(target 0\.001 mm\))")))
       << r.out;
   EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(the feed \(stage 4\) +not completed)"))) << r.out;
 }
@@ -457,14 +462,16 @@ TEST(BoltNutDocs, DefaultRunReproducesTheDocumentedNumbers) {
 #endif
   const Outcome t = run("--trials 100");
   ASSERT_EQ(t.status, 0) << t.out;
-  for (const char* row : {"100 / 100 (100.0 %)", "open-loop misalignment, measured                    7.650     15.838     21.894 mm",
-                          "after adjustment, true                              0.023      0.047      0.077 mm",
-                          "max during the feed, true                           0.031      0.048      0.077 mm"})
+  for (const char* row :
+       {"100 / 100 (100.0 %)", "open-loop misalignment, measured                    7.650     15.838     21.894 mm",
+        "after adjustment, true                              0.023      0.047      0.077 mm",
+        "max during the feed, true                           0.031      0.048      0.077 mm"})
     EXPECT_NE(t.out.find(row), std::string::npos) << row << "\n" << t.out;
   const Outcome to = run("--trials 100 --open-loop-feed");
   ASSERT_EQ(to.status, 0) << to.out;
   EXPECT_NE(to.out.find("max during the feed, true                           0.108      0.218      0.273 mm"),
-            std::string::npos) << to.out;
+            std::string::npos)
+      << to.out;
 }
 
 }  // namespace
@@ -488,11 +495,12 @@ TEST(BoltNutReplay, FlagsAreCheckedAndAnUnwritableRecordingFails) {
   EXPECT_EQ(full.status, 1) << full.out;
   EXPECT_NE(full.out.find("bolt_nut: writing /dev/full failed: /dev/full: No space left on device"), std::string::npos)
       << full.out;
-  const Outcome tpl = run_shell("COOPKIN_VIEWER_TEMPLATE=/no/such/viewer.html " + std::string(BOLT_NUT_EXE) +
-                                " --html x.html 2>&1");
+  const Outcome tpl =
+      run_shell("COOPKIN_VIEWER_TEMPLATE=/no/such/viewer.html " + std::string(BOLT_NUT_EXE) + " --html x.html 2>&1");
   EXPECT_EQ(tpl.status, 2) << tpl.out;
   EXPECT_NE(tpl.out.find("--html: the viewer page /no/such/viewer.html cannot be read: No such file or directory"),
-            std::string::npos) << tpl.out;
+            std::string::npos)
+      << tpl.out;
 }
 
 TEST(BoltNutReplay, TheRecordingHoldsTheFramesAtTheRateAsked) {

@@ -122,8 +122,8 @@ TYPED_TEST(Closure, ToleranceAtItsBounds) {
   // Refused inputs never claim a closed chain.
   Eigen::Matrix<S, 6, 1> q_nan = closed.qs;
   q_nan(2) = nan;
-  const auto rn = slave_rates(closed.pair, ArmState<S, 6>{closed.qm, qd, qd}, ArmState<S, 6>{q_nan, qd, qd},
-                              closed.grasp);
+  const auto rn =
+      slave_rates(closed.pair, ArmState<S, 6>{closed.qm, qd, qd}, ArmState<S, 6>{q_nan, qd, qd}, closed.grasp);
   EXPECT_EQ(rn.status, Status::non_finite_input);
   EXPECT_FALSE(rn.closed);
 }

@@ -2,6 +2,8 @@
 // The master/slave constraints (eqs 5-13), checked formula-free: the slave is solved by inverse kinematics along a
 // smooth master trajectory with r and theta both changing, and its finite-difference velocity and acceleration must
 // match slave_velocity and slave_acceleration. Also: integration drift, the paper's theta_dot sign, bad inputs.
+#include <type_traits>
+
 #include "support.hpp"
 
 namespace coopkin {
@@ -47,7 +49,8 @@ struct Scenario {
 template <typename S, int NM, int NS>
 CooperativePair<S, NM, NS> closed_pair(const Chain<S, NM>& m, const Chain<S, NS>& s, const Scenario<S, NM>& sc,
                                        const Eigen::Matrix<S, NS, 1>& q1_0) {
-  const Pose<S> base = forward_kinematics(m, sc.q(S(0))) * sc.grasp(S(0)).pose() * forward_kinematics(s, q1_0).inverse();
+  const Pose<S> base =
+      forward_kinematics(m, sc.q(S(0))) * sc.grasp(S(0)).pose() * forward_kinematics(s, q1_0).inverse();
   return CooperativePair<S, NM, NS>(m, s, base);
 }
 
@@ -85,17 +88,20 @@ void formula_free(const Chain<S, NM>& master, const Scenario<S, NM>& sc, bool pa
     Eigen::Matrix<S, 6, 1> qs[5];
     for (int m = -2; m <= 2; ++m) qs[m + 2] = slave_at(pair, sc, seed, t + S(m) * h);
     const Eigen::Matrix<S, 6, 1> v_fd = (qs[0] - S(8) * qs[1] + S(8) * qs[3] - qs[4]) / (S(12) * h);
-    const Eigen::Matrix<S, 6, 1> a_fd = (-qs[0] + S(16) * qs[1] - S(30) * qs[2] + S(16) * qs[3] - qs[4]) / (S(12) * h * h);
+    const Eigen::Matrix<S, 6, 1> a_fd =
+        (-qs[0] + S(16) * qs[1] - S(30) * qs[2] + S(16) * qs[3] - qs[4]) / (S(12) * h * h);
 
     const auto g = sc.grasp(t);
     const auto v = slave_velocity(pair, ArmState(sc.q(t), sc.qd(t)), ArmState(qs[2]), g);
     ASSERT_EQ(v.status, Status::ok) << to_string(v.status);
-    EXPECT_LT(rel_err(v.qdot, v_fd), Tol<S>::traj_velocity) << "t=" << t << "\n" << v.qdot.transpose() << "\n"
-                                                           << v_fd.transpose();
+    EXPECT_LT(rel_err(v.qdot, v_fd), Tol<S>::traj_velocity) << "t=" << t << "\n"
+                                                            << v.qdot.transpose() << "\n"
+                                                            << v_fd.transpose();
     const auto a = slave_acceleration(pair, ArmState(sc.q(t), sc.qd(t), sc.qdd(t)), ArmState(qs[2], v.qdot), g);
     ASSERT_EQ(a.status, Status::ok) << to_string(a.status);
-    EXPECT_LT(rel_err(a.qddot, a_fd), Tol<S>::traj_acceleration) << "t=" << t << "\n" << a.qddot.transpose() << "\n"
-                                                                << a_fd.transpose();
+    EXPECT_LT(rel_err(a.qddot, a_fd), Tol<S>::traj_acceleration) << "t=" << t << "\n"
+                                                                 << a.qddot.transpose() << "\n"
+                                                                 << a_fd.transpose();
     if (paper_sign_must_fail) {
       // The paper's eqs 9-11 print -theta_dot: that slave velocity breaks eq 6 while theta changes.
       Grasp<S> paper = g;
@@ -124,7 +130,7 @@ TYPED_TEST(Cooperation, FormulaFreeSevenJointMaster) {
   formula_free(arm_7r<S>(), sc, false);
 }
 
-/// A general grasp (issue 13): an offset rotation that is not eq 7's and a tilted spin axis, solved formula-free by
+/// A general grasp: an offset rotation that is not eq 7's and a tilted spin axis, solved formula-free by
 /// IK continuation like the paper's grasp above.
 TYPED_TEST(Cooperation, FormulaFreeGeneralGrasp) {
   using S = TypeParam;
@@ -257,7 +263,9 @@ TEST(CooperationIntegration, DriftOrderAndFeedback) {
       const S t = k * dt;
       const auto v = slave_velocity(pair, ArmState(sc.q(t), sc.qd(t)), ArmState(q1), sc.grasp(t), opt);
       // Without feedback the chain drifts open (by millimetres at dt = 10 ms): `closed` says so, the rest holds.
-      EXPECT_TRUE(usable(v.status) && v.limits.none()) << to_string(v.status) << " t=" << t << " sigma " << v.diagnostics.min_singular_value << " limits " << to_string(v.limits.kinds()) << " " << v.qdot.transpose();
+      EXPECT_TRUE(usable(v.status) && v.limits.none())
+          << to_string(v.status) << " t=" << t << " sigma " << v.diagnostics.min_singular_value << " limits "
+          << to_string(v.limits.kinds()) << " " << v.qdot.transpose();
       const Eigen::Matrix<S, 6, 1> e = constraint_residual(pair, ArmState(sc.q(t)), ArmState(q1), sc.grasp(t));
       EXPECT_NEAR(v.diagnostics.closure_position, e.template head<3>().norm(), 1e-12);
       EXPECT_NEAR(v.diagnostics.closure_rotation, e.template tail<3>().norm(), 1e-9);
@@ -284,8 +292,8 @@ TYPED_TEST(Cooperation, NonFiniteInputsAreReported) {
   Eigen::Matrix<S, 6, 1> qd = Eigen::Matrix<S, 6, 1>::Constant(S(0.1));
   Grasp<S> g;
   g.r = Vec3<S>(0, 0, S(0.05));
-  for (S bad : {std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::infinity(),
-                -std::numeric_limits<S>::infinity()}) {
+  for (S bad :
+       {std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::infinity(), -std::numeric_limits<S>::infinity()}) {
     Eigen::Matrix<S, 6, 1> qb = q;
     qb(2) = bad;
     const auto v1 = slave_velocity(pair, ArmState(qb, qd), ArmState(q), g);
@@ -347,7 +355,7 @@ TYPED_TEST(Cooperation, SpeedLimitsAreReportedNotClamped) {
   Grasp<S> g = closing_grasp(pair, ArmState(qm), ArmState(qs));
   g.theta_dot = S(40);  // far beyond any wrist speed
   const auto v = slave_velocity(pair, ArmState(qm, Eigen::Matrix<S, 6, 1>::Zero()), ArmState(qs), g);
-  EXPECT_EQ(v.status, Status::ok);  // numerically exact ...
+  EXPECT_EQ(v.status, Status::ok);             // numerically exact ...
   EXPECT_TRUE(v.limits.any(Limit::velocity));  // ... and over a speed limit: both facts are reported
   EXPECT_FALSE(v.ok());
   EXPECT_GT(v.qdot.cwiseAbs().maxCoeff(), S(6.3));  // not clamped
@@ -368,7 +376,7 @@ TYPED_TEST(Cooperation, InvalidModelIsReported) {
   EXPECT_TRUE(detail::all_finite(v.qdot));
 }
 
-// ---- Regressions of issue 11: statuses that never lie -----------------------------------------------------------
+// ---- Regressions: statuses that never lie ------------ -----------------------------------------------------------
 
 // A damped (inexact) solution over a speed limit used to report only joint_limit. Now the status says how exact the
 // numbers are and `limits` which limits they break, in every combination.
@@ -397,7 +405,8 @@ TYPED_TEST(Cooperation, DampedOverSpeedLimitReportsBoth) {
   for (const Case& c : cases) {
     Eigen::Matrix<S, 6, 1> q = qs;
     q(4) = c.q5;
-    Grasp<S> gc = closing_grasp(pair, ArmState(qm), ArmState(q));  // a closed chain: only the status and the limits decide ok()
+    Grasp<S> gc =
+        closing_grasp(pair, ArmState(qm), ArmState(q));  // a closed chain: only the status and the limits decide ok()
     gc.theta_dot = c.g->theta_dot;
     const auto v = slave_velocity(pair, ArmState(qm, zero), ArmState(q), gc);
     EXPECT_EQ(v.status, c.status) << "q5 " << c.q5 << " theta_dot " << c.g->theta_dot;
@@ -426,9 +435,12 @@ TYPED_TEST(Cooperation, DampedOverSpeedLimitReportsBoth) {
   const S room = std::abs(v0.qdot(j)) * S(0.05);  // reached after 50 ms at this speed
   auto js = pair.slave().joints();
   JointLimits<S> l = js[static_cast<std::size_t>(j)].limits();
-  if (v0.qdot(j) > 0) l.upper = q(j) + room; else l.lower = q(j) - room;
-  js[static_cast<std::size_t>(j)] = Joint<S>::revolute(js[static_cast<std::size_t>(j)].origin(),
-                                                       js[static_cast<std::size_t>(j)].axis(), l);
+  if (v0.qdot(j) > 0)
+    l.upper = q(j) + room;
+  else
+    l.lower = q(j) - room;
+  js[static_cast<std::size_t>(j)] =
+      Joint<S>::revolute(js[static_cast<std::size_t>(j)].origin(), js[static_cast<std::size_t>(j)].axis(), l);
   const CooperativePair<S, 6, 6> tight(pair.master(), Chain<S, 6>(js, pair.slave().tool()), pair.slave_base());
   CooperationOptions<S> o;
   o.limit_horizon = S(0.1);
@@ -485,13 +497,12 @@ template <typename S>
 Chain<S, Eigen::Dynamic> long_chain(int n, JointLimits<S> lim) {
   typename Chain<S, Eigen::Dynamic>::Joints js;
   const Vec3<S> axes[3] = {Vec3<S>::UnitZ(), Vec3<S>::UnitX(), Vec3<S>::UnitY()};
-  for (int i = 0; i < n; ++i)
-    js.push_back(Joint<S>::revolute(pose_xyz_rpy<S>(0, 0, 0.04, 0, 0, 0), axes[i % 3], lim));
+  for (int i = 0; i < n; ++i) js.push_back(Joint<S>::revolute(pose_xyz_rpy<S>(0, 0, 0.04, 0, 0, 0), axes[i % 3], lim));
   return Chain<S, Eigen::Dynamic>(js, pose_xyz_rpy<S>(0, 0, 0.05, 0, 0, 0));
 }
 
-// Chains over 32 joints: limit checks, rmrc_step's step bound and clamp reports stopped at joint 31 (a 40-joint
-// slave over its speed limit on joint 35 said ok).
+// Chains over 32 joints: every joint is checked (a 40-joint slave over its speed limit on joint 35), at run-time
+// and fixed size, by the slave solve and by rmrc_step's step bound and clamp.
 TYPED_TEST(Cooperation, FortyJointChainReportsJoint35) {
   using S = TypeParam;
   using VecX = Eigen::Matrix<S, Eigen::Dynamic, 1>;
@@ -526,6 +537,21 @@ TYPED_TEST(Cooperation, FortyJointChainReportsJoint35) {
   EXPECT_EQ(v.limits.count(), 1);
   EXPECT_EQ(v.limits.first(), j);
   EXPECT_TRUE(v.limits.has(j, Limit::velocity));
+  // The same chain at a fixed size of 40 joints (the J J^T fast path) flags the same joint and agrees with the
+  // run-time-sized solve.
+  if constexpr (std::is_same_v<S, double>) {
+    typename Chain<S, 40>::Joints jf{};
+    for (int i = 0; i < n; ++i) jf[static_cast<std::size_t>(i)] = js[i];
+    const CooperativePair<S, 6, 40> fixed_pair(master, Chain<S, 40>(jf, chain.tool()), base);
+    const Eigen::Matrix<S, 40, 1> qf = q;
+    const auto vf = slave_velocity(fixed_pair, ArmState(qm, qdm), ArmState(qf), g);
+    EXPECT_EQ(vf.status, v.status);
+    EXPECT_EQ(vf.limits.count(), 1);
+    EXPECT_EQ(vf.limits.first(), j);
+    EXPECT_TRUE(vf.limits.has(j, Limit::velocity));
+    EXPECT_FALSE(vf.ok());
+    EXPECT_LT((vf.qdot - v.qdot).norm(), 1e-12 * (1 + v.qdot.norm()));
+  }
   // rmrc_step: the speed-limit step bound and the position clamp both name joint 35.
   const Eigen::Matrix<S, 6, Eigen::Dynamic> J = jacobian(limited, q);
   const Vec6<S> push = S(0.02) * J.col(j);  // min-norm step has a positive component on joint 35
@@ -572,7 +598,8 @@ TEST(CooperationRedundant, AccelerationIntegratesToTheVelocitySolution) {
     const V7 k4v = qd + dt * k3a, k4a = accel(t + dt, q + dt * k3v, k4v);
     q += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
     qd += dt / 6 * (k1a + 2 * k2a + 2 * k3a + k4a);
-    worst_residual = std::max(worst_residual, constraint_residual(pair, ArmState(sc.q(t + dt)), ArmState(q), sc.grasp(t + dt)).norm());
+    worst_residual = std::max(worst_residual,
+                              constraint_residual(pair, ArmState(sc.q(t + dt)), ArmState(q), sc.grasp(t + dt)).norm());
   }
   const auto v1 = slave_velocity(pair, ArmState(sc.q(1.0), sc.qd(1.0)), ArmState(q), sc.grasp(1.0), o);
   ASSERT_EQ(v1.status, Status::ok);
@@ -602,6 +629,61 @@ TYPED_TEST(Cooperation, IkWithZeroInitialDampingTerminates) {
     ++finished;
   }
   EXPECT_EQ(finished, 50);
+}
+
+// ---- Statuses at option bounds --------------------------------------------------------------------------------------
+
+/// A 6R whose Jacobian is exactly rank-deficient at q = 0 (two parallel coincident axes: joints 3 and 5 about z
+/// through the same point). With both thresholds 0 (valid options), the rank-deficient solve returns a
+/// pseudo-inverse that does not solve J qdot = b, yet says ok ("exact solution (to rounding)").
+TEST(CooperationStatus, OkWithZeroThresholdsOnAnExactlySingularJacobianMeansSolved) {
+  using S = double;
+  const auto pair = models::powercube_cell<S>();
+  Eigen::Matrix<S, 6, 1> qm, qs;
+  qm << 0.1, 0.3, -0.8, 0.2, 0.9, 0.1;
+  qs << -0.2, 0.4, -0.9, 0.3, 0.0, 0.2;  // PowerCube wrist exactly straight: q5 = 0, J exactly rank 5
+  const Eigen::Matrix<S, 6, 1> qdm = Eigen::Matrix<S, 6, 1>::Constant(0.1);
+  Grasp<S> g;
+  g.r = Vec3<S>(0, 0, 0.05);
+  g.theta_dot = 0.3;
+  CooperationOptions<S> o;
+  o.damping.damping_threshold = 0;
+  o.damping.singular_threshold = 0;
+  ASSERT_TRUE(o.valid());
+  const auto v = slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), g, o);
+  std::printf("[ review ] zero thresholds, exact singularity: status %s sigma_min %.3g residual %.3g\n",
+              to_string(v.status), v.diagnostics.min_singular_value, v.diagnostics.residual_norm);
+  if (v.status == Status::ok) {
+    EXPECT_LT(v.diagnostics.residual_norm, 1e-9) << "ok although J qdot != b";
+  }
+}
+
+/// max_damping has no upper bound in DampingOptions::valid(): with max_damping = 1e200 (finite, valid) a slave just
+/// under damping_threshold (well above singular_threshold) gets lambda^2 = inf, qdot = 0, and the status "damped"
+/// (usable: "a damped, slightly inexact solution") while the residual is the whole demanded twist.
+TEST(CooperationStatus, MaxDampingAbove1e3IsRefused) {
+  using S = double;
+  const auto pair = models::powercube_cell<S>();
+  Eigen::Matrix<S, 6, 1> qm, qs;
+  qm << 0.1, 0.3, -0.8, 0.2, 0.9, 0.1;
+  qs << -0.2, 0.4, -0.9, 0.3, 0.03, 0.2;  // wrist near straight: sigma_min between the thresholds
+  const Eigen::Matrix<S, 6, 1> qdm = Eigen::Matrix<S, 6, 1>::Constant(0.1);
+  Grasp<S> g;
+  CooperationOptions<S> o;
+  o.damping.max_damping = 1e200;  // beyond DampingOptions::max_damping_bound: refused
+  EXPECT_FALSE(o.valid());
+  EXPECT_EQ(slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), g, o).status, Status::invalid_input);
+  o.damping.max_damping = DampingOptions<S>::max_damping_bound;  // the largest valid value
+  ASSERT_TRUE(o.valid());
+  const auto v = slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), g, o);
+  std::printf("[ review ] max_damping 1e200: status %s sigma_min %.3g |qdot| %.3g residual %.3g\n", to_string(v.status),
+              v.diagnostics.min_singular_value, v.qdot.norm(), v.diagnostics.residual_norm);
+  if (usable(v.status)) {
+    // the demanded twist is ~0.1 m/s / rad/s: a usable answer should remove most of it
+    const auto v_default = slave_velocity(pair, ArmState(qm, qdm), ArmState(qs), g);
+    EXPECT_GT(v.qdot.norm(), 0.1 * v_default.qdot.norm())
+        << "usable status for a (near) zero answer; default options give |qdot| " << v_default.qdot.norm();
+  }
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The symmetric formulation (dual_task.hpp, issue 13): the cooperative task space's poses are what their
+// The symmetric formulation (dual_task.hpp): the cooperative task space's poses are what their
 // definitions say (computed here independently: FK and Eigen's slerp), its Jacobian and accelerations are their
 // finite-difference derivatives, the solve achieves the command (checked through the forward map), master/slave is
 // its special case, a redundant pair's null-space term leaves the task alone and stays consistent at acceleration
@@ -93,7 +93,8 @@ void check_jacobian_and_motion(const Chain<S, NM>& m, const Chain<S, NS>& s, std
     const Eigen::Matrix<S, NS, 1> qs = random_q(s, rng, 0.1), vs = random_vec<S, NS>(NS, rng, 1.0),
                                   as = random_vec<S, NS>(NS, rng, 1.0);
     const auto c = make_case(m, s, rng, qm, qs);
-    const DualTaskJacobian<S, NM, NS> J = dual_task_jacobian(c.pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(c.C));
+    const DualTaskJacobian<S, NM, NS> J =
+        dual_task_jacobian(c.pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(c.C));
     Eigen::Matrix<S, NM + NS, 1> x;
     x << vm, vs;
     const S h = S(Tol<S>::fd_step);
@@ -111,10 +112,10 @@ void check_jacobian_and_motion(const Chain<S, NM>& m, const Chain<S, NS>& s, std
     worst_j = std::max(worst_j, rel_err(Jx, fd));
     EXPECT_LT(rel_err(Jx, fd), Tol<S>::jacobian * 10) << "case " << k;
 
-    const DualTaskMotion<S> mo =
-        dual_task_motion(c.pair, ArmState<S, NM>(qm, vm, am), ArmState<S, NS>(qs, vs, as), coopkin::test::aligned_options(c.C));
-    worst_pose = std::max({worst_pose, rel_err(mo.absolute.pose.matrix(), A0.matrix()),
-                           rel_err(mo.relative.pose.matrix(), G0.matrix())});
+    const DualTaskMotion<S> mo = dual_task_motion(c.pair, ArmState<S, NM>(qm, vm, am), ArmState<S, NS>(qs, vs, as),
+                                                  coopkin::test::aligned_options(c.C));
+    worst_pose = std::max(
+        {worst_pose, rel_err(mo.absolute.pose.matrix(), A0.matrix()), rel_err(mo.relative.pose.matrix(), G0.matrix())});
     EXPECT_LT(rel_err(mo.absolute.pose.matrix(), A0.matrix()), Tol<S>::fk_exact);
     EXPECT_LT(rel_err(mo.relative.pose.matrix(), G0.matrix()), Tol<S>::fk_exact);
     EXPECT_LT(rel_err(mo.absolute.twist, Jx.template head<6>()), Tol<S>::fk_exact);
@@ -132,7 +133,8 @@ void check_jacobian_and_motion(const Chain<S, NM>& m, const Chain<S, NS>& s, std
     const DualTaskMotion<S> mp = motion_at(ht), mm = motion_at(-ht);
     Eigen::Matrix<S, 12, 1> acc, acc_fd;
     acc << mo.absolute.acceleration, mo.relative.acceleration;
-    acc_fd << (mp.absolute.twist - mm.absolute.twist) / (S(2) * ht), (mp.relative.twist - mm.relative.twist) / (S(2) * ht);
+    acc_fd << (mp.absolute.twist - mm.absolute.twist) / (S(2) * ht),
+        (mp.relative.twist - mm.relative.twist) / (S(2) * ht);
     worst_acc = std::max(worst_acc, rel_err(acc, acc_fd));
     EXPECT_LT(rel_err(acc, acc_fd), Tol<S>::jacobian * 30) << "case " << k;
   }
@@ -162,8 +164,9 @@ double check_solve_achieves(const Chain<S, NM>& m, const Chain<S, NS>& s, std::m
     auto c = make_case(m, s, rng, qm, qs);
     DualTaskOptions<S> o = opt;
     o.alignment = c.C;
-    DualTaskMotion<S> cmd = dual_task_motion(c.pair, ArmState<S, NM>(qm, Eigen::Matrix<S, NM, 1>::Zero()),
-                                             ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), coopkin::test::aligned_options(c.C));
+    DualTaskMotion<S> cmd =
+        dual_task_motion(c.pair, ArmState<S, NM>(qm, Eigen::Matrix<S, NM, 1>::Zero()),
+                         ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), coopkin::test::aligned_options(c.C));
     cmd.absolute.twist = random_vec<S, 6>(6, rng, 0.3);
     cmd.relative.twist = random_vec<S, 6>(6, rng, 0.1);
     cmd.absolute.acceleration = random_vec<S, 6>(6, rng, 0.5);
@@ -178,14 +181,16 @@ double check_solve_achieves(const Chain<S, NM>& m, const Chain<S, NS>& s, std::m
     const DualTaskRatesResult<S, NM, NS> a = dual_task_rates(c.pair, m1, s1, cmd, o);
     EXPECT_EQ(a.status, Status::ok);
     EXPECT_LT(rel_err(a.master.qdot, v.master.qdot), Tol<S>::fk_exact * 10);  // qdot does not depend on the state's
-    const DualTaskMotion<S> got = dual_task_motion(c.pair, ArmState<S, NM>(qm, a.master.qdot, a.master.qddot),
-                                                   ArmState<S, NS>(qs, a.slave.qdot, a.slave.qddot), coopkin::test::aligned_options(c.C));
+    const DualTaskMotion<S> got =
+        dual_task_motion(c.pair, ArmState<S, NM>(qm, a.master.qdot, a.master.qddot),
+                         ArmState<S, NS>(qs, a.slave.qdot, a.slave.qddot), coopkin::test::aligned_options(c.C));
     Eigen::Matrix<S, 24, 1> want_v, got_v;
     want_v << cmd.absolute.twist, cmd.relative.twist, cmd.absolute.acceleration, cmd.relative.acceleration;
     got_v << got.absolute.twist, got.relative.twist, got.absolute.acceleration, got.relative.acceleration;
     worst = std::max(worst, rel_err(got_v, want_v));
   }
-  EXPECT_GE(compared, cases / 2);  // most random instants are away from singularities: a solve that damps them all fails
+  EXPECT_GE(compared,
+            cases / 2);  // most random instants are away from singularities: a solve that damps them all fails
   return worst;
 }
 
@@ -200,9 +205,10 @@ TYPED_TEST(DualTask, TheSolveAchievesTheCommandedMotion) {
   o.null_space.objective = NullSpaceObjective::joint_limit_avoidance;
   o.null_space.gain = S(2);
   const double w14n = check_solve_achieves<S, 7, 7>(robots::panda<S>(), robots::iiwa14<S>(), rng, o, 40);
-  std::printf("[dual task %s] achieved vs commanded motion, worst relative: 6+6 %.2e, 6+7 %.2e, 7+7 %.2e, "
-              "7+7 with limit avoidance %.2e\n",
-              std::is_same<S, double>::value ? "double" : "float", w6, w7, w14, w14n);
+  std::printf(
+      "[dual task %s] achieved vs commanded motion, worst relative: 6+6 %.2e, 6+7 %.2e, 7+7 %.2e, "
+      "7+7 with limit avoidance %.2e\n",
+      std::is_same<S, double>::value ? "double" : "float", w6, w7, w14, w14n);
   const double tol = std::is_same<S, double>::value ? 1e-10 : 2e-3;
   EXPECT_LT(w6, tol);
   EXPECT_LT(w7, tol);
@@ -231,11 +237,12 @@ double check_master_slave(const Chain<S, 6>& m, const Chain<S, NS>& s, std::mt19
     co.check_limits = false;
     // The slave state's qdot is the velocity solution (a consistent tick), so both accelerations are taken at it.
     const SlaveRatesResult<S, NS> sr0 = slave_rates(pair, ArmState<S, 6>(qm, vm, am), ArmState<S, NS>(qs, vs0), g, co);
-    const SlaveRatesResult<S, NS> sr = slave_rates(pair, ArmState<S, 6>(qm, vm, am), ArmState<S, NS>(qs, sr0.qdot), g, co);
+    const SlaveRatesResult<S, NS> sr =
+        slave_rates(pair, ArmState<S, 6>(qm, vm, am), ArmState<S, NS>(qs, sr0.qdot), g, co);
     if (sr.status != Status::ok) continue;
     const M3<S> C = g.rotation_offset.transpose();
-    const DualTaskMotion<S> cmd =
-        dual_task_motion(pair, ArmState<S, 6>(qm, vm, am), ArmState<S, NS>(qs, sr.qdot, sr.qddot), coopkin::test::aligned_options(C));
+    const DualTaskMotion<S> cmd = dual_task_motion(
+        pair, ArmState<S, 6>(qm, vm, am), ArmState<S, NS>(qs, sr.qdot, sr.qddot), coopkin::test::aligned_options(C));
     DualTaskOptions<S> o;
     o.check_limits = false;
     o.alignment = C;
@@ -286,7 +293,8 @@ Eigen::Matrix<double, 4, 1> pose_errors(const DualTaskMotion<S>& actual, const D
 /// The pose feedback closes on the documented errors, with their signs and frames: commanded absolute and relative
 /// poses offset from the actual ones and zero commanded twists and accelerations.
 /// - Velocity level (pose_gain k, q integrated by RK4 at 1 ms): each of the four errors decays as exp(-k t) exactly
-///   (docs/math.md: d/dt |e| = -k |e| for each; a wrong sign grows, a wrong frame turns the error and changes the rate).
+///   (docs/math.md: d/dt |e| = -k |e| for each; a wrong sign grows, a wrong frame turns the error and changes the
+///   rate).
 /// - Acceleration level (accel_stiffness k_s = w^2, accel_damping k_d = 2 w, from rest, (q, qdot) by RK4): the
 ///   critically damped (1 + w t) exp(-w t), to second order in the errors (4 mm and 20 mrad absolute, 2 mm and
 ///   10 mrad relative).
@@ -301,8 +309,9 @@ void check_feedback(double& worst_v, double& worst_a, int& skipped) {
     const Eigen::Matrix<S, 6, 1> qm0 = random_q(m, rng, 0.25);
     const Eigen::Matrix<S, 7, 1> qs0 = random_q(sl, rng, 0.25);
     const auto c = make_case(m, sl, rng, qm0, qs0);
-    DualTaskMotion<S> cmd = dual_task_motion(c.pair, ArmState<S, 6>(qm0, Eigen::Matrix<S, 6, 1>::Zero()),
-                                             ArmState<S, 7>(qs0, Eigen::Matrix<S, 7, 1>::Zero()), coopkin::test::aligned_options(c.C));
+    DualTaskMotion<S> cmd =
+        dual_task_motion(c.pair, ArmState<S, 6>(qm0, Eigen::Matrix<S, 6, 1>::Zero()),
+                         ArmState<S, 7>(qs0, Eigen::Matrix<S, 7, 1>::Zero()), coopkin::test::aligned_options(c.C));
     {  // well away from singularities (the decay laws hold where the task is met exactly, status ok)
       DualTaskOptions<S> o;
       o.alignment = c.C;
@@ -321,7 +330,8 @@ void check_feedback(double& worst_v, double& worst_a, int& skipped) {
     auto offset = [&](Pose<S>& T, double dp, double dr) {
       Vec3<S> u = random_vec<S, 3>(3, rng, 1.0), w = random_vec<S, 3>(3, rng, 1.0);
       T.translation() += S(dp) * u.normalized();
-      T.linear() = detail::orthonormalized<S>(M3<S>(Eigen::AngleAxis<S>(S(dr), w.normalized()).toRotationMatrix() * T.linear()));
+      T.linear() =
+          detail::orthonormalized<S>(M3<S>(Eigen::AngleAxis<S>(S(dr), w.normalized()).toRotationMatrix() * T.linear()));
     };
     // Velocity level: errors of any size decay exactly; acceleration level: small ones (second order).
     for (int level = 0; level < 2; ++level) {
@@ -333,7 +343,8 @@ void check_feedback(double& worst_v, double& worst_a, int& skipped) {
       o.check_limits = false;
       o.alignment = c.C;
       const double k = 5, w = 10;
-      if (level == 0) o.pose_gain = S(k);
+      if (level == 0)
+        o.pose_gain = S(k);
       else {
         o.accel_stiffness = S(w * w);
         o.accel_damping = S(2 * w);
@@ -355,7 +366,8 @@ void check_feedback(double& worst_v, double& worst_a, int& skipped) {
       auto errors = [&]() {
         const Eigen::Matrix<S, 13, 1> qs = q.cast<S>(), vs = v.cast<S>();
         return pose_errors(dual_task_motion(c.pair, ArmState<S, 6>(qs.template head<6>(), vs.template head<6>()),
-                                            ArmState<S, 7>(qs.template tail<7>(), vs.template tail<7>()), coopkin::test::aligned_options(c.C)),
+                                            ArmState<S, 7>(qs.template tail<7>(), vs.template tail<7>()),
+                                            coopkin::test::aligned_options(c.C)),
                            target);
       };
       const Eigen::Matrix<double, 4, 1> e0 = errors();
@@ -405,9 +417,10 @@ TYPED_TEST(DualTask, PoseErrorsDecayAtTheGainRates) {
   double worst_v = 0, worst_a = 0;
   int skipped = 0;
   check_feedback<S>(worst_v, worst_a, skipped);
-  std::printf("[dual task %s] feedback: error / predicted decay - 1, worst of 4 errors x 3 runs: pose_gain %.2e, "
-              "accel_stiffness + accel_damping %.2e (%d runs skipped near a singularity)\n",
-              std::is_same<S, double>::value ? "double" : "float", worst_v, worst_a, skipped);
+  std::printf(
+      "[dual task %s] feedback: error / predicted decay - 1, worst of 4 errors x 3 runs: pose_gain %.2e, "
+      "accel_stiffness + accel_damping %.2e (%d runs skipped near a singularity)\n",
+      std::is_same<S, double>::value ? "double" : "float", worst_v, worst_a, skipped);
   // Measured gcc / clang: velocity 2.5e-11 / 3.6e-11 double, 5.0e-4 / 9.9e-4 float; acceleration 1.1e-4 /
   // 7.6e-5 double (the second-order term of 4 mm / 20 mrad errors), 2.0e-3 / 5.4e-3 float.
   const bool dbl = std::is_same<S, double>::value;
@@ -445,7 +458,8 @@ Instant random_instant(std::mt19937& rng) {
   const Eigen::Matrix<double, 7, 1> qm = random_q(m, rng, 0.3), qs = random_q(s, rng, 0.3);
   const auto c = make_case(m, s, rng, qm, qs);
   Instant in{c.pair, qm, qs, random_vec<double, 7>(7, rng, 0.3), random_vec<double, 7>(7, rng, 0.3), {}, c.C};
-  in.cmd = dual_task_motion(c.pair, ArmState<double, 7>(qm, in.vm), ArmState<double, 7>(qs, in.vs), coopkin::test::aligned_options(c.C));
+  in.cmd = dual_task_motion(c.pair, ArmState<double, 7>(qm, in.vm), ArmState<double, 7>(qs, in.vs),
+                            coopkin::test::aligned_options(c.C));
   in.cmd.absolute.twist = random_vec<double, 6>(6, rng, 0.2);
   in.cmd.absolute.acceleration = random_vec<double, 6>(6, rng, 0.3);
   in.cmd.relative.twist = random_vec<double, 6>(6, rng, 0.05);
@@ -469,10 +483,12 @@ TEST(DualTaskWeights, UndampedSolutionsIgnoreTheWeights) {
     // Exact solves only (the comparison is of the undamped weighted minimum norm): a low damping threshold.
     o.damping.damping_threshold = 1e-4;
     o.damping.singular_threshold = 1e-6;
-    const auto r = dual_task_rates(in.pair, ArmState<double, 7>(in.qm, in.vm), ArmState<double, 7>(in.qs, in.vs), in.cmd, o);
+    const auto r =
+        dual_task_rates(in.pair, ArmState<double, 7>(in.qm, in.vm), ArmState<double, 7>(in.qs, in.vs), in.cmd, o);
     if (r.status != Status::ok) continue;  // a random configuration near a singularity (damped: not exact)
     ++compared;
-    const DualTaskJacobian<double, 7, 7> J = dual_task_jacobian(in.pair, ArmState(in.qm), ArmState(in.qs), coopkin::test::aligned_options(in.C));
+    const DualTaskJacobian<double, 7, 7> J =
+        dual_task_jacobian(in.pair, ArmState(in.qm), ArmState(in.qs), coopkin::test::aligned_options(in.C));
     Eigen::Matrix<double, 12, 1> b;
     b << in.cmd.absolute.twist, in.cmd.relative.twist;
     Eigen::Matrix<double, 14, 1> d;
@@ -490,7 +506,8 @@ TEST(DualTaskWeights, UndampedSolutionsIgnoreTheWeights) {
     DualTaskOptions<double> o2 = o;
     o2.weights.absolute_linear = 2;
     o2.weights.relative_angular = 0.5;
-    const auto r2 = dual_task_rates(in.pair, ArmState<double, 7>(in.qm, in.vm), ArmState<double, 7>(in.qs, in.vs), in.cmd, o2);
+    const auto r2 =
+        dual_task_rates(in.pair, ArmState<double, 7>(in.qm, in.vm), ArmState<double, 7>(in.qs, in.vs), in.cmd, o2);
     // Uneven weights lower sigma_min of the weighted matrix: where that damps, it says so (and is not compared).
     if (r2.status != Status::ok) continue;
     ++compared_uneven;
@@ -498,8 +515,10 @@ TEST(DualTaskWeights, UndampedSolutionsIgnoreTheWeights) {
     x2 << r2.master.qdot, r2.slave.qdot;
     worst_task_weights = std::max(worst_task_weights, rel_err(x2, x));
   }
-  std::printf("[dual task weights] undamped: vs the COD minimum norm %.2e (%d of 30 instants ok); uneven task weights "
-              "%.2e (%d ok)\n", worst, compared, worst_task_weights, compared_uneven);
+  std::printf(
+      "[dual task weights] undamped: vs the COD minimum norm %.2e (%d of 30 instants ok); uneven task weights "
+      "%.2e (%d ok)\n",
+      worst, compared, worst_task_weights, compared_uneven);
   EXPECT_GE(compared_uneven, 20);
   // Near-singular instants are kept (sigma_min down to 1e-4): the fast path's (J J^T)^-1 squares their condition.
   EXPECT_GE(compared, 25);
@@ -519,7 +538,8 @@ TEST(DualTaskWeights, NearASingularityTheHeavierBlockIsKept) {
   const Eigen::Matrix<double, 6, 1> qs = random_q(s, rng, 0.3);
   const auto c = make_case(m, s, rng, qm, qs);
   DualTaskMotion<double> cmd = dual_task_motion(c.pair, ArmState<double, 6>(qm, Eigen::Matrix<double, 6, 1>::Zero()),
-                                                ArmState<double, 6>(qs, Eigen::Matrix<double, 6, 1>::Zero()), coopkin::test::aligned_options(c.C));
+                                                ArmState<double, 6>(qs, Eigen::Matrix<double, 6, 1>::Zero()),
+                                                coopkin::test::aligned_options(c.C));
   cmd.absolute.twist << 0.05, 0.02, 0.0, 0.3, -0.2, 0.4;
   cmd.relative.twist << 0.01, 0.0, 0.02, 0.1, 0.2, -0.1;
   auto solve = [&](double w_rel, double w_master, double scale) {
@@ -541,14 +561,16 @@ TEST(DualTaskWeights, NearASingularityTheHeavierBlockIsKept) {
     EXPECT_TRUE(r.status == Status::damped || r.status == Status::singular) << to_string(r.status);
     Eigen::Matrix<double, 12, 1> x;
     x << r.master.qdot, r.slave.qdot;
-    const Eigen::Matrix<double, 12, 1> t = dual_task_jacobian(c.pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(c.C)) * x;
+    const Eigen::Matrix<double, 12, 1> t =
+        dual_task_jacobian(c.pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(c.C)) * x;
     return (t.tail<6>() - cmd.relative.twist).norm();
   };
   const double even = rel_residual(1), heavy = rel_residual(100);
   const auto m1 = solve(1, 1, 1), m10 = solve(1, 10, 1);
-  std::printf("[dual task weights] damped relative residual: weight 1 %.2e, weight 100 %.2e; master |qdot| with "
-              "master weight 1 %.3f, 10 %.3f\n",
-              even, heavy, m1.master.qdot.norm(), m10.master.qdot.norm());
+  std::printf(
+      "[dual task weights] damped relative residual: weight 1 %.2e, weight 100 %.2e; master |qdot| with "
+      "master weight 1 %.3f, 10 %.3f\n",
+      even, heavy, m1.master.qdot.norm(), m10.master.qdot.norm());
   EXPECT_GT(even, 0);
   EXPECT_LT(heavy, 0.2 * even);
   EXPECT_EQ(m10.status, Status::damped);
@@ -575,7 +597,8 @@ TEST(DualTaskRedundant, AccelerationIsTheDerivativeOfTheVelocitySolution) {
     o.weights.slave = 1;
     o.null_space.objective = k % 2 ? NullSpaceObjective::joint_limit_avoidance : NullSpaceObjective::joint_centering;
     o.null_space.gain = 1.5;
-    const ArmState<double, 7> m0(in.qm, Eigen::Matrix<double, 7, 1>::Zero()), s0(in.qs, Eigen::Matrix<double, 7, 1>::Zero());
+    const ArmState<double, 7> m0(in.qm, Eigen::Matrix<double, 7, 1>::Zero()),
+        s0(in.qs, Eigen::Matrix<double, 7, 1>::Zero());
     const auto v = dual_task_rates(in.pair, m0, s0, in.cmd, o);
     if (v.status != Status::ok) continue;
     const auto a = dual_task_rates(in.pair, ArmState<double, 7>(in.qm, v.master.qdot),
@@ -599,8 +622,10 @@ TEST(DualTaskRedundant, AccelerationIsTheDerivativeOfTheVelocitySolution) {
     acc << a.master.qddot, a.slave.qddot;
     worst = std::max(worst, rel_err(acc, fd));
   }
-  std::printf("[dual task redundant] qddot vs d/dt of the velocity solution (limit avoidance / centering, weights 2 / "
-              "1): worst %.2e relative over %d undamped instants of 60\n", worst, compared);
+  std::printf(
+      "[dual task redundant] qddot vs d/dt of the velocity solution (limit avoidance / centering, weights 2 / "
+      "1): worst %.2e relative over %d undamped instants of 60\n",
+      worst, compared);
   EXPECT_GE(compared, 20);
   EXPECT_LT(worst, 1e-6);
 }
@@ -627,8 +652,8 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
   for (double w : {0.0, -1.0, nan, inf, 1e300, 1e-300}) {
     for (int field = 0; field < 6; ++field) {
       DualTaskOptions<double> o = base;
-      double* f[6] = {&o.weights.absolute_linear, &o.weights.absolute_angular, &o.weights.relative_linear,
-                      &o.weights.relative_angular, &o.weights.master, &o.weights.slave};
+      double* f[6] = {&o.weights.absolute_linear,  &o.weights.absolute_angular, &o.weights.relative_linear,
+                      &o.weights.relative_angular, &o.weights.master,           &o.weights.slave};
       *f[field] = w;
       expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "weight");
     }
@@ -689,7 +714,8 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
     // An alignment accepted as a rotation (to is_rotation's 1e-6) is used projected onto SO(3), as every accepted
     // rotation is: the quaternion of an unprojected matrix would not turn with the frames, and J would not be the
     // derivative of the reported pose (by 2.8e-7 for this stretch).
-    const Eigen::Matrix3d stretch = Eigen::Matrix3d::Identity() + 4e-7 * Eigen::Vector3d(1, -0.5, 0.3).asDiagonal().toDenseMatrix();
+    const Eigen::Matrix3d stretch =
+        Eigen::Matrix3d::Identity() + 4e-7 * Eigen::Vector3d(1, -0.5, 0.3).asDiagonal().toDenseMatrix();
     o.alignment = base.alignment * stretch;
     ASSERT_TRUE(o.valid());
     DualTaskOptions<double> p = base;
@@ -704,7 +730,8 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
     // The aligned relative rotation at pi: C such that R2^T R1 C = Rot_x(pi).
     const Pose<double> T2 = forward_kinematics(in.pair.master(), in.qm);
     const Pose<double> T1 = in.pair.slave_base() * forward_kinematics(in.pair.slave(), in.qs);
-    o.alignment = (T2.linear().transpose() * T1.linear()).transpose() * Eigen::Matrix3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
+    o.alignment = (T2.linear().transpose() * T1.linear()).transpose() *
+                  Eigen::Matrix3d(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
     expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "aligned relative rotation at pi");
     // Near pi the frame is about to flip: refused beyond max_aligned_angle() (174.3 deg), solved below it, and
     // the angle is reported either way.
@@ -761,9 +788,8 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
     EXPECT_EQ(r.status, Status::invalid_input);
     EXPECT_EQ(r.master.qdot.size(), 4);
     using Dyn = Eigen::VectorXd;
-    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pd(dynamic_chain(in.pair.master()),
-                                                                       dynamic_chain(in.pair.slave()),
-                                                                       in.pair.slave_base());
+    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pd(
+        dynamic_chain(in.pair.master()), dynamic_chain(in.pair.slave()), in.pair.slave_base());
     const ArmState<double, Eigen::Dynamic> md(Dyn(in.qm), Dyn(in.vm)), sd(Dyn(in.qs), Dyn(in.vs));
     DualTaskOptions<double> o = base;
     o.null_space.objective = NullSpaceObjective::joint_limit_avoidance;
@@ -779,7 +805,8 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
     EXPECT_EQ(dual_task_rates(pd, empty, sd, in.cmd, o).status, Status::invalid_input);
     // 33 + 33 joints: a long run-time chain pair still answers (bounded work, a status, finite rates).
     const Chain<double, Eigen::Dynamic> longc = long_chain();
-    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> lp(longc, longc, pose_xyz_rpy<double>(0.3, 0, 0, 0, 0, 0));
+    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> lp(longc, longc,
+                                                                     pose_xyz_rpy<double>(0.3, 0, 0, 0, 0, 0));
     const ArmState<double, Eigen::Dynamic> l0(Dyn::Constant(33, 0.2), Dyn::Zero(33));
     DualTaskOptions<double> lo;
     lo.null_space.objective = NullSpaceObjective::joint_centering;
@@ -788,8 +815,8 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
     EXPECT_TRUE(usable(rl.status) || rl.status == Status::singular) << to_string(rl.status);
     EXPECT_TRUE(detail::all_finite(rl.master.qdot) && detail::all_finite(rl.slave.qddot));
     // 4 + 33 joints: enough in total, but a 4-joint arm makes the 12-row task rank deficient on every tick.
-    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> short_master(dynamic_chain(scara), longc,
-                                                                                pose_xyz_rpy<double>(0.3, 0, 0, 0, 0, 0));
+    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> short_master(
+        dynamic_chain(scara), longc, pose_xyz_rpy<double>(0.3, 0, 0, 0, 0, 0));
     const ArmState<double, Eigen::Dynamic> s4(Dyn::Zero(4), Dyn::Zero(4));
     const auto r4 = dual_task_rates(short_master, s4, l0, cmd, lo);
     EXPECT_EQ(r4.status, Status::invalid_input);
@@ -827,11 +854,15 @@ TEST(DualTaskScaling, RatesScaleAsDocumentedAndMaxScaleIsTheLimit) {
     o.check_limits = false;
     const auto v = dual_task_rates(in.pair, ArmState<double, 7>(in.qm, Eigen::Matrix<double, 7, 1>::Zero()),
                                    ArmState<double, 7>(in.qs, Eigen::Matrix<double, 7, 1>::Zero()), c, o);
-    const auto a = dual_task_rates(in.pair, ArmState<double, 7>(in.qm, v.master.qdot), ArmState<double, 7>(in.qs, v.slave.qdot), c, o);
-    worst = std::max({worst, rel_err(v.master.qdot, Eigen::Matrix<double, 7, 1>(s * ts.master.qdot_nominal)),
-                      rel_err(v.slave.qdot, Eigen::Matrix<double, 7, 1>(s * ts.slave.qdot_nominal)),
-                      rel_err(a.master.qddot, Eigen::Matrix<double, 7, 1>(s * s * ts.master.qddot_nominal + sdot * ts.master.qdot_nominal)),
-                      rel_err(a.slave.qddot, Eigen::Matrix<double, 7, 1>(s * s * ts.slave.qddot_nominal + sdot * ts.slave.qdot_nominal))});
+    const auto a = dual_task_rates(in.pair, ArmState<double, 7>(in.qm, v.master.qdot),
+                                   ArmState<double, 7>(in.qs, v.slave.qdot), c, o);
+    worst =
+        std::max({worst, rel_err(v.master.qdot, Eigen::Matrix<double, 7, 1>(s * ts.master.qdot_nominal)),
+                  rel_err(v.slave.qdot, Eigen::Matrix<double, 7, 1>(s * ts.slave.qdot_nominal)),
+                  rel_err(a.master.qddot,
+                          Eigen::Matrix<double, 7, 1>(s * s * ts.master.qddot_nominal + sdot * ts.master.qdot_nominal)),
+                  rel_err(a.slave.qddot,
+                          Eigen::Matrix<double, 7, 1>(s * s * ts.slave.qddot_nominal + sdot * ts.slave.qdot_nominal))});
     // max_scale against the limits of both arms.
     auto within = [&](double sc) {
       bool ok = true;
@@ -852,9 +883,9 @@ TEST(DualTaskScaling, RatesScaleAsDocumentedAndMaxScaleIsTheLimit) {
       ++bound;
       EXPECT_FALSE(within(ts.max_scale * (1 + 1e-9)));
     }
-    EXPECT_EQ(ts.feasible, ts.master.feasible && ts.slave.feasible &&
-                               std::max(ts.master.sdot_min, ts.slave.sdot_min) <=
-                                   std::min(ts.master.sdot_max, ts.slave.sdot_max));
+    EXPECT_EQ(ts.feasible,
+              ts.master.feasible && ts.slave.feasible &&
+                  std::max(ts.master.sdot_min, ts.slave.sdot_min) <= std::min(ts.master.sdot_max, ts.slave.sdot_max));
     if (ts.feasible) {
       EXPECT_EQ(ts.sdot_min, std::max(ts.master.sdot_min, ts.slave.sdot_min));
       EXPECT_EQ(ts.sdot_max, std::min(ts.master.sdot_max, ts.slave.sdot_max));
@@ -878,7 +909,8 @@ TEST(DualTaskScaling, RatesScaleAsDocumentedAndMaxScaleIsTheLimit) {
     EXPECT_FALSE(ts.ok());
   }
   // Invalid options (a weight, the damping, the alignment), NaN joints, wrong run-time sizes, a 33-joint pair.
-  auto refused = [&](const DualTaskScalingResult<double, Eigen::Dynamic, Eigen::Dynamic>& ts, Status st, const char* what) {
+  auto refused = [&](const DualTaskScalingResult<double, Eigen::Dynamic, Eigen::Dynamic>& ts, Status st,
+                     const char* what) {
     EXPECT_EQ(ts.status, st) << what << ": " << to_string(ts.status);
     EXPECT_EQ(ts.max_scale, 0) << what;
     EXPECT_FALSE(ts.ok()) << what;
@@ -889,30 +921,34 @@ TEST(DualTaskScaling, RatesScaleAsDocumentedAndMaxScaleIsTheLimit) {
     EXPECT_TRUE(usable(ok.status)) << to_string(ok.status);
     DualTaskOptions<double> b = o;
     b.weights.slave = 0;
-    EXPECT_EQ(dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, 0.5, b).status, Status::invalid_input);
+    EXPECT_EQ(dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, 0.5, b).status,
+              Status::invalid_input);
     b = o;
     b.damping.max_damping = -1;
-    EXPECT_EQ(dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, 0.5, b).status, Status::invalid_input);
+    EXPECT_EQ(dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, 0.5, b).status,
+              Status::invalid_input);
     b = o;
     b.alignment *= 2;
-    EXPECT_EQ(dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, 0.5, b).status, Status::invalid_input);
+    EXPECT_EQ(dual_task_time_scaling(in.pair, ArmState(in.qm), ArmState(in.qs), in.cmd, 0.5, b).status,
+              Status::invalid_input);
     Eigen::Matrix<double, 7, 1> qn = in.qm;
     qn(2) = std::numeric_limits<double>::quiet_NaN();
     const auto tn = dual_task_time_scaling(in.pair, ArmState(qn), ArmState(in.qs), in.cmd, 0.5, o);
     EXPECT_EQ(tn.status, Status::non_finite_input);
     EXPECT_EQ(tn.max_scale, 0);
     using Dyn = Eigen::VectorXd;
-    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pd(dynamic_chain(in.pair.master()),
-                                                                       dynamic_chain(in.pair.slave()),
-                                                                       in.pair.slave_base());
+    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pd(
+        dynamic_chain(in.pair.master()), dynamic_chain(in.pair.slave()), in.pair.slave_base());
     const auto td = dual_task_time_scaling(pd, ArmState(Dyn(in.qm)), ArmState(Dyn(in.qs)), in.cmd, 0.5, o);
     EXPECT_EQ(td.status, ok.status);
     EXPECT_EQ(td.max_scale, ok.max_scale);
-    refused(dual_task_time_scaling(pd, ArmState(Dyn(in.qm.head(6))), ArmState(Dyn(in.qs)), in.cmd, 0.5, o), Status::invalid_input,
-            "short master q");
-    refused(dual_task_time_scaling(pd, ArmState(Dyn(in.qm)), ArmState(Dyn()), in.cmd, 0.5, o), Status::invalid_input, "empty slave q");
+    refused(dual_task_time_scaling(pd, ArmState(Dyn(in.qm.head(6))), ArmState(Dyn(in.qs)), in.cmd, 0.5, o),
+            Status::invalid_input, "short master q");
+    refused(dual_task_time_scaling(pd, ArmState(Dyn(in.qm)), ArmState(Dyn()), in.cmd, 0.5, o), Status::invalid_input,
+            "empty slave q");
     const Chain<double, Eigen::Dynamic> longc = long_chain();
-    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> lp(longc, longc, pose_xyz_rpy<double>(0.3, 0, 0, 0, 0, 0));
+    const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> lp(longc, longc,
+                                                                     pose_xyz_rpy<double>(0.3, 0, 0, 0, 0, 0));
     const ArmState<double, Eigen::Dynamic> l0(Dyn::Constant(33, 0.2), Dyn::Zero(33));
     DualTaskMotion<double> lc = dual_task_motion(lp, l0, l0);
     lc.absolute.twist << 0.01, 0, 0, 0, 0, 0.02;

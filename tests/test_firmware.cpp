@@ -30,7 +30,8 @@ std::string run(const std::string& cmd, int* status = nullptr) {
 
 const std::string qemu_cmd = std::string(COOPKIN_QEMU_ARM) +
                              " -M mps2-an386 -cpu cortex-m4 -nographic -monitor none -serial none"
-                             " -semihosting-config enable=on,target=native -kernel " + COOPKIN_FIRMWARE_ELF;
+                             " -semihosting-config enable=on,target=native -kernel " +
+                             COOPKIN_FIRMWARE_ELF;
 
 std::map<std::string, std::vector<float>> parse(const std::string& out) {
   std::map<std::string, std::vector<float>> m;
@@ -95,9 +96,9 @@ TEST(Firmware, InstructionsPerSolve) {
   int status = -1;
   run("timeout 300 " + qemu_cmd + " -singlestep -d exec,nochain -D " + log + " > /dev/null 2>&1", &status);
   ASSERT_EQ(status, 0);
-  const std::string counts = run("awk '{split($4,a,\"/\"); if (a[2]==\"" + pc +
-                                 "\") { c++; line[c]=NR } } END { for (i=44;i<=48;i++) printf \"%d \", (line[i+1]-line[i])/10 }' " +
-                                 log);
+  const std::string counts =
+      run("awk '{split($4,a,\"/\"); if (a[2]==\"" + pc +
+          "\") { c++; line[c]=NR } } END { for (i=44;i<=48;i++) printf \"%d \", (line[i+1]-line[i])/10 }' " + log);
   std::remove(log.c_str());
   std::istringstream in(counts);
   const char* names[] = {"slave_velocity", "slave_acceleration", "slave_rates", "powercube_ik_nearest", "rmrc_step"};

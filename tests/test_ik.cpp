@@ -2,6 +2,7 @@
 // Generic inverse kinematics: random reachable poses from nearby and far seeds, redundant chains, joint limits,
 // unreachable and malformed targets; the restarts, the 2 pi wrapping of revolute joints, and the acceptance test on
 // the robot corpus (tests/data/robots/*.urdf, as the fixed-size C++ models of robots.hpp) from the zero seed.
+#include <chrono>
 #include <algorithm>
 #include <climits>
 #include <cstdio>
@@ -243,12 +244,13 @@ TYPED_TEST(Ik, WrapIntoLimitsMovesWholeTurnsOnly) {
   EXPECT_GT(detail::wrap_into(S(100), -inf, S(1)), S(1) - tp);
   EXPECT_GE(detail::wrap_into(S(-100), S(-1), inf), S(-1));
   // huge values: bounded arithmetic, an answer inside the limits
-  for (S x : {std::numeric_limits<S>::max(), -std::numeric_limits<S>::max(), S(1e30), S(-1e30), S(1e10),
-              S(16777217), std::numeric_limits<S>::denorm_min()}) {
+  for (S x : {std::numeric_limits<S>::max(), -std::numeric_limits<S>::max(), S(1e30), S(-1e30), S(1e10), S(16777217),
+              std::numeric_limits<S>::denorm_min()}) {
     for (S lo : {-pi<S>, -tp, S(0)}) {  // a whole turn or more: always a candidate
       const S hi = lo == S(0) ? tp : -lo;
       const S w = detail::wrap_into(x, lo, hi);
-      EXPECT_TRUE(w >= lo && w <= hi) << double(x) << " into [" << double(lo) << ", " << double(hi) << "]: " << double(w);
+      EXPECT_TRUE(w >= lo && w <= hi) << double(x) << " into [" << double(lo) << ", " << double(hi)
+                                      << "]: " << double(w);
     }
     for (S half : {S(3), S(0.1)}) {  // narrower than a turn: a candidate or x itself (the caller clamps)
       const S w = detail::wrap_into(x, -half, half);
@@ -269,8 +271,8 @@ TYPED_TEST(Ik, ProjectionWrapsRevoluteAndClampsPrismatic) {
   Eigen::Matrix<S, 3, 1> q(S(3.5), S(3.5), S(3.2));
   detail::project_to_limits(c, q);
   EXPECT_NEAR(double(q(0)), double(S(3.5) - tp), 1e-5);  // wrapped
-  EXPECT_EQ(q(1), S(3));                                  // prismatic: clamped, never wrapped
-  EXPECT_EQ(q(2), S(3));                                  // no turn fits: clamped
+  EXPECT_EQ(q(1), S(3));                                 // prismatic: clamped, never wrapped
+  EXPECT_EQ(q(2), S(3));                                 // no turn fits: clamped
   q << S(-1e30), S(-1e30), S(1e30);
   detail::project_to_limits(c, q);
   EXPECT_TRUE(c.within_position_limits(q));
@@ -366,11 +368,12 @@ void corpus_from_zero_seed(const char* robot, const Chain<S, N>& c, unsigned rng
     max_r = std::max(max_r, er);
   }
   const double rate = 100.0 * ok / kCorpusTargets;
-  std::printf("[ corpus ] %-10s %-6s zero seed: ok %4d / %d = %.1f %% (not_converged %d), restarted %d (max %d), "
-              "mean iterations %.1f, max FK error %.2e m %.2e rad\n",
-              robot, std::is_same<S, double>::value ? "double" : "float", ok, kCorpusTargets, rate,
-              status_count[static_cast<int>(Status::not_converged)], restarted, max_restarts,
-              double(iterations) / kCorpusTargets, max_p, max_r);
+  std::printf(
+      "[ corpus ] %-10s %-6s zero seed: ok %4d / %d = %.1f %% (not_converged %d), restarted %d (max %d), "
+      "mean iterations %.1f, max FK error %.2e m %.2e rad\n",
+      robot, std::is_same<S, double>::value ? "double" : "float", ok, kCorpusTargets, rate,
+      status_count[static_cast<int>(Status::not_converged)], restarted, max_restarts,
+      double(iterations) / kCorpusTargets, max_p, max_r);
   ::testing::Test::RecordProperty(std::string("success_rate_percent_") + robot, std::to_string(rate));
   EXPECT_GE(ok * 1000, 995 * kCorpusTargets) << robot << ": " << ok << " of " << kCorpusTargets << " ok";
 }
@@ -386,6 +389,65 @@ TYPED_TEST(IkCorpus, Scara) { corpus_from_zero_seed("scara", robots::scara<TypeP
 TYPED_TEST(IkCorpus, Hostile6) { corpus_from_zero_seed("hostile6", robots::hostile6<TypeParam>(), 105u); }
 TYPED_TEST(IkCorpus, Hostile7) { corpus_from_zero_seed("hostile7", robots::hostile7<TypeParam>(), 106u); }
 TYPED_TEST(IkCorpus, Prismatic7) { corpus_from_zero_seed("prismatic7", robots::prismatic7<TypeParam>(), 107u); }
+
+// ---- IK: honest statuses ----------------------------------------------------------------------------------------
+
+/// With respect_limits = false the joints may leave their ranges (IkResult::limits documents exactly that case),
+/// but the early "beyond chain.reach()" exit uses the prismatic travel limits: a target reachable only by
+/// extending a prismatic joint past its limit is answered unreachable at once, with 0 iterations.
+TEST(IkStatus, PrismaticBeyondItsRangeWithLimitsOffIsNotUnreachable) {
+  using S = double;
+  typename Chain<S, 6>::Joints js{
+      Joint<S>::revolute(pose_xyz_rpy<S>(0, 0, 0.1, 0, 0, 0), Vec3<S>::UnitZ(), {-3, 3, 2, 10}),
+      Joint<S>::revolute(pose_xyz_rpy<S>(0, 0, 0.1, 0, 0, 0), Vec3<S>::UnitY(), {-3, 3, 2, 10}),
+      Joint<S>::prismatic(pose_xyz_rpy<S>(0, 0, 0.1, 0, 0, 0), Vec3<S>::UnitZ(), {0, 0.2, 1, 10}),
+      Joint<S>::revolute(pose_xyz_rpy<S>(0, 0, 0.05, 0, 0, 0), Vec3<S>::UnitZ(), {-3, 3, 2, 10}),
+      Joint<S>::revolute(pose_xyz_rpy<S>(0, 0, 0.05, 0, 0, 0), Vec3<S>::UnitY(), {-3, 3, 2, 10}),
+      Joint<S>::revolute(pose_xyz_rpy<S>(0, 0, 0.05, 0, 0, 0), Vec3<S>::UnitZ(), {-3, 3, 2, 10}),
+  };
+  const Chain<S, 6> arm(js, pose_xyz_rpy<S>(0, 0, 0.05, 0, 0, 0));
+  Eigen::Matrix<S, 6, 1> q_goal;
+  q_goal << 0.2, 0.3, 0.6, 0.1, 0.2, 0.3;  // prismatic 0.6 m: outside [0, 0.2]
+  const Pose<S> target = forward_kinematics(arm, q_goal);
+  ASSERT_GT(target.translation().norm(), arm.reach());
+  IkOptions<S> o;
+  o.respect_limits = false;
+  Eigen::Matrix<S, 6, 1> seed = q_goal;
+  seed(2) = 0.1;
+  seed(0) += 0.05;
+  const auto r = inverse_kinematics(arm, seed, target, o);
+  std::printf("[ review ] respect_limits off, prismatic target 0.6 m in [0, 0.2]: %s after %d iterations\n",
+              to_string(r.status), r.diagnostics.iterations);
+  EXPECT_NE(r.status, Status::unreachable) << "the target is reachable: q_goal reaches it exactly";
+  EXPECT_TRUE(r.limits.has(2, Limit::position));
+}
+
+/// IK with extreme but valid options stays bounded in time and honest in status.
+TEST(IkStatus, ExtremeOptionsAreBoundedAndHonest) {
+  using S = double;
+  const auto arm = skew_6r<S>();
+  std::mt19937 rng(9);
+  IkOptions<S> o;
+  o.max_iterations = INT_MAX;
+  o.position_tolerance = 1e-300;
+  o.rotation_tolerance = 1e-300;
+  o.initial_damping = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  int oks = 0;
+  for (int k = 0; k < 20; ++k) {
+    const auto q_goal = random_q(arm, rng);
+    const auto seed = random_q(arm, rng);
+    const auto r = inverse_kinematics(arm, seed, forward_kinematics(arm, q_goal), o);
+    if (r.status == Status::ok) {
+      ++oks;
+      EXPECT_LE(r.residual.norm(), 1e-300);
+    }
+    EXPECT_TRUE(detail::all_finite(r.q));
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("[ review ] IK tol 1e-300, INT_MAX iterations, mu0 = 0: 20 solves in %.3f s, %d ok\n", secs, oks);
+  EXPECT_LT(secs, 5.0);
+}
 
 }  // namespace
 }  // namespace test

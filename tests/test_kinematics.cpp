@@ -3,6 +3,7 @@
 // central finite differences, for several chains, in float and double.
 #include "support.hpp"
 
+#include "naive_fk.hpp"
 #include <unsupported/Eigen/AutoDiff>
 
 namespace coopkin {
@@ -107,7 +108,7 @@ TYPED_TEST(Kinematics, ValidityFlags) {
   EXPECT_EQ(broken.first_invalid_joint(), 3);
 }
 
-// Regression (issue 11): a joint axis that is not +-x/+-y/+-z was silently replaced by +z (the fast-path index
+// Regression: a joint axis that is not +-x/+-y/+-z was silently replaced by +z (the fast-path index
 // started at 2 and was never reset), and naive_fk above shared the mistake because it reads joint.axis(). Checked
 // here against the axis the user passed in, not the stored one.
 TYPED_TEST(Kinematics, SkewAxisIsNotReplacedByZ) {
@@ -155,6 +156,78 @@ TEST(AutoDiff, ForwardKinematicsAndJacobian) {
     for (int r = 0; r < 6; ++r)
       for (int i = 0; i < 6; ++i) EXPECT_NEAR(Jad(r, i).value(), J(r, i), 1e-14);
   }
+}
+
+using naive::compare_with_naive;
+using naive::kFree;
+using naive::kPi;
+using naive::RawJoint;
+
+// ---- Against an independent FK (tests/naive_fk.hpp), on chains not in the corpus
+// --------------------------------------------
+
+TEST(KinematicsNaiveFk, AxesAtTheSnapToleranceAndFlippedRpyMatchNaiveFk) {
+  // axes right at / just beyond the coordinate snap tolerance (1e-15), rpy (pi, 0, pi), tiny and negative axes.
+  const std::vector<RawJoint> js = {
+      {false, {0, 0, 0.1}, {kPi, 0, kPi}, {1, 1e-17, 0}, kFree},
+      {false, {0.2, 0, 0}, {0, 0, 0}, {1, 1e-15, 0}, kFree},
+      {false, {0, 0.2, 0}, {kPi, 0, kPi}, {1, 2e-15, 1e-16}, kFree},
+      {false, {0, 0, 0}, {0, 0, 0}, {-1e-300, 0, -3e-300}, kFree},  // denormal-ish tiny skew axis
+      {false, {0.1, 0, 0.1}, {kPi / 2, -kPi / 2, kPi}, {0, -1, 1e-9}, kFree},
+      {false, {0, 0, 0.05}, {0, 0, 0}, {1e200, -1e200, 3e199}, kFree},  // huge axis
+  };
+  const Pose<double> tool = make_pose<double>(Eigen::Vector3d(0.01, 0.02, 0.1), Eigen::Vector3d(kPi, 0, kPi));
+  compare_with_naive<6>(js, tool, "snap-edge axes, rpy(pi,0,pi)", 1e-13, 1e-8);
+  compare_with_naive<Eigen::Dynamic>(js, tool, "snap-edge axes, rpy(pi,0,pi)", 1e-13, 1e-8);
+}
+
+TEST(KinematicsNaiveFk, PrismaticWristAndZeroLengthLinksMatchNaiveFk) {
+  const std::vector<RawJoint> js = {
+      {false, {0, 0, 0}, {0, 0, 0}, {0, 0, 1}, kFree},  // zero-length link
+      {false, {0, 0, 0}, {0, 0, 0}, {0, 1, 0}, kFree},  // zero-length link again
+      {false, {0.4, 0, 0}, {0, 0.3, 0}, {0, 1, 0}, kFree},
+      {true, {0, 0, 0}, {0, 0, 0}, {1, 0, 0}, kFree},          // prismatic wrist
+      {true, {0, 0, 0}, {0.2, 0, 0}, {0.3, 0.4, 0.5}, kFree},  // skew prismatic, zero-length
+      {true, {0, 0, 0}, {0, 0, 0}, {0, 0, -1}, kFree},
+  };
+  const Pose<double> tool = Pose<double>::Identity();
+  compare_with_naive<6>(js, tool, "prismatic wrist, 0-length", 1e-13, 1e-8);
+  compare_with_naive<Eigen::Dynamic>(js, tool, "prismatic wrist, 0-length", 1e-13, 1e-8);
+}
+
+/// A joint with lower = upper = +inf allows no finite position: it is not valid().
+TEST(ChainValidity, InfiniteEqualLimitsAreInvalid) {
+  const JointLimits<double> both_inf{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+                                     1, 1};
+  const auto j = Joint<double>::revolute(Pose<double>::Identity(), Eigen::Vector3d::UnitZ(), both_inf);
+  EXPECT_FALSE(j.valid()) << "lower = upper = +inf: no finite position is allowed";
+}
+
+// ---- Near-orthonormal origins: each joint is accepted, their product is not ----------------------------------------
+
+/// DH-style origins whose Rx(alpha) entries were written with 6 significant digits (cos(pi/2) = 0, sin = 1, but
+/// cos(pi/4) = 0.707107): each origin passes is_rotation (tolerance 1e-6), the chain is valid, but the tool
+/// rotation of FK drifts further from orthonormal with every joint and the library's own FK output is then refused
+/// as an IK target (invalid_input) and as a slave base.
+TEST(ChainValidity, AcceptedNearRotationsGiveAnFkThatIkAccepts) {
+  using S = double;
+  const double c = 0.707107, sn = 0.707107;  // cos/sin(pi/4) to 6 digits: |R^T R - I| = 5.5e-7 < 1e-6
+  Eigen::Matrix3d Rx;
+  Rx << 1, 0, 0, 0, c, -sn, 0, sn, c;
+  ASSERT_TRUE(detail::is_rotation(Rx));
+  typename Chain<S, 7>::Joints js{};
+  for (int i = 0; i < 7; ++i)
+    js[static_cast<std::size_t>(i)] =
+        Joint<S>(JointType::revolute, Rx, Eigen::Vector3d(0.05, 0, 0.1), Eigen::Vector3d::UnitZ(), {-3, 3, 2, 10});
+  const Chain<S, 7> arm(js);
+  ASSERT_TRUE(arm.valid());
+  Eigen::Matrix<S, 7, 1> q;
+  q << 0.3, -0.4, 0.5, -0.6, 0.7, -0.8, 0.9;
+  const Pose<S> T = forward_kinematics(arm, q);
+  const double err = (T.linear().transpose() * T.linear() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  std::printf("[ review ] 7 accepted near-rotations: FK tool |R^T R - I| = %.3g (tolerance 1e-6)\n", err);
+  const auto r = inverse_kinematics(arm, q, T);
+  EXPECT_NE(r.status, Status::invalid_input) << "IK refuses the chain's own FK at the solution itself";
 }
 
 }  // namespace

@@ -27,8 +27,9 @@ DualInputs<S> dual_inputs(const CooperativePair<S, NM, NS>& pair, const Eigen::M
   in.C = Eigen::Quaternion<S>(Eigen::Matrix<S, 3, 3>(T1.linear().transpose() * T2.linear() * turn))
              .normalized()
              .toRotationMatrix();
-  in.command = dual_task_motion(pair, ArmState<S, NM>(qm, Eigen::Matrix<S, NM, 1>::Zero()),
-                                ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), coopkin::test::aligned_options(in.C));
+  in.command =
+      dual_task_motion(pair, ArmState<S, NM>(qm, Eigen::Matrix<S, NM, 1>::Zero()),
+                       ArmState<S, NS>(qs, Eigen::Matrix<S, NS, 1>::Zero()), coopkin::test::aligned_options(in.C));
   in.command.absolute.twist << S(0.05), S(-0.02), S(0.01), S(0.1), S(0), S(-0.1);
   in.command.relative.twist << S(0.01), S(0), S(-0.01), S(0), S(0.05), S(0);
   in.command.absolute.acceleration << S(0.1), S(0), S(0), S(0), S(-0.2), S(0.1);
@@ -86,9 +87,10 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
   EXPECT_EQ(dual_task_rates(pair, dms, dss, d66.command, o66).status, Status::ok);
   EXPECT_EQ(dual_task_rates(pair67, ums, iss, d67.command, o67).status, Status::ok);
   EXPECT_EQ(dual_task_rates(pair67, ums, iss, d67.command, o67n).status, Status::ok);
-  for (const Status st : {dual_task_rates(pair, dms, dssing, d66.command, o66).status,
-                          dual_task_rates(pair67, umsing, iss, d67.command, o67).status,
-                          dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67).status}) {
+  for (const Status st :
+       {dual_task_rates(pair, dms, dssing, d66.command, o66).status,
+        dual_task_rates(pair67, umsing, iss, d67.command, o67).status,
+        dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67).status}) {
     EXPECT_TRUE(st == Status::damped || st == Status::singular) << static_cast<int>(st);
   }
   S sink = 0;
@@ -120,16 +122,19 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
     {  // the symmetric formulation
       sink += dual_task_jacobian(pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(d66.C)).sum();
       sink += dual_task_jacobian(pair67, ArmState(qu), ArmState(qi), coopkin::test::aligned_options(d67.C)).sum();
-      sink += dual_task_motion(pair67, ArmState<S, 6>(qu, qd, qdd), iss, coopkin::test::aligned_options(d67.C)).absolute.acceleration.sum();
+      sink += dual_task_motion(pair67, ArmState<S, 6>(qu, qd, qdd), iss, coopkin::test::aligned_options(d67.C))
+                  .absolute.acceleration.sum();
       sink += dual_task_rates(pair, dms, dss, d66.command, o66).master.qddot.sum();
       sink += dual_task_rates(pair, dms, dssing, d66.command, o66).slave.qddot.sum();  // singular: the SVD path
       sink += dual_task_rates(pair67, ums, iss, d67.command, o67).slave.qddot.sum();
-      sink += dual_task_rates(pair67, ums, iss, d67.command, o67n).slave.qddot.sum();  // null-space objective
+      sink += dual_task_rates(pair67, ums, iss, d67.command, o67n).slave.qddot.sum();     // null-space objective
       sink += dual_task_rates(pair67, umsing, iss, d67.command, o67n).master.qdot.sum();  // singular: SVD
       const auto ts = dual_task_time_scaling(pair67, ArmState(qu), ArmState(qi), d67.command, S(0.7), o67);
       sink += ts.slave.qddot_nominal.sum() + ts.max_scale + S(ts.feasible);  // sdot bounds: +-inf, no accel limits
-      sink += dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67).master.qdot_nominal.sum();
-      sink += dual_task_time_scaling(pair, ArmState(qm), ArmState(qsing), d66.command, S(0.7), o66).slave.qdot_nominal.sum();
+      sink += dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67)
+                  .master.qdot_nominal.sum();
+      sink += dual_task_time_scaling(pair, ArmState(qm), ArmState(qsing), d66.command, S(0.7), o66)
+                  .slave.qdot_nominal.sum();
     }
     sink += inverse_kinematics(pair.slave(), Eigen::Matrix<S, 6, 1>(qs + qd), target).q.sum();
     sink += inverse_kinematics(c7, seed7, target7).q.sum();
@@ -161,7 +166,8 @@ TYPED_TEST(NoMalloc, RunTimeSizesThroughSolvers) {
   Eigen::Matrix<S, X, 1> qm(6), qs(7);
   qm << S(0.1), S(-1.2), S(1.3), S(-0.4), S(0.5), S(0.6);
   qs << S(0.2), S(0.5), S(-0.3), S(-1.2), S(0.4), S(1.7), S(0.1);
-  const ArmState<S, X> ms(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(0.1)), Eigen::Matrix<S, X, 1>::Constant(6, S(-0.2)));
+  const ArmState<S, X> ms(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(0.1)),
+                          Eigen::Matrix<S, X, 1>::Constant(6, S(-0.2)));
   const ArmState<S, X> ss(qs, Eigen::Matrix<S, X, 1>::Constant(7, S(0.05)));
   const Grasp<S> g = closing_grasp(pair, ArmState(qm), ArmState(qs));
   CooperationOptions<S> avoid, svd;

@@ -28,7 +28,7 @@ TYPED_TEST(PowerCube, ModelGeometry) {
   const auto arm = models::powercube6<S>();
   EXPECT_TRUE(arm.valid());
   const Pose<S> T0 = forward_kinematics(arm, Eigen::Matrix<S, 6, 1>::Zero());
-  EXPECT_LT(rel_err(T0.translation(), Vec3<S>(0, S(0.828), 0)), S(1e-6));  // stretched along +y
+  EXPECT_LT(rel_err(T0.translation(), Vec3<S>(0, S(0.828), 0)), S(1e-6));      // stretched along +y
   EXPECT_LT(rel_err(Vec3<S>(T0.linear().col(2)), Vec3<S>::UnitY()), S(1e-6));  // tool z along +y
   const auto cell = models::powercube_cell<S>();
   EXPECT_LT(rel_err(cell.slave_base().translation(), Vec3<S>(0, 1, 0)), S(1e-6));
@@ -70,7 +70,8 @@ TYPED_TEST(PowerCube, TenThousandRandomPoses) {
     using std::sin;
     if (abs(sin(q(4))) > S(0.05) && abs(sin(q(2))) > S(0.05) && hypot(c.x(), c.y()) > S(0.05)) {
       ++nearest_checked;
-      const auto r = models::powercube_ik_nearest(arm, T, Eigen::Matrix<S, 6, 1>(q + Eigen::Matrix<S, 6, 1>::Constant(S(0.01))));
+      const auto r =
+          models::powercube_ik_nearest(arm, T, Eigen::Matrix<S, 6, 1>(q + Eigen::Matrix<S, 6, 1>::Constant(S(0.01))));
       EXPECT_EQ(r.status, Status::ok);
       if ((r.q - q).cwiseAbs().maxCoeff() <= IkTol<S>::q) ++nearest_equal;
     }
@@ -125,8 +126,8 @@ TYPED_TEST(PowerCube, OutOfLimitBranchesAreFlagged) {
     JointLimits<S> l = js[static_cast<std::size_t>(i)].limits();
     l.lower = lo;
     l.upper = hi;
-    js[static_cast<std::size_t>(i)] = Joint<S>::revolute(js[static_cast<std::size_t>(i)].origin(),
-                                                        js[static_cast<std::size_t>(i)].axis(), l);
+    js[static_cast<std::size_t>(i)] =
+        Joint<S>::revolute(js[static_cast<std::size_t>(i)].origin(), js[static_cast<std::size_t>(i)].axis(), l);
   };
   restrict(2, S(-2.059), S(0));
   restrict(4, S(0), S(1.867));
@@ -150,7 +151,7 @@ TYPED_TEST(PowerCube, OutOfLimitBranchesAreFlagged) {
   EXPECT_LT((n.q - q).cwiseAbs().maxCoeff(), IkTol<S>::q);
 }
 
-// Issue 11: powercube_ik_nearest with q_reference = 1e17 on a continuous roll said ok with residual 2.86 (the
+// Regression: powercube_ik_nearest with q_reference = 1e17 on a continuous roll said ok with residual 2.86 (the
 // 2 pi equivalent near 1e17 is off by up to 8 rad: 1e17 has no representable neighbour closer than 16). References
 // beyond the documented bound are refused; within it, every ok solution satisfies FK to the IK tolerance.
 TYPED_TEST(PowerCube, HugeReferenceOnContinuousRollIsRefused) {
@@ -162,8 +163,8 @@ TYPED_TEST(PowerCube, HugeReferenceOnContinuousRollIsRefused) {
     JointLimits<S> l = js[static_cast<std::size_t>(i)].limits();
     l.lower = -inf;
     l.upper = inf;
-    js[static_cast<std::size_t>(i)] = Joint<S>::revolute(js[static_cast<std::size_t>(i)].origin(),
-                                                        js[static_cast<std::size_t>(i)].axis(), l);
+    js[static_cast<std::size_t>(i)] =
+        Joint<S>::revolute(js[static_cast<std::size_t>(i)].origin(), js[static_cast<std::size_t>(i)].axis(), l);
   }
   const Chain<S, 6> arm(js, stock.tool());
   ASSERT_TRUE(arm.valid());
@@ -200,8 +201,8 @@ TYPED_TEST(PowerCube, HugeReferenceOnContinuousRollIsRefused) {
       EXPECT_LE(er, IkTol<S>::rot) << "joint " << j << " reference " << ref(j);
       EXPECT_LE(std::abs(n.q(j) - ref(j)), S(M_PI) * S(1.0001)) << "nearest equivalent";
     }
-  std::printf("[ powercube ik ] references up to %.3g rad: %d ok, FK residual <= %.3g m, %.3g rad\n",
-              double(bound), ok, double(worst_pos), double(worst_rot));
+  std::printf("[ powercube ik ] references up to %.3g rad: %d ok, FK residual <= %.3g m, %.3g rad\n", double(bound), ok,
+              double(worst_pos), double(worst_rot));
 }
 
 }  // namespace

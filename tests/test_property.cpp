@@ -14,7 +14,8 @@
 //  - closure: residual of the solved slave configuration at rounding level (FK only);
 //  - velocity and acceleration: along qm(t) = qm + t qmd + t^2/2 qmdd, the grasp's own Taylor expansion and
 //    qs(t) = qs + t qsd + t^2/2 qsdd, the closure error e(t) (FK only) must have e'(0) = 0 and e''(0) = 0: central
-//    first and second differences at h = 1 ms / (1 + fastest rate) and h/2, Richardson-combined, wherever the solve reported ok (limit flags or not: values unclamped);
+//    first and second differences at h = 1 ms / (1 + fastest rate) and h/2, Richardson-combined, wherever the solve
+//    reported ok (limit flags or not: values unclamped);
 //  - status honesty: with sigma_min of the slave Jacobian from an independent SVD, ok/undamped exactly when sigma_min
 //    is above the damping threshold, singular when below the singular threshold; outputs finite in every case.
 // The output reports the status counts of each solve and the largest errors seen.
@@ -129,8 +130,8 @@ V6 closure(const CooperativePair<double, NM, NS>& pair, const DM& qm, const DS& 
   const Eigen::Matrix3d Rt = T2.linear() * relative_rotation(g.theta);
   V6 e;
   e.head<3>() = T2.translation() + T2.linear() * g.r - T1.translation();
-  e.tail<3>() = Eigen::AngleAxisd(Rt * T1.linear().transpose()).angle() *
-                Eigen::AngleAxisd(Rt * T1.linear().transpose()).axis();
+  e.tail<3>() =
+      Eigen::AngleAxisd(Rt * T1.linear().transpose()).angle() * Eigen::AngleAxisd(Rt * T1.linear().transpose()).axis();
   return e;
 }
 
@@ -154,9 +155,8 @@ std::pair<double, double> trajectory_errors(const CooperativePair<double, NM, NS
   // Step: 1 ms, shortened so that no joint moves more than ~1 mrad in it (fast joints near a singularity would
   // otherwise dominate the O(h^2) truncation error).
   using std::sqrt;
-  const double rate = std::max({qmd.cwiseAbs().maxCoeff(), qsd.cwiseAbs().maxCoeff(),
-                                sqrt(qmdd.cwiseAbs().maxCoeff()), sqrt(qsdd.cwiseAbs().maxCoeff()),
-                                std::abs(g.theta_dot), sqrt(std::abs(g.theta_ddot))});
+  const double rate = std::max({qmd.cwiseAbs().maxCoeff(), qsd.cwiseAbs().maxCoeff(), sqrt(qmdd.cwiseAbs().maxCoeff()),
+                                sqrt(qsdd.cwiseAbs().maxCoeff()), std::abs(g.theta_dot), sqrt(std::abs(g.theta_ddot))});
   const double h = 1e-3 / (1 + rate);
   // Central first and second differences at h and h/2, Richardson-combined: the O(h^2) truncation cancels, leaving
   // O(h^4) (measured: the plain differences at 1 ms reached 2e-4 relative on fast 7-DOF cases, all truncation).
@@ -203,17 +203,17 @@ void check_status(Report& rep, std::uint64_t idx, const char* kind, const R& res
     rep.fail(idx, kind, std::string(what) + fmt(": not singular although sigma_min %.6g < %.3g", sigma, s));
 }
 
-constexpr double kClosureTol = 1e-10;       // [m, rad] residual of a solved slave configuration
-constexpr double kBranchTol = 1e-12;        // [m, rad] FK of every closed-form branch against the target
-constexpr double kVelocityTol = 1e-8;       // relative, e'(0) (Richardson differences)
-constexpr double kAccelerationTol = 1e-4;   // relative, e''(0)
-constexpr double kFloatTol = 1e-4;          // relative x min(1, sigma_min), float against double
+constexpr double kClosureTol = 1e-10;      // [m, rad] residual of a solved slave configuration
+constexpr double kBranchTol = 1e-12;       // [m, rad] FK of every closed-form branch against the target
+constexpr double kVelocityTol = 1e-8;      // relative, e'(0) (Richardson differences)
+constexpr double kAccelerationTol = 1e-4;  // relative, e''(0)
+constexpr double kFloatTol = 1e-4;         // relative x min(1, sigma_min), float against double
 
 /// After the slave joints are known: the velocity and acceleration solves and every check on them.
 template <int NM, int NS>
 void check_rates(Report& rep, std::uint64_t idx, const char* kind, const CooperativePair<double, NM, NS>& pair,
-                 const Eigen::Matrix<double, NM, 1>& qm, const Eigen::Matrix<double, NS, 1>& qs,
-                 const Grasp<double>& g, Rng& rng) {
+                 const Eigen::Matrix<double, NM, 1>& qm, const Eigen::Matrix<double, NS, 1>& qs, const Grasp<double>& g,
+                 Rng& rng) {
   const int nm = pair.master().size();
   const Eigen::Matrix<double, NM, 1> qmd = rng.vec<NM>(nm, 0.5), qmdd = rng.vec<NM>(nm, 1.0);
   const CooperationOptions<double> opt;
@@ -234,7 +234,8 @@ void check_rates(Report& rep, std::uint64_t idx, const char* kind, const Coopera
   const auto err = trajectory_errors(pair, qm, qmd, qmdd, qs, v.qdot, a.qddot, g);
   ++rep.velocity_checked;
   if (err.first > rep.max_velocity) rep.max_velocity = err.first;
-  if (err.first > kVelocityTol) rep.fail(idx, kind, fmt("velocity: e'(0) relative %.3g > %.1g", err.first, kVelocityTol));
+  if (err.first > kVelocityTol)
+    rep.fail(idx, kind, fmt("velocity: e'(0) relative %.3g > %.1g", err.first, kVelocityTol));
   if (!exact_a) return;
   ++rep.acceleration_checked;
   if (err.second > rep.max_acceleration) rep.max_acceleration = err.second;
@@ -285,7 +286,8 @@ void case_powercube(Report& rep, std::uint64_t idx, const CooperativePair<double
   V6 qs = rng.in_limits(cell.slave());
   if (near_singular) qs(4) = rng.uniform(-2e-3, 2e-3);  // wrist near its singularity
   const Grasp<double> g = random_grasp(rng);
-  const CooperativePair<double, 6, 6> pair(cell.master(), cell.slave(), closing_base(cell.master(), cell.slave(), qm, qs, g));
+  const CooperativePair<double, 6, 6> pair(cell.master(), cell.slave(),
+                                           closing_base(cell.master(), cell.slave(), qm, qs, g));
   const Pose<double> target = slave_target(pair, ArmState(qm), g);
   const auto all = models::powercube_ik_all(pair.slave(), target, qs);
   check_branches(rep, idx, kind, pair.slave(), target, all);
@@ -344,16 +346,20 @@ void case_arm7(Report& rep, std::uint64_t idx, const Chain<double, 7>& arm, Rng&
 void case_float(Report& rep, std::uint64_t idx, const CooperativePair<double, 6, 6>& cell, Rng& rng) {
   const V6 qm = rng.in_limits(cell.master()), qs = rng.in_limits(cell.slave());
   const Grasp<double> g = random_grasp(rng);
-  const CooperativePair<double, 6, 6> pair(cell.master(), cell.slave(), closing_base(cell.master(), cell.slave(), qm, qs, g));
+  const CooperativePair<double, 6, 6> pair(cell.master(), cell.slave(),
+                                           closing_base(cell.master(), cell.slave(), qm, qs, g));
   const CooperativePair<float, 6, 6> pair_f = pair.cast<float>();
   const V6 qmd = rng.vec<6>(6, 0.5), qmdd = rng.vec<6>(6, 1.0);
   const auto v = slave_velocity(pair, ArmState(qm, qmd), ArmState(qs), g);
   const auto a = slave_acceleration(pair, ArmState(qm, qmd, qmdd), ArmState(qs, v.qdot), g);
   const Grasp<float> gf = g.cast<float>();
   const Eigen::Matrix<float, 6, 1> qmf = qm.cast<float>(), qsf = qs.cast<float>();
-  const auto vf = slave_velocity(pair_f, ArmState(qmf, Eigen::Matrix<float, 6, 1>(qmd.cast<float>())), ArmState(qsf), gf);
-  const auto af = slave_acceleration(pair_f, ArmState(qmf, Eigen::Matrix<float, 6, 1>(qmd.cast<float>()), Eigen::Matrix<float, 6, 1>(qmdd.cast<float>())), ArmState(qsf, Eigen::Matrix<float, 6, 1>(v.qdot.cast<float>())),
-                                     gf);
+  const auto vf =
+      slave_velocity(pair_f, ArmState(qmf, Eigen::Matrix<float, 6, 1>(qmd.cast<float>())), ArmState(qsf), gf);
+  const auto af = slave_acceleration(
+      pair_f,
+      ArmState(qmf, Eigen::Matrix<float, 6, 1>(qmd.cast<float>()), Eigen::Matrix<float, 6, 1>(qmdd.cast<float>())),
+      ArmState(qsf, Eigen::Matrix<float, 6, 1>(v.qdot.cast<float>())), gf);
   if (!vf.qdot.allFinite() || !af.qddot.allFinite()) rep.fail(idx, "F", "float output not finite");
   // Every float closed-form branch reproduces the float target.
   const Pose<float> tf = slave_target(pair_f, ArmState(qmf), gf);
@@ -367,7 +373,8 @@ void case_float(Report& rep, std::uint64_t idx, const CooperativePair<double, 6,
   if (sigma < 0.05 || !exact(v.status, v.diagnostics.damping) || !exact(a.status, a.diagnostics.damping) ||
       !exact(vf.status, vf.diagnostics.damping) || !exact(af.status, af.diagnostics.damping))
     return;  // float vs double only where both are undamped and well-conditioned
-  const double ev = (vf.qdot.cast<double>() - v.qdot).cwiseAbs().maxCoeff() / std::max(1.0, v.qdot.cwiseAbs().maxCoeff());
+  const double ev =
+      (vf.qdot.cast<double>() - v.qdot).cwiseAbs().maxCoeff() / std::max(1.0, v.qdot.cwiseAbs().maxCoeff());
   const double ea =
       (af.qddot.cast<double>() - a.qddot).cwiseAbs().maxCoeff() / std::max(1.0, a.qddot.cwiseAbs().maxCoeff());
   const double e = std::max(ev, ea) * std::min(1.0, sigma);  // error grows as 1/sigma: compare the scaled value
@@ -393,10 +400,14 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
-    if (a == "--seed" && has_value) seed = std::strtoull(argv[++i], nullptr, 10);
-    else if (a == "--count" && has_value) count = std::strtoull(argv[++i], nullptr, 10);
-    else if (a == "--case" && has_value) only = std::strtoull(argv[++i], nullptr, 10);
-    else if (a == "--urdf" && has_value) urdf_path = argv[++i];
+    if (a == "--seed" && has_value)
+      seed = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--count" && has_value)
+      count = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--case" && has_value)
+      only = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--urdf" && has_value)
+      urdf_path = argv[++i];
     else {
       std::printf("usage: test_property [--seed S] [--count N] [--case K] [--urdf arm7.urdf]\n");
       return 2;
@@ -432,17 +443,19 @@ int main(int argc, char** argv) {
     ++rep.cases;
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("test_property: seed %" PRIu64 ", %ld cases (A PowerCube pair %ld, U paper's cell master-first %ld, "
+  std::printf("test_property: seed %" PRIu64
+              ", %ld cases (A PowerCube pair %ld, U paper's cell master-first %ld, "
               "S near-singular wrist %ld, B 7-DOF URDF pair %ld, F float %ld) in %.1f s\n",
               seed, rep.cases, kinds[0], kinds[1], kinds[2], kinds[3], kinds[4], secs);
   std::printf("status counts:\n");
   print_counts("slave position/IK", rep.position);
   print_counts("slave_velocity", rep.velocity);
   print_counts("slave_acceleration", rep.acceleration);
-  std::printf("checked: %ld closed-form branches (max FK error %.3g), closure max %.3g, velocity %ld (max rel %.3g), "
-              "acceleration %ld (max rel %.3g), float %ld (max scaled rel %.3g)\n",
-              rep.branches_checked, rep.max_branch, rep.max_closure, rep.velocity_checked, rep.max_velocity,
-              rep.acceleration_checked, rep.max_acceleration, rep.float_checked, rep.max_float);
+  std::printf(
+      "checked: %ld closed-form branches (max FK error %.3g), closure max %.3g, velocity %ld (max rel %.3g), "
+      "acceleration %ld (max rel %.3g), float %ld (max scaled rel %.3g)\n",
+      rep.branches_checked, rep.max_branch, rep.max_closure, rep.velocity_checked, rep.max_velocity,
+      rep.acceleration_checked, rep.max_acceleration, rep.float_checked, rep.max_float);
   std::printf("tolerances: branch %.0e, closure %.0e, velocity %.0e, acceleration %.0e, float %.0e\n", kBranchTol,
               kClosureTol, kVelocityTol, kAccelerationTol, kFloatTol);
   if (rep.failures) {

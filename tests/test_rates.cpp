@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The one-tick solve (slave_rates), the ArmState forms, the run-time sized (Eigen::Dynamic) fast path of the damped
-// inverse, and the PowerCube IK's nearest-branch fast path (issue 12): each against the path it replaces.
+// inverse, and the PowerCube IK's nearest-branch fast path: each against the path it replaces.
 // (GCC's false -Wmaybe-uninitialized on PowerCubeIkResult's branch table is silenced for this target in
 // tests/CMakeLists.txt.)
 #include <algorithm>
@@ -42,8 +42,8 @@ template <typename S, int NM, int NS>
 Case<S, NM, NS> random_case(const CooperativePair<S, NM, NS>& pair, std::mt19937& rng) {
   Case<S, NM, NS> c;
   const int nm = pair.master().size(), ns = pair.slave().size();
-  c.master = ArmState<S, NM>(random_q(pair.master(), rng), random_vec<S, NM>(nm, rng, 0.5),
-                             random_vec<S, NM>(nm, rng, 1.0));
+  c.master =
+      ArmState<S, NM>(random_q(pair.master(), rng), random_vec<S, NM>(nm, rng, 0.5), random_vec<S, NM>(nm, rng, 1.0));
   c.slave = ArmState<S, NS>(random_q(pair.slave(), rng), random_vec<S, NS>(ns, rng, 0.5));
   std::uniform_real_distribution<double> u(-1, 1);
   c.grasp.r = Vec3<S>(S(0.01 * u(rng)), S(0.01 * u(rng)), S(0.05 + 0.02 * u(rng)));
@@ -103,8 +103,8 @@ TEST(SlaveRates, EqualsTheTwoCallsOnThePowerCubeCellAndTheCorpus) {
   expect_rates_match_separate(CooperativePair<double, 7, 6>(robots::panda<double>(), robots::hostile6<double>(), base),
                               gains_on(), 300, 5, non_ok);
   expect_rates_match_separate(
-      CooperativePair<double, 7, 7>(robots::hostile7<double>(), robots::prismatic7<double>(), base), gains_on(), 300,
-      6, non_ok);
+      CooperativePair<double, 7, 7>(robots::hostile7<double>(), robots::prismatic7<double>(), base), gains_on(), 300, 6,
+      non_ok);
   const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> dyn(to_dynamic(robots::ur5e<double>()),
                                                                     to_dynamic(robots::panda<double>()), base);
   expect_rates_match_separate(dyn, gains_on(), 300, 7, non_ok);
@@ -140,12 +140,24 @@ TEST(SlaveRates, ArmStateSizesAndNonFiniteInputsAnswerWithAStatus) {
     Graspd g;
     const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
     switch (which) {
-      case 0: mm.q(2) = nan; break;
-      case 1: mm.qdot(0) = inf; break;
-      case 2: mm.qddot(5) = nan; break;
-      case 3: ss.q(1) = -inf; break;
-      case 4: ss.qdot(4) = nan; break;
-      default: g.theta_ddot = nan; break;
+      case 0:
+        mm.q(2) = nan;
+        break;
+      case 1:
+        mm.qdot(0) = inf;
+        break;
+      case 2:
+        mm.qddot(5) = nan;
+        break;
+      case 3:
+        ss.q(1) = -inf;
+        break;
+      case 4:
+        ss.qdot(4) = nan;
+        break;
+      default:
+        g.theta_ddot = nan;
+        break;
     }
     const auto r = slave_rates(dyn, mm, ss, g);
     EXPECT_EQ(r.status, Status::non_finite_input) << which;
@@ -314,9 +326,9 @@ TEST(SphericalWrist, DetectedWhenTheLastThreeAxesMeet) {
   EXPECT_TRUE(skew_spherical_wrist<float>(0.0).has_spherical_wrist());
   EXPECT_FALSE(skew_spherical_wrist<double>(1e-3).has_spherical_wrist());  // 1 mm off: not spherical
   EXPECT_FALSE(skew_spherical_wrist<double>(1e-6).has_spherical_wrist());
-  EXPECT_FALSE(robots::ur5e<double>().has_spherical_wrist());     // offset wrist
+  EXPECT_FALSE(robots::ur5e<double>().has_spherical_wrist());  // offset wrist
   EXPECT_FALSE(robots::hostile6<double>().has_spherical_wrist());
-  EXPECT_FALSE(robots::iiwa14<double>().has_spherical_wrist());   // 7 joints: the block path is for 6
+  EXPECT_FALSE(robots::iiwa14<double>().has_spherical_wrist());  // 7 joints: the block path is for 6
   EXPECT_FALSE(to_dynamic(skew_spherical_wrist<double>(1e-3)).has_spherical_wrist());
   EXPECT_TRUE(to_dynamic(models::powercube6<double>()).has_spherical_wrist());
   // Wrist centre really is fixed in the tool frame: FK of it is the same point for any wrist joints.
@@ -400,16 +412,15 @@ void expect_sincos_accurate(double range, int cases, double max_ulps, unsigned s
     const double rs = std::sin(double(x)), rc = std::cos(double(x));
     const double floor_ulp = double(std::numeric_limits<S>::epsilon()) / 1024;
     auto err = [&](S v, double ref) {
-      return std::max(std::fabs(ref), 1.0 / 1024) == std::fabs(ref)
-                 ? ulps(v, ref)
-                 : std::fabs(double(v) - ref) / floor_ulp;
+      return std::max(std::fabs(ref), 1.0 / 1024) == std::fabs(ref) ? ulps(v, ref)
+                                                                    : std::fabs(double(v) - ref) / floor_ulp;
     };
     worst = std::max({worst, err(s, rs), err(c, rc)});
     ASSERT_LE(err(s, rs), max_ulps) << "sin(" << x << ")";
     ASSERT_LE(err(c, rc), max_ulps) << "cos(" << x << ")";
   }
-  std::printf("  sincos<%s> on |x| <= %g: worst %.2f ulp over %d cases\n", std::is_same<S, double>::value ? "double" : "float",
-              range, worst, cases);
+  std::printf("  sincos<%s> on |x| <= %g: worst %.2f ulp over %d cases\n",
+              std::is_same<S, double>::value ? "double" : "float", range, worst, cases);
 }
 }  // namespace
 
@@ -438,8 +449,8 @@ TEST(SinCos, WithinTwoAndAHalfUlpOfTheLibraryOnTheFastRangeAndExactOutside) {
   EXPECT_EQ(c, std::cos(2e3f));
 }
 
-// Regressions from the review of issue 12 (reproducers of an independent reviewer, reduced).
-TEST(Issue12Review, WristToleranceIgnoresRailTravelAndBaseOffset) {
+// Regressions found by an independent review (its reproducers, reduced).
+TEST(SphericalWrist, WristToleranceIgnoresRailTravelAndBaseOffset) {
   // A 5 mm wrist offset stays non-spherical however long the chain's prismatic rail or however far its base.
   for (double travel : {1.0, 1e9}) {
     const JointLimits<double> rail{-travel, travel, 1.0, 1.0};
@@ -524,7 +535,7 @@ TEST(CallingConvention, BracedOptionsAreTheOptions) {
   EXPECT_EQ(solver.velocity(m, s, g, {}).qdot, slave_velocity(cell, m, s, g).qdot);
 }
 
-TEST(Issue12Review, RedundantFastPathOnlyWhereItIsAccurate) {
+TEST(SlaveRates, RedundantFastPathOnlyWhereItIsAccurate) {
   // kappa^2 eps decides: float redundant slaves, and double ones at large link scales, must not answer ok with an
   // inaccurate solution. Relative residual ||J qdot - b|| / (||J|| ||qdot||) of every ok answer.
   std::mt19937 rng(71);
@@ -550,7 +561,7 @@ TEST(Issue12Review, RedundantFastPathOnlyWhereItIsAccurate) {
   check(float(0), 2e-5);
 }
 
-TEST(Issue12Review, NearestBranchWithAHugeReferenceIsTheSearchResult) {
+TEST(PowerCubeIk, NearestBranchWithAHugeReferenceIsTheSearchResult) {
   auto a = models::powercube6<double>();
   Chain<double, 6>::Joints j = a.joints();
   for (auto& jt : j)

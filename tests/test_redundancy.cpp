@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Redundant slaves (N > 6) with a secondary objective in the null space (issue 13): the task is unchanged, the
+// Redundant slaves (N > 6) with a secondary objective in the null space: the task is unchanged, the
 // acceleration is the time derivative of the velocity solution for every objective, z has the documented value,
 // limit avoidance keeps a 7-DOF slave inside its limits in 10-s plans where the task allows it (and never makes a
 // forced limit breach worse), and bad options and limits get a status or a documented cap.
@@ -67,24 +67,28 @@ TEST(Redundancy, TheTaskIsUnchangedByTheNullSpaceTerm) {
       const V6 jdqd = jacobian_dot_times_qdot(slave, qs, plain.qdot);
       const V6 b = J * base.qdot, a = J * base.qddot + jdqd;
       const V7 z = V7::Random(), zd = V7::Random();
-      for (const auto& [obj, gain] : {std::pair{NullSpaceObjective::joint_centering, 2.0},
-                                      std::pair{NullSpaceObjective::joint_limit_avoidance, 2.0},
-                                      std::pair{NullSpaceObjective::none, 0.0}}) {
+      for (const auto& [obj, gain] :
+           {std::pair{NullSpaceObjective::joint_centering, 2.0},
+            std::pair{NullSpaceObjective::joint_limit_avoidance, 2.0}, std::pair{NullSpaceObjective::none, 0.0}}) {
         const auto o = with(obj, gain);
-        const auto r = obj == NullSpaceObjective::none ? slave_rates(pair, ms, ss, g, z, zd, o) : slave_rates(pair, ms, ss, g, o);
+        const auto r =
+            obj == NullSpaceObjective::none ? slave_rates(pair, ms, ss, g, z, zd, o) : slave_rates(pair, ms, ss, g, o);
         ASSERT_EQ(r.status, Status::ok);
         worst_v = std::max(worst_v, (J * r.qdot - b).norm() / std::max(1.0, b.norm()));
         worst_a = std::max(worst_a, (J * r.qddot + jdqd - a).norm() / std::max(1.0, a.norm()));
         least_change = std::min(least_change, (r.qdot - base.qdot).norm());
-        const auto v = obj == NullSpaceObjective::none ? slave_velocity(pair, ms, ArmState(qs), g, z, o) : slave_velocity(pair, ms, ArmState(qs), g, o);
+        const auto v = obj == NullSpaceObjective::none ? slave_velocity(pair, ms, ArmState(qs), g, z, o)
+                                                       : slave_velocity(pair, ms, ArmState(qs), g, o);
         ASSERT_EQ(v.status, Status::ok);
         EXPECT_LT((v.qdot - r.qdot).norm(), 1e-12 * std::max(1.0, r.qdot.norm()));
         ++cases;
       }
     }
   }
-  std::printf("[ redundancy ] %d cases: |J qdot - b| %.1e, |J qddot + Jdot qdot - a| %.1e (relative); smallest "
-              "null-space change of qdot %.2e\n", cases, worst_v, worst_a, least_change);
+  std::printf(
+      "[ redundancy ] %d cases: |J qdot - b| %.1e, |J qddot + Jdot qdot - a| %.1e (relative); smallest "
+      "null-space change of qdot %.2e\n",
+      cases, worst_v, worst_a, least_change);
   EXPECT_GT(cases, 900);
   EXPECT_LT(worst_v, 1e-12);
   EXPECT_LT(worst_a, 1e-12);
@@ -136,12 +140,15 @@ TEST(Redundancy, AccelerationIntegratesToTheVelocitySolutionForEveryObjective) {
       const V7 k4v = qd + dt * k3a, k4a = rates(t + dt, q + dt * k3v, k4v).qddot;
       q += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
       qd += dt / 6 * (k1a + 2 * k2a + 2 * k3a + k4a);
-      worst_residual = std::max(worst_residual, constraint_residual(pair, ArmState(plan.q(t + dt)), ArmState(q), g).norm());
+      worst_residual =
+          std::max(worst_residual, constraint_residual(pair, ArmState(plan.q(t + dt)), ArmState(q), g).norm());
     }
     const V7 v1 = rates(1.0, q, qd).qdot;
     const double rel = (qd - v1).norm() / v1.norm();
-    std::printf("[ redundancy ] %-28s integrated qdot vs the velocity solution at 1 s: %.2e relative; residual "
-                "%.2e\n", c.name, rel, worst_residual);
+    std::printf(
+        "[ redundancy ] %-28s integrated qdot vs the velocity solution at 1 s: %.2e relative; residual "
+        "%.2e\n",
+        c.name, rel, worst_residual);
     EXPECT_LT(rel, 1e-6) << c.name;
     EXPECT_LT(worst_residual, 1e-6) << c.name;
   }
@@ -172,7 +179,8 @@ TEST(Redundancy, LimitAvoidanceKeepsASevenJointSlaveInsideWhereMinimumNormLeaves
       q += dt * s.qdot + 0.5 * dt * dt * s.qddot;
       qd = s.qdot + dt * s.qddot;
       r.min_margin = std::min(r.min_margin, limit_margin(pair.slave(), q));
-      r.max_residual = std::max(r.max_residual, constraint_residual(pair, ArmState(plan.q(t + dt)), ArmState(q), g).norm());
+      r.max_residual =
+          std::max(r.max_residual, constraint_residual(pair, ArmState(plan.q(t + dt)), ArmState(q), g).norm());
     }
     return r;
   };
@@ -216,10 +224,11 @@ TEST(Redundancy, LimitAvoidanceKeepsASevenJointSlaveInsideWhereMinimumNormLeaves
       worst_residual = std::max(worst_residual, b.max_residual);
     }
   }
-  std::printf("[ redundancy ] %d 10-s runs; minimum norm left a joint range in %d (worst margin %.3f of the half "
-              "range); limit avoidance kept all joints inside in %d of those (smallest margin %.3f, worst loss "
-              "against minimum norm %.3f), max residual %.2e\n",
-              runs, leaves, worst_plain, kept, worst_kept_margin, worst_loss, worst_residual);
+  std::printf(
+      "[ redundancy ] %d 10-s runs; minimum norm left a joint range in %d (worst margin %.3f of the half "
+      "range); limit avoidance kept all joints inside in %d of those (smallest margin %.3f, worst loss "
+      "against minimum norm %.3f), max residual %.2e\n",
+      runs, leaves, worst_plain, kept, worst_kept_margin, worst_loss, worst_residual);
   EXPECT_GE(leaves, 8) << "the scenario must make the minimum-norm solution leave its limits";
   EXPECT_GE(kept, 4);
   EXPECT_LE(worst_loss, 0.03);  // measured 0.022: the self-motion shifts where the forced joint peaks
@@ -240,7 +249,7 @@ TEST(Redundancy, TheObjectivesDescendTheirCosts) {
         const auto& l = slave.joint(i).limits();
         const double c = 0.5 * (l.lower + l.upper), rho = 0.5 * (l.upper - l.lower);
         h += obj == NullSpaceObjective::joint_centering ? 0.5 * (q(i) - c) * (q(i) - c)
-                                                         : rho * rho / ((l.upper - q(i)) * (q(i) - l.lower));
+                                                        : rho * rho / ((l.upper - q(i)) * (q(i) - l.lower));
       }
       return h;
     };
@@ -333,13 +342,13 @@ TEST(Redundancy, CapsLockedJointsAndJointsAtTheirLimits) {
       JointLimits<double> l = js[static_cast<std::size_t>(i)].limits();
       change(i, l);
       const auto& j = js[static_cast<std::size_t>(i)];
-      js[static_cast<std::size_t>(i)] = Joint<double>(j.type(), j.origin_rotation(), j.origin_translation(), j.axis(), l);
+      js[static_cast<std::size_t>(i)] =
+          Joint<double>(j.type(), j.origin_rotation(), j.origin_translation(), j.axis(), l);
     }
     return Chain<double, 7>(js, base7.tool());
   };
-  const auto unlimited_speed = with_limits([](int, JointLimits<double>& l) {
-    l.velocity = std::numeric_limits<double>::infinity();
-  });
+  const auto unlimited_speed =
+      with_limits([](int, JointLimits<double>& l) { l.velocity = std::numeric_limits<double>::infinity(); });
   const auto locked = with_limits([](int i, JointLimits<double>& l) {
     if (i == 2) l.velocity = 0;
   });
@@ -427,13 +436,15 @@ TEST(Redundancy, OptionsAndInputsAtTheirBounds) {
   EXPECT_EQ(r.status, Status::non_finite_input);
   EXPECT_TRUE(r.qdot.isZero() && r.qddot.isZero());
   bad(2) = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(slave_velocity(pair, ms, ArmState(qs), g, bad, with(NullSpaceObjective::none, 0)).status, Status::non_finite_input);
+  EXPECT_EQ(slave_velocity(pair, ms, ArmState(qs), g, bad, with(NullSpaceObjective::none, 0)).status,
+            Status::non_finite_input);
   // Run-time sizes: a z of the wrong size is invalid_input.
   using ChainX = Chain<double, Eigen::Dynamic>;
   const ChainX sd(ChainX::Joints(slave.joints().begin(), slave.joints().end()), slave.tool());
   const ChainX md(ChainX::Joints(master.joints().begin(), master.joints().end()), master.tool());
   const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pd(md, sd, pair.slave_base());
-  const ArmState<double, Eigen::Dynamic> msd(Eigen::VectorXd(ms.q), Eigen::VectorXd(ms.qdot), Eigen::VectorXd(ms.qddot));
+  const ArmState<double, Eigen::Dynamic> msd(Eigen::VectorXd(ms.q), Eigen::VectorXd(ms.qdot),
+                                             Eigen::VectorXd(ms.qddot));
   const ArmState<double, Eigen::Dynamic> ssd(Eigen::VectorXd(qs), Eigen::VectorXd::Zero(7));
   const Eigen::VectorXd z6 = Eigen::VectorXd::Zero(6), z7 = Eigen::VectorXd::Zero(7);
   EXPECT_EQ(slave_rates(pd, msd, ssd, g, z6, z7, with(NullSpaceObjective::none, 0)).status, Status::invalid_input);
@@ -477,6 +488,83 @@ TEST(Redundancy, FloatTaskUnchanged) {
   EXPECT_LT((ba - bb).norm(), 1e-4f * std::max(1.0f, ba.norm()));
   EXPECT_LT((J * (a.qddot - b.qddot)).norm(), 1e-3f * std::max(1.0f, (J * a.qddot).norm()));
   EXPECT_GT((a.qdot - b.qdot).norm(), 1e-3f);
+}
+
+// ---- Redundant slave: slave_acceleration = d/dt slave_velocity, checked by differencing slave_velocity ------------
+
+/// d/dt of slave_velocity along the closed-chain motion, by central differences of slave_velocity itself: master at
+/// q2 + t q2dot + t^2/2 q2ddot, slave at q1 + t q1dot + t^2/2 q1ddot (second order, so that the difference of the
+/// velocity solution is exact to O(h^2)). Compare with slave_acceleration's q1ddot.
+template <typename S, int NM, int NS>
+double acceleration_vs_velocity_derivative(const CooperativePair<S, NM, NS>& pair, const Eigen::Matrix<S, NM, 1>& q2,
+                                           const Eigen::Matrix<S, NM, 1>& qd2, const Eigen::Matrix<S, NM, 1>& qdd2,
+                                           const Eigen::Matrix<S, NS, 1>& q1, const Grasp<S>& g) {
+  CooperationOptions<S> o;
+  o.check_limits = false;
+  const auto v0 = slave_velocity(pair, ArmState(q2, qd2), ArmState(q1), g, o);
+  const auto a = slave_acceleration(pair, ArmState(q2, qd2, qdd2), ArmState(q1, v0.qdot), g, o);
+  if (v0.status != Status::ok || a.status != Status::ok) return -1;  // damped: not the exact derivative
+  const S h = S(1e-5);
+  auto vel_at = [&](S t) {
+    Grasp<S> gt = g;  // constant grasp rates: r, theta move along
+    gt.r = g.r + t * g.r_dot;
+    gt.theta = g.theta + t * g.theta_dot;
+    const Eigen::Matrix<S, NM, 1> q2t = q2 + t * qd2 + S(0.5) * t * t * qdd2;
+    const Eigen::Matrix<S, NM, 1> qd2t = qd2 + t * qdd2;
+    const Eigen::Matrix<S, NS, 1> q1t = q1 + t * v0.qdot + S(0.5) * t * t * a.qddot;
+    return Eigen::Matrix<S, NS, 1>(slave_velocity(pair, ArmState(q2t, qd2t), ArmState(q1t), gt, o).qdot);
+  };
+  const Eigen::Matrix<S, NS, 1> fd = (vel_at(h) - vel_at(-h)) / (S(2) * h);
+  return (fd - a.qddot).norm() / fd.norm();
+}
+
+TEST(Redundancy, AccelerationIsTheDerivativeOfTheVelocityForCorpusSlaves) {
+  using S = double;
+  const auto master = models::powercube6<S>();
+  Eigen::Matrix<S, 6, 1> q2, qd2, qdd2;
+  q2 << 0.1, 0.3, -0.8, 0.2, 0.9, 0.1;
+  qd2 << 0.2, -0.1, 0.15, 0.3, 0.2, -0.2;
+  qdd2 << 0.5, 0.1, -0.3, 0.2, -0.4, 0.3;
+  Grasp<S> g;
+  g.r = Vec3<S>(0.01, -0.02, 0.08);
+  g.r_dot = Vec3<S>(0.01, 0.02, -0.03);
+  g.theta = 0.3;
+  g.theta_dot = 0.4;
+  auto run = [&](auto slave, const char* name) {
+    using C = decltype(slave);
+    constexpr int NS = C::joints_at_compile_time;
+    std::mt19937 rng(5);
+    double worst = 0, worst_x = 0;
+    int used = 0;
+    for (int trial = 0; trial < 40; ++trial) {
+      const Eigen::Matrix<S, NS, 1> q1 = random_q(slave, rng, 0.2);
+      Pose<S> grip = Pose<S>::Identity();
+      grip.linear() = relative_rotation(g.theta);
+      grip.translation() = g.r;
+      const Pose<S> base = forward_kinematics(master, q2) * grip * forward_kinematics(slave, q1).inverse();
+      const CooperativePair<S, 6, NS> pair(master, slave, base);
+      const double e = acceleration_vs_velocity_derivative(pair, q2, qd2, qdd2, q1, g);
+      if (e < 0) continue;
+      ++used;
+      worst = std::max(worst, e);
+      // the same through Eigen::Dynamic
+      typename Chain<S, Eigen::Dynamic>::Joints jx(slave.joints().begin(), slave.joints().end());
+      const CooperativePair<S, 6, Eigen::Dynamic> px(master, Chain<S, Eigen::Dynamic>(jx, slave.tool()), base);
+      const Eigen::Matrix<S, Eigen::Dynamic, 1> q1x = q1;
+      worst_x = std::max(worst_x, acceleration_vs_velocity_derivative(px, q2, qd2, qdd2, q1x, g));
+    }
+    std::printf(
+        "[ review ] %-12s qddot vs d/dt slave_velocity (%d undamped states): worst relative fixed %.3g, "
+        "dynamic %.3g\n",
+        name, used, worst, worst_x);
+    EXPECT_GT(used, 10) << name;
+    EXPECT_LT(worst, 1e-6) << name;
+    EXPECT_LT(worst_x, 1e-6) << name;
+  };
+  run(robots::prismatic7<S>(), "prismatic7");
+  run(robots::panda<S>(), "panda");
+  run(robots::hostile7<S>(), "hostile7");
+  run(robots::iiwa14<S>(), "iiwa14");
 }
 
 }  // namespace

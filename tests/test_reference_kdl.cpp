@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Differential test against an independent implementation (issue 11 section 1): every robot of the corpus
+// Differential test against an independent implementation: every robot of the corpus
 // tests/data/robots/*.urdf, and pairs of them, through load_urdf (Eigen::Dynamic chains) and through the C++
 // models of tests/robots.hpp (fixed-size chains, double and float), against Orocos KDL 1.5 chains that kdl_parser
 // builds from the same URDF files: FK, Jacobian, Jdot qdot, and slave_target, constraint_residual, slave_velocity,
@@ -73,11 +73,11 @@ struct RefTol<float> {
   static constexpr double jacobian = 4e-6;
   static constexpr double rate = 1e-3;
 };
-constexpr double kModelEqual = 1e-13;    // C++ model vs URDF chain, to_fixed vs load_urdf: FK and Jacobian entries
-constexpr double kRateFloor = 1e-6;      // denominator floor of the relative rate errors
-constexpr double kSigmaMin = 0.03;       // rate cases need sigma_min(J_s) above this (the damping threshold is 0.02)
+constexpr double kModelEqual = 1e-13;      // C++ model vs URDF chain, to_fixed vs load_urdf: FK and Jacobian entries
+constexpr double kRateFloor = 1e-6;        // denominator floor of the relative rate errors
+constexpr double kSigmaMin = 0.03;         // rate cases need sigma_min(J_s) above this (the damping threshold is 0.02)
 constexpr double kMaxResidualAngle = 3.0;  // [rad] residual cases beyond it skipped: log(R) is ill-posed near pi
-constexpr double kFdTolerance = 1e-6;    // relative: composed acceleration vs finite differences of the velocity
+constexpr double kFdTolerance = 1e-6;      // relative: composed acceleration vs finite differences of the velocity
 
 // ---- the corpus -----------------------------------------------------------------------------------------------------
 struct RobotInfo {
@@ -88,9 +88,12 @@ struct RobotInfo {
   const char* file = nullptr;  // tests/data/robots/<file>.urdf; nullptr: <name>.urdf
 };
 const RobotInfo kRobots[] = {
-    {"ur5e", "base_link", "flange", 6},     {"iiwa14", "link_0", "flange", 7},
-    {"panda", "panda_link0", "panda_hand_tcp", 7}, {"scara", "base", "tool", 4},
-    {"hostile6", "base_plate", "tool", 6},  {"hostile7", "base", "tool", 7},
+    {"ur5e", "base_link", "flange", 6},
+    {"iiwa14", "link_0", "flange", 7},
+    {"panda", "panda_link0", "panda_hand_tcp", 7},
+    {"scara", "base", "tool", 4},
+    {"hostile6", "base_plate", "tool", 6},
+    {"hostile7", "base", "tool", 7},
     {"prismatic7", "base", "tool", 7},
     // The paper's arm (models/): a spherical wrist, so the solves take the block inverse at the wrist centre.
     {"powercube6", "base_link", "tool", 6},
@@ -175,12 +178,12 @@ KDL::JntArray kdl_joints(const Eigen::VectorXd& q) {
 
 /// Everything KDL says about one chain state.
 struct KdlState {
-  KDL::Frame T;           // tool frame in the chain base
-  Eigen::Matrix3d R;      // its rotation
-  Vec3d p;                // its origin
-  Mat6Xd J;               // ChainJntToJacSolver: base axes, tool-origin reference point
-  Vec6d jdqd;             // ChainJntToJacDotSolver (HYBRID) twist: Jdot qdot
-  Mat6Xd Jdot;            // ChainJntToJacDotSolver (HYBRID) matrix
+  KDL::Frame T;       // tool frame in the chain base
+  Eigen::Matrix3d R;  // its rotation
+  Vec3d p;            // its origin
+  Mat6Xd J;           // ChainJntToJacSolver: base axes, tool-origin reference point
+  Vec6d jdqd;         // ChainJntToJacDotSolver (HYBRID) twist: Jdot qdot
+  Mat6Xd Jdot;        // ChainJntToJacDotSolver (HYBRID) matrix
 };
 
 KdlState kdl_state(Robot& r, const Eigen::VectorXd& q, const Eigen::VectorXd& qd) {
@@ -300,7 +303,7 @@ Graspd random_grasp(std::mt19937_64& rng) {
   g.theta = uniform(rng, -M_PI, M_PI);
   g.theta_dot = uniform(rng, -1, 1);
   g.theta_ddot = uniform(rng, -1, 1);
-  // Three grasps in four are general: a random offset rotation and spin axis (issue 13); the rest are eq 7's.
+  // Three grasps in four are general: a random offset rotation and spin axis; the rest are eq 7's.
   if (uniform(rng, 0, 1) < 0.75) {
     Eigen::Quaterniond q(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
     g.rotation_offset = q.normalized().toRotationMatrix();
@@ -368,8 +371,8 @@ ChainErrors compare_chain(const Chain<S, N>& chain, Robot& r, std::uint64_t seed
 
 template <typename S>
 void expect_chain(const std::string& what, const ChainErrors& e) {
-  std::printf("  %-28s fk pos %.1e  fk rot %.1e  J %.1e  Jdot*qdot %.1e  Jdot %.1e (rel)\n", what.c_str(),
-              e.position.v, e.rotation.v, e.jacobian.v, e.jdqd.v, e.jdot.v);
+  std::printf("  %-28s fk pos %.1e  fk rot %.1e  J %.1e  Jdot*qdot %.1e  Jdot %.1e (rel)\n", what.c_str(), e.position.v,
+              e.rotation.v, e.jacobian.v, e.jdqd.v, e.jdot.v);
   EXPECT_LE(e.position.v, RefTol<S>::position) << what;
   EXPECT_LE(e.rotation.v, RefTol<S>::position) << what;
   EXPECT_LE(e.jacobian.v, RefTol<S>::jacobian) << what;
@@ -448,8 +451,7 @@ PairErrors compare_pair(const Chain<S, NM>& master, Robot& rm, const Chain<S, NS
     if (rs.dof == 6) e.acceleration(rel_err(qdd, min_norm_solve(s.J, acc1 - s2.jdqd)));
 
     // The one-tick call (slave_rates) on the same states: both levels against the same references.
-    const auto rates =
-        slave_rates(pair, ArmState<S, NM>(qm_s, qdm_s, qddm_s), ArmState<S, NS>(qs_s, qds_s), g_s, opt);
+    const auto rates = slave_rates(pair, ArmState<S, NM>(qm_s, qdm_s, qddm_s), ArmState<S, NS>(qs_s, qds_s), g_s, opt);
     if (rates.status != Status::ok) ++e.not_ok;
     // The closure the rate solves report: the norms of KDL::diff's two parts.
     if (d.rot.Norm() < kMaxResidualAngle) {
@@ -469,10 +471,11 @@ template <typename S>
 void expect_pair(const std::string& what, const PairErrors& e) {
   char qdd[16] = "  n/a  ";  // qddot itself is compared for square slaves only
   if (e.square_slave) std::snprintf(qdd, sizeof qdd, "%.1e", e.acceleration.v);
-  std::printf("  %-26s target %.1e/%.1e  resid %.1e  qdot %.1e  qddot %s  task %.1e  (%d rate cases, %d "
-              "ill-conditioned, %d near-pi residuals skipped)\n",
-              what.c_str(), e.target_position.v, e.target_rotation.v, e.residual.v, e.velocity.v, qdd,
-              e.acceleration_task.v, e.rate_cases, e.skipped_conditioning, e.skipped_residual_angle);
+  std::printf(
+      "  %-26s target %.1e/%.1e  resid %.1e  qdot %.1e  qddot %s  task %.1e  (%d rate cases, %d "
+      "ill-conditioned, %d near-pi residuals skipped)\n",
+      what.c_str(), e.target_position.v, e.target_rotation.v, e.residual.v, e.velocity.v, qdd, e.acceleration_task.v,
+      e.rate_cases, e.skipped_conditioning, e.skipped_residual_angle);
   EXPECT_LE(e.target_position.v, RefTol<S>::position) << what;
   EXPECT_LE(e.target_rotation.v, RefTol<S>::position) << what;
   EXPECT_LE(e.residual.v, RefTol<S>::position) << what;
@@ -540,8 +543,7 @@ TEST(ReferenceKdl, LoadUrdfChainsMatchKdl) {
 
 TEST(ReferenceKdl, FixedSizeModelsMatchKdlDouble) {
   for_each_model<double>([](const char* name, const auto& chain) {
-    expect_chain<double>(std::string(name) + " (C++ model)",
-                         compare_chain(chain, robot(name), seed_of(name, "fixed")));
+    expect_chain<double>(std::string(name) + " (C++ model)", compare_chain(chain, robot(name), seed_of(name, "fixed")));
   });
 }
 
@@ -666,14 +668,17 @@ TEST(ReferenceKdl, ComposedAccelerationIsTheDerivativeOfComposedVelocity) {
         const Eigen::VectorXd d2 = (velocity_at(h / 2) - velocity_at(-h / 2)) / h;
         const Eigen::VectorXd fd = (4 * d2 - d1) / 3;
         const double err = rel_err(qdd, fd);
-        if (err > worst.v) worst_case = std::string(mi.name) + "->" + si.name + " sigma_min " +
-                                        std::to_string(sigma_min(s.J)) + " |qdd| " + std::to_string(qdd.norm());
+        if (err > worst.v)
+          worst_case = std::string(mi.name) + "->" + si.name + " sigma_min " + std::to_string(sigma_min(s.J)) +
+                       " |qdd| " + std::to_string(qdd.norm());
         worst(err);
         ++cases;
       }
     }
-  std::printf("  composed acceleration vs finite differences of the composed velocity: %d cases, worst %.1e (rel, "
-              "%s)\n", cases, worst.v, worst_case.c_str());
+  std::printf(
+      "  composed acceleration vs finite differences of the composed velocity: %d cases, worst %.1e (rel, "
+      "%s)\n",
+      cases, worst.v, worst_case.c_str());
   EXPECT_GT(cases, 200);
   EXPECT_LE(worst.v, kFdTolerance);
 }
@@ -716,18 +721,20 @@ TEST(ReferenceKdl, DemandedMotionIsTheDerivativeOfTheComposedTarget) {
       ++cases;
     }
   }
-  std::printf("  demanded twist / acceleration vs differences of the KDL target: %d cases (%d general grasps), "
-              "worst %.1e / %.1e\n", cases, general, worst_v.v, worst_a.v);
+  std::printf(
+      "  demanded twist / acceleration vs differences of the KDL target: %d cases (%d general grasps), "
+      "worst %.1e / %.1e\n",
+      cases, general, worst_v.v, worst_a.v);
   EXPECT_GT(general, cases / 2);
   EXPECT_LE(worst_v.v, 1e-6);
   EXPECT_LE(worst_a.v, 1e-4);
 }
 
 /// Redundant (7-DOF) slaves: slave_acceleration at the velocity slave_velocity returned must be the time derivative
-/// of that minimum-norm velocity (issue 11 section 2), null-space part included: consistent_acceleration above,
+/// of that minimum-norm velocity, null-space part included: consistent_acceleration above,
 /// validated by ComposedAccelerationIsTheDerivativeOfComposedVelocity. The pair tests check only the task part.
 TEST(ReferenceKdl, RedundantSlaveAccelerationIsDerivativeOfMinimumNormVelocity) {
-  // Regression (issue 11 section 2): slave_acceleration returned J^+ (bdot - Jdot qdot) only, missing
+  // Regression: slave_acceleration returned J^+ (bdot - Jdot qdot) only, missing
   // (I - J^+ J) Jdot^T (J J^T)^-1 b (median 0.13, worst 1.2 relative over these cases before the fix).
   Max worst;
   std::vector<double> errors;
@@ -755,20 +762,22 @@ TEST(ReferenceKdl, RedundantSlaveAccelerationIsDerivativeOfMinimumNormVelocity) 
         const KdlState m = kdl_state(rm, qm, qdm);
         const KdlState s2 = kdl_state(rs, qs, vel.qdot);
         const Eigen::Matrix3d Rb = B.linear();
-        const Eigen::VectorXd ref = consistent_acceleration(
-            s.J, s2.Jdot, to_o1(Rb, demanded_twist(m, qdm, g)), to_o1(Rb, demanded_acceleration(m, qdm, qddm, g)));
+        const Eigen::VectorXd ref = consistent_acceleration(s.J, s2.Jdot, to_o1(Rb, demanded_twist(m, qdm, g)),
+                                                            to_o1(Rb, demanded_acceleration(m, qdm, qddm, g)));
         worst(rel_err(acc.qddot, ref));
         errors.push_back(rel_err(acc.qddot, ref));
         ++cases;
       }
     }
   std::sort(errors.begin(), errors.end());
-  std::printf("  redundant slave acceleration vs d/dt of the minimum-norm velocity: %d cases, median %.1e, worst %.1e "
-              "(rel)\n", cases, errors.empty() ? 0.0 : errors[errors.size() / 2], worst.v);
+  std::printf(
+      "  redundant slave acceleration vs d/dt of the minimum-norm velocity: %d cases, median %.1e, worst %.1e "
+      "(rel)\n",
+      cases, errors.empty() ? 0.0 : errors[errors.size() / 2], worst.v);
   EXPECT_LE(worst.v, RefTol<double>::rate);
 }
 
-/// Regression (issue 11 section 2, "Position limits at velocity level"): integrated 1 s motions of iiwa/Panda slaves
+/// Regression (position limits at velocity level): integrated 1 s motions of iiwa/Panda slaves
 /// left their position limits in 59-64 % of runs with `ok` throughout. Now every run whose integrated slave leaves a
 /// position range has that joint flagged (Limit::position, look-ahead limit_horizon = 0.1 s) at a tick before it
 /// leaves, and a flagged result is never ok().
@@ -823,13 +832,13 @@ TEST(ReferenceKdl, IntegratedRedundantSlavesAreFlaggedBeforeTheyLeaveTheirLimits
         EXPECT_TRUE(in_time) << slave_name << " run " << run << ": left a position range without a flag first";
       }
     }
-    std::printf("  %s slave: %d runs, %d left a position range within 1 s, %d of them flagged beforehand\n",
-                slave_name, runs, left, flagged_in_time);
+    std::printf("  %s slave: %d runs, %d left a position range within 1 s, %d of them flagged beforehand\n", slave_name,
+                runs, left, flagged_in_time);
     EXPECT_GT(left, 0) << "the scenario must exercise the limits";
   }
 }
 
-// Issue 13: a base beside the arm (the UR description's `base`, fixed under `base_link` and turned by pi about z)
+// Regression: a base beside the arm (the UR description's `base`, fixed under `base_link` and turned by pi about z)
 // and a tool offset. KDL's Tree::getChain walks up from `base` and down to the tip the same way; FK and the
 // Jacobian agree at random configurations.
 /// A cell in one description: the slave base the model reads from the file is KDL's frame of the chain between the
@@ -859,7 +868,8 @@ TEST(ReferenceKdl, CellModelSlaveBaseAndChainsMatchKdl) {
     KDL::ChainFkSolverPos_recursive fk(between);
     KDL::JntArray none(0);
     ASSERT_GE(fk.JntToCart(none, B), 0);
-    const double err = std::max(abs_err(pair.slave_base_rotation(), eig(B.M)), abs_err(pair.slave_base_translation(), eig(B.p)));
+    const double err =
+        std::max(abs_err(pair.slave_base_rotation(), eig(B.M)), abs_err(pair.slave_base_translation(), eig(B.p)));
     std::printf("  %-14s %s -> %s: slave base vs KDL %.1e\n", c.file, c.master.base.c_str(), c.slave.base.c_str(), err);
     EXPECT_LE(err, 1e-15) << c.file;
     // Both chains against KDL's, at random joint values.
@@ -927,8 +937,8 @@ TEST(ReferenceKdl, BaseBesideTheArmAndAToolOffsetMatchKdl) {
   };
   for (const Case c : {Case{"base", "tool0", false}, Case{"base", "flange", true}, Case{"world", "tool0", true},
                        Case{"base_link", "tool0", false}}) {
-    const ChainXd ours = c.with_offset ? load_urdf_string(xml, c.base, c.tip, "ur_like", offset)
-                                       : load_urdf_string(xml, c.base, c.tip);
+    const ChainXd ours =
+        c.with_offset ? load_urdf_string(xml, c.base, c.tip, "ur_like", offset) : load_urdf_string(xml, c.base, c.tip);
     KDL::Chain kc;
     ASSERT_TRUE(tree.getChain(c.base, c.tip, kc)) << c.base;
     if (c.with_offset) kc.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::None), kdl_frame(offset)));
@@ -955,7 +965,8 @@ TEST(ReferenceKdl, BaseBesideTheArmAndAToolOffsetMatchKdl) {
                 c.with_offset ? " + tool offset" : "", fk_err, j_err);
   }
   // The base beside the arm is base_link turned by pi about z: its FK is that rotation times base_link's.
-  const ChainXd from_link = load_urdf_string(xml, "base_link", "tool0"), from_base = load_urdf_string(xml, "base", "tool0");
+  const ChainXd from_link = load_urdf_string(xml, "base_link", "tool0"),
+                from_base = load_urdf_string(xml, "base", "tool0");
   Eigen::VectorXd q(6);
   q << 0.3, -1.1, 0.7, 0.2, -0.5, 1.4;
   const Pose<double> d = forward_kinematics(from_base, q) * forward_kinematics(from_link, q).inverse();
@@ -1102,21 +1113,21 @@ DualErrors compare_dual(const Chain<S, NM>& master, Robot& rm, const Chain<S, NS
   for (int k = 0; k < kCases; ++k) {
     const DualCase c = random_dual_case<S>(rm, rs, rng);
     const CooperativePair<S, NM, NS> pair(master, slave, c.B.cast<S>());
-    const KdlDual ref =
-        kdl_dual(rm, rs, kdl_frame(c.B), kdl_rotation(c.C), c.qm, c.qdm, c.qddm, c.qs, c.qds, c.qdds);
+    const KdlDual ref = kdl_dual(rm, rs, kdl_frame(c.B), kdl_rotation(c.C), c.qm, c.qdm, c.qddm, c.qs, c.qds, c.qdds);
     const Eigen::Matrix<S, NM, 1> qm = c.qm.cast<S>(), qdm = c.qdm.cast<S>(), qddm = c.qddm.cast<S>();
     const Eigen::Matrix<S, NS, 1> qs = c.qs.cast<S>(), qds = c.qds.cast<S>(), qdds = c.qdds.cast<S>();
     const Eigen::Matrix<S, 3, 3> C = c.C.cast<S>();
 
-    const DualTaskJacobian<S, NM, NS> J = dual_task_jacobian(pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(C));
+    const DualTaskJacobian<S, NM, NS> J =
+        dual_task_jacobian(pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(C));
     JointVector<S, dual_size<NM, NS>> x(qm.size() + qs.size());
     x << qdm, qds;
     const Eigen::Matrix<S, 12, 1> Jx = J * x;
     e.jac_abs(rel_err(Jx.template head<6>(), ref.abs_twist));
     e.jac_rel(rel_err(Jx.template tail<6>(), ref.rel_twist));
 
-    const DualTaskMotion<S> mo =
-        dual_task_motion(pair, ArmState<S, NM>(qm, qdm, qddm), ArmState<S, NS>(qs, qds, qdds), coopkin::test::aligned_options(C));
+    const DualTaskMotion<S> mo = dual_task_motion(pair, ArmState<S, NM>(qm, qdm, qddm), ArmState<S, NS>(qs, qds, qdds),
+                                                  coopkin::test::aligned_options(C));
     e.abs_position(abs_err(mo.absolute.pose.translation(), eig(ref.A.p)));
     e.abs_rotation(abs_err(mo.absolute.pose.linear(), eig(ref.A.M)));
     e.rel_position(abs_err(mo.relative.pose.translation(), eig(ref.G.p)));
@@ -1147,10 +1158,11 @@ struct DualSummary {
 
 template <typename S>
 void expect_dual(const std::string& what, const DualErrors& e) {
-  std::printf("[kdl dual task] %-26s A %.1e/%.1e  G %.1e/%.1e  J*qdot %.1e/%.1e  twist %.1e/%.1e  accel "
-              "%.1e/%.1e (abs/rel)\n",
-              what.c_str(), e.abs_position.v, e.abs_rotation.v, e.rel_position.v, e.rel_rotation.v, e.jac_abs.v,
-              e.jac_rel.v, e.twist_abs.v, e.twist_rel.v, e.acc_abs.v, e.acc_rel.v);
+  std::printf(
+      "[kdl dual task] %-26s A %.1e/%.1e  G %.1e/%.1e  J*qdot %.1e/%.1e  twist %.1e/%.1e  accel "
+      "%.1e/%.1e (abs/rel)\n",
+      what.c_str(), e.abs_position.v, e.abs_rotation.v, e.rel_position.v, e.rel_rotation.v, e.jac_abs.v, e.jac_rel.v,
+      e.twist_abs.v, e.twist_rel.v, e.acc_abs.v, e.acc_rel.v);
   EXPECT_EQ(e.cases, kCases) << what;
   EXPECT_LT(e.max_angle, 2.0 + 1e-6) << what << ": the aligned relative angle must stay well below pi";
   for (double v : {e.abs_position.v, e.abs_rotation.v, e.rel_position.v, e.rel_rotation.v})
@@ -1160,9 +1172,10 @@ void expect_dual(const std::string& what, const DualErrors& e) {
 }
 
 void print_dual_summary(const char* what, const DualSummary& s) {
-  std::printf("[kdl dual task] %s: %d cases, worst pose %.1e (abs), twist %.1e, acceleration %.1e (rel); aligned "
-              "relative angle up to %.2f rad\n",
-              what, s.cases, s.pose.v, s.twist.v, s.acc.v, s.max_angle);
+  std::printf(
+      "[kdl dual task] %s: %d cases, worst pose %.1e (abs), twist %.1e, acceleration %.1e (rel); aligned "
+      "relative angle up to %.2f rad\n",
+      what, s.cases, s.pose.v, s.twist.v, s.acc.v, s.max_angle);
 }
 
 /// The KDL composition of the cooperative task space, formula-free: kdl_dual's twists are the time derivatives of
@@ -1205,9 +1218,10 @@ TEST(ReferenceKdl, DualTaskCompositionIsTheDerivativeOfItsPoses) {
         ++cases;
       }
     }
-  std::printf("[kdl dual task] KDL-composed twists / accelerations vs differences of its poses / twists: %d cases, "
-              "worst %.1e / %.1e (rel), aligned angle up to %.2f rad\n",
-              cases, worst_v.v, worst_a.v, max_angle);
+  std::printf(
+      "[kdl dual task] KDL-composed twists / accelerations vs differences of its poses / twists: %d cases, "
+      "worst %.1e / %.1e (rel), aligned angle up to %.2f rad\n",
+      cases, worst_v.v, worst_a.v, max_angle);
   EXPECT_GT(cases, 1000);
   EXPECT_LE(worst_v.v, kDualFdTolerance);
   EXPECT_LE(worst_a.v, kDualFdTolerance);
@@ -1233,8 +1247,7 @@ TEST(ReferenceKdl, DualTaskSpaceMatchesKdl) {
 TEST(ReferenceKdl, DualTaskSpaceFixedSizePairsMatchKdlDouble) {
   DualSummary sum;
   for_each_model_pair<double>([&](const char* mn, const auto& master, const char* sn, const auto& slave) {
-    const DualErrors e =
-        compare_dual(master, robot(mn), slave, robot(sn), seed_of(mn, std::string(sn) + "dual-fixed"));
+    const DualErrors e = compare_dual(master, robot(mn), slave, robot(sn), seed_of(mn, std::string(sn) + "dual-fixed"));
     expect_dual<double>(std::string(mn) + "+" + sn + " (C++)", e);
     sum.add(e);
   });
@@ -1244,8 +1257,7 @@ TEST(ReferenceKdl, DualTaskSpaceFixedSizePairsMatchKdlDouble) {
 TEST(ReferenceKdl, DualTaskSpaceFixedSizePairsMatchKdlFloat) {
   DualSummary sum;
   for_each_model_pair<float>([&](const char* mn, const auto& master, const char* sn, const auto& slave) {
-    const DualErrors e =
-        compare_dual(master, robot(mn), slave, robot(sn), seed_of(mn, std::string(sn) + "dual-float"));
+    const DualErrors e = compare_dual(master, robot(mn), slave, robot(sn), seed_of(mn, std::string(sn) + "dual-float"));
     expect_dual<float>(std::string(mn) + "+" + sn + " (C++, float)", e);
     sum.add(e);
   });

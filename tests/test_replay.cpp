@@ -60,11 +60,11 @@ TEST(Replay, LayoutOfAFrameFollowsTheArms) {
   EXPECT_EQ(f[0][0], 0.25);
   EXPECT_EQ(f[0][1], 3);
   for (int i = 0; i < 6; ++i) {
-    EXPECT_NEAR(f[0][2 + i], qm(i), 1e-7);        // master q
-    EXPECT_NEAR(f[0][8 + i], 0.01, 1e-6);         // master qdot
-    EXPECT_EQ(f[0][14 + i], 0);                   // master flags
-    EXPECT_NEAR(f[0][20 + i], qs(i), 1e-7);       // slave q
-    EXPECT_NEAR(f[0][26 + i], -0.02, 1e-6);       // slave qdot
+    EXPECT_NEAR(f[0][2 + i], qm(i), 1e-7);   // master q
+    EXPECT_NEAR(f[0][8 + i], 0.01, 1e-6);    // master qdot
+    EXPECT_EQ(f[0][14 + i], 0);              // master flags
+    EXPECT_NEAR(f[0][20 + i], qs(i), 1e-7);  // slave q
+    EXPECT_NEAR(f[0][26 + i], -0.02, 1e-6);  // slave qdot
   }
   EXPECT_NEAR(f[0][38], 0.01, 1e-9);
   EXPECT_NEAR(f[0][40], 0.3, 1e-9);
@@ -84,10 +84,10 @@ TEST(Replay, LimitFlagsComeFromTheArmsLimits) {
   const auto arm = models::powercube6<double>();
   Recorder rec({replay::arm_of("arm", arm)}, 3);
   Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero(), qd = q;
-  q(1) = arm.joint(1).limits().upper + 0.01;                   // beyond a position limit
-  qd(2) = 1.5 * arm.joint(2).limits().velocity;                // beyond a speed limit
+  q(1) = arm.joint(1).limits().upper + 0.01;     // beyond a position limit
+  qd(2) = 1.5 * arm.joint(2).limits().velocity;  // beyond a speed limit
   ASSERT_TRUE(rec.record(0.0, q, qd));
-  ASSERT_TRUE(rec.record(0.1, q, Eigen::VectorXd()));          // speeds unknown: no speed flag
+  ASSERT_TRUE(rec.record(0.1, q, Eigen::VectorXd()));  // speeds unknown: no speed flag
   const auto f = frames_of(rec.json());
   ASSERT_EQ(f[0].size(), 2u + 18 + 9);
   EXPECT_EQ(f[0][14 + 1], replay::position_limit);
@@ -111,7 +111,7 @@ TEST(Replay, FramesThatCannotBeShownAreRefusedNotWritten) {
   EXPECT_FALSE(rec.record(0.5, q, none));           // earlier than the last frame
   EXPECT_TRUE(rec.record(1.0, q, none));            // the same time again is a frame
   Eigen::VectorXd qd = Eigen::VectorXd::Constant(6, std::nan(""));
-  EXPECT_TRUE(rec.record(1.2, q, qd));              // unknown speeds are written null
+  EXPECT_TRUE(rec.record(1.2, q, qd));  // unknown speeds are written null
   EXPECT_EQ(rec.size(), 3u);
   EXPECT_EQ(rec.dropped(), 4u);
   EXPECT_TRUE(std::isnan(frames_of(rec.json())[2][8]));
@@ -139,12 +139,12 @@ TEST(Replay, BoundsAreRefusedWithAStatusNeverOverrun) {
   const auto pair = models::powercube_cell<double>();
   Recorder rec(pair, 2);
   const Eigen::VectorXd q6 = Eigen::VectorXd::Zero(6), q7 = Eigen::VectorXd::Zero(7), none;
-  EXPECT_FALSE(rec.record(0.0, q6, none));                // one arm's record on a two-arm recorder
-  EXPECT_FALSE(rec.record(0.0, q7, none, q6, none));      // wrong sizes
+  EXPECT_FALSE(rec.record(0.0, q6, none));            // one arm's record on a two-arm recorder
+  EXPECT_FALSE(rec.record(0.0, q7, none, q6, none));  // wrong sizes
   EXPECT_FALSE(rec.record(0.0, q6, q7, q6, none));
   EXPECT_TRUE(rec.record(0.0, q6, none, q6, none));
   EXPECT_TRUE(rec.record(0.1, q6, none, q6, none));
-  EXPECT_FALSE(rec.record(0.2, q6, none, q6, none));      // full
+  EXPECT_FALSE(rec.record(0.2, q6, none, q6, none));  // full
   EXPECT_EQ(rec.size(), 2u);
   EXPECT_EQ(rec.dropped(), 4u);
   EXPECT_NE(rec.json().find("\"frame_count\":2,\"dropped\":4"), std::string::npos);
@@ -222,17 +222,19 @@ TEST(Replay, WritesTheFilesAndNamesEveryFailure) {
   }
   const replay::WriteResult page = rec.write_html(dir + "/replay_page.html", dir + "/replay_tpl.html");
   ASSERT_TRUE(page.ok) << page.error;
-  EXPECT_EQ(slurp(dir + "/replay_page.html"), "<html><script id=\"coopkin-recording\">" + rec.json() + "</script></html>");
+  EXPECT_EQ(slurp(dir + "/replay_page.html"),
+            "<html><script id=\"coopkin-recording\">" + rec.json() + "</script></html>");
   const replay::WriteResult no_tpl = rec.write_html(dir + "/x.html", dir + "/no_such_template.html");
   EXPECT_FALSE(no_tpl.ok);
   EXPECT_EQ(no_tpl.error, dir + "/no_such_template.html: No such file or directory");
-  for (const std::string& body : {std::string("<html></html>"),
-                                  std::string(replay::template_marker) + replay::template_marker}) {
+  for (const std::string& body :
+       {std::string("<html></html>"), std::string(replay::template_marker) + replay::template_marker}) {
     std::ofstream(dir + "/replay_bad_tpl.html") << body;
     const replay::WriteResult bad = rec.write_html(dir + "/x.html", dir + "/replay_bad_tpl.html");
     EXPECT_FALSE(bad.ok);
     EXPECT_NE(bad.error.find("not a coopkin viewer template (it must hold /*COOPKIN_RECORDING*/ once)"),
-              std::string::npos) << bad.error;
+              std::string::npos)
+        << bad.error;
   }
 }
 

@@ -72,10 +72,19 @@ std::vector<Scenario> scenarios() {
       qs0(j) = 0.5 * (l.lower + l.upper) + side * 0.85 * 0.5 * (l.upper - l.lower);
       Graspd g;
       g.r = Vector3<double>(0, 0, 0.1);
-      const Pose<double> base = forward_kinematics(master, plan.q(0)) * g.pose() * forward_kinematics(slave, qs0).inverse();
+      const Pose<double> base =
+          forward_kinematics(master, plan.q(0)) * g.pose() * forward_kinematics(slave, qs0).inverse();
       out.push_back(Scenario{plan, qs0, g, CooperativePair<double, 6, 7>(master, slave, base)});
     }
   }
+  return out;
+}
+
+/// The plans of the two whole-run tests: all 24, or every third under the sanitizers (kSanitized).
+std::vector<Scenario> sampled_scenarios() {
+  std::vector<Scenario> all = scenarios(), out;
+  for (std::size_t k = 0; k < all.size(); ++k)
+    if (!kSanitized || k % 3 == 0) out.push_back(all[k]);
   return out;
 }
 
@@ -95,12 +104,12 @@ CooperationOptions<double> holding(NullSpaceObjective objective = NullSpaceObjec
 /// qdot as its next state. Per tick, `check` sees the inputs and the first result.
 struct RunStats {
   bool usable{true};
-  double tau{0};              ///< plan time reached [s]
-  double min_margin{1};       ///< over every tick
-  double max_residual{0};     ///< closure residual after ticks whose result was ok()
+  double tau{0};           ///< plan time reached [s]
+  double min_margin{1};    ///< over every tick
+  double max_residual{0};  ///< closure residual after ticks whose result was ok()
   double min_scale{1};
-  int flagged_ticks{0};       ///< ticks whose final result has a limit flag
-  int flagged_ok_ticks{0};    ///< of those, ticks solved exactly (status ok) at full task scale, from a state inside
+  int flagged_ticks{0};     ///< ticks whose final result has a limit flag
+  int flagged_ok_ticks{0};  ///< of those, ticks solved exactly (status ok) at full task scale, from a state inside
 };
 
 template <typename Check>
@@ -123,8 +132,8 @@ RunStats run(const Scenario& sc, const CooperationOptions<double>& o, double sec
     }
     s = s_try;
     r.min_scale = std::min(r.min_scale, s);
-    const bool whole = res.status == Status::ok && res.diagnostics.task_scale == 1 &&
-                       res.diagnostics.acceleration_task_scale == 1;
+    const bool whole =
+        res.status == Status::ok && res.diagnostics.task_scale == 1 && res.diagnostics.acceleration_task_scale == 1;
     if (res.limits.any()) {
       ++r.flagged_ticks;
       // A state the integration left beyond a limit by rounding (it cannot step by less than an ulp) is flagged as
@@ -153,7 +162,7 @@ TEST(HoldLimits, RedundantPlansStayInsideWhereMinimumNormLeaves) {
   int runs = 0, leaves = 0, held = 0, held_avoid = 0, slowed = 0, full = 0;
   double worst_plain = 1, worst_held = 1, worst_avoid = 1, worst_residual = 0, worst_full_residual = 0,
          lowest_scale = 1;
-  for (const Scenario& sc : scenarios()) {
+  for (const Scenario& sc : sampled_scenarios()) {
     CooperationOptions<double> plain;
     plain.pose_gain = 40;
     const RunStats a = run(sc, plain, 10, no_check);
@@ -183,13 +192,14 @@ TEST(HoldLimits, RedundantPlansStayInsideWhereMinimumNormLeaves) {
       worst_residual = std::max(worst_residual, b.max_residual);
     }
   }
-  std::printf("[ hold limits ] %d 10-s runs; minimum norm left a joint range in %d (worst margin %.3f); holding the "
-              "limits kept every joint inside in %d of them (worst margin %.1e), %d with limit avoidance (worst "
-              "%.1e); %d slowed the plan (lowest scale %.3f), %d ran it at full speed; closure residual after ok() "
-              "ticks %.2e (%.2e in the runs at full speed)\n",
-              runs, leaves, worst_plain, held, worst_held, held_avoid, worst_avoid, slowed, lowest_scale, full,
-              worst_residual, worst_full_residual);
-  EXPECT_GE(leaves, 8) << "the scenario must make the minimum-norm solution leave its limits";
+  std::printf(
+      "[ hold limits ] %d 10-s runs; minimum norm left a joint range in %d (worst margin %.3f); holding the "
+      "limits kept every joint inside in %d of them (worst margin %.1e), %d with limit avoidance (worst "
+      "%.1e); %d slowed the plan (lowest scale %.3f), %d ran it at full speed; closure residual after ok() "
+      "ticks %.2e (%.2e in the runs at full speed)\n",
+      runs, leaves, worst_plain, held, worst_held, held_avoid, worst_avoid, slowed, lowest_scale, full, worst_residual,
+      worst_full_residual);
+  EXPECT_GE(leaves, kSanitized ? 2 : 8) << "the scenario must make the minimum-norm solution leave its limits";
   EXPECT_EQ(held, leaves);
   EXPECT_EQ(held_avoid, leaves);
   EXPECT_GE(full, 1) << "some runs must be feasible at full speed with joints saturated";
@@ -205,7 +215,7 @@ TEST(HoldLimits, RedundantPlansStayInsideWhereMinimumNormLeaves) {
 TEST(HoldLimits, ScalesOnlyWhenNoJointSetMeetsTheTask) {
   int feasible = 0, infeasible = 0, saturated = 0, missed = 0, scaled_feasible = 0, unscaled_infeasible = 0;
   double worst_box = 0;
-  for (const Scenario& sc : scenarios()) {
+  for (const Scenario& sc : sampled_scenarios()) {
     CooperationOptions<double> o = holding();
     o.pose_gain = 0;  // the task is then the demanded twist alone: b = J x for the minimum-norm x
     CooperationOptions<double> mn = o;
@@ -248,11 +258,12 @@ TEST(HoldLimits, ScalesOnlyWhenNoJointSetMeetsTheTask) {
     (void)r;
   }
   missed = scaled_feasible + unscaled_infeasible;
-  std::printf("[ hold limits ] %d ticks feasible (%d of them with the minimum-norm rates outside a box), %d "
-              "infeasible; scaled although feasible: %d, unscaled although infeasible: %d; worst box excess %.1e\n",
-              feasible, saturated, infeasible, scaled_feasible, unscaled_infeasible, worst_box);
-  EXPECT_GE(saturated, 1000) << "the runs must exercise saturation";
-  EXPECT_GE(infeasible, 100) << "the runs must reach infeasible ticks";
+  std::printf(
+      "[ hold limits ] %d ticks feasible (%d of them with the minimum-norm rates outside a box), %d "
+      "infeasible; scaled although feasible: %d, unscaled although infeasible: %d; worst box excess %.1e\n",
+      feasible, saturated, infeasible, scaled_feasible, unscaled_infeasible, worst_box);
+  EXPECT_GE(saturated, kSanitized ? 200 : 1000) << "the runs must exercise saturation";
+  EXPECT_GE(infeasible, kSanitized ? 20 : 100) << "the runs must reach infeasible ticks";
   EXPECT_EQ(unscaled_infeasible, 0);
   EXPECT_EQ(missed, 0);
   EXPECT_LE(worst_box, 1e-12);
@@ -311,11 +322,12 @@ TEST(HoldLimits, AccelerationIsTheDerivativeOfTheVelocityWhileJointsSaturate) {
           }
         }
       }
-      const V7 k1 = v0.qdot, k2 = velocity(t + h / 2, q + h / 2 * k1).qdot, k3 = velocity(t + h / 2, q + h / 2 * k2).qdot,
-               k4 = velocity(t + h, q + h * k3).qdot;
+      const V7 k1 = v0.qdot, k2 = velocity(t + h / 2, q + h / 2 * k1).qdot,
+               k3 = velocity(t + h / 2, q + h / 2 * k2).qdot, k4 = velocity(t + h, q + h * k3).qdot;
       q += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
       if (k % 10 == 0) {
-        const auto r = slave_rates(sc.pair, sc.plan.state(t), ArmState<double, 7>(q - h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), v0.qdot), sc.grasp, o);
+        const auto r = slave_rates(sc.pair, sc.plan.state(t),
+                                   ArmState<double, 7>(q - h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), v0.qdot), sc.grasp, o);
         const auto v1 = velocity(t + h, q);
         if (v1.status == Status::ok) {
           ++steps;
@@ -324,10 +336,11 @@ TEST(HoldLimits, AccelerationIsTheDerivativeOfTheVelocityWhileJointsSaturate) {
       }
     }
   }
-  std::printf("[ hold limits ] qddot against the central difference of qdot: %d points, %d with joints on their "
-              "velocity boxes: worst relative error %.1e (%.1e on the boxes); over %d steps of 1 ms, |dqdot| / (h (1 + "
-              "|qddot|)) at most %.2f\n",
-              points, active_points, worst, worst_active, steps, worst_jump);
+  std::printf(
+      "[ hold limits ] qddot against the central difference of qdot: %d points, %d with joints on their "
+      "velocity boxes: worst relative error %.1e (%.1e on the boxes); over %d steps of 1 ms, |dqdot| / (h (1 + "
+      "|qddot|)) at most %.2f\n",
+      points, active_points, worst, worst_active, steps, worst_jump);
   EXPECT_GE(active_points, 100);
   EXPECT_LT(worst, 1e-6);
   EXPECT_LT(worst_active, 1e-6);
@@ -429,8 +442,10 @@ TEST(HoldLimits, SlaveAccelerationHoldsItsBoxes) {
       }
     }
   }
-  std::printf("[ hold limits ] slave_acceleration, Panda: %d random states broke a limit unconstrained; %d held at "
-              "the full task, %d scaled; %d disagree with the exact feasibility test\n", broke, held, scaled, wrong);
+  std::printf(
+      "[ hold limits ] slave_acceleration, Panda: %d random states broke a limit unconstrained; %d held at "
+      "the full task, %d scaled; %d disagree with the exact feasibility test\n",
+      broke, held, scaled, wrong);
   EXPECT_GE(held, 3);
   EXPECT_GE(scaled, 3);
   EXPECT_EQ(wrong, 0);
@@ -634,8 +649,10 @@ TEST(HoldLimits, FloatHoldsTheBoxes) {
       qd = r.qdot;
     }
   }
-  std::printf("[ hold limits ] float, Panda (the master not slowed): %d ticks, %d scaled, %d exact ticks at both "
-              "levels' full task flagged\n", ticks, scaled, flagged);
+  std::printf(
+      "[ hold limits ] float, Panda (the master not slowed): %d ticks, %d scaled, %d exact ticks at both "
+      "levels' full task flagged\n",
+      ticks, scaled, flagged);
   EXPECT_GE(ticks, 3000);
   EXPECT_EQ(flagged, 0);
 }

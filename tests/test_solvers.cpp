@@ -101,7 +101,8 @@ TYPED_TEST(Solvers, SlaveSolverIsTheFreeFunctionAndTheFixedSizeCall) {
       const bool svd_path = k == 19 || std::is_same<S, float>::value;
       const double tol = std::is_same<S, float>::value ? 2e-4 : 1e-11;
       if (!svd_path) {
-        EXPECT_TRUE(same(r.qdot, free_d.qdot) && same(r.qddot, free_d.qddot)) << "k " << k << ": fixed and Dynamic differ";
+        EXPECT_TRUE(same(r.qdot, free_d.qdot) && same(r.qddot, free_d.qddot))
+            << "k " << k << ": fixed and Dynamic differ";
         EXPECT_EQ(r.diagnostics.min_singular_value, free_d.diagnostics.min_singular_value);
       } else {
         EXPECT_TRUE(close(r.qdot, free_d.qdot, tol) && close(r.qddot, free_d.qddot, tol)) << "k " << k;
@@ -169,8 +170,8 @@ TYPED_TEST(Solvers, DualTaskSolverIsTheFreeFunctionAndTheFixedSizeCall) {
     const Eigen::Matrix<S, 7, 1> qds = Eigen::Matrix<S, 7, 1>::Constant(S(-0.01));
     const auto& r = solver.rates(ArmState<S, Eigen::Dynamic>(c.qm, qdm), ArmState<S, Eigen::Dynamic>(qs, qds), cmd, o);
     const auto f = dual_task_rates(c.fixed, ArmState<S, 6>(c.qm, qdm), ArmState<S, 7>(qs, qds), cmd, o);
-    const auto d = dual_task_rates(c.dyn, ArmState<S, Eigen::Dynamic>(c.qm, qdm), ArmState<S, Eigen::Dynamic>(qs, qds),
-                                   cmd, o);
+    const auto d =
+        dual_task_rates(c.dyn, ArmState<S, Eigen::Dynamic>(c.qm, qdm), ArmState<S, Eigen::Dynamic>(qs, qds), cmd, o);
     EXPECT_EQ(r.status, f.status) << k;
     EXPECT_EQ(r.status, d.status) << k;
     // The solver runs the fixed-size code for arms of 6 and 7 joints (its fixed-size twin): the fixed-size call's

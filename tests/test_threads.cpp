@@ -54,7 +54,8 @@ Outputs<NS> solve_all(const CooperativePair<double, NM, NS>& pair, const Inputs<
   Outputs<NS> out;
   for (int k = 0; k < kCases; ++k) {
     const auto v = slave_velocity(pair, ArmState(in.qm[k], in.qmd[k]), ArmState(in.qs[k]), in.grasp[k]);
-    const auto a = slave_acceleration(pair, ArmState(in.qm[k], in.qmd[k], in.qmdd[k]), ArmState(in.qs[k], in.qsd[k]), in.grasp[k]);
+    const auto a =
+        slave_acceleration(pair, ArmState(in.qm[k], in.qmd[k], in.qmdd[k]), ArmState(in.qs[k], in.qsd[k]), in.grasp[k]);
     IkOptions<double> ik;
     ik.max_iterations = 30;
     const auto p = slave_position(pair, ArmState(in.qm[k]), ArmState(in.qs[k]), in.grasp[k], ik);

@@ -25,10 +25,10 @@ struct TsTol;
 template <>
 struct TsTol<double> {
   static constexpr double identity = 1e-10;  // relative, s V and s^2 A + sdot V against the scaled solves
-  static constexpr int scale_grid = 100000;   // points of the s scan over [0, 1]
-  static constexpr int sdot_grid = 20000;     // points of the sdot scan
-  static constexpr double boundary = 1e-9;    // relative slack of a scanned boundary beyond one grid step
-  static constexpr double above = 1e-6;       // relative step above max_scale where the limit must be flagged
+  static constexpr int scale_grid = 100000;  // points of the s scan over [0, 1]
+  static constexpr int sdot_grid = 20000;    // points of the sdot scan
+  static constexpr double boundary = 1e-9;   // relative slack of a scanned boundary beyond one grid step
+  static constexpr double above = 1e-6;      // relative step above max_scale where the limit must be flagged
 };
 template <>
 struct TsTol<float> {
@@ -158,8 +158,8 @@ double check_identity(const Chain<S, NM>& m, const Chain<S, NS>& sl, std::mt1993
     }
   }
   EXPECT_GT(usable_cases, trials * 3 / 4);
-  std::printf("[ identity  ] %d+%d joints, %s: %d usable states (%d damped), max relative deviation %.3g\n",
-              m.size(), sl.size(), sizeof(S) == 8 ? "double" : "float", usable_cases, damped, worst);
+  std::printf("[ identity  ] %d+%d joints, %s: %d usable states (%d damped), max relative deviation %.3g\n", m.size(),
+              sl.size(), sizeof(S) == 8 ? "double" : "float", usable_cases, damped, worst);
   return worst;
 }
 
@@ -248,7 +248,8 @@ void check_sdot_interval(const Instant<S, NM, NS>& in, S s, ScanStats& st) {
       const double V = std::abs(double(ts.qdot_nominal(i)));
       if (V > 0)
         r = std::max(r, (double(in.pair.slave().joint(i).limits().acceleration) +
-                         double(s) * double(s) * std::abs(double(ts.qddot_nominal(i)))) / V);
+                         double(s) * double(s) * std::abs(double(ts.qddot_nominal(i)))) /
+                            V);
     }
     lo = -2 * r;
     hi = 2 * r;
@@ -293,8 +294,8 @@ void check_sdot_interval(const Instant<S, NM, NS>& in, S s, ScanStats& st) {
     const double bmin = bisect(lo + first * step, lo + (first - 1) * step);
     const double bmax = bisect(lo + last * step, lo + (last + 1) * step);
     const double rel = std::max(std::abs(bmin - double(ts.sdot_min)), std::abs(bmax - double(ts.sdot_max))) / width;
-    EXPECT_LT(rel, TsTol<S>::boundary) << "bisected [" << bmin << ", " << bmax << "] reported [" << ts.sdot_min
-                                        << ", " << ts.sdot_max << "]";
+    EXPECT_LT(rel, TsTol<S>::boundary) << "bisected [" << bmin << ", " << bmax << "] reported [" << ts.sdot_min << ", "
+                                       << ts.sdot_max << "]";
     st.worst_sdot = std::max(st.worst_sdot, rel);
   }
   // The reported bounds themselves: inside (to rounding) and just outside.
@@ -324,11 +325,12 @@ void brute_force(const Chain<S, NM>& m, const Chain<S, NS>& sl, unsigned seed, i
   EXPECT_GT(st.velocity, 0) << "no case bound by a speed limit";
   EXPECT_GT(st.acceleration, 0) << "no case bound by an acceleration limit";
   EXPECT_GT(st.intervals, 0);
-  std::printf("[ scans     ] %d+%d joints, %s: %d states (bound by speed %d, acceleration %d, none %d); sdot "
-              "intervals %d, empty %d; largest relative deviation of the bisected brute-force boundaries: max_scale %.3g, sdot "
-              "bounds %.3g (of the interval width)\n",
-              m.size(), sl.size(), sizeof(S) == 8 ? "double" : "float", done, st.velocity, st.acceleration,
-              st.unbounded, st.intervals, st.empty, st.worst_scale, st.worst_sdot);
+  std::printf(
+      "[ scans     ] %d+%d joints, %s: %d states (bound by speed %d, acceleration %d, none %d); sdot "
+      "intervals %d, empty %d; largest relative deviation of the bisected brute-force boundaries: max_scale %.3g, sdot "
+      "bounds %.3g (of the interval width)\n",
+      m.size(), sl.size(), sizeof(S) == 8 ? "double" : "float", done, st.velocity, st.acceleration, st.unbounded,
+      st.intervals, st.empty, st.worst_scale, st.worst_sdot);
 }
 
 TYPED_TEST(TimeScalingTest, ScaledSolvesAreSVAndS2APlusSdotV) {
@@ -340,12 +342,12 @@ TYPED_TEST(TimeScalingTest, ScaledSolvesAreSVAndS2APlusSdotV) {
 
 TYPED_TEST(TimeScalingTest, MaxScaleAndSdotIntervalAgainstScans6) {
   using S = TypeParam;
-  brute_force(models::powercube6<S>(), skew_6r<S>(), 5, sizeof(S) == 8 ? 8 : 12);
+  brute_force(models::powercube6<S>(), skew_6r<S>(), 5, (sizeof(S) == 8 ? 8 : 12) / (kSanitized ? 2 : 1));
 }
 
 TYPED_TEST(TimeScalingTest, MaxScaleAndSdotIntervalAgainstScans7) {
   using S = TypeParam;
-  brute_force(models::powercube6<S>(), arm_7r<S>(), 6, sizeof(S) == 8 ? 8 : 10);
+  brute_force(models::powercube6<S>(), arm_7r<S>(), 6, (sizeof(S) == 8 ? 8 : 10) / (kSanitized ? 2 : 1));
 }
 
 // ---- Bounds of the inputs -----------------------------------------------------------------------------------------
@@ -420,7 +422,8 @@ TYPED_TEST(TimeScalingTest, ZeroAndHugeScales) {
   EXPECT_GT(z.sdot_max, S(0));
   S bound = std::numeric_limits<S>::infinity();
   for (int i = 0; i < 6; ++i)
-    if (z.qdot_nominal(i) != S(0)) bound = std::min(bound, pc.joint(i).limits().acceleration / std::abs(z.qdot_nominal(i)));
+    if (z.qdot_nominal(i) != S(0))
+      bound = std::min(bound, pc.joint(i).limits().acceleration / std::abs(z.qdot_nominal(i)));
   EXPECT_NEAR(z.sdot_max, bound, bound * S(10) * Constants<S>::epsilon());
   // The scale does not change V, A or max_scale.
   const auto one = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(1));
@@ -567,8 +570,8 @@ TYPED_TEST(TimeScalingTest, NonFiniteInputsAndSingularSlaveGiveNoScale) {
   CooperationOptions<S> nc;
   nc.check_limits = false;
   const auto v = slave_velocity(cell, scaled(master, s, sd), ArmState(qs), scaled(g, s, sd), nc);
-  const auto a = slave_acceleration(cell, scaled(master, s, sd), ArmState<S, 6>(qs, JointVector<S, 6>(s * dm.qdot_nominal)),
-                                    scaled(g, s, sd), nc);
+  const auto a = slave_acceleration(cell, scaled(master, s, sd),
+                                    ArmState<S, 6>(qs, JointVector<S, 6>(s * dm.qdot_nominal)), scaled(g, s, sd), nc);
   EXPECT_LT(rel_err(v.qdot, JointVector<S, 6>(s * dm.qdot_nominal)), TsTol<S>::identity);
   EXPECT_LT(rel_err(a.qddot, JointVector<S, 6>(s * s * dm.qddot_nominal + sd * dm.qdot_nominal)), TsTol<S>::identity);
 }
@@ -583,7 +586,7 @@ TYPED_TEST(TimeScalingTest, RunTimeSizesMatchFixedSizes) {
     return Chain<S, Eigen::Dynamic>(js, c.tool());
   };
   const CooperativePair<S, Eigen::Dynamic, Eigen::Dynamic> pd(dyn(in.pair.master()), dyn(in.pair.slave()),
-                                                               in.pair.slave_base());
+                                                              in.pair.slave_base());
   const ArmState<S, Eigen::Dynamic> md(Dyn(in.master.q), Dyn(in.master.qdot), Dyn(in.master.qddot));
   const auto f = slave_time_scaling(in.pair, in.master, ArmState(in.qs), in.grasp, S(0.8));
   const auto d = slave_time_scaling(pd, md, ArmState(Dyn(in.qs)), in.grasp, S(0.8));

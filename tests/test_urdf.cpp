@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // URDF loading: the PowerCube URDF and a 7-DOF URDF against their C++ models (FK and Jacobian to 1e-12), fixed
 // joint folding, fixed-size conversion, and a malformed-input corpus where each case gets its exact error.
-// Regressions of issue 11 section 3: concurrent loads, deep nesting, velocity="0", directory/binary messages, long
+// Regressions: concurrent loads, deep nesting, velocity="0", directory/binary messages, long
 // chains vs. loops.
 #include <algorithm>
 #include <atomic>
@@ -112,9 +112,10 @@ TEST(Urdf, MalformedCorpusGetsExactErrors) {
       {"nan_origin.urdf", "a", "b", "Unable to parse component [nan] to a double"},
       {"huge_number.urdf", "a", "b", "Unable to parse component [1e999] to a double"},
       {"limits_reversed.urdf", "a", "b", "joint 'j1': <limit> lower 1 > upper -1"},
-      {"no_path.urdf", "a", "b", "base link 'a' is not an ancestor of tip link 'b', and the path from it to their "
-                                 "common ancestor has the moving joint 'j1' (a base beside the arm must hang on fixed "
-                                 "joints)"},
+      {"no_path.urdf", "a", "b",
+       "base link 'a' is not an ancestor of tip link 'b', and the path from it to their "
+       "common ancestor has the moving joint 'j1' (a base beside the arm must hang on fixed "
+       "joints)"},
       {"no_path.urdf", "root", "zzz", "tip link 'zzz' not found in robot 't'"},
       {"no_path.urdf", "yyy", "a", "base link 'yyy' not found in robot 't'"},
       {"does_not_exist.urdf", "a", "b", "does_not_exist.urdf': cannot open file"},
@@ -150,7 +151,7 @@ TEST(Urdf, ContinuousJointsHaveNoPositionLimits) {
   EXPECT_DOUBLE_EQ(c.joint(0).axis().norm(), 1.0);  // normalised
 }
 
-// ---- issue 11 section 3 regressions ------------------------------------------------------------------------------
+// ---- Regressions ---------------------------------------------------------------------------------------------------
 
 /// Everything a load returns, exactly (hex floats), or the exact error text.
 std::string load_outcome(const std::string& path, const std::string& base, const std::string& tip) {
@@ -206,9 +207,9 @@ TEST(Urdf, ConcurrentLoadsFromSeveralThreadsGiveTheSingleThreadResults) {
   std::vector<Job> jobs = {{models_dir + "/powercube6.urdf", "base_link", "tool"},
                            {data + "/arm7.urdf", "world", "tcp"},
                            {data + "/arm7.urdf", "world", "camera"}};
-  for (const char* bad : {"truncated.urdf", "not_xml.urdf", "missing_parent.urdf", "cycle.urdf", "unknown_type.urdf",
-                          "floating.urdf", "nan_origin.urdf", "huge_number.urdf", "limits_reversed.urdf",
-                          "no_path.urdf", "binary.urdf"})
+  for (const char* bad :
+       {"truncated.urdf", "not_xml.urdf", "missing_parent.urdf", "cycle.urdf", "unknown_type.urdf", "floating.urdf",
+        "nan_origin.urdf", "huge_number.urdf", "limits_reversed.urdf", "no_path.urdf", "binary.urdf"})
     jobs.push_back({data + "/urdf_bad/" + bad, "a", "b"});
   std::vector<std::string> expected;
   for (const auto& j : jobs) expected.push_back(load_outcome(j.path, j.base, j.tip));
@@ -340,7 +341,8 @@ TEST(Urdf, ZeroVelocityLimitIsHonouredNotUnlimited) {
     const auto qm = random_q(master, rng, 0.3);
     const Eigen::VectorXd qs = random_q(master, rng, 0.3);
     const Eigen::Matrix<double, 6, 1> qdm = random_vec<double, 6>(6, rng, 0.05);
-    const Graspd g = closing_grasp(p_free, ArmState(qm), ArmState(qs));  // closed: only the status and the limits decide ok()
+    const Graspd g =
+        closing_grasp(p_free, ArmState(qm), ArmState(qs));  // closed: only the status and the limits decide ok()
     const auto rf = slave_velocity(p_free, ArmState(qm, qdm), ArmState(qs), g);
     const auto rs = slave_velocity(p_still, ArmState(qm, qdm), ArmState(qs), g);
     if (!rf.ok()) continue;  // a free arm near a singularity or over another limit: no statement
@@ -350,7 +352,8 @@ TEST(Urdf, ZeroVelocityLimitIsHonouredNotUnlimited) {
     EXPECT_TRUE(rs.limits.has(2, Limit::velocity)) << "j3 moves at " << rs.qdot(2) << " rad/s with a bound of 0";
     EXPECT_FALSE(rs.ok());
     // Standing still is allowed.
-    EXPECT_TRUE(slave_velocity(p_still, ArmState(qm, Eigen::Matrix<double, 6, 1>::Zero().eval()), ArmState(qs), g).ok());
+    EXPECT_TRUE(
+        slave_velocity(p_still, ArmState(qm, Eigen::Matrix<double, 6, 1>::Zero().eval()), ArmState(qs), g).ok());
   }
   EXPECT_GE(moved, 200);
 }
@@ -358,7 +361,7 @@ TEST(Urdf, ZeroVelocityLimitIsHonouredNotUnlimited) {
 // Defect: the path walk stopped after 100,000 steps and called that a cycle, so a 100,001-joint chain was "a cycle".
 // Loops are now found exactly (detached loops: cycle_detached.urdf in the corpus test) and a long chain loads.
 TEST(Urdf, LongChainIsNotReportedAsACycle) {
-  constexpr int kJoints = 100001;
+  constexpr int kJoints = kSanitized ? 20001 : 100001;  // sanitized: the loader's memory on a long chain
   std::string xml = "<robot name=\"long\">\n<link name=\"l0\"/>\n";
   xml.reserve(std::size_t(kJoints) * 200);
   char buf[256];
@@ -373,18 +376,19 @@ TEST(Urdf, LongChainIsNotReportedAsACycle) {
   xml += "</robot>\n";
   ASSERT_LT(xml.size(), urdf_max_document_bytes);
   const auto t0 = std::chrono::steady_clock::now();
-  const ChainXd c = load_urdf_string(xml, "l0", "l100001");
+  const ChainXd c = load_urdf_string(xml, "l0", "l" + std::to_string(kJoints));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << "[ measured ] " << kJoints << "-joint chain (" << xml.size() << " bytes) loaded in " << seconds
             << " s\n";
   ASSERT_EQ(c.size(), kJoints);
   EXPECT_TRUE(c.valid());
-  EXPECT_NEAR(forward_kinematics(c, Eigen::VectorXd::Zero(kJoints).eval()).translation().z(), 100.001, 1e-9);
+  EXPECT_NEAR(forward_kinematics(c, Eigen::VectorXd::Zero(kJoints).eval()).translation().z(), 0.001 * kJoints, 1e-9);
 }
 
 // Xacro is recognised by its content, with the line and what was found; a bare xacro namespace is not xacro.
 TEST(Urdf, XacroInputAndNonRigidToolOffsetsAreNamed) {
-  const std::string head = "<?xml version=\"1.0\"?>\n<robot name=\"arm\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">\n";
+  const std::string head =
+      "<?xml version=\"1.0\"?>\n<robot name=\"arm\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">\n";
   const std::string body = R"(  <link name="a"/><link name="b"/>
   <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
     <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
@@ -398,11 +402,13 @@ TEST(Urdf, XacroInputAndNonRigidToolOffsetsAreNamed) {
        "arm.urdf.xacro: line 3: the xacro element <xacro:property>: this is xacro, not URDF yet: run xacro first"},
       {head + "  <link name=\"c\"><visual><origin xyz=\"0 0 ${l/2}\"/></visual></link>\n" + body,
        "arm.urdf.xacro: line 3: the xacro substitution \"${l/2}\" in the <origin> element"},
-      {head + "  <link name=\"c\"><visual><geometry><mesh filename=\"$(find arm)/m.stl\"/></geometry></visual></link>\n" +
+      {head +
+           "  <link name=\"c\"><visual><geometry><mesh filename=\"$(find arm)/m.stl\"/></geometry></visual></link>\n" +
            body,
        "line 3: the xacro substitution \"$(find arm)\" in the <mesh> element"},
       // Another prefix bound to the xacro namespace, and xacro elements after a comment that quotes one.
-      {"<robot name=\"arm\" xmlns:x=\"http://ros.org/wiki/xacro\">\n<!-- <x:macro> ${a} -->\n<x:macro name=\"m\"/>\n" + body,
+      {"<robot name=\"arm\" xmlns:x=\"http://ros.org/wiki/xacro\">\n<!-- <x:macro> ${a} -->\n<x:macro name=\"m\"/>\n" +
+           body,
        "line 3: the xacro element <x:macro>"},
   };
   for (const Case& c : cases) {
@@ -414,7 +420,8 @@ TEST(Urdf, XacroInputAndNonRigidToolOffsetsAreNamed) {
     }
   }
   // xacro's own output keeps the namespace: plain URDF, loads (comments quoting xacro are read over).
-  const ChainXd plain_ns = load_urdf_string(head + "<!-- <xacro:macro name=\"m\"> ${x} $(arg y) -->\n" + body, "a", "b");
+  const ChainXd plain_ns =
+      load_urdf_string(head + "<!-- <xacro:macro name=\"m\"> ${x} $(arg y) -->\n" + body, "a", "b");
   EXPECT_EQ(plain_ns.size(), 1);
   EXPECT_TRUE(plain_ns.valid());
   // "$" in an attribute that starts no substitution is plain text.
@@ -429,8 +436,10 @@ TEST(Urdf, XacroInputAndNonRigidToolOffsetsAreNamed) {
   EXPECT_EQ(load_urdf_string(escaped, "a", "b").size(), 1);
   // A namespace declaration inside a comment binds nothing: <y:macro> is then an unknown element, and loads as
   // urdfdom reads it (ignored), while the same declaration outside the comment makes it xacro.
-  const std::string commented = "<robot name=\"arm\">\n<!-- xmlns:y=\"http://www.ros.org/wiki/xacro\" -->\n"
-                                "<y:macro name=\"m\"/>\n" + body;
+  const std::string commented =
+      "<robot name=\"arm\">\n<!-- xmlns:y=\"http://www.ros.org/wiki/xacro\" -->\n"
+      "<y:macro name=\"m\"/>\n" +
+      body;
   EXPECT_EQ(load_urdf_string(commented, "a", "b").size(), 1);
   std::string declared = commented;
   declared.replace(declared.find("<robot name=\"arm\">"), 18,
@@ -445,9 +454,9 @@ TEST(Urdf, XacroInputAndNonRigidToolOffsetsAreNamed) {
   EXPECT_LT((c.tool().translation() - Eigen::Vector3d(0, 0, 0.1)).norm(), 1e-15);
   for (int bad = 0; bad < 3; ++bad) {
     Pose<double> b = Pose<double>::Identity();
-    if (bad == 0) b.linear()(0, 0) = 2;                  // scaled
-    if (bad == 1) b.linear()(2, 2) = -1;                 // a reflection
-    if (bad == 2) b.translation()(1) = std::nan("");     // not finite
+    if (bad == 0) b.linear()(0, 0) = 2;               // scaled
+    if (bad == 1) b.linear()(2, 2) = -1;              // a reflection
+    if (bad == 2) b.translation()(1) = std::nan("");  // not finite
     try {
       load_urdf_string(plain, "a", "b", "arm", b);
       ADD_FAILURE() << "expected UrdfError for offset " << bad;
@@ -467,14 +476,23 @@ TEST(Urdf, GeneratedVendorFilesLoadWithJointNames) {
     std::vector<std::string> joints;
   };
   const Case cases[] = {
-      {"kuka_iiwa14_xacro_generated", "world", "iiwa_link_ee",
-       {"iiwa_joint_1", "iiwa_joint_2", "iiwa_joint_3", "iiwa_joint_4", "iiwa_joint_5", "iiwa_joint_6", "iiwa_joint_7"}},
-      {"abb_yumi", "world", "gripper_r_base",
+      {"kuka_iiwa14_xacro_generated",
+       "world",
+       "iiwa_link_ee",
+       {"iiwa_joint_1", "iiwa_joint_2", "iiwa_joint_3", "iiwa_joint_4", "iiwa_joint_5", "iiwa_joint_6",
+        "iiwa_joint_7"}},
+      {"abb_yumi",
+       "world",
+       "gripper_r_base",
        {"yumi_joint_1_r", "yumi_joint_2_r", "yumi_joint_7_r", "yumi_joint_3_r", "yumi_joint_4_r", "yumi_joint_5_r",
         "yumi_joint_6_r"}},
-      {"ur5_robotiq_2f85", "world", "ee_link",
+      {"ur5_robotiq_2f85",
+       "world",
+       "ee_link",
        {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"}},
-      {"pr2", "base_footprint", "r_gripper_tool_frame",
+      {"pr2",
+       "base_footprint",
+       "r_gripper_tool_frame",
        {"torso_lift_joint", "r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_upper_arm_roll_joint",
         "r_elbow_flex_joint", "r_forearm_roll_joint", "r_wrist_flex_joint", "r_wrist_roll_joint"}},
   };
@@ -513,7 +531,8 @@ TEST(Urdf, MimicJointsOnThePathAreRefusedAndInSideBranchesIgnored) {
       {"abb_yumi", "world", "gripper_r_finger_l",
        "joint 'gripper_r_joint_m' mimics joint 'gripper_r_joint': mimic joints are not supported"},
       {"abb_yumi", "world", "gripper_r_finger_r", nullptr},  // the finger that is driven, not mimicked
-      {"ur5_robotiq_2f85", "world", "left_inner_finger_pad", "joint 'left_inner_finger_joint' mimics joint 'finger_joint'"},
+      {"ur5_robotiq_2f85", "world", "left_inner_finger_pad",
+       "joint 'left_inner_finger_joint' mimics joint 'finger_joint'"},
       {"pr2", "torso_lift_link", "r_gripper_r_finger_tip_link", "mimics joint 'r_gripper_l_finger_joint'"},
   };
   for (const Case& c : cases) {
@@ -589,13 +608,16 @@ TEST(Urdf, CellModelGivesChainsTransformsAndThePair) {
   tool.translation() = Eigen::Vector3d(0, 0, 0.13);
   const ChainXd with_tool = yumi.chain(ArmLinks{"world", "gripper_r_base", tool});
   EXPECT_LT((forward_kinematics(with_tool, q).translation() -
-             (forward_kinematics(yumi.chain("world", "gripper_r_base"), q) * tool).translation()).norm(), 1e-15);
+             (forward_kinematics(yumi.chain("world", "gripper_r_base"), q) * tool).translation())
+                .norm(),
+            1e-15);
   // A slave with fewer than 6 joints is refused by name.
   try {
     (void)yumi.pair({"world", "gripper_r_base"}, {"gripper_l_base", "gripper_l_finger_r"});
     ADD_FAILURE();
   } catch (const UrdfError& e) {
-    EXPECT_NE(std::string(e.what()).find("has 1 moving joints; a slave needs at least 6"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("has 1 moving joints; a slave needs at least 6"), std::string::npos)
+        << e.what();
   }
   // Errors name the source.
   try {

@@ -23,19 +23,18 @@ TEST(Workspace, PaperCellExtents) {
   // Reach alone gives a symmetric Z range; the paper's -549.78 mm lower bound needs a constraint it does not state.
   EXPECT_NEAR(z.t_min, -half, 1e-3);
   std::printf("[ workspace ] X (%.2f, %.2f) mm at Y = 500, Y (%.2f, %.2f) mm, Z (%.2f, %.2f) mm at Y = 500\n",
-              1e3 * x.t_min, 1e3 * x.t_max, 1e3 * (0.5 + y.t_min), 1e3 * (0.5 + y.t_max), 1e3 * z.t_min,
-              1e3 * z.t_max);
+              1e3 * x.t_min, 1e3 * x.t_max, 1e3 * (0.5 + y.t_min), 1e3 * (0.5 + y.t_max), 1e3 * z.t_min, 1e3 * z.t_max);
 }
 
 TEST(Workspace, PointsOutsideEitherReachAreRejected) {
   const auto cell = models::powercube_cell<double>();
-  EXPECT_FALSE(cooperatively_reachable(cell, Vec3<double>(0, 0.1, 0)));    // beyond the slave's 0.828 m
-  EXPECT_FALSE(cooperatively_reachable(cell, Vec3<double>(0, 0.9, 0)));    // beyond the master's
+  EXPECT_FALSE(cooperatively_reachable(cell, Vec3<double>(0, 0.1, 0)));  // beyond the slave's 0.828 m
+  EXPECT_FALSE(cooperatively_reachable(cell, Vec3<double>(0, 0.9, 0)));  // beyond the master's
   EXPECT_TRUE(cooperatively_reachable(cell, Vec3<double>(0.1, 0.45, 0.3)));
   EXPECT_FALSE(cooperative_extent(cell, Vec3<double>(0, 2, 0), Vec3<double>(Vec3<double>::UnitX()), 1.0).ok());
 }
 
-// ---- Regression tests of issue 11 section 3 ----------------------------------------------------------------------
+// ---- Regression tests ---------------------- ----------------------------------------------------------------------
 
 template <typename S>
 class Workspace : public ::testing::Test {};
@@ -52,7 +51,7 @@ WorkspaceOptions<S> options_for() {
   return o;
 }
 
-// Issue 11: max_distance 1e20 gave [0, 0] with ok: the 64-step bisection bound stopped 5.4 m wide, and ok was
+// Regression: max_distance 1e20 gave [0, 0] with ok: the 64-step bisection bound stopped 5.4 m wide, and ok was
 // reported anyway. The bisection now runs to the resolution (or says not_converged).
 TYPED_TEST(Workspace, HugeMaxDistanceConvergesToTheExtent) {
   using S = TypeParam;
@@ -72,7 +71,7 @@ TYPED_TEST(Workspace, HugeMaxDistanceConvergesToTheExtent) {
   }
 }
 
-// Issue 11: a direction of norm above ~1.3e154 normalised to a zero vector, so every "point" was the start and the
+// Regression: a direction of norm above ~1.3e154 normalised to a zero vector, so every "point" was the start and the
 // extent came out as [-max_distance, max_distance] with ok. Any finite non-zero direction is a direction.
 TYPED_TEST(Workspace, HugeDirectionIsNormalisedNotZero) {
   using S = TypeParam;
@@ -93,7 +92,7 @@ TYPED_TEST(Workspace, HugeDirectionIsNormalisedNotZero) {
   EXPECT_EQ(cooperative_extent(cell, mid, Vec3<S>::Zero().eval(), S(1), o).status, Status::invalid_input);
 }
 
-// Issue 11: WorkspaceOptions had no valid(). Every option at and beyond its bounds: the queries answer
+// Regression: WorkspaceOptions had no valid(). Every option at and beyond its bounds: the queries answer
 // invalid_input for invalid options, and accept the bounds themselves.
 TYPED_TEST(Workspace, InvalidOptionsAreInvalidInput) {
   using S = TypeParam;

@@ -4,8 +4,8 @@
 // little-endian: bits 0-12 are identifier bits, bits 13-15 set SocketCAN's error/RTR/extended flags 0x20000000,
 // 0x40000000, 0x80000000, so ids such as 0x80000000-0x8000009F reach the decoders), dlc (1 byte, taken as is: values
 // > 8 are malformed frames a broken driver could hand over), then up to 8 data bytes; further bytes pick the module
-// id (and, as a signed byte, the id given to the encoders) and the expected command/parameter. Besides memory errors (ASan) and undefined behaviour
-// (UBSan) it checks the decoders' contracts and aborts on a violation:
+// id (and, as a signed byte, the id given to the encoders) and the expected command/parameter. Besides memory errors
+// (ASan) and undefined behaviour (UBSan) it checks the decoders' contracts and aborts on a violation:
 //  - a frame with dlc > 8, or a frame not from module n, never decodes;
 //  - a decoded float is bit-identical to the payload bytes, and re-encoding what decoded gives the same payload;
 //  - decode_any_reply agrees with the specific decoders on the module, command and value;
@@ -85,8 +85,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // Encoders: a frame exactly for module ids 1..31, on that module's identifier.
   const int n_enc = n_extra > 0 ? int(static_cast<std::int8_t>(extra[0])) : int(f.data[0]) - 100;
   const bool valid_id = n_enc >= 1 && n_enc <= 31;
-  const bool long_command = cmd == pc::Command::get_extended || cmd == pc::Command::set_extended ||
-                            cmd == pc::Command::set_motion;
+  const bool long_command =
+      cmd == pc::Command::get_extended || cmd == pc::Command::set_extended || cmd == pc::Command::set_motion;
   const bool fstep_motion = motion == pc::Motion::fstep || motion == pc::Motion::fstep_ack;
   const pc::Encoded encoded[5] = {pc::encode_command(n_enc, cmd), pc::encode_set_float(n_enc, param, value),
                                   pc::encode_get(n_enc, param), pc::encode_motion(n_enc, motion, value),
@@ -95,8 +95,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (int i = 0; i < 5; ++i) {
     const pc::Encoded& e = encoded[i];
     require(pc::to_string(e.error)[0] != 'u');
-    if (!valid_id) require(e.error == pc::EncodeError::bad_module_id);
-    else require(e.error == (wrong_encoder[i] ? pc::EncodeError::wrong_encoder : pc::EncodeError::none));
+    if (!valid_id)
+      require(e.error == pc::EncodeError::bad_module_id);
+    else
+      require(e.error == (wrong_encoder[i] ? pc::EncodeError::wrong_encoder : pc::EncodeError::none));
     if (e.ok()) {
       const std::uint32_t base = i == 2 ? pc::kGetBase : pc::kCommandBase;
       require(e.frame.id == base + std::uint32_t(n_enc) && e.frame.id != pc::kBroadcast && e.frame.dlc >= 1 &&

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// libFuzzer target for the solves themselves (issue 11, "keep it found"): bytes -> two chains (1-9 and 6-9 joints,
+// libFuzzer target for the solves themselves: bytes -> two chains (1-9 and 6-9 joints,
 // revolute/prismatic, any axis and origin, limits), master and slave states, a grasp and options, in double or
 // float. Every solve must either answer a non-usable status with finite outputs, or give outputs that satisfy its
 // documented equations to its documented tolerance:
@@ -34,12 +34,18 @@ class Bytes {
       return scale * ((double((hi << 8) | lo) / 32767.5) - 1.0);
     }
     switch (sel & 7u) {
-      case 0: return std::numeric_limits<double>::quiet_NaN();
-      case 1: return std::numeric_limits<double>::infinity();
-      case 2: return -1e308;
-      case 3: return 0.0;
-      case 4: return 1e-310;
-      case 5: return scale * 1e6;
+      case 0:
+        return std::numeric_limits<double>::quiet_NaN();
+      case 1:
+        return std::numeric_limits<double>::infinity();
+      case 2:
+        return -1e308;
+      case 3:
+        return 0.0;
+      case 4:
+        return 1e-310;
+      case 5:
+        return scale * 1e6;
       default: {
         std::uint64_t bits = 0;
         for (int k = 0; k < 8; ++k) bits = (bits << 8) | byte();
@@ -199,8 +205,8 @@ void run(Bytes& in) {
   if (!finite<S>(st.dq) || !finite<S>(st.q_next)) fail("rmrc_step: non-finite step");
   if (st.status == Status::singular && (st.dq.cwiseAbs().maxCoeff() != S(0))) fail("rmrc_step: singular but moved");
   if (usable(st.status)) {
-    if ((st.q_next - (qs + st.dq)).cwiseAbs().maxCoeff() > S(16) * std::numeric_limits<S>::epsilon() *
-                                                                 (S(1) + qs.cwiseAbs().maxCoeff()))
+    if ((st.q_next - (qs + st.dq)).cwiseAbs().maxCoeff() >
+        S(16) * std::numeric_limits<S>::epsilon() * (S(1) + qs.cwiseAbs().maxCoeff()))
       fail("rmrc_step: q_next != q + dq");
     if (ro.clamp_to_limits) {
       for (int i = 0; i < ns; ++i) {
@@ -222,7 +228,8 @@ void run(Bytes& in) {
   const auto ik = inverse_kinematics(slave, qs, target, io);
   if (!finite<S>(ik.q)) fail("inverse_kinematics: non-finite q");
   if (ik.diagnostics.iterations > io.max_total_iterations ||
-      ik.diagnostics.iterations > (io.max_restarts + 1) * io.max_iterations || ik.diagnostics.restarts > io.max_restarts)
+      ik.diagnostics.iterations > (io.max_restarts + 1) * io.max_iterations ||
+      ik.diagnostics.restarts > io.max_restarts)
     fail("inverse_kinematics: iteration bound exceeded");
   if (ik.status == Status::ok) {
     const Pose<S> T = forward_kinematics(slave, ik.q);

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The C++ side of tests/python/test_bitwise.py: reads a cell (URDF path, master base/tip, slave base/tip), the
-// symmetric task's alignment C and N ticks of inputs as hexadecimal floats on stdin, answers with the C++ library's results (hexadecimal floats, exact) on
-// stdout: forward_kinematics and jacobian of the master, SlaveSolver::rates and DualTaskSolver::rates (the
-// allocation-free objects the Python module calls through), inverse_kinematics of the slave. The Python module must
-// print the same bits.
+// symmetric task's alignment C and N ticks of inputs as hexadecimal floats on stdin, answers with the C++ library's
+// results (hexadecimal floats, exact) on stdout: forward_kinematics and jacobian of the master, SlaveSolver::rates and
+// DualTaskSolver::rates (the allocation-free objects the Python module calls through), inverse_kinematics of the slave.
+// The Python module must print the same bits.
 #include <cstdio>
 #include <string>
 

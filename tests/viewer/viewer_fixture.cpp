@@ -183,8 +183,10 @@ int cell(const std::string& dir, const std::string& tpl) {
   arms_json(po, {{q1, joint_points(unlimited, Pose<double>::Identity(), q1)}});
   po << ",\"labels\":[\"turn\",\"slide\",\"tilt\",\"base\",\"tool\"]}";
   write(dir + "/pose_unlimited.json", po.str());
-  std::printf("viewer_fixture: %s/cell.html (%zu frames), truncated.html, badversion.html, cut_at_40.html, "
-              "part_on_no_arm.json, pose_unlimited.html, cell_expected.json\n", dir.c_str(), rec.size());
+  std::printf(
+      "viewer_fixture: %s/cell.html (%zu frames), truncated.html, badversion.html, cut_at_40.html, "
+      "part_on_no_arm.json, pose_unlimited.html, cell_expected.json\n",
+      dir.c_str(), rec.size());
   return 0;
 }
 
@@ -202,8 +204,10 @@ VectorXd test_values(const ChainXd& c) {
   for (int i = 0; i < c.size(); ++i) {
     const auto& l = c.joint(i).limits();
     const double f = 0.25 + 0.5 * ((i * 7) % 10) / 10.0;  // spread over the range
-    if (std::isfinite(l.lower) && std::isfinite(l.upper)) q(i) = l.lower + f * (l.upper - l.lower);
-    else q(i) = c.joint(i).type() == coopkin::JointType::revolute ? 0.9 * (f - 0.5) * 3.0 : 0.1;
+    if (std::isfinite(l.lower) && std::isfinite(l.upper))
+      q(i) = l.lower + f * (l.upper - l.lower);
+    else
+      q(i) = c.joint(i).type() == coopkin::JointType::revolute ? 0.9 * (f - 0.5) * 3.0 : 0.1;
   }
   return q;
 }
