@@ -16,7 +16,9 @@ case "$set_name" in
   *) echo "deps: unknown set '$set_name' (valid: example, quick, test)" >&2; exit 2 ;;
 esac
 # Node.js and npm (not for the unit tests): a machine that has both commands (from any source) keeps them.
-if [ "$set_name" != quick ] && ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then pkgs+=(nodejs npm); fi
+if [ "$set_name" != quick ] && { ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; }; then
+  pkgs+=(nodejs npm)
+fi
 python_pkgs=(python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest python3-pykdl python3-matplotlib)
 if [ "$set_name" = quick ]; then
   pkgs+=(clang clang-format libgtest-dev liburdfdom-dev libtinyxml-dev)
