@@ -7,7 +7,11 @@ find_package(orocos_kdl QUIET)
 
 # bench_coopkin:        -O2, with KDL side by side (when found)
 # bench_coopkin_native: -O3 -march=native with KDL; EIGEN_MAX_ALIGN_BYTES=16 because Debian's KDL is built for
-#                       baseline x86-64 and shares Eigen objects with this binary
+#                       baseline x86-64 and shares Eigen objects with this binary (their layout), and
+#                       -fvisibility=hidden: Eigen 3.4 allocates 64-byte aligned on the heap at -march=native even
+#                       then (EIGEN_DEFAULT_ALIGN_BYTES is the larger of the ideal and the maximum alignment), and the
+#                       binary exported its Eigen::internal::aligned_malloc, which KDL's LMA solver called and freed
+#                       with std::free ("double free or corruption" in --check); hidden, KDL keeps its own
 # bench_coopkin_native_only: -O3 -march=native, coopkin alone, no alignment define (coopkin's own best case)
 function(coopkin_bench name with_kdl)
   add_executable(${name} bench_coopkin.cpp)
@@ -45,11 +49,11 @@ endif()
 # silenced for these binaries only.
 set(_gcc_only $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized> $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized>
               $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
-coopkin_bench(bench_coopkin_native ON -O3 -march=native -DEIGEN_MAX_ALIGN_BYTES=16 ${_gcc_only})
+coopkin_bench(bench_coopkin_native ON -O3 -march=native -DEIGEN_MAX_ALIGN_BYTES=16 -fvisibility=hidden ${_gcc_only})
 coopkin_bench(bench_coopkin_native_only OFF -O3 -march=native ${_gcc_only})
 # bench_coopkin_count: -O3 -march=x86-64-v3 (AVX2, which valgrind can run; it cannot run AVX-512), for the
 #                      instruction counts of benchmarks/count (callgrind), with KDL
-coopkin_bench(bench_coopkin_count ON -O3 -march=x86-64-v3 -DEIGEN_MAX_ALIGN_BYTES=16 ${_gcc_only})
+coopkin_bench(bench_coopkin_count ON -O3 -march=x86-64-v3 -DEIGEN_MAX_ALIGN_BYTES=16 -fvisibility=hidden ${_gcc_only})
 # The three measurement builds are not part of `all` (together 371 CPU s of gcc, a quarter of the full test run's gcc
 # build): benchmarks/compare and benchmarks/count build the ones they run. The default build compiles bench_coopkin
 # (the same source, -O2) and runs its checks against KDL.
