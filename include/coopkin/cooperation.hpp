@@ -610,31 +610,29 @@ VelocityResult<Scalar, NS> slave_velocity_at(const CooperativePair<Scalar, NM, N
 
 }  // namespace detail
 
-/// Eqs 5-6: the slave tool pose O1_T_T1 (in the slave base frame) that closes the chain for the master's joints and
-/// the grasp (r, theta): O1_T_T1 = B^-1 * FK_master(q2) * [R(theta), r], R(theta) = grasp.rotation(). An
-/// evaluation: inputs are assumed finite and the grasp valid.
-/// - Frames: returns O1_T_T1 (slave tool in the slave base frame); master.q in the master's joint space (its rates
-///   are not read); grasp in T2.
-/// - Units: m, rad.
-/// - Sizes: master.q has pair.master().size() entries.
-/// - Pre: pair.valid() and finite inputs (not checked: an evaluation; slave_position checks them).
-/// - Status: none (an evaluation).
-/// - Eq: 5-6 (with the grasp's R(theta); eq 7 by default).
+/// Eqs 5-6: the slave tool pose that closes the chain for the master's joints and the grasp,
+/// O1_T_T1 = B^-1 FK_master(q2) [R(theta), r] with R(theta) = grasp.rotation() (eq 7 by default). An evaluation.
+/// Frames: the result in the slave base O1, the grasp in the master tool T2.
+/// \param pair the two chains and the slave base B = O2_T_O1
+/// \param master master joints q [rad or m], pair.master().size() entries (the rates are not read)
+/// \param grasp slave tool in master tool coordinates (r [m], theta [rad])
+/// \return O1_T_T1 [m]
+/// \pre pair.valid(), grasp.valid() and finite inputs (not checked; slave_position checks them)
 template <typename Scalar, int NM, int NS>
 Pose<Scalar> slave_target(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
                           const Grasp<Scalar>& grasp) noexcept {
   return detail::slave_target_at(pair, master.q, grasp);
 }
 
-/// The grasp that closes the chain at the two arms' joints: r and rotation_offset are the slave tool pose in the
+/// The grasp that satisfies eqs 5-7 at the two arms' joints: r and rotation_offset are the slave tool pose in the
 /// master tool frame there (grasp_from_tool_poses), theta = 0, rates zero, the spin about spin_axis.
 /// constraint_residual(pair, master, slave, closing_grasp(pair, master, slave)) is zero to rounding.
-/// - Frames: joint spaces in (the states' rates are not read); the grasp in T2 (spin_axis in T2 coordinates).
-/// - Units: m, rad.
-/// - Sizes: master.q pair.master().size(), slave.q pair.slave().size().
-/// - Pre: pair.valid(), finite inputs, spin_axis unit (not checked: an evaluation; the result's valid() tells).
-/// - Status: none (an evaluation).
-/// - Eq: 5-7 (the grasp that satisfies them at these configurations).
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param master master joints q, pair.master().size() entries (the rates are not read)
+/// \param slave slave joints q, pair.slave().size() entries (the rates are not read)
+/// \param spin_axis unit spin axis a in T2 coordinates
+/// \return the grasp, in the master tool frame T2 [m, rad]
+/// \pre pair.valid(), finite inputs, a unit spin_axis (not checked: the result's valid() tells)
 template <typename Scalar, int NM, int NS>
 Grasp<Scalar> closing_grasp(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
                             const ArmState<Scalar, NS>& slave,
@@ -642,47 +640,45 @@ Grasp<Scalar> closing_grasp(const CooperativePair<Scalar, NM, NS>& pair, const A
   return detail::closing_grasp_at(pair, master.q, slave.q, spin_axis);
 }
 
-/// Closed-chain residual in the reference frame O2 (6-vector): [p_target - p1; log(R_target R1^T)] where
-/// (R1, p1) = B * FK_slave(q1) is the actual slave tool and (R_target, p_target) = (R2 R(theta), p2 + R2 r) the
-/// tool pose eqs 5-6 demand. Position part [m] is eq 5's left side; orientation part [rad] is the rotation vector
-/// taking the actual slave tool to the demanded one (eq 6). Zero when the chain is closed. An evaluation: inputs
-/// are assumed finite.
-/// - Frames: reference frame O2 axes; position part at the slave tool origin. The states' rates are not read.
-/// - Units: m (rows 0-2), rad (rows 3-5).
-/// - Sizes: master.q and slave.q have the sizes of the pair's chains; the result is a 6-vector.
-/// - Pre: pair.valid() and finite inputs (not checked: an evaluation).
-/// - Status: none (an evaluation).
-/// - Eq: 5-6 (their residual).
+/// The residual of eqs 5-6: [p_target - p1; log(R_target R1^T)], where (R1, p1) = B FK_slave(q1) is the actual
+/// slave tool and (R_target, p_target) = (R2 R(theta), p2 + R2 r) the pose eqs 5-6 demand. The position part is
+/// eq 5's left side, the orientation part the rotation vector taking the actual slave tool to the demanded one
+/// (eq 6). Zero when the chain is closed. An evaluation.
+/// Frames: O2 axes, the position part at the slave tool origin.
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param master master joints q, pair.master().size() entries (the rates are not read)
+/// \param slave slave joints q, pair.slave().size() entries (the rates are not read)
+/// \param grasp slave tool in master tool coordinates
+/// \return the 6-vector [m (rows 0-2); rad (rows 3-5)]
+/// \pre pair.valid() and finite inputs (not checked)
 template <typename Scalar, int NM, int NS>
 Vector6<Scalar> constraint_residual(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
                                     const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp) noexcept {
   return detail::constraint_residual_at(pair, master.q, slave.q, grasp);
 }
 
-/// Eq 11 (with the consistent derivation of docs/math.md, including the +theta_dot sign): slave joint velocities
+/// Eqs 8-11 (eq 11 with the +theta_dot sign of the docs/math.md erratum): slave joint velocities
 /// that keep the closed chain closed while the master moves with qdot_master and the grasp changes:
 ///   J_s(q1) q1dot = [ v2 + omega2 x (R2 r) + R2 r_dot ;  omega2 + theta_dot o ],  o = R2 a (a = spin_axis),
 /// with (v2, omega2) = J_m(q2) q2dot the master tool twist, all in O2 (solved in O1 coordinates). With
 /// options.pose_gain > 0 the right side gains pose_gain * constraint_residual (drift correction).
 /// Diagnostics: sigma_min of J_s, damping, residual_norm = ||J_s qdot - rhs||, the closure. No allocation for fixed
 /// sizes (SlaveSolver: none for run-time sizes either).
+/// Frames: the constraint is formed in O2 and solved in O1 coordinates; the grasp (r, r_dot) in T2.
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot used) [rad or m, rad/s or m/s], pair.master().size() entries each
 /// \param slave slave state (q used) [rad or m], pair.slave().size() entries (>= 6; more: minimum norm +
 ///        options.null_space)
-/// \param grasp slave tool in master tool coordinates (r, theta, offset, spin axis) and derivatives, in T2
-/// \param options damping, feedback gains, limit checks, closure tolerance (CooperationOptions)
-/// - Frames: joint spaces; grasp in T2 (r, r_dot in T2 coordinates); the constraint is formed in O2, solved in O1.
-/// - Units: rad/m, rad/s or m/s; r m, r_dot m/s, theta_dot rad/s, pose_gain 1/s.
-/// - Sizes: as the parameters; the result has the slave's size.
-/// - Pre: none enforced by assertion; pair.valid(), options.valid(), matching sizes and finite inputs are checked.
-/// - Status: ok; damped (usable, near a singularity); singular (sigma_min below options.damping.singular_threshold,
-///   on every path: finite but dominated by damping); invalid_input (invalid pair, options or grasp (see
-///   Grasp::valid), size mismatch, or finite inputs so large the demanded twist overflows: qdot = 0);
-///   non_finite_input (NaN/Inf in an input: qdot = 0). Independently of the status, `limits` flags each joint whose
-///   speed limit qdot exceeds or whose position q + qdot * limit_horizon leaves its range (never clamped; with
-///   options.hold_limits held instead, diagnostics.task_scale < 1 where the task had to give way).
-/// - Eq: 8-11 (eq 11 with +theta_dot, docs/math.md erratum).
+/// \param grasp slave tool in master tool coordinates (r [m], theta, offset, spin axis) and derivatives
+///        (r_dot [m/s], theta_dot [rad/s])
+/// \param options damping, feedback gains (pose_gain [1/s]), limit checks, closure tolerance
+/// \return qdot [rad/s or m/s], the slave's size, with status ok; damped (usable, near a singularity); singular
+///         (sigma_min below options.damping.singular_threshold, on every path: finite but dominated by damping);
+///         invalid_input (invalid pair, options or grasp (Grasp::valid), a size mismatch, or finite inputs so large
+///         the demanded twist overflows: qdot = 0); non_finite_input (NaN/Inf in an input: qdot = 0).
+///         Independently, `limits` flags each joint whose speed limit qdot exceeds or whose q + qdot *
+///         limit_horizon leaves its range (never clamped; with options.hold_limits held instead,
+///         diagnostics.task_scale < 1 where the task gave way).
 template <typename Scalar, int NM, int NS>
 VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair,
                                           const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
@@ -691,13 +687,15 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
   return detail::slave_velocity_at(pair, master.q, master.qdot, slave.q, grasp, options, {});
 }
 
-/// slave_velocity for a redundant slave with a secondary joint velocity z in the null space of J_s:
-/// qdot = J^+ b + (I - J^+ J) z (plus options.null_space's objective). No effect for a 6-joint slave.
-/// - Contract: as slave_velocity (frames, units, preconditions); z as slave_rates' z.
-/// - Sizes: z pair.slave().size().
-/// - Status: as slave_velocity; invalid_input for a z of the wrong size, non_finite_input for NaN/Inf in it.
-/// - Eq: 8-11, with the null-space term.
-/// (The options have no default here, so that `slave_velocity(pair, master, slave, grasp, {})` means the options.)
+/// slave_velocity for a redundant slave with a secondary joint velocity z in the null space of J_s (eqs 8-11 with
+/// the null-space term): qdot = J^+ b + (I - J^+ J) z (plus options.null_space's objective). No effect for a
+/// 6-joint slave. The options have no default here, so that `slave_velocity(pair, master, slave, grasp, {})` means
+/// the options.
+/// \param pair, master, slave, grasp, options the arguments of slave_velocity, with the same frames and units
+/// \param z secondary joint velocity [rad/s or m/s], pair.slave().size() entries
+/// \return slave_velocity's result and statuses; also invalid_input for a z of the wrong size, non_finite_input for
+///         NaN/Inf in it
+/// \see slave_velocity
 template <typename Scalar, int NM, int NS>
 VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>& pair,
                                           const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
@@ -707,8 +705,9 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
                                    detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
 }
 
-/// Eqs 12-13, correctly differentiated (docs/math.md; the paper's eq 12 is not a derivative of eq 11): slave joint
-/// accelerations for master motion (q2, q2dot, q2ddot), slave state (q1, q1dot) and the grasp with its derivatives:
+/// Eqs 12-13, correctly differentiated (docs/math.md errata 7-8: the paper's eq 12 is not a derivative of eq 11):
+/// slave joint accelerations for master motion (q2, q2dot, q2ddot), slave state (q1, q1dot) and the grasp with its
+/// derivatives:
 ///   p1ddot    = a2 + alpha2 x w + omega2 x (omega2 x w) + 2 omega2 x (R2 r_dot) + R2 r_ddot,   w = R2 r
 ///   omega1dot = alpha2 + theta_ddot o + theta_dot (omega2 x o)
 ///   q1ddot    = J_s^-1 [ (p1ddot; omega1dot) - Jdot_s q1dot ]
@@ -717,18 +716,15 @@ VelocityResult<Scalar, NS> slave_velocity(const CooperativePair<Scalar, NM, NS>&
 /// solution (docs/math.md), so integrating q1ddot reproduces slave_velocity.
 /// (a2, alpha2) = J_m q2ddot + Jdot_m q2dot, classical accelerations in O2. With accel_stiffness/accel_damping > 0
 /// a PD correction on the pose and twist residuals is added. Diagnostics as slave_velocity.
+/// Frames: classical accelerations (d/dt of the twists), formed in O2 and solved in O1 coordinates; grasp in T2.
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot, qddot), pair.master().size() entries each
 /// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
-/// \param grasp slave tool in master tool coordinates (r, theta, offset, spin axis) and derivatives, in T2
-/// \param options damping, feedback gains, limit checks (CooperationOptions)
-/// - Frames: as slave_velocity; accelerations are classical (d/dt of the twists), formed in O2, solved in O1.
-/// - Units: qddot rad/s^2 or m/s^2, r_ddot m/s^2, theta_ddot rad/s^2, accel_stiffness 1/s^2, accel_damping 1/s.
-/// - Sizes: as the parameters; the result has the slave's size.
-/// - Pre: none enforced by assertion; validity, sizes and finiteness are checked as in slave_velocity.
-/// - Status: ok, damped, singular, invalid_input, non_finite_input: as slave_velocity (qddot = 0 when not
-///   computed). `limits` flags acceleration limits, and speed/position limits looked ahead by limit_horizon.
-/// - Eq: 12-13 (correctly differentiated: docs/math.md errata 7-8).
+/// \param grasp slave tool in master tool coordinates and derivatives (r_ddot [m/s^2], theta_ddot [rad/s^2])
+/// \param options damping, feedback gains (accel_stiffness [1/s^2], accel_damping [1/s]), limit checks
+/// \return qddot [rad/s^2 or m/s^2], the slave's size, with the statuses of slave_velocity (ok, damped, singular,
+///         invalid_input, non_finite_input; qddot = 0 when not computed); `limits` flags acceleration limits, and
+///         speed and position limits looked ahead by limit_horizon
 template <typename Scalar, int NM, int NS>
 AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, NM, NS>& pair,
                                                   const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
@@ -750,18 +746,16 @@ AccelerationResult<Scalar, NS> slave_acceleration(const CooperativePair<Scalar, 
 /// slave state (q1, q1dot) (with the PD feedback); both equal what the two separate calls return whenever both
 /// succeed, at about half the work. One status for the tick: an input that overflows either level makes it
 /// invalid_input (qdot = qddot = 0). Typical use: slave.qdot = last tick's commanded qdot (or the measured one).
+/// Eqs 8-13. Frames: the constraint is formed in O2 and solved in O1 coordinates; grasp in T2.
 /// \param pair the two chains and the slave base O2_T_O1
 /// \param master master state (q, qdot, qddot), pair.master().size() entries each
 /// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
-/// \param grasp slave tool in master tool coordinates (r, theta, offset, spin axis) and derivatives, in T2
+/// \param grasp slave tool in master tool coordinates (r, theta, offset, spin axis) and derivatives
 /// \param options damping, feedback gains, limit checks (CooperationOptions)
-/// - Frames: joint spaces; the constraint is formed in O2 and solved in O1 (as slave_velocity).
-/// - Units: qdot rad/s or m/s, qddot rad/s^2 or m/s^2; gains as CooperationOptions.
-/// - Sizes: as the parameters; qdot and qddot have the slave's size.
-/// - Pre: none enforced by assertion; validity, sizes and finiteness are checked as in slave_acceleration.
-/// - Status: as slave_velocity (one status: both levels share the factorisation; singular, with qdot = qddot = 0,
-///   when either solution is not finite). `limits` = slave_velocity's flags on qdot | slave_acceleration's on qddot.
-/// - Eq: 8-13.
+/// \return qdot [rad/s or m/s] and qddot [rad/s^2 or m/s^2], the slave's size, with one status for both levels
+///         (they share the factorisation): those of slave_velocity (ok, damped, singular, invalid_input,
+///         non_finite_input), and singular with qdot = qddot = 0 when either solution is not finite; `limits` =
+///         slave_velocity's flags on qdot | slave_acceleration's on qddot
 template <typename Scalar, int NM, int NS>
 SlaveRatesResult<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair,
                                          const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
@@ -783,20 +777,14 @@ SlaveRatesResult<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& 
 /// the second the time derivative of the first when slave.qdot is last tick's qdot. J_s qdot and J_s qddot are those
 /// of slave_rates (the task is unchanged; near a singularity, status damped, N is not an exact projection and part
 /// of z reaches the task). For a 6-joint slave z and z_dot have no effect (no null space).
-/// \param pair the two chains and the slave base O2_T_O1
-/// \param master master state (q, qdot, qddot), pair.master().size() entries each
-/// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
-/// \param grasp slave tool in master tool coordinates, in T2
-/// \param z secondary joint velocity, pair.slave().size() entries
-/// \param z_dot its time derivative along the motion, pair.slave().size() entries (zero for a constant z)
-/// \param options as slave_rates
-/// - Frames: joint spaces (z, z_dot in the slave's); the constraint in O2, solved in O1.
-/// - Units: as slave_rates; z rad/s or m/s, z_dot rad/s^2 or m/s^2.
-/// - Sizes: z, z_dot pair.slave().size(); the result has the slave's size.
-/// - Pre: none enforced by assertion; sizes and finiteness of z and z_dot are checked too.
-/// - Status: as slave_rates; invalid_input also for a z or z_dot of the wrong size, non_finite_input for NaN/Inf
-///   in them.
-/// - Eq: 8-13, with the null-space term (docs/math.md, "Redundant slaves").
+/// Eqs 8-13 with the null-space term (docs/math.md, "Redundant slaves").
+/// \param pair, master, slave, grasp, options the arguments of slave_rates, with the same frames and units
+/// \param z secondary joint velocity [rad/s or m/s], in the slave's joint space, pair.slave().size() entries
+/// \param z_dot its time derivative along the motion [rad/s^2 or m/s^2], pair.slave().size() entries (zero for a
+///        constant z)
+/// \return slave_rates' result and statuses; also invalid_input for a z or z_dot of the wrong size,
+///         non_finite_input for NaN/Inf in them
+/// \see slave_rates
 template <typename Scalar, int NM, int NS>
 SlaveRatesResult<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& pair,
                                          const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
@@ -814,16 +802,19 @@ SlaveRatesResult<Scalar, NS> slave_rates(const CooperativePair<Scalar, NM, NS>& 
 }
 
 /// Slave joint values closing the chain for the master's joints and the grasp (eqs 5-6 solved by
-/// inverse_kinematics on the slave, from slave.q as the seed). Same status and diagnostics as inverse_kinematics.
+/// inverse_kinematics on the slave, from slave.q as the seed), with inverse_kinematics' diagnostics.
 /// In a control tick pass options.max_restarts = 0: restarts are bounded only by max_total_iterations, and a
 /// restart's answer may lie far from the seed.
-/// - Frames: master.q in the master's joint space, slave.q (the seed) in the slave's, grasp in T2; the slave target
-///   is formed in O2 and solved in O1. The states' rates are not read.
-/// - Units: m, rad.
-/// - Sizes: master.q has pair.master().size() entries; slave.q and the result's q pair.slave().size().
-/// - Pre: none enforced by assertion; pair validity, sizes and finiteness are checked.
-/// - Status: as inverse_kinematics; invalid_input also for an invalid pair or grasp, or a size mismatch.
-/// - Eq: 5-6.
+/// Frames: the slave target is formed in O2 and solved in O1; the grasp in T2.
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param master master joints q [rad or m], pair.master().size() entries (the rates are not read)
+/// \param slave the seed: slave joints q, pair.slave().size() entries (the rates are not read)
+/// \param grasp slave tool in master tool coordinates [m, rad]
+/// \param options IK tolerances, iteration and restart bounds (IkOptions)
+/// \return the slave joints q (pair.slave().size() entries) with the statuses of inverse_kinematics (ok,
+///         not_converged, unreachable, invalid_input, non_finite_input); invalid_input also for an invalid pair or
+///         grasp or a size mismatch, non_finite_input for NaN/Inf in master.q or the grasp
+/// \see inverse_kinematics
 template <typename Scalar, int NM, int NS>
 IkResult<Scalar, NS> slave_position(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
                                     const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
@@ -844,8 +835,11 @@ IkResult<Scalar, NS> slave_position(const CooperativePair<Scalar, NM, NS>& pair,
 
 // ---- The 0.2 forms, kept for one release (CHANGELOG 0.3.0 "BREAKING" gives each one's replacement). -------------
 
-/// 0.2 form of slave_target.
-/// - Contract: as slave_target
+/// 0.2 form of slave_target: the master joints as a vector.
+/// \param pair, grasp the arguments of slave_target
+/// \param q_master master joints (master.q of slave_target)
+/// \return O1_T_T1, the slave tool in the slave base frame [m]
+/// \see slave_target
 template <typename Scalar, int NM, int NS, typename DM>
 [[deprecated("0.3: slave_target(pair, ArmState(q_master), grasp)")]] Pose<Scalar> slave_target(
     const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
@@ -853,8 +847,11 @@ template <typename Scalar, int NM, int NS, typename DM>
   return detail::slave_target_at(pair, q_master, grasp);
 }
 
-/// 0.2 form of closing_grasp.
-/// - Contract: as closing_grasp
+/// 0.2 form of closing_grasp: the joints as vectors.
+/// \param pair, spin_axis the arguments of closing_grasp
+/// \param q_master, q_slave master and slave joints (master.q and slave.q of closing_grasp)
+/// \return the closing grasp, in the master tool frame T2
+/// \see closing_grasp
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
 [[deprecated("0.3: closing_grasp(pair, ArmState(q_master), ArmState(q_slave)[, spin_axis])")]] Grasp<Scalar>
 closing_grasp(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
@@ -863,8 +860,11 @@ closing_grasp(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBa
   return detail::closing_grasp_at(pair, q_master, q_slave, spin_axis);
 }
 
-/// 0.2 form of constraint_residual.
-/// - Contract: as constraint_residual
+/// 0.2 form of constraint_residual: the joints as vectors.
+/// \param pair, grasp the arguments of constraint_residual
+/// \param q_master, q_slave master and slave joints (master.q and slave.q of constraint_residual)
+/// \return the 6-vector residual in O2 [m; rad]
+/// \see constraint_residual
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
 [[deprecated("0.3: constraint_residual(pair, ArmState(q_master), ArmState(q_slave), grasp)")]] Vector6<Scalar>
 constraint_residual(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
@@ -872,8 +872,11 @@ constraint_residual(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ma
   return detail::constraint_residual_at(pair, q_master, q_slave, grasp);
 }
 
-/// 0.2 form of slave_velocity (slave joints as a vector).
-/// - Contract: as slave_velocity
+/// 0.2 form of slave_velocity: the slave joints as a vector.
+/// \param pair, master, grasp, options the arguments of slave_velocity
+/// \param q_slave slave joints (slave.q of slave_velocity)
+/// \return slave_velocity's result and statuses
+/// \see slave_velocity
 template <typename Scalar, int NM, int NS, typename DS>
 [[deprecated("0.3: slave_velocity(pair, master, ArmState(q_slave), grasp, options)")]] VelocityResult<Scalar, NS>
 slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
@@ -882,8 +885,12 @@ slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scala
   return detail::slave_velocity_at(pair, master.q, master.qdot, q_slave, grasp, options, {});
 }
 
-/// 0.2 form of slave_velocity (three vectors).
-/// - Contract: as slave_velocity
+/// 0.2 form of slave_velocity: the states as three vectors.
+/// \param pair, grasp, options the arguments of slave_velocity
+/// \param q_master, qdot_master master joints and rates (master.q, master.qdot of slave_velocity)
+/// \param q_slave slave joints (slave.q of slave_velocity)
+/// \return slave_velocity's result and statuses
+/// \see slave_velocity
 template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DS>
 [[deprecated(
     "0.3: slave_velocity(pair, ArmState(q_m, qdot_m), ArmState(q_s), grasp, options)")]] VelocityResult<Scalar, NS>
@@ -893,8 +900,11 @@ slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixB
   return detail::slave_velocity_at(pair, q_master, qdot_master, q_slave, grasp, options, {});
 }
 
-/// 0.2 form of slave_velocity with z (z after the options).
-/// - Contract: as slave_velocity
+/// 0.2 form of slave_velocity with z: the slave joints as a vector, z after the options.
+/// \param pair, master, grasp, options, z the arguments of slave_velocity with z
+/// \param q_slave slave joints (slave.q of slave_velocity)
+/// \return slave_velocity's result and statuses
+/// \see slave_velocity
 template <typename Scalar, int NM, int NS, typename DS>
 [[deprecated("0.3: slave_velocity(pair, master, ArmState(q_slave), grasp, z, options)")]] VelocityResult<Scalar, NS>
 slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
@@ -904,8 +914,12 @@ slave_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scala
                                    detail::NullSpaceInput<Scalar, NS>{&z, nullptr});
 }
 
-/// 0.2 form of slave_acceleration (five vectors).
-/// - Contract: as slave_acceleration
+/// 0.2 form of slave_acceleration: the states as five vectors.
+/// \param pair, grasp, options the arguments of slave_acceleration
+/// \param q_master, qdot_master, qddot_master master joints, rates and accelerations (master.q, .qdot, .qddot)
+/// \param q_slave, qdot_slave slave joints and rates (slave.q, slave.qdot)
+/// \return slave_acceleration's result and statuses; invalid_input also for a vector of the wrong size
+/// \see slave_acceleration
 template <typename Scalar, int NM, int NS, typename DM, typename DMd, typename DMdd, typename DS, typename DSd>
 [[deprecated(
     "0.3: slave_acceleration(pair, ArmState(q_master, qdot_master, qddot_master), ArmState(q_slave, qdot_slave), "
@@ -932,8 +946,10 @@ slave_acceleration(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Mat
   return res;
 }
 
-/// 0.2 form of slave_rates with z, z_dot (after the options).
-/// - Contract: as slave_rates
+/// 0.2 form of slave_rates with z: z and z_dot after the options.
+/// \param pair, master, slave, grasp, options, z, z_dot the arguments of slave_rates with z
+/// \return slave_rates' result and statuses
+/// \see slave_rates
 template <typename Scalar, int NM, int NS>
 [[deprecated("0.3: slave_rates(pair, master, slave, grasp, z, z_dot, options)")]] SlaveRatesResult<Scalar, NS>
 slave_rates(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
@@ -942,8 +958,12 @@ slave_rates(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, 
   return slave_rates(pair, master, slave, grasp, z, z_dot, options);
 }
 
-/// 0.2 form of slave_position (q_master, grasp, seed).
-/// - Contract: as slave_position
+/// 0.2 form of slave_position: the master joints and the seed as vectors, the grasp before the seed.
+/// \param pair, grasp, options the arguments of slave_position
+/// \param q_master master joints (master.q of slave_position)
+/// \param seed slave joints to start from (slave.q of slave_position)
+/// \return slave_position's result and statuses; invalid_input also for a vector of the wrong size
+/// \see slave_position
 template <typename Scalar, int NM, int NS, typename DM, typename DSeed>
 [[deprecated("0.3: slave_position(pair, ArmState(q_master), ArmState(seed), grasp, options)")]] IkResult<Scalar, NS>
 slave_position(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::MatrixBase<DM>& q_master,
