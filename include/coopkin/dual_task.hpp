@@ -2,11 +2,9 @@
 #pragma once
 
 /// \file dual_task.hpp
-/// The symmetric formulation (cooperative task space; Chiacchio, Chiaverini & Siciliano 1996, and Caccavale &
-/// Uchiyama, "Cooperative manipulators", Springer Handbook of Robotics, ch. 29 of the 1st ed., ch. 39 of the 2nd):
-/// both arms move, commanded by the motion of an absolute frame A and of the relative pose of the two tools.
-/// docs/math.md, "The symmetric formulation", derives
-/// everything here.
+/// The symmetric formulation (cooperative task space; Chiacchio, Chiaverini & Siciliano 1996): both arms move,
+/// commanded by the motion of an absolute frame A and of the relative pose of the two tools. Derivation, the
+/// exact omega_a and why the alignment C exists: docs/math.md, "The symmetric formulation".
 ///
 /// Frames: O2 (the master base) is the reference frame, as in cooperation.hpp; "master" and "slave" only name the
 /// pair's chains (arm 2 with base O2, arm 1 with base O1). T2, T1 are the tool frames.
@@ -14,12 +12,9 @@
 ///   r_dot = d/dt of r = R2^T (p1 - p2), omega_rel = R2^T (omega1 - omega2), the angular velocity of
 ///   T2_R_T1 = R2^T R1 in T2 (for a Grasp: [r_dot; theta_dot a], relative_motion()).
 /// - Absolute frame A, in O2: p_a = (p1 + p2) / 2 and R_a = R2 (R2^T R1 C)^(1/2), the rotation midway between T2
-///   and T1' = T1 C along the shortest arc. C = T1_R_T1' is the constant `alignment`: set it to the transpose of the
-///   nominal T2_R_T1 (tools that face each other have a relative rotation near pi, where the midway rotation is not
-///   defined; with C the aligned relative angle stays near 0). Twist [p_a dot; omega_a] in O2; with sigma the
-///   modified Rodrigues parameters tan(phi / 4) k of the aligned relative rotation R1 C R2^T (angle phi, axis k, in
-///   O2), omega_a = (omega1 + omega2) / 2 + (omega1 - omega2) x sigma / 2 exactly (Chiacchio's (omega1 + omega2) / 2
-///   is its first-order part: it holds when the relative rotation is constant or turns about its own axis).
+///   and T1' = T1 C along the shortest arc; C = T1_R_T1' is the constant `alignment` (set it to the transpose of the
+///   nominal T2_R_T1). Twist [p_a dot; omega_a] in O2, omega_a = (omega1 + omega2) / 2 + (omega1 - omega2) x sigma / 2
+///   with sigma = tan(phi / 4) k the modified Rodrigues parameters of R1 C R2^T (angle phi, axis k, in O2).
 /// Joint vectors of the pair are [master; slave] (size nm + ns).
 
 #include <cmath>
@@ -77,16 +72,11 @@ struct DualTaskMotion {
   }
 };
 
-/// Weights of the damped compromise near a singularity. Task weights multiply the rows of each 3-row block (the
-/// damped solution trades sum (w e)^2 against the joint motion, so a heavier block is kept more exactly); the two
-/// arm weights scale each arm's joint rates in the norm that damping penalises, sum (w q_dot)^2 (a heavier arm moves
-/// less where the solve must give way). Only the ratios count: the solve divides the task weights by the largest and
-/// the arm weights by the smallest before it inverts, so the damping law and the singularity thresholds
-/// (DampingOptions) apply to a matrix of J's scale, and scaling every weight alike changes nothing. Away from
-/// singularities (status ok) the weights change nothing either: the task is met exactly, and the minimum-norm
-/// solution is each arm's own (J = M(q) blockdiag(J_master, J_slave) with M invertible: the null space is the
-/// product of the arms' null spaces, so a per-arm weight cannot move motion from one arm to the other). Uneven
-/// weights do lower sigma_min of the weighted matrix, so the solve may start to damp (and say so) earlier.
+/// Weights of the damped compromise near a singularity. Task weights multiply the rows of each 3-row block (a
+/// heavier block is kept more exactly); the two arm weights scale each arm's joint rates in the norm that damping
+/// penalises, sum (w q_dot)^2 (a heavier arm moves less where the solve must give way). Only the ratios count, and
+/// away from singularities (status ok) the weights change nothing; uneven weights lower sigma_min of the weighted
+/// matrix, so the solve may start to damp (and say so) earlier. Why: docs/math.md, "The symmetric formulation".
 template <typename Scalar>
 struct DualTaskWeights {
   Scalar absolute_linear{1};   ///< [s/m]: on the absolute velocity rows
@@ -157,16 +147,12 @@ struct DualTaskRatesResult {
 template <typename Scalar, int NM, int NS>
 using DualTaskRates [[deprecated("renamed DualTaskRatesResult in 0.3")]] = DualTaskRatesResult<Scalar, NM, NS>;
 
-/// Largest aligned relative angle the symmetric solves accept [rad]: 2 acos(0.05), about 174.3 degrees. The
-/// midway rotation R_a is not defined at pi and turns by pi across it (two shortest arcs): a grasp that turns the
-/// tools by more than this relative to the alignment C must re-seat C (which moves the absolute frame), or the
-/// absolute frame, its feedback and its twist would jump.
-/// - Frames: an angle between two frames (T2 and T1 C), frame-free.
-/// - Units: rad.
-/// - Sizes: a scalar.
-/// - Pre: Scalar has acos (float, double).
-/// - Status: none (a constant).
-/// - Eq: docs/math.md, "The symmetric formulation" (the absolute frame).
+/// Largest aligned relative angle the symmetric solves accept: 2 acos(0.05), about 174.3 degrees. The midway
+/// rotation R_a is not defined at pi and turns by pi across it (two shortest arcs): a grasp that turns the tools by
+/// more than this relative to the alignment C must re-seat C (which moves the absolute frame), or the absolute frame,
+/// its feedback and its twist would jump. docs/math.md, "The symmetric formulation" (the absolute frame).
+/// \return the angle between T2 and T1 C [rad]
+/// \pre Scalar has acos (float, double)
 template <typename Scalar>
 inline Scalar max_aligned_angle() noexcept {
   using std::acos;
@@ -344,13 +330,10 @@ void rotate_relative_rows(const Matrix3<Scalar>& R2, Eigen::Matrix<Scalar, 12, 1
 
 /// The relative motion a Grasp describes (cooperation.hpp's grasp: T1 in T2), as the relative part of a
 /// DualTaskMotion: pose = grasp.pose(), twist = [r_dot; theta_dot a], acceleration = [r_ddot; theta_ddot a], a the
-/// unit spin axis. An evaluation.
-/// - Frames: T2 coordinates (the grasp's).
-/// - Units: m, m/s, m/s^2; rad/s, rad/s^2.
-/// - Sizes: a Grasp in, a FrameMotion out.
-/// - Pre: grasp.valid() (not checked: an evaluation).
-/// - Status: none (an evaluation).
-/// - Eq: 7 and its rates (the relative motion of eqs 8-13).
+/// unit spin axis. An evaluation. Eq 7 and its rates (the relative motion of eqs 8-13).
+/// \param grasp the slave tool in the master tool frame T2, with its rates
+/// \return the relative motion in T2 coordinates [m, m/s, m/s^2; rad/s, rad/s^2]
+/// \pre grasp.valid() (not checked)
 template <typename Scalar>
 FrameMotion<Scalar> relative_motion(const Grasp<Scalar>& grasp) noexcept {
   FrameMotion<Scalar> f;
@@ -362,15 +345,16 @@ FrameMotion<Scalar> relative_motion(const Grasp<Scalar>& grasp) noexcept {
 }
 
 /// Forward map of the cooperative task space: the absolute frame's and the relative pose's motion for the two arms'
-/// states (q, qdot, qddot each; the file comment defines the frames). An evaluation: inputs are assumed finite.
-/// - Frames: absolute in O2, relative in T2 (see DualTaskMotion); joint spaces in.
-/// - Units: m, rad and their rates.
-/// - Sizes: master pair.master().size() entries (each vector), slave pair.slave().size().
-/// - Pre: pair.valid(), finite inputs, options.alignment a rotation, the aligned relative angle below pi (not
-///   checked: an evaluation; dual_task_rates checks them). Only options.alignment is read.
-/// - Status: none (an evaluation).
-/// - Eq: the pose of eqs 5-6 and its rates, in absolute and relative coordinates (docs/math.md, "The symmetric
-///   formulation").
+/// states (the file comment defines the frames): the pose of eqs 5-6 and its rates, in absolute and relative
+/// coordinates. An evaluation.
+/// Frames: the absolute frame in O2, the relative pose in T2 (DualTaskMotion).
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param master master state (q, qdot, qddot), pair.master().size() entries each
+/// \param slave slave state (q, qdot, qddot), pair.slave().size() entries each
+/// \param options only options.alignment is read
+/// \return both motions [m, rad and their rates]
+/// \pre pair.valid(), finite inputs, options.alignment a rotation, the aligned relative angle below pi (not
+///      checked; dual_task_rates checks them)
 template <typename Scalar, int NM, int NS>
 DualTaskMotion<Scalar> dual_task_motion(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
                                         const ArmState<Scalar, NS>& slave,
@@ -433,14 +417,15 @@ DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian_at(const CooperativePair<Sca
 }  // namespace detail
 
 /// The 12 x (nm + ns) Jacobian of the cooperative task space: J [q_master_dot; q_slave_dot] = [absolute twist (O2);
-/// relative twist (T2)] of dual_task_motion. Columns: master joints, then slave joints. An evaluation.
-/// - Frames: rows 0-5 O2 (absolute frame A), rows 6-11 T2 (relative pose); see the file comment.
-/// - Units: linear rows m/rad or m/m, angular rows rad/rad or 0 (as jacobian()).
-/// - Sizes: master.q pair.master().size(), slave.q pair.slave().size(); the result 12 x (nm + ns). The states'
-///   rates are not read.
-/// - Pre: as dual_task_motion (not checked: an evaluation; only options.alignment is read).
-/// - Status: none (an evaluation).
-/// - Eq: the Jacobians of eqs 8-9 in absolute and relative coordinates (docs/math.md, "The symmetric formulation").
+/// relative twist (T2)] of dual_task_motion: the Jacobians of eqs 8-9 in absolute and relative coordinates.
+/// Columns: master joints, then slave joints. An evaluation.
+/// Frames: rows 0-5 in O2 (absolute frame A), rows 6-11 in T2 (relative pose).
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param master master joints q, pair.master().size() entries (the rates are not read)
+/// \param slave slave joints q, pair.slave().size() entries (the rates are not read)
+/// \param options only options.alignment is read
+/// \return the 12 x (nm + ns) Jacobian; linear rows m/rad or m/m, angular rows rad/rad or 0 (as jacobian())
+/// \pre those of dual_task_motion (not checked)
 template <typename Scalar, int NM, int NS>
 DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar, NM, NS>& pair,
                                                     const ArmState<Scalar, NM>& master,
@@ -450,7 +435,10 @@ DualTaskJacobian<Scalar, NM, NS> dual_task_jacobian(const CooperativePair<Scalar
 }
 
 /// The 0.2 form of dual_task_motion (the alignment as an argument), kept for one release.
-/// - Contract: as dual_task_motion
+/// \param pair, master, slave the arguments of dual_task_motion
+/// \param alignment C = T1_R_T1' (options.alignment of dual_task_motion)
+/// \return both motions, absolute in O2 and relative in T2
+/// \see dual_task_motion
 template <typename Scalar, int NM, int NS, typename DC>
 [[deprecated("0.3: dual_task_motion(pair, master, slave, options) with options.alignment = C")]] DualTaskMotion<Scalar>
 dual_task_motion(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
@@ -461,7 +449,11 @@ dual_task_motion(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Sca
 }
 
 /// The 0.2 form of dual_task_jacobian (joint vectors, the alignment as an argument), kept for one release.
-/// - Contract: as dual_task_jacobian
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param q_master, q_slave the arms' joints (master.q and slave.q of dual_task_jacobian)
+/// \param alignment C = T1_R_T1' (options.alignment of dual_task_jacobian)
+/// \return the 12 x (nm + ns) task Jacobian, rows 0-5 in O2 and 6-11 in T2
+/// \see dual_task_jacobian
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
 [[deprecated(
     "0.3: dual_task_jacobian(pair, ArmState(q_master), ArmState(q_slave), options) with options.alignment = "
@@ -526,28 +518,24 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
 /// and projected into the null space, and the acceleration is the velocity's time derivative (as slave_rates;
 /// docs/math.md, "Redundant slaves"). Master/slave is the special case in which the master's rates are given: the
 /// rates of slave_rates with the master's, turned into a command by dual_task_motion, are this solve's answer
-/// (uniquely for n = 12; for a 6-joint master and a redundant slave too, as the null space is the slave's).
+/// (uniquely for n = 12; for a 6-joint master and a redundant slave too: docs/math.md, "The symmetric formulation").
 /// No allocation for fixed sizes; run-time sizes allocate their work vectors on every call (DualTaskSolver sizes
-/// them once: no allocation per call).
+/// them once: no allocation per call). Eqs 8-13 in the cooperative task space.
+/// Frames: the command as DualTaskMotion (absolute in O2, relative in T2); the solve in O2.
 /// \param pair the two chains and the slave base O2_T_O1
-/// \param master master state (q, qdot; qddot is not read), pair.master().size() entries each
-/// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each
-/// \param command commanded absolute (O2) and relative (T2) motion (see DualTaskMotion)
-/// \param options damping, gains, limit checks, null-space objective, weights, alignment (DualTaskOptions)
-/// - Frames: joint spaces; the command as DualTaskMotion; the solve in O2.
-/// - Units: qdot rad/s or m/s, qddot rad/s^2 or m/s^2; gains as CooperationOptions; weights as DualTaskWeights.
-/// - Sizes: as the parameters; both arms >= 6 joints; the arms' results have their chains' sizes.
-/// - Pre: none enforced by assertion; validity, sizes and finiteness are checked.
-/// - Status: ok; damped (usable, near a singularity of the weighted task Jacobian); singular (as slave_rates:
-///   sigma_min below options.damping.singular_threshold: the rates are finite but dominated by damping, or with
-///   max_damping = 0 as large as the singular inverse makes them; or a solution that is not finite: rates zero);
-///   invalid_input
-///   (invalid pair or options, a wrong size, an arm with fewer than 6 joints (the 12-row task would be rank
-///   deficient on every tick), a command whose rotations are not orthonormal, an aligned relative angle beyond
-///   max_aligned_angle() (the absolute frame is not defined at pi; `aligned_angle` says how far it is), or finite
-///   inputs so large a term overflows: rates zero); non_finite_input (NaN/Inf in an input: rates zero). Independently,
-///   each arm's `limits` flags its joints as SlaveRatesResult does (never clamped).
-/// - Eq: 8-13 in the cooperative task space (docs/math.md, "The symmetric formulation").
+/// \param master master state (q, qdot; qddot is not read), pair.master().size() entries each (>= 6)
+/// \param slave slave state (q, qdot; qddot is not read), pair.slave().size() entries each (>= 6)
+/// \param command commanded absolute and relative motion
+/// \param options damping, gains (as CooperationOptions), limit checks, null-space objective, weights, alignment
+/// \return each arm's qdot [rad/s or m/s] and qddot [rad/s^2 or m/s^2], of its chain's size, with status ok; damped
+///         (usable, near a singularity of the weighted task Jacobian); singular (sigma_min below
+///         options.damping.singular_threshold: the rates are finite but dominated by damping, or with max_damping =
+///         0 as large as the singular inverse makes them; or a solution that is not finite: rates zero);
+///         invalid_input (invalid pair or options, a wrong size, an arm with fewer than 6 joints (the 12-row task
+///         would be rank deficient on every tick), a command whose rotations are not orthonormal, an aligned
+///         relative angle beyond max_aligned_angle() (`aligned_angle` says how far it is), or finite inputs so large
+///         a term overflows: rates zero); non_finite_input (NaN/Inf in an input: rates zero). Independently, each
+///         arm's `limits` flags its joints as SlaveRatesResult does (never clamped).
 template <typename Scalar, int NM, int NS>
 DualTaskRatesResult<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, NS>& pair,
                                                     const ArmState<Scalar, NM>& master,
@@ -789,18 +777,19 @@ DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling_at(const Cooperativ
 /// acceleration at the state q_dot = V (the task twist is linear in the rates, its rate quadratic in the rates plus
 /// linear in the accelerations, and the weighted damped solve linear in its right side). Each arm's limits give its
 /// bounds (TimeScalingResult's rules); the pair's are the tighter ones. Feedback, the null-space objective and limit
-/// flags are not part of the scaling: the solves use options' damping, weights and alignment only. \param pair the two
-/// chains and the slave base O2_T_O1 \param master master state (q read; its rates are not: the scaling forms the
-/// nominal ones) \param slave slave state (q read, likewise) \param command_nominal the plan's absolute and relative
-/// motion with rates per plan second \param scale current scale s = dtau/dt, finite and >= 0 \param options as
-/// dual_task_rates (only damping, weights and alignment are used; it must be valid() as a whole)
-/// - Frames: joint spaces; the command as DualTaskMotion (absolute in O2, relative in T2), per plan second.
-/// - Units: scale dimensionless, sdot 1/s; V rad/s or m/s, A rad/s^2 or m/s^2 per plan second.
-/// - Sizes: master.q pair.master().size(), slave.q pair.slave().size(); the arms' parts their chains' sizes.
-/// - Pre: none enforced by assertion; checked as dual_task_rates, plus the scale.
-/// - Status: that of the two solves (the worse); invalid_input also for a scale that is negative or not finite. With
-///   a status that is not usable there is no scale (max_scale = 0, interval empty).
-/// - Eq: 8-13 in the cooperative task space under tau_dot = s (docs/math.md, "Limit-aware time scaling").
+/// flags are not part of the scaling: the solves use options' damping, weights and alignment only. Eqs 8-13 in the
+/// cooperative task space under tau_dot = s (docs/math.md, "Limit-aware time scaling").
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param master master state: q, pair.master().size() entries (its rates are not read: the scaling forms the
+///        nominal ones)
+/// \param slave slave state: q, pair.slave().size() entries (likewise)
+/// \param command_nominal the plan's absolute (O2) and relative (T2) motion, rates per plan second
+/// \param scale current scale s = dtau/dt [dimensionless], finite and >= 0
+/// \param options those of dual_task_rates (only damping, weights and alignment are used; valid() as a whole)
+/// \return per arm V [rad/s or m/s] and A [rad/s^2 or m/s^2] per plan second, of its chain's size, and the pair's
+///         bounds (sdot [1/s]), with the worse status of the two solves (dual_task_rates' statuses); invalid_input
+///         also for a scale that is negative or not finite. With a status that is not usable there is no scale
+///         (max_scale = 0, interval empty).
 template <typename Scalar, int NM, int NS>
 DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling(
     const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
@@ -809,7 +798,10 @@ DualTaskScalingResult<Scalar, NM, NS> dual_task_time_scaling(
 }
 
 /// The 0.2 form of dual_task_time_scaling (joint vectors), kept for one release.
-/// - Contract: as dual_task_time_scaling
+/// \param pair, command_nominal, scale, options the arguments of dual_task_time_scaling
+/// \param q_master, q_slave the arms' joints (master.q and slave.q of dual_task_time_scaling)
+/// \return dual_task_time_scaling's result and statuses
+/// \see dual_task_time_scaling
 template <typename Scalar, int NM, int NS, typename DM, typename DS>
 [[deprecated(
     "0.3: dual_task_time_scaling(pair, ArmState(q_master), ArmState(q_slave), command_nominal, scale, "
