@@ -216,11 +216,9 @@ class SlaveSolver {
   const Pair& pair() const noexcept { return pair_; }
 
   /// slave_rates(pair(), master, slave, grasp, options): eq 11's qdot and eqs 12-13's qddot from one factorisation.
-  /// \param master master state (q, qdot, qddot), pair().master().size() entries each
-  /// \param slave slave state (q, qdot; qddot is not read), pair().slave().size() entries each
-  /// \param grasp slave tool in master tool coordinates and its derivatives, in T2
-  /// \param options damping, feedback gains, limit checks, closure tolerance
-  /// \return the result, valid until the next rates() call
+  /// \param master, slave, grasp, options the arguments of slave_rates (states of the sizes of pair()'s chains)
+  /// \return slave_rates' result and statuses, held until the next rates() call
+  /// \see slave_rates
   const SlaveRatesResult<Scalar, NS>& rates(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                             const Grasp<Scalar>& grasp,
                                             const CooperationOptions<Scalar>& options = {}) noexcept {
@@ -229,13 +227,11 @@ class SlaveSolver {
 
   /// slave_rates(pair(), master, slave, grasp, z, z_dot, options): as rates(), with a secondary joint velocity z and
   /// its rate z_dot in the null space of a redundant slave's J_s (no effect for a 6-joint slave).
-  /// \param master master state (q, qdot, qddot), pair().master().size() entries each
-  /// \param slave slave state (q, qdot; qddot is not read), pair().slave().size() entries each
-  /// \param grasp slave tool in master tool coordinates and its derivatives, in T2
+  /// \param master, slave, grasp, options the arguments of slave_rates (states of the sizes of pair()'s chains)
   /// \param z secondary joint velocity [rad/s or m/s], pair().slave().size() entries
   /// \param z_dot its time derivative [rad/s^2 or m/s^2], pair().slave().size() entries
-  /// \param options damping, feedback gains, limit checks, closure tolerance
-  /// \return the result, valid until the next rates() call
+  /// \return slave_rates' result and statuses, held until the next rates() call
+  /// \see slave_rates
   const SlaveRatesResult<Scalar, NS>& rates(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                             const Grasp<Scalar>& grasp, const JointVector<Scalar, NS>& z,
                                             const JointVector<Scalar, NS>& z_dot,
@@ -244,7 +240,9 @@ class SlaveSolver {
   }
 
   /// slave_velocity(pair(), master, slave, grasp, options): eq 11 (slave.qdot and qddot are not read).
-  /// \return the result, valid until the next velocity() call
+  /// \param master, slave, grasp, options the arguments of slave_velocity (states of the sizes of pair()'s chains)
+  /// \return slave_velocity's result and statuses, held until the next velocity() call
+  /// \see slave_velocity
   const VelocityResult<Scalar, NS>& velocity(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                              const Grasp<Scalar>& grasp,
                                              const CooperationOptions<Scalar>& options = {}) noexcept {
@@ -253,12 +251,10 @@ class SlaveSolver {
 
   /// slave_velocity(pair(), master, slave, grasp, z, options): as velocity(), with a secondary joint velocity z in
   /// the null space of a redundant slave's J_s (options without a default: `velocity(m, s, g, {})` means them).
-  /// \param master master state (q, qdot used), pair().master().size() entries each
-  /// \param slave slave state (q used), pair().slave().size() entries
-  /// \param grasp slave tool in master tool coordinates and its derivatives, in T2
+  /// \param master, slave, grasp, options the arguments of slave_velocity (states of the sizes of pair()'s chains)
   /// \param z secondary joint velocity [rad/s or m/s], pair().slave().size() entries
-  /// \param options damping, feedback gains, limit checks, closure tolerance
-  /// \return the result, valid until the next velocity() call
+  /// \return slave_velocity's result and statuses, held until the next velocity() call
+  /// \see slave_velocity
   const VelocityResult<Scalar, NS>& velocity(const ArmState<Scalar, NM>& master, const ArmState<Scalar, NS>& slave,
                                              const Grasp<Scalar>& grasp, const JointVector<Scalar, NS>& z,
                                              const CooperationOptions<Scalar>& options) noexcept {
@@ -266,7 +262,9 @@ class SlaveSolver {
   }
 
   /// slave_acceleration(pair(), master, slave, grasp, options): eqs 12-13 at the slave state (q, qdot).
-  /// \return the result, valid until the next acceleration() call
+  /// \param master, slave, grasp, options the arguments of slave_acceleration (states of pair()'s chains' sizes)
+  /// \return slave_acceleration's result and statuses, held until the next acceleration() call
+  /// \see slave_acceleration
   const AccelerationResult<Scalar, NS>& acceleration(const ArmState<Scalar, NM>& master,
                                                      const ArmState<Scalar, NS>& slave, const Grasp<Scalar>& grasp,
                                                      const CooperationOptions<Scalar>& options = {}) noexcept {
@@ -358,11 +356,9 @@ class DualTaskSolver {
   const Pair& pair() const noexcept { return pair_; }
 
   /// dual_task_rates(pair(), master, slave, command, options): both arms' rates from one factorisation.
-  /// \param master master state (q, qdot; qddot is not read), pair().master().size() entries each
-  /// \param slave slave state (q, qdot; qddot is not read), pair().slave().size() entries each
-  /// \param command commanded absolute (O2) and relative (T2) motion
-  /// \param options damping, gains, limit checks, null-space objective, weights, alignment, closure tolerance
-  /// \return the result, valid until the next rates() call
+  /// \param master, slave, command, options the arguments of dual_task_rates (states of pair()'s chains' sizes)
+  /// \return dual_task_rates' result and statuses, held until the next rates() call
+  /// \see dual_task_rates
   const DualTaskRatesResult<Scalar, NM, NS>& rates(const ArmState<Scalar, NM>& master,
                                                    const ArmState<Scalar, NS>& slave,
                                                    const DualTaskMotion<Scalar>& command,
@@ -467,9 +463,10 @@ class RmrcSolver {
 
   /// rmrc_step(chain(), q, error, options): one damped, bounded increment towards the error.
   /// \param q joint values, chain().size() entries
-  /// \param error [dp; dphi] in the chain's base frame (m, rad)
+  /// \param error [dp; dphi] in the chain's base frame [m, rad]
   /// \param options gain, damping, step bounds, clamps
-  /// \return the step, valid until the next step() call
+  /// \return rmrc_step's result and statuses, held until the next step() call
+  /// \see rmrc_step
   template <typename DQ>
   const RmrcStepResult<Scalar, N>& step(const Eigen::MatrixBase<DQ>& q, const Vector6<Scalar>& error,
                                         const RmrcOptions<Scalar>& options = {}) noexcept {
@@ -527,7 +524,8 @@ class IkSolver {
   /// \param seed joint values to start from, chain().size() entries
   /// \param target_pose the tool frame wanted, in the chain's base frame
   /// \param options tolerances, iteration and restart bounds, limits
-  /// \return the result, valid until the next solve() call
+  /// \return inverse_kinematics' result and statuses, held until the next solve() call
+  /// \see inverse_kinematics
   template <typename DSeed>
   const IkResult<Scalar, N>& solve(const Eigen::MatrixBase<DSeed>& seed, const Pose<Scalar>& target_pose,
                                    const IkOptions<Scalar>& options = {}) noexcept {
