@@ -275,19 +275,19 @@ Status ik_solve(const Chain<Scalar, N>& chain, const Pose<Scalar>& target_pose, 
 /// halve within 5 iterations is abandoned for the next seed. Bounded: at most max_total_iterations LM steps, and
 /// as many Jacobian evaluations plus one per run (at its seed) (each step retries with tenfold damping until mu >
 /// 1/eps: at most 32 solves in double, 15 in float, times n + 1 active-set passes). No allocation for fixed N
-/// (IkSolver: none for run-time sizes either).
-/// - Frames: target_pose = base_T_tool in the chain's base frame; the residual is in that frame.
-/// - Units: m and rad (tolerances too); seed and q in rad/m.
-/// - Sizes: seed and q have chain.size() entries; residual is a 6-vector.
-/// - Pre: none enforced by assertion; chain.valid(), options.valid(), seed size, finiteness and an orthonormal target
-///   rotation are checked.
-/// - Status: ok (both tolerances met); not_converged (no run met the tolerances within max_restarts and
-///   max_total_iterations: a local minimum, a joint limit, or a target outside the workspace that the reach test
-///   cannot rule out; q = the lowest-residual run's answer); unreachable (only when provably out of reach: the
-///   target lies beyond chain.reach(), answered at once with q = the projected seed and 0 iterations);
-///   invalid_input (invalid chain or options, size mismatch, target rotation not orthonormal: q = 0);
-///   non_finite_input (NaN/Inf in target or seed: q = zeros projected onto the limits).
-/// - Eq: 5-6 solved for one chain (the slave's closed-chain pose).
+/// (IkSolver: none for run-time sizes either). Eqs 5-6 solved for one chain (the slave's closed-chain pose).
+/// Frames: target_pose and the residual in the chain's base frame.
+/// \param chain the serial chain
+/// \param seed joint values to start from [rad or m], chain.size() entries
+/// \param target_pose base_T_tool wanted [m]
+/// \param options tolerances [m, rad], iteration and restart bounds, limits (IkOptions)
+/// \return q [rad or m] (chain.size() entries) and the 6-vector residual [m; rad], with status ok (both tolerances
+///         met); not_converged (no run met the tolerances within max_restarts and max_total_iterations: a local
+///         minimum, a joint limit, or a target outside the workspace that the reach test cannot rule out; q = the
+///         lowest-residual run's answer); unreachable (only when provably out of reach: the target lies beyond
+///         chain.reach(), answered at once with q = the projected seed and 0 iterations); invalid_input (invalid
+///         chain or options, size mismatch, target rotation not orthonormal: q = 0); non_finite_input (NaN/Inf in
+///         target or seed: q = zeros projected onto the limits)
 template <typename Scalar, int N, typename DSeed>
 IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DSeed>& seed,
                                        const Pose<Scalar>& target_pose,
@@ -299,7 +299,9 @@ IkResult<Scalar, N> inverse_kinematics(const Chain<Scalar, N>& chain, const Eige
 }
 
 /// The 0.2 argument order of inverse_kinematics (target before seed), kept for one release.
-/// - Contract: as inverse_kinematics
+/// \param chain, target_pose, seed, options the arguments of inverse_kinematics, in the 0.2 order
+/// \return inverse_kinematics' result and statuses
+/// \see inverse_kinematics
 template <typename Scalar, int N, typename DSeed>
 [[deprecated(
     "0.3: inverse_kinematics(chain, seed, target_pose, options): the state before the command")]] IkResult<Scalar, N>
