@@ -6,38 +6,9 @@
 ///
 /// load_urdf_model parses a description once (one arm, or a cell with both arms); its UrdfModel gives the chain
 /// between any two links, the fixed transform between any two links, and a cell's CooperativePair. load_urdf is
-/// the one-chain shortcut. A chain runs from `base_link` to `tip_link`: revolute, continuous and prismatic joints
-/// become Joints (URDF origin and axis semantics; continuous joints get no position limits) named as in the file,
-/// fixed joints fold into the next joint's origin (or into the tool transform after the last moving joint), and the
-/// tool frame is the tip link's frame (times an optional tool offset). The base can be any link that hangs on fixed
-/// joints from an ancestor of the tip. URDF has no acceleration limits: those are left unlimited. Floating and
-/// planar joints on the path are refused, and so are mimic joints (a mimic couples two joints, which a serial Chain
-/// of independent joints cannot represent); joints off the path (gripper fingers, the other arm) are not read.
-/// Xacro is recognised by its content (an element in the xacro namespace, or a `${...}`/`$(...)` substitution in an
-/// attribute) and refused with its line; a bare `xmlns:xacro` declaration, which xacro leaves in its output, is not
-/// xacro. Errors throw coopkin::UrdfError with a message that names the file, element and reason. Loading
-/// allocates and may throw: do it before the real-time loop.
-///
-/// Limits are taken literally, as the URDF spec defines them: `<limit velocity="v">` is the speed bound v, and
-/// `velocity="0"` is a speed bound of 0 (the joint may not move: every solve that moves it reports the limit; a
-/// joint that never moves is better written as type="fixed"). urdfdom requires the velocity attribute, so no value
-/// is read as "unlimited"; only a continuous joint without a `<limit>` element has no speed bound. Missing
-/// lower/upper attributes are 0 (urdfdom's and the spec's default), so such a revolute joint may not move either.
-///
-/// Bounds checked before urdfdom/TinyXML see the text (TinyXML parses nested elements recursively, about 200
-/// bytes of stack per level, and overflows an 8 MiB stack at 40,000 levels): at most urdf_max_document_bytes,
-/// UTF-8 text without NUL or other control bytes, elements nested at most urdf_max_nesting_depth deep. The
-/// pre-scan reads the markup the way TinyXML 2.6 does (comments, CDATA, processing instructions and <!...>
-/// declarations end where TinyXML ends them, quoted attribute values, self-closing tags), so it cannot count a
-/// shallower document than the parser then recurses into; an `<?xml ...?>` declaration is accepted only with plain
-/// values (letters, digits, `_.:/+-`).
-///
-/// Thread safety: load_urdf and load_urdf_string may be called from any number of threads at once. urdfdom reports
-/// its errors through console_bridge's process-wide output handler; the loader installs its own handler only while
-/// urdfdom parses, under one process-wide mutex (so the parses themselves run one at a time; the checks before and
-/// the chain building after run in parallel), and puts the messages of each call into that call's UrdfError.
-/// console_bridge messages other threads log meanwhile are passed on to the handler that was installed before.
-/// Code that swaps console_bridge's handler itself while a load runs may have its choice undone when the load ends.
+/// the one-chain shortcut. Loading allocates and throws coopkin::UrdfError naming the file, element and reason: do
+/// it before the real-time loop. What a chain is made of, how limits are read, which input is refused before the
+/// parser and why, and thread safety: docs/urdf.md.
 
 #include <algorithm>
 #include <cmath>
@@ -236,8 +207,8 @@ inline std::size_t urdf_plain_declaration_end(const std::string& s, std::size_t 
   }
 }
 
-/// The checks before urdfdom sees the text (see the file comment): size, text (not binary, UTF-8), nesting depth.
-/// `noun` is "file" or "string" for the messages.
+/// The checks before urdfdom sees the text (docs/urdf.md, "Input bounds"): size, text (not binary, UTF-8), nesting
+/// depth. `noun` is "file" or "string" for the messages.
 inline void urdf_prescan(const std::string& xml, const std::string& where, const char* noun) {
   const std::size_t n = xml.size();
   if (n > urdf_max_document_bytes)
@@ -458,7 +429,7 @@ inline ChainXd chain_from_urdf_model(const urdf::ModelInterface& model, const st
         lim.lower = j.limits->lower;
         lim.upper = j.limits->upper;
       }
-      lim.velocity = j.limits->velocity;  // literal: velocity="0" is a speed bound of 0 (see the file comment)
+      lim.velocity = j.limits->velocity;  // literal: velocity="0" is a speed bound of 0 (docs/urdf.md)
       if (!std::isfinite(j.limits->lower) || !std::isfinite(j.limits->upper) || !std::isfinite(j.limits->velocity))
         throw UrdfError(where + ": " + jname + ": <limit> has a non-finite value");
       if (j.type != urdf::Joint::CONTINUOUS && lim.lower > lim.upper) {
@@ -684,29 +655,32 @@ inline ChainXd load_urdf_text(const std::string& xml, const std::string& base_li
 }  // namespace detail
 #endif
 
-/// Chain from base_link to tip_link of the URDF text `xml`. Throws UrdfError (text too large, binary or not UTF-8,
-/// nested deeper than urdf_max_nesting_depth, malformed XML, xacro input, link not found, no path, kinematic loop,
-/// unsupported joint, zero axis, non-finite origin, inconsistent limits, a tool offset that is not rigid). Safe to
-/// call from several threads at once.
-/// - Frames: the chain's base frame is base_link's frame; the tool frame is tip_link's frame times tool_offset.
-///   base_link can be any link of the tree that hangs on fixed joints from an ancestor of tip_link (an ancestor
-///   itself, or a frame beside the arm such as UR's `base` under `base_link`).
-/// - Units: URDF's (m, rad, rad/s or m/s); velocity="0" is a speed bound of 0, not "unlimited".
-/// - Sizes: one Joint per revolute/continuous/prismatic joint on the path.
-/// - Pre: none (throws on every malformed input; not for a real-time path: allocates).
-/// - Status: none: success returns the chain, failure throws UrdfError naming the element and the reason.
-/// - Eq: none (model input).
+/// Chain from base_link to tip_link of the URDF text `xml` (docs/urdf.md). Allocates: not for a real-time path.
+/// Safe to call from several threads at once.
+/// Frames: the chain's base frame is base_link's frame, the tool frame tip_link's frame times tool_offset.
+/// \param xml URDF text (UTF-8)
+/// \param base_link any link that hangs on fixed joints from an ancestor of tip_link (an ancestor itself, or a
+///        frame beside the arm such as UR's `base` under `base_link`)
+/// \param tip_link the link whose frame is the tool frame
+/// \param where how the error messages name the text
+/// \param tool_offset tip_T_tool, a rigid transform [m]
+/// \return the chain, one Joint per revolute, continuous or prismatic joint on the path, in URDF's units (m, rad,
+///         rad/s or m/s; velocity="0" is a speed bound of 0, not "unlimited")
+/// \throws UrdfError naming the element and the reason: text too large, binary or not UTF-8, nested deeper than
+///         urdf_max_nesting_depth, malformed XML, xacro input, link not found, no path, kinematic loop, unsupported
+///         joint, zero axis, non-finite origin, inconsistent limits, a tool offset that is not rigid
 COOPKIN_URDF_API ChainXd load_urdf_string(const std::string& xml, const std::string& base_link,
                                           const std::string& tip_link, const std::string& where = "URDF string",
                                           const Pose<double>& tool_offset = Pose<double>::Identity());
 
-/// Chain from base_link to tip_link of the URDF file at `path`. Throws UrdfError (file missing, a directory,
-/// unreadable, larger than urdf_max_document_bytes, a binary file, and everything load_urdf_string reports).
+/// Chain from base_link to tip_link of the URDF file at `path`: load_urdf_string on the file's text. Allocates.
 /// Safe to call from several threads at once.
-/// - Contract: as load_urdf_string (frames, units, sizes, the tool offset), plus the file errors above.
-/// - Pre: none (throws UrdfError; allocates).
-/// - Status: none: throws UrdfError.
-/// - Eq: none (model input).
+/// \param path file name
+/// \param base_link, tip_link, tool_offset the arguments of load_urdf_string
+/// \return the chain, as load_urdf_string's (frames, units, sizes)
+/// \throws UrdfError for a file missing, a directory, unreadable, larger than urdf_max_document_bytes or binary, and
+///         everything load_urdf_string reports
+/// \see load_urdf_string
 COOPKIN_URDF_API ChainXd load_urdf(const std::string& path, const std::string& base_link, const std::string& tip_link,
                                    const Pose<double>& tool_offset = Pose<double>::Identity());
 
@@ -749,7 +723,8 @@ class UrdfModel {
 
   /// The master/slave pair of a cell: both chains, and the slave base O2_T_O1 = fixed_transform(master.base,
   /// slave.base) read from the description (paper notation: O2 the master base, O1 the slave base). The two arms
-  /// may share links (a common torso) only through fixed joints.
+  /// may share links (a common torso) only through fixed joints. Throws UrdfError as chain() and fixed_transform()
+  /// do, and for a slave chain of fewer than 6 joints.
   CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> pair(const ArmLinks& master, const ArmLinks& slave) const;
 
   /// The urdfdom model (for what coopkin does not expose: visuals, inertias).
@@ -765,20 +740,18 @@ class UrdfModel {
 };
 
 /// Parse the URDF text `xml` once, as a whole (all checks of load_urdf_string before the tree is kept).
+/// Frames: the file's link frames; UrdfModel::fixed_transform and pair() state theirs.
 /// \param xml URDF text (UTF-8)
 /// \param where how the messages name the text
-/// \return the model; throws UrdfError naming the element and the reason
-/// - Frames: the file's link frames; UrdfModel::fixed_transform and pair() state theirs.
-/// - Status: none: throws UrdfError (the checks of load_urdf_string; chain errors come from UrdfModel::chain).
-/// - Eq: none (model input).
+/// \return the model
+/// \throws UrdfError naming the element and the reason (the checks of load_urdf_string; chain errors come from
+///         UrdfModel::chain)
 COOPKIN_URDF_API UrdfModel load_urdf_model_string(const std::string& xml, const std::string& where = "URDF string");
 
-/// Parse the URDF file at `path` once, as a whole (a robot or a cell with both arms).
+/// Parse the URDF file at `path` once, as a whole (a robot or a cell with both arms). Frames: the file's link frames.
 /// \param path file name
-/// \return the model; throws UrdfError (file errors, and everything load_urdf_model_string reports)
-/// - Frames: the file's link frames, as load_urdf_model_string.
-/// - Status: none: throws UrdfError.
-/// - Eq: none (model input).
+/// \return the model
+/// \throws UrdfError for the file errors of load_urdf and everything load_urdf_model_string reports
 COOPKIN_URDF_API UrdfModel load_urdf_model(const std::string& path);
 
 #if !defined(COOPKIN_URDF_DECLARATIONS_ONLY)  // the definitions (inline, or the library's one copy)
@@ -832,12 +805,11 @@ COOPKIN_URDF_API UrdfModel load_urdf_model(const std::string& path) {
 }
 #endif
 
-/// Fixed-size copy of a run-time-sized chain; throws UrdfError naming both counts on a mismatch (the noexcept
-/// overload `to_fixed<N>(chain, out)` is in coopkin/fixed.hpp, which needs no urdfdom).
-/// - Frames: the same joint frames and tool, bit for bit.
-/// - Sizes: chain.size() must equal N.
-/// - Status: none: throws UrdfError on a size mismatch.
-/// - Eq: none (a model conversion).
+/// Fixed-size copy of a run-time-sized chain (the noexcept overload `to_fixed<N>(chain, out)` is in
+/// coopkin/fixed.hpp, which needs no urdfdom).
+/// \param chain the chain, chain.size() == N
+/// \return the same joint frames and tool, bit for bit
+/// \throws UrdfError naming both counts when chain.size() != N
 template <int N>
 Chain<double, N> to_fixed(const ChainXd& chain) {
   Chain<double, N> out;
