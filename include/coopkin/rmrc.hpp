@@ -185,19 +185,19 @@ Status rmrc_solve(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
 
 }  // namespace detail
 
-/// Eq 15: one RMRC increment for a pose error `error` = [dp; dphi] (m, rad) expressed in the chain's base frame
-/// (use pose_error and express_error to build it; dphi is a rotation vector, not Euler differences). The damped
-/// inverse is the one of slave_velocity (docs/math.md): exact when well-conditioned, damped near singularities.
-/// No allocation for fixed N (RmrcSolver: none for run-time sizes either).
-/// - Frames: error [dp; dphi] in the chain's base frame (dp at the tool origin); q in joint space.
-/// - Units: dp m, dphi rad (rotation vector); dq and q_next rad/m; options.period s.
-/// - Sizes: q, dq and q_next have chain.size() (>= 6) entries; error is a 6-vector.
-/// - Pre: none enforced by assertion; chain and options validity, size and finiteness are checked.
-/// - Status: ok; damped; singular (the arm holds: dq = 0, q_next = q, on every path); invalid_input (invalid
-///   chain/options, size, or an overflowing unbounded step: dq = 0);
-///   non_finite_input (dq = 0, q_next = q if finite). `limits` reports step bounds and position clamps per joint
-///   (any number of joints); a clamped step still moves (ok() is false).
-/// - Eq: 14-15 (dq = J^-1 dX, damped).
+/// Eqs 14-15: one RMRC increment dq = J^-1 dX (damped) for a pose error (use pose_error and express_error to build
+/// it; dphi is a rotation vector, not Euler differences). The damped inverse is the one of slave_velocity
+/// (docs/math.md): exact when well-conditioned, damped near singularities. No allocation for fixed N (RmrcSolver:
+/// none for run-time sizes either).
+/// Frames: error in the chain's base frame, dp at the tool origin.
+/// \param chain the serial chain, chain.size() >= 6
+/// \param q joint values [rad or m], chain.size() entries
+/// \param error [dp [m]; dphi [rad, a rotation vector]]
+/// \param options gain, damping, step bounds (period [s]), clamps
+/// \return dq and q_next [rad or m], chain.size() entries, with status ok; damped; singular (the arm holds: dq = 0,
+///         q_next = q, on every path); invalid_input (invalid chain or options, a wrong size, or an overflowing
+///         unbounded step: dq = 0); non_finite_input (dq = 0, q_next = q if finite). `limits` reports step bounds
+///         and position clamps per joint (any number of joints); a clamped step still moves (ok() is false).
 template <typename Scalar, int N, typename DQ>
 RmrcStepResult<Scalar, N> rmrc_step(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                                     const Vector6<Scalar>& error, const RmrcOptions<Scalar>& options = {}) noexcept {
@@ -248,14 +248,15 @@ struct RmrcLoopResult {
 /// of rmrc_loop with the caller's stop criterion instead of the tolerances on |dp| and |dphi| (for a criterion that
 /// is not a norm of e, such as the bolt/nut misalignment of eq 19 that the measurement callback computes). The
 /// options' tolerances do not stop this loop (options.valid() is still checked, as for rmrc_loop); the rest is as
-/// rmrc_loop.
-/// - Frames: measure(q) returns [dp; dphi] in the chain's base frame, as rmrc_step; converged sees that vector.
-/// - Units: as rmrc_step (m and rad).
-/// - Sizes: q0 and q have chain.size() entries; history holds up to Capacity entries.
-/// - Pre: converged must be callable with the 6-vector measure returned (called once per finite measurement,
-///   before the step) and return bool; options.valid() is checked.
-/// - Status: ok (converged said so); the other statuses as rmrc_loop.
-/// - Eq: 14-15 iterated.
+/// rmrc_loop. Eqs 14-15 iterated.
+/// \param chain the serial chain
+/// \param q0 the first configuration [rad or m], chain.size() entries
+/// \param measure measure(q) -> [dp [m]; dphi [rad]] in the chain's base frame, as rmrc_loop's
+/// \param converged converged(e) -> bool on that 6-vector, called once per finite measurement, before the step
+/// \param options step options and max_iterations (the tolerances are not used)
+/// \return q and up to Capacity history entries, with status ok (converged said so); the other statuses as
+///         rmrc_loop (not_converged, the failing step's, non_finite_input, invalid_input)
+/// \pre converged is callable with a const Vector6<Scalar>& and returns something convertible to bool
 template <int Capacity = 64, typename Scalar, int N, typename DQ, typename Measure, typename Converged>
 RmrcLoopResult<Scalar, N, Capacity> rmrc_loop_until(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q0,
                                                     Measure&& measure, Converged&& converged,
@@ -306,15 +307,16 @@ RmrcLoopResult<Scalar, N, Capacity> rmrc_loop_until(const Chain<Scalar, N>& chai
 /// after the arm was commanded to q (in a real cell: wait for the servo, read the tracker, convert). Stops at the
 /// tolerances, at max_iterations, or when a step is not usable (singular, invalid). A clamped step (Limit::position)
 /// still moves and the loop goes on; if it cannot make progress the iteration bound ends it. rmrc_loop_until takes
-/// another stop criterion.
-/// - Frames: measure(q) returns [dp; dphi] in the chain's base frame, as rmrc_step.
-/// - Units: as rmrc_step; tolerances m and rad.
-/// - Sizes: q0 and q have chain.size() entries; history holds up to Capacity entries.
-/// - Pre: measure must be callable with the configuration and return a 6-vector; options.valid() is checked.
-/// - Status: ok (tolerances met); not_converged (max_iterations steps); the failing step's status (singular,
-///   invalid_input, ...); non_finite_input (a measurement or q0 held NaN/Inf; not recorded in history);
-///   invalid_input (invalid options or q0 size).
-/// - Eq: 14-15 iterated (the paper's L3 loop, Figs 6-7).
+/// another stop criterion. Eqs 14-15 iterated (the paper's L3 loop, Figs 6-7).
+/// \param chain the serial chain
+/// \param q0 the first configuration [rad or m], chain.size() entries
+/// \param measure measure(q) -> the pose error [dp [m]; dphi [rad]] in the chain's base frame, as rmrc_step's
+/// \param options step options, max_iterations, tolerances [m, rad]
+/// \return the last commanded q (chain.size() entries) and up to Capacity history entries, with status ok
+///         (tolerances met); not_converged (max_iterations steps); the failing step's status (singular,
+///         invalid_input, ...); non_finite_input (a measurement or q0 held NaN/Inf; not recorded in history);
+///         invalid_input (invalid options or q0 size)
+/// \pre measure is callable with a const JointVector<Scalar, N>& and returns a 6-vector
 template <int Capacity = 64, typename Scalar, int N, typename DQ, typename Measure>
 RmrcLoopResult<Scalar, N, Capacity> rmrc_loop(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q0,
                                               Measure&& measure, const RmrcLoopOptions<Scalar>& options = {}) {
