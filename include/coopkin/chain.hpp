@@ -22,13 +22,9 @@
 
 namespace coopkin {
 
-/// URDF roll-pitch-yaw: R = Rz(yaw) * Ry(pitch) * Rx(roll), angles in rad, fixed axes of the parent frame.
-/// - Frames: parent_R_child for URDF's fixed-axis roll-pitch-yaw.
-/// - Units: rad.
-/// - Sizes: 3 x 3.
-/// - Pre: finite angles (an evaluation).
-/// - Status: none (an evaluation).
-/// - Eq: none (URDF convention).
+/// URDF roll-pitch-yaw: R = Rz(yaw) * Ry(pitch) * Rx(roll), fixed axes of the parent frame.
+/// \param roll, pitch, yaw the angles [rad], finite
+/// \return parent_R_child, 3 x 3
 template <typename Scalar>
 Matrix3<Scalar> rpy_to_rotation(Scalar roll, Scalar pitch, Scalar yaw) noexcept {
   return (Eigen::AngleAxis<Scalar>(yaw, Vector3<Scalar>::UnitZ()) *
@@ -37,13 +33,10 @@ Matrix3<Scalar> rpy_to_rotation(Scalar roll, Scalar pitch, Scalar yaw) noexcept 
       .toRotationMatrix();
 }
 
-/// Pose from a translation [m] and URDF roll-pitch-yaw [rad].
-/// - Frames: parent_T_child.
-/// - Units: m, rad.
-/// - Sizes: 3-vectors.
-/// - Pre: finite inputs (an evaluation).
-/// - Status: none (an evaluation).
-/// - Eq: none (URDF origin).
+/// Pose from a URDF origin: a translation and roll-pitch-yaw.
+/// \param xyz the translation [m], finite
+/// \param rpy roll, pitch, yaw [rad] (rpy_to_rotation), finite
+/// \return parent_T_child
 template <typename Scalar>
 Pose<Scalar> make_pose(const Vector3<Scalar>& xyz, const Vector3<Scalar>& rpy) noexcept {
   Pose<Scalar> T = Pose<Scalar>::Identity();

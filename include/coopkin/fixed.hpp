@@ -13,11 +13,10 @@
 
 namespace coopkin {
 
-/// Fixed-size copy of a run-time-sized chain; false (and `out` untouched) when the joint count is not N.
-/// - Frames: the same joint frames and tool, bit for bit.
-/// - Sizes: chain.size() must equal N.
-/// - Status: the bool result (false on a size mismatch).
-/// - Eq: none (a model conversion).
+/// Fixed-size copy of a run-time-sized chain: the same joint frames and tool, bit for bit.
+/// \param chain the chain to copy
+/// \param out the copy; untouched when chain.size() != N
+/// \return false (and `out` untouched) when the joint count is not N
 template <int N>
 bool to_fixed(const ChainXd& chain, Chain<double, N>& out) noexcept {
   static_assert(N > 0, "N must be a fixed joint count");

@@ -21,14 +21,12 @@ struct PoseJacobian {
   JacobianMatrix<Scalar, N> jacobian;  ///< 6xN, base axes, tool-origin reference point, [linear; angular]
 };
 
-/// Tool pose in the chain's base frame (base_T_tool), for joint values q (size N).
-/// - Frames: returns base_T_tool, the tool frame in the chain's base frame.
-/// - Units: q in rad (revolute) / m (prismatic); translation in m.
-/// - Sizes: q has chain.size() entries.
-/// - Pre: chain.valid() (not checked here: an evaluation); q finite, else the result is NaN. Debug builds assert the
-///   sizes.
-/// - Status: none (an evaluation; use the solves for checked input).
-/// - Eq: the forward map behind eqs 5-6 (p_T2 and R_T2 of the master, p_T1 and R_T1 of the slave).
+/// Tool pose in the chain's base frame: the forward map behind eqs 5-6 (p_T2 and R_T2 of the master, p_T1 and
+/// R_T1 of the slave). An evaluation: use the solves for checked input.
+/// \param chain the serial chain
+/// \param q joint values [rad or m], chain.size() entries
+/// \return base_T_tool, the tool frame in the chain's base frame [m]
+/// \pre chain.valid() and a finite q (not checked: NaN otherwise; Debug builds assert the sizes)
 template <typename Scalar, int N, typename Derived>
 Pose<Scalar> forward_kinematics(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
   detail::PassOut<Scalar, N> out;
@@ -41,13 +39,11 @@ Pose<Scalar> forward_kinematics(const Chain<Scalar, N>& chain, const Eigen::Matr
 
 /// Geometric Jacobian (6xN): base-frame axes, reference point at the tool origin, rows [linear (J_lambda);
 /// angular (J_alpha)]; column i is [z_i x (p_tool - p_i); z_i] for a revolute joint and [z_i; 0] for a prismatic one.
-/// - Frames: base-frame axes, reference point at the tool origin.
-/// - Units: linear rows m/rad (revolute) or m/m (prismatic); angular rows rad/rad or 0.
-/// - Sizes: q has N = chain.size() entries; the result is 6 x N.
-/// - Pre: chain.valid() (not checked here: an evaluation); q finite, else the result is NaN. Debug builds assert the
-///   sizes.
-/// - Status: none (an evaluation).
-/// - Eq: J = [J_lambda; J_alpha] of eqs 8-11 and eq 15.
+/// J = [J_lambda; J_alpha] of eqs 8-11 and eq 15.
+/// \param chain the serial chain
+/// \param q joint values [rad or m], chain.size() entries
+/// \return J, 6 x chain.size(); linear rows m/rad (revolute) or m/m (prismatic), angular rows rad/rad or 0
+/// \pre chain.valid() and a finite q (not checked: NaN otherwise; Debug builds assert the sizes)
 template <typename Scalar, int N, typename Derived>
 JacobianMatrix<Scalar, N> jacobian(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
   detail::PassOut<Scalar, N> out;
@@ -55,13 +51,13 @@ JacobianMatrix<Scalar, N> jacobian(const Chain<Scalar, N>& chain, const Eigen::M
   return out.J;
 }
 
-/// Tool pose (base frame) and Jacobian (as jacobian()) from a single pass.
-/// - Contract: as forward_kinematics and jacobian (frames, units), from one pass.
-/// - Sizes: q has N = chain.size() entries; jacobian is 6 x N.
-/// - Pre: chain.valid() (not checked here: an evaluation); q finite, else the result is NaN. Debug builds assert the
-///   sizes.
-/// - Status: none (an evaluation).
-/// - Eq: 5-6 and 8-11 (the pose and the Jacobian of those equations).
+/// Tool pose (base frame) and Jacobian (as jacobian()) from a single pass: the pose of eqs 5-6 and the Jacobian of
+/// eqs 8-11.
+/// \param chain the serial chain
+/// \param q joint values [rad or m], chain.size() entries
+/// \return forward_kinematics' pose and jacobian's 6 x chain.size() matrix, with their frames and units
+/// \pre chain.valid() and a finite q (not checked: NaN otherwise; Debug builds assert the sizes)
+/// \see forward_kinematics, jacobian
 template <typename Scalar, int N, typename Derived>
 PoseJacobian<Scalar, N> pose_and_jacobian(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<Derived>& q) noexcept {
   detail::PassOut<Scalar, N> out;
@@ -73,14 +69,12 @@ PoseJacobian<Scalar, N> pose_and_jacobian(const Chain<Scalar, N>& chain, const E
 }
 
 /// Tool twist J(q) qdot: [linear velocity of the tool origin; angular velocity], base-frame axes. Computed without
-/// forming J.
-/// - Frames: base-frame axes; the linear part is the velocity of the tool origin.
-/// - Units: q in rad/m, qdot in rad/s or m/s; twist in m/s and rad/s.
-/// - Sizes: q and qdot have chain.size() entries; the result is a 6-vector.
-/// - Pre: chain.valid() (not checked here: an evaluation); q and qdot finite, else the result is NaN. Debug builds
-///   assert the sizes.
-/// - Status: none (an evaluation).
-/// - Eq: (v, omega) = J(q) qdot, the left sides of eqs 8-9.
+/// forming J. (v, omega) = J(q) qdot, the left sides of eqs 8-9.
+/// \param chain the serial chain
+/// \param q joint values [rad or m], chain.size() entries
+/// \param qdot joint rates [rad/s or m/s], chain.size() entries
+/// \return the twist [m/s; rad/s]
+/// \pre chain.valid(), finite q and qdot (not checked: NaN otherwise; Debug builds assert the sizes)
 template <typename Scalar, int N, typename DQ, typename DQd>
 Vector6<Scalar> tool_twist(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                            const Eigen::MatrixBase<DQd>& qdot) noexcept {
@@ -91,14 +85,12 @@ Vector6<Scalar> tool_twist(const Chain<Scalar, N>& chain, const Eigen::MatrixBas
 
 /// dJ/dt(q, qdot) * qdot: the tool's classical acceleration [linear; angular] when qddot = 0, in the same
 /// convention as jacobian() (base axes, tool-origin reference point). Equals KDL's ChainJntToJacDotSolver (HYBRID)
-/// times qdot.
-/// - Frames: base-frame axes, tool-origin reference point (classical acceleration).
-/// - Units: m/s^2 and rad/s^2.
-/// - Sizes: q and qdot have chain.size() entries; the result is a 6-vector.
-/// - Pre: chain.valid() (not checked here: an evaluation); q and qdot finite, else the result is NaN. Debug builds
-///   assert the sizes.
-/// - Status: none (an evaluation).
-/// - Eq: the Jdot qdot term of eqs 12-13.
+/// times qdot. The Jdot qdot term of eqs 12-13.
+/// \param chain the serial chain
+/// \param q joint values [rad or m], chain.size() entries
+/// \param qdot joint rates [rad/s or m/s], chain.size() entries
+/// \return Jdot qdot, a classical acceleration [m/s^2; rad/s^2]
+/// \pre chain.valid(), finite q and qdot (not checked: NaN otherwise; Debug builds assert the sizes)
 template <typename Scalar, int N, typename DQ, typename DQd>
 Vector6<Scalar> jacobian_dot_times_qdot(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                                         const Eigen::MatrixBase<DQd>& qdot) noexcept {
@@ -109,14 +101,13 @@ Vector6<Scalar> jacobian_dot_times_qdot(const Chain<Scalar, N>& chain, const Eig
 
 /// dJ/dt(q, qdot): the time derivative of jacobian() along the motion qdot, as a 6xN matrix (column i is d/dt of
 /// column i). jacobian_derivative(c, q, qd) * qd == jacobian_dot_times_qdot(c, q, qd). Equals KDL's
-/// ChainJntToJacDotSolver::JntToJacDot (HYBRID representation).
-/// - Frames: base-frame axes, tool-origin reference point (as jacobian()).
-/// - Units: linear rows m/(rad s) or m/(m s), angular rows rad/(rad s) or 0.
-/// - Sizes: q and qdot have chain.size() entries; the result is 6 x N.
-/// - Pre: chain.valid() (not checked here: an evaluation); q and qdot finite, else the result is NaN. Debug builds
-///   assert the sizes.
-/// - Status: none (an evaluation).
-/// - Eq: the Jdot of eqs 12-13 (and of the redundant slave's consistent acceleration, docs/math.md).
+/// ChainJntToJacDotSolver::JntToJacDot (HYBRID representation). The Jdot of eqs 12-13 (and of the redundant
+/// slave's consistent acceleration, docs/math.md).
+/// \param chain the serial chain
+/// \param q joint values [rad or m], chain.size() entries
+/// \param qdot joint rates [rad/s or m/s], chain.size() entries
+/// \return Jdot, 6 x chain.size(); linear rows m/(rad s) or m/(m s), angular rows rad/(rad s) or 0
+/// \pre chain.valid(), finite q and qdot (not checked: NaN otherwise; Debug builds assert the sizes)
 template <typename Scalar, int N, typename DQ, typename DQd>
 JacobianMatrix<Scalar, N> jacobian_derivative(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                                               const Eigen::MatrixBase<DQd>& qdot) noexcept {
@@ -126,14 +117,13 @@ JacobianMatrix<Scalar, N> jacobian_derivative(const Chain<Scalar, N>& chain, con
 }
 
 /// Tool classical acceleration J qddot + Jdot qdot: [linear acceleration of the tool origin; angular acceleration],
-/// base-frame axes.
-/// - Frames: base-frame axes; the linear part is the acceleration of the tool origin.
-/// - Units: m/s^2 and rad/s^2 (qddot in rad/s^2 or m/s^2).
-/// - Sizes: q, qdot and qddot have chain.size() entries; the result is a 6-vector.
-/// - Pre: chain.valid() (not checked here: an evaluation); q, qdot and qddot finite, else the result is NaN. Debug
-///   builds assert the sizes.
-/// - Status: none (an evaluation).
-/// - Eq: the left side of eqs 12-13, J qddot + Jdot qdot.
+/// base-frame axes. The left side of eqs 12-13.
+/// \param chain the serial chain
+/// \param q joint values [rad or m], chain.size() entries
+/// \param qdot joint rates [rad/s or m/s], chain.size() entries
+/// \param qddot joint accelerations [rad/s^2 or m/s^2], chain.size() entries
+/// \return the acceleration [m/s^2; rad/s^2]
+/// \pre chain.valid(), finite q, qdot and qddot (not checked: NaN otherwise; Debug builds assert the sizes)
 template <typename Scalar, int N, typename DQ, typename DQd, typename DQdd>
 Vector6<Scalar> tool_acceleration(const Chain<Scalar, N>& chain, const Eigen::MatrixBase<DQ>& q,
                                   const Eigen::MatrixBase<DQd>& qdot, const Eigen::MatrixBase<DQdd>& qddot) noexcept {
