@@ -14,12 +14,8 @@
 namespace coopkin {
 
 /// Eq 7: rotation of T1 relative to T2, R(theta) = [[-c, -s, 0], [-s, c, 0], [0, 0, -1]] = Rz(theta + pi) Rx(pi).
-/// - Frames: T2_R_T1, the slave tool's axes in master tool coordinates.
-/// - Units: theta in rad.
-/// - Sizes: 3 x 3.
-/// - Pre: theta finite (else NaN entries).
-/// - Status: none (an evaluation).
-/// - Eq: 7.
+/// \param theta the spin [rad], finite (else NaN entries)
+/// \return T2_R_T1, the slave tool's axes in master tool coordinates
 template <typename Scalar>
 Matrix3<Scalar> relative_rotation(Scalar theta) noexcept {
   using std::cos;
@@ -30,13 +26,12 @@ Matrix3<Scalar> relative_rotation(Scalar theta) noexcept {
   return R;
 }
 
-/// Rotation by angle theta about the unit axis a (Rodrigues): I + sin(theta) [a]x + (1 - cos(theta)) [a]x^2.
-/// - Frames: a and the result in the same frame (the result maps that frame's vectors to their rotated images).
-/// - Units: theta in rad; a unitless.
-/// - Sizes: a 3-vector; the result 3 x 3.
-/// - Pre: a unit (|a| = 1; not checked: Grasp::valid() checks spin_axis) and theta finite.
-/// - Status: none (an evaluation).
-/// - Eq: 7 (its spin, about any axis).
+/// Rotation by angle theta about the unit axis a (Rodrigues): I + sin(theta) [a]x + (1 - cos(theta)) [a]x^2. Eq 7's
+/// spin, about any axis.
+/// \param a the unit axis
+/// \param theta the angle [rad], finite
+/// \return the 3 x 3 rotation, in a's frame (it maps that frame's vectors to their rotated images)
+/// \pre |a| = 1 (not checked; Grasp::valid() checks spin_axis)
 template <typename Scalar>
 Matrix3<Scalar> axis_angle_rotation(const Vector3<Scalar>& a, Scalar theta) noexcept {
   using std::cos;
@@ -127,13 +122,13 @@ using Graspd = Grasp<double>;  ///< Grasp in double
 using Graspf = Grasp<float>;   ///< Grasp in float
 
 /// The grasp that relates two measured (or computed) tool poses: r = T2's coordinates of T1's origin,
-/// rotation_offset = T2_R_T1, theta = 0 and all rates zero, spinning about spin_axis.
-/// - Frames: ref_T_T2 (master tool) and ref_T_T1 (slave tool) in one reference frame; spin_axis in T2.
-/// - Units: m; spin_axis unitless.
-/// - Sizes: two isometries and a 3-vector.
-/// - Pre: rotations orthonormal and spin_axis unit (not checked: an evaluation; the result's valid() tells).
-/// - Status: none (an evaluation).
-/// - Eq: 5-7 (the grasp that satisfies them at these poses).
+/// rotation_offset = T2_R_T1, theta = 0 and all rates zero, spinning about spin_axis: the grasp that satisfies
+/// eqs 5-7 at these poses.
+/// \param ref_T_T2 the master tool in a reference frame [m]
+/// \param ref_T_T1 the slave tool in the same frame [m]
+/// \param spin_axis unit spin axis in T2 coordinates
+/// \return the grasp, in T2
+/// \pre orthonormal rotations and a unit spin_axis (not checked: the result's valid() tells)
 template <typename Scalar>
 Grasp<Scalar> grasp_from_tool_poses(
     const Pose<Scalar>& ref_T_T2, const Pose<Scalar>& ref_T_T1,
