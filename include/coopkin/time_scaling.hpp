@@ -176,46 +176,38 @@ TimeScalingResult<Scalar, NS> slave_time_scaling_at(const CooperativePair<Scalar
 
 }  // namespace detail
 
-/// Limit-aware time scaling of the master plan at one instant (docs/math.md, "Limit-aware time scaling"). The master
-/// follows a nominal plan q2(tau); real time runs with tau_dot = s, tau_ddot = sdot. With master_nominal = (q2, q2',
-/// q2'') and the grasp's r', r'', theta', theta'' taken with respect to plan time tau, the slave's rates are
+/// Limit-aware time scaling of the master plan at one instant: how fast the master may run its plan here. The master
+/// follows a nominal plan q2(tau); real time runs with tau_dot = s, tau_ddot = sdot, and the slave's rates are
 ///   q1dot = s V,   q1ddot = s^2 A + sdot V,
-/// V = slave_velocity and A = slave_acceleration (at slave qdot = V) of the nominal plan (s = 1, sdot = 0): the
-/// demanded slave twist is linear in the rates, its acceleration is quadratic in the rates plus linear in the
-/// accelerations, and every slave solve (exact, minimum-norm or damped, with the redundant null-space term) is linear
-/// in its right side at a fixed configuration. Against the slave's limits v_i (speed) and a_i (acceleration):
+/// V = slave_velocity and A = slave_acceleration (at slave qdot = V) of the nominal plan (s = 1, sdot = 0). Against
+/// the slave's limits v_i (speed) and a_i (acceleration):
 ///   max_scale = the largest s in [0, 1] with s |V_i| <= v_i and s^2 |A_i| <= a_i (sdot = 0), with the joint and
 ///   kind (Limit::velocity or Limit::acceleration) that bound it;
 ///   [sdot_min, sdot_max] = every sdot with |s^2 A_i + sdot V_i| <= a_i for all i, at the given scale s (a joint with
 ///   V_i = 0 bounds no sdot but empties the interval when s^2 |A_i| > a_i; infinite limits bound nothing: the
 ///   interval's sides are then +-infinity).
-/// Feedback is not part of the scaling (a pose residual does not scale with s), nor is a redundant slave's null-space
-/// objective (a joint velocity z(q) that does not scale either): the solves use options.damping and the defaults of
-/// every other option (pose_gain = accel_stiffness = accel_damping = 0, no null-space objective, no limit flags),
-/// whatever `options` says; whatever a controller adds on top of the plain solve is outside these bounds.
-/// Position limits are not considered (they do not depend on s at this instant). The answer is local: a run that
-/// follows max_scale with sdot inside the interval is within the limits at every instant it evaluates, but braking
-/// ahead of a faster stretch of the plan needs look-ahead (evaluate the plan ahead, or keep a margin).
-/// Two factorisations of J_s (the velocity and the acceleration solve), O(joints) besides; no allocation for fixed
-/// sizes, no exceptions.
+/// The solves use options.damping and the defaults of every other option (no feedback gains, no null-space objective,
+/// no limit flags), whatever `options` says: what a controller adds on top of the plain solve is outside these
+/// bounds. Position limits are not considered (they do not depend on s at this instant). The answer is local:
+/// braking ahead of a faster stretch of the plan needs look-ahead. Why all this holds: docs/math.md, "Limit-aware
+/// time scaling". Two factorisations of J_s, O(joints) besides; no allocation for fixed sizes, no exceptions.
+/// Eqs 8-13 under the time scaling tau_dot = s. Frames: the constraint is formed in O2 and solved in O1; grasp in T2.
 /// \param pair the two chains and the slave base O2_T_O1
-/// \param master_nominal master state of the nominal plan: q2, q2' = dq2/dtau, q2'' = d2q2/dtau2
-/// \param slave slave state (q read [rad or m], pair.slave().size() entries; its rates are not: the scaling forms them)
+/// \param master_nominal master state of the nominal plan: q2, q2' = dq2/dtau, q2'' = d2q2/dtau2 (rates per plan
+///        second: rad/s, m/s, rad/s^2, m/s^2 at s = 1), pair.master().size() entries each
+/// \param slave slave state: q [rad or m], pair.slave().size() entries (its rates are not read: the scaling forms
+///        them)
 /// \param grasp_nominal the grasp (r, theta) with r', r'', theta', theta'' w.r.t. plan time tau, in T2
-/// \param scale current scale s = dtau/dt, finite and >= 0 (may exceed 1)
+/// \param scale current scale s = dtau/dt [dimensionless], finite and >= 0 (may exceed 1)
 /// \param options its damping (of the J_s inversion) is used; it must be valid() as a whole
-/// - Frames: joint spaces; grasp in T2; the constraint is formed in O2 and solved in O1 (as slave_velocity).
-/// - Units: scale dimensionless, sdot_min / sdot_max 1/s; master_nominal and grasp_nominal rates per plan second
-///   (rad/s, m/s, rad/s^2, m/s^2 at s = 1); V rad/s or m/s, A rad/s^2 or m/s^2; limits as JointLimits.
-/// - Sizes: master_nominal pair.master().size() entries each, slave.q pair.slave().size(); V and A the slave's size.
-/// - Pre: none enforced by assertion; scale, options, pair validity, sizes and finiteness are checked.
-/// - Status: ok; damped (usable: the damped solves scale exactly the same way); singular, invalid_input (invalid
-///   pair or options, size mismatch, or finite inputs whose demanded twist or acceleration overflows),
-///   non_finite_input: from the solves (worse of the two), with no scale (max_scale = 0, interval empty; V and A
-///   as the solves returned them: zeros, or damped values for singular); invalid_input also for a scale that is
-///   negative or not finite (V = A = 0). A usable status with an empty interval, or a scale over the speed limits,
-///   is reported by feasible / speed_feasible (ok() false), not by the status.
-/// - Eq: 8-13 under the time scaling tau_dot = s (docs/math.md, "Limit-aware time scaling").
+/// \return V [rad/s or m/s] and A [rad/s^2 or m/s^2] of the slave's size, max_scale and [sdot_min, sdot_max] [1/s],
+///         with status ok; damped (usable: the damped solves scale exactly the same way); singular, invalid_input
+///         (invalid pair or options, size mismatch, or finite inputs whose demanded twist or acceleration
+///         overflows), non_finite_input: from the solves (the worse of the two), with no scale (max_scale = 0,
+///         interval empty; V and A as the solves returned them: zeros, or damped values for singular);
+///         invalid_input also for a scale that is negative or not finite (V = A = 0). A usable status with an empty
+///         interval, or a scale over the speed limits, is reported by feasible / speed_feasible (ok() false), not by
+///         the status.
 template <typename Scalar, int NM, int NS>
 TimeScalingResult<Scalar, NS> slave_time_scaling(const CooperativePair<Scalar, NM, NS>& pair,
                                                  const ArmState<Scalar, NM>& master_nominal,
@@ -226,7 +218,10 @@ TimeScalingResult<Scalar, NS> slave_time_scaling(const CooperativePair<Scalar, N
 }
 
 /// The 0.2 form of slave_time_scaling (slave joints as a vector), kept for one release.
-/// - Contract: as slave_time_scaling
+/// \param pair, master_nominal, grasp_nominal, scale, options the arguments of slave_time_scaling
+/// \param q_slave slave joints (slave.q of slave_time_scaling)
+/// \return slave_time_scaling's result and statuses
+/// \see slave_time_scaling
 template <typename Scalar, int NM, int NS, typename DS>
 [[deprecated(
     "0.3: slave_time_scaling(pair, master_nominal, ArmState(q_slave), grasp_nominal, scale, "
