@@ -5,8 +5,7 @@
 /// Pitch-matched screw coupling (eqs 16-18) and the Stage-4 feed profile of the bolt-nut assembly.
 ///
 /// Eq 16 P = v T and eq 17 w = 2 pi / T give eq 18 w = 2 pi v / P: while the nut turns once the bolt advances one
-/// pitch. With the paper's v = 1 mm/s and P = 2 mm that is pi rad/s (5 turns in 10 s); its quoted "three circles at
-/// 0.6 pi rad/s in 10 s" contradicts eq 18 (docs/math.md, erratum 11). The profile follows eq 18.
+/// pitch. The profile follows eq 18, not the paper's quoted Stage-4 rate (docs/math.md, erratum 11).
 ///
 /// Frames and signs: the bolt axis is the master tool's z axis (T2), the nut sits at r = (0, 0, gap) in T2 and
 /// approaches (r_z decreases at the feed speed) while it turns by theta about Z_T2. A right-hand thread is a

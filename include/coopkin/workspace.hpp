@@ -62,15 +62,14 @@ inline double workspace_uniform(std::uint32_t& state) noexcept {
 }  // namespace detail
 
 /// Whether `chain` can put its tool origin at `point` (chain base frame) within its joint limits, for some
-/// orientation, as found by position-only IK from options.seeds seeds (the first is q = 0).
-/// - Frames: point in the chain's base frame.
-/// - Units: m (options.position_tolerance m).
-/// - Sizes: point is a 3-vector; the chain may have any size.
-/// - Pre: none; invalid options or chain, a non-finite point or one beyond chain.reach() are answered.
-/// - Status: in the result: ok only when an IK run returned ok; unreachable (beyond chain.reach()); not_converged
-///   (no seed reached it); invalid_input (invalid chain or options, see WorkspaceOptions::valid); non_finite_input
-///   (point NaN/Inf).
-/// - Eq: none (workspace analysis behind the paper's section on the cooperative workspace).
+/// orientation, as found by position-only IK from options.seeds seeds (the first is q = 0). Workspace analysis
+/// behind the paper's section on the cooperative workspace.
+/// \param chain the serial chain, any size
+/// \param point the tool origin wanted, in the chain's base frame [m]
+/// \param options seeds, IK iterations, position_tolerance [m]
+/// \return status ok only when an IK run returned ok; unreachable (beyond chain.reach()); not_converged (no seed
+///         reached it); invalid_input (invalid chain or options, see WorkspaceOptions::valid); non_finite_input
+///         (point NaN/Inf)
 template <typename Scalar, int N>
 ReachabilityResult position_reachable(const Chain<Scalar, N>& chain, const Vector3<Scalar>& point,
                                       const WorkspaceOptions<Scalar>& options = {}) noexcept {
@@ -114,14 +113,14 @@ ReachabilityResult position_reachable(const Chain<Scalar, N>& chain, const Vecto
   return out;
 }
 
-/// Whether both arms of `pair` can reach `point` (reference frame O2).
-/// - Frames: point in the reference frame O2 (converted to O1 for the slave).
-/// - Units: m.
-/// - Sizes: point is a 3-vector.
-/// - Pre: none; as position_reachable for each arm.
-/// - Status: in the result: ok when both arms reach the point; otherwise the master's answer if it is not ok, else
-///   the slave's (unreachable, not_converged, invalid_input for invalid options, non_finite_input).
-/// - Eq: none (the paper's cooperative workspace).
+/// Whether both arms of `pair` can reach `point`: position_reachable for each arm (the paper's cooperative
+/// workspace).
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param point in the reference frame O2 [m] (converted to O1 for the slave)
+/// \param options those of position_reachable
+/// \return status ok when both arms reach the point; otherwise the master's answer if it is not ok, else the
+///         slave's (unreachable, not_converged, invalid_input, non_finite_input)
+/// \see position_reachable
 template <typename Scalar, int NM, int NS>
 ReachabilityResult cooperatively_reachable(const CooperativePair<Scalar, NM, NS>& pair, const Vector3<Scalar>& point,
                                            const WorkspaceOptions<Scalar>& options = {}) noexcept {
@@ -154,15 +153,16 @@ using LineExtent [[deprecated("renamed LineExtentResult in 0.3")]] = LineExtentR
 /// t_max >= 0 and smallest t_min <= 0 such that the points up to them are reachable by both arms, to
 /// options.resolution, searching |t| <= max_distance (any finite max_distance > 0: the bisection runs until the
 /// interval is below options.resolution, at most ~log2(max_distance / resolution) steps; the region along the line
-/// is assumed to be an interval). The direction may have any finite non-zero length (normalised without overflow).
-/// - Frames: inside and direction in the reference frame O2; t along the unit direction.
-/// - Units: m (t_min, t_max, max_distance, options.resolution).
-/// - Sizes: 3-vectors.
-/// - Pre: none; malformed arguments are answered in the status.
-/// - Status: in the result: ok; unreachable, not_converged (start point not reachable, or the bisection could not
-///   narrow the boundary); invalid_input (also for invalid options, see WorkspaceOptions::valid); non_finite_input
-///   (see LineExtentResult).
-/// - Eq: none (the paper's workspace extents, docs/powercube.md).
+/// is assumed to be an interval). The paper's workspace extents (docs/powercube.md).
+/// \param pair the two chains and the slave base O2_T_O1
+/// \param inside a point of the line both arms reach, in O2 [m]
+/// \param direction the line's direction in O2, any finite non-zero length (normalised without overflow)
+/// \param max_distance the largest |t| searched [m], finite and > 0
+/// \param options those of position_reachable, and the resolution [m] of the bisection
+/// \return t_min and t_max [m] along the unit direction (0 unless ok), with status ok; unreachable or not_converged
+///         (start point not reachable, or the bisection could not narrow the boundary); invalid_input (zero
+///         direction, bad max_distance, invalid options (WorkspaceOptions::valid) or chains); non_finite_input
+///         (inside, direction or max_distance NaN/Inf)
 template <typename Scalar, int NM, int NS>
 LineExtentResult<Scalar> cooperative_extent(const CooperativePair<Scalar, NM, NS>& pair, const Vector3<Scalar>& inside,
                                             const Vector3<Scalar>& direction, Scalar max_distance,
