@@ -136,8 +136,8 @@ struct LineExtentResult {
   /// ok; unreachable or not_converged (the start point is not reachable: cooperatively_reachable's answer);
   /// not_converged also when the bisection could not narrow the boundary to options.resolution (t too large for
   /// the resolution to be representable there);
-  /// invalid_input (direction zero, max_distance not finite and > 0, invalid options or chains);
-  /// non_finite_input (inside or direction NaN/Inf). t_min = t_max = 0 unless ok.
+  /// invalid_input (direction zero, max_distance <= 0, invalid options or chains);
+  /// non_finite_input (inside, direction or max_distance NaN/Inf). t_min = t_max = 0 unless ok.
   Status status{Status::invalid_input};
   Scalar t_min{0};  ///< smallest t <= 0 reached [m]
   Scalar t_max{0};  ///< largest t >= 0 reached [m]
