@@ -41,13 +41,13 @@ using RigidFit [[deprecated("renamed RigidFitResult in 0.3")]] = RigidFitResult<
 /// U^T. Rejects fewer than 3 points and (near-)collinear sets: the second singular value of the centred "from" set
 /// must exceed collinear_tolerance times its largest (default 1e-3; valid range [sqrt(epsilon), 1), i.e.
 /// [1.5e-8, 1) in double and [3.5e-4, 1) in float: any other value, negative, NaN or Inf included, is refused).
-/// - Frames: from and to are the same points in two frames A and B; pose = B_T_A.
-/// - Units: m (rms_error m).
-/// - Sizes: K columns (fixed, <= 32), mask bit i selects column i.
-/// - Pre: none; non-finite columns are skipped, degenerate sets and an invalid collinear_tolerance refused.
-/// - Status: ok; invalid_input (collinear_tolerance outside [sqrt(epsilon), 1), fewer than 3 usable points,
-///   collinear, or overflow).
-/// - Eq: none (the tracker side of the paper's Optotrak feedback loop).
+/// The tracker side of the paper's Optotrak feedback loop.
+/// \param from K points (K fixed, <= 32) in a frame A [m]; non-finite columns are skipped
+/// \param to the same points in a frame B [m]
+/// \param mask bit i selects column i
+/// \param collinear_tolerance the smallest ratio of the second to the largest singular value of the centred set
+/// \return pose = B_T_A and rms_error [m], with status ok; invalid_input (collinear_tolerance outside
+///         [sqrt(epsilon), 1), fewer than 3 usable points, collinear, or overflow)
 template <typename Scalar, int K>
 RigidFitResult<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& from,
                                            const Eigen::Matrix<Scalar, 3, K>& to, std::uint32_t mask = 0xffffffffu,
@@ -108,12 +108,13 @@ RigidFitResult<Scalar> fit_rigid_transform(const Eigen::Matrix<Scalar, 3, K>& fr
 }
 
 /// Rigid-body pose of a marker body: body_points are the markers in the body (tool) frame, measured the same markers
-/// in the tracker frame; returns tracker_T_body. Missing markers: clear their mask bit or leave them NaN.
-/// - Frames: body_points in the body (tool) frame, measured in the tracker frame; returns tracker_T_body.
-/// - Units: m.
-/// - Sizes: K marker columns.
-/// - Contract: as fit_rigid_transform (preconditions, statuses).
-/// - Eq: none (marker pose for the position-and-pose adjustment layer, eqs 14-15 input).
+/// in the tracker frame. Missing markers: clear their mask bit or leave them NaN. The marker pose the
+/// position-and-pose adjustment layer (eqs 14-15) takes.
+/// \param body_points K markers in the body (tool) frame [m]
+/// \param measured the same markers in the tracker frame [m]
+/// \param mask bit i selects column i
+/// \return tracker_T_body, with fit_rigid_transform's statuses
+/// \see fit_rigid_transform
 template <typename Scalar, int K>
 RigidFitResult<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>& body_points,
                                               const Eigen::Matrix<Scalar, 3, K>& measured,
@@ -122,12 +123,13 @@ RigidFitResult<Scalar> body_pose_from_markers(const Eigen::Matrix<Scalar, 3, K>&
 }
 
 /// Registration of the tracker frame to a robot base: tracker_points[i] and base_points[i] are the same physical
-/// point (e.g. a marker on the tool at several commanded poses); returns base_T_tracker and the RMS fit error.
-/// - Frames: tracker_points in the tracker frame, base_points in the robot base frame; returns base_T_tracker.
-/// - Units: m.
-/// - Sizes: K point columns.
-/// - Contract: as fit_rigid_transform (preconditions, statuses).
-/// - Eq: none (the registration the paper's Optotrak setup assumes).
+/// point (e.g. a marker on the tool at several commanded poses). The registration the paper's Optotrak setup
+/// assumes.
+/// \param tracker_points K points in the tracker frame [m]
+/// \param base_points the same points in the robot base frame [m]
+/// \param mask bit i selects column i
+/// \return base_T_tracker and the RMS fit error [m], with fit_rigid_transform's statuses
+/// \see fit_rigid_transform
 template <typename Scalar, int K>
 RigidFitResult<Scalar> register_tracker(const Eigen::Matrix<Scalar, 3, K>& tracker_points,
                                         const Eigen::Matrix<Scalar, 3, K>& base_points,
@@ -136,12 +138,10 @@ RigidFitResult<Scalar> register_tracker(const Eigen::Matrix<Scalar, 3, K>& track
 }
 
 /// Where a marker fixed at `marker_in_tool` (tool frame; the paper's (33, -34, -4) mm) is, for a tool pose.
-/// - Frames: tool = base_T_tool, marker_in_tool in the tool frame; result in the base frame.
-/// - Units: m.
-/// - Sizes: 3-vectors.
-/// - Pre: finite inputs (an evaluation).
-/// - Status: none (an evaluation).
-/// - Eq: none (the paper's marker offset (33, -34, -4) mm).
+/// \param tool base_T_tool [m]
+/// \param marker_in_tool the marker in the tool frame [m]
+/// \return the marker in the base frame [m]
+/// \pre finite inputs (not checked)
 template <typename Scalar>
 Vector3<Scalar> marker_position(const Pose<Scalar>& tool, const Vector3<Scalar>& marker_in_tool) noexcept {
   return tool * marker_in_tool;
@@ -149,12 +149,11 @@ Vector3<Scalar> marker_position(const Pose<Scalar>& tool, const Vector3<Scalar>&
 
 /// Tool origin from a measured marker position and a known tool orientation: p_tool = p_marker - R_tool m. (The paper
 /// plots marker tracks, which sit (33, -34, -4) mm off the tool origin, hence its (66.957, 334.145, 453.763) start.)
-/// - Frames: marker and result in the tracker/base frame; R_tool = base_R_tool; marker_in_tool in the tool frame.
-/// - Units: m.
-/// - Sizes: 3-vectors, 3 x 3 rotation.
-/// - Pre: finite inputs, R_tool a rotation (an evaluation).
-/// - Status: none (an evaluation).
-/// - Eq: none (converts the paper's marker tracks to tool origins).
+/// \param marker the measured marker in the tracker/base frame [m]
+/// \param R_tool base_R_tool
+/// \param marker_in_tool the marker in the tool frame [m]
+/// \return the tool origin in the tracker/base frame [m]
+/// \pre finite inputs, R_tool a rotation (not checked)
 template <typename Scalar>
 Vector3<Scalar> tool_origin_from_marker(const Vector3<Scalar>& marker, const Matrix3<Scalar>& R_tool,
                                         const Vector3<Scalar>& marker_in_tool) noexcept {
