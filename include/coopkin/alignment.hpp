@@ -33,18 +33,15 @@ struct AxisMisalignmentResult {
 template <typename Scalar>
 using AxisMisalignment [[deprecated("renamed AxisMisalignmentResult in 0.3")]] = AxisMisalignmentResult<Scalar>;
 
-/// Eq 19 generalised to any screw axis: bolt axis = line through the master tool origin along its axis
-/// `axis_in_tool` (default the tool z axis), nut axis = line through the slave tool origin along its own
-/// `axis_in_tool` (which faces the bolt: opposite direction when aligned, as eq 7's R(theta) implies). Both poses
-/// in one frame (the reference frame O2).
-/// - Frames: bolt_tool and nut_tool in one common frame (O2); axis_in_tool in each tool frame.
-/// - Units: offset and axial_gap m, angle rad.
-/// - Sizes: 3-vectors and poses.
-/// - Pre: none; finiteness, orthonormal rotations and a non-zero axis are checked; the axis may have any finite
-///   length (normalised without overflow), the poses any finite distance that is representable.
-/// - Status: in the result: ok, non_finite_input, invalid_input (also when nut - bolt or a length overflows; then
-///   fits() is false).
-/// - Eq: 19-20 (generalised from the printed Y-axis form).
+/// Eqs 19-20 generalised from the printed Y-axis form to any screw axis: bolt axis = line through the master tool
+/// origin along its axis `axis_in_tool` (default the tool z axis), nut axis = line through the slave tool origin
+/// along its own `axis_in_tool` (which faces the bolt: opposite direction when aligned, as eq 7's R(theta) implies).
+/// \param bolt_tool the master tool pose, in a frame common to both (O2) [m]
+/// \param nut_tool the slave tool pose, in the same frame [m]
+/// \param axis_in_tool the screw axis in each tool frame, any finite non-zero length (normalised without overflow)
+/// \return offset and axial_gap [m] and angle [rad], with status ok; non_finite_input (NaN/Inf in a pose);
+///         invalid_input (a rotation not orthonormal, a zero axis, or nut - bolt or a length that overflows; then
+///         fits() is false)
 template <typename Scalar>
 AxisMisalignmentResult<Scalar> axis_misalignment(
     const Pose<Scalar>& bolt_tool, const Pose<Scalar>& nut_tool,
@@ -92,13 +89,11 @@ AxisMisalignmentResult<Scalar> axis_misalignment(
 }
 
 /// Eq 19 as printed: both axes along the reference Y, delta_x = sqrt((x1 - x2)^2 + (z1 - z2)^2) for the two grasp
-/// centres p1 (slave, nut) and p2 (master, bolt).
-/// - Frames: p1, p2 in the reference frame whose Y axis is the bolt axis (the paper's setup).
-/// - Units: m.
-/// - Sizes: 3-vectors.
-/// - Pre: finite inputs (NaN in, NaN out: an evaluation).
-/// - Status: none (an evaluation).
-/// - Eq: 19 as printed.
+/// centres p1 (slave, nut) and p2 (master, bolt). Frames: the reference frame whose Y axis is the bolt axis (the
+/// paper's setup).
+/// \param p1 the slave (nut) grasp centre [m]
+/// \param p2 the master (bolt) grasp centre [m]
+/// \return delta_x [m]; NaN in, NaN out (not checked)
 template <typename Scalar>
 Scalar axis_misalignment_y(const Vector3<Scalar>& p1, const Vector3<Scalar>& p2) noexcept {
   using std::sqrt;

@@ -44,10 +44,11 @@ struct Arm {
   Pose<double> tool{Pose<double>::Identity()};  ///< last joint frame -> tool frame
 };
 
-/// The arm of a chain (any scalar, any size), with its base at `world_T_base`.
-/// - Frames: world_T_base in the recording's world frame (a cell's O2); joints and tool as the chain holds them.
-/// - Status: none (a copy in double; joint names from a run-time-sized chain, else j1, j2, ...).
-/// - Eq: none (the viewer's geometry).
+/// The arm of a chain (any scalar, any size), with its base at `world_T_base`: a copy in double.
+/// \param name the arm's name ("master", "slave", or a robot's name)
+/// \param chain the chain; its joints and tool are copied as it holds them
+/// \param world_T_base the base in the recording's world frame (a cell's O2) [m]
+/// \return the arm, with the joint names of a run-time-sized chain, else j1, j2, ...
 template <typename Scalar, int N>
 Arm arm_of(std::string name, const Chain<Scalar, N>& chain,
            const Pose<double>& world_T_base = Pose<double>::Identity()) {

@@ -30,12 +30,8 @@ struct PowerCubeGeometry {
 /// The PowerCube 6-DOF arm as a Chain<Scalar, 6> (frames above). Limits: position +-266 deg (j1, j2, j4, j6),
 /// +-118 deg (j3, PR070 pitch), +-107 deg (j5, PW070 tilt); speed 2.6 rad/s (j1-j4), 4.1 rad/s (j5), 2 pi rad/s
 /// (j6); acceleration 1.3 rad/s^2 (j1-j4, assumed) and 16.755 rad/s^2 (PW070 wrist, its lower quoted spec); see
-/// docs/powercube.md.
-/// - Frames: as the file comment (base at the shoulder, z up, stretched along +y at q = 0).
-/// - Units: m, rad, rad/s, rad/s^2.
-/// - Sizes: 6 joints.
-/// - Status: none (a model; the chain is valid).
-/// - Eq: none (the paper's Fig. 2 arm, lengths from docs/powercube.md).
+/// docs/powercube.md. The paper's Fig. 2 arm.
+/// \return the valid 6-joint chain [m, rad, rad/s, rad/s^2]: base at the shoulder, z up, stretched along +y at q = 0
 template <typename Scalar>
 Chain<Scalar, 6> powercube6() {
   using G = PowerCubeGeometry<Scalar>;
@@ -72,12 +68,8 @@ Chain<Scalar, 6> powercube6() {
 
 /// The paper's cell: master base = reference frame O2 at the origin; slave base O1 1.000 m along +y, rotated
 /// 180 deg about z, so the arms face each other along y (both stretched at q = 0 would meet tool to tool at
-/// y = 0.828 and 0.172). Both arms are powercube6().
-/// - Frames: O2 = master base = reference frame; O1 = slave base, slave_base() = O2_T_O1.
-/// - Units: m, rad.
-/// - Sizes: two 6-joint chains.
-/// - Status: none (a model; the pair is valid).
-/// - Eq: none (the paper's two-arm cell; base offset assumed, docs/powercube.md).
+/// y = 0.828 and 0.172). Both arms are powercube6(). The base offset is assumed (docs/powercube.md).
+/// \return the valid pair [m, rad]: O2 = master base = reference frame, slave_base() = O2_T_O1
 template <typename Scalar>
 CooperativePair<Scalar, 6, 6> powercube_cell() {
   Pose<Scalar> base = Pose<Scalar>::Identity();
