@@ -102,20 +102,6 @@ bool nearest_equivalent(Scalar a, Scalar ref, Scalar lo, Scalar hi, Scalar& out)
 }
 }  // namespace detail_pc
 
-/// All closed-form solutions for the tool pose `target` (base frame of `arm`). `arm` must be powercube6() (its link
-/// lengths and tool offset are read from it; its limits flag the branches). q_reference picks the 2 pi equivalents of
-/// the roll joints (nearest to it) and the free joints at a singularity; |q_reference(i)| must not exceed
-/// detail_pc::reference_bound() (analytic_singular / (4 epsilon): ~1.1e6 rad in double, ~21 rad in float), beyond which
-/// no 2 pi equivalent near it is exact to the solution's tolerance (invalid_input, count = 0).
-/// - Frames: target = base_T_tool in the arm's base frame.
-/// - Units: m, rad.
-/// - Sizes: up to 8 solutions of 6 joints; q_reference has 6 entries.
-/// - Pre: arm is powercube6() (possibly with other limits); validity, finiteness and an orthonormal rotation are
-///   checked.
-/// - Status: ok; singular (exact solutions at a wrist/shoulder singularity); unreachable (count = 0, solutions[0] the
-///   nearest stretched/folded arm); invalid_input (invalid arm or rotation, |q_reference(i)| above the bound);
-///   non_finite_input.
-/// - Eq: 5-6 solved in closed form for the slave (the paper solves them numerically).
 namespace detail_pc {
 /// What every branch shares: the validated target, the wrist centre and the arm geometry.
 template <typename Scalar>
@@ -274,20 +260,19 @@ bool for_each_branch(const Chain<Scalar, 6>& arm, const Geometry<Scalar>& g, con
 }
 }  // namespace detail_pc
 
-/// All closed-form solutions for the tool pose `target` (base frame of `arm`). `arm` must be powercube6() (its link
-/// lengths and tool offset are read from it; its limits flag the branches). q_reference picks the 2 pi equivalents of
-/// the roll joints (nearest to it) and the free joints at a singularity; |q_reference(i)| must not exceed
-/// detail_pc::reference_bound() (analytic_singular / (4 epsilon): ~1.1e6 rad in double, ~21 rad in float), beyond which
-/// no 2 pi equivalent near it is exact to the solution's tolerance (invalid_input, count = 0).
-/// - Frames: target = base_T_tool in the arm's base frame.
-/// - Units: m, rad.
-/// - Sizes: up to 8 solutions of 6 joints; q_reference has 6 entries.
-/// - Pre: arm is powercube6() (possibly with other limits); validity, finiteness and an orthonormal rotation are
-///   checked.
-/// - Status: ok; singular (exact solutions at a wrist/shoulder singularity); unreachable (count = 0, solutions[0] the
-///   nearest stretched/folded arm); invalid_input (invalid arm or rotation, |q_reference(i)| above the bound);
-///   non_finite_input.
-/// - Eq: 5-6 solved in closed form for the slave (the paper solves them numerically).
+/// All closed-form solutions for the tool pose `target`: eqs 5-6 solved in closed form for the slave (the paper
+/// solves them numerically). `arm` must be powercube6(), possibly with other limits (its link lengths and tool offset
+/// are read from it; its limits flag the branches).
+/// Frames: target = base_T_tool in the arm's base frame.
+/// \param arm the PowerCube chain
+/// \param target base_T_tool wanted [m]
+/// \param q_reference 6 joints [rad]: picks the 2 pi equivalents of the roll joints (nearest to it) and the free
+///        joints at a singularity; |q_reference(i)| at most detail_pc::reference_bound() (analytic_singular /
+///        (4 epsilon): ~1.1e6 rad in double, ~21 rad in float), beyond which no 2 pi equivalent near it is exact to
+///        the solution's tolerance
+/// \return up to 8 solutions of 6 joints [rad], with status ok; singular (exact solutions at a wrist/shoulder
+///         singularity); unreachable (count = 0, solutions[0] the nearest stretched/folded arm); invalid_input
+///         (invalid arm or rotation, |q_reference(i)| above the bound: count = 0); non_finite_input
 template <typename Scalar>
 PowerCubeIkResult<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target,
                                            const Vector6<Scalar>& q_reference = Vector6<Scalar>::Zero()) noexcept {
@@ -313,19 +298,17 @@ PowerCubeIkResult<Scalar> powercube_ik_all(const Chain<Scalar, 6>& arm, const Po
 }
 
 /// The closed-form solution nearest to q_reference (weighted by nothing: plain joint-space distance) among the
-/// branches within limits: what a controller needs for continuity. Returns an IkResult (residual from one FK
-/// evaluation, iterations = 0). The reference's own branch is solved first; the other branches only when it is
-/// outside the limits or another branch could be nearer (a bound on their distance decides). status: ok; singular
-/// (the returned solution is at a wrist, shoulder or elbow singularity, free joint from q_reference: usable with
-/// care, ok() is false); joint_limit (solutions exist, none within limits; q = the
-/// nearest anyway, res.limits flags the joints outside); unreachable (q = nearest stretched/folded configuration,
-/// finite); non_finite_input / invalid_input (q = q_reference if finite, else 0; invalid_input also for a q_reference
-/// beyond the bound of powercube_ik_all). Whenever the status is ok, FK(q) matches the target to rounding.
-/// - Contract: as powercube_ik_all (frames, preconditions).
-/// - Units: m, rad.
-/// - Sizes: 6 joints.
-/// - Status: ok, singular, joint_limit, unreachable, invalid_input, non_finite_input as stated above.
-/// - Eq: 5-6 (slave position for the master's pose, branch continuity for the controller).
+/// branches within limits: what a controller needs for continuity (eqs 5-6: the slave position for the master's
+/// pose). The reference's own branch is solved first; the other branches only when it is outside the limits or
+/// another branch could be nearer (a bound on their distance decides).
+/// \param arm, target, q_reference the arguments of powercube_ik_all (frames, bounds)
+/// \return q (6 joints [rad]) with the residual from one FK evaluation (iterations = 0), and status ok (FK(q) matches
+///         the target to rounding); singular (the returned solution is at a wrist, shoulder or elbow singularity,
+///         free joint from q_reference: usable with care, ok() is false); joint_limit (solutions exist, none within
+///         limits; q = the nearest anyway, res.limits flags the joints outside); unreachable (q = nearest
+///         stretched/folded configuration, finite); non_finite_input / invalid_input (q = q_reference if finite,
+///         else 0; invalid_input also for a q_reference beyond the bound of powercube_ik_all)
+/// \see powercube_ik_all
 template <typename Scalar>
 IkResult<Scalar, 6> powercube_ik_nearest(const Chain<Scalar, 6>& arm, const Pose<Scalar>& target,
                                          const Vector6<Scalar>& q_reference) noexcept {
