@@ -208,6 +208,10 @@ if(COOPKIN_BUILD_EXAMPLES AND COOPKIN_HAVE_URDF)
     add_dependencies(test_bolt_nut bolt_nut)
   endif()
 endif()
+if(COOPKIN_BUILD_EXAMPLES)  # the example's layers, its log and its allocation-free tick
+  coopkin_test(test_bolt_nut_layers test_bolt_nut_layers.cpp LABELS example)
+  target_include_directories(test_bolt_nut_layers PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+endif()
 if(NOT COOPKIN_SANITIZE)  # it interposes malloc/new, as the sanitizers' runtimes do
   add_executable(test_alloc_count test_alloc_count.cpp)
   target_link_libraries(test_alloc_count PRIVATE coopkin::coopkin coopkin_warnings)

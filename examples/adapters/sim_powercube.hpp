@@ -12,7 +12,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <deque>
 #include <string>
 #include <vector>
 
@@ -294,7 +293,9 @@ class SimulatedModule {
 
 /// A bus with simulated modules: send() delivers a frame to every module (as CAN does) and queues their replies;
 /// receive() pops the oldest reply (at once: the timeout is not waited for, a reply that is not queued never comes).
-/// step() advances all modules. Counts frames for bus-load estimates.
+/// step() advances all modules. Counts frames for bus-load estimates. Once its buffers have grown to a control
+/// period's traffic (the first period), sending and receiving allocate nothing: the queue is a vector emptied
+/// whenever it has been read to its end, not a deque that allocates as it moves.
 class SimulatedBus : public CanBus {
  public:
   using CanBus::send;
@@ -309,16 +310,14 @@ class SimulatedBus : public CanBus {
   bool send(const CanFrame& f) override {
     error_.clear();
     ++sent_;
-    std::vector<CanFrame> out;
-    for (auto& m : modules_) m.handle(f, out);
-    for (const auto& r : out) queue_.push_back(r);
+    if (head_ == queue_.size()) queue_.clear(), head_ = 0;  // read to its end: start again at the front
+    for (auto& m : modules_) m.handle(f, queue_);
     return true;
   }
   bool receive(CanFrame& f, int /*timeout_ms*/) override {
     error_.clear();
-    if (queue_.empty()) return false;
-    f = queue_.front();
-    queue_.pop_front();
+    if (head_ == queue_.size()) return false;
+    f = queue_[head_++];
     ++received_;
     return true;
   }
@@ -336,7 +335,8 @@ class SimulatedBus : public CanBus {
 
  private:
   std::vector<SimulatedModule> modules_;
-  std::deque<CanFrame> queue_;
+  std::vector<CanFrame> queue_;  ///< replies; queue_[head_] is the oldest not yet received
+  std::size_t head_{0};
   long sent_{0}, received_{0};
 };
 

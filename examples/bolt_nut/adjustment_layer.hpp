@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
-/// \file adjustment.hpp
-/// The position-and-pose adjustment layer (paper Section 3): the tracker, held through its MarkerSource interface,
-/// registered to the master base; tool poses measured from the marker bodies; the misalignment of eq 19 and the
+/// \file adjustment_layer.hpp
+/// The position-and-pose adjustment layer (paper Section 3): the tracker's frames (read by the runner) registered to
+/// the master base; tool poses measured from the marker bodies; the misalignment of eq 19 and the
 /// error an RMRC step (eqs 14-15) removes; and, beyond the paper, the closed-loop feed: during Stage 4 every new
 /// tracker frame with both tools visible moves the master by a rate-limited fraction of the measured misalignment.
 /// Frames with a tool's markers missing are skipped, never averaged in as NaN.
@@ -19,7 +19,7 @@ namespace bolt_nut {
 namespace ot = coopkin::adapters::optotrak;
 
 /// What one tracker frame (or an average of frames) says about the tools, in the registered base frame.
-struct Measurement {
+struct ToolPoses {
   bool ok = false;                 ///< both tools had 3 or more markers visible
   Pose3 bolt = Pose3::Identity();  ///< master tool
   Pose3 nut = Pose3::Identity();   ///< slave tool
@@ -43,20 +43,19 @@ inline Vec6 misalignment_error(const Pose3& bolt, const Pose3& nut) {
 
 class AdjustmentLayer {
  public:
-  AdjustmentLayer(ot::MarkerSource& tracker, const coopkin::Chain<double, 6>& master, const Scenario& s)
-      : tracker_(tracker), master_(master), s_(s) {}
+  AdjustmentLayer(const coopkin::Chain<double, 6>& master, const Scenario& s) : master_(master), s_(s) {}
 
   // ---- every tick -------------------------------------------------------------------------------------------------
-  /// Read the tracker at host time `now`: the measurement of the newest frame (ok false when a tool is not visible
-  /// or no frame is available), and the frame is added to the running average when one is open.
-  Measurement observe(double now) {
+  /// The tracker's newest frame `f` (`have` false when the tracker had none): the tool poses it shows (ok false when
+  /// a tool is not visible or there is no frame); a frame not seen before is added to the running average when one
+  /// is open.
+  ToolPoses observe(bool have, const ot::MarkerFrame& f) {
     last_new_ = false;
-    ot::MarkerFrame f;
-    if (!tracker_.latest(now, f)) return Measurement{};
+    if (!have) return ToolPoses{};
     last_new_ = !have_frame_ || f.frame_number != last_frame_;
     have_frame_ = true;
     last_frame_ = f.frame_number;
-    const Measurement m = measure(f);
+    const ToolPoses m = measure(f);
     if (averaging_ && last_new_) {
       accumulate(f);
       if (m.ok) {  // the per-frame offset vectors, for the uncertainty of the average
@@ -131,8 +130,8 @@ class AdjustmentLayer {
   }
 
   /// Tool poses from a frame (or an average), in the registered base frame.
-  Measurement measure(const ot::MarkerFrame& f) const {
-    Measurement m;
+  ToolPoses measure(const ot::MarkerFrame& f) const {
+    ToolPoses m;
     if (!registered_) return m;
     Eigen::Matrix<double, 3, 4> mb, ms;
     std::uint32_t vb = 0, vs = 0;
@@ -170,7 +169,7 @@ class AdjustmentLayer {
   /// A new frame with both tools measured: an RMRC step (eqs 14-15) of feed_gain times the measured misalignment
   /// error, its translation bounded by feed_max_step and its rotation by feed_max_step / 0.05 m per frame, at the
   /// master's commanded joints q. Returns false when the step was not usable (the correction is kept).
-  bool correct(const Measurement& m, const Q& q) {
+  bool correct(const ToolPoses& m, const Q& q) {
     if (!m.ok || !last_new_) return true;
     Vec6 e = s_.feed_gain * misalignment_error(m.bolt, m.nut);
     const double np = e.head<3>().norm(), nr = e.tail<3>().norm(), rot_max = s_.feed_max_step / 0.05;
@@ -201,7 +200,6 @@ class AdjustmentLayer {
     }
   }
 
-  ot::MarkerSource& tracker_;
   coopkin::Chain<double, 6> master_;
   const Scenario& s_;
   bool have_frame_ = false, last_new_ = false, averaging_ = false, registered_ = false;

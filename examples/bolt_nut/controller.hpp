@@ -2,192 +2,173 @@
 #pragma once
 
 /// \file controller.hpp
-/// The tri-layered controller and its one tick. Everything the program does with the arms, in every stage, is a
-/// sequence of tick() calls:
+/// The tri-layered controller (paper Section 3) as one real-time call, update(measurement, period) -> command:
 ///
-///     plan sample -> cooperation layer -> servo write -> servo read -> tracker (adjustment layer) -> log
+///     tracker frame -> adjustment layer: tool poses, eq 19's misalignment
+///     plan sample   -> cooperation layer: the slave from the master (slave_rates, eqs 11-13)
+///                   -> command: the plan's master plus the adjustment layer's correction, and the slave, for the
+///                      servo layer to stream
+///     closed-loop feed: the adjustment layer's correction for the next period (an RMRC step, eqs 14-15)
 ///
-/// and then the world runs for one period (the simulated plant advances; on a real bus the tick waits for the
-/// period to end).
+/// The controller holds no hardware, does no I/O and allocates nothing in update(): the runner (runner.hpp) reads
+/// the tracker, calls update, streams the command to the modules, logs and paces. Between segments, not in real
+/// time, the stages plan the next segment with a begin_* call.
 
-#include <chrono>
+#include <cmath>
 #include <string>
-#include <thread>
-#include <vector>
 
-#include "adjustment.hpp"
-#include "cooperation.hpp"
+#include "adjustment_layer.hpp"
+#include "cooperation_layer.hpp"
 #include "master_plan.hpp"
-#include "servo.hpp"
-#include "world.hpp"
 
 namespace bolt_nut {
 
-/// One logged tick.
-struct TickRecord {
-  double t;                          ///< [s] end of the period
-  int stage;                         ///< 0 registration, 1-5 the paper's stages
-  Q qm, qs;                          ///< commanded joints for the end of the period [rad]
-  Q qm_read, qs_read;                ///< joints the modules reported in their acknowledgements [rad]
-  Vec3 master_marker, slave_marker;  ///< marker 0 of each tool, tracker registered into the base frame [m]
-  double misalignment;               ///< measured this tick [m], NaN when a tool was not visible
-  double true_misalignment;          ///< the plant's oracle [m]
-  double residual;    ///< closed-chain residual (controller's model) of the cooperation layer's commands: the
-                      ///< plan's master, before the adjustment layer's correction, and the slave; NaN when
-                      ///< the arms are not cooperating [m or rad]
-  double solve_time;  ///< the cooperation layer's solve [s], NaN when not cooperating
-  bool cooperative;   ///< the cooperation layer solved the slave this tick (grasp is set)
-  Pose3 grasp;        ///< T2_T_T1 the solve held at the end of the period (the viewer's grasp frame)
+/// What stopped a run: the controller (plan, solve, adjustment) or the runner (servo, log).
+enum class Failure { none, plan, solve, servo, adjustment, log };
+
+/// The input of one update: what the runner read from the tracker at the start of the period.
+struct Measurement {
+  bool frame = false;         ///< the tracker had a frame (MarkerSource::latest)
+  ot::MarkerFrame markers{};  ///< its newest frame, tracker coordinates [m]
+};
+
+/// The output of one update: the joint commands for the servo layer, and what the layers saw and did (for the log).
+struct Command {
+  bool ok = false;                   ///< false: nothing may be commanded, Controller::error() says why
+  Q qm = Q::Zero(), qs = Q::Zero();  ///< master and slave joints for the end of the period [rad]
+  ToolPoses tools;                   ///< this period's tracker frame, measured in the master base frame
+  bool new_frame = false;            ///< that frame had not been seen before
+  bool cooperative = false;          ///< the cooperation layer solved the slave this period
+  double residual = std::nan("");    ///< closed-chain residual of the plan's master and the slave [m or rad]
+  double solve_time = std::nan("");  ///< the cooperation layer's solve [s]
+  Pose3 grasp = Pose3::Identity();   ///< T2_T_T1 the solve holds at the end of the period
 };
 
 class Controller {
  public:
-  /// What stopped the controller.
-  enum class Failure { none, plan, solve, servo, adjustment };
-
-  /// The layers over the hardware's interfaces: the CAN bus (the simulated plant's, or SocketCAN) and the tracker;
-  /// `world` is told when a period has passed (and logs the simulation's truth). With `paced` (a real bus) each
-  /// tick lasts one period of wall-clock time; a tick that overruns its period is counted (overruns()).
-  Controller(const Scenario& s, const CooperationLayer::Pair& nominal, pc::CanBus& bus, ot::MarkerSource& tracker,
-             World& world, bool paced)
+  Controller(const Scenario& s, const CooperationLayer::Pair& nominal)
       : s_(s),
-        world_(world),
-        paced_(paced),
-        servo_(bus, s),
         cooperation_(nominal, s.gains),
-        adjustment_(tracker, nominal.master(), s),
+        adjustment_(nominal.master(), s),
         plan_(nominal.master(), nominal.slave(), s),
         qm_(s.home),
         qs_(s.home) {}
 
-  /// Home the modules, wait until they are homed and still, and start from the positions they report.
-  bool start() {
-    if (!servo_.start(paced_, paced_ ? 6000 : 10)) return fail(Failure::servo, servo_.error());
-    qm_ = servo_.master_q();
-    qs_ = servo_.slave_q();
-    next_ = std::chrono::steady_clock::now();
-    return true;
-  }
-
-  /// One control period of `stage`. False (error() says why) when the plan, the slave solve, the CAN bus or a module
-  /// failed; nothing more is commanded then.
-  bool tick(const PlanSample& sample, int stage) {
-    if (!sample.ok()) return fail(Failure::plan, "plan: " + sample.error);
-    // cooperation layer: the slave from the master's state at the start of the period
-    double solve = std::nan("");
-    Q qs = sample.slave_next;
-    if (sample.cooperative) {
-      const SolveReport r = cooperation_.update(sample.master, sample.grasp, s_.dt);
-      solve = cooperation_.solve_time();
-      if (!r.ok()) return fail(Failure::solve, "slave solve " + r.text());
-      qs = cooperation_.slave();
-    }
-    const Q qm = sample.master_next + adjustment_.correction();
-    qm_plan_ = sample.master_next;
-    // servo layer
-    if (!servo_.write(qm, qs) || !servo_.read()) return fail(Failure::servo, servo_.error());
-    // adjustment layer: the tracker's newest frame; during a closed-loop feed it corrects the master
-    const Measurement m = adjustment_.observe(t_);
-    if (closed_loop_ && !adjustment_.correct(m, sample.master_next))
-      return fail(Failure::adjustment, "the closed-loop feed correction's RMRC step was not usable");
+  /// Where the modules reported they are before the first move: the first segment starts there [rad].
+  void start(const Q& qm, const Q& qs) {
     qm_ = qm;
     qs_ = qs;
-    // log
-    log_.push_back({t_ + s_.dt, stage, qm, qs, servo_.master_q(), servo_.slave_q(), m.master_marker, m.slave_marker,
-                    m.misalignment, world_.true_misalignment(),
-                    sample.cooperative
-                        ? coopkin::constraint_residual(cooperation_.pair(), coopkin::ArmState(sample.master_next),
-                                                       coopkin::ArmState(qs), sample.grasp_next)
-                              .norm()
-                        : std::nan(""),
-                    solve, sample.cooperative, sample.grasp_next.pose()});
-    // the world runs for one period
-    world_.period_elapsed(s_.dt, servo_.master_q(), servo_.slave_q());
-    if (paced_) {
-      next_ += std::chrono::microseconds(static_cast<long>(s_.dt * 1e6));
-      if (std::chrono::steady_clock::now() > next_) ++overruns_;
-      std::this_thread::sleep_until(next_);
-    }
-    t_ += s_.dt;
-    return true;
   }
 
-  /// Run the plan's current segment to its end, tick by tick.
-  bool run_segment(int stage) {
-    const int n = plan_.ticks();
-    if (n < 0) return fail(Failure::plan, plan_.error());
-    for (int k = 0; k < n; ++k)
-      if (!tick(plan_.sample(k), stage)) return false;
-    return true;
-  }
-  /// Both arms to (qm, qs) in joint space (at least T seconds, stretched to the limits).
-  bool move(const Q& qm, const Q& qs, double T, int stage) {
+  // ---- segments: planned between ticks --------------------------------------------------------------------------
+  /// Both arms from their last commands to (qm, qs) in joint space, at least T s (stretched to the limits).
+  /// Each begin_* returns the segment's ticks, or -1 when it cannot be run (error() says why).
+  int begin_move(const Q& qm, const Q& qs, double T) {
     plan_.joint_move(qm_, qs_, qm, qs, T);
-    return run_segment(stage);
+    return begin_segment();
   }
-  /// Both arms hold for T seconds.
-  bool hold(double T, int stage) {
+  /// Both arms hold their last commands for T s.
+  int begin_hold(double T) {
     plan_.hold(qm_, qs_, T);
-    return run_segment(stage);
+    return begin_segment();
   }
-  /// Hold until `frames` new tracker frames were averaged (at most 4 x the time they need plus one second): their
-  /// average (AdjustmentLayer::end_average).
-  ot::MarkerFrame average_frames(int frames, int stage) {
-    adjustment_.begin_average();
-    plan_.hold(qm_, qs_, 0.0);
-    const int max_ticks = checked_ticks(4.0 * frames / s_.tracker_rate + 1.0, s_.dt);
-    for (int k = 0; k < max_ticks && adjustment_.averaged_frames() < frames; ++k)
-      if (!tick(plan_.sample(0), stage)) break;
-    return adjustment_.end_average();
+  /// Stage 2: the master approaches, the slave is solved from it (starting at rest at its last command).
+  int begin_approach() {
+    cooperation_.start(qs_);
+    plan_.approach(qm_);
+    return begin_segment();
   }
-  /// The tool poses measured from the average of `frames` new tracker frames while the arms hold.
-  Measurement measure_averaged(int frames, int stage) { return adjustment_.measure(average_frames(frames, stage)); }
-
-  MasterPlan& plan() { return plan_; }
-  CooperationLayer& cooperation() { return cooperation_; }
-  AdjustmentLayer& adjustment() { return adjustment_; }
-  const ServoLayer& servo() const { return servo_; }
-  /// The closed-loop feed: the adjustment layer corrects the master on every new tracker frame.
-  void set_closed_loop(bool on) { closed_loop_ = on; }
-  /// End a closed-loop feed: the master's last command (which includes the correction) is where the next segment
-  /// starts, and the correction is cleared.
+  /// Stage 4: the master feeds along `profile` from its last command, the slave turns the nut (eq 18); with
+  /// `closed_loop` the adjustment layer corrects the master on every new tracker frame.
+  int begin_feed(const coopkin::ScrewFeedProfile<double>& profile, bool closed_loop) {
+    cooperation_.start(qs_);
+    closed_loop_ = closed_loop;
+    if (!plan_.feed(qm_, profile)) {
+      fail(Failure::plan, plan_.error());
+      return -1;
+    }
+    return begin_segment();
+  }
+  /// End a closed-loop feed: the master's last command (correction included) is where the next segment starts,
+  /// and the correction is cleared.
   void keep_correction() {
     closed_loop_ = false;
     adjustment_.reset_correction();
   }
 
+  // ---- the real-time call -------------------------------------------------------------------------------------------
+  /// One control period of the current segment, from the tracker's frame at its start. `period` [s] must be the
+  /// scenario's: the plan is sampled on its grid k * dt. No heap, no I/O; bounded work (one IK and one slave solve).
+  Command update(const Measurement& in, double period) {
+    Command c;
+    if (!(period == s_.dt)) return refuse(Failure::plan, "update: the period is not the plan's");
+    // adjustment layer: the frame's tool poses (and the running average when one is open)
+    c.tools = adjustment_.observe(in.frame, in.markers);
+    c.new_frame = adjustment_.new_frame();
+    // the plan at the start of the period
+    const PlanSample sample = plan_.sample(k_++);
+    if (!sample.ok()) return refuse(Failure::plan, "plan: " + sample.error);
+    // cooperation layer: the slave from the master's state at the start of the period
+    c.qs = sample.slave_next;
+    c.cooperative = sample.cooperative;
+    c.grasp = sample.grasp_next.pose();
+    if (sample.cooperative) {
+      const SolveReport r = cooperation_.update(sample.master, sample.grasp, period);
+      c.solve_time = cooperation_.solve_time();
+      if (!r.ok()) return refuse(Failure::solve, "slave solve " + r.text());
+      c.qs = cooperation_.slave();
+      c.residual = coopkin::constraint_residual(cooperation_.pair(), coopkin::ArmState(sample.master_next),
+                                                coopkin::ArmState(c.qs), sample.grasp_next)
+                       .norm();
+    }
+    c.qm = sample.master_next + adjustment_.correction();
+    // adjustment layer: during a closed-loop feed, the correction for the next period
+    if (closed_loop_ && !adjustment_.correct(c.tools, sample.master_next))
+      return refuse(Failure::adjustment, "the closed-loop feed correction's RMRC step was not usable");
+    qm_plan_ = sample.master_next;
+    qm_ = c.qm;
+    qs_ = c.qs;
+    c.ok = true;
+    return c;
+  }
+
+  MasterPlan& plan() { return plan_; }
+  CooperationLayer& cooperation() { return cooperation_; }
+  AdjustmentLayer& adjustment() { return adjustment_; }
+  /// The last master command [rad] (with the adjustment layer's correction).
   const Q& master_command() const { return qm_; }
-  /// The plan's master command of the last tick (without the adjustment layer's correction).
+  /// The plan's master command of the last update (without the correction) [rad].
   const Q& plan_master_command() const { return qm_plan_; }
+  /// The last slave command [rad].
   const Q& slave_command() const { return qs_; }
-  double time() const { return t_; }
-  const std::vector<TickRecord>& log() const { return log_; }
   const std::string& error() const { return error_; }
   Failure failure() const { return failure_; }
-  /// Paced ticks that ended after their period had already passed.
-  long overruns() const { return overruns_; }
 
  private:
-  bool fail(Failure f, const std::string& e) {
+  int begin_segment() {
+    k_ = 0;
+    const int n = plan_.ticks();
+    if (n < 0) fail(Failure::plan, plan_.error());
+    return n;
+  }
+  void fail(Failure f, const std::string& e) {
     if (error_.empty()) error_ = e, failure_ = f;
-    return false;
+  }
+  /// A failed update (the message is built only then): no command.
+  Command refuse(Failure f, const std::string& e) {
+    fail(f, e);
+    return Command{};
   }
 
   const Scenario& s_;
-  World& world_;
-  bool paced_;
-  ServoLayer servo_;
   CooperationLayer cooperation_;
   AdjustmentLayer adjustment_;
   MasterPlan plan_;
   Q qm_, qs_, qm_plan_ = Q::Zero();
-  double t_ = 0;
+  int k_ = 0;  ///< the next tick of the current segment
   bool closed_loop_ = false;
-  std::chrono::steady_clock::time_point next_;
-  std::vector<TickRecord> log_;
   std::string error_;
   Failure failure_ = Failure::none;
-  long overruns_ = 0;
 };
 
 }  // namespace bolt_nut

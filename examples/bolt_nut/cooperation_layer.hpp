@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
-/// \file cooperation.hpp
+/// \file cooperation_layer.hpp
 /// The cooperation layer (paper Section 3): it owns the controller's model of the cell (the nominal pair, with the
 /// slave base as calibrated by the adjustment layer) and its gains, and solves the slave from the master every tick.
 /// update(master sample, grasp, dt) is one call of slave_rates (eq 11 velocity and eqs 12-13 acceleration from one

@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // bolt_nut: the paper's five-stage bolt-and-nut assembly (Section 4), end to end, through the tri-layered controller
 // of Section 3, on a simulated plant (or on real PowerCube modules with --can). Where things are:
-//   scenario.hpp     every constant, gain and tolerance      options.hpp    the flags and their ranges
-//   plant.hpp        the simulated truth (arms, bus, tracker) controller.hpp the layers and the one tick()
-//   master_plan.hpp  the master's plan, IK and rates          cooperation.hpp the slave solve (eqs 11-13)
-//   servo.hpp        12 PowerCube modules over CanBus         adjustment.hpp tracker, RMRC (eqs 14-15, 19)
-//   stages.hpp       the five stages                          report.hpp     summary, CSV, plots, trials
+//   scenario.hpp     every constant, gain and tolerance       options.hpp           the flags and their ranges
+//   plant.hpp        the simulated truth (arms, bus, tracker)  controller.hpp        update(measurement) -> command
+//   runner.hpp       the loop: read, update, write, log, wait  tick_log.hpp          the preallocated log
+//   master_plan.hpp  the master's plan, IK and rates           cooperation_layer.hpp the slave solve (eqs 11-13)
+//   servo_layer.hpp  12 PowerCube modules over CanBus          adjustment_layer.hpp  tracker, RMRC (eqs 14-15, 19)
+//   stages.hpp       the five stages                           report.hpp            summary, CSV, plots, trials
 // Run with --help for the flags. Exit status 0 only when the assembly completes within the clearance.
 #include <cerrno>
 #include <cstdio>

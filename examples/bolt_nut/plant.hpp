@@ -12,10 +12,11 @@
 /// what the servo layer does then.
 
 #include <array>
-#include <deque>
+#include <cmath>
 #include <memory>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "../adapters/sim_optotrak.hpp"
 #include "../adapters/sim_powercube.hpp"
@@ -104,6 +105,8 @@ class SimulatedPlant : public World {
             pc::SimulatedModule(1 + 6 * arm + i, lo, hi, float(l.velocity), float(l.acceleration), float(s.home(i))));
       }
     qm_ = qs_ = s.home;
+    // Two seconds of history at most (pruned to the last second when it reaches two): allocated once, here.
+    history_.reserve(static_cast<std::size_t>(std::ceil(2.0 / s.dt)) + 8);
     history_.push_back({0.0, qm_, qs_});
     if (s.fail_module > 0) fault_bus_.fail_module(s.fail_module, s.fail_at);
     ot::SimulatorOptions so;
@@ -149,8 +152,12 @@ class SimulatedPlant : public World {
     }
     t_ += dt;
     fault_bus_.set_time(t_);
+    if (history_.front().t <= t_ - 2.0) {  // one second is plenty: drop what is older, keep the sample at its start
+      std::size_t keep = 0;
+      while (keep + 2 < history_.size() && history_[keep + 1].t <= t_ - 1.0) ++keep;
+      history_.erase(history_.begin(), history_.begin() + static_cast<std::ptrdiff_t>(keep));
+    }
     history_.push_back({t_, qm_, qs_});
-    while (history_.size() > 2 && history_[1].t <= t_ - 1.0) history_.pop_front();  // one second is plenty
   }
 
   /// The oracle: the true bolt/nut axis misalignment (eq 19) of the real arms now [m].
@@ -177,7 +184,7 @@ class SimulatedPlant : public World {
   pc::SimulatedBus bus_;
   FaultInjectingBus fault_bus_;
   std::unique_ptr<ot::SimulatedOptotrak> tracker_;
-  std::deque<Joints> history_;
+  std::vector<Joints> history_;
   double t_ = 0;
   bool follow_ = false;
 };

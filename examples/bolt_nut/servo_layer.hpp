@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #pragma once
 
-/// \file servo.hpp
+/// \file servo_layer.hpp
 /// The servo layer (paper Section 3): both arms' twelve PowerCube modules on one CAN bus, streamed with one FSTEP_ACK
 /// per module per control period. It knows the bus only through the CanBus interface, so the same code runs on the
 /// simulated bus and on SocketCAN (--can). Joint positions come from the decoded acknowledgements; a module that does

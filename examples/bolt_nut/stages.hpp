@@ -13,13 +13,15 @@
 ///   5 release    - the slave retreats, the master puts the assembly down, both arms go home
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "arm_distance.hpp"
-#include "controller.hpp"
 #include "plant.hpp"
+#include "runner.hpp"
 
 namespace bolt_nut {
 
@@ -52,6 +54,40 @@ struct RunResult {
   bool assembled() const { return exit_code == 0; }
 };
 
+/// An upper bound on the ticks of a whole run (the log's capacity): every segment the stages plan, at its longest.
+/// A joint move is bounded by the stretch of MasterPlan::joint_move over each joint's range, or for the continuous
+/// nut wrist over the distance it can have to go (a turn to reach the IK's angle; after the feed, its turns too);
+/// an RMRC step's move by its joint step; an average by its tick limit; and every segment by one tick of rounding.
+inline std::size_t run_tick_bound(const Scenario& s, const CooperationLayer::Pair& cell) {
+  const double turn = 2 * kPi, inf = std::numeric_limits<double>::infinity();
+  // MasterPlan::joint_move's T for moves of at most dm (master) and ds (slave) per joint with a finite range, and
+  // dc for a continuous joint
+  const auto stretch = [&](double T, double dm, double ds, double dc) {
+    for (int arm = 0; arm < 2; ++arm)
+      for (int i = 0; i < 6; ++i) {
+        const auto& l = (arm == 0 ? cell.master() : cell.slave()).joint(i).limits();
+        const double range = l.upper - l.lower;
+        const double d = std::isfinite(range) ? std::min(range, arm == 0 ? dm : ds) : dc;
+        T = std::max(T, 1.875 * d / (s.speed_margin * l.velocity));
+        T = std::max(T, std::sqrt(5.774 * d / (s.speed_margin * l.acceleration)));
+      }
+    return T;
+  };
+  const double average = 4.0 * std::max(s.registration_frames, s.measure_frames) / s.tracker_rate + 1.0;
+  const double registration =  // the master moves, the slave holds
+      Scenario::kRegistrationPoses * (stretch(1.0, inf, 0.0, 0.0) + 0.3 + average) + stretch(1.0, inf, 0.0, 0.0);
+  const double start = stretch(s.start_time, inf, inf, turn);
+  const double adjustment = (s.max_rmrc + 1) * (stretch(0.0, s.rmrc_max_joint_step, 0.0, 0.0) +
+                                                std::max(s.settle_time, s.rmrc_hold_time) + average);
+  const double feed = (s.feed / s.feed_speed + 2 * s.ramp) * 1.01;
+  const double turns = turn * (s.feed / s.pitch + 1.0);
+  const double release = stretch(s.retreat_time, 0.0, inf, turn) + stretch(s.put_down_time, inf, 0.0, 0.0) +
+                         s.release_time + stretch(s.home_time, inf, inf, turns + turn);
+  const double T = registration + start + s.approach_time + adjustment + feed + release;
+  const int segments = 3 * Scenario::kRegistrationPoses + 1 + 2 + 3 * (s.max_rmrc + 1) + 1 + 4;
+  return static_cast<std::size_t>(std::ceil(T / s.dt)) + std::size_t(segments);
+}
+
 class BoltNutRun {
  public:
   /// The run on the simulated plant, or with `bus` (SocketCAN) on real modules: then the plant's tracker follows the
@@ -60,13 +96,14 @@ class BoltNutRun {
       : o_(o),
         s_(s),
         nominal_(cell_with_continuous_nut_wrist()),
-        ctl_(s, nominal_, bus ? *bus : plant.bus(), plant.tracker(), plant, bus != nullptr),
+        ctl_(s, nominal_),
+        run_(s, ctl_, bus ? *bus : plant.bus(), plant.tracker(), plant, bus != nullptr, run_tick_bound(s, nominal_)),
         verbose_(verbose) {
     plant.follow_reported_joints(bus != nullptr);
   }
 
   RunResult run() {
-    if (!ctl_.start()) return finish(1, "servo layer: " + ctl_.error());
+    if (!run_.start()) return finish(1, "servo layer: " + run_.error());
     if (!registration()) return finish(1, r_.failure);
     if (!stage1()) return finish(1, r_.failure);
     if (!stage2()) return finish(1, r_.failure);
@@ -85,12 +122,12 @@ class BoltNutRun {
         const auto& l = nominal_.master().joint(i).limits();
         q(i) = std::clamp(q(i), l.lower + 0.1, l.upper - 0.1);  // poses inside the limits by 0.1 rad
       }
-      if (!ctl_.move(q, ctl_.slave_command(), 1.0, 0) || !ctl_.hold(0.3, 0))
-        return fail("registration: " + ctl_.error());
-      ctl_.adjustment().add_registration_pose(ctl_.average_frames(s_.registration_frames, 0), q);
-      if (!ctl_.error().empty()) return fail("registration: " + ctl_.error());
+      if (!run_.move(q, ctl_.slave_command(), 1.0, 0) || !run_.hold(0.3, 0))
+        return fail("registration: " + run_.error());
+      ctl_.adjustment().add_registration_pose(run_.average_frames(s_.registration_frames, 0), q);
+      if (!run_.error().empty()) return fail("registration: " + run_.error());
     }
-    if (!ctl_.move(s_.home, ctl_.slave_command(), 1.0, 0)) return fail("registration: " + ctl_.error());
+    if (!run_.move(s_.home, ctl_.slave_command(), 1.0, 0)) return fail("registration: " + run_.error());
     r_.registration_rms = ctl_.adjustment().register_tracker();
     if (r_.registration_rms < 0)
       return fail(
@@ -104,7 +141,7 @@ class BoltNutRun {
   // ---- stage 1
   // -------------------------------------------------------------------------------------------------------
   bool stage1() {
-    const double t0 = ctl_.time();
+    const double t0 = run_.time();
     const auto ikm = coopkin::models::powercube_ik_nearest(nominal_.master(), facing(s_.bolt_start, 1.0), s_.home);
     coopkin::Grasp<double> g;
     g.r = Vec3(0, 0, s_.start_gap);
@@ -113,36 +150,34 @@ class BoltNutRun {
     if (!ikm.ok() || !iks.ok())
       return fail(std::string("stage 1: no in-limit IK solution (master ") + to_string(ikm.status) + ", slave " +
                   to_string(iks.status) + ")");
-    const std::size_t first = ctl_.log().size();
-    if (!ctl_.move(ikm.q, iks.q, s_.start_time, 1)) return fail("stage 1: " + ctl_.error());
+    const std::size_t first = run_.log().size();
+    if (!run_.move(ikm.q, iks.q, s_.start_time, 1)) return fail("stage 1: " + run_.error());
     r_.min_distance1 = min_distance(first);
     end_stage("1 start positions", t0, 0);
     progress(1, "approach start", t0,
              fmt("min distance between the arms %.1f mm", 1e3 * r_.min_distance1) +
-                 misalignment_text(ctl_.log().back().misalignment));
+                 misalignment_text(run_.log().back().misalignment));
     return true;
   }
 
   // ---- stage 2
   // -------------------------------------------------------------------------------------------------------
   bool stage2() {
-    const double t0 = ctl_.time();
-    const std::size_t first = ctl_.log().size();
-    ctl_.cooperation().start(ctl_.slave_command());
-    ctl_.plan().approach(ctl_.master_command());
-    const bool ok = ctl_.run_segment(2);
+    const double t0 = run_.time();
+    const std::size_t first = run_.log().size();
+    const bool ok = run_.run_segment(ctl_.begin_approach(), 2);
     end_stage("2 cooperative approach", t0, max_residual(first));
-    if (!ok) return fail("stage 2: " + ctl_.error());
+    if (!ok) return fail("stage 2: " + run_.error());
     progress(2, "cooperative approach", t0,
              fmt("max closed-chain residual %.2e", r_.stages.back().max_residual) +
-                 misalignment_text(ctl_.log().back().misalignment));
+                 misalignment_text(run_.log().back().misalignment));
     return true;
   }
 
   // ---- stage 3
   // -------------------------------------------------------------------------------------------------------
   bool stage3() {
-    const double t0 = ctl_.time();
+    const double t0 = run_.time();
     coopkin::Grasp<double> gap;
     gap.r = Vec3(0, 0, s_.engage_gap);
     const Q qs = ctl_.slave_command();
@@ -151,15 +186,15 @@ class BoltNutRun {
     const double k = s_.closed_loop_feed ? s_.target_confidence : 0.0;
     // One measurement per RMRC iteration: command q (the slave holds), let the servo settle, average the frames.
     auto measure = [&](const Q& q) -> Vec6 {
-      if (!ctl_.move(q, qs, 0.0, 3) || !ctl_.hold(first ? s_.settle_time : s_.rmrc_hold_time, 3)) return nan6();
-      const Measurement m = ctl_.measure_averaged(s_.measure_frames, 3);
-      if (!ctl_.error().empty()) return nan6();
+      if (!run_.move(q, qs, 0.0, 3) || !run_.hold(first ? s_.settle_time : s_.rmrc_hold_time, 3)) return nan6();
+      const ToolPoses m = run_.measure_averaged(s_.measure_frames, 3);
+      if (!run_.error().empty()) return nan6();
       if (!m.ok) {
         lost = true;
         return nan6();
       }
       r_.rmrc_history.push_back(m.misalignment);
-      r_.rmrc_true_history.push_back(ctl_.log().back().true_misalignment);
+      r_.rmrc_true_history.push_back(run_.log().back().true_misalignment);
       if (first) {
         r_.open_loop = m.misalignment;
         r_.open_loop_true = r_.rmrc_true_history.back();
@@ -187,13 +222,13 @@ class BoltNutRun {
     lo.max_iterations = o_.adjust ? s_.max_rmrc : 0;
     const auto loop = coopkin::rmrc_loop_until(nominal_.master(), ctl_.master_command(), measure, within_target, lo);
     r_.rmrc_iterations = loop.diagnostics.iterations;
-    if (lost || !ctl_.error().empty()) {
+    if (lost || !run_.error().empty()) {
       end_stage("3 RMRC adjustment", t0, 0);
       return fail(lost ? fmt("stage 3: too few valid marker frames after %.0f RMRC iterations: a tool has fewer "
                              "than 3 markers visible in half of the frames",
                              double(loop.diagnostics.iterations)) +
                              fmt(" (--dropout %.2f)", s_.dropout)
-                       : "stage 3: " + ctl_.error());
+                       : "stage 3: " + run_.error());
     }
     if (o_.adjust && !loop.ok()) {  // the adjustment did not reach its target: no feed
       end_stage("3 RMRC adjustment", t0, 0);
@@ -220,7 +255,7 @@ class BoltNutRun {
   // ---- stage 4
   // -------------------------------------------------------------------------------------------------------
   bool stage4() {
-    const double t0 = ctl_.time();
+    const double t0 = run_.time();
     coopkin::Grasp<double> gap;
     gap.r = Vec3(0, 0, s_.engage_gap);
     const coopkin::ScrewCoupling<double> screw(s_.pitch);
@@ -229,38 +264,37 @@ class BoltNutRun {
     const Pose3 bolt0 = coopkin::forward_kinematics(nominal_.master(), qm0);
     r_.feed_time = feed.duration();
     r_.spin_rate = screw.spin_rate(s_.feed_speed);
-    const std::size_t first = ctl_.log().size();
+    const std::size_t first = run_.log().size();
     std::string failure;
-    ctl_.cooperation().start(ctl_.slave_command());
-    ctl_.set_closed_loop(s_.closed_loop_feed);
     const long corrections0 = ctl_.adjustment().corrections();
     bool aborted = false;  // the feed stopped for another reason than its end or a jam
-    if (!ctl_.plan().feed(qm0, feed)) failure = "stage 4: " + ctl_.plan().error();
-    const int n = failure.empty() ? ctl_.plan().ticks() : 0;
-    if (n < 0) failure = "stage 4: " + ctl_.plan().error();
+    const int planned = ctl_.begin_feed(feed, s_.closed_loop_feed);
+    if (planned < 0) failure = "stage 4: " + ctl_.error();
+    const int n = std::max(planned, 0);
     // The jam check averages the last jam_window *measured* tracker frames (a frame counts once however many ticks
     // read it; frames with a tool's markers missing are skipped, never averaged in: one NaN would make the average
     // NaN, and "NaN > clearance" is false, a jam nobody sees). It judges only a full window. The clearance cannot
     // be checked blind: no measured frame for jam_blind_time fails the stage.
-    std::vector<double> recent;
-    double last_measured = ctl_.time();
+    std::vector<double> recent;  // the window, allocated before the first tick
+    recent.reserve(std::size_t(s_.jam_window) + 1);
+    double last_measured = run_.time();
     for (int k = 0; k < n && failure.empty(); ++k) {
-      if (!ctl_.tick(ctl_.plan().sample(k), 4)) {
-        failure = "stage 4: " + ctl_.error();
+      if (!run_.tick(4)) {
+        failure = "stage 4: " + run_.error();
         aborted = true;
         break;
       }
-      const TickRecord& tk = ctl_.log().back();
+      const TickRecord& tk = run_.log().back();
       r_.max_feed_true = std::max(r_.max_feed_true, tk.true_misalignment);
       if (std::isfinite(tk.misalignment)) last_measured = tk.t;
       if (tk.t - last_measured > s_.jam_blind_time) {
-        failure = fmt("stage 4: too few valid marker frames at t = %.2f s: ", ctl_.time()) +
+        failure = fmt("stage 4: too few valid marker frames at t = %.2f s: ", run_.time()) +
                   fmt("no tracker frame had both tools measured for %.2f s", tk.t - last_measured) +
                   fmt(" (at most %.2f s); the clearance cannot be checked", s_.jam_blind_time);
         aborted = true;
         break;
       }
-      if (!ctl_.adjustment().new_frame() || !std::isfinite(tk.misalignment)) continue;
+      if (!run_.new_frame() || !std::isfinite(tk.misalignment)) continue;
       recent.push_back(tk.misalignment);
       if (recent.size() > std::size_t(s_.jam_window)) recent.erase(recent.begin());
       if (recent.size() < std::size_t(s_.jam_window)) continue;
@@ -269,7 +303,7 @@ class BoltNutRun {
       const double avg = sum / double(recent.size());
       r_.max_feed = std::max(r_.max_feed, avg);
       if (avg > s_.clearance)
-        failure = fmt("stage 4: JAM at t = %.2f s: ", ctl_.time()) +
+        failure = fmt("stage 4: JAM at t = %.2f s: ", run_.time()) +
                   fmt("misalignment %.3f mm exceeds the clearance", 1e3 * avg) + fmt(" of %.2f mm", o_.clearance_mm);
     }
     ctl_.keep_correction();
@@ -287,7 +321,7 @@ class BoltNutRun {
           fmt("stage 4: the feed moved the bolt %.3f mm", 1e3 * r_.moved) + fmt(" of the %.3f mm asked", o_.feed_mm);
     const bool done = failure.empty();
     // The turns the nut made: from the grasp of the last tick run.
-    const double t_last = double(ctl_.log().size() - first) * s_.dt;
+    const double t_last = double(run_.log().size() - first) * s_.dt;
     r_.turns = std::fabs(feed.grasp(std::min(t_last, feed.duration())).theta - gap.theta) / (2 * kPi);
     end_stage("4 screw-in", t0, max_residual(first));
     progress(4, "screw-in", t0,
@@ -306,8 +340,8 @@ class BoltNutRun {
   // ---- stage 5
   // -------------------------------------------------------------------------------------------------------
   bool stage5() {
-    const double t0 = ctl_.time();
-    const std::size_t first = ctl_.log().size();
+    const double t0 = run_.time();
+    const std::size_t first = run_.log().size();
     // The slave opens and retreats along its own tool axis.
     const Pose3 nut_now = coopkin::forward_kinematics(nominal_.slave(), ctl_.slave_command());
     Pose3 retreat = nut_now;
@@ -323,12 +357,12 @@ class BoltNutRun {
     if (!qr.ok() || !qd.ok())
       return fail(std::string("stage 5: no in-limit IK solution (retreat ") + to_string(qr.status) + ", put-down " +
                   to_string(qd.status) + ")");
-    const bool ok = ctl_.move(ctl_.master_command(), qr.q, s_.retreat_time, 5) &&
-                    ctl_.move(qd.q, qr.q, s_.put_down_time, 5) && ctl_.hold(s_.release_time, 5) &&
-                    ctl_.move(s_.home, s_.home, s_.home_time, 5);
+    const bool ok = run_.move(ctl_.master_command(), qr.q, s_.retreat_time, 5) &&
+                    run_.move(qd.q, qr.q, s_.put_down_time, 5) && run_.hold(s_.release_time, 5) &&
+                    run_.move(s_.home, s_.home, s_.home_time, 5);
     r_.min_distance5 = min_distance(first);
     end_stage("5 release and home", t0, 0);
-    if (!ok) return fail("stage 5: " + ctl_.error());
+    if (!ok) return fail("stage 5: " + run_.error());
     progress(5, "release and home", t0,
              std::string("retreat IK ") + to_string(qr.status) + ", put-down IK " + to_string(qd.status) +
                  fmt(", min distance between the arms %.1f mm", 1e3 * r_.min_distance5));
@@ -340,25 +374,25 @@ class BoltNutRun {
   static Vec6 nan6() { return Vec6::Constant(std::nan("")); }
   double min_distance(std::size_t first) const {
     double d = 1e9;
-    for (std::size_t i = first; i < ctl_.log().size(); ++i)
-      d = std::min(d, arm_distance(nominal_, ctl_.log()[i].qm, ctl_.log()[i].qs));
+    for (std::size_t i = first; i < run_.log().size(); ++i)
+      d = std::min(d, arm_distance(nominal_, run_.log()[i].qm, run_.log()[i].qs));
     return d;
   }
   double max_residual(std::size_t first) const {
     double m = 0;
-    for (std::size_t i = first; i < ctl_.log().size(); ++i)
-      if (std::isfinite(ctl_.log()[i].residual)) m = std::max(m, ctl_.log()[i].residual);
+    for (std::size_t i = first; i < run_.log().size(); ++i)
+      if (std::isfinite(run_.log()[i].residual)) m = std::max(m, run_.log()[i].residual);
     return m;
   }
   void end_stage(const char* name, double t0, double residual) {
-    r_.stages.push_back({name, t0, ctl_.time(), residual});
+    r_.stages.push_back({name, t0, run_.time(), residual});
   }
   static std::string misalignment_text(double m) {
     return std::isfinite(m) ? fmt(", misalignment %.2f mm", 1e3 * m) : ", misalignment not measured (markers missing)";
   }
   void progress(int stage, const char* name, double t0, const std::string& extra) {
     char b[96];
-    std::snprintf(b, sizeof b, "stage %d  %-22s t = %6.2f .. %6.2f s  ", stage, name, t0, ctl_.time());
+    std::snprintf(b, sizeof b, "stage %d  %-22s t = %6.2f .. %6.2f s  ", stage, name, t0, run_.time());
     say(b + extra + "\n");
   }
   void say(const std::string& text) {
@@ -373,14 +407,14 @@ class BoltNutRun {
   }
   RunResult finish(int code, const std::string& failure) {
     // The CAN bus or a module failing is not the process failing: exit 1 in any stage.
-    if (code != 0 && ctl_.failure() == Controller::Failure::servo) code = 1;
+    if (code != 0 && run_.failure() == Failure::servo) code = 1;
     r_.exit_code = code;
     if (r_.failure.empty()) r_.failure = failure;
     if (code == 0) r_.failure.clear();
-    r_.log = ctl_.log();
-    r_.can_frames = ctl_.servo().frames();
-    r_.overruns = ctl_.overruns();
-    r_.time = ctl_.time();
+    r_.log = run_.log().records();
+    r_.can_frames = run_.servo().frames();
+    r_.overruns = run_.overruns();
+    r_.time = run_.time();
     return r_;
   }
 
@@ -388,6 +422,7 @@ class BoltNutRun {
   const Scenario& s_;
   CooperationLayer::Pair nominal_;
   Controller ctl_;
+  Runner run_;
   bool verbose_;
   RunResult r_;
 };
