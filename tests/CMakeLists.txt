@@ -54,7 +54,6 @@ endfunction()
 coopkin_test(test_kinematics test_kinematics.cpp)
 coopkin_test(test_cooperation test_cooperation.cpp)
 coopkin_test(test_ik test_ik.cpp)
-coopkin_test(test_rates test_rates.cpp)
 coopkin_test(test_time_scaling test_time_scaling.cpp)
 coopkin_test(test_redundancy test_redundancy.cpp)
 coopkin_test(test_saturation test_saturation.cpp)
@@ -62,9 +61,6 @@ coopkin_test(test_dual_task test_dual_task.cpp)
 coopkin_test(test_closure test_closure.cpp)
 coopkin_test(test_solvers test_solvers.cpp)
 coopkin_test(test_replay test_replay.cpp)
-# GCC 12 at -O3 reports a false -Wmaybe-uninitialized on PowerCubeIkResult's branch table when test_rates inlines
-# powercube_ik_all into a loop (header-only builds): every element is value-initialised, then written per branch.
-target_compile_options(test_rates PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 # Eigen's allocation guard (EIGEN_RUNTIME_NO_MALLOC) compiled into every solve of this binary: it builds its own
 # instances and is the suite's largest file (322 CPU s of gcc, 200 s of clang with ASan). The unsanitized builds run
 # it; under ASan it would check the same allocations again, and the memory of the paths it runs is checked there by
@@ -107,6 +103,10 @@ if(NOT COOPKIN_SANITIZE)  # compile-time properties: the unsanitized builds chec
   endif()
 endif()
 coopkin_test(test_powercube test_powercube.cpp)
+# GCC 12 at -O3 reports a false -Wmaybe-uninitialized on PowerCubeIkResult's branch table when test_powercube
+# inlines powercube_ik_all into a loop (header-only builds): every element is value-initialised, then written per
+# branch.
+target_compile_options(test_powercube PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 if(COOPKIN_HAVE_URDF)
   coopkin_test(test_urdf test_urdf.cpp)
   target_link_libraries(test_urdf PRIVATE coopkin::urdf)

@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Forward kinematics, Jacobian, Jdot*qdot and tool acceleration against an independent FK product and against
 // central finite differences, for several chains, in float and double.
+#include <cmath>
+#include <limits>
+#include <random>
+
 #include "support.hpp"
 
 #include "naive_fk.hpp"
@@ -233,3 +237,70 @@ TEST(ChainValidity, AcceptedNearRotationsGiveAnFkThatIkAccepts) {
 }  // namespace
 }  // namespace test
 }  // namespace coopkin
+
+using namespace coopkin;
+using namespace coopkin::test;
+
+// ---- detail::sincos, the kinematics' sine and cosine ------------------------------------------------------------
+
+namespace {
+/// Distance in units in the last place between a and the reference r (r taken in double, then rounded to S).
+template <typename S>
+double ulps(S a, double r) {
+  const S rs = S(r);
+  if (a == rs) return 0;
+  const double ulp = double(std::nextafter(std::fabs(rs), std::numeric_limits<S>::infinity())) - double(std::fabs(rs));
+  return std::fabs(double(a) - r) / ulp;
+}
+
+template <typename S>
+void expect_sincos_accurate(double range, int cases, double max_ulps, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> wide(-range, range), narrow(-4.0, 4.0);
+  double worst = 0;
+  for (int k = 0; k < cases; ++k) {
+    const S x = S(k % 2 ? wide(rng) : narrow(rng));
+    S s, c;
+    detail::sincos(x, s, c);
+    // Absolute error near a zero of sin/cos is what FK sees: compare in ulps of max(|ref|, 2^-10).
+    const double rs = std::sin(double(x)), rc = std::cos(double(x));
+    const double floor_ulp = double(std::numeric_limits<S>::epsilon()) / 1024;
+    auto err = [&](S v, double ref) {
+      return std::max(std::fabs(ref), 1.0 / 1024) == std::fabs(ref) ? ulps(v, ref)
+                                                                    : std::fabs(double(v) - ref) / floor_ulp;
+    };
+    worst = std::max({worst, err(s, rs), err(c, rc)});
+    ASSERT_LE(err(s, rs), max_ulps) << "sin(" << x << ")";
+    ASSERT_LE(err(c, rc), max_ulps) << "cos(" << x << ")";
+  }
+  std::printf("  sincos<%s> on |x| <= %g: worst %.2f ulp over %d cases\n",
+              std::is_same<S, double>::value ? "double" : "float", range, worst, cases);
+}
+}  // namespace
+
+TEST(SinCos, WithinTwoAndAHalfUlpOfTheLibraryOnTheFastRangeAndExactOutside) {
+  expect_sincos_accurate<double>(1e5, 2000000, 2.5, 41);
+  expect_sincos_accurate<double>(10, 1000000, 1.5, 43);  // joint angles: 1.0 ulp measured
+  expect_sincos_accurate<float>(1e3, 2000000, 2.5, 42);
+  // Quadrant boundaries and special values.
+  for (double x : {0.0, -0.0, 1e-300, M_PI / 4, M_PI / 2, M_PI, 3 * M_PI / 2, -M_PI / 2, 1e5, -1e5}) {
+    double s, c;
+    detail::sincos(x, s, c);
+    EXPECT_LE(std::fabs(s - std::sin(x)), 4e-16 * std::max(1.0, std::fabs(x))) << x;
+    EXPECT_LE(std::fabs(c - std::cos(x)), 4e-16 * std::max(1.0, std::fabs(x))) << x;
+  }
+  // Beyond the fast range, and NaN / Inf: exactly the library's answer.
+  for (double x : {1e5 * 1.0000001, -3e7, 1e300, std::numeric_limits<double>::infinity(),
+                   std::numeric_limits<double>::quiet_NaN()}) {
+    double s, c;
+    detail::sincos(x, s, c);
+    const double rs = std::sin(x), rc = std::cos(x);
+    EXPECT_TRUE((s == rs || (std::isnan(s) && std::isnan(rs))) && (c == rc || (std::isnan(c) && std::isnan(rc)))) << x;
+  }
+  float s, c;
+  detail::sincos(2e3f, s, c);
+  EXPECT_EQ(s, std::sin(2e3f));
+  EXPECT_EQ(c, std::cos(2e3f));
+}
+
+// Regressions found by an independent review (its reproducers, reduced).

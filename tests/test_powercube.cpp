@@ -2,6 +2,10 @@
 // The PowerCube model and its closed-form IK: 10,000 random in-limit configurations (fixed seed), every branch
 // verified by forward kinematics, the nearest branch equal to the generating configuration away from
 // singularities, and the unreachable / singular / malformed cases.
+#include <cmath>
+#include <limits>
+#include <random>
+
 #include "support.hpp"
 
 namespace coopkin {
@@ -208,3 +212,72 @@ TYPED_TEST(PowerCube, HugeReferenceOnContinuousRollIsRefused) {
 }  // namespace
 }  // namespace test
 }  // namespace coopkin
+
+using namespace coopkin;
+using namespace coopkin::test;
+
+// ---- the nearest-branch fast path of the PowerCube IK, against the search over all branches ---------------------
+
+template <typename S>
+void expect_nearest_matches_search(int cases, unsigned seed, int& fast_region_cases) {
+  std::mt19937 rng(seed);
+  const auto arm = models::powercube6<S>();
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double noise_levels[] = {1e-6, 0.01, 0.1, 0.5, 1.5, 3.0};
+  for (int k = 0; k < cases; ++k) {
+    const Vec6<S> q = random_q(arm, rng, 0.0);
+    const Pose<S> target = forward_kinematics(arm, q);
+    Vec6<S> ref = q;
+    const double noise = noise_levels[k % 6];
+    for (int i = 0; i < 6; ++i) ref(i) += S(noise * u(rng));
+    const auto near = models::powercube_ik_nearest(arm, target, ref);
+    const auto all = models::powercube_ik_all(arm, target, ref);
+    int best = -1;
+    S best_d = 0;
+    bool best_in = false;
+    for (int i = 0; i < std::max(all.count, 1); ++i) {
+      const auto& s = all.solutions[std::size_t(i)];
+      const S d = (s.q - ref).squaredNorm();
+      if (best < 0 || (s.within_limits && !best_in) || (s.within_limits == best_in && d < best_d)) {
+        best = i;
+        best_d = d;
+        best_in = s.within_limits;
+      }
+    }
+    const auto& s = all.solutions[std::size_t(best)];
+    ASSERT_EQ(near.q, s.q) << "case " << k << " noise " << noise;
+    if (all.status == Status::ok) {
+      EXPECT_EQ(near.status, best_in ? Status::ok : Status::joint_limit) << k;
+    }
+    if (noise <= 0.1) ++fast_region_cases;
+    if (near.status == Status::ok) {
+      EXPECT_LE(near.diagnostics.residual_norm, (std::is_same<S, double>::value ? 1e-12 : 1e-4)) << k;
+    }
+  }
+}
+
+TEST(PowerCubeIk, NearestFastPathEqualsTheSearchOverAllBranches) {
+  int fast = 0;
+  expect_nearest_matches_search<double>(30000, 21, fast);
+  expect_nearest_matches_search<float>(10000, 22, fast);
+  EXPECT_GT(fast, 10000);
+}
+
+TEST(PowerCubeIk, NearestBranchWithAHugeReferenceIsTheSearchResult) {
+  auto a = models::powercube6<double>();
+  Chain<double, 6>::Joints j = a.joints();
+  for (auto& jt : j)
+    jt = Joint<double>(jt.type(), jt.origin_rotation(), jt.origin_translation(), jt.axis(), JointLimits<double>{});
+  const Chain<double, 6> arm(j, a.tool());
+  Vec6<double> q, ref;
+  q << 0.85844416222992603, 1.2939163368770252, -1.9539471618767261, 0.10955394809216257, 0.087903445378788581,
+      0.45335292527813376;
+  ref << 80350.232152374781, 460885.50256857392, -596144.29270705383, -353650.54625698167, -400722.70933599246,
+      43736.135479875578;
+  const Pose<double> target = forward_kinematics(arm, q);
+  const auto near = models::powercube_ik_nearest(arm, target, ref);
+  const auto all = models::powercube_ik_all(arm, target, ref);
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < all.count; ++i) best = std::min(best, (all.solutions[std::size_t(i)].q - ref).squaredNorm());
+  EXPECT_EQ((near.q - ref).squaredNorm(), best);
+}
