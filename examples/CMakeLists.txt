@@ -39,8 +39,7 @@ if(TARGET coopkin::urdf)  # the URDF loader needs urdfdom (COOPKIN_HAVE_URDF)
   target_link_libraries(07_dual_arm_carry PRIVATE coopkin::urdf)
   if(COOPKIN_BUILD_TESTS)
     add_test(NAME example_07_dual_arm_carry COMMAND 07_dual_arm_carry
-             ${PROJECT_SOURCE_DIR}/tests/data/robots/ur5e.urdf ${PROJECT_SOURCE_DIR}/tests/data/robots/iiwa14.urdf
-             ${CMAKE_CURRENT_BINARY_DIR}/dual_arm_carry.svg)
+             ${PROJECT_SOURCE_DIR}/tests/data/robots/ur5e.urdf ${PROJECT_SOURCE_DIR}/tests/data/robots/iiwa14.urdf)
   endif()
 endif()
 

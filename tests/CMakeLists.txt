@@ -211,6 +211,12 @@ endif()
 if(COOPKIN_BUILD_EXAMPLES)  # the example's layers, its log and its allocation-free tick
   coopkin_test(test_bolt_nut_layers test_bolt_nut_layers.cpp LABELS example)
   target_include_directories(test_bolt_nut_layers PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+  if(COOPKIN_HAVE_URDF)  # example 07's carry: every limit held, the grasp, avoidance against minimum norm
+    coopkin_test(test_dual_arm_carry test_dual_arm_carry.cpp LABELS example)
+    target_include_directories(test_dual_arm_carry PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+    target_link_libraries(test_dual_arm_carry PRIVATE coopkin::urdf)
+    target_compile_definitions(test_dual_arm_carry PRIVATE COOPKIN_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  endif()
 endif()
 if(NOT COOPKIN_SANITIZE)  # it interposes malloc/new, as the sanitizers' runtimes do
   add_executable(test_alloc_count test_alloc_count.cpp)
@@ -320,7 +326,7 @@ if(TARGET coopkin_viewer AND TARGET coopkin-view AND NOT COOPKIN_SANITIZE)
   add_test(NAME viewer_fixture_bolt_nut
     COMMAND bolt_nut --html ${_vdir}/bolt_nut.html --replay ${_vdir}/bolt_nut.json)
   add_test(NAME viewer_fixture_carry
-    COMMAND 07_dual_arm_carry ${_robots}/ur5e.urdf ${_robots}/iiwa14.urdf ${_vdir}/carry.svg --replay
+    COMMAND 07_dual_arm_carry ${_robots}/ur5e.urdf ${_robots}/iiwa14.urdf --replay
             ${_vdir}/carry.json --html ${_vdir}/carry.html)
   add_test(NAME viewer_fixture_bolt_nut_expected
     COMMAND viewer_fixture replay ${_vdir}/bolt_nut.json ${_vdir}/bolt_nut_expected.json)
