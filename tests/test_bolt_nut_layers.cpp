@@ -11,7 +11,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <new>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include "bolt_nut/stages.hpp"
 
@@ -48,6 +50,17 @@ void* operator new(std::size_t n) {
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, std::align_val_t a) {
+  note();
+  void* p = nullptr;
+  if (posix_memalign(&p, static_cast<std::size_t>(a), n ? n : 1) != 0) throw std::bad_alloc();
+  return p;
+}
+void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
+void operator delete(void* p, std::align_val_t) noexcept { __libc_free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { __libc_free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { __libc_free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { __libc_free(p); }
 void operator delete(void* p) noexcept { __libc_free(p); }
 void operator delete[](void* p) noexcept { __libc_free(p); }
 void operator delete(void* p, std::size_t) noexcept { __libc_free(p); }
@@ -464,12 +477,32 @@ TEST(Runner, AFullLogStopsTheRunAndSaysSo) {
   EXPECT_EQ(cell.run.log().size(), cap);
 }
 
+TEST(Runner, ALogThatCannotBeAllocatedFailsTheStartAndSaysSo) {
+  Cell cell(scenario(), std::numeric_limits<std::size_t>::max() / 2);  // beyond vector's max_size
+  EXPECT_FALSE(cell.run.start());
+  EXPECT_EQ(cell.run.failure(), Failure::log);
+  EXPECT_NE(cell.run.error().find("cannot allocate the log"), std::string::npos) << cell.run.error();
+}
+
+TEST(Runner, TheLogBoundCapsEverySegmentAtTheLongestStage) {
+  Options o;  // a 0.1 mm pitch and 40 mm of feed: 400 turns for the nut wrist to undo on the way home
+  o.period_ms = 1;
+  o.pitch_mm = 0.1;
+  o.feed_mm = 39.9;
+  o.feed_speed_mm = 0.0667;
+  o.ramp_s = 0.3;
+  const Scenario s = make_scenario(o);
+  const std::size_t bound = run_tick_bound(s, cell_with_continuous_nut_wrist());
+  const double segments = 3 * Scenario::kRegistrationPoses + 1 + 2 + 3 * (s.max_rmrc + 1) + 1 + 4;
+  EXPECT_LE(double(bound), 4 * kMaxStageSeconds / s.dt + segments * 4000);  // feed and home each at most 600 s
+}
+
 TEST(Runner, TheLogBoundHoldsEveryTickOfRunsOfEveryShape) {
   struct Case {
     const char* what;
     Options o;
   };
-  std::vector<Case> cases(4);
+  std::vector<Case> cases(6);
   cases[0].what = "default";
   cases[1].what = "1 ms period, 2 mm feed";
   cases[1].o.period_ms = 1;
@@ -481,6 +514,10 @@ TEST(Runner, TheLogBoundHoldsEveryTickOfRunsOfEveryShape) {
   cases[3].what = "three times the kinematic errors, seed 4";
   cases[3].o.error_scale = 3;
   cases[3].o.seed = 4;
+  cases[4].what = "no adjustment: the feed jams";
+  cases[4].o.adjust = false;
+  cases[5].what = "90 % marker dropout: too few frames";
+  cases[5].o.dropout = 0.9;
   for (const Case& c : cases) {
     const Scenario s = make_scenario(c.o);
     SimulatedPlant plant(s, cell_with_continuous_nut_wrist());
@@ -490,12 +527,22 @@ TEST(Runner, TheLogBoundHoldsEveryTickOfRunsOfEveryShape) {
                 double(bound) / double(r.log.size()));
     EXPECT_EQ(r.failure.find("log is full"), std::string::npos) << c.what;
     EXPECT_LE(r.log.size(), bound) << c.what;
-    EXPECT_LE(bound, 4 * r.log.size()) << c.what << ": a bound this loose wastes memory";
     EXPECT_GT(r.log.size(), 1000u) << c.what;
+    if (r.assembled()) {
+      EXPECT_LE(bound, 4 * r.log.size()) << c.what << ": a bound this loose wastes memory";
+    }
   }
 }
 
 // ---- no allocation in a tick ----------------------------------------------------------------------------------------
+
+TEST(BoltNutTick, TheCounterSeesMallocNewAndAStringThatOutgrowsItsBuffer) {
+  if (!kCounting) GTEST_SKIP() << "the sanitizers' runtimes interpose malloc: counted in the plain builds";
+  EXPECT_EQ(allocations([] { free(malloc(16)); }), 1);
+  EXPECT_EQ(allocations([] { delete[] new volatile int[4]; }), 1);
+  EXPECT_EQ(allocations([] { std::string t(100, 'x'); }), 1);
+  EXPECT_EQ(allocations([] { std::vector<Q> v(3); }), 1);
+}
 
 TEST(BoltNutTick, NoTickOfAnySegmentAllocates) {
   if (!kCounting) GTEST_SKIP() << "the sanitizers' runtimes interpose malloc: counted in the plain builds";
@@ -559,6 +606,7 @@ TEST(BoltNutTick, AWholeRunsAllocationsDoNotGrowWithItsTicks) {
   }
   EXPECT_GT(ticks[1], ticks[0] + 900);
   EXPECT_EQ(allocs[0], allocs[1]) << "ticks " << ticks[0] << " and " << ticks[1];
+  EXPECT_GT(allocs[0], 10) << "the counter sees the run's set-up (68 when this was written)";
   EXPECT_LT(allocs[0], 2000) << "allocations of a whole run";
 }
 

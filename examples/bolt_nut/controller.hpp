@@ -99,6 +99,8 @@ class Controller {
   // ---- the real-time call -------------------------------------------------------------------------------------------
   /// One control period of the current segment, from the tracker's frame at its start. `period` [s] must be the
   /// scenario's: the plan is sampled on its grid k * dt. No heap, no I/O; bounded work (one IK and one slave solve).
+  /// The controller's state advances with the command it returns (the last commands, the closed-loop correction
+  /// for the next period); a command the servo layer then fails to deliver stops the run.
   Command update(const Measurement& in, double period) {
     Command c;
     if (!(period == s_.dt)) return refuse(Failure::plan, "update: the period is not the plan's");

@@ -35,7 +35,11 @@ class Runner {
       : s_(s), ctl_(ctl), servo_(bus, s), tracker_(tracker), world_(world), paced_(paced), log_(log_capacity) {}
 
   /// Home the modules, wait until they are homed and still, and start the controller where they report they are.
+  /// False (error() says why) when the bus or a module failed, or the log could not be allocated.
   bool start() {
+    if (!log_.allocated())
+      return fail(Failure::log, "cannot allocate the log: " + std::to_string(log_.asked()) + " ticks of " +
+                                    std::to_string(sizeof(TickRecord)) + " bytes");
     if (!servo_.start(paced_, paced_ ? 6000 : 10)) return fail(Failure::servo, servo_.error());
     ctl_.start(servo_.master_q(), servo_.slave_q());
     next_ = std::chrono::steady_clock::now();

@@ -57,12 +57,13 @@ struct RunResult {
 /// An upper bound on the ticks of a whole run (the log's capacity): every segment the stages plan, at its longest.
 /// A joint move is bounded by the stretch of MasterPlan::joint_move over each joint's range, or for the continuous
 /// nut wrist over the distance it can have to go (a turn to reach the IK's angle; after the feed, its turns too);
-/// an RMRC step's move by its joint step; an average by its tick limit; and every segment by one tick of rounding.
+/// an RMRC step's move by its joint step; an average by its tick limit; every segment by kMaxStageSeconds (a longer
+/// one is refused before its first tick) and by one tick of rounding.
 inline std::size_t run_tick_bound(const Scenario& s, const CooperationLayer::Pair& cell) {
   const double turn = 2 * kPi, inf = std::numeric_limits<double>::infinity();
   // MasterPlan::joint_move's T for moves of at most dm (master) and ds (slave) per joint with a finite range, and
   // dc for a continuous joint
-  const auto stretch = [&](double T, double dm, double ds, double dc) {
+  const auto stretch = [&](double T, double dm, double ds, double dc) {  // at most kMaxStageSeconds
     for (int arm = 0; arm < 2; ++arm)
       for (int i = 0; i < 6; ++i) {
         const auto& l = (arm == 0 ? cell.master() : cell.slave()).joint(i).limits();
@@ -71,7 +72,7 @@ inline std::size_t run_tick_bound(const Scenario& s, const CooperationLayer::Pai
         T = std::max(T, 1.875 * d / (s.speed_margin * l.velocity));
         T = std::max(T, std::sqrt(5.774 * d / (s.speed_margin * l.acceleration)));
       }
-    return T;
+    return std::min(T, kMaxStageSeconds);
   };
   const double average = 4.0 * std::max(s.registration_frames, s.measure_frames) / s.tracker_rate + 1.0;
   const double registration =  // the master moves, the slave holds
@@ -79,7 +80,7 @@ inline std::size_t run_tick_bound(const Scenario& s, const CooperationLayer::Pai
   const double start = stretch(s.start_time, inf, inf, turn);
   const double adjustment = (s.max_rmrc + 1) * (stretch(0.0, s.rmrc_max_joint_step, 0.0, 0.0) +
                                                 std::max(s.settle_time, s.rmrc_hold_time) + average);
-  const double feed = (s.feed / s.feed_speed + 2 * s.ramp) * 1.01;
+  const double feed = std::min((s.feed / s.feed_speed + 2 * s.ramp) * 1.01, kMaxStageSeconds);
   const double turns = turn * (s.feed / s.pitch + 1.0);
   const double release = stretch(s.retreat_time, 0.0, inf, turn) + stretch(s.put_down_time, inf, 0.0, 0.0) +
                          s.release_time + stretch(s.home_time, inf, inf, turns + turn);
@@ -103,7 +104,7 @@ class BoltNutRun {
   }
 
   RunResult run() {
-    if (!run_.start()) return finish(1, "servo layer: " + run_.error());
+    if (!run_.start()) return finish(1, (run_.failure() == Failure::log ? "" : "servo layer: ") + run_.error());
     if (!registration()) return finish(1, r_.failure);
     if (!stage1()) return finish(1, r_.failure);
     if (!stage2()) return finish(1, r_.failure);

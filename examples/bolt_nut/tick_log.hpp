@@ -6,6 +6,7 @@
 /// and a full log refuses the record (the runner then stops the run and says so) instead of growing.
 
 #include <cstddef>
+#include <exception>
 #include <vector>
 
 #include "scenario.hpp"
@@ -29,10 +30,20 @@ struct TickRecord {
   Pose3 grasp;        ///< T2_T_T1 the solve held at the end of the period (the viewer's grasp frame)
 };
 
-/// A log of at most capacity() records, allocated by the constructor.
+/// A log of at most capacity() records, allocated by the constructor (allocated() false when that failed).
 class TickLog {
  public:
-  explicit TickLog(std::size_t capacity) { records_.reserve(capacity); }
+  explicit TickLog(std::size_t capacity) : asked_(capacity) {
+    try {
+      records_.reserve(capacity);
+    } catch (const std::exception&) {  // bad_alloc, or length_error beyond max_size()
+      allocated_ = false;
+    }
+  }
+  /// The constructor could allocate the capacity asked for.
+  bool allocated() const { return allocated_; }
+  /// The capacity asked for [ticks].
+  std::size_t asked() const { return asked_; }
   /// Append r; false (and nothing stored) when the log is full.
   bool push(const TickRecord& r) {
     if (records_.size() == records_.capacity()) return false;
@@ -49,6 +60,8 @@ class TickLog {
 
  private:
   std::vector<TickRecord> records_;
+  std::size_t asked_;
+  bool allocated_ = true;
 };
 
 }  // namespace bolt_nut
