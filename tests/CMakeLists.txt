@@ -247,8 +247,11 @@ endif()
 
 # ---- Robot corpus against Orocos KDL + kdl_parser ---------------------------------------------
 # Test-only dependencies (Debian liborocos-kdl-dev, libkdl-parser-dev). kdl_parser is found by find_path /
-# find_library: its CMake config pulls in ROS packages.
-if(COOPKIN_HAVE_URDF)
+# find_library: its CMake config pulls in ROS packages. The sanitized builds do not build it (147 CPU s of clang with
+# ASan, the suite's largest file there): it compares numbers, which the optimised build checks; the memory of the
+# solves it calls is checked under ASan by their unit tests (docs/testing.md, "Sanitized builds").
+option(COOPKIN_TEST_REFERENCE_KDL "Build test_reference_kdl (default: in the unsanitized builds)" ${_no_malloc_default})
+if(COOPKIN_HAVE_URDF AND COOPKIN_TEST_REFERENCE_KDL)
   find_package(orocos_kdl QUIET)
   find_path(KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp)
   find_library(KDL_PARSER_LIBRARY kdl_parser)

@@ -176,9 +176,15 @@ TEST(BoltNutDropout, TooFewValidMarkerFramesSaySoAndFailTheStage) {
 // Regression: the feed is robust to dropouts (unmeasured frames are skipped, the jam check averages measured ones):
 // with 20 % dropout every one of seeds 1-20 assembles.
 TEST(BoltNutDropout, TwentyPercentDropoutAssemblesOnSeeds1To20) {
+#ifdef BOLT_NUT_SANITIZED  // seeds 1-5 there: the memory is the question, the 20 seeds run in the plain builds
+  const Outcome r = run("--trials 5 --dropout 0.2");
+  const char* all = "5 / 5 (100.0 %)";
+#else
   const Outcome r = run("--trials 20 --dropout 0.2");
+  const char* all = "20 / 20 (100.0 %)";
+#endif
   EXPECT_EQ(r.status, 0) << r.out;
-  EXPECT_NE(r.out.find("20 / 20 (100.0 %)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(all), std::string::npos) << r.out;
 }
 
 // Regression: --ramp -1 "assembled" with 0 mm fed.
