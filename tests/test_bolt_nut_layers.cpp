@@ -440,8 +440,9 @@ TEST(Runner, TheLogBoundCapsEverySegmentAtTheLongestStage) {
   o.ramp_s = 0.3;
   const Scenario s = make_scenario(o);
   const std::size_t bound = run_tick_bound(s, cell_with_continuous_nut_wrist());
-  const double segments = 3 * Scenario::kRegistrationPoses + 1 + 2 + 3 * (s.max_rmrc + 1) + 1 + 4;
-  EXPECT_LE(double(bound), 4 * kMaxStageSeconds / s.dt + segments * 4000);  // feed and home each at most 600 s
+  // The feed (599 s) and the move home (934 s uncapped) count 600 s at most each; the other segments about 170 s.
+  // With the move home uncapped the bound is 1,710 s of ticks, capped 1,370 s.
+  EXPECT_LE(double(bound) * s.dt, 2 * kMaxStageSeconds + 200.0);
 }
 
 TEST(Runner, TheLogBoundHoldsEveryTickOfRunsOfEveryShape) {
