@@ -83,7 +83,8 @@ bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A_io) noexcept {
 ///   pseudo-inverse V diag(sigma / (sigma^2 + lambda^2)) U^T.
 /// Holds a pointer to the J given to compute(): J must outlive the solves. Allocation: none for fixed N; for
 /// N = Eigen::Dynamic none after reserve(n) (the SVD path's Q and the n x M pseudo-inverse are sized there), else
-/// the SVD path sizes them on first use. Run-time sizes take the SVD path as J = L Q and the SVD of the M x M L.
+/// the SVD path sizes them on first use. A J that is not square (N > M, fixed or run-time) takes the SVD path as
+/// J = L Q and the SVD of the M x M L.
 template <typename Scalar, int N, int M = 6>
 class DampedInverse {
  public:
@@ -276,14 +277,15 @@ class DampedInverse {
 
   Status compute_svd(const Matrix& J, const DampingOptions<Scalar>& opt, Scalar rank_floor) noexcept {
     path_ = Path::svd;
-    // Run-time sizes factor J = L Q into buffers sized by reserve() and take the SVD of the fixed-size L; fixed sizes
-    // build the SVD of J here, on the stack.
-    if constexpr (N == Eigen::Dynamic) {
+    // A J with more columns than rows, of fixed or run-time size, is factored J = L Q into q_ (sized by reserve() at
+    // run-time sizes) and the SVD taken of the fixed-size M x M L; a square fixed-size J is decomposed as it is.
+    if constexpr (N != M) {
       // J = L Q (Gram-Schmidt on J's rows, twice: Q's rows orthonormal to rounding), then the SVD of the M x M L:
-      // J = U S (W^T Q), so J's singular values and U are L's and V = Q^T W. The preconditioning JacobiSVD does
-      // with Householder QR, in buffers sized once (no allocation for any n) and with a fixed-size SVD.
+      // J = U S (W^T Q), so J's singular values and U are L's and V = Q^T W. This is the preconditioning JacobiSVD
+      // does with Householder QR, in buffers sized once (no allocation for any n) and with a square SVD, which
+      // compiles without Eigen's QR preconditioner (under half the compile time of a redundant pair's solves).
       const Eigen::Index n = J.cols();
-      q_.resize(M, n);
+      if constexpr (N == Eigen::Dynamic) q_.resize(M, n);
       Eigen::Matrix<Scalar, M, M> L = Eigen::Matrix<Scalar, M, M>::Zero();
       const Scalar tiny = std::numeric_limits<Scalar>::min() / Constants<Scalar>::epsilon();
       for (int i = 0; i < M; ++i) {
@@ -333,7 +335,7 @@ class DampedInverse {
       const Scalar d = s * s + l2;
       w(i) = d > Scalar(0) ? s / d : Scalar(0);
     }
-    if constexpr (N == Eigen::Dynamic) {  // V = Q^T W: pinv = Q^T (W diag(w) U^T), into the sized buffer
+    if constexpr (N != M) {  // V = Q^T W: pinv = Q^T (W diag(w) U^T), into the sized buffer
       const Eigen::Matrix<Scalar, M, M> B = (svd.matrixV() * w.asDiagonal()).lazyProduct(svd.matrixU().transpose());
       pinv_.noalias() = q_.transpose().lazyProduct(B);
     } else {
@@ -349,9 +351,9 @@ class DampedInverse {
   const Matrix* J_{nullptr};
   Eigen::Matrix<Scalar, M, M> small_;  ///< J^-1 (square) or (J J^T)^-1 (redundant)
   Eigen::Matrix<Scalar, N, M> pinv_;   ///< damped pseudo-inverse (SVD path)
-  /// Run-time sizes: Q of J = L Q (the SVD path), kept between calls (reserve()); nothing for fixed sizes.
+  /// Q of J = L Q (the SVD path of a J that is not square), kept between calls (reserve()); nothing when square.
   struct NoBuffer {};
-  std::conditional_t<N == Eigen::Dynamic, Eigen::Matrix<Scalar, M, N>, NoBuffer> q_{};
+  std::conditional_t<N != M, Eigen::Matrix<Scalar, M, N>, NoBuffer> q_{};
   Path path_{Path::svd};
   Scalar sigma_min_{0};
   Scalar lambda_{0};
