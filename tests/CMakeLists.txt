@@ -8,8 +8,9 @@ endif()
 
 # The precompiled instances (coopkin::instances, include/coopkin/detail/instances.hpp): a test target compiled with
 # the library's usual flags links them, and the headers declare those solves extern there, so they are compiled
-# once for the whole suite. Not for targets whose flags change the solves' code: EIGEN_RUNTIME_NO_MALLOC, -UNDEBUG,
-# -fno-exceptions, fuzzer instrumentation. COOPKIN_TEST_SHARED_INSTANCES=OFF builds every test header-only.
+# once for the whole suite. Not for targets whose flags change the solves' code: -fno-exceptions, fuzzer
+# instrumentation. Those with EIGEN_RUNTIME_NO_MALLOC and -UNDEBUG take the guarded instances (below).
+# COOPKIN_TEST_SHARED_INSTANCES=OFF builds every test header-only.
 option(COOPKIN_TEST_SHARED_INSTANCES "Link the test suite against coopkin::instances" ON)
 function(coopkin_shared_instances name)
   if(COOPKIN_TEST_SHARED_INSTANCES)
@@ -17,8 +18,39 @@ function(coopkin_shared_instances name)
   endif()
 endfunction()
 
-# Targets whose flags change the solves' code build their own (EIGEN_RUNTIME_NO_MALLOC, -UNDEBUG).
-set(_own_instances test_no_malloc test_adversarial)
+# Eigen's allocation guard (EIGEN_RUNTIME_NO_MALLOC) compiled into every solve of test_no_malloc. The unsanitized
+# builds run it; under ASan it would check the same allocations again, and the memory of the paths it runs is checked
+# there by test_saturation, test_solvers and test_dual_task.
+if(COOPKIN_SANITIZE)
+  set(_no_malloc_default OFF)
+else()
+  set(_no_malloc_default ON)
+endif()
+option(COOPKIN_TEST_NO_MALLOC "Build test_no_malloc (default: in the unsanitized builds)" ${_no_malloc_default})
+# The guarded instances: the sources of coopkin::instances compiled with Eigen's allocation guard and the asserts on
+# (EIGEN_RUNTIME_NO_MALLOC, -UNDEBUG, both passed on to the linking target), for test_no_malloc and
+# test_adversarial, whose flags those are; the solves are then compiled once for the two (each compiled its own:
+# 523 and 69 CPU s of gcc). Built with test_no_malloc only: the sanitized builds compile test_adversarial's solves in
+# it (a second instance library would cost more there). Not installed.
+if(COOPKIN_TEST_NO_MALLOC AND COOPKIN_TEST_SHARED_INSTANCES AND TARGET coopkin_instances)
+  get_target_property(_instance_sources coopkin_instances SOURCES)
+  list(FILTER _instance_sources EXCLUDE REGEX "instances_urdf")
+  list(TRANSFORM _instance_sources PREPEND ${PROJECT_SOURCE_DIR}/)
+  add_library(coopkin_instances_guarded STATIC ${_instance_sources})
+  target_link_libraries(coopkin_instances_guarded PUBLIC coopkin::coopkin PRIVATE coopkin_warnings)
+  target_compile_definitions(coopkin_instances_guarded PUBLIC EIGEN_RUNTIME_NO_MALLOC COOPKIN_INSTANCES_GUARDED
+                             INTERFACE COOPKIN_EXTERN_INSTANCES)
+  target_compile_options(coopkin_instances_guarded PUBLIC -UNDEBUG)
+endif()
+# Else each of the two compiles its own solves, with its flags.
+function(coopkin_guarded_instances name)
+  if(TARGET coopkin_instances_guarded)
+    target_link_libraries(${name} PRIVATE coopkin_instances_guarded)
+  else()
+    target_compile_options(${name} PRIVATE -UNDEBUG)
+  endif()
+endfunction()
+
 # The labels of the suite (docs/testing.md, "Labels"): unit (one header or concept, the inner loop: ctest -L unit),
 # reference (against KDL, PyKDL or the C++ library from Python), property (randomized, adversarial, fuzzed),
 # example (the examples, adapters, firmware and viewer), slow (over 5 s). Every test carries at least one: the
@@ -46,7 +78,9 @@ function(coopkin_test name)
   target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
-  if(NOT name IN_LIST _own_instances)  # every GoogleTest target takes the shared instances, but these two
+  if(name STREQUAL "test_no_malloc" OR name STREQUAL "test_adversarial")  # the guarded instances (above)
+    coopkin_guarded_instances(${name})
+  else()
     coopkin_shared_instances(${name})
   endif()
 endfunction()
@@ -61,20 +95,8 @@ coopkin_test(test_dual_task test_dual_task.cpp)
 coopkin_test(test_closure test_closure.cpp)
 coopkin_test(test_solvers test_solvers.cpp)
 coopkin_test(test_replay test_replay.cpp)
-# Eigen's allocation guard (EIGEN_RUNTIME_NO_MALLOC) compiled into every solve of this binary: it builds its own
-# instances and is the suite's largest file (322 CPU s of gcc, 200 s of clang with ASan). The unsanitized builds run
-# it; under ASan it would check the same allocations again, and the memory of the paths it runs is checked there by
-# test_saturation, test_solvers and test_dual_task.
-if(COOPKIN_SANITIZE)
-  set(_no_malloc_default OFF)
-else()
-  set(_no_malloc_default ON)
-endif()
-option(COOPKIN_TEST_NO_MALLOC "Build test_no_malloc (default: in the unsanitized builds)" ${_no_malloc_default})
-if(COOPKIN_TEST_NO_MALLOC)
+if(COOPKIN_TEST_NO_MALLOC)  # Eigen's allocation guard in every solve it calls (the guarded instances)
   coopkin_test(test_no_malloc test_no_malloc.cpp)
-  # The allocation guard only asserts when asserts are on: keep them on for this binary in every build type.
-  target_compile_options(test_no_malloc PRIVATE -UNDEBUG)
 endif()
 
 if(NOT COOPKIN_SANITIZE)  # compile-time properties: the unsanitized builds check them
@@ -168,9 +190,9 @@ if(COOPKIN_SANITIZE)
     set_tests_properties(sanitizer_selfcheck_${mode} PROPERTIES WILL_FAIL TRUE)
   endforeach()
 endif()
+# Asserts on (eigen_assert, COOPKIN_ASSERT; -UNDEBUG, the guarded instances) in every build type: adversarial input
+# must not trip one either.
 coopkin_test(test_adversarial test_adversarial.cpp LABELS property)
-# Asserts on (eigen_assert, COOPKIN_ASSERT) in every build type: adversarial input must not trip one either.
-target_compile_options(test_adversarial PRIVATE -UNDEBUG)
 # Randomized property suite (10^6 cases by default; COOPKIN_PROPERTY_COUNT / _SEED or --count / --seed override).
 if(COOPKIN_HAVE_URDF)
   set(COOPKIN_PROPERTY_COUNT 1000000 CACHE STRING "Cases of the randomized property suite")

@@ -1,7 +1,13 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// Zero heap allocations on the real-time paths for fixed N: Eigen's runtime malloc guard is switched off around
-// every call (an allocation would abort the test through eigen_assert).
+// Zero heap allocations on the real-time paths, fixed and run-time sizes: Eigen's run-time allocation guard is
+// switched off around every call (an allocation aborts the test through eigen_assert). The solves come from the
+// guarded instances (tests/CMakeLists.txt: EIGEN_RUNTIME_NO_MALLOC and -UNDEBUG), or are compiled here with the
+// same flags when the suite is built without shared instances.
+#ifndef EIGEN_RUNTIME_NO_MALLOC
 #define EIGEN_RUNTIME_NO_MALLOC
+#endif
+#include <cstdio>
+
 #include "robots.hpp"
 #include "support.hpp"
 
@@ -209,6 +215,33 @@ TYPED_TEST(NoMalloc, RunTimeSizesThroughSolvers) {
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_EQ(slave.rates(ms, ss, g, svd).status, Status::damped);
   EXPECT_TRUE(std::isfinite(double(sink)));
+}
+
+// The positive control: the guard is compiled into the solves this binary calls. The free slave_rates on run-time
+// sizes sizes its scratch inside the call (a precompiled instance when the suite links the guarded instances), and
+// the guard stops it.
+TYPED_TEST(NoMalloc, GuardStopsAnAllocationInsideASolve) {
+  using S = TypeParam;
+  constexpr int X = Eigen::Dynamic;
+  const auto c = robots::ur5e<S>();
+  typename Chain<S, X>::Joints js(c.joints().begin(), c.joints().end());
+  const CooperativePair<S, X, X> pair(Chain<S, X>(js, c.tool()), Chain<S, X>(js, c.tool()),
+                                      pose_xyz_rpy<S>(1, 0, 0, 0, 0, 3));
+  Eigen::Matrix<S, X, 1> qm(6), qs(6);
+  qm << S(0.1), S(-1.2), S(1.3), S(-0.4), S(0.5), S(0.6);
+  qs << S(0.3), S(-1.1), S(1.2), S(-0.5), S(0.6), S(0.2);
+  const ArmState<S, X> ms(qm, Eigen::Matrix<S, X, 1>::Constant(6, S(0.1)), Eigen::Matrix<S, X, 1>::Constant(6, S(0)));
+  const ArmState<S, X> ss(qs, Eigen::Matrix<S, X, 1>::Zero(6));
+  const Grasp<S> g = closing_grasp(pair, ArmState(qm), ArmState(qs));
+  EXPECT_EQ(slave_rates(pair, ms, ss, g).status, Status::ok);  // allowed: it answers
+  EXPECT_DEATH(
+      {
+        Eigen::internal::set_is_malloc_allowed(false);
+        const auto r = slave_rates(pair, ms, ss, g);
+        Eigen::internal::set_is_malloc_allowed(true);
+        std::printf("%d\n", static_cast<int>(r.status));
+      },
+      "heap allocation is forbidden");
 }
 
 }  // namespace

@@ -14,7 +14,7 @@
 /// (C++17 [temp.explicit]/10).
 
 #if defined(COOPKIN_EXTERN_INSTANCES) && !defined(COOPKIN_DEFINE_INSTANCES)
-#if defined(EIGEN_RUNTIME_NO_MALLOC)
+#if defined(EIGEN_RUNTIME_NO_MALLOC) && !defined(COOPKIN_INSTANCES_GUARDED)
 #error \
     "coopkin::instances was compiled without EIGEN_RUNTIME_NO_MALLOC: a target that defines it must not link \
 coopkin::instances (its solves would not be checked)"
@@ -111,7 +111,13 @@ coopkin::instances (its solves would not be checked)"
 #define COOPKIN_INSTANCES_FOR_CHAINS(M, X, S) M(X, S, Eigen::Dynamic) M(X, S, 6) M(X, S, 7)
 
 // ---- the ABI check: a consumer whose Eigen alignment differs from the library's fails to link, naming it ----------
+// (The test suite's guarded instances, COOPKIN_INSTANCES_GUARDED: the same sources with Eigen's allocation guard and
+// the asserts on, tagged apart, so that neither kind links where the other is expected.)
+#if defined(COOPKIN_INSTANCES_GUARDED)
+#define COOPKIN_INSTANCES_ABI_TAG2_(a, s) instances_built_with_EIGEN_MAX_ALIGN_BYTES_##a##_STATIC_##s##_GUARDED
+#else
 #define COOPKIN_INSTANCES_ABI_TAG2_(a, s) instances_built_with_EIGEN_MAX_ALIGN_BYTES_##a##_STATIC_##s
+#endif
 #define COOPKIN_INSTANCES_ABI_TAG_(a, s) COOPKIN_INSTANCES_ABI_TAG2_(a, s)
 #define COOPKIN_INSTANCES_ABI_TAG COOPKIN_INSTANCES_ABI_TAG_(EIGEN_MAX_ALIGN_BYTES, EIGEN_MAX_STATIC_ALIGN_BYTES)
 namespace coopkin {
