@@ -42,10 +42,14 @@ if(COOPKIN_TEST_NO_MALLOC AND COOPKIN_TEST_SHARED_INSTANCES AND TARGET coopkin_i
                              INTERFACE COOPKIN_EXTERN_INSTANCES)
   target_compile_options(coopkin_instances_guarded PUBLIC -UNDEBUG)
 endif()
-# Else each of the two compiles its own solves, with its flags.
+# Without them, a sanitized build runs test_adversarial on the shared instances, asserts off: its memory and undefined
+# behaviour are checked there, and the asserts in the unsanitized builds (its own solves cost 68 CPU s of clang with
+# ASan). Else each of the two compiles its own solves, with its flags.
 function(coopkin_guarded_instances name)
   if(TARGET coopkin_instances_guarded)
     target_link_libraries(${name} PRIVATE coopkin_instances_guarded)
+  elseif(COOPKIN_SANITIZE AND name STREQUAL "test_adversarial")
+    coopkin_shared_instances(${name})
   else()
     target_compile_options(${name} PRIVATE -UNDEBUG)
   endif()
@@ -190,8 +194,8 @@ if(COOPKIN_SANITIZE)
     set_tests_properties(sanitizer_selfcheck_${mode} PROPERTIES WILL_FAIL TRUE)
   endforeach()
 endif()
-# Asserts on (eigen_assert, COOPKIN_ASSERT; -UNDEBUG, the guarded instances) in every build type: adversarial input
-# must not trip one either.
+# Asserts on (eigen_assert, COOPKIN_ASSERT; -UNDEBUG, the guarded instances) in every unsanitized build type:
+# adversarial input must not trip one either.
 coopkin_test(test_adversarial test_adversarial.cpp LABELS property)
 # Randomized property suite (10^6 cases by default; COOPKIN_PROPERTY_COUNT / _SEED or --count / --seed override).
 if(COOPKIN_HAVE_URDF)

@@ -2,8 +2,8 @@
 // Adversarial inputs for every public solve, in float and double: NaN, +-Inf, denormals, huge finite values (1e300
 // in double, FLT_MAX / 4 in float), zero-length and non-finite joint axes, non-orthonormal rotations in poses,
 // joint limits with lower > upper, a grasp offset of 1e6 m, malformed options. Each must come back with a defined
-// status (never usable for malformed input), finite outputs, no crash and no assertion (the suite runs in Release
-// and, in CI, under ASan + UBSan).
+// status (never usable for malformed input), finite outputs, no crash and no assertion (asserts on in Release too,
+// tests/CMakeLists.txt; in CI also under ASan + UBSan, there with the asserts off).
 #include <limits>
 #include <vector>
 
