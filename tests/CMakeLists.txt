@@ -30,8 +30,8 @@ option(COOPKIN_TEST_NO_MALLOC "Build test_no_malloc (default: in the unsanitized
 # The guarded instances: the sources of coopkin::instances compiled with Eigen's allocation guard and the asserts on
 # (EIGEN_RUNTIME_NO_MALLOC, -UNDEBUG, both passed on to the linking target), for test_no_malloc and
 # test_adversarial, whose flags those are; the solves are then compiled once for the two (each compiled its own:
-# 523 and 69 CPU s of gcc). Built with test_no_malloc only: the sanitized builds compile test_adversarial's solves in
-# it (a second instance library would cost more there). Not installed.
+# 523 and 69 CPU s of gcc). Built with test_no_malloc only, so not in the sanitized builds by default (a second
+# instance library would cost more there than test_adversarial's own solves). Not installed.
 if(COOPKIN_TEST_NO_MALLOC AND COOPKIN_TEST_SHARED_INSTANCES AND TARGET coopkin_instances)
   get_target_property(_instance_sources coopkin_instances SOURCES)
   list(FILTER _instance_sources EXCLUDE REGEX "instances_urdf")
@@ -294,7 +294,8 @@ endif()
 
 
 # The other programs compiled with the library's usual flags take the shared instances too (coopkin_test's do;
-# test_no_malloc, test_adversarial, no_exceptions and the fuzzers do not: their flags change the solves' code).
+# no_exceptions and the fuzzers do not, their flags change the solves' code; test_no_malloc and test_adversarial
+# take the guarded instances, see coopkin_guarded_instances).
 foreach(_t test_property test_alloc_count)
   if(TARGET ${_t})
     coopkin_shared_instances(${_t})

@@ -310,10 +310,8 @@ class DampedInverse {
       const Eigen::JacobiSVD<Eigen::Matrix<Scalar, M, M>, Eigen::NoQRPreconditioner> svd(
           L, Eigen::ComputeFullU | Eigen::ComputeFullV);
       return damped_pseudo_inverse(svd, opt, rank_floor);
-    } else {
-      using Svd =
-          std::conditional_t<N == M, Eigen::JacobiSVD<Matrix, Eigen::NoQRPreconditioner>, Eigen::JacobiSVD<Matrix>>;
-      const Svd svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    } else {  // square (N = M): no QR preconditioner is needed
+      const Eigen::JacobiSVD<Matrix, Eigen::NoQRPreconditioner> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
       return damped_pseudo_inverse(svd, opt, rank_floor);
     }
   }
