@@ -85,6 +85,25 @@ if(COOPKIN_BUILD_INSTANCES OR COOPKIN_BUILD_TESTS OR COOPKIN_DEVELOPER OR COOPKI
   if(COOPKIN_TOP_LEVEL)  # the project's warnings (and sanitizers, in its sanitized builds)
     target_link_libraries(coopkin_instances PRIVATE $<BUILD_INTERFACE:coopkin_warnings>)
   endif()
+  # A test build that does not install them compiles them guarded: Eigen's allocation guard and the asserts on
+  # (EIGEN_RUNTIME_NO_MALLOC, -UNDEBUG), passed on to every target that links them, so that the whole suite runs on
+  # the solves test_no_malloc checks, compiled once (docs/testing.md, "The instances of the suite").
+  if(COOPKIN_BUILD_TESTS AND NOT COOPKIN_BUILD_INSTANCES AND NOT COOPKIN_BUILD_PYTHON)
+    set(_guarded_default ON)
+  else()
+    set(_guarded_default OFF)
+  endif()
+  option(COOPKIN_GUARDED_INSTANCES
+         "Compile coopkin_instances with EIGEN_RUNTIME_NO_MALLOC and -UNDEBUG, for its linking targets too (tests only)"
+         ${_guarded_default})
+  if(COOPKIN_GUARDED_INSTANCES)
+    if(COOPKIN_BUILD_INSTANCES OR COOPKIN_BUILD_PYTHON)
+      message(FATAL_ERROR "COOPKIN_GUARDED_INSTANCES=ON is for test builds: what is installed (COOPKIN_BUILD_INSTANCES,"
+                          " COOPKIN_BUILD_PYTHON) is compiled with the library's usual flags")
+    endif()
+    target_compile_definitions(coopkin_instances PUBLIC EIGEN_RUNTIME_NO_MALLOC COOPKIN_INSTANCES_GUARDED)
+    target_compile_options(coopkin_instances PUBLIC -UNDEBUG)
+  endif()
 endif()
 
 # ---- install / package -------------------------------------------------------------------------------------------
@@ -124,12 +143,26 @@ install(DIRECTORY models/ DESTINATION ${COOPKIN_MODELS_INSTALL_DIR})
 # counter, no_exceptions and the header-standalone check are left out of sanitized builds (the gcc build has them);
 # of the benchmarks an address,undefined build only compiles the source -fsyntax-only (benchmarks/CMakeLists.txt).
 set(COOPKIN_SANITIZE "" CACHE STRING "Sanitizers for the project's own targets: empty, address,undefined or thread")
+# The checks of `undefined` left out of those targets (-fno-sanitize=; empty: the whole set). object-size costs 11-14 %
+# of the sanitized build's compile (clang 14) and checks accesses against __builtin_object_size, which ASan's
+# redzones check at run time and, inside an object, the asserts on Eigen's indices (on in the test builds); the fuzz
+# targets keep it (docs/testing.md, "Sanitized builds").
+set(COOPKIN_SANITIZE_EXCLUDE "object-size" CACHE STRING "UBSan checks the sanitized builds leave out (empty: none)")
 if(COOPKIN_TOP_LEVEL)
   add_library(coopkin_warnings INTERFACE)
   target_compile_options(coopkin_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
   if(COOPKIN_SANITIZE)
     target_compile_options(coopkin_warnings INTERFACE -fsanitize=${COOPKIN_SANITIZE} -fno-sanitize-recover=all
                            -fno-omit-frame-pointer -O1 -g1)
+    if(COOPKIN_SANITIZE MATCHES "undefined" AND COOPKIN_SANITIZE_EXCLUDE)
+      target_compile_options(coopkin_warnings INTERFACE  # (not for a target with COOPKIN_FULL_UBSAN: the fuzzers)
+                             $<$<NOT:$<BOOL:$<TARGET_PROPERTY:COOPKIN_FULL_UBSAN>>>:-fno-sanitize=${COOPKIN_SANITIZE_EXCLUDE}>)
+    endif()
+    # Stack use after return: clang 14 compiles its checks in and its run time leaves them off
+    # (detect_stack_use_after_return=0 by default, which the test runs keep); not compiled, 5 % of the build.
+    if(COOPKIN_SANITIZE MATCHES "address" AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+      target_compile_options(coopkin_warnings INTERFACE -fsanitize-address-use-after-return=never)
+    endif()
     target_link_options(coopkin_warnings INTERFACE -fsanitize=${COOPKIN_SANITIZE})
     if(COOPKIN_SANITIZE MATCHES "thread")
       set(COOPKIN_BUILD_BENCHMARKS OFF)

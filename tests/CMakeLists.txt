@@ -9,8 +9,9 @@ endif()
 # The precompiled instances (coopkin::instances, include/coopkin/detail/instances.hpp): a test target compiled with
 # the library's usual flags links them, and the headers declare those solves extern there, so they are compiled
 # once for the whole suite. Not for targets whose flags change the solves' code: -fno-exceptions, fuzzer
-# instrumentation. Those with EIGEN_RUNTIME_NO_MALLOC and -UNDEBUG take the guarded instances (below).
-# COOPKIN_TEST_SHARED_INSTANCES=OFF builds every test header-only.
+# instrumentation. A build that does not install them compiles them guarded (COOPKIN_GUARDED_INSTANCES, the
+# top-level CMakeLists.txt: EIGEN_RUNTIME_NO_MALLOC and -UNDEBUG, passed on to the linking targets): the quick and
+# the sanitized builds. COOPKIN_TEST_SHARED_INSTANCES=OFF builds every test header-only.
 option(COOPKIN_TEST_SHARED_INSTANCES "Link the test suite against coopkin::instances" ON)
 function(coopkin_shared_instances name)
   if(COOPKIN_TEST_SHARED_INSTANCES)
@@ -18,42 +19,22 @@ function(coopkin_shared_instances name)
   endif()
 endfunction()
 
-# Eigen's allocation guard (EIGEN_RUNTIME_NO_MALLOC) compiled into every solve of test_no_malloc. The unsanitized
-# builds run it; under ASan it would check the same allocations again, and the memory of the paths it runs is checked
-# there by test_saturation, test_solvers and test_dual_task.
-if(COOPKIN_SANITIZE)
-  set(_no_malloc_default OFF)
-else()
+# test_no_malloc: Eigen's allocation guard (EIGEN_RUNTIME_NO_MALLOC) compiled into every solve it calls. Built where
+# the solves carry it at no extra cost: with the guarded instances (the quick and the sanitized builds), or
+# header-only, where it compiles its own. The gcc build, whose instances are the installed ones, leaves it to those
+# (a second, guarded instance library cost 169 CPU s of gcc there); its allocation counts run there in
+# test_alloc_count (a counting malloc).
+if(COOPKIN_GUARDED_INSTANCES OR NOT COOPKIN_TEST_SHARED_INSTANCES)
   set(_no_malloc_default ON)
+else()
+  set(_no_malloc_default OFF)
 endif()
-option(COOPKIN_TEST_NO_MALLOC "Build test_no_malloc (default: in the unsanitized builds)" ${_no_malloc_default})
-# The guarded instances: the sources of coopkin::instances compiled with Eigen's allocation guard and the asserts on
-# (EIGEN_RUNTIME_NO_MALLOC, -UNDEBUG, both passed on to the linking target), for test_no_malloc and
-# test_adversarial, whose flags those are; the solves are then compiled once for the two (each compiled its own:
-# 523 and 69 CPU s of gcc). Built with test_no_malloc only, so not in the sanitized builds by default (a second
-# instance library would cost more there than test_adversarial's own solves). Not installed.
-if(COOPKIN_TEST_NO_MALLOC AND COOPKIN_TEST_SHARED_INSTANCES AND TARGET coopkin_instances)
-  get_target_property(_instance_sources coopkin_instances SOURCES)
-  list(FILTER _instance_sources EXCLUDE REGEX "instances_urdf")
-  list(TRANSFORM _instance_sources PREPEND ${PROJECT_SOURCE_DIR}/)
-  add_library(coopkin_instances_guarded STATIC ${_instance_sources})
-  target_link_libraries(coopkin_instances_guarded PUBLIC coopkin::coopkin PRIVATE coopkin_warnings)
-  target_compile_definitions(coopkin_instances_guarded PUBLIC EIGEN_RUNTIME_NO_MALLOC COOPKIN_INSTANCES_GUARDED
-                             INTERFACE COOPKIN_EXTERN_INSTANCES)
-  target_compile_options(coopkin_instances_guarded PUBLIC -UNDEBUG)
+option(COOPKIN_TEST_NO_MALLOC "Build test_no_malloc (default: with the guarded instances or header-only)"
+       ${_no_malloc_default})
+if(COOPKIN_TEST_NO_MALLOC AND COOPKIN_TEST_SHARED_INSTANCES AND NOT COOPKIN_GUARDED_INSTANCES)
+  message(FATAL_ERROR "COOPKIN_TEST_NO_MALLOC=ON needs the guarded instances (COOPKIN_GUARDED_INSTANCES=ON, not with "
+                      "COOPKIN_BUILD_INSTANCES or COOPKIN_BUILD_PYTHON) or COOPKIN_TEST_SHARED_INSTANCES=OFF")
 endif()
-# Without them, a sanitized build runs test_adversarial on the shared instances, asserts off: its memory and undefined
-# behaviour are checked there, and the asserts in the unsanitized builds (its own solves cost 68 CPU s of clang with
-# ASan). Else each of the two compiles its own solves, with its flags.
-function(coopkin_guarded_instances name)
-  if(TARGET coopkin_instances_guarded)
-    target_link_libraries(${name} PRIVATE coopkin_instances_guarded)
-  elseif(COOPKIN_SANITIZE AND name STREQUAL "test_adversarial")
-    coopkin_shared_instances(${name})
-  else()
-    target_compile_options(${name} PRIVATE -UNDEBUG)
-  endif()
-endfunction()
 
 # The labels of the suite (docs/testing.md, "Labels"): unit (one header or concept, the inner loop: ctest -L unit),
 # reference (against KDL, PyKDL or the C++ library from Python), property (randomized, adversarial, fuzzed),
@@ -82,10 +63,9 @@ function(coopkin_test name)
   target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
-  if(name STREQUAL "test_no_malloc" OR name STREQUAL "test_adversarial")  # the guarded instances (above)
-    coopkin_guarded_instances(${name})
-  else()
-    coopkin_shared_instances(${name})
+  coopkin_shared_instances(${name})
+  if(NOT COOPKIN_TEST_SHARED_INSTANCES AND (name STREQUAL "test_no_malloc" OR name STREQUAL "test_adversarial"))
+    target_compile_options(${name} PRIVATE -UNDEBUG)  # header-only: the asserts on in its own solves
   endif()
 endfunction()
 
@@ -149,6 +129,7 @@ set(COOPKIN_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs in the t
 set(COOPKIN_FUZZ_SEED 1 CACHE STRING "libFuzzer -seed of the suite's fuzz runs (0: random)")
 function(coopkin_fuzz name source corpus max_len)
   add_executable(fuzz_${name} ${source})
+  set_target_properties(fuzz_${name} PROPERTIES COOPKIN_FULL_UBSAN TRUE)  # UBSan's whole set (COOPKIN_SANITIZE_EXCLUDE)
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -g -O1)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   set(_env ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/lsan.supp)
@@ -194,8 +175,8 @@ if(COOPKIN_SANITIZE)
     set_tests_properties(sanitizer_selfcheck_${mode} PROPERTIES WILL_FAIL TRUE)
   endforeach()
 endif()
-# Asserts on (eigen_assert, COOPKIN_ASSERT; -UNDEBUG, the guarded instances) in every unsanitized build type:
-# adversarial input must not trip one either.
+# Adversarial input: statuses and finite outputs in every build; with the guarded instances (the quick and the
+# sanitized builds) with the asserts on too (eigen_assert, COOPKIN_ASSERT), which it must not trip either.
 coopkin_test(test_adversarial test_adversarial.cpp LABELS property)
 # Randomized property suite (10^6 cases by default; COOPKIN_PROPERTY_COUNT / _SEED or --count / --seed override).
 if(COOPKIN_HAVE_URDF)
@@ -276,7 +257,12 @@ endif()
 # find_library: its CMake config pulls in ROS packages. The sanitized builds do not build it (147 CPU s of clang with
 # ASan, the suite's largest file there): it compares numbers, which the optimised build checks; the memory of the
 # solves it calls is checked under ASan by their unit tests (docs/testing.md, "Sanitized builds").
-option(COOPKIN_TEST_REFERENCE_KDL "Build test_reference_kdl (default: in the unsanitized builds)" ${_no_malloc_default})
+if(COOPKIN_SANITIZE)
+  set(_reference_default OFF)
+else()
+  set(_reference_default ON)
+endif()
+option(COOPKIN_TEST_REFERENCE_KDL "Build test_reference_kdl (default: in the unsanitized builds)" ${_reference_default})
 if(COOPKIN_HAVE_URDF AND COOPKIN_TEST_REFERENCE_KDL)
   find_package(orocos_kdl QUIET)
   find_path(KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp)
@@ -294,8 +280,7 @@ endif()
 
 
 # The other programs compiled with the library's usual flags take the shared instances too (coopkin_test's do;
-# no_exceptions and the fuzzers do not, their flags change the solves' code; test_no_malloc and test_adversarial
-# take the guarded instances, see coopkin_guarded_instances).
+# no_exceptions and the fuzzers do not, their flags change the solves' code).
 foreach(_t test_property test_alloc_count)
   if(TARGET ${_t})
     coopkin_shared_instances(${_t})

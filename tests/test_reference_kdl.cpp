@@ -499,7 +499,9 @@ void for_each_model(F&& f) {
   f("powercube6", models::powercube6<S>());
 }
 
-/// Fixed-size pairs: every model is a master at least once and every >= 6-joint model a slave at least once.
+/// Fixed-size pairs: every model is a master at least once and every >= 6-joint model a slave at least once. (Every
+/// combination runs through load_urdf above; the 4-joint master's fixed-size pairs are instantiated here, not by the
+/// shared instances, so one slave for it: the SCARA with prismatic7 cost 38 CPU s of gcc in both scalars.)
 template <typename S, typename F>
 void for_each_model_pair(F&& f) {
   f("ur5e", robots::ur5e<S>(), "iiwa14", robots::iiwa14<S>());
@@ -509,7 +511,6 @@ void for_each_model_pair(F&& f) {
   f("hostile6", robots::hostile6<S>(), "hostile7", robots::hostile7<S>());
   f("hostile7", robots::hostile7<S>(), "prismatic7", robots::prismatic7<S>());
   f("prismatic7", robots::prismatic7<S>(), "ur5e", robots::ur5e<S>());
-  f("scara", robots::scara<S>(), "prismatic7", robots::prismatic7<S>());
   f("iiwa14", robots::iiwa14<S>(), "powercube6", models::powercube6<S>());
 }
 
