@@ -3,8 +3,8 @@
 # only when something is missing (so a machine that has them needs no network).
 #   bash scripts/deps.sh example   compiler, cmake, Eigen, Node.js and npm (the viewer page is built with them)
 #   bash scripts/deps.sh quick     + what `scripts/test --quick` (the unit tests) needs: clang, clang-format,
-#                                  GoogleTest, urdfdom
-#   bash scripts/deps.sh test      + GoogleTest, Google Benchmark, urdfdom, KDL, kdl_parser, clang, the Cortex-M
+#                                  Ninja, GoogleTest, urdfdom
+#   bash scripts/deps.sh test      + Ninja, GoogleTest, Google Benchmark, urdfdom, KDL, kdl_parser, clang, the Cortex-M
 #                                  toolchain, QEMU, python3-dev, pybind11, numpy, pytest, PyKDL, matplotlib, Chromium,
 #                                  valgrind, clang's sanitizer runtimes, Doxygen, colcon (cmake and ROS package.xml
 #                                  support, bash setup scripts), ament_cmake and clang-format
@@ -21,10 +21,10 @@ if [ "$set_name" != quick ] && { ! command -v node >/dev/null 2>&1 || ! command 
 fi
 python_pkgs=(python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest python3-pykdl python3-matplotlib)
 if [ "$set_name" = quick ]; then
-  pkgs+=(clang clang-format libgtest-dev liburdfdom-dev libtinyxml-dev)
+  pkgs+=(clang clang-format ninja-build libgtest-dev liburdfdom-dev libtinyxml-dev)
 fi
 if [ "$set_name" = test ]; then
-  pkgs+=(clang libgtest-dev libbenchmark-dev liburdfdom-dev libtinyxml-dev liborocos-kdl-dev libkdl-parser-dev
+  pkgs+=(clang ninja-build libgtest-dev libbenchmark-dev liburdfdom-dev libtinyxml-dev liborocos-kdl-dev libkdl-parser-dev
          gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib libnewlib-arm-none-eabi binutils-arm-none-eabi
          qemu-system-arm chromium valgrind libclang-rt-14-dev doxygen
          colcon python3-colcon-cmake python3-colcon-ros python3-colcon-bash ament-cmake pkgconf clang-format
