@@ -501,7 +501,7 @@ void for_each_model(F&& f) {
 
 /// Fixed-size pairs: every model is a master at least once and every >= 6-joint model a slave at least once. (Every
 /// combination runs through load_urdf above; the 4-joint master's fixed-size pairs are instantiated here, not by the
-/// shared instances, so one slave for it: the SCARA with prismatic7 cost 38 CPU s of gcc in both scalars.)
+/// shared instances, so one slave for it: its two pairs were 77 of the 128 CPU s of gcc; with one, the file takes 89.)
 template <typename S, typename F>
 void for_each_model_pair(F&& f) {
   f("ur5e", robots::ur5e<S>(), "iiwa14", robots::iiwa14<S>());
