@@ -87,19 +87,27 @@ if(COOPKIN_BUILD_INSTANCES OR COOPKIN_BUILD_TESTS OR COOPKIN_DEVELOPER OR COOPKI
   endif()
   # A test build that does not install them compiles them guarded: Eigen's allocation guard and the asserts on
   # (EIGEN_RUNTIME_NO_MALLOC, -UNDEBUG), passed on to every target that links them, so that the whole suite runs on
-  # the solves test_no_malloc checks, compiled once (docs/testing.md, "The instances of the suite").
-  if(COOPKIN_BUILD_TESTS AND NOT COOPKIN_BUILD_INSTANCES AND NOT COOPKIN_BUILD_PYTHON)
-    set(_guarded_default ON)
+  # the solves test_no_malloc checks, compiled once (docs/testing.md, "The instances of the suite"). AUTO decides on
+  # every configure (ON for a test build without COOPKIN_BUILD_INSTANCES and the Python module), so a reused build
+  # directory follows its options.
+  set(COOPKIN_GUARDED_INSTANCES AUTO CACHE STRING
+      "Compile coopkin_instances with EIGEN_RUNTIME_NO_MALLOC and -UNDEBUG, for its linking targets too: AUTO, ON, OFF")
+  set_property(CACHE COOPKIN_GUARDED_INSTANCES PROPERTY STRINGS AUTO ON OFF)
+  if(COOPKIN_GUARDED_INSTANCES STREQUAL "AUTO")
+    if(COOPKIN_BUILD_TESTS AND NOT COOPKIN_BUILD_INSTANCES AND NOT COOPKIN_BUILD_PYTHON)
+      set(COOPKIN_INSTANCES_ARE_GUARDED ON)
+    else()
+      set(COOPKIN_INSTANCES_ARE_GUARDED OFF)
+    endif()
+  elseif(COOPKIN_GUARDED_INSTANCES STREQUAL "ON" OR COOPKIN_GUARDED_INSTANCES STREQUAL "OFF")
+    set(COOPKIN_INSTANCES_ARE_GUARDED ${COOPKIN_GUARDED_INSTANCES})
   else()
-    set(_guarded_default OFF)
+    message(FATAL_ERROR "COOPKIN_GUARDED_INSTANCES is '${COOPKIN_GUARDED_INSTANCES}' (valid: AUTO, ON, OFF)")
   endif()
-  option(COOPKIN_GUARDED_INSTANCES
-         "Compile coopkin_instances with EIGEN_RUNTIME_NO_MALLOC and -UNDEBUG, for its linking targets too (tests only)"
-         ${_guarded_default})
-  if(COOPKIN_GUARDED_INSTANCES)
+  if(COOPKIN_INSTANCES_ARE_GUARDED)
     if(COOPKIN_BUILD_INSTANCES OR COOPKIN_BUILD_PYTHON)
       message(FATAL_ERROR "COOPKIN_GUARDED_INSTANCES=ON is for test builds: what is installed (COOPKIN_BUILD_INSTANCES,"
-                          " COOPKIN_BUILD_PYTHON) is compiled with the library's usual flags")
+                          " COOPKIN_BUILD_PYTHON) is compiled with the library's usual flags; use AUTO or OFF")
     endif()
     target_compile_definitions(coopkin_instances PUBLIC EIGEN_RUNTIME_NO_MALLOC COOPKIN_INSTANCES_GUARDED)
     target_compile_options(coopkin_instances PUBLIC -UNDEBUG)
@@ -147,7 +155,8 @@ set(COOPKIN_SANITIZE "" CACHE STRING "Sanitizers for the project's own targets: 
 # of the sanitized build's compile (clang 14) and checks accesses against __builtin_object_size, which ASan's
 # redzones check at run time and, inside an object, the asserts on Eigen's indices (on in the test builds); the fuzz
 # targets keep it (docs/testing.md, "Sanitized builds").
-set(COOPKIN_SANITIZE_EXCLUDE "object-size" CACHE STRING "UBSan checks the sanitized builds leave out (empty: none)")
+set(COOPKIN_SANITIZE_EXCLUDE "object-size" CACHE STRING
+    "UBSan checks the sanitized builds leave out, comma-separated (empty: none)")
 if(COOPKIN_TOP_LEVEL)
   add_library(coopkin_warnings INTERFACE)
   target_compile_options(coopkin_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
@@ -159,8 +168,10 @@ if(COOPKIN_TOP_LEVEL)
                              $<$<NOT:$<BOOL:$<TARGET_PROPERTY:COOPKIN_FULL_UBSAN>>>:-fno-sanitize=${COOPKIN_SANITIZE_EXCLUDE}>)
     endif()
     # Stack use after return: clang 14 compiles its checks in and its run time leaves them off
-    # (detect_stack_use_after_return=0 by default, which the test runs keep); not compiled, 5 % of the build.
-    if(COOPKIN_SANITIZE MATCHES "address" AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    # (detect_stack_use_after_return=0 by default, which the test runs keep); not compiled, 5 % of the build. (Later
+    # clang versions switch them on at run time: kept there.)
+    if(COOPKIN_SANITIZE MATCHES "address" AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND
+       CMAKE_CXX_COMPILER_VERSION VERSION_LESS 15)
       target_compile_options(coopkin_warnings INTERFACE -fsanitize-address-use-after-return=never)
     endif()
     target_link_options(coopkin_warnings INTERFACE -fsanitize=${COOPKIN_SANITIZE})

@@ -24,15 +24,22 @@ endfunction()
 # header-only, where it compiles its own. The gcc build, whose instances are the installed ones, leaves it to those
 # (a second, guarded instance library cost 169 CPU s of gcc there); its allocation counts run there in
 # test_alloc_count (a counting malloc).
-if(COOPKIN_GUARDED_INSTANCES OR NOT COOPKIN_TEST_SHARED_INSTANCES)
-  set(_no_malloc_default ON)
+set(COOPKIN_TEST_NO_MALLOC AUTO CACHE STRING
+    "Build test_no_malloc: AUTO (with the guarded instances or header-only, decided on every configure), ON, OFF")
+set_property(CACHE COOPKIN_TEST_NO_MALLOC PROPERTY STRINGS AUTO ON OFF)
+if(COOPKIN_TEST_NO_MALLOC STREQUAL "AUTO")
+  if(COOPKIN_INSTANCES_ARE_GUARDED OR NOT COOPKIN_TEST_SHARED_INSTANCES)
+    set(_build_no_malloc ON)
+  else()
+    set(_build_no_malloc OFF)
+  endif()
+elseif(COOPKIN_TEST_NO_MALLOC STREQUAL "ON" OR COOPKIN_TEST_NO_MALLOC STREQUAL "OFF")
+  set(_build_no_malloc ${COOPKIN_TEST_NO_MALLOC})
 else()
-  set(_no_malloc_default OFF)
+  message(FATAL_ERROR "COOPKIN_TEST_NO_MALLOC is '${COOPKIN_TEST_NO_MALLOC}' (valid: AUTO, ON, OFF)")
 endif()
-option(COOPKIN_TEST_NO_MALLOC "Build test_no_malloc (default: with the guarded instances or header-only)"
-       ${_no_malloc_default})
-if(COOPKIN_TEST_NO_MALLOC AND COOPKIN_TEST_SHARED_INSTANCES AND NOT COOPKIN_GUARDED_INSTANCES)
-  message(FATAL_ERROR "COOPKIN_TEST_NO_MALLOC=ON needs the guarded instances (COOPKIN_GUARDED_INSTANCES=ON, not with "
+if(_build_no_malloc AND COOPKIN_TEST_SHARED_INSTANCES AND NOT COOPKIN_INSTANCES_ARE_GUARDED)
+  message(FATAL_ERROR "COOPKIN_TEST_NO_MALLOC=ON needs the guarded instances (COOPKIN_GUARDED_INSTANCES, not with "
                       "COOPKIN_BUILD_INSTANCES or COOPKIN_BUILD_PYTHON) or COOPKIN_TEST_SHARED_INSTANCES=OFF")
 endif()
 
@@ -79,7 +86,7 @@ coopkin_test(test_dual_task test_dual_task.cpp)
 coopkin_test(test_closure test_closure.cpp)
 coopkin_test(test_solvers test_solvers.cpp)
 coopkin_test(test_replay test_replay.cpp)
-if(COOPKIN_TEST_NO_MALLOC)  # Eigen's allocation guard in every solve it calls (the guarded instances)
+if(_build_no_malloc)  # Eigen's allocation guard in every solve it calls (the guarded instances)
   coopkin_test(test_no_malloc test_no_malloc.cpp)
 endif()
 
@@ -175,8 +182,8 @@ if(COOPKIN_SANITIZE)
     set_tests_properties(sanitizer_selfcheck_${mode} PROPERTIES WILL_FAIL TRUE)
   endforeach()
 endif()
-# Adversarial input: statuses and finite outputs in every build; with the guarded instances (the quick and the
-# sanitized builds) with the asserts on too (eigen_assert, COOPKIN_ASSERT), which it must not trip either.
+# Adversarial input: statuses and finite outputs in every build; with the guarded instances (the sanitized build of
+# the full run) with the asserts on too (eigen_assert, COOPKIN_ASSERT), which it must not trip either.
 coopkin_test(test_adversarial test_adversarial.cpp LABELS property)
 # Randomized property suite (10^6 cases by default; COOPKIN_PROPERTY_COUNT / _SEED or --count / --seed override).
 if(COOPKIN_HAVE_URDF)
