@@ -63,6 +63,21 @@ if(COOPKIN_WITH_URDF)
   endif()
 endif()
 
+# coopkin_auto_option(<name> <auto value> <result variable> <help>): a cache option AUTO (the default: <auto value>,
+# decided on every configure, so a reused build directory follows its other options), ON or OFF; any other value is
+# refused, naming the valid ones.
+function(coopkin_auto_option name auto_value result help)
+  set(${name} AUTO CACHE STRING "${help}: AUTO, ON, OFF")
+  set_property(CACHE ${name} PROPERTY STRINGS AUTO ON OFF)
+  if(${name} STREQUAL "AUTO")
+    set(${result} ${auto_value} PARENT_SCOPE)
+  elseif(${name} STREQUAL "ON" OR ${name} STREQUAL "OFF")
+    set(${result} ${${name}} PARENT_SCOPE)
+  else()
+    message(FATAL_ERROR "${name} is '${${name}}' (valid: AUTO, ON, OFF)")
+  endif()
+endfunction()
+
 # ---- optional: coopkin::instances (precompiled solves, include/coopkin/detail/instances.hpp) ------------------------
 # Header-only stays the default. A target that links coopkin::instances gets COOPKIN_EXTERN_INSTANCES: the headers
 # declare the listed instances extern and the linker takes them from this library. Build it with the flags of its
@@ -90,20 +105,13 @@ if(COOPKIN_BUILD_INSTANCES OR COOPKIN_BUILD_TESTS OR COOPKIN_DEVELOPER OR COOPKI
   # the solves test_no_malloc checks, compiled once (docs/testing.md, "The instances of the suite"). AUTO decides on
   # every configure (ON for a test build without COOPKIN_BUILD_INSTANCES and the Python module), so a reused build
   # directory follows its options.
-  set(COOPKIN_GUARDED_INSTANCES AUTO CACHE STRING
-      "Compile coopkin_instances with EIGEN_RUNTIME_NO_MALLOC and -UNDEBUG, for its linking targets too: AUTO, ON, OFF")
-  set_property(CACHE COOPKIN_GUARDED_INSTANCES PROPERTY STRINGS AUTO ON OFF)
-  if(COOPKIN_GUARDED_INSTANCES STREQUAL "AUTO")
-    if(COOPKIN_BUILD_TESTS AND NOT COOPKIN_BUILD_INSTANCES AND NOT COOPKIN_BUILD_PYTHON)
-      set(COOPKIN_INSTANCES_ARE_GUARDED ON)
-    else()
-      set(COOPKIN_INSTANCES_ARE_GUARDED OFF)
-    endif()
-  elseif(COOPKIN_GUARDED_INSTANCES STREQUAL "ON" OR COOPKIN_GUARDED_INSTANCES STREQUAL "OFF")
-    set(COOPKIN_INSTANCES_ARE_GUARDED ${COOPKIN_GUARDED_INSTANCES})
+  if(COOPKIN_BUILD_TESTS AND NOT COOPKIN_BUILD_INSTANCES AND NOT COOPKIN_BUILD_PYTHON)
+    set(_guarded_auto ON)
   else()
-    message(FATAL_ERROR "COOPKIN_GUARDED_INSTANCES is '${COOPKIN_GUARDED_INSTANCES}' (valid: AUTO, ON, OFF)")
+    set(_guarded_auto OFF)
   endif()
+  coopkin_auto_option(COOPKIN_GUARDED_INSTANCES ${_guarded_auto} COOPKIN_INSTANCES_ARE_GUARDED
+    "Compile coopkin_instances with EIGEN_RUNTIME_NO_MALLOC and -UNDEBUG, for its linking targets too")
   if(COOPKIN_INSTANCES_ARE_GUARDED)
     if(COOPKIN_BUILD_INSTANCES OR COOPKIN_BUILD_PYTHON)
       message(FATAL_ERROR "COOPKIN_GUARDED_INSTANCES=ON is for test builds: what is installed (COOPKIN_BUILD_INSTANCES,"

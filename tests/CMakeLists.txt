@@ -24,20 +24,13 @@ endfunction()
 # header-only, where it compiles its own. The gcc build, whose instances are the installed ones, leaves it to those
 # (a second, guarded instance library cost 169 CPU s of gcc there); its allocation counts run there in
 # test_alloc_count (a counting malloc).
-set(COOPKIN_TEST_NO_MALLOC AUTO CACHE STRING
-    "Build test_no_malloc: AUTO (with the guarded instances or header-only, decided on every configure), ON, OFF")
-set_property(CACHE COOPKIN_TEST_NO_MALLOC PROPERTY STRINGS AUTO ON OFF)
-if(COOPKIN_TEST_NO_MALLOC STREQUAL "AUTO")
-  if(COOPKIN_INSTANCES_ARE_GUARDED OR NOT COOPKIN_TEST_SHARED_INSTANCES)
-    set(_build_no_malloc ON)
-  else()
-    set(_build_no_malloc OFF)
-  endif()
-elseif(COOPKIN_TEST_NO_MALLOC STREQUAL "ON" OR COOPKIN_TEST_NO_MALLOC STREQUAL "OFF")
-  set(_build_no_malloc ${COOPKIN_TEST_NO_MALLOC})
+if(COOPKIN_INSTANCES_ARE_GUARDED OR NOT COOPKIN_TEST_SHARED_INSTANCES)
+  set(_no_malloc_auto ON)
 else()
-  message(FATAL_ERROR "COOPKIN_TEST_NO_MALLOC is '${COOPKIN_TEST_NO_MALLOC}' (valid: AUTO, ON, OFF)")
+  set(_no_malloc_auto OFF)
 endif()
+coopkin_auto_option(COOPKIN_TEST_NO_MALLOC ${_no_malloc_auto} _build_no_malloc
+  "Build test_no_malloc (AUTO: with the guarded instances or header-only)")
 if(_build_no_malloc AND COOPKIN_TEST_SHARED_INSTANCES AND NOT COOPKIN_INSTANCES_ARE_GUARDED)
   message(FATAL_ERROR "COOPKIN_TEST_NO_MALLOC=ON needs the guarded instances (COOPKIN_GUARDED_INSTANCES, not with "
                       "COOPKIN_BUILD_INSTANCES or COOPKIN_BUILD_PYTHON) or COOPKIN_TEST_SHARED_INSTANCES=OFF")
