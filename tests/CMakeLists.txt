@@ -36,6 +36,17 @@ if(_build_no_malloc AND COOPKIN_TEST_SHARED_INSTANCES AND NOT COOPKIN_INSTANCES_
                       "COOPKIN_BUILD_INSTANCES or COOPKIN_BUILD_PYTHON) or COOPKIN_TEST_SHARED_INSTANCES=OFF")
 endif()
 
+# COOPKIN_TEST_OPTIMIZATION (e.g. -O1): the optimisation level of the GoogleTest programs (coopkin_test), after the
+# build type's flags; empty: the build type's. The libraries they test keep the build type's (the shared instances,
+# coopkin::urdf, the examples, the benchmarks, the Python module), and so do test_property and test_alloc_count.
+# scripts/test's gcc build sets -O1 (docs/testing.md, "Step times": the test files compile in two thirds of the time).
+set(COOPKIN_TEST_OPTIMIZATION "" CACHE STRING
+    "Optimisation flag of the GoogleTest programs (-O0..-O3, -Os, -Og; empty: the build type's)")
+if(NOT COOPKIN_TEST_OPTIMIZATION MATCHES "^(|-O[0-3sg])$")
+  message(FATAL_ERROR "COOPKIN_TEST_OPTIMIZATION is '${COOPKIN_TEST_OPTIMIZATION}': valid are empty (the build "
+                      "type's), -O0, -O1, -O2, -O3, -Os, -Og")
+endif()
+
 # The labels of the suite (docs/testing.md, "Labels"): unit (one header or concept, the inner loop: ctest -L unit),
 # reference (against KDL, PyKDL or the C++ library from Python), property (randomized, adversarial, fuzzed),
 # example (the examples, adapters, firmware and viewer), slow (over 5 s). Every test carries at least one: the
@@ -62,6 +73,9 @@ function(coopkin_test name)
   endif()
   target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(COOPKIN_TEST_OPTIMIZATION)
+    target_compile_options(${name} PRIVATE ${COOPKIN_TEST_OPTIMIZATION})
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
   coopkin_shared_instances(${name})
   if(NOT COOPKIN_TEST_SHARED_INSTANCES AND (name STREQUAL "test_no_malloc" OR name STREQUAL "test_adversarial"))
@@ -391,6 +405,9 @@ if(TARGET test_kinematics AND COOPKIN_TEST_SHARED_INSTANCES)
        "GTest::gtest_main" IN_LIST _libs AND "coopkin::instances" IN_LIST _libs)
       get_target_property(_defs ${_t} COMPILE_DEFINITIONS)
       get_target_property(_opts ${_t} COMPILE_OPTIONS)
+      if(_opts AND COOPKIN_TEST_OPTIMIZATION)
+        list(REMOVE_ITEM _opts ${COOPKIN_TEST_OPTIMIZATION})  # every coopkin_test program has it, the PCH's too
+      endif()
       if(NOT _defs AND NOT _opts)
         target_precompile_headers(${_t} REUSE_FROM test_kinematics)
       endif()

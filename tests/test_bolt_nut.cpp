@@ -279,8 +279,13 @@ double true_feed_max(const std::string& out) {
   return std::regex_search(out, m, re) ? std::stod(m[1]) : -1;
 }
 TEST(BoltNutClosedLoopFeed, TrueMisalignmentWithinATenthOfAMillimetreOnSeeds1To20) {
+#ifdef BOLT_NUT_SANITIZED  // seeds 1-5 there (seed 1's open loop drifts to 0.134 mm): the plain builds run all 20
+  const int kSeeds = 5;
+#else
+  const int kSeeds = 20;
+#endif
   double worst = 0, worst_open = 0;
-  for (int seed = 1; seed <= 20; ++seed) {
+  for (int seed = 1; seed <= kSeeds; ++seed) {
     const Outcome r = run("--seed " + std::to_string(seed));
     ASSERT_EQ(r.status, 0) << r.out;
     EXPECT_NE(r.out.find("closed-loop feed"), std::string::npos);
@@ -294,8 +299,8 @@ TEST(BoltNutClosedLoopFeed, TrueMisalignmentWithinATenthOfAMillimetreOnSeeds1To2
     worst_open = std::max(worst_open, true_feed_max(o.out));
   }
   EXPECT_GT(worst_open, 0.1) << "the open-loop feed drifts beyond 0.1 mm on some seed (else the test shows nothing)";
-  std::printf("worst true misalignment during the feed, seeds 1-20: closed loop %.3f mm, open loop %.3f mm\n", worst,
-              worst_open);
+  std::printf("worst true misalignment during the feed, seeds 1-%d: closed loop %.3f mm, open loop %.3f mm\n", kSeeds,
+              worst, worst_open);
 }
 
 // --trials N: a table over N seeds and an SVG histogram; the flag's range and its exclusions are checked.

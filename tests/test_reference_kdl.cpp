@@ -499,15 +499,15 @@ void for_each_model(F&& f) {
   f("powercube6", models::powercube6<S>());
 }
 
-/// Fixed-size pairs: every model is a master at least once and every >= 6-joint model a slave at least once. (Every
-/// combination runs through load_urdf above; the 4-joint master's fixed-size pairs are instantiated here, not by the
-/// shared instances, so one slave for it: its two pairs were 77 of the 128 CPU s of gcc; with one, the file takes 89.)
+/// Fixed-size pairs: every >= 6-joint model is a slave at least once and every one but the PowerCube a master, in
+/// sizes the shared instances hold. Every combination, the 4-joint SCARA master among them, runs through load_urdf
+/// above, and the SCARA's fixed-size chain is compared alone (FixedSizeModelsMatchKdl*): a (4, 6) fixed-size pair is
+/// instantiated here, not by the instances, and cost 38 of this file's 84 CPU s of gcc (-O1).
 template <typename S, typename F>
 void for_each_model_pair(F&& f) {
   f("ur5e", robots::ur5e<S>(), "iiwa14", robots::iiwa14<S>());
   f("iiwa14", robots::iiwa14<S>(), "panda", robots::panda<S>());
   f("panda", robots::panda<S>(), "hostile6", robots::hostile6<S>());
-  f("scara", robots::scara<S>(), "ur5e", robots::ur5e<S>());
   f("hostile6", robots::hostile6<S>(), "hostile7", robots::hostile7<S>());
   f("hostile7", robots::hostile7<S>(), "prismatic7", robots::prismatic7<S>());
   f("prismatic7", robots::prismatic7<S>(), "ur5e", robots::ur5e<S>());
