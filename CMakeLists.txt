@@ -165,6 +165,13 @@ set(COOPKIN_SANITIZE "" CACHE STRING "Sanitizers for the project's own targets: 
 # targets keep it (docs/testing.md, "Sanitized builds").
 set(COOPKIN_SANITIZE_EXCLUDE "object-size" CACHE STRING
     "UBSan checks the sanitized builds leave out, comma-separated (empty: none)")
+# The checks of `undefined` the GoogleTest programs (coopkin_test) leave out besides: the pointer checks, on every
+# access and reference binding, cost a quarter of a test file's sanitized compile (clang 14: test_dual_task 67 to 50
+# CPU s, test_ik 38 to 31). The solves they call (the guarded instances), coopkin::urdf, the examples and
+# test_property keep them, and the fuzzers keep UBSan's whole set; in the test files ASan checks every access and
+# the asserts Eigen's indices and the alignment of its fixed-size objects (docs/testing.md, "Sanitized builds").
+set(COOPKIN_SANITIZE_TEST_EXCLUDE "alignment,null,pointer-overflow,vptr" CACHE STRING
+    "UBSan checks the sanitized test programs leave out besides COOPKIN_SANITIZE_EXCLUDE (empty: none)")
 if(COOPKIN_TOP_LEVEL)
   add_library(coopkin_warnings INTERFACE)
   target_compile_options(coopkin_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
@@ -174,6 +181,10 @@ if(COOPKIN_TOP_LEVEL)
     if(COOPKIN_SANITIZE MATCHES "undefined" AND COOPKIN_SANITIZE_EXCLUDE)
       target_compile_options(coopkin_warnings INTERFACE  # (not for a target with COOPKIN_FULL_UBSAN: the fuzzers)
                              $<$<NOT:$<BOOL:$<TARGET_PROPERTY:COOPKIN_FULL_UBSAN>>>:-fno-sanitize=${COOPKIN_SANITIZE_EXCLUDE}>)
+    endif()
+    if(COOPKIN_SANITIZE MATCHES "undefined" AND COOPKIN_SANITIZE_TEST_EXCLUDE)
+      set(_test_program $<BOOL:$<TARGET_PROPERTY:COOPKIN_TEST_PROGRAM>>)  # coopkin_test's programs
+      target_compile_options(coopkin_warnings INTERFACE $<${_test_program}:-fno-sanitize=${COOPKIN_SANITIZE_TEST_EXCLUDE}>)
     endif()
     # Stack use after return: clang 14 compiles its checks in and its run time leaves them off
     # (detect_stack_use_after_return=0 by default, which the test runs keep); not compiled, 5 % of the build. (Later

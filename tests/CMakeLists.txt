@@ -55,10 +55,13 @@ set(COOPKIN_TEST_LABELS unit reference property example slow)
 # The programs of the unit-labelled tests, and the header check: `cmake --build <dir> --target coopkin_unit_tests`
 # then `ctest --test-dir <dir> -L unit` (what scripts/test --quick runs).
 add_custom_target(coopkin_unit_tests)
-# coopkin_test(<name> <sources>... [LABELS <label>...]): a GoogleTest program, its tests discovered with the labels
-# (default unit).
+# coopkin_test(<name> <sources>... [LABELS <label>...] [COST <seconds>]): a GoogleTest program, its tests discovered
+# with the labels (default unit) and the cost (below: ctest -j starts the costly tests first).
 function(coopkin_test name)
-  cmake_parse_arguments(T "" "" "LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "COST" "LABELS" ${ARGN})
+  if(NOT T_COST)
+    set(T_COST 0)
+  endif()
   if(NOT T_LABELS)
     set(T_LABELS unit)
   endif()
@@ -68,6 +71,7 @@ function(coopkin_test name)
     endif()
   endforeach()
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  set_target_properties(${name} PROPERTIES COOPKIN_TEST_PROGRAM TRUE)  # COOPKIN_SANITIZE_TEST_EXCLUDE
   if("unit" IN_LIST T_LABELS)
     add_dependencies(coopkin_unit_tests ${name})
   endif()
@@ -76,7 +80,7 @@ function(coopkin_test name)
   if(COOPKIN_TEST_OPTIMIZATION)
     target_compile_options(${name} PRIVATE ${COOPKIN_TEST_OPTIMIZATION})
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}" COST ${T_COST})
   coopkin_shared_instances(${name})
   if(NOT COOPKIN_TEST_SHARED_INSTANCES AND (name STREQUAL "test_no_malloc" OR name STREQUAL "test_adversarial"))
     target_compile_options(${name} PRIVATE -UNDEBUG)  # header-only: the asserts on in its own solves
@@ -87,8 +91,8 @@ coopkin_test(test_kinematics test_kinematics.cpp)
 coopkin_test(test_cooperation test_cooperation.cpp)
 coopkin_test(test_ik test_ik.cpp)
 coopkin_test(test_time_scaling test_time_scaling.cpp)
-coopkin_test(test_redundancy test_redundancy.cpp)
-coopkin_test(test_saturation test_saturation.cpp)
+coopkin_test(test_redundancy test_redundancy.cpp COST 10)
+coopkin_test(test_saturation test_saturation.cpp COST 20)
 coopkin_test(test_dual_task test_dual_task.cpp)
 coopkin_test(test_closure test_closure.cpp)
 coopkin_test(test_solvers test_solvers.cpp)
@@ -128,7 +132,7 @@ coopkin_test(test_powercube test_powercube.cpp)
 # branch.
 target_compile_options(test_powercube PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 if(COOPKIN_HAVE_URDF)
-  coopkin_test(test_urdf test_urdf.cpp)
+  coopkin_test(test_urdf test_urdf.cpp COST 10)
   target_link_libraries(test_urdf PRIVATE coopkin::urdf)
   target_compile_definitions(test_urdf PRIVATE COOPKIN_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                                COOPKIN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
@@ -173,7 +177,7 @@ if(COOPKIN_BUILD_FUZZERS AND CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND NOT COOPK
   target_include_directories(fuzz_can PRIVATE ${PROJECT_SOURCE_DIR}/examples/adapters)
 endif()
 find_package(Threads REQUIRED)
-coopkin_test(test_threads test_threads.cpp)
+coopkin_test(test_threads test_threads.cpp COST 10)
 target_link_libraries(test_threads PRIVATE Threads::Threads)
 # Deliberate defects that the sanitizers (and valgrind, below) must report: these tests pass only when it fails.
 add_executable(sanitizer_selfcheck sanitizer_selfcheck.cpp)
@@ -219,7 +223,7 @@ if(COOPKIN_BUILD_EXAMPLES AND COOPKIN_HAVE_URDF)
   find_path(TINYXML_INCLUDE_DIR tinyxml.h)
   find_library(TINYXML_LIBRARY tinyxml)
   if(TINYXML_INCLUDE_DIR AND TINYXML_LIBRARY)
-    coopkin_test(test_bolt_nut test_bolt_nut.cpp LABELS example slow)
+    coopkin_test(test_bolt_nut test_bolt_nut.cpp LABELS example slow COST 10)
     target_include_directories(test_bolt_nut PRIVATE ${TINYXML_INCLUDE_DIR})
     target_link_libraries(test_bolt_nut PRIVATE ${TINYXML_LIBRARY})
     target_compile_definitions(test_bolt_nut PRIVATE BOLT_NUT_EXE="$<TARGET_FILE:bolt_nut>")
@@ -233,7 +237,7 @@ if(COOPKIN_BUILD_EXAMPLES)  # the example's layers, its log and its allocation-f
   coopkin_test(test_bolt_nut_layers test_bolt_nut_layers.cpp LABELS example)
   target_include_directories(test_bolt_nut_layers PRIVATE ${PROJECT_SOURCE_DIR}/examples)
   if(COOPKIN_HAVE_URDF)  # example 07's carry: every limit held, the grasp, avoidance against minimum norm
-    coopkin_test(test_dual_arm_carry test_dual_arm_carry.cpp LABELS example)
+    coopkin_test(test_dual_arm_carry test_dual_arm_carry.cpp LABELS example COST 10)
     target_include_directories(test_dual_arm_carry PRIVATE ${PROJECT_SOURCE_DIR}/examples)
     target_link_libraries(test_dual_arm_carry PRIVATE coopkin::urdf)
     target_compile_definitions(test_dual_arm_carry PRIVATE COOPKIN_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -414,6 +418,19 @@ if(TARGET test_kinematics AND COOPKIN_TEST_SHARED_INSTANCES)
     endif()
   endforeach()
 endif()
+
+# The order of a parallel run: ctest -j starts the tests in decreasing COST when it has no timings of its own (a fresh
+# build directory, as in CI), and the long ones started last left a core idle for 15-25 s at the end of each run.
+# Seconds measured in the full run (the GoogleTest programs' costs are given to coopkin_test above).
+foreach(_c "doc_snippets 40" "viewer_browser 25" "valgrind_test_cooperation 25" "property 20" "fuzz_solves 20"
+           "fuzz_urdf 20" "fuzz_can 20" "valgrind_bolt_nut 6")
+  string(REPLACE " " ";" _c "${_c}")
+  list(GET _c 0 _t)
+  list(GET _c 1 _cost)
+  if(TEST ${_t})
+    set_tests_properties(${_t} PROPERTIES COST ${_cost})
+  endif()
+endforeach()
 
 # The labels of the tests added here with add_test (the GoogleTest programs label theirs above).
 foreach(_t no_exceptions header_standalone doc_contracts test_alloc_count sanitizer_selfcheck)
