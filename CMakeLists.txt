@@ -166,8 +166,8 @@ set(COOPKIN_SANITIZE "" CACHE STRING "Sanitizers for the project's own targets: 
 set(COOPKIN_SANITIZE_EXCLUDE "object-size" CACHE STRING
     "UBSan checks the sanitized builds leave out, comma-separated (empty: none)")
 # The checks of `undefined` the GoogleTest programs (coopkin_test) leave out besides: the pointer checks, on every
-# access and reference binding, cost a quarter of a test file's sanitized compile (clang 14: test_dual_task 67 to 50
-# CPU s, test_ik 38 to 31). The solves they call (the guarded instances), coopkin::urdf, the examples and
+# access and reference binding, cost a quarter of a test file's sanitized compile (clang 14: test_dual_task 66 to 50
+# CPU s, test_ik 38 to 30). The solves they call (the guarded instances), coopkin::urdf, the examples and
 # test_property keep them, and the fuzzers keep UBSan's whole set; in the test files ASan checks every access and
 # the asserts Eigen's indices and the alignment of its fixed-size objects (docs/testing.md, "Sanitized builds").
 set(COOPKIN_SANITIZE_TEST_EXCLUDE "alignment,null,pointer-overflow,vptr" CACHE STRING
