@@ -170,7 +170,7 @@ set(COOPKIN_SANITIZE_EXCLUDE "object-size" CACHE STRING
 # CPU s, test_ik 38 to 30). The solves they call (the guarded instances), coopkin::urdf, the examples and
 # test_property keep them, and the fuzzers keep UBSan's whole set; in the test files ASan checks every access and
 # the asserts Eigen's indices and the alignment of its fixed-size objects (docs/testing.md, "Sanitized builds").
-set(COOPKIN_SANITIZE_TEST_EXCLUDE "alignment,null,pointer-overflow,vptr" CACHE STRING
+set(COOPKIN_SANITIZE_TEST_EXCLUDE "alignment,null,pointer-overflow" CACHE STRING
     "UBSan checks the sanitized test programs leave out besides COOPKIN_SANITIZE_EXCLUDE (empty: none)")
 if(COOPKIN_TOP_LEVEL)
   add_library(coopkin_warnings INTERFACE)
@@ -184,7 +184,8 @@ if(COOPKIN_TOP_LEVEL)
     endif()
     if(COOPKIN_SANITIZE MATCHES "undefined" AND COOPKIN_SANITIZE_TEST_EXCLUDE)
       set(_test_program $<BOOL:$<TARGET_PROPERTY:COOPKIN_TEST_PROGRAM>>)  # coopkin_test's programs
-      target_compile_options(coopkin_warnings INTERFACE $<${_test_program}:-fno-sanitize=${COOPKIN_SANITIZE_TEST_EXCLUDE}>)
+      set(_test_exclude -fno-sanitize=${COOPKIN_SANITIZE_TEST_EXCLUDE})
+      target_compile_options(coopkin_warnings INTERFACE $<${_test_program}:${_test_exclude}>)
     endif()
     # Stack use after return: clang 14 compiles its checks in and its run time leaves them off
     # (detect_stack_use_after_return=0 by default, which the test runs keep); not compiled, 5 % of the build. (Later

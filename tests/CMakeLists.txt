@@ -1,9 +1,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 # Sanitized builds run a smaller sample in the tests whose cost is their sample size (tests/support.hpp, kSanitized;
-# docs/testing.md, "Sanitized builds"): the plain builds run the whole sample.
-if(COOPKIN_SANITIZE)
+# docs/testing.md, "Sanitized builds"): the plain builds run the whole sample, and so does a sanitized build with
+# COOPKIN_TEST_SANITIZED_SAMPLES=OFF.
+option(COOPKIN_TEST_SANITIZED_SAMPLES "Sanitized builds: the smaller samples of docs/testing.md" ON)
+if(COOPKIN_SANITIZE AND COOPKIN_TEST_SANITIZED_SAMPLES)
   add_compile_definitions(COOPKIN_SANITIZED=1)
+  set(_sanitized_samples ON)
+else()
+  set(_sanitized_samples OFF)
 endif()
 
 # The precompiled instances (coopkin::instances, include/coopkin/detail/instances.hpp): a test target compiled with
@@ -39,12 +44,17 @@ endif()
 # COOPKIN_TEST_OPTIMIZATION (e.g. -O1): the optimisation level of the GoogleTest programs (coopkin_test), after the
 # build type's flags; empty: the build type's. The libraries they test keep the build type's (the shared instances,
 # coopkin::urdf, the examples, the benchmarks, the Python module), and so do test_property and test_alloc_count.
-# scripts/test's gcc build sets -O1 (docs/testing.md, "Step times": the test files compile in two thirds of the time).
+# scripts/test's gcc build sets -O1 (docs/testing.md, "The instances of the suite": the test files compile in two
+# thirds of the time). Not with COOPKIN_SANITIZE, whose flags set -O1 after it.
 set(COOPKIN_TEST_OPTIMIZATION "" CACHE STRING
     "Optimisation flag of the GoogleTest programs (-O0..-O3, -Os, -Og; empty: the build type's)")
 if(NOT COOPKIN_TEST_OPTIMIZATION MATCHES "^(|-O[0-3sg])$")
   message(FATAL_ERROR "COOPKIN_TEST_OPTIMIZATION is '${COOPKIN_TEST_OPTIMIZATION}': valid are empty (the build "
                       "type's), -O0, -O1, -O2, -O3, -Os, -Og")
+endif()
+if(COOPKIN_TEST_OPTIMIZATION AND COOPKIN_SANITIZE)
+  message(FATAL_ERROR "COOPKIN_TEST_OPTIMIZATION=${COOPKIN_TEST_OPTIMIZATION} has no effect with COOPKIN_SANITIZE "
+                      "(the sanitized builds compile at -O1): leave it empty there")
 endif()
 
 # The labels of the suite (docs/testing.md, "Labels"): unit (one header or concept, the inner loop: ctest -L unit),
@@ -186,7 +196,7 @@ if(COOPKIN_SANITIZE)
   if(COOPKIN_SANITIZE MATCHES "thread")
     set(_selfchecks race)
   else()
-    set(_selfchecks overflow shift)
+    set(_selfchecks overflow shift misaligned)
   endif()
   foreach(mode ${_selfchecks})
     add_test(NAME sanitizer_selfcheck_${mode} COMMAND sanitizer_selfcheck ${mode})
@@ -227,7 +237,7 @@ if(COOPKIN_BUILD_EXAMPLES AND COOPKIN_HAVE_URDF)
     target_include_directories(test_bolt_nut PRIVATE ${TINYXML_INCLUDE_DIR})
     target_link_libraries(test_bolt_nut PRIVATE ${TINYXML_LIBRARY})
     target_compile_definitions(test_bolt_nut PRIVATE BOLT_NUT_EXE="$<TARGET_FILE:bolt_nut>")
-    if(COOPKIN_SANITIZE)  # 200 sanitized runs of the trials tables take minutes: the plain builds check them
+    if(_sanitized_samples)  # 200 sanitized runs of the trials tables take minutes: the plain builds check them
       target_compile_definitions(test_bolt_nut PRIVATE BOLT_NUT_SANITIZED=1)
     endif()
     add_dependencies(test_bolt_nut bolt_nut)
@@ -291,6 +301,12 @@ if(COOPKIN_HAVE_URDF AND COOPKIN_TEST_REFERENCE_KDL)
     target_link_libraries(test_reference_kdl PRIVATE coopkin::urdf ${KDL_PARSER_LIBRARY} ${orocos_kdl_LIBRARIES})
     target_compile_definitions(test_reference_kdl PRIVATE COOPKIN_ROBOTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/robots"
                                                            COOPKIN_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+    # The (4, 6) SCARA -> UR5e pair at fixed size, double and float (38 CPU s of gcc: not in the default run; the
+    # SCARA's pairs run through load_urdf there, docs/testing.md).
+    option(COOPKIN_TEST_REFERENCE_SCARA_PAIR "test_reference_kdl: the 4-joint SCARA master's fixed-size pair too" OFF)
+    if(COOPKIN_TEST_REFERENCE_SCARA_PAIR)
+      target_compile_definitions(test_reference_kdl PRIVATE COOPKIN_REFERENCE_SCARA_PAIR=1)
+    endif()
   else()
     message(STATUS "coopkin: orocos_kdl or kdl_parser not found, test_reference_kdl not built")
   endif()
@@ -421,8 +437,9 @@ endif()
 
 # The order of a parallel run: ctest -j starts the tests in decreasing COST when it has no timings of its own (a fresh
 # build directory, as in CI), and the long ones started last left a core idle for 15-25 s at the end of each run.
-# Seconds measured in the full run (the GoogleTest programs' costs are given to coopkin_test above).
-foreach(_c "doc_snippets 40" "viewer_browser 25" "valgrind_test_cooperation 25" "property 20" "fuzz_solves 20"
+# Seconds measured in the full run (property: 18-25 s in gcc, 15 s at 10^5 cases under ASan); coopkin_test's COST
+# is each discovered test's, the longest of its program's (test_saturation's plans 21 s under ASan).
+foreach(_c "property 50" "doc_snippets 40" "viewer_browser 25" "valgrind_test_cooperation 25" "fuzz_solves 20"
            "fuzz_urdf 20" "fuzz_can 20" "valgrind_bolt_nut 6")
   string(REPLACE " " ";" _c "${_c}")
   list(GET _c 0 _t)

@@ -508,6 +508,9 @@ void for_each_model_pair(F&& f) {
   f("ur5e", robots::ur5e<S>(), "iiwa14", robots::iiwa14<S>());
   f("iiwa14", robots::iiwa14<S>(), "panda", robots::panda<S>());
   f("panda", robots::panda<S>(), "hostile6", robots::hostile6<S>());
+#ifdef COOPKIN_REFERENCE_SCARA_PAIR  // COOPKIN_TEST_REFERENCE_SCARA_PAIR=ON
+  f("scara", robots::scara<S>(), "ur5e", robots::ur5e<S>());
+#endif
   f("hostile6", robots::hostile6<S>(), "hostile7", robots::hostile7<S>());
   f("hostile7", robots::hostile7<S>(), "prismatic7", robots::prismatic7<S>());
   f("prismatic7", robots::prismatic7<S>(), "ur5e", robots::ur5e<S>());
@@ -609,6 +612,17 @@ TEST(ReferenceKdl, LoadUrdfPairsMatchKdl) {
     }
   std::printf("  all load_urdf pairs: %d rate cases, %d skipped as ill-conditioned, %d near-pi residuals skipped\n",
               total_rate, total_skipped, total_angle);
+}
+
+/// The 4-joint master in float: its fixed-size pairs are not in the default run (COOPKIN_TEST_REFERENCE_SCARA_PAIR),
+/// so the SCARA master's load_urdf chain cast to float, against two slaves (the run-time-size float solves).
+TEST(ReferenceKdl, LoadUrdfScaraPairsMatchKdlFloat) {
+  Robot& rm = robot("scara");
+  for (const char* slave : {"ur5e", "iiwa14"}) {
+    Robot& rs = robot(slave);
+    const PairErrors e = compare_pair(rm.urdf.cast<float>(), rm, rs.urdf.cast<float>(), rs, seed_of("scara", slave));
+    expect_pair<float>(std::string("scara->") + slave + " (load_urdf, float)", e);
+  }
 }
 
 TEST(ReferenceKdl, FixedSizePairsMatchKdlDouble) {
