@@ -10,6 +10,16 @@ if(COOPKIN_SANITIZE AND COOPKIN_TEST_SANITIZED_SAMPLES)
 else()
   set(_sanitized_samples OFF)
 endif()
+# Sanitized builds run the typed tests (tests/support.hpp, Scalars) in double only, except test_no_malloc (float
+# solves under Eigen's allocation guard) and test_adversarial (float solves on hostile input with the asserts on):
+# every typed test runs in float in the gcc build, and fuzz_solves runs float solves under ASan + UBSan.
+# COOPKIN_TEST_SANITIZED_FLOAT=ON runs the float half here too (docs/testing.md, "Sanitized builds").
+option(COOPKIN_TEST_SANITIZED_FLOAT "Sanitized builds: the typed tests in float too" OFF)
+if(COOPKIN_SANITIZE AND NOT COOPKIN_TEST_SANITIZED_FLOAT)
+  set(_double_only ON)
+else()
+  set(_double_only OFF)
+endif()
 
 # The precompiled instances (coopkin::instances, include/coopkin/detail/instances.hpp): a test target compiled with
 # the library's usual flags links them, and the headers declare those solves extern there, so they are compiled
@@ -89,6 +99,9 @@ function(coopkin_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   if(COOPKIN_TEST_OPTIMIZATION)
     target_compile_options(${name} PRIVATE ${COOPKIN_TEST_OPTIMIZATION})
+  endif()
+  if(_double_only AND NOT name MATCHES "^test_(no_malloc|adversarial)$")
+    target_compile_definitions(${name} PRIVATE COOPKIN_TEST_DOUBLE_ONLY=1)
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}" COST ${T_COST})
   coopkin_shared_instances(${name})

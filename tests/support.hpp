@@ -33,7 +33,14 @@ struct ScalarName {
     return std::is_same<T, double>::value ? "double" : "float";
   }
 };
+/// The scalars of the typed tests: double and float; double only in the sanitized builds' test programs but
+/// test_no_malloc and test_adversarial (COOPKIN_TEST_DOUBLE_ONLY, tests/CMakeLists.txt; docs/testing.md,
+/// "Sanitized builds").
+#ifdef COOPKIN_TEST_DOUBLE_ONLY
+using Scalars = ::testing::Types<double>;
+#else
 using Scalars = ::testing::Types<double, float>;
+#endif
 
 template <typename S>
 using Vec3 = Eigen::Matrix<S, 3, 1>;
