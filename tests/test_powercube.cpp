@@ -10,12 +10,9 @@
 
 namespace coopkin {
 namespace test {
-namespace {
 
-template <typename S>
-class PowerCube : public ::testing::Test {};
-TYPED_TEST_SUITE(PowerCube, Scalars, ScalarName);
-
+// Outside the anonymous namespace: a build that runs the typed tests in double only (COOPKIN_TEST_DOUBLE_ONLY)
+// leaves the float tolerances unused.
 template <typename S>
 struct IkTol;
 template <>
@@ -26,6 +23,12 @@ template <>
 struct IkTol<float> {
   static constexpr float pos = 2e-5f, rot = 2e-4f, q = 2e-3f;
 };
+
+namespace {
+
+template <typename S>
+class PowerCube : public ::testing::Test {};
+TYPED_TEST_SUITE(PowerCube, Scalars, ScalarName);
 
 TYPED_TEST(PowerCube, ModelGeometry) {
   using S = TypeParam;

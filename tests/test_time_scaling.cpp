@@ -14,12 +14,9 @@
 
 namespace coopkin {
 namespace test {
-namespace {
 
-template <typename S>
-class TimeScalingTest : public ::testing::Test {};
-TYPED_TEST_SUITE(TimeScalingTest, Scalars, ScalarName);
-
+// Outside the anonymous namespace: a build that runs the typed tests in double only (COOPKIN_TEST_DOUBLE_ONLY)
+// leaves the float tolerances unused.
 template <typename S>
 struct TsTol;
 template <>
@@ -38,6 +35,12 @@ struct TsTol<float> {
   static constexpr float boundary = 2e-3f;
   static constexpr float above = 2e-3f;
 };
+
+namespace {
+
+template <typename S>
+class TimeScalingTest : public ::testing::Test {};
+TYPED_TEST_SUITE(TimeScalingTest, Scalars, ScalarName);
 
 /// The master state at scale s and path acceleration sdot: (q, s q', s^2 q'' + sdot q').
 template <typename S, int N>
