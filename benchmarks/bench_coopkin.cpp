@@ -189,6 +189,16 @@ void BM_dual_task_rates(benchmark::State& state) {
         dual_task_rates(in.cell, in.master[k], in.slave[k], in.dual_command[k], in.dual_options[k]));
   }
 }
+/// The same with the relative task first (DualTaskPriority::relative_first: two 6-row factorisations).
+template <typename S>
+void BM_dual_task_rates_relative_first(benchmark::State& state) {
+  const auto& in = Inputs<S>::get();
+  std::vector<DualTaskOptions<S>> options = in.dual_options;
+  for (DualTaskOptions<S>& o : options) o.priority = DualTaskPriority::relative_first;
+  RING_LOOP(in) {
+    benchmark::DoNotOptimize(dual_task_rates(in.cell, in.master[k], in.slave[k], in.dual_command[k], options[k]));
+  }
+}
 /// The solver objects (solvers.hpp) on Eigen::Dynamic chains (the same cell, as load_urdf would build it): the
 /// run-time-size path a ROS 2 controller takes, against the fixed-size calls above.
 template <typename S>
@@ -468,6 +478,7 @@ COOPKIN_BENCH(BM_inverse_kinematics)
 COOPKIN_BENCH(BM_rmrc_step)
 COOPKIN_BENCH(BM_cooperation_tick)
 COOPKIN_BENCH(BM_dual_task_rates)
+COOPKIN_BENCH(BM_dual_task_rates_relative_first)
 COOPKIN_BENCH(BM_slave_rates_solver_dynamic)
 COOPKIN_BENCH(BM_dual_task_rates_solver_dynamic)
 COOPKIN_BENCH(BM_rmrc_step_solver_dynamic)
@@ -868,6 +879,12 @@ int check() {
     ours_qd << dual.master.qdot, dual.slave.qdot;
     ours_qdd << dual.master.qddot, dual.slave.qddot;
     e_dual = std::max({e_dual, (dqd - ours_qd).cwiseAbs().maxCoeff(), (dqdd - ours_qdd).cwiseAbs().maxCoeff()});
+    DualTaskOptions<double> first = in.dual_options[k];
+    first.priority = DualTaskPriority::relative_first;
+    const auto dual_first = dual_task_rates(in.cell, in.master[k], in.slave[k], in.dual_command[k], first);
+    ours_qd << dual_first.master.qdot, dual_first.slave.qdot;
+    ours_qdd << dual_first.master.qddot, dual_first.slave.qddot;
+    e_dual = std::max({e_dual, (dqd - ours_qd).cwiseAbs().maxCoeff(), (dqdd - ours_qdd).cwiseAbs().maxCoeff()});
     KDL::JntArray out(6);
     K.lma.CartToJnt(K.seed[k], to_kdl(in.target[k]), out);
     const Eigen::Matrix<double, 6, 1> q_kdl = out.data;
@@ -880,7 +897,7 @@ int check() {
       "coopkin vs KDL on the %d benchmark inputs (max abs difference): FK %.1e, Jacobian %.1e, Jdot*qdot %.1e, "
       "slave velocity %.1e, slave acceleration %.1e (fixed, dynamic, fused), IK joints (LMA vs closed form) %.1e; IK "
       "pose residual "
-      "closed form %.1e, KDL LMA %.1e; symmetric solve (both arms' rates) %.1e\n",
+      "closed form %.1e, KDL LMA %.1e; symmetric solve (both arms' rates, weighted and relative first) %.1e\n",
       kRing, e_fk, e_j, e_jd, e_v, e_a, e_ik, e_ik_res, e_ik_res_kdl, e_dual);
   const bool ok = e_fk < 1e-12 && e_j < 1e-12 && e_jd < 1e-11 && e_v < 1e-9 && e_a < 1e-8 && e_ik < 1e-4 &&
                   e_ik_res < 1e-12 && e_ik_res_kdl < 1e-5 && e_dual < 1e-8;

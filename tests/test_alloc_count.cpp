@@ -184,6 +184,12 @@ void run() {
   expect_status("dual_task_rates 6+7 (limit avoidance)", dual_task_rates(pair67, ums, iss, d67.command, o67n).status,
                 false);
   expect_status("dual_task_rates 6+7 (singular)", dual_task_rates(pair67, umsing, iss, d67.command, o67n).status, true);
+  DualTaskOptions<S> o67p = o67n;
+  o67p.priority = DualTaskPriority::relative_first;
+  expect_status("dual_task_rates 6+7 relative first", dual_task_rates(pair67, ums, iss, d67.command, o67p).status,
+                false);
+  expect_status("dual_task_rates 6+7 relative first (singular)",
+                dual_task_rates(pair67, umsing, iss, d67.command, o67p).status, true);
   expect_status("dual_task_time_scaling 6+7 (singular)",
                 dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67).status, true);
   expect_no_alloc<S>("dual_task_jacobian", [&] {
@@ -205,6 +211,10 @@ void run() {
                      [&] { sink += dual_task_rates(pair67, ums, iss, d67.command, o67n).slave.qddot.sum(); });
   expect_no_alloc<S>("dual_task_rates 6+7 (singular)",
                      [&] { sink += dual_task_rates(pair67, umsing, iss, d67.command, o67n).master.qdot.sum(); });
+  expect_no_alloc<S>("dual_task_rates 6+7 relative first",
+                     [&] { sink += dual_task_rates(pair67, ums, iss, d67.command, o67p).slave.qddot.sum(); });
+  expect_no_alloc<S>("dual_task_rates 6+7 relative first (singular)",
+                     [&] { sink += dual_task_rates(pair67, umsing, iss, d67.command, o67p).master.qddot.sum(); });
   expect_no_alloc<S>("dual_task_time_scaling", [&] {
     const auto ts = dual_task_time_scaling(cell, ArmState(qm), ArmState(qs), d66.command, S(0.7), o66);
     sink += ts.max_scale + S(ts.feasible) + ts.master.qddot_nominal.sum();
@@ -288,6 +298,11 @@ void run_dynamic() {
   DualTaskOptions<S> dsvd = dopt;
   dsvd.damping = svd.damping;
   count("DualTaskSolver::rates, SVD path", [&] { sink += dual.rates(ms, ss, cmd, dsvd).master.qdot.sum(); });
+  DualTaskOptions<S> dfirst = dopt, dfirst_svd = dsvd;
+  dfirst.priority = dfirst_svd.priority = DualTaskPriority::relative_first;
+  count("DualTaskSolver::rates, relative first", [&] { sink += dual.rates(ms, ss, cmd, dfirst).slave.qddot.sum(); });
+  count("DualTaskSolver::rates, relative first, SVD path",
+        [&] { sink += dual.rates(ms, ss, cmd, dfirst_svd).master.qddot.sum(); });
   RmrcSolver<S, X> rmrc(pair.slave());
   Vector6<S> e;
   e << S(0.004), S(-0.002), S(0.001), S(0.01), S(0.02), S(-0.01);
@@ -323,6 +338,19 @@ void run_dynamic() {
   count("SlaveSolver::rates, 40 joints, SVD path", [&] { sink += long_slave.rates(ms, s40, g40, svd).qdot.sum(); });
   count("SlaveSolver::rates, 40 joints, hold_limits",
         [&] { sink += long_slave.rates(fast_m, s40, g40, hold).qdot.sum(); });
+  // The symmetric solve on 6 + 40 joints (run-time scratch: no fixed-size dispatch), weighted and relative first.
+  DualTaskSolver<S, X, X> long_dual(long_pair);
+  DualTaskOptions<S> dlong = dopt;
+  dlong.alignment = g40.rotation().transpose();
+  const DualTaskMotion<S> cmd40 = dual_task_motion(long_pair, ms, s40, dlong);
+  count("DualTaskSolver::rates, 6 + 40 joints",
+        [&] { sink += long_dual.rates(ms, s40, cmd40, dlong).slave.qdot.sum(); });
+  dlong.priority = DualTaskPriority::relative_first;
+  count("DualTaskSolver::rates, 6 + 40 joints, relative first",
+        [&] { sink += long_dual.rates(ms, s40, cmd40, dlong).slave.qddot.sum(); });
+  dlong.damping = svd.damping;
+  count("DualTaskSolver::rates, 6 + 40 joints, relative first, SVD path",
+        [&] { sink += long_dual.rates(ms, s40, cmd40, dlong).master.qdot.sum(); });
   if (!(sink == sink)) std::printf("(sink NaN)\n");
   std::printf("run-time sizes <%s>: %d solver calls counted\n", scalar, calls);
 }

@@ -214,6 +214,242 @@ TYPED_TEST(DualTask, TheSolveAchievesTheCommandedMotion) {
   EXPECT_LT(w7, tol);
   EXPECT_LT(w14, tol);
   EXPECT_LT(w14n, tol);
+  // The relative task first (DualTaskPriority::relative_first): where all 12 rows can be met, the same motion.
+  DualTaskOptions<S> p = o;
+  p.priority = DualTaskPriority::relative_first;
+  std::mt19937 rng2(12);
+  const double p14n = check_solve_achieves<S, 7, 7>(robots::panda<S>(), robots::iiwa14<S>(), rng2, p, 40);
+  p.null_space = DualTaskOptions<S>{}.null_space;
+  const double p6 = check_solve_achieves<S, 6, 6>(robots::ur5e<S>(), robots::hostile6<S>(), rng2, p, 40);
+  const double p7 = check_solve_achieves<S, 6, 7>(robots::ur5e<S>(), robots::prismatic7<S>(), rng2, p, 40);
+  std::printf(
+      "[dual task %s] relative first: achieved vs commanded, worst relative: 7+7 with limit avoidance %.2e, "
+      "6+6 %.2e, 6+7 (prismatic) %.2e\n",
+      std::is_same<S, double>::value ? "double" : "float", p14n, p6, p7);
+  EXPECT_LT(p14n, tol);
+  EXPECT_LT(p6, tol);
+  EXPECT_LT(p7, tol);
+}
+
+/// detail::PriorityInverse on random 12 x n matrices (n = 12, 13 and a run-time 33): with both blocks of full rank it
+/// is the pseudo-inverse (Eigen's complete orthogonal decomposition) and its solve_transpose is its transpose
+/// (v . K b = K^T v . b); with a row of J_a in J_r's row space (J of rank 11) J_r K b = b_r still holds to rounding,
+/// the status is singular and relative_status ok; with J_r itself of rank 5, relative_status is not ok.
+template <int N>
+void check_priority_inverse(Eigen::Index n, std::mt19937& rng, double& worst_pinv, double& worst_adjoint,
+                            double& worst_relative) {
+  using Mat = Eigen::Matrix<double, 12, N>;
+  using Col = Eigen::Matrix<double, N, 1>;
+  std::normal_distribution<double> gauss(0, 1);
+  DampingOptions<double> exact;
+  exact.damping_threshold = 1e-6;
+  exact.singular_threshold = 1e-9;
+  for (int k = 0; k < 10; ++k) {
+    Mat J(12, n);
+    for (int i = 0; i < 12; ++i)
+      for (Eigen::Index j = 0; j < n; ++j) J(i, j) = gauss(rng);
+    Eigen::Matrix<double, 12, 1> b;
+    for (int i = 0; i < 12; ++i) b(i) = gauss(rng);
+    detail::PriorityInverse<double, N> K;
+    K.reserve(n);
+    ASSERT_EQ(K.compute(J, exact), Status::ok) << "n " << n << " case " << k;
+    Col x(n), v(n);
+    K.solve(b, x);
+    const Eigen::VectorXd ref =
+        Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd>(Eigen::MatrixXd(J)).solve(Eigen::VectorXd(b));
+    worst_pinv = std::max(worst_pinv, rel_err(x, ref));
+    for (Eigen::Index j = 0; j < n; ++j) v(j) = gauss(rng);
+    const Eigen::Matrix<double, 12, 1> t = K.solve_transpose(v);
+    worst_adjoint =
+        std::max(worst_adjoint, std::fabs(v.dot(x) - t.dot(b)) / (v.norm() * x.norm() + t.norm() * b.norm()));
+    // Row 0 of J_a in J_r's row space: the 12 rows cannot all be met, the relative ones can.
+    Mat Js = J;
+    Eigen::Matrix<double, 6, 1> coef;
+    for (int i = 0; i < 6; ++i) coef(i) = gauss(rng);
+    Js.row(0) = coef.transpose() * J.template bottomRows<6>();
+    EXPECT_EQ(K.compute(Js, DampingOptions<double>{}), Status::singular);
+    EXPECT_EQ(K.relative_status(), Status::ok);
+    K.solve(b, x);
+    EXPECT_TRUE(detail::all_finite(x));
+    const Eigen::Matrix<double, 6, 1> rr = Js.template bottomRows<6>() * x - b.template tail<6>();
+    worst_relative = std::max(worst_relative, rr.norm() / b.template tail<6>().norm());
+    // Row 11 of J_r in the span of rows 6-10: the relative task itself cannot be met.
+    Mat Jr5 = J;
+    Jr5.row(11) = coef.template head<5>().transpose() * J.template middleRows<5>(6);
+    K.compute(Jr5, DampingOptions<double>{});
+    EXPECT_NE(K.relative_status(), Status::ok);
+    EXPECT_NE(K.status(), Status::ok);
+    K.solve(b, x);
+    EXPECT_TRUE(detail::all_finite(x));
+  }
+}
+
+TEST(DualTaskPriority, PriorityInverseIsThePseudoInverseAndKeepsTheRelativeRows) {
+  std::mt19937 rng(33);
+  double worst_pinv = 0, worst_adjoint = 0, worst_relative = 0;
+  check_priority_inverse<12>(12, rng, worst_pinv, worst_adjoint, worst_relative);
+  check_priority_inverse<13>(13, rng, worst_pinv, worst_adjoint, worst_relative);
+  check_priority_inverse<Eigen::Dynamic>(33, rng, worst_pinv, worst_adjoint, worst_relative);
+  std::printf(
+      "[dual task priority] PriorityInverse on random 12 x 12, 13, 33: vs the COD pseudo-inverse %.2e, "
+      "adjoint %.2e, relative rows at rank 11 %.2e\n",
+      worst_pinv, worst_adjoint, worst_relative);
+  EXPECT_LT(worst_pinv, 1e-10);
+  EXPECT_LT(worst_adjoint, 1e-12);
+  EXPECT_LT(worst_relative, 1e-11);
+}
+
+/// Where all 12 rows can be met, the relative-first answer is the weighted one (both are the minimum-norm solution
+/// in the arms' weighted norm: docs/math.md, task priority), velocity and acceleration, with uneven task and arm
+/// weights, feedback and the null-space objective of a redundant pair.
+template <typename S, int NM, int NS>
+double check_priority_matches_weighted(const Chain<S, NM>& m, const Chain<S, NS>& s, std::mt19937& rng,
+                                       NullSpaceObjective objective, int cases, int& compared) {
+  double worst = 0;
+  for (int k = 0; k < cases; ++k) {
+    const Eigen::Matrix<S, NM, 1> qm = random_q(m, rng, 0.2), vm = random_vec<S, NM>(NM, rng, 0.3);
+    const Eigen::Matrix<S, NS, 1> qs = random_q(s, rng, 0.2), vs = random_vec<S, NS>(NS, rng, 0.3);
+    const auto c = make_case(m, s, rng, qm, qs);
+    DualTaskMotion<S> cmd =
+        dual_task_motion(c.pair, ArmState<S, NM>(qm, vm), ArmState<S, NS>(qs, vs), coopkin::test::aligned_options(c.C));
+    cmd.absolute.twist = random_vec<S, 6>(6, rng, 0.3);
+    cmd.relative.acceleration = random_vec<S, 6>(6, rng, 0.2);
+    cmd.absolute.pose.translation() += random_vec<S, 3>(3, rng, 0.01);  // a pose error for the feedback
+    DualTaskOptions<S> o;
+    o.alignment = c.C;
+    o.pose_gain = S(5);
+    o.accel_stiffness = S(20);
+    o.accel_damping = S(4);
+    o.weights.master = S(2);
+    o.weights.relative_angular = S(0.3);
+    o.null_space.objective = objective;
+    o.null_space.gain = S(1.5);
+    // Exact solves: a low damping threshold (the random instants of these arms have sigma_min near 0.02).
+    o.damping.damping_threshold = S(2e-3);
+    o.damping.singular_threshold = S(1e-4);
+    const auto w = dual_task_rates(c.pair, ArmState<S, NM>(qm, vm), ArmState<S, NS>(qs, vs), cmd, o);
+    o.priority = DualTaskPriority::relative_first;
+    const auto p = dual_task_rates(c.pair, ArmState<S, NM>(qm, vm), ArmState<S, NS>(qs, vs), cmd, o);
+    if (w.status != Status::ok || p.status != Status::ok) continue;
+    ++compared;
+    EXPECT_EQ(p.relative_status, Status::ok);
+    EXPECT_EQ(w.relative_status, Status::ok);
+    worst = std::max({worst, rel_err(p.master.qdot, w.master.qdot), rel_err(p.slave.qdot, w.slave.qdot),
+                      rel_err(p.master.qddot, w.master.qddot), rel_err(p.slave.qddot, w.slave.qddot)});
+  }
+  return worst;
+}
+
+TYPED_TEST(DualTask, RelativeFirstIsTheWeightedAnswerWhereAllRowsCanBeMet) {
+  using S = TypeParam;
+  std::mt19937 rng(31);
+  int c6 = 0, c7 = 0, c14 = 0;
+  const double w6 = check_priority_matches_weighted<S, 6, 6>(robots::ur5e<S>(), robots::hostile6<S>(), rng,
+                                                             NullSpaceObjective::none, 30, c6);
+  const double w7 = check_priority_matches_weighted<S, 6, 7>(robots::hostile6<S>(), robots::iiwa14<S>(), rng,
+                                                             NullSpaceObjective::joint_centering, 30, c7);
+  const double w14 = check_priority_matches_weighted<S, 7, 7>(robots::panda<S>(), robots::hostile7<S>(), rng,
+                                                              NullSpaceObjective::joint_limit_avoidance, 30, c14);
+  std::printf(
+      "[dual task %s] relative first vs weighted where both are ok, worst relative: 6+6 %.2e (%d of 30), "
+      "6+7 centering %.2e (%d), 7+7 limit avoidance %.2e (%d)\n",
+      std::is_same<S, double>::value ? "double" : "float", w6, c6, w7, c7, w14, c14);
+  EXPECT_GE(c6, 15);
+  EXPECT_GE(c7, 15);
+  EXPECT_GE(c14, 15);
+  const double tol = std::is_same<S, double>::value ? 1e-9 : 2e-3;
+  EXPECT_LT(w6, tol);
+  EXPECT_LT(w7, tol);
+  EXPECT_LT(w14, tol);
+}
+
+/// Where the 12 rows cannot all be met (a master at its wrist singularity, q5 = 0 and 1e-4 rad from it; a slave at
+/// its stretched, aligned zero pose), the relative task first keeps the grasp: the achieved relative twist (central
+/// differences of T2^-1 T1 from FK, independent of dual_task.hpp) and acceleration (dual_task_motion of the answer)
+/// are the commanded ones, relative_status is ok, the status damped or singular, and the absolute motion gave way
+/// (its residual is not 0). The weighted solve of the same tick gives way on the relative rows too.
+template <typename S, int NM, int NS>
+void check_relative_first_keeps_the_grasp(const Chain<S, NM>& m, const Chain<S, NS>& s,
+                                          const Eigen::Matrix<S, NM, 1>& qm, const Eigen::Matrix<S, NS, 1>& qs,
+                                          std::mt19937& rng, NullSpaceObjective objective, double& worst_v,
+                                          double& worst_a, double& weighted_v) {
+  const auto c = make_case(m, s, rng, qm, qs);
+  DualTaskMotion<S> cmd = dual_task_motion(c.pair, ArmState(qm), ArmState(qs), coopkin::test::aligned_options(c.C));
+  cmd.absolute.twist = random_vec<S, 6>(6, rng, 0.3);
+  cmd.absolute.acceleration = random_vec<S, 6>(6, rng, 0.3);
+  cmd.relative.twist = random_vec<S, 6>(6, rng, 0.1);
+  cmd.relative.acceleration = random_vec<S, 6>(6, rng, 0.2);
+  DualTaskOptions<S> o;
+  o.check_limits = false;
+  o.alignment = c.C;
+  o.null_space.objective = objective;
+  o.priority = DualTaskPriority::relative_first;
+  const ArmState<S, NM> m0(qm, Eigen::Matrix<S, NM, 1>::Zero());
+  const ArmState<S, NS> s0(qs, Eigen::Matrix<S, NS, 1>::Zero());
+  const auto v = dual_task_rates(c.pair, m0, s0, cmd, o);
+  EXPECT_TRUE(v.status == Status::damped || v.status == Status::singular) << to_string(v.status);
+  EXPECT_EQ(v.relative_status, Status::ok);
+  const auto a = dual_task_rates(c.pair, ArmState<S, NM>(qm, v.master.qdot), ArmState<S, NS>(qs, v.slave.qdot), cmd, o);
+  EXPECT_EQ(a.relative_status, Status::ok);
+  EXPECT_TRUE(detail::all_finite(a.master.qddot) && detail::all_finite(a.slave.qddot));
+  // The relative twist by central differences of the defined relative pose along qdot.
+  const S h = S(Tol<S>::fd_step);
+  Pose<S> Ap, Gp, Am, Gm;
+  reference_poses<S, NM, NS>(c.pair, Eigen::Matrix<S, NM, 1>(qm + h * v.master.qdot),
+                             Eigen::Matrix<S, NS, 1>(qs + h * v.slave.qdot), c.C, Ap, Gp);
+  reference_poses<S, NM, NS>(c.pair, Eigen::Matrix<S, NM, 1>(qm - h * v.master.qdot),
+                             Eigen::Matrix<S, NS, 1>(qs - h * v.slave.qdot), c.C, Am, Gm);
+  const Vec6<S> rel_fd = fd_pose_twist<S>(Gp, Gm, h), abs_fd = fd_pose_twist<S>(Ap, Am, h);
+  worst_v = std::max(worst_v, rel_err(rel_fd, cmd.relative.twist));
+  EXPECT_LT(rel_err(rel_fd, cmd.relative.twist), Tol<S>::jacobian * 10);
+  // The absolute motion gave way, and the result's residuals say which rows did.
+  EXPECT_GT((abs_fd - cmd.absolute.twist).norm(), 1e-3 * cmd.absolute.twist.norm());
+  EXPECT_GT(v.absolute_residual_norm, S(1e-3) * cmd.absolute.twist.norm());
+  EXPECT_LT(v.relative_residual_norm, S(Tol<S>::jacobian) * cmd.relative.twist.norm());
+  const DualTaskMotion<S> got =
+      dual_task_motion(c.pair, ArmState<S, NM>(qm, a.master.qdot, a.master.qddot),
+                       ArmState<S, NS>(qs, a.slave.qdot, a.slave.qddot), coopkin::test::aligned_options(c.C));
+  worst_a = std::max(worst_a, rel_err(got.relative.acceleration, cmd.relative.acceleration));
+  EXPECT_LT(rel_err(got.relative.acceleration, cmd.relative.acceleration), Tol<S>::jacobian * 10);
+  // The weighted compromise on the same tick gives up some of the relative motion.
+  o.priority = DualTaskPriority::weighted;
+  const auto w = dual_task_rates(c.pair, m0, s0, cmd, o);
+  EXPECT_NE(w.relative_status, Status::ok);
+  reference_poses<S, NM, NS>(c.pair, Eigen::Matrix<S, NM, 1>(qm + h * w.master.qdot),
+                             Eigen::Matrix<S, NS, 1>(qs + h * w.slave.qdot), c.C, Ap, Gp);
+  reference_poses<S, NM, NS>(c.pair, Eigen::Matrix<S, NM, 1>(qm - h * w.master.qdot),
+                             Eigen::Matrix<S, NS, 1>(qs - h * w.slave.qdot), c.C, Am, Gm);
+  weighted_v = std::min(weighted_v, rel_err(fd_pose_twist<S>(Gp, Gm, h), cmd.relative.twist));
+}
+
+TYPED_TEST(DualTask, RelativeFirstKeepsTheGraspWhereTheAbsoluteMotionGivesWay) {
+  using S = TypeParam;
+  std::mt19937 rng(32);
+  double worst_v = 0, worst_a = 0, weighted_v = 1e300;
+  int cases = 0;
+  for (int k = 0; k < 8; ++k) {
+    // UR5e master at (q5 = 0) and near (1e-4) its wrist singularity, hostile6 or iiwa14 slave at random.
+    const auto m = robots::ur5e<S>();
+    Eigen::Matrix<S, 6, 1> qm = random_q(m, rng, 0.3);
+    qm(4) = k % 2 ? S(1e-4) : S(0);
+    const auto s6 = robots::hostile6<S>();
+    const auto s7 = robots::iiwa14<S>();
+    check_relative_first_keeps_the_grasp<S, 6, 6>(m, s6, qm, random_q(s6, rng, 0.3), rng, NullSpaceObjective::none,
+                                                  worst_v, worst_a, weighted_v);
+    check_relative_first_keeps_the_grasp<S, 6, 7>(m, s7, qm, random_q(s7, rng, 0.3), rng,
+                                                  NullSpaceObjective::joint_centering, worst_v, worst_a, weighted_v);
+    // Panda master at random, iiwa14 slave stretched with its axes aligned (q = 0: rank 5 of its 6 x 7 Jacobian).
+    const auto pm = robots::panda<S>();
+    check_relative_first_keeps_the_grasp<S, 7, 7>(pm, s7, random_q(pm, rng, 0.3), Eigen::Matrix<S, 7, 1>::Zero(), rng,
+                                                  NullSpaceObjective::joint_limit_avoidance, worst_v, worst_a,
+                                                  weighted_v);
+    cases += 3;
+  }
+  std::printf(
+      "[dual task %s] relative first at %d singular ticks: relative twist vs command (FD of FK) worst %.2e, "
+      "relative acceleration %.2e; the weighted solve's relative twist off by at least %.2e\n",
+      std::is_same<S, double>::value ? "double" : "float", cases, worst_v, worst_a, weighted_v);
+  EXPECT_GT(weighted_v, 1e-3);
 }
 
 /// Master/slave is the special case with the master's rates given: slave_rates' answer, turned into a command by
@@ -658,6 +894,29 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
       expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "weight");
     }
   }
+  {  // The priority: a value outside the enum is refused, and a refusal's relative_status is the status it returns.
+    DualTaskOptions<double> o = base;
+    o.priority = static_cast<DualTaskPriority>(7);
+    const auto r = dual_task_rates(in.pair, ms, ss, in.cmd, o);
+    expect(r, Status::invalid_input, "priority 7");
+    EXPECT_EQ(r.relative_status, Status::invalid_input);
+    o.priority = DualTaskPriority::relative_first;
+    expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::ok, "relative first");
+    Eigen::Matrix<double, 7, 1> qnan = in.qm;
+    qnan(2) = nan;
+    const auto rn = dual_task_rates(in.pair, ArmState<double, 7>(qnan, in.vm), ss, in.cmd, o);
+    expect(rn, Status::non_finite_input, "relative first, NaN joint");
+    EXPECT_EQ(rn.relative_status, Status::non_finite_input);
+    o.hold_limits = true;  // not held by the symmetric solve: refused, in either priority
+    expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "relative first, hold_limits");
+    // Damping at its bounds: max_damping 0 (the singular inverse as it is) and huge.
+    o.hold_limits = false;
+    for (double md : {0.0, 1e6}) {
+      o.damping.max_damping = md;
+      const auto rd = dual_task_rates(in.pair, ms, ss, in.cmd, o);
+      EXPECT_TRUE(detail::all_finite(rd.master.qdot) && detail::all_finite(rd.slave.qddot)) << md;
+    }
+  }
   for (double g : {-1.0, nan, inf}) {
     DualTaskOptions<double> o = base;
     o.pose_gain = g;
@@ -797,6 +1056,15 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
     const auto rd = dual_task_rates(pd, md, sd, in.cmd, o);
     EXPECT_EQ(rd.status, rf.status);
     EXPECT_LT(rel_err(rd.master.qdot, rf.master.qdot) + rel_err(rd.slave.qddot, rf.slave.qddot), 1e-12);
+    {  // the relative task first at run-time sizes: the fixed-size answer
+      DualTaskOptions<double> op = o;
+      op.priority = DualTaskPriority::relative_first;
+      const auto pf = dual_task_rates(in.pair, ms, ss, in.cmd, op);
+      const auto pdyn = dual_task_rates(pd, md, sd, in.cmd, op);
+      EXPECT_EQ(pdyn.status, pf.status);
+      EXPECT_EQ(pdyn.relative_status, pf.relative_status);
+      EXPECT_LT(rel_err(pdyn.master.qdot, pf.master.qdot) + rel_err(pdyn.slave.qddot, pf.slave.qddot), 1e-12);
+    }
     const ArmState<double, Eigen::Dynamic> short_state(Dyn(in.qs.head(6)), Dyn(in.vs.head(6)));
     const auto rs = dual_task_rates(pd, md, short_state, in.cmd, o);
     EXPECT_EQ(rs.status, Status::invalid_input);
@@ -814,6 +1082,11 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
     const auto rl = dual_task_rates(lp, l0, l0, cmd, lo);
     EXPECT_TRUE(usable(rl.status) || rl.status == Status::singular) << to_string(rl.status);
     EXPECT_TRUE(detail::all_finite(rl.master.qdot) && detail::all_finite(rl.slave.qddot));
+    lo.priority = DualTaskPriority::relative_first;
+    const auto rlp = dual_task_rates(lp, l0, l0, cmd, lo);
+    EXPECT_TRUE(usable(rlp.status) || rlp.status == Status::singular) << to_string(rlp.status);
+    EXPECT_TRUE(detail::all_finite(rlp.master.qdot) && detail::all_finite(rlp.slave.qddot));
+    lo.priority = DualTaskPriority::weighted;
     // 4 + 33 joints: enough in total, but a 4-joint arm makes the 12-row task rank deficient on every tick.
     const CooperativePair<double, Eigen::Dynamic, Eigen::Dynamic> short_master(
         dynamic_chain(scara), longc, pose_xyz_rpy<double>(0.3, 0, 0, 0, 0, 0));

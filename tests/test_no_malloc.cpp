@@ -99,6 +99,10 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
         dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67).status}) {
     EXPECT_TRUE(st == Status::damped || st == Status::singular) << static_cast<int>(st);
   }
+  DualTaskOptions<S> o67p = o67n;
+  o67p.priority = DualTaskPriority::relative_first;
+  EXPECT_EQ(dual_task_rates(pair67, ums, iss, d67.command, o67p).status, Status::ok);
+  EXPECT_EQ(dual_task_rates(pair67, umsing, iss, d67.command, o67p).relative_status, Status::ok);
   S sink = 0;
 
   Eigen::internal::set_is_malloc_allowed(false);
@@ -133,8 +137,10 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
       sink += dual_task_rates(pair, dms, dss, d66.command, o66).master.qddot.sum();
       sink += dual_task_rates(pair, dms, dssing, d66.command, o66).slave.qddot.sum();  // singular: the SVD path
       sink += dual_task_rates(pair67, ums, iss, d67.command, o67).slave.qddot.sum();
-      sink += dual_task_rates(pair67, ums, iss, d67.command, o67n).slave.qddot.sum();     // null-space objective
-      sink += dual_task_rates(pair67, umsing, iss, d67.command, o67n).master.qdot.sum();  // singular: SVD
+      sink += dual_task_rates(pair67, ums, iss, d67.command, o67n).slave.qddot.sum();      // null-space objective
+      sink += dual_task_rates(pair67, umsing, iss, d67.command, o67n).master.qdot.sum();   // singular: SVD
+      sink += dual_task_rates(pair67, ums, iss, d67.command, o67p).slave.qddot.sum();      // relative first
+      sink += dual_task_rates(pair67, umsing, iss, d67.command, o67p).master.qddot.sum();  // relative first, singular
       const auto ts = dual_task_time_scaling(pair67, ArmState(qu), ArmState(qi), d67.command, S(0.7), o67);
       sink += ts.slave.qddot_nominal.sum() + ts.max_scale + S(ts.feasible);  // sdot bounds: +-inf, no accel limits
       sink += dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67)
@@ -197,6 +203,8 @@ TYPED_TEST(NoMalloc, RunTimeSizesThroughSolvers) {
   const Pose<S> target = forward_kinematics(pair.slave(), qs);
   SlaveSolver<S, X, X> slave(pair);
   DualTaskSolver<S, X, X> dual(pair);
+  DualTaskOptions<S> dfirst = dopt, dfirst_svd = dsvd;
+  dfirst.priority = dfirst_svd.priority = DualTaskPriority::relative_first;
   RmrcSolver<S, X> rmrc(pair.slave());
   IkSolver<S, X> ik(pair.slave());
   CooperationOptions<S> hold = avoid;  // joints saturating: a master that breaks the slave's speed limits
@@ -209,6 +217,7 @@ TYPED_TEST(NoMalloc, RunTimeSizesThroughSolvers) {
     sink += slave.rates(ms, ss, g, avoid).qddot.sum() + slave.rates(ms, ss, g, svd).qdot.sum();
     sink += slave.velocity(ms, ss, g, svd).qdot.sum() + slave.acceleration(ms, ss, g, avoid).qddot.sum();
     sink += dual.rates(ms, ss, cmd, dopt).slave.qdot.sum() + dual.rates(ms, ss, cmd, dsvd).master.qddot.sum();
+    sink += dual.rates(ms, ss, cmd, dfirst).slave.qddot.sum() + dual.rates(ms, ss, cmd, dfirst_svd).master.qdot.sum();
     sink += rmrc.step(qs, e).q_next.sum() + rmrc.step(qs, e, rsvd).dq.sum();
     sink += ik.solve(qs, target).q.sum() + ik.solve(qs, target, io).q.sum();
   }

@@ -24,6 +24,7 @@
 #include "detail/chain_pass.hpp"
 #include "detail/dls.hpp"
 #include "detail/limits.hpp"
+#include "detail/priority.hpp"
 #include "detail/so3.hpp"
 #include "grasp.hpp"
 #include "pair.hpp"
@@ -95,6 +96,17 @@ struct DualTaskWeights {
   }
 };
 
+/// Which rows the symmetric solve gives way on first where it cannot meet all 12 (DualTaskOptions::priority).
+enum class DualTaskPriority : unsigned char {
+  /// One damped solve of the 12 rows: near a singularity the absolute and relative rows give way together, traded by
+  /// DualTaskWeights.
+  weighted,
+  /// The relative rows (the grasp: what keeps the held part from being crushed or dropped) strictly above the
+  /// absolute ones: the relative task is met exactly whenever it can be, the absolute motion gives way first
+  /// (DualTaskRatesResult::relative_status). Where all 12 rows can be met, the answer is the weighted one's.
+  relative_first,
+};
+
 /// Options of dual_task_rates: those of the master/slave solves (CooperationOptions: damping, the feedback gains on
 /// the absolute and relative pose and twist residuals, limit checks, the null-space objective applied to both arms'
 /// joints), the weights and the alignment C of the absolute frame.
@@ -103,11 +115,15 @@ struct DualTaskOptions : CooperationOptions<Scalar> {
   DualTaskWeights<Scalar> weights{};  ///< task and joint weights
   /// C = T1_R_T1': the slave tool frame turned so that it faces as T2 does (see the file comment); a rotation.
   Matrix3<Scalar> alignment{Matrix3<Scalar>::Identity()};
-  /// The CooperationOptions part, the weights and the alignment valid, and hold_limits off: the symmetric solve does
-  /// not hold limits yet (it flags them), so asking it to answers Status::invalid_input rather than pretend.
+  /// Which rows give way first near a singularity (docs/math.md, "The symmetric formulation", task priority).
+  DualTaskPriority priority{DualTaskPriority::weighted};
+  /// The CooperationOptions part, the weights, the alignment and the priority valid, and hold_limits off: the
+  /// symmetric solve does not hold limits yet (it flags them), so asking it to answers Status::invalid_input rather
+  /// than pretend.
   bool valid() const noexcept {
     return CooperationOptions<Scalar>::valid() && !this->hold_limits && weights.valid() &&
-           detail::is_rotation(alignment);
+           detail::is_rotation(alignment) &&
+           (priority == DualTaskPriority::weighted || priority == DualTaskPriority::relative_first);
   }
 };
 
@@ -134,6 +150,14 @@ struct DualTaskRatesResult {
   /// Angle phi of the aligned relative rotation R2^T R1 C [rad], in [0, pi] (0 when the inputs were refused before
   /// it was formed). Beyond max_aligned_angle() the solve refuses (invalid_input): re-seat the alignment.
   Scalar aligned_angle{0};
+  /// The status of the relative rows alone: ok when J_r qdot meets the relative command to rounding. With
+  /// DualTaskPriority::relative_first, ok here beside a damped `status` means the absolute motion gave way and the
+  /// relative motion did not; with weighted, the status of the whole solve.
+  Status relative_status{Status::ok};
+  /// ||J_a qdot - (b_a + k_p e_a)|| and ||J_r qdot - (b_r + k_p e_r)|| [m/s, rad/s]: residual_norm's absolute rows
+  /// (0-5) and relative rows (6-11, O2 axes).
+  Scalar absolute_residual_norm{0};
+  Scalar relative_residual_norm{0};  ///< see absolute_residual_norm
   /// The arms hold the commanded grasp: the relative pose of the given configuration is within
   /// options.closure_tolerance of command.relative.pose (by diagnostics.closure_position and closure_rotation);
   /// false also when the inputs were refused before the tool poses were formed.
@@ -474,6 +498,7 @@ struct DualScratch {
   DualGeometry<Scalar, NM, NS> g;
   DualTaskJacobian<Scalar, NM, NS> J, Jd, Jw;  ///< the task Jacobian (O2), its rate, the weighted one
   DampedInverse<Scalar, N, 12> inv;
+  PriorityInverse<Scalar, N> prio;                                   ///< DualTaskPriority::relative_first's inverse
   JointVector<Scalar, N> xs, dcol, y, ydd, z, zd, u, v, Pu, x, xdd;  ///< [master; slave] vectors
   JointVector<Scalar, NM> zm, zdm;                                   ///< the master's null-space objective
   JointVector<Scalar, NS> zs, zds;                                   ///< the slave's
@@ -494,6 +519,7 @@ struct DualScratch {
     if constexpr (N == Eigen::Dynamic) {
       for (DualTaskJacobian<Scalar, NM, NS>* A : {&J, &Jd, &Jw}) A->resize(12, nm + ns);
       inv.reserve(nm + ns);
+      prio.reserve(nm + ns);
       for (JointVector<Scalar, N>* w : {&xs, &dcol, &y, &ydd, &z, &zd, &u, &v, &Pu, &x, &xdd}) w->resize(nm + ns);
     }
   }
@@ -513,7 +539,9 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
 ///   qdot = D (W J D)^+ W (b + pose_gain e) [+ null space],
 ///   qddot = D (W J D)^+ W (bdot - Jdot qdot + accel_stiffness e + accel_damping (b - J qdot)) [+ null space],
 /// W the task weights, D = diag(1/master, 1/slave) the joint weights, ^+ the damped inverse of DampingOptions, and
-/// e = [absolute pose error; relative pose error] (O2: p_target - p, log(R_target R^T)). For n > 12 the
+/// e = [absolute pose error; relative pose error] (O2: p_target - p, log(R_target R^T)). With options.priority =
+/// relative_first, ^+ is the two-level inverse that meets the relative rows first (detail/priority.hpp; the same
+/// answer where all 12 rows can be met, and relative_status says whether the relative ones were). For n > 12 the
 /// minimum-norm solution (in the weighted norm) gains options.null_space's objective, applied to each arm's joints
 /// and projected into the null space, and the acceleration is the velocity's time derivative (as slave_rates;
 /// docs/math.md, "Redundant slaves"). Master/slave is the special case in which the master's rates are given: the
@@ -550,6 +578,75 @@ DualTaskRatesResult<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar
 
 namespace detail {
 
+/// The solve of dual_task_rates in the weighted coordinates y = D^-1 qdot: factorises J_w = W J D with inv
+/// (DampedInverse<S, N, 12>, or PriorityInverse for DualTaskPriority::relative_first), then ws.y = J_w^+ b_w and
+/// ws.ydd = J_w^+ a_w, and for a redundant pair (n > 12) the null-space objective and the derivative-consistent
+/// acceleration term (docs/math.md, "Redundant slaves"). Reads ws.Jw, ws.Jd, ws.dcol and ws.xs; returns inv's status.
+template <typename Scalar, int NM, int NS, typename Inverse>
+Status dual_weighted_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                           const ArmState<Scalar, NS>& slave, const DualTaskOptions<Scalar>& options,
+                           const Eigen::Matrix<Scalar, 12, 1>& wrow, const Eigen::Matrix<Scalar, 12, 1>& bvw,
+                           const Eigen::Matrix<Scalar, 12, 1>& baw, Inverse& inv,
+                           DualScratch<Scalar, NM, NS>& ws) noexcept {
+  constexpr int N = dual_size<NM, NS>;
+  using Vec12 = Eigen::Matrix<Scalar, 12, 1>;
+  const Eigen::Index nm = pair.master().size(), ns = pair.slave().size(), n = nm + ns;
+  const DualTaskJacobian<Scalar, NM, NS>& Jw = ws.Jw;
+  const DualTaskJacobian<Scalar, NM, NS>& Jd = ws.Jd;
+  const JointVector<Scalar, N>& dcol = ws.dcol;
+  const JointVector<Scalar, N>& xs = ws.xs;
+  const Status st = inv.compute(Jw, options.damping);
+  JointVector<Scalar, N>& y = ws.y;
+  JointVector<Scalar, N>& ydd = ws.ydd;
+  y.resize(n);
+  ydd.resize(n);
+  inv.solve(bvw, y);
+  inv.solve(baw, ydd);
+  // A redundant pair (n > 12): the objective's z for each arm, in y coordinates (z_y = D^-1 z), projected twice
+  // (as solve_slave: the rounding of (J J^T)^-1 would otherwise leak into the task).
+  if constexpr (N == Eigen::Dynamic || N > 12) {
+    if (n > 12) {
+      JointVector<Scalar, NM>& zm = ws.zm;
+      JointVector<Scalar, NM>& zdm = ws.zdm;
+      JointVector<Scalar, NS>& zs = ws.zs;
+      JointVector<Scalar, NS>& zds = ws.zds;
+      zm.setZero(nm);
+      zdm.setZero(nm);
+      zs.setZero(ns);
+      zds.setZero(ns);
+      add_null_space_objective(pair.master(), options.null_space, master.q, master.qdot, zm, zdm);
+      add_null_space_objective(pair.slave(), options.null_space, slave.q, slave.qdot, zs, zds);
+      JointVector<Scalar, N>& z = ws.z;
+      JointVector<Scalar, N>& zd = ws.zd;
+      z.resize(n);
+      zd.resize(n);
+      z << zm, zs;
+      zd << zdm, zds;
+      z.array() /= dcol.array();
+      zd.array() /= dcol.array();
+      auto project_out = [&](JointVector<Scalar, N>& u) { project_out_twice(Jw, inv, u, ws.Pu); };
+      const bool has_null = !z.isZero(0) || !zd.isZero(0);
+      JointVector<Scalar, N>& u = ws.u;
+      if (has_null) {
+        u = z;
+        project_out(u);
+        y += u;
+      }
+      // qddot = J^+ (bdot - Jdot qdot) + N (Jdot^T J^+T (qdot - z) + zdot), in y coordinates (Jdot_w = W Jdot D).
+      JointVector<Scalar, N>& v = ws.v;
+      v = xs.cwiseQuotient(dcol);
+      if (has_null) v -= z;
+      const Vec12 t = inv.solve_transpose(v);
+      ws.Pu.noalias() = Jd.transpose().lazyProduct(wrow.cwiseProduct(t));  // (Pu is free until project_out)
+      u = dcol.cwiseProduct(ws.Pu);
+      if (has_null) u += zd;
+      project_out(u);
+      ydd += u;
+    }
+  }
+  return st;
+}
+
 /// The body of dual_task_rates, in the buffers of ws; writes res (its vectors have the arms' sizes on return).
 template <typename Scalar, int NM, int NS>
 Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
@@ -562,6 +659,8 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
   res.diagnostics = Diagnostics<Scalar>{};
   res.diagnostics.acceleration_residual_norm = Scalar(0);
   res.aligned_angle = Scalar(0);
+  res.relative_status = Status::ok;  // a refusal below sets it to the status it returns
+  res.absolute_residual_norm = res.relative_residual_norm = Scalar(0);
   res.closed = false;
   res.master.qdot.setZero(nm);
   res.master.qddot.setZero(nm);
@@ -571,11 +670,11 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
   res.slave.limits.reset(static_cast<int>(ns));
   if (!pair.valid() || !options.valid() || nm < 6 || ns < 6 || master.q.size() != nm || master.qdot.size() != nm ||
       slave.q.size() != ns || slave.qdot.size() != ns)
-    return Status::invalid_input;
+    return res.relative_status = Status::invalid_input;
   if (!all_finite_each(master.q, master.qdot, slave.q, slave.qdot) || !command.absolute.finite() ||
       !command.relative.finite())
-    return Status::non_finite_input;
-  if (!command.valid()) return Status::invalid_input;
+    return res.relative_status = Status::non_finite_input;
+  if (!command.valid()) return res.relative_status = Status::invalid_input;
 
   DualGeometry<Scalar, NM, NS>& g = ws.g;
   dual_geometry<kJdot>(pair, master.q, master.qdot, master.qdot, slave.q, slave.qdot, slave.qdot, options.alignment, g);
@@ -583,7 +682,7 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
     using std::atan2;  // well conditioned at every angle (acos of cos(phi/2) loses half the digits near 0)
     res.aligned_angle = Scalar(2) * atan2(g.sin_half, g.cos_half);
   }
-  if (!(g.cos_half >= Scalar(0.05))) return Status::invalid_input;  // max_aligned_angle()
+  if (!(g.cos_half >= Scalar(0.05))) return res.relative_status = Status::invalid_input;  // max_aligned_angle()
   DualTaskJacobian<Scalar, NM, NS>& J = ws.J;
   DualTaskJacobian<Scalar, NM, NS>& Jd = ws.Jd;
   dual_jacobian_o2<Scalar, NM, NS>(pair, g, J, &Jd);
@@ -634,67 +733,32 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
   DualTaskJacobian<Scalar, NM, NS>& Jw = ws.Jw;
   Jw.noalias() = wrow.asDiagonal() * J * dcol.asDiagonal();
   const Vec12 bvw = wrow.cwiseProduct(bv), baw = wrow.cwiseProduct(ba);
-  if (!all_finite(bvw) || !all_finite(baw) || !all_finite(Jw) || !all_finite(Jd)) return Status::invalid_input;
+  if (!all_finite(bvw) || !all_finite(baw) || !all_finite(Jw) || !all_finite(Jd))
+    return res.relative_status = Status::invalid_input;
 
-  DampedInverse<Scalar, N, 12>& inv = ws.inv;
-  const Status st = inv.compute(Jw, options.damping);
-  res.diagnostics.min_singular_value = inv.min_singular_value();
-  res.diagnostics.damping = inv.damping();
-  JointVector<Scalar, N>& y = ws.y;
-  JointVector<Scalar, N>& ydd = ws.ydd;
-  y.resize(n);
-  ydd.resize(n);
-  inv.solve(bvw, y);
-  inv.solve(baw, ydd);
-  // A redundant pair (n > 12): the objective's z for each arm, in y coordinates (z_y = D^-1 z), projected twice
-  // (as solve_slave: the rounding of (J J^T)^-1 would otherwise leak into the task).
-  if constexpr (N == Eigen::Dynamic || N > 12) {
-    if (n > 12) {
-      JointVector<Scalar, NM>& zm = ws.zm;
-      JointVector<Scalar, NM>& zdm = ws.zdm;
-      JointVector<Scalar, NS>& zs = ws.zs;
-      JointVector<Scalar, NS>& zds = ws.zds;
-      zm.setZero(nm);
-      zdm.setZero(nm);
-      zs.setZero(ns);
-      zds.setZero(ns);
-      add_null_space_objective(pair.master(), options.null_space, master.q, master.qdot, zm, zdm);
-      add_null_space_objective(pair.slave(), options.null_space, slave.q, slave.qdot, zs, zds);
-      JointVector<Scalar, N>& z = ws.z;
-      JointVector<Scalar, N>& zd = ws.zd;
-      z.resize(n);
-      zd.resize(n);
-      z << zm, zs;
-      zd << zdm, zds;
-      z.array() /= dcol.array();
-      zd.array() /= dcol.array();
-      auto project_out = [&](JointVector<Scalar, N>& u) { project_out_twice(Jw, inv, u, ws.Pu); };
-      const bool has_null = !z.isZero(0) || !zd.isZero(0);
-      JointVector<Scalar, N>& u = ws.u;
-      if (has_null) {
-        u = z;
-        project_out(u);
-        y += u;
-      }
-      // qddot = J^+ (bdot - Jdot qdot) + N (Jdot^T J^+T (qdot - z) + zdot), in y coordinates (Jdot_w = W Jdot D).
-      JointVector<Scalar, N>& v = ws.v;
-      v = xs.cwiseQuotient(dcol);
-      if (has_null) v -= z;
-      const Vec12 t = inv.solve_transpose(v);
-      ws.Pu.noalias() = Jd.transpose().lazyProduct(wrow.cwiseProduct(t));  // (Pu is free until project_out)
-      u = dcol.cwiseProduct(ws.Pu);
-      if (has_null) u += zd;
-      project_out(u);
-      ydd += u;
-    }
+  // The factorisation of J_w (DualTaskOptions::priority) and its solves.
+  Status st;
+  if (options.priority == DualTaskPriority::relative_first) {
+    st = dual_weighted_solve(pair, master, slave, options, wrow, bvw, baw, ws.prio, ws);
+    res.relative_status = ws.prio.relative_status();
+    res.diagnostics.min_singular_value = ws.prio.min_singular_value();
+    res.diagnostics.damping = ws.prio.damping();
+  } else {
+    st = dual_weighted_solve(pair, master, slave, options, wrow, bvw, baw, ws.inv, ws);
+    res.relative_status = st;
+    res.diagnostics.min_singular_value = ws.inv.min_singular_value();
+    res.diagnostics.damping = ws.inv.damping();
   }
   JointVector<Scalar, N>& x = ws.x;
   JointVector<Scalar, N>& xdd = ws.xdd;
-  x = dcol.cwiseProduct(y);
-  xdd = dcol.cwiseProduct(ydd);
-  res.diagnostics.residual_norm = safe_norm(J.lazyProduct(x) - bv);
+  x = dcol.cwiseProduct(ws.y);
+  xdd = dcol.cwiseProduct(ws.ydd);
+  const Vec12 r = J.lazyProduct(x) - bv;
+  res.diagnostics.residual_norm = safe_norm(r);
+  res.absolute_residual_norm = safe_norm(Vector6<Scalar>(r.template head<6>()));
+  res.relative_residual_norm = safe_norm(Vector6<Scalar>(r.template tail<6>()));
   res.diagnostics.acceleration_residual_norm = safe_norm(J.lazyProduct(xdd) - ba);
-  if (!all_finite(x) || !all_finite(xdd)) return Status::singular;
+  if (!all_finite(x) || !all_finite(xdd)) return res.relative_status = Status::singular;
   res.master.qdot = x.head(nm);
   res.slave.qdot = x.tail(ns);
   res.master.qddot = xdd.head(nm);

@@ -114,19 +114,25 @@ void bind_solve(py::module_& m) {
             {"absolute_linear", "absolute_angular", "relative_linear", "relative_angular", "master", "slave"});
       });
 
+  py::enum_<DualTaskPriority>(m, "DualTaskPriority",
+                              "Which rows the symmetric solve gives way on first near a singularity (dual_task.hpp).")
+      .value("weighted", DualTaskPriority::weighted)
+      .value("relative_first", DualTaskPriority::relative_first);
+
   using DO = DualTaskOptions<double>;
   py::class_<DO, CO> dopt(m, "DualTaskOptions",
                           "CooperationOptions plus the symmetric solve's weights and the alignment C (3x3).");
   kwargs_init(dopt, "DualTaskOptions");
   dopt.def_readwrite("weights", &DO::weights)
+      .def_readwrite("priority", &DO::priority)
       .def_property(
           "alignment", [](const DO& o) { return read_only_copy(Eigen::Matrix3d(o.alignment)); },
           [](DO& o, const py::object& v) { o.alignment = to_matrix3(v, "alignment"); })
       .def("valid", &DO::valid)
       .def("__repr__", [](const py::object& o) {
         return attrs_repr(o, "DualTaskOptions",
-                          {"weights", "alignment", "damping", "pose_gain", "accel_stiffness", "accel_damping",
-                           "check_limits", "limit_horizon", "null_space", "closure_tolerance"});
+                          {"weights", "alignment", "priority", "damping", "pose_gain", "accel_stiffness",
+                           "accel_damping", "check_limits", "limit_horizon", "null_space", "closure_tolerance"});
       });
 
   // ---- results -----------------------------------------------------------------------------------------------------
@@ -244,6 +250,9 @@ void bind_solve(py::module_& m) {
       .def_readonly("slave", &DR::slave)
       .def_readonly("diagnostics", &DR::diagnostics)
       .def_readonly("aligned_angle", &DR::aligned_angle)
+      .def_readonly("relative_status", &DR::relative_status)
+      .def_readonly("absolute_residual_norm", &DR::absolute_residual_norm)
+      .def_readonly("relative_residual_norm", &DR::relative_residual_norm)
       .def_readonly("closed", &DR::closed)
       .def_property_readonly("ok", &DR::ok)
       .def("__repr__", [](const DR& r) {

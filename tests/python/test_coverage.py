@@ -86,6 +86,48 @@ def test_dual_task_jacobian_and_motion(cell, cell_states):
     assert sc.status.usable and sc.max_scale > 0
 
 
+def test_dual_task_relative_first_keeps_the_grasp(cell, cell_states, rng):
+    """At the master's wrist singularity (q5 = 0) the relative task first meets the relative rows exactly (J_r qdot
+    against the command, with numpy) while the absolute ones give way; the weighted solve gives way on both; away
+    from it both priorities give the same rates."""
+    m, s = cell_states
+    qm = np.array(m.q)
+    qm[4] = 0.0
+    ms = coopkin.ArmState(qm, np.zeros(6))
+    ss = coopkin.ArmState(s.q, np.zeros(6))
+    T2 = coopkin.forward_kinematics(cell.master, qm)
+    T1 = cell.slave_base @ coopkin.forward_kinematics(cell.slave, s.q)
+    o = coopkin.DualTaskOptions(alignment=T1[:3, :3].T @ T2[:3, :3], check_limits=False)
+    assert o.priority == coopkin.DualTaskPriority.weighted
+    motion = coopkin.dual_task_motion(cell, ms, ss, o)
+    motion.absolute.twist = rng.uniform(-0.2, 0.2, 6)
+    motion.relative.twist = rng.uniform(-0.05, 0.05, 6)
+    J = coopkin.dual_task_jacobian(cell, ms, ss, o)
+    weighted = coopkin.dual_task_rates(cell, ms, ss, motion, o)
+    o.priority = coopkin.DualTaskPriority.relative_first
+    first = coopkin.dual_task_rates(cell, ms, ss, motion, o)
+    assert first.status in (coopkin.Status.damped, coopkin.Status.singular), first
+    assert first.relative_status == coopkin.Status.ok
+    assert weighted.relative_status != coopkin.Status.ok
+    x_first = np.concatenate([first.master.qdot, first.slave.qdot])
+    x_weighted = np.concatenate([weighted.master.qdot, weighted.slave.qdot])
+    np.testing.assert_allclose(J[6:] @ x_first, motion.relative.twist, atol=1e-12)
+    assert np.linalg.norm(J[6:] @ x_weighted - motion.relative.twist) > 1e-4
+    assert np.linalg.norm(J[:6] @ x_first - motion.absolute.twist) > 1e-4
+    assert abs(first.relative_residual_norm - np.linalg.norm(J[6:] @ x_first - motion.relative.twist)) < 1e-12
+    assert abs(first.absolute_residual_norm - np.linalg.norm(J[:6] @ x_first - motion.absolute.twist)) < 1e-12
+    # Away from the singularity: the same answer.
+    ms = coopkin.ArmState(m.q, np.zeros(6))
+    motion = coopkin.dual_task_motion(cell, ms, ss, o)
+    motion.absolute.twist = rng.uniform(-0.2, 0.2, 6)
+    a = coopkin.dual_task_rates(cell, ms, ss, motion, o)
+    o.priority = coopkin.DualTaskPriority.weighted
+    b = coopkin.dual_task_rates(cell, ms, ss, motion, o)
+    assert a.ok and b.ok, (a, b)
+    np.testing.assert_allclose(a.master.qdot, b.master.qdot, atol=1e-12)
+    np.testing.assert_allclose(a.slave.qdot, b.slave.qdot, atol=1e-12)
+
+
 def test_rmrc_step_and_loop(rng):
     arm = coopkin.load_urdf(str(ROBOTS / "ur5e.urdf"), "base_link", "flange")
     q_goal = random_q(arm, rng) * 0.5

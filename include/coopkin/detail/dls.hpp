@@ -372,10 +372,11 @@ bool solve_checked(const DampedInverse<Scalar, N, M>& inv, const Eigen::Matrix<S
 /// u -= J^+ (J u), twice: u's component in the row space of J removed, leaving its null-space part. J^+ goes through
 /// (J J^T)^-1, whose rounding (the condition number squared) would otherwise leak a task-space component into a
 /// null-space term (float, corpus pairs against KDL: task-part error 8.1e-3 relative after one pass, 2.6e-4 after
-/// two, as without the term). work: a buffer of u's size (not allocated when it has it).
-template <typename Scalar, int N, int M>
-void project_out_twice(const Eigen::Matrix<Scalar, M, N>& J, const DampedInverse<Scalar, N, M>& inv,
-                       JointVector<Scalar, N>& u, JointVector<Scalar, N>& work) noexcept {
+/// two, as without the term). work: a buffer of u's size (not allocated when it has it). Inverse: DampedInverse<S, N,
+/// M> or another right inverse of J with its solve (PriorityInverse).
+template <typename Scalar, int N, int M, typename Inverse>
+void project_out_twice(const Eigen::Matrix<Scalar, M, N>& J, const Inverse& inv, JointVector<Scalar, N>& u,
+                       JointVector<Scalar, N>& work) noexcept {
   work.resize(u.size());
   for (int pass = 0; pass < 2; ++pass) {
     const Eigen::Matrix<Scalar, M, 1> Ju = J.lazyProduct(u);
