@@ -77,6 +77,12 @@ PairCase<S, NM, NS> make_case(const Chain<S, NM>& m, const Chain<S, NS>& s, std:
   return {pair, C};
 }
 
+template <typename S, int N>
+Chain<S, Eigen::Dynamic> dynamic_chain(const Chain<S, N>& c) {
+  return Chain<S, Eigen::Dynamic>(typename Chain<S, Eigen::Dynamic>::Joints(c.joints().begin(), c.joints().end()),
+                                  c.tool());
+}
+
 template <typename S>
 class DualTask : public ::testing::Test {};
 TYPED_TEST_SUITE(DualTask, Scalars, ScalarName);
@@ -281,7 +287,40 @@ void check_priority_inverse(Eigen::Index n, std::mt19937& rng, double& worst_pin
     EXPECT_NE(K.status(), Status::ok);
     K.solve(b, x);
     EXPECT_TRUE(detail::all_finite(x));
+    // Damped J_r: solve_transpose is still the transpose of what solve applies (the redundant null-space terms use it).
+    const Eigen::Matrix<double, 12, 1> t5 = K.solve_transpose(v);
+    worst_adjoint =
+        std::max(worst_adjoint, std::fabs(v.dot(x) - t5.dot(b)) / (v.norm() * x.norm() + t5.norm() * b.norm()));
   }
+}
+
+/// What `ok` means with the relative task first (docs/math.md): the two 6-row blocks are undamped, which can hold
+/// where the 12 rows' sigma_min is below the singular threshold. The review's example: J_r = 0.03 [I, 0],
+/// J_a = [I, 0.03 I]. The weighted inverse says singular, the priority inverse ok with sigma_min 0.03, both tasks met,
+/// the rates within the documented bound and sigma_min(J) within the documented factor of the blocks'.
+TEST(DualTaskPriority, OkMeansTheBlocksAreUndampedAndTheRatesKeepTheirBound) {
+  Eigen::Matrix<double, 12, 12> J = Eigen::Matrix<double, 12, 12>::Zero();
+  J.topLeftCorner<6, 6>().setIdentity();
+  J.topRightCorner<6, 6>() = 0.03 * Eigen::Matrix<double, 6, 6>::Identity();
+  J.bottomLeftCorner<6, 6>() = 0.03 * Eigen::Matrix<double, 6, 6>::Identity();
+  Eigen::Matrix<double, 12, 1> b = Eigen::Matrix<double, 12, 1>::Zero();
+  b.tail<6>().setConstant(0.01);
+  detail::DampedInverse<double, 12, 12> whole;
+  EXPECT_EQ(whole.compute(J, DampingOptions<double>{}), Status::singular);
+  detail::PriorityInverse<double, 12> K;
+  EXPECT_EQ(K.compute(J, DampingOptions<double>{}), Status::ok);
+  EXPECT_NEAR(K.min_singular_value(), 0.03, 1e-12);
+  Eigen::Matrix<double, 12, 1> x;
+  K.solve(b, x);
+  EXPECT_LT((J * x - b).norm(), 1e-13);
+  const double sigma_j = Eigen::JacobiSVD<Eigen::Matrix<double, 12, 12>>(J).singularValues().minCoeff();
+  const double ja = J.topRows<6>().norm(), sr = 0.03, sh = K.min_singular_value();
+  const double bound = b.tail<6>().norm() / sr + (b.head<6>().norm() + ja * b.tail<6>().norm() / sr) / sh;
+  std::printf("[dual task priority] review's example: sigma_min(J) %.2e, blocks %.2e, |x| %.2f <= bound %.2f\n",
+              sigma_j, sh, x.norm(), bound);
+  EXPECT_LT(x.norm(), bound);
+  EXPECT_GT(x.norm(), 1);  // large rates, as the bound allows: the status does not promise J's conditioning
+  EXPECT_GE(sigma_j * (1 + ja / sr), std::min(sr, sh) * (1 - 1e-12));
 }
 
 TEST(DualTaskPriority, PriorityInverseIsThePseudoInverseAndKeepsTheRelativeRows) {
@@ -389,6 +428,19 @@ void check_relative_first_keeps_the_grasp(const Chain<S, NM>& m, const Chain<S, 
   const auto v = dual_task_rates(c.pair, m0, s0, cmd, o);
   EXPECT_TRUE(v.status == Status::damped || v.status == Status::singular) << to_string(v.status);
   EXPECT_EQ(v.relative_status, Status::ok);
+  {  // The run-time-sized solver object (its fixed-size twin) reports the same, field by field.
+    using Dyn = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+    const CooperativePair<S, Eigen::Dynamic, Eigen::Dynamic> pd(dynamic_chain(c.pair.master()),
+                                                                dynamic_chain(c.pair.slave()), c.pair.slave_base());
+    DualTaskSolver<S, Eigen::Dynamic, Eigen::Dynamic> solver(pd);
+    const ArmState<S, Eigen::Dynamic> md(Dyn(qm), Dyn::Zero(NM)), sd(Dyn(qs), Dyn::Zero(NS));
+    const auto& r = solver.rates(md, sd, cmd, o);
+    EXPECT_EQ(r.status, v.status);
+    EXPECT_EQ(r.relative_status, v.relative_status);
+    EXPECT_EQ(r.absolute_residual_norm, v.absolute_residual_norm);
+    EXPECT_EQ(r.relative_residual_norm, v.relative_residual_norm);
+    EXPECT_TRUE(r.master.qdot == Dyn(v.master.qdot) && r.slave.qdot == Dyn(v.slave.qdot));
+  }
   const auto a = dual_task_rates(c.pair, ArmState<S, NM>(qm, v.master.qdot), ArmState<S, NS>(qs, v.slave.qdot), cmd, o);
   EXPECT_EQ(a.relative_status, Status::ok);
   EXPECT_TRUE(detail::all_finite(a.master.qddot) && detail::all_finite(a.slave.qddot));
@@ -400,17 +452,20 @@ void check_relative_first_keeps_the_grasp(const Chain<S, NM>& m, const Chain<S, 
   reference_poses<S, NM, NS>(c.pair, Eigen::Matrix<S, NM, 1>(qm - h * v.master.qdot),
                              Eigen::Matrix<S, NS, 1>(qs - h * v.slave.qdot), c.C, Am, Gm);
   const Vec6<S> rel_fd = fd_pose_twist<S>(Gp, Gm, h), abs_fd = fd_pose_twist<S>(Ap, Am, h);
+  // Central differences: O(h^2) and rounding (double 1e-9, float 2e-4 measured); the weighted solve is off by 1e-2.
+  const double fd_tol = std::is_same<S, double>::value ? 1e-7 : 1e-3;
   worst_v = std::max(worst_v, rel_err(rel_fd, cmd.relative.twist));
-  EXPECT_LT(rel_err(rel_fd, cmd.relative.twist), Tol<S>::jacobian * 10);
+  EXPECT_LT(rel_err(rel_fd, cmd.relative.twist), fd_tol);
   // The absolute motion gave way, and the result's residuals say which rows did.
   EXPECT_GT((abs_fd - cmd.absolute.twist).norm(), 1e-3 * cmd.absolute.twist.norm());
   EXPECT_GT(v.absolute_residual_norm, S(1e-3) * cmd.absolute.twist.norm());
-  EXPECT_LT(v.relative_residual_norm, S(Tol<S>::jacobian) * cmd.relative.twist.norm());
+  EXPECT_LT(v.relative_residual_norm, (std::is_same<S, double>::value ? S(1e-11) : S(1e-4)));
   const DualTaskMotion<S> got =
       dual_task_motion(c.pair, ArmState<S, NM>(qm, a.master.qdot, a.master.qddot),
                        ArmState<S, NS>(qs, a.slave.qdot, a.slave.qddot), coopkin::test::aligned_options(c.C));
   worst_a = std::max(worst_a, rel_err(got.relative.acceleration, cmd.relative.acceleration));
-  EXPECT_LT(rel_err(got.relative.acceleration, cmd.relative.acceleration), Tol<S>::jacobian * 10);
+  EXPECT_LT(rel_err(got.relative.acceleration, cmd.relative.acceleration),
+            (std::is_same<S, double>::value ? 1e-11 : 1e-4));
   // The weighted compromise on the same tick gives up some of the relative motion.
   o.priority = DualTaskPriority::weighted;
   const auto w = dual_task_rates(c.pair, m0, s0, cmd, o);
@@ -663,12 +718,6 @@ TYPED_TEST(DualTask, PoseErrorsDecayAtTheGainRates) {
   const double tol_v = dbl ? 1e-9 : 1e-2, tol_a = dbl ? 1e-3 : 2e-2;
   EXPECT_LT(worst_v, tol_v);
   EXPECT_LT(worst_a, tol_a);
-}
-
-template <typename S, int N>
-Chain<S, Eigen::Dynamic> dynamic_chain(const Chain<S, N>& c) {
-  return Chain<S, Eigen::Dynamic>(typename Chain<S, Eigen::Dynamic>::Joints(c.joints().begin(), c.joints().end()),
-                                  c.tool());
 }
 
 /// A 33-joint run-time chain (axes cycling through x, y, z; limits +-3 rad, 2 rad/s, 5 rad/s^2).

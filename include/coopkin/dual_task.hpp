@@ -103,7 +103,11 @@ enum class DualTaskPriority : unsigned char {
   weighted,
   /// The relative rows (the grasp: what keeps the held part from being crushed or dropped) strictly above the
   /// absolute ones: the relative task is met exactly whenever it can be, the absolute motion gives way first
-  /// (DualTaskRatesResult::relative_status). Where all 12 rows can be met, the answer is the weighted one's.
+  /// (DualTaskRatesResult::relative_status). Where the weighted solve is ok, the answer is its answer. The status,
+  /// sigma_min and damping are those of the two 6-row blocks (J_r, and the absolute rows in J_r's null space, Jh):
+  /// ok means both are met exactly, which can hold where the weighted solve already damps (sigma_min of the 12 rows
+  /// can be lower by up to 1 + ||J_a|| / sigma_min(J_r)); the rates are then at most ||b_r|| / sigma_r +
+  /// (||b_a|| + ||J_a|| ||b_r|| / sigma_r) / sigma_h, and the limit flags say which break a limit. docs/math.md.
   relative_first,
 };
 
@@ -541,7 +545,7 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
 /// W the task weights, D = diag(1/master, 1/slave) the joint weights, ^+ the damped inverse of DampingOptions, and
 /// e = [absolute pose error; relative pose error] (O2: p_target - p, log(R_target R^T)). With options.priority =
 /// relative_first, ^+ is the two-level inverse that meets the relative rows first (detail/priority.hpp; the same
-/// answer where all 12 rows can be met, and relative_status says whether the relative ones were). For n > 12 the
+/// answer where the weighted solve is ok, and relative_status says whether the relative rows were met). For n > 12 the
 /// minimum-norm solution (in the weighted norm) gains options.null_space's objective, applied to each arm's joints
 /// and projected into the null space, and the acceleration is the velocity's time derivative (as slave_rates;
 /// docs/math.md, "Redundant slaves"). Master/slave is the special case in which the master's rates are given: the

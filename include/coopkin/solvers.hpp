@@ -167,6 +167,9 @@ struct DualFixedTwin {
     for (int i = 0; i < KS; ++i) out.slave.limits.set(i, res.slave.limits[i]);
     out.diagnostics = res.diagnostics;
     out.aligned_angle = res.aligned_angle;
+    out.relative_status = res.relative_status;
+    out.absolute_residual_norm = res.absolute_residual_norm;
+    out.relative_residual_norm = res.relative_residual_norm;
     out.closed = res.closed;
     return st;
   }

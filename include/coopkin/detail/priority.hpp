@@ -15,11 +15,14 @@ namespace detail {
 /// Right inverse K of the 12 x N task matrix J = [J_a; J_r] (rows 0-5 absolute, 6-11 relative) with the relative
 /// task first (Nakamura, Hanafusa & Yoshikawa 1987; Siciliano & Slotine 1991):
 ///   K b = J_r^+ b_r + Jh^+ (b_a - J_a J_r^+ b_r),   Jh = J_a (I - J_r^+ J_r),
-/// each ^+ the damped inverse of DampingOptions (DampedInverse<S, N, 6>). Jh^+'s range lies in J_r's null space, so
-/// the relative rows are met to rounding whenever J_r's inverse is not damped, whatever Jh's damping gives up; with
-/// neither damped, K = J^+ (the minimum-norm inverse of DampedInverse<S, N, 12>). The interface is DampedInverse's
-/// (compute, solve, solve_transpose, the status, sigma_min and damping). Allocation: none for fixed N; for
-/// N = Eigen::Dynamic none after reserve(n).
+/// each ^+ the damped inverse of DampingOptions (DampedInverse<S, N, 6>). With J_r^+ undamped, Jh^+'s range lies in
+/// J_r's null space and the relative rows are met to rounding whatever Jh's damping gives up; with neither damped,
+/// K = J^+ (the minimum-norm inverse of DampedInverse<S, N, 12>). With J_r^+ damped, P_r = I - J_r^+ J_r is not a
+/// projector: Jh is J_a P_r^2 (each row projected twice) and solve() applies P_r once more to Jh^+'s part; K and
+/// solve_transpose() stay each other's transpose. The status and sigma_min are the two 6-row blocks' (the smaller
+/// sigma_min; sigma_min of J itself can be lower, by up to the factor 1 + ||J_a|| / sigma_min(J_r): docs/math.md).
+/// The interface is DampedInverse's (compute, solve, solve_transpose, the status, sigma_min and damping).
+/// Allocation: none for fixed N; for N = Eigen::Dynamic none after reserve(n).
 template <typename Scalar, int N>
 class PriorityInverse {
  public:
@@ -66,10 +69,14 @@ class PriorityInverse {
     x += work_;
   }
 
-  /// t = K^T v (12 rows): [Jh^+T v; J_r^+T (v - J_a^T Jh^+T v)].
+  /// t = K^T v (12 rows), the transpose of what solve() applies, K = [P Jh^+, J_r^+ - P Jh^+ J_a J_r^+] with
+  /// P = I - J_r^+ J_r (a projector when J_r^+ is undamped, then P Jh^+ = Jh^+):
+  /// t = [Jh^+T P^T v; J_r^+T (v - J_a^T Jh^+T P^T v)].
   RowVector solve_transpose(const ColVector& v) const noexcept {
     RowVector t;
-    const Vector6<Scalar> ta = abs_.solve_transpose(v);
+    work_ = v;
+    work_.noalias() -= jr_.transpose().lazyProduct(rel_.solve_transpose(v));  // P^T v
+    const Vector6<Scalar> ta = abs_.solve_transpose(work_);
     work_ = v;
     work_.noalias() -= J_->template topRows<6>().transpose().lazyProduct(ta);
     t.template head<6>() = ta;
