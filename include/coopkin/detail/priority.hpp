@@ -47,6 +47,7 @@ class PriorityInverse {
   Status compute(const Matrix& J, const DampingOptions<Scalar>& opt) noexcept {
     J_ = &J;
     jr_ = J.template bottomRows<6>();
+    jh_.resize(6, J.cols());  // a no-op once reserved (run-time sizes) and for fixed sizes
     const Status sr = rel_.compute(jr_, opt);
     for (int i = 0; i < 6; ++i) {
       col_ = J.row(i).transpose();
