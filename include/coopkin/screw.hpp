@@ -14,8 +14,10 @@
 
 #include <cmath>
 
-#include "cooperation.hpp"
+#include "detail/so3.hpp"
+#include "grasp.hpp"
 #include "status.hpp"
+#include "types.hpp"
 
 namespace coopkin {
 

@@ -10,10 +10,10 @@
 #include <cmath>
 #include <cstdint>
 
-#include "cooperation.hpp"
+#include "detail/so3.hpp"
 #include "ik.hpp"
 #include "kinematics.hpp"
-#include "detail/so3.hpp"
+#include "pair.hpp"
 #include "status.hpp"
 
 namespace coopkin {
