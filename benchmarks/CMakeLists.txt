@@ -60,6 +60,28 @@ coopkin_bench(bench_coopkin_count ON -O3 -march=x86-64-v3 -DEIGEN_MAX_ALIGN_BYTE
 set_target_properties(bench_coopkin_native bench_coopkin_native_only bench_coopkin_count PROPERTIES
                       EXCLUDE_FROM_ALL TRUE)
 
+# bench_worst_case (worst_case.cpp): the search over hard inputs for the most instructions a tick of slave_rates or
+# dual_task_rates takes (docs/firmware.md, "The worst-case tick"). benchmarks/worst_case counts
+# bench_worst_case_count under callgrind (-O3 -march=x86-64-v3, header-only); the test run builds bench_worst_case on
+# the shared instances and checks that every class still reaches its path.
+function(coopkin_worst_case name)
+  add_executable(${name} worst_case.cpp)
+  target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples/firmware)
+  target_compile_options(${name} PRIVATE ${ARGN})
+endfunction()
+coopkin_worst_case(bench_worst_case -O2)
+if(COOPKIN_BENCH_SHARED_INSTANCES AND TARGET coopkin::instances)
+  target_link_libraries(bench_worst_case PRIVATE coopkin::instances)
+endif()
+coopkin_worst_case(bench_worst_case_count -O3 -march=x86-64-v3 ${_gcc_only})
+set_target_properties(bench_worst_case_count PROPERTIES EXCLUDE_FROM_ALL TRUE)
+
+if(COOPKIN_BUILD_TESTS)
+  add_test(NAME bench_worst_case_paths COMMAND bench_worst_case 20)
+  set_tests_properties(bench_worst_case_paths PROPERTIES LABELS property)
+endif()
+
 if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
   add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)
   add_test(NAME bench_smoke COMMAND bench_coopkin --benchmark_min_time=0.001 --benchmark_filter=double)

@@ -98,15 +98,24 @@ TEST(Firmware, InstructionsPerSolve) {
   ASSERT_EQ(status, 0);
   const std::string counts =
       run("awk '{split($4,a,\"/\"); if (a[2]==\"" + pc +
-          "\") { c++; line[c]=NR } } END { for (i=44;i<=48;i++) printf \"%d \", (line[i+1]-line[i])/10 }' " + log);
+          "\") { c++; line[c]=NR } } END { for (i=44;i<=53;i++) printf \"%d \", (line[i+1]-line[i])/10 }' " + log);
   std::remove(log.c_str());
   std::istringstream in(counts);
-  const char* names[] = {"slave_velocity", "slave_acceleration", "slave_rates", "powercube_ik_nearest", "rmrc_step"};
+  const char* names[] = {"slave_velocity",
+                         "slave_acceleration",
+                         "slave_rates",
+                         "powercube_ik_nearest",
+                         "rmrc_step",
+                         "slave_rates_svd",
+                         "slave_rates_hold_scaled_svd",
+                         "dual_task_rates",
+                         "dual_task_rates_svd",
+                         "dual_task_rates_relative_first_svd"};
   for (const char* n : names) {
     long k = 0;
     ASSERT_TRUE(static_cast<bool>(in >> k)) << counts;
     EXPECT_GT(k, 500);
-    EXPECT_LT(k, 100000);
+    EXPECT_LT(k, 1000000);
     std::printf("[ firmware ] %-22s %6ld instructions per call (Cortex-M4F, -O2)\n", n, k);
   }
 }

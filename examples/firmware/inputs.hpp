@@ -11,6 +11,12 @@ struct Inputs {
   Eigen::Matrix<S, 6, 1> qm, qs, qdm, qddm, qds, err;
   coopkin::Grasp<S> grasp;
   coopkin::Pose<S> ik_target;
+  // The hard paths of the worst-case tick (docs/firmware.md): the slave 1 mrad from its wrist singularity (damped,
+  // the SVD), a master 50 times faster with the limits held (the task scaled), and the symmetric solve's command.
+  Eigen::Matrix<S, 6, 1> qs_wrist, qdm_fast, qddm_fast;
+  coopkin::Grasp<S> grasp_wrist;
+  coopkin::DualTaskMotion<S> dual_command, dual_command_wrist;
+  coopkin::DualTaskOptions<S> dual_options, dual_options_wrist;
   Inputs() {
     qm << S(-0.613556), S(1.82229), S(-1.12872), S(0.833694), S(-0.890901), S(-0.605725);
     qs << S(0.329947), S(1.29054), S(-0.588701), S(-0.487702), S(-0.763439), S(0.365961);
@@ -23,6 +29,24 @@ struct Inputs {
     grasp.theta = S(0.3);
     grasp.theta_dot = S(-3.14159265);
     ik_target = coopkin::forward_kinematics(coopkin::models::powercube6<S>(), qs);
+    const auto cell = coopkin::models::powercube_cell<S>();
+    qs_wrist = qs;
+    qs_wrist(4) = S(0.001);
+    qdm_fast = S(50) * qdm;
+    qddm_fast = S(50) * qddm;
+    grasp_wrist = coopkin::closing_grasp(cell, coopkin::ArmState(qm), coopkin::ArmState(qs_wrist));
+    grasp_wrist.r_dot = grasp.r_dot;
+    grasp_wrist.theta_dot = grasp.theta_dot;
+    auto dual = [&](const Eigen::Matrix<S, 6, 1>& q_slave, coopkin::DualTaskMotion<S>& command,
+                    coopkin::DualTaskOptions<S>& options) {
+      const coopkin::Pose<S> T2 = coopkin::forward_kinematics(cell.master(), qm);
+      const coopkin::Pose<S> T1 = cell.slave_base() * coopkin::forward_kinematics(cell.slave(), q_slave);
+      options.alignment = (T2.linear().transpose() * T1.linear()).transpose();
+      command = coopkin::dual_task_motion(cell, coopkin::ArmState(qm, qdm), coopkin::ArmState(q_slave, qds), options);
+      command.absolute.twist << S(0.05), S(-0.02), S(0.03), S(0.1), S(0.0), S(-0.1);
+    };
+    dual(qs, dual_command, dual_options);
+    dual(qs_wrist, dual_command_wrist, dual_options_wrist);
   }
 };
 

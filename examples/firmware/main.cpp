@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Bare-metal Cortex-M4F program: a plain copy of include/coopkin, the PowerCube pair in float, and the real-time
-// solves (slave_velocity, slave_acceleration, slave_rates, the closed-form IK, rmrc_step) on fixed inputs. Results are
+// solves (slave_velocity, slave_acceleration, slave_rates, the closed-form IK, rmrc_step) on fixed inputs, and the hard
+// paths of the worst-case tick (slave_rates on the SVD and with the limits held, dual_task_rates). Results are
 // printed over ARM semihosting as IEEE-754 bit patterns (exact, no printf/float formatting code on the target), then
 // the program exits with its status through SYS_EXIT_EXTENDED. Each solve also runs REPEAT times between two
 // markers, so a QEMU instruction trace can count instructions per solve.
@@ -78,6 +79,40 @@ extern "C" int fw_main() {
     g_sink = coopkin::models::powercube_ik_nearest(cell.slave(), in.ik_target, in.qs).q(0);
   put("mark rmrc_step\n");
   for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::rmrc_step(cell.master(), in.qm, in.err).dq(0);
+  // The hard paths of the worst-case tick (docs/firmware.md, "The worst-case tick").
+  put("mark slave_rates_svd\n");
+  {
+    const coopkin::ArmState<float, 6> master(in.qm, in.qdm, in.qddm), slave(in.qs_wrist, in.qds);
+    for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::slave_rates(cell, master, slave, in.grasp_wrist).qddot(0);
+  }
+  put("mark slave_rates_hold_scaled_svd\n");
+  {
+    const coopkin::ArmState<float, 6> master(in.qm, in.qdm_fast, in.qddm_fast), slave(in.qs_wrist, in.qds);
+    coopkin::CooperationOptions<float> hold;
+    hold.hold_limits = true;
+    for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::slave_rates(cell, master, slave, in.grasp_wrist, hold).qddot(0);
+  }
+  put("mark dual_task_rates\n");
+  {
+    const coopkin::ArmState<float, 6> master(in.qm, in.qdm), slave(in.qs, in.qds);
+    for (int i = 0; i < REPEAT; ++i)
+      g_sink = coopkin::dual_task_rates(cell, master, slave, in.dual_command, in.dual_options).slave.qddot(0);
+  }
+  put("mark dual_task_rates_svd\n");
+  {
+    const coopkin::ArmState<float, 6> master(in.qm, in.qdm), slave(in.qs_wrist, in.qds);
+    for (int i = 0; i < REPEAT; ++i)
+      g_sink =
+          coopkin::dual_task_rates(cell, master, slave, in.dual_command_wrist, in.dual_options_wrist).slave.qddot(0);
+  }
+  put("mark dual_task_rates_relative_first_svd\n");
+  {
+    const coopkin::ArmState<float, 6> master(in.qm, in.qdm), slave(in.qs_wrist, in.qds);
+    coopkin::DualTaskOptions<float> first = in.dual_options_wrist;
+    first.priority = coopkin::DualTaskPriority::relative_first;
+    for (int i = 0; i < REPEAT; ++i)
+      g_sink = coopkin::dual_task_rates(cell, master, slave, in.dual_command_wrist, first).slave.qddot(0);
+  }
   put("mark end\n");
   bool ok = true;
   for (int s : r.status) ok = ok && s <= int(coopkin::Status::damped);
