@@ -1,3 +1,37 @@
+# bench_worst_case (worst_case.cpp): the search over hard inputs for the most instructions a tick of slave_rates or
+# dual_task_rates takes (docs/firmware.md, "The worst-case tick"); it needs no Google Benchmark. benchmarks/worst_case
+# counts bench_worst_case_count under callgrind (-O3 -march=x86-64-v3, header-only); the test run builds
+# bench_worst_case on the shared instances and checks that every class still reaches its path; a sanitized build
+# compiles the source -fsyntax-only (clang's warnings).
+function(coopkin_worst_case name)
+  add_executable(${name} worst_case.cpp)
+  target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples/firmware)
+  target_compile_options(${name} PRIVATE ${ARGN})
+endfunction()
+if(COOPKIN_SANITIZE)
+  add_library(bench_worst_case_syntax OBJECT worst_case.cpp)
+  target_link_libraries(bench_worst_case_syntax PRIVATE coopkin::coopkin coopkin_warnings)
+  target_include_directories(bench_worst_case_syntax PRIVATE ${PROJECT_SOURCE_DIR}/tests
+                                                             ${PROJECT_SOURCE_DIR}/examples/firmware)
+  target_compile_definitions(bench_worst_case_syntax PRIVATE COOPKIN_EXTERN_INSTANCES)
+  target_compile_options(bench_worst_case_syntax PRIVATE -fsyntax-only)
+else()
+  coopkin_worst_case(bench_worst_case -O2)
+  if(COOPKIN_BENCH_SHARED_INSTANCES AND TARGET coopkin::instances)
+    target_link_libraries(bench_worst_case PRIVATE coopkin::instances)
+  endif()
+  # GCC 12's false warnings in its AVX kernels at -O3 (as bench_coopkin_count's, below).
+  coopkin_worst_case(bench_worst_case_count -O3 -march=x86-64-v3 -DCOOPKIN_REQUIRE_CALLGRIND
+                     $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized> $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized>
+                     $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
+  set_target_properties(bench_worst_case_count PROPERTIES EXCLUDE_FROM_ALL TRUE)
+  if(COOPKIN_BUILD_TESTS)
+    add_test(NAME bench_worst_case_paths COMMAND bench_worst_case 20)
+    set_tests_properties(bench_worst_case_paths PROPERTIES LABELS property)
+  endif()
+endif()
+
 find_package(benchmark QUIET)
 if(NOT benchmark_FOUND)
   message(STATUS "coopkin: Google Benchmark not found, benchmarks not built")
@@ -42,6 +76,10 @@ coopkin_bench(bench_coopkin ON -O2)
 option(COOPKIN_BENCH_SHARED_INSTANCES "bench_coopkin links coopkin::instances (test runs; not for measurements)" OFF)
 if(COOPKIN_BENCH_SHARED_INSTANCES AND TARGET coopkin::instances)
   target_link_libraries(bench_coopkin PRIVATE coopkin::instances)
+  # Its checks against KDL and the smoke run measure nothing: the test build's optimisation (scripts/test: -O1).
+  if(COOPKIN_TEST_OPTIMIZATION)
+    target_compile_options(bench_coopkin PRIVATE ${COOPKIN_TEST_OPTIMIZATION})
+  endif()
 endif()
 # GCC 12 reports false -Wmaybe-uninitialized and -Wuninitialized inside its own avx512fintrin.h when Eigen's AVX-512
 # kernels are inlined at -march=native (the undefined pass-through vector of _mm512_extractf64x4_pd, GCC PR 105593),
@@ -59,28 +97,6 @@ coopkin_bench(bench_coopkin_count ON -O3 -march=x86-64-v3 -DEIGEN_MAX_ALIGN_BYTE
 # (the same source, -O2) and runs its checks against KDL.
 set_target_properties(bench_coopkin_native bench_coopkin_native_only bench_coopkin_count PROPERTIES
                       EXCLUDE_FROM_ALL TRUE)
-
-# bench_worst_case (worst_case.cpp): the search over hard inputs for the most instructions a tick of slave_rates or
-# dual_task_rates takes (docs/firmware.md, "The worst-case tick"). benchmarks/worst_case counts
-# bench_worst_case_count under callgrind (-O3 -march=x86-64-v3, header-only); the test run builds bench_worst_case on
-# the shared instances and checks that every class still reaches its path.
-function(coopkin_worst_case name)
-  add_executable(${name} worst_case.cpp)
-  target_link_libraries(${name} PRIVATE coopkin::coopkin coopkin_warnings)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples/firmware)
-  target_compile_options(${name} PRIVATE ${ARGN})
-endfunction()
-coopkin_worst_case(bench_worst_case -O2)
-if(COOPKIN_BENCH_SHARED_INSTANCES AND TARGET coopkin::instances)
-  target_link_libraries(bench_worst_case PRIVATE coopkin::instances)
-endif()
-coopkin_worst_case(bench_worst_case_count -O3 -march=x86-64-v3 ${_gcc_only})
-set_target_properties(bench_worst_case_count PROPERTIES EXCLUDE_FROM_ALL TRUE)
-
-if(COOPKIN_BUILD_TESTS)
-  add_test(NAME bench_worst_case_paths COMMAND bench_worst_case 20)
-  set_tests_properties(bench_worst_case_paths PROPERTIES LABELS property)
-endif()
 
 if(COOPKIN_BUILD_TESTS AND orocos_kdl_FOUND)
   add_test(NAME bench_check_vs_kdl COMMAND bench_coopkin --check)

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The worst case of a tick: the most instructions any path of slave_rates and dual_task_rates takes, found by a
-// search over hard inputs (docs/firmware.md, "The worst-case tick"). Each class is one path: the fast path, damped
-// near a singularity (the SVD), singular, limits held with joints saturating, the task scaled; the symmetric solve
-// weighted and relative first. For each class the program draws candidates, keeps those that take the class's path
+// search over hard inputs (docs/firmware.md, "The worst-case tick"): the largest count it finds, not a proof of a
+// bound. Each class is one path: ok (the fast path, or the SVD where its certificate fails), damped or singular near
+// a singularity (the SVD), limits held with joints saturating, the task scaled; the symmetric solve weighted and
+// relative first. For each class the program draws candidates, keeps those that take the class's path
 // (their status and task scale say so), and runs the kept ones once more between callgrind's client requests
 // (CALLGRIND_ZERO_STATS before, CALLGRIND_DUMP_STATS_AT(class) after). benchmarks/worst_case runs it under callgrind
 // and prints the largest and the median count per class. Natively the requests do nothing, and the program fails
@@ -15,6 +16,8 @@
 
 #if __has_include(<valgrind/callgrind.h>)
 #include <valgrind/callgrind.h>
+#elif defined(COOPKIN_REQUIRE_CALLGRIND)  // bench_worst_case_count: without the requests it would count nothing
+#error "bench_worst_case_count needs <valgrind/callgrind.h> (apt-get install valgrind)"
 #else
 #define CALLGRIND_ZERO_STATS
 #define CALLGRIND_DUMP_STATS_AT(x) ((void)(x))
@@ -108,7 +111,7 @@ void slave_rates_classes(const std::string& pair_name, const CooperativePair<S, 
     return [&pair, t, o] { g_sink = g_sink + double(slave_rates(pair, t.master, t.slave, t.grasp, o).qddot(0)); };
   };
   const std::string p = "slave_rates " + pair_name + " " + scalar + ": ";
-  search(p + "fast path (ok)", want, rng, [&](std::mt19937& r) {
+  search(p + "ok", want, rng, [&](std::mt19937& r) {
     const Tick t = tick(r, uniform_q(s, r, 0.1), 0.3);
     return std::make_pair(slave_rates(pair, t.master, t.slave, t.grasp, plain).status == Status::ok, measure(t, plain));
   });
@@ -136,7 +139,7 @@ void slave_rates_classes(const std::string& pair_name, const CooperativePair<S, 
   search(p + "hold_limits, task scaled", want, rng, [&](std::mt19937& r) {
     const Tick t = held_tick(r);
     const auto held = slave_rates(pair, t.master, t.slave, t.grasp, hold);
-    return std::make_pair(usable(held.status) && held.diagnostics.task_scale < S(1), measure(t, hold));
+    return std::make_pair(held.status == Status::ok && held.diagnostics.task_scale < S(1), measure(t, hold));
   });
   search(p + "hold_limits, task scaled, near a singularity", want, rng, [&](std::mt19937& r) {
     Eigen::Matrix<S, NS, 1> qs = uniform_q(s, r, 0.02);
@@ -187,7 +190,7 @@ void dual_task_classes(const std::string& pair_name, const CooperativePair<S, NM
     };
     const std::string p = "dual_task_rates " + pair_name + " " + scalar +
                           (priority == DualTaskPriority::weighted ? " weighted: " : " relative first: ");
-    search(p + "fast path (ok)", want, rng, [&](std::mt19937& r) {
+    search(p + "ok", want, rng, [&](std::mt19937& r) {
       const Tick t = tick(r, uniform_q(s, r, 0.1));
       return std::make_pair(dual_task_rates(pair, t.master, t.slave, t.command, t.options).status == Status::ok,
                             measure(t));
@@ -233,9 +236,10 @@ void firmware_inputs() {
   hold.hold_limits = true;
   DualTaskOptions<float> first = in.dual_options_wrist;
   first.priority = DualTaskPriority::relative_first;
+  const auto held = slave_rates(cell, mf, sw, in.grasp_wrist, hold);
   const Status st[6] = {slave_rates(cell, m, s, in.grasp).status,
                         slave_rates(cell, m, sw, in.grasp_wrist).status,
-                        slave_rates(cell, mf, sw, in.grasp_wrist, hold).status,
+                        held.status,
                         dual_task_rates(cell, m, s, in.dual_command, in.dual_options).status,
                         dual_task_rates(cell, m, sw, in.dual_command_wrist, in.dual_options_wrist).status,
                         dual_task_rates(cell, m, sw, in.dual_command_wrist, first).status};
@@ -253,7 +257,7 @@ void firmware_inputs() {
   // The paths they are named for: ok, then damped or singular (the SVD) for the others.
   std::printf("firmware inputs: statuses %s %s %s %s %s %s\n", to_string(st[0]), to_string(st[1]), to_string(st[2]),
               to_string(st[3]), to_string(st[4]), to_string(st[5]));
-  if (st[0] != Status::ok || st[3] != Status::ok) ++g_failures;
+  if (st[0] != Status::ok || st[3] != Status::ok || !(held.diagnostics.task_scale < 1.0f)) ++g_failures;
   for (int i : {1, 2, 4, 5})
     if (!damped_or_singular(st[i])) ++g_failures;
 }

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
+#include <utility>
 #include <vector>
 
 #include "inputs.hpp"
@@ -88,7 +89,8 @@ TEST(Firmware, NoHeapNoExceptionsLinked) {
 
 TEST(Firmware, InstructionsPerSolve) {
   // Single-step trace: one "Trace" line per executed instruction. The program prints a marker (one semihosting
-  // call) before and after REPEAT = 10 calls of each solve; count instructions between markers.
+  // call) before and after REPEAT = 10 calls of each solve; count instructions between markers. 50 semihosting
+  // calls come first: the header, four result vectors (9 each), the statuses (6) and the hard paths' statuses (7).
   const std::string nm = run(std::string(COOPKIN_ARM_NM) + " " + COOPKIN_FIRMWARE_ELF + " | grep ' T semihost$'");
   ASSERT_GE(nm.size(), 8u);
   const std::string pc = nm.substr(0, 8);
@@ -98,25 +100,27 @@ TEST(Firmware, InstructionsPerSolve) {
   ASSERT_EQ(status, 0);
   const std::string counts =
       run("awk '{split($4,a,\"/\"); if (a[2]==\"" + pc +
-          "\") { c++; line[c]=NR } } END { for (i=44;i<=53;i++) printf \"%d \", (line[i+1]-line[i])/10 }' " + log);
+          "\") { c++; line[c]=NR } } END { for (i=51;i<=60;i++) printf \"%d \", (line[i+1]-line[i])/10 }' " + log);
   std::remove(log.c_str());
   std::istringstream in(counts);
-  const char* names[] = {"slave_velocity",
-                         "slave_acceleration",
-                         "slave_rates",
-                         "powercube_ik_nearest",
-                         "rmrc_step",
-                         "slave_rates_svd",
-                         "slave_rates_hold_scaled_svd",
-                         "dual_task_rates",
-                         "dual_task_rates_svd",
-                         "dual_task_rates_relative_first_svd"};
-  for (const char* n : names) {
+  // Each solve's count and a limit 1.5 times the count measured when docs/firmware.md's tables were written
+  // (arm-none-eabi-g++ 12.2.1 -O2): QEMU's counts are exact, so a limit is a regression guard, not a timing.
+  const std::pair<const char*, long> solves[] = {{"slave_velocity", 15000},
+                                                 {"slave_acceleration", 21000},
+                                                 {"slave_rates", 22000},
+                                                 {"powercube_ik_nearest", 8000},
+                                                 {"rmrc_step", 10000},
+                                                 {"slave_rates_svd", 68000},
+                                                 {"slave_rates_hold_scaled_svd", 130000},
+                                                 {"dual_task_rates", 63000},
+                                                 {"dual_task_rates_svd", 455000},
+                                                 {"dual_task_rates_relative_first_svd", 160000}};
+  for (const auto& [n, limit] : solves) {
     long k = 0;
     ASSERT_TRUE(static_cast<bool>(in >> k)) << counts;
-    EXPECT_GT(k, 500);
-    EXPECT_LT(k, 1000000);
-    std::printf("[ firmware ] %-22s %6ld instructions per call (Cortex-M4F, -O2)\n", n, k);
+    EXPECT_GT(k, 500) << n;
+    EXPECT_LT(k, limit) << n;
+    std::printf("[ firmware ] %-36s %7ld instructions per call (Cortex-M4F, -O2)\n", n, k);
   }
 }
 

@@ -59,6 +59,26 @@ extern "C" int fw_main() {
   put("status ");
   for (int s : r.status) put_hex(std::uint32_t(s));
   put("\n");
+  // The hard paths of the worst-case tick (docs/firmware.md, "The worst-case tick"), each checked to take its path:
+  // the SVD (damped or singular), the task scaled with the limits held.
+  coopkin::CooperationOptions<float> hold;
+  hold.hold_limits = true;
+  coopkin::DualTaskOptions<float> first = in.dual_options_wrist;
+  first.priority = coopkin::DualTaskPriority::relative_first;
+  const coopkin::ArmState<float, 6> m0(in.qm, in.qdm, in.qddm), m_fast(in.qm, in.qdm_fast, in.qddm_fast),
+      s0(in.qs, in.qds), s_wrist(in.qs_wrist, in.qds);
+  const auto held = coopkin::slave_rates(cell, m_fast, s_wrist, in.grasp_wrist, hold);
+  const int hard[5] = {
+      int(coopkin::slave_rates(cell, m0, s_wrist, in.grasp_wrist).status), int(held.status),
+      int(coopkin::dual_task_rates(cell, m0, s0, in.dual_command, in.dual_options).status),
+      int(coopkin::dual_task_rates(cell, m0, s_wrist, in.dual_command_wrist, in.dual_options_wrist).status),
+      int(coopkin::dual_task_rates(cell, m0, s_wrist, in.dual_command_wrist, first).status)};
+  put("hard ");
+  for (int s : hard) put_hex(std::uint32_t(s));
+  put("\n");
+  const auto svd = [](int s) { return s == int(coopkin::Status::damped) || s == int(coopkin::Status::singular); };
+  const bool hard_ok = svd(hard[0]) && svd(hard[1]) && held.diagnostics.task_scale < 1.0f &&
+                       hard[2] == int(coopkin::Status::ok) && svd(hard[3]) && svd(hard[4]);
   // Instruction-count sections: REPEAT calls of each solve between markers.
   put("mark slave_velocity\n");
   for (int i = 0; i < REPEAT; ++i)
@@ -79,43 +99,24 @@ extern "C" int fw_main() {
     g_sink = coopkin::models::powercube_ik_nearest(cell.slave(), in.ik_target, in.qs).q(0);
   put("mark rmrc_step\n");
   for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::rmrc_step(cell.master(), in.qm, in.err).dq(0);
-  // The hard paths of the worst-case tick (docs/firmware.md, "The worst-case tick").
+  // The hard paths of the worst-case tick.
   put("mark slave_rates_svd\n");
-  {
-    const coopkin::ArmState<float, 6> master(in.qm, in.qdm, in.qddm), slave(in.qs_wrist, in.qds);
-    for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::slave_rates(cell, master, slave, in.grasp_wrist).qddot(0);
-  }
+  for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::slave_rates(cell, m0, s_wrist, in.grasp_wrist).qddot(0);
   put("mark slave_rates_hold_scaled_svd\n");
-  {
-    const coopkin::ArmState<float, 6> master(in.qm, in.qdm_fast, in.qddm_fast), slave(in.qs_wrist, in.qds);
-    coopkin::CooperationOptions<float> hold;
-    hold.hold_limits = true;
-    for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::slave_rates(cell, master, slave, in.grasp_wrist, hold).qddot(0);
-  }
+  for (int i = 0; i < REPEAT; ++i) g_sink = coopkin::slave_rates(cell, m_fast, s_wrist, in.grasp_wrist, hold).qddot(0);
   put("mark dual_task_rates\n");
-  {
-    const coopkin::ArmState<float, 6> master(in.qm, in.qdm), slave(in.qs, in.qds);
-    for (int i = 0; i < REPEAT; ++i)
-      g_sink = coopkin::dual_task_rates(cell, master, slave, in.dual_command, in.dual_options).slave.qddot(0);
-  }
+  for (int i = 0; i < REPEAT; ++i)
+    g_sink = coopkin::dual_task_rates(cell, m0, s0, in.dual_command, in.dual_options).slave.qddot(0);
   put("mark dual_task_rates_svd\n");
-  {
-    const coopkin::ArmState<float, 6> master(in.qm, in.qdm), slave(in.qs_wrist, in.qds);
-    for (int i = 0; i < REPEAT; ++i)
-      g_sink =
-          coopkin::dual_task_rates(cell, master, slave, in.dual_command_wrist, in.dual_options_wrist).slave.qddot(0);
-  }
+  for (int i = 0; i < REPEAT; ++i)
+    g_sink = coopkin::dual_task_rates(cell, m0, s_wrist, in.dual_command_wrist, in.dual_options_wrist).slave.qddot(0);
   put("mark dual_task_rates_relative_first_svd\n");
-  {
-    const coopkin::ArmState<float, 6> master(in.qm, in.qdm), slave(in.qs_wrist, in.qds);
-    coopkin::DualTaskOptions<float> first = in.dual_options_wrist;
-    first.priority = coopkin::DualTaskPriority::relative_first;
-    for (int i = 0; i < REPEAT; ++i)
-      g_sink = coopkin::dual_task_rates(cell, master, slave, in.dual_command_wrist, first).slave.qddot(0);
-  }
+  for (int i = 0; i < REPEAT; ++i)
+    g_sink = coopkin::dual_task_rates(cell, m0, s_wrist, in.dual_command_wrist, first).slave.qddot(0);
   put("mark end\n");
   bool ok = true;
   for (int s : r.status) ok = ok && s <= int(coopkin::Status::damped);
+  ok = ok && hard_ok;
   put(ok ? "firmware: done\n" : "firmware: a solve failed\n");
   return ok ? 0 : 1;
 }

@@ -78,7 +78,7 @@ bool gauss_jordan_inverse(Eigen::Matrix<Scalar, M, M>& A_io) noexcept {
 /// - square (N = M, fixed or run-time): the explicit Gauss-Jordan inverse, kept when the certified bound
 ///   1/||J^-1||_F on sigma_min clears the thresholds;
 /// - redundant (N > M): (J J^T)^-1 (MxM) with the same bound on sigma_min(J) = sqrt(sigma_min(J J^T)); the n x M
-///   inverse is never formed, J^+ b = J^T ((J J^T)^-1 b); only while kappa(J)^2 eps <= 1e-6 (see certify);
+///   inverse is never formed, J^+ b = J^T ((J J^T)^-1 b); only while kappa(J)^2 eps <= 1e-8 (see certify);
 /// - SVD (near singularities, and when a fast path is not certified): the exact sigma_min and the damped
 ///   pseudo-inverse V diag(sigma / (sigma^2 + lambda^2)) U^T.
 /// Holds a pointer to the J given to compute(): J must outlive the solves. Allocation: none for fixed N; for
