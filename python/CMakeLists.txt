@@ -24,6 +24,12 @@ pybind11_add_module(coopkin_python MODULE NO_EXTRAS
 set_target_properties(coopkin_python PROPERTIES OUTPUT_NAME _coopkin
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/coopkin)
 target_link_libraries(coopkin_python PRIVATE coopkin_instances coopkin_urdf)
+# A test build's COOPKIN_TEST_OPTIMIZATION (tests/CMakeLists.txt; scripts/test's gcc build: -O1) applies to the
+# bindings too: they are glue (conversions, pybind11's tables), the solves they call are the instances' (31 % less
+# compile for bind_tools.cpp, side by side).
+if(COOPKIN_BUILD_TESTS AND COOPKIN_TEST_OPTIMIZATION)
+  target_compile_options(coopkin_python PRIVATE ${COOPKIN_TEST_OPTIMIZATION})
+endif()
 if(COOPKIN_TOP_LEVEL)
   target_link_libraries(coopkin_python PRIVATE coopkin_warnings)
   # GCC 12 reports a use-after-free inside Eigen's aligned_free on a vector assignment that cannot reallocate.

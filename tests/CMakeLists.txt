@@ -52,8 +52,9 @@ if(_build_no_malloc AND COOPKIN_TEST_SHARED_INSTANCES AND NOT COOPKIN_INSTANCES_
 endif()
 
 # COOPKIN_TEST_OPTIMIZATION (e.g. -O1): the optimisation level of the GoogleTest programs (coopkin_test), after the
-# build type's flags; empty: the build type's. The libraries they test keep the build type's (the shared instances,
-# coopkin::urdf, the examples, the benchmarks, the Python module), and so do test_property and test_alloc_count.
+# build type's flags; empty: the build type's, and to no_exceptions, the Python bindings and bench_coopkin on the
+# shared instances (its checks). The libraries they test keep the build type's (the shared instances, coopkin::urdf,
+# the examples, the measurement benchmarks), and so do test_property and test_alloc_count.
 # scripts/test's gcc build sets -O1 (docs/testing.md, "The instances of the suite": the test files compile in two
 # thirds of the time). Not with COOPKIN_SANITIZE, whose flags set -O1 after it.
 set(COOPKIN_TEST_OPTIMIZATION "" CACHE STRING
@@ -127,7 +128,7 @@ endif()
 if(NOT COOPKIN_SANITIZE)  # compile-time properties: the unsanitized builds check them
   add_executable(no_exceptions no_exceptions.cpp)
   target_link_libraries(no_exceptions PRIVATE coopkin::coopkin coopkin_warnings)
-  target_compile_options(no_exceptions PRIVATE -fno-exceptions -fno-rtti)
+  target_compile_options(no_exceptions PRIVATE -fno-exceptions -fno-rtti ${COOPKIN_TEST_OPTIMIZATION})
   add_test(NAME no_exceptions COMMAND no_exceptions)
 
   # Every public header compiles on its own (one translation unit per header).

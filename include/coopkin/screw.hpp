@@ -81,7 +81,8 @@ class ScrewCoupling {
 ///   v_peak = sqrt(a * feed_distance) = sqrt(feed_distance * feed_speed / ramp_time) < feed_speed, reached at
 ///   t_peak = feed_distance / v_peak; duration = 2 t_peak. (feed_distance 0: duration 0, no motion.)
 /// fed(t) is continuous, non-decreasing, never above feed_distance and exactly feed_distance from duration() on.
-/// grasp(t) gives (r, theta) and their first and second derivatives for slave_velocity / slave_acceleration; the
+/// grasp(t) gives (r, theta) and their first and second derivatives for slave_velocity / slave_acceleration
+/// (cooperation.hpp: this header does not include the solves); the
 /// master's own feed along its tool axis is master_feed_speed(t). Stops when the feed is done (the paper's timer):
 /// after duration() the grasp is held constant.
 template <typename Scalar>
