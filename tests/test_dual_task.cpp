@@ -299,21 +299,24 @@ void check_priority_inverse(Eigen::Index n, std::mt19937& rng, double& worst_pin
 /// J_a = [I, 0.03 I]. The weighted inverse says singular, the priority inverse ok with sigma_min 0.03, both tasks met,
 /// the rates within the documented bound and sigma_min(J) within the documented factor of the blocks'.
 TEST(DualTaskPriority, OkMeansTheBlocksAreUndampedAndTheRatesKeepTheirBound) {
-  Eigen::Matrix<double, 12, 12> J = Eigen::Matrix<double, 12, 12>::Zero();
+  using Mat = Eigen::Matrix<double, 12, Eigen::Dynamic>;
+  Mat J = Mat::Zero(12, 12);
   J.topLeftCorner<6, 6>().setIdentity();
   J.topRightCorner<6, 6>() = 0.03 * Eigen::Matrix<double, 6, 6>::Identity();
   J.bottomLeftCorner<6, 6>() = 0.03 * Eigen::Matrix<double, 6, 6>::Identity();
   Eigen::Matrix<double, 12, 1> b = Eigen::Matrix<double, 12, 1>::Zero();
   b.tail<6>().setConstant(0.01);
-  detail::DampedInverse<double, 12, 12> whole;
+  detail::DampedInverse<double, Eigen::Dynamic, 12> whole;
+  whole.reserve(12);
   EXPECT_EQ(whole.compute(J, DampingOptions<double>{}), Status::singular);
-  detail::PriorityInverse<double, 12> K;
+  detail::PriorityInverse<double, Eigen::Dynamic> K;
+  K.reserve(12);
   EXPECT_EQ(K.compute(J, DampingOptions<double>{}), Status::ok);
   EXPECT_NEAR(K.min_singular_value(), 0.03, 1e-12);
-  Eigen::Matrix<double, 12, 1> x;
+  Eigen::VectorXd x(12);
   K.solve(b, x);
   EXPECT_LT((J * x - b).norm(), 1e-13);
-  const double sigma_j = Eigen::JacobiSVD<Eigen::Matrix<double, 12, 12>>(J).singularValues().minCoeff();
+  const double sigma_j = Eigen::JacobiSVD<Eigen::MatrixXd>(Eigen::MatrixXd(J)).singularValues().minCoeff();
   const double ja = J.topRows<6>().norm(), sr = 0.03, sh = K.min_singular_value();
   const double bound = b.tail<6>().norm() / sr + (b.head<6>().norm() + ja * b.tail<6>().norm() / sr) / sh;
   std::printf("[dual task priority] review's example: sigma_min(J) %.2e, blocks %.2e, |x| %.2f <= bound %.2f\n",
@@ -326,8 +329,10 @@ TEST(DualTaskPriority, OkMeansTheBlocksAreUndampedAndTheRatesKeepTheirBound) {
 TEST(DualTaskPriority, PriorityInverseIsThePseudoInverseAndKeepsTheRelativeRows) {
   std::mt19937 rng(33);
   double worst_pinv = 0, worst_adjoint = 0, worst_relative = 0;
-  check_priority_inverse<12>(12, rng, worst_pinv, worst_adjoint, worst_relative);
-  check_priority_inverse<13>(13, rng, worst_pinv, worst_adjoint, worst_relative);
+  // Run-time sizes only (the same arithmetic as the fixed sizes, which the solves' tests run): compiling the
+  // fixed-size inverses here cost this file a third of its compile.
+  check_priority_inverse<Eigen::Dynamic>(12, rng, worst_pinv, worst_adjoint, worst_relative);
+  check_priority_inverse<Eigen::Dynamic>(13, rng, worst_pinv, worst_adjoint, worst_relative);
   check_priority_inverse<Eigen::Dynamic>(33, rng, worst_pinv, worst_adjoint, worst_relative);
   std::printf(
       "[dual task priority] PriorityInverse on random 12 x 12, 13, 33: vs the COD pseudo-inverse %.2e, "
