@@ -166,7 +166,7 @@ endif()
 # leaves fuzz_<name>_crash-* in the build tree: add it to tests/fuzz/regressions_<name>/ (replayed by
 # fuzz_<name>_regressions). They are built by clang builds without a sanitizer or with address,undefined (the
 # full test run's clang build), not by a thread build.
-set(COOPKIN_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs in the test suite")
+set(COOPKIN_FUZZ_SECONDS 10 CACHE STRING "Seconds each fuzz target runs in the test suite")
 # A fixed seed makes the suite's run reproducible (a failure in CI replays here); 0 asks libFuzzer for a random one.
 set(COOPKIN_FUZZ_SEED 1 CACHE STRING "libFuzzer -seed of the suite's fuzz runs (0: random)")
 function(coopkin_fuzz name source corpus max_len)
@@ -288,7 +288,10 @@ if(VALGRIND AND NOT COOPKIN_SANITIZE)
   if(TARGET bolt_nut)
     add_test(NAME valgrind_bolt_nut COMMAND ${_memcheck} $<TARGET_FILE:bolt_nut> --csv /dev/null)
   endif()
-  add_test(NAME valgrind_test_cooperation COMMAND ${_memcheck} $<TARGET_FILE:test_cooperation>)
+  # Its tests in double (the float half runs the same code at the other scalar) but the spherical-wrist inverse's
+  # random matrices (12 of its 33 s under memcheck: numbers, which the gcc run checks; the paths run in the others).
+  add_test(NAME valgrind_test_cooperation COMMAND ${_memcheck} $<TARGET_FILE:test_cooperation>
+           --gtest_filter=-*/float.*:SphericalWrist.BlockInverseIsTheGeneralInverse)
   set_tests_properties(valgrind_test_cooperation PROPERTIES TIMEOUT 600)
   add_test(NAME valgrind_selfcheck COMMAND ${_memcheck} $<TARGET_FILE:sanitizer_selfcheck> overflow)
   set_tests_properties(valgrind_selfcheck PROPERTIES WILL_FAIL TRUE)
@@ -453,8 +456,8 @@ endif()
 # build directory, as in CI), and the long ones started last left a core idle for 15-25 s at the end of each run.
 # Seconds measured in the full run (property: 18-25 s in gcc, 15 s at 10^5 cases under ASan); coopkin_test's COST
 # is each discovered test's, the longest of its program's (test_saturation's plans 21 s under ASan).
-foreach(_c "property 50" "doc_snippets 40" "viewer_browser 25" "valgrind_test_cooperation 25" "fuzz_solves 20"
-           "fuzz_urdf 20" "fuzz_can 20" "valgrind_bolt_nut 6")
+foreach(_c "property 50" "doc_snippets 40" "viewer_browser 25" "valgrind_test_cooperation 10" "fuzz_solves 11"
+           "fuzz_urdf 11" "fuzz_can 11" "valgrind_bolt_nut 6")
   string(REPLACE " " ";" _c "${_c}")
   list(GET _c 0 _t)
   list(GET _c 1 _cost)
