@@ -216,11 +216,10 @@ struct SlaveScratch {
   PassOut<Scalar, NS> s;
   DampedInverse<Scalar, NS> inv;
   JointVector<Scalar, NS> z, zd, u, v, Pu;  ///< null-space velocity, its rate, and work vectors (N > 6)
-  SaturationScratch<Scalar, NS> sat;        ///< options.hold_limits
-  JointVector<Scalar, NS> dlo, dhi;         ///< hold_limits: time derivatives of the velocity boxes' sides
+  HoldScratch<Scalar, NS> hold;             ///< options.hold_limits
   /// Size every buffer for nm master and ns slave joints (allocates; a no-op for fixed sizes).
   void reserve(Eigen::Index nm, Eigen::Index ns) {
-    sat.reserve(ns);
+    hold.reserve(ns);
     if constexpr (NM == Eigen::Dynamic) {
       m.J.resize(6, nm);
       m.Jd.resize(6, nm);
@@ -229,140 +228,10 @@ struct SlaveScratch {
       s.J.resize(6, ns);
       s.Jd.resize(6, ns);
       inv.reserve(ns);
-      for (JointVector<Scalar, NS>* x : {&z, &zd, &u, &v, &Pu, &dlo, &dhi}) x->resize(ns);
+      for (JointVector<Scalar, NS>* x : {&z, &zd, &u, &v, &Pu}) x->resize(ns);
     }
   }
 };
-
-/// options.hold_limits: the levels of solve_slave by Saturation in the Null Space (detail/saturation.hpp,
-/// docs/math.md "Limits held as constraints"). Velocity: J x = s twist1 + (bv - twist1) in the velocity boxes.
-/// Acceleration: J x = s (s_v a_task) + rest in the acceleration boxes, seeded (both levels) with the velocity's
-/// saturated joints at their box side's time derivative, so that qddot is the time derivative of qdot while the
-/// set holds. st: the factorisation of J with every joint free on entry, the worst level's on return. False when a
-/// solution is not finite.
-template <bool Vel, bool Acc, typename Scalar, int NM, int NS, typename Project>
-bool hold_limits_solve(const Chain<Scalar, NS>& chain, const Eigen::Ref<const JointVector<Scalar, NS>>& q,
-                       const Eigen::Ref<const JointVector<Scalar, NS>>& qd, const CooperationOptions<Scalar>& o,
-                       const PassOut<Scalar, NS>& s, DampedInverse<Scalar, NS>& inv, Status& st, bool& has_null,
-                       Project&& project_out, const Vector6<Scalar>& twist1, const Vector6<Scalar>& bv,
-                       const Vector6<Scalar>& a_task, const Vector6<Scalar>& ba, SlaveOutputs<Scalar, NS>& out,
-                       SlaveScratch<Scalar, NM, NS>& ws) noexcept {
-  using std::abs;
-  const Eigen::Index n = chain.size();
-  const Scalar h = o.limit_horizon;
-  SaturationScratch<Scalar, NS>& w = ws.sat;
-  w.reserve(n);  // the free functions' scratch on the stack (run-time sizes); a no-op once sized (SlaveSolver)
-  if constexpr (NS == Eigen::Dynamic) {
-    ws.dlo.resize(n);
-    ws.dhi.resize(n);
-  }
-  const Status st_all = st;
-  bool finite = true;
-  [[maybe_unused]] Status st_vel = Status::ok;
-  if constexpr (Vel) {
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const JointLimits<Scalar>& l = chain.joint(static_cast<int>(i)).limits();
-      int klo = 0, khi = 0;
-      const RateBox<Scalar> b = velocity_box(l, q(i), h, &klo, &khi);
-      w.lo(i) = b.lo;
-      w.hi(i) = b.hi;
-      if constexpr (Acc) {  // d/dt of each side along qd: the speed 0, the look-ahead -qd/h, braking -a qd/|side|
-        auto rate = [&](int kind, Scalar side) {
-          if (kind == 1) return -qd(i) / h;
-          if (kind == 2 && side != Scalar(0)) return -l.acceleration * qd(i) / abs(side);
-          return Scalar(0);
-        };
-        ws.dlo(i) = b.lo == b.hi ? Scalar(0) : rate(klo, b.lo);
-        ws.dhi(i) = b.lo == b.hi ? Scalar(0) : rate(khi, b.hi);
-      }
-    }
-    const Vector6<Scalar> rest = bv - twist1;  // the feedback (pose_gain), not scaled
-    auto null_velocity = [&](JointVector<Scalar, NS>& u) {
-      if constexpr (NS != 6) {
-        if (has_null) {
-          u = ws.z.cwiseProduct(w.free);
-          project_out(u);
-        }
-      }
-    };
-    w.release_all(n);
-    st_vel = hold(s.J, inv, st_all, o.damping, twist1, rest, null_velocity, w, out.qdot, out.diagnostics.task_scale);
-    // The null-space velocity is below the task: when it costs task (its self-motion drives joints into boxes the
-    // task then cannot keep), solve again without it, and keep it only if that is no better.
-    if (has_null && out.diagnostics.task_scale < Scalar(1)) {
-      const Scalar with_null = out.diagnostics.task_scale;
-      has_null = false;
-      w.release_all(n);
-      st_vel = hold(s.J, inv, inv.compute(s.J, o.damping), o.damping, twist1, rest, null_velocity, w, out.qdot,
-                    out.diagnostics.task_scale);
-      if (!(out.diagnostics.task_scale > with_null)) {
-        has_null = true;
-        w.release_all(n);
-        st_vel = hold(s.J, inv, inv.compute(s.J, o.damping), o.damping, twist1, rest, null_velocity, w, out.qdot,
-                      out.diagnostics.task_scale);
-      }
-    }
-    st = st_vel;
-    out.diagnostics.residual_norm = safe_norm(s.J.lazyProduct(out.qdot) - (out.diagnostics.task_scale * twist1 + rest));
-    if (!all_finite(out.qdot)) {
-      out.qdot.setZero();
-      finite = false;
-    }
-  }
-  if constexpr (Acc) {
-    Scalar sv = Scalar(1);
-    if constexpr (Vel) {
-      sv = out.diagnostics.task_scale;
-      for (Eigen::Index i = 0; i < n; ++i)
-        if (w.free(i) == Scalar(0)) w.fixed(i) = w.fixed(i) == w.hi(i) ? ws.dhi(i) : ws.dlo(i);
-    } else {
-      w.release_all(n);
-    }
-    for (Eigen::Index i = 0; i < n; ++i) {
-      // slave_rates: the velocity level holds speed and position each tick, the acceleration its own limit.
-      const JointLimits<Scalar>& l = chain.joint(static_cast<int>(i)).limits();
-      RateBox<Scalar> b = Vel ? RateBox<Scalar>{-l.acceleration, l.acceleration} : acceleration_box(l, q(i), qd(i), h);
-      if constexpr (Vel) {  // a free joint on a side of its velocity box may not leave it: qddot within that side's
-                            // rate
-        const Scalar on = Scalar(64) * Constants<Scalar>::epsilon() * std::max(Scalar(1), abs(out.qdot(i)));
-        if (w.free(i) != Scalar(0) && out.qdot(i) >= w.hi(i) - on) b.hi = std::max(b.lo, std::min(b.hi, ws.dhi(i)));
-        if (w.free(i) != Scalar(0) && out.qdot(i) <= w.lo(i) + on) b.lo = std::min(b.hi, std::max(b.lo, ws.dlo(i)));
-      }
-      w.lo(i) = b.lo;
-      w.hi(i) = b.hi;
-      if (w.free(i) == Scalar(0)) w.fixed(i) = std::min(std::max(w.fixed(i), b.lo), b.hi);
-    }
-    const Vector6<Scalar> t = sv * a_task;
-    // ba = a_task + stiffness - bias + damping (twist1 - J qds); the damping's feed-forward is the scaled twist.
-    Vector6<Scalar> rest = ba - a_task;
-    if (sv != Scalar(1)) rest -= (Scalar(1) - sv) * o.accel_damping * twist1;
-    auto null_acceleration = [&](JointVector<Scalar, NS>& u) {
-      if constexpr (NS != 6) {
-        if (n > 6) {  // the consistent term of the free joints (docs/math.md, "Redundant slaves")
-          JointVector<Scalar, NS>& v = ws.v;
-          v = qd;
-          if (has_null) v -= ws.z;
-          v.array() *= w.free.array();
-          const Vector6<Scalar> y = inv.solve_transpose(v);
-          u.noalias() = s.Jd.transpose().lazyProduct(y);
-          if (has_null) u += ws.zd;
-          u.array() *= w.free.array();
-          project_out(u);
-        }
-      }
-    };
-    Scalar& scale = Vel ? out.diagnostics.acceleration_task_scale : out.diagnostics.task_scale;
-    Scalar& r = Vel ? out.acceleration_residual : out.diagnostics.residual_norm;
-    const Status st_acc = hold(s.J, inv, st_all, o.damping, t, rest, null_acceleration, w, out.qddot, scale);
-    st = Vel ? worst(st_vel, st_acc) : st_acc;
-    r = safe_norm(s.J.lazyProduct(out.qddot) - (scale * t + rest));
-    if (!all_finite(out.qddot)) {
-      out.qddot.setZero();
-      finite = false;
-    }
-  }
-  return finite;
-}
 
 /// The one implementation of eqs 11-13 behind slave_velocity, slave_acceleration and slave_rates: one validation,
 /// one master pass, one slave pass, one factorisation of J_s, the frame change into O1 and the overflow checks.
@@ -475,8 +344,18 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   if constexpr (vel) out.diagnostics.task_scale = Scalar(1);
   if constexpr (acc) (vel ? out.diagnostics.acceleration_task_scale : out.diagnostics.task_scale) = Scalar(1);
   if (o.hold_limits) {
-    finite = hold_limits_solve<vel, acc>(pair.slave(), qs, qds, o, s, inv, st, has_null, project_out, twist1, bv,
-                                         a_task, ba, out, ws);
+    // Saturation in the Null Space on the slave's joints (detail/saturation.hpp, docs/math.md "Limits held as
+    // constraints"): velocity J x = s twist1 + (bv - twist1), acceleration J x = s (s_v a_task) + rest.
+    const Chain<Scalar, NS>& chain = pair.slave();
+    auto limits_of = [&](Eigen::Index i) -> const JointLimits<Scalar>& {
+      return chain.joint(static_cast<int>(i)).limits();
+    };
+    const HeldTask<Scalar, NS, 6> task{s.J, s.Jd, twist1, bv, a_task, ba};
+    finite = hold_levels<vel, acc>(
+        limits_of, qs, qds, static_cast<const JointVector<Scalar, NS>*>(nullptr), o.limit_horizon, o.damping,
+        o.accel_damping, task, inv, st, has_null, z, zd, project_out, ws.hold,
+        HeldRates<Scalar, NS>{out.qdot, out.qddot, out.diagnostics.task_scale, out.diagnostics.acceleration_task_scale,
+                              out.diagnostics.residual_norm, out.acceleration_residual});
   } else {
     if constexpr (vel) {
       finite = solve_checked(inv, s.J, bv, out.qdot, out.diagnostics.residual_norm);
