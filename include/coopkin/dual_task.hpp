@@ -25,6 +25,7 @@
 #include "detail/dls.hpp"
 #include "detail/limits.hpp"
 #include "detail/priority.hpp"
+#include "detail/saturation.hpp"
 #include "detail/so3.hpp"
 #include "grasp.hpp"
 #include "pair.hpp"
@@ -121,13 +122,14 @@ struct DualTaskOptions : CooperationOptions<Scalar> {
   Matrix3<Scalar> alignment{Matrix3<Scalar>::Identity()};
   /// Which rows give way first near a singularity (docs/math.md, "The symmetric formulation", task priority).
   DualTaskPriority priority{DualTaskPriority::weighted};
-  /// The CooperationOptions part, the weights, the alignment and the priority valid, and hold_limits off: the
-  /// symmetric solve does not hold limits yet (it flags them), so asking it to answers Status::invalid_input rather
-  /// than pretend.
+  /// The CooperationOptions part, the weights, the alignment and the priority valid. hold_limits (both arms' joints
+  /// held in their boxes, as the master/slave solves hold the slave's: dual_task_rates) is for the weighted
+  /// priority: with relative_first it answers Status::invalid_input (limits held under two priority levels are not
+  /// implemented), rather than ignore either option.
   bool valid() const noexcept {
-    return CooperationOptions<Scalar>::valid() && !this->hold_limits && weights.valid() &&
-           detail::is_rotation(alignment) &&
-           (priority == DualTaskPriority::weighted || priority == DualTaskPriority::relative_first);
+    return CooperationOptions<Scalar>::valid() && weights.valid() && detail::is_rotation(alignment) &&
+           (priority == DualTaskPriority::weighted ||
+            (priority == DualTaskPriority::relative_first && !this->hold_limits));
   }
 };
 
@@ -166,9 +168,13 @@ struct DualTaskRatesResult {
   /// options.closure_tolerance of command.relative.pose (by diagnostics.closure_position and closure_rotation);
   /// false also when the inputs were refused before the tool poses were formed.
   bool closed{false};
-  /// Both arms' rates may be commanded as they are: usable(status), no limit flag on either arm, and the grasp
-  /// held (`closed`).
-  bool ok() const noexcept { return usable(status) && master.limits.none() && slave.limits.none() && closed; }
+  /// Both arms' rates may be commanded as they are: usable(status), no limit flag on either arm, the grasp held
+  /// (`closed`) and the whole command delivered (diagnostics.task_scale = acceleration_task_scale = 1; below 1 only
+  /// with options.hold_limits).
+  bool ok() const noexcept {
+    return usable(status) && master.limits.none() && slave.limits.none() && closed &&
+           diagnostics.task_scale == Scalar(1) && diagnostics.acceleration_task_scale == Scalar(1);
+  }
 };
 
 /// The 0.2 name of DualTaskRatesResult.
@@ -500,9 +506,11 @@ template <typename Scalar, int NM, int NS>
 struct DualScratch {
   static constexpr int N = dual_size<NM, NS>;
   DualGeometry<Scalar, NM, NS> g;
-  DualTaskJacobian<Scalar, NM, NS> J, Jd, Jw;  ///< the task Jacobian (O2), its rate, the weighted one
+  DualTaskJacobian<Scalar, NM, NS> J, Jd, Jw, Jdw;  ///< the task Jacobian (O2), its rate, both weighted
   DampedInverse<Scalar, N, 12> inv;
-  PriorityInverse<Scalar, N> prio;                                   ///< DualTaskPriority::relative_first's inverse
+  HoldScratch<Scalar, N, 12> hold;  ///< options.hold_limits
+  JointVector<Scalar, N> qs;        ///< hold_limits: the state's joints [master; slave]
+  PriorityInverse<Scalar, N> prio;  ///< DualTaskPriority::relative_first's inverse
   JointVector<Scalar, N> xs, dcol, y, ydd, z, zd, u, v, Pu, x, xdd;  ///< [master; slave] vectors
   JointVector<Scalar, NM> zm, zdm;                                   ///< the master's null-space objective
   JointVector<Scalar, NS> zs, zds;                                   ///< the slave's
@@ -521,8 +529,10 @@ struct DualScratch {
       zds.resize(ns);
     }
     if constexpr (N == Eigen::Dynamic) {
-      for (DualTaskJacobian<Scalar, NM, NS>* A : {&J, &Jd, &Jw}) A->resize(12, nm + ns);
+      for (DualTaskJacobian<Scalar, NM, NS>* A : {&J, &Jd, &Jw, &Jdw}) A->resize(12, nm + ns);
       inv.reserve(nm + ns);
+      hold.reserve(nm + ns);
+      qs.resize(nm + ns);
       prio.reserve(nm + ns);
       for (JointVector<Scalar, N>* w : {&xs, &dcol, &y, &ydd, &z, &zd, &u, &v, &Pu, &x, &xdd}) w->resize(nm + ns);
     }
@@ -582,6 +592,28 @@ DualTaskRatesResult<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar
 
 namespace detail {
 
+/// A redundant pair's (n > 12) null-space velocity z and its rate zd for each arm (options.null_space), in the
+/// weighted coordinates y = D^-1 qdot (z_y = D^-1 z) into ws.z and ws.zd; reads ws.dcol. True when either is not 0.
+template <typename Scalar, int NM, int NS>
+bool dual_null_velocity(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                        const ArmState<Scalar, NS>& slave, const DualTaskOptions<Scalar>& options,
+                        DualScratch<Scalar, NM, NS>& ws) noexcept {
+  const Eigen::Index nm = pair.master().size(), ns = pair.slave().size(), n = nm + ns;
+  ws.zm.setZero(nm);
+  ws.zdm.setZero(nm);
+  ws.zs.setZero(ns);
+  ws.zds.setZero(ns);
+  add_null_space_objective(pair.master(), options.null_space, master.q, master.qdot, ws.zm, ws.zdm);
+  add_null_space_objective(pair.slave(), options.null_space, slave.q, slave.qdot, ws.zs, ws.zds);
+  ws.z.resize(n);
+  ws.zd.resize(n);
+  ws.z << ws.zm, ws.zs;
+  ws.zd << ws.zdm, ws.zds;
+  ws.z.array() /= ws.dcol.array();
+  ws.zd.array() /= ws.dcol.array();
+  return !ws.z.isZero(0) || !ws.zd.isZero(0);
+}
+
 /// The solve of dual_task_rates in the weighted coordinates y = D^-1 qdot: factorises J_w = W J D with inv
 /// (DampedInverse<S, N, 12>, or PriorityInverse for DualTaskPriority::relative_first), then ws.y = J_w^+ b_w and
 /// ws.ydd = J_w^+ a_w, and for a redundant pair (n > 12) the null-space objective and the derivative-consistent
@@ -606,30 +638,14 @@ Status dual_weighted_solve(const CooperativePair<Scalar, NM, NS>& pair, const Ar
   ydd.resize(n);
   inv.solve(bvw, y);
   inv.solve(baw, ydd);
-  // A redundant pair (n > 12): the objective's z for each arm, in y coordinates (z_y = D^-1 z), projected twice
-  // (as solve_slave: the rounding of (J J^T)^-1 would otherwise leak into the task).
+  // A redundant pair (n > 12): the objective's z, projected twice (as solve_slave: the rounding of (J J^T)^-1 would
+  // otherwise leak into the task).
   if constexpr (N == Eigen::Dynamic || N > 12) {
     if (n > 12) {
-      JointVector<Scalar, NM>& zm = ws.zm;
-      JointVector<Scalar, NM>& zdm = ws.zdm;
-      JointVector<Scalar, NS>& zs = ws.zs;
-      JointVector<Scalar, NS>& zds = ws.zds;
-      zm.setZero(nm);
-      zdm.setZero(nm);
-      zs.setZero(ns);
-      zds.setZero(ns);
-      add_null_space_objective(pair.master(), options.null_space, master.q, master.qdot, zm, zdm);
-      add_null_space_objective(pair.slave(), options.null_space, slave.q, slave.qdot, zs, zds);
-      JointVector<Scalar, N>& z = ws.z;
-      JointVector<Scalar, N>& zd = ws.zd;
-      z.resize(n);
-      zd.resize(n);
-      z << zm, zs;
-      zd << zdm, zds;
-      z.array() /= dcol.array();
-      zd.array() /= dcol.array();
+      const bool has_null = dual_null_velocity(pair, master, slave, options, ws);
+      const JointVector<Scalar, N>& z = ws.z;
+      const JointVector<Scalar, N>& zd = ws.zd;
       auto project_out = [&](JointVector<Scalar, N>& u) { project_out_twice(Jw, inv, u, ws.Pu); };
-      const bool has_null = !z.isZero(0) || !zd.isZero(0);
       JointVector<Scalar, N>& u = ws.u;
       if (has_null) {
         u = z;
@@ -649,6 +665,72 @@ Status dual_weighted_solve(const CooperativePair<Scalar, NM, NS>& pair, const Ar
     }
   }
   return st;
+}
+
+/// options.hold_limits (the weighted priority): both levels of the weighted solve by Saturation in the Null Space on
+/// all n joints of the pair (detail/saturation.hpp hold_levels, in the weighted coordinates y = D^-1 qdot, each
+/// joint's boxes divided by its column weight d_i): velocity J_w y = s W b + W k_p e, acceleration
+/// J_w y = s_a (s W bdot) + rest, with the null-space objective and the consistent term of a redundant pair. b, bd:
+/// the commanded twists and their rate (O2). Writes ws.y, ws.ydd and res.diagnostics' task scales, sigma_min and
+/// damping (of J_w with every joint free); returns the worst factorisation status, and finite = false when a
+/// solution is not finite. Reads ws.Jw, ws.Jd, ws.dcol and ws.xs.
+template <typename Scalar, int NM, int NS>
+Status dual_held_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
+                       const ArmState<Scalar, NS>& slave, const DualTaskOptions<Scalar>& options,
+                       const Eigen::Matrix<Scalar, 12, 1>& wrow, const Eigen::Matrix<Scalar, 12, 1>& b,
+                       const Eigen::Matrix<Scalar, 12, 1>& bd, const Eigen::Matrix<Scalar, 12, 1>& bvw,
+                       const Eigen::Matrix<Scalar, 12, 1>& baw, DualTaskRatesResult<Scalar, NM, NS>& res,
+                       DualScratch<Scalar, NM, NS>& ws, bool& finite) noexcept {
+  constexpr int N = dual_size<NM, NS>;
+  using Vec12 = Eigen::Matrix<Scalar, 12, 1>;
+  const Eigen::Index nm = pair.master().size(), ns = pair.slave().size(), n = nm + ns;
+  Status st = ws.inv.compute(ws.Jw, options.damping);
+  res.diagnostics.min_singular_value = ws.inv.min_singular_value();
+  res.diagnostics.damping = ws.inv.damping();
+  ws.Jdw.noalias() = wrow.asDiagonal() * ws.Jd * ws.dcol.asDiagonal();
+  ws.qs.resize(n);
+  ws.qs << master.q, slave.q;
+  bool has_null = false;
+  if constexpr (N == Eigen::Dynamic || N > 12) {
+    if (n > 12) has_null = dual_null_velocity(pair, master, slave, options, ws);
+  }
+  const Vec12 tw = wrow.cwiseProduct(b), aw = wrow.cwiseProduct(bd);
+  const HeldTask<Scalar, N, 12> task{ws.Jw, ws.Jdw, tw, bvw, aw, baw};
+  auto limits_of = [&](Eigen::Index i) -> const JointLimits<Scalar>& {
+    return i < nm ? pair.master().joint(static_cast<int>(i)).limits()
+                  : pair.slave().joint(static_cast<int>(i - nm)).limits();
+  };
+  auto project_out = [&](JointVector<Scalar, N>& u) { project_out_twice(ws.Jw, ws.inv, u, ws.Pu); };
+  ws.y.resize(n);
+  ws.ydd.resize(n);
+  Scalar residual_w = 0, acceleration_residual_w = 0;  // in weighted rows; the caller forms the unweighted ones
+  finite = hold_levels<true, true>(
+      limits_of, ws.qs, ws.xs, &ws.dcol, options.limit_horizon, options.damping, options.accel_damping, task, ws.inv,
+      st, has_null, ws.z, ws.zd, project_out, ws.hold,
+      HeldRates<Scalar, N>{ws.y, ws.ydd, res.diagnostics.task_scale, res.diagnostics.acceleration_task_scale,
+                           residual_w, acceleration_residual_w});
+  return st;
+}
+
+/// x = d y for the held solve, each rate within rounding beyond its box's side (velocity_box, and |qddot| <= a: the
+/// boxes hold_levels held in y, divided by d_i) put on it, so that the flags' own tests pass on a held rate.
+template <typename Scalar, int NM, int NS>
+void dual_held_rates(const CooperativePair<Scalar, NM, NS>& pair, const DualTaskOptions<Scalar>& options,
+                     DualScratch<Scalar, NM, NS>& ws) noexcept {
+  using std::abs;
+  const Eigen::Index nm = pair.master().size(), n = ws.x.size();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const JointLimits<Scalar>& l = i < nm ? pair.master().joint(static_cast<int>(i)).limits()
+                                          : pair.slave().joint(static_cast<int>(i - nm)).limits();
+    auto snap = [](Scalar& x, Scalar lo, Scalar hi) {
+      const Scalar tol = Scalar(64) * Constants<Scalar>::epsilon() * std::max(Scalar(1), abs(x));
+      if (x > hi && x <= hi + tol) x = hi;
+      if (x < lo && x >= lo - tol) x = lo;
+    };
+    const RateBox<Scalar> v = velocity_box(l, ws.qs(i), options.limit_horizon);
+    snap(ws.x(i), v.lo, v.hi);
+    snap(ws.xdd(i), -l.acceleration, l.acceleration);
+  }
 }
 
 /// The body of dual_task_rates, in the buffers of ws; writes res (its vectors have the arms' sizes on return).
@@ -742,7 +824,11 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
 
   // The factorisation of J_w (DualTaskOptions::priority) and its solves.
   Status st;
-  if (options.priority == DualTaskPriority::relative_first) {
+  bool finite = true;
+  if (options.hold_limits) {
+    st = dual_held_solve(pair, master, slave, options, wrow, b, bd, bvw, baw, res, ws, finite);
+    res.relative_status = st;
+  } else if (options.priority == DualTaskPriority::relative_first) {
     st = dual_weighted_solve(pair, master, slave, options, wrow, bvw, baw, ws.prio, ws);
     res.relative_status = ws.prio.relative_status();
     res.diagnostics.min_singular_value = ws.prio.min_singular_value();
@@ -757,22 +843,33 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
   JointVector<Scalar, N>& xdd = ws.xdd;
   x = dcol.cwiseProduct(ws.y);
   xdd = dcol.cwiseProduct(ws.ydd);
-  const Vec12 r = J.lazyProduct(x) - bv;
+  if (options.hold_limits) dual_held_rates(pair, options, ws);
+  // The residuals against what was solved for: with hold_limits the commanded parts scaled by the task scales s_v
+  // and s_a (the velocity's s_v b, the acceleration's s_a s_v bdot and the damping's feed-forward s_v k_d b).
+  const Scalar sv = res.diagnostics.task_scale, sa = res.diagnostics.acceleration_task_scale;
+  Vec12 tv = bv, ta = ba;
+  if (sv != Scalar(1) || sa != Scalar(1)) {
+    tv -= (Scalar(1) - sv) * b;
+    ta -= (Scalar(1) - sa * sv) * bd + (Scalar(1) - sv) * options.accel_damping * b;
+  }
+  const Vec12 r = J.lazyProduct(x) - tv;
   res.diagnostics.residual_norm = safe_norm(r);
   res.absolute_residual_norm = safe_norm(Vector6<Scalar>(r.template head<6>()));
   res.relative_residual_norm = safe_norm(Vector6<Scalar>(r.template tail<6>()));
-  res.diagnostics.acceleration_residual_norm = safe_norm(J.lazyProduct(xdd) - ba);
-  if (!all_finite(x) || !all_finite(xdd)) return res.relative_status = Status::singular;
+  res.diagnostics.acceleration_residual_norm = safe_norm(J.lazyProduct(xdd) - ta);
+  if (!finite || !all_finite(x) || !all_finite(xdd)) return res.relative_status = Status::singular;
   res.master.qdot = x.head(nm);
   res.slave.qdot = x.tail(ns);
   res.master.qddot = xdd.head(nm);
   res.slave.qddot = xdd.tail(ns);
   if (options.check_limits) {
     const Scalar h = options.limit_horizon;
+    // Holding limits, speed and position are held (and flagged) on qdot, so qddot's look-ahead is 0 (as slave_rates).
+    const Scalar ha = options.hold_limits ? Scalar(0) : h;
     flag_velocity_limits(pair.master(), master.q, res.master.qdot, h, res.master.limits);
-    flag_acceleration_limits(pair.master(), master.q, master.qdot, res.master.qddot, h, res.master.limits);
+    flag_acceleration_limits(pair.master(), master.q, master.qdot, res.master.qddot, ha, res.master.limits);
     flag_velocity_limits(pair.slave(), slave.q, res.slave.qdot, h, res.slave.limits);
-    flag_acceleration_limits(pair.slave(), slave.q, slave.qdot, res.slave.qddot, h, res.slave.limits);
+    flag_acceleration_limits(pair.slave(), slave.q, slave.qdot, res.slave.qddot, ha, res.slave.limits);
   }
   return st;
 }
