@@ -961,7 +961,7 @@ TEST(DualTaskBounds, BadInputGetsAStatusAndFiniteOutputs) {
     const auto rn = dual_task_rates(in.pair, ArmState<double, 7>(qnan, in.vm), ss, in.cmd, o);
     expect(rn, Status::non_finite_input, "relative first, NaN joint");
     EXPECT_EQ(rn.relative_status, Status::non_finite_input);
-    o.hold_limits = true;  // not held by the symmetric solve: refused, in either priority
+    o.hold_limits = true;  // held in the weighted priority only (test_saturation): refused with relative_first
     expect(dual_task_rates(in.pair, ms, ss, in.cmd, o), Status::invalid_input, "relative first, hold_limits");
     // Damping at its bounds: max_damping 0 (the singular inverse as it is) and huge.
     o.hold_limits = false;

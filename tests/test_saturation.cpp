@@ -475,9 +475,11 @@ TEST(HoldLimits, OptionsAndSizesAtTheirBounds) {
   o.hold_limits = true;
   EXPECT_EQ(slave_rates(pc, ArmState<double, 6>(Q::Constant(NAN)), s, g, o).status, Status::non_finite_input);
   EXPECT_EQ(slave_rates(pc, m, ArmState<double, 6>(qs), g, o).limits.none(), true);
-  // The symmetric solve does not hold limits yet: it says so instead of ignoring the option.
+  // The symmetric solve holds limits in the weighted priority; under relative_first it says it does not.
   DualTaskOptions<double> d = aligned_options<double>(g.rotation().transpose());
   d.hold_limits = true;
+  EXPECT_TRUE(d.valid());
+  d.priority = DualTaskPriority::relative_first;
   EXPECT_FALSE(d.valid());
   EXPECT_EQ(dual_task_rates(pc, m, s, dual_task_motion(pc, m, s, d), d).status, Status::invalid_input);
   // Unlimited joints: holding changes nothing.
@@ -655,6 +657,454 @@ TEST(HoldLimits, FloatHoldsTheBoxes) {
       ticks, scaled, flagged);
   EXPECT_GE(ticks, 3000);
   EXPECT_EQ(flagged, 0);
+}
+
+// ---- The symmetric solve holding both arms' limits (DualTaskOptions::hold_limits) ----------------------------
+
+using V13 = Eigen::Matrix<double, 13, 1>;
+using M12x13 = Eigen::Matrix<double, 12, 13>;
+
+/// A symmetric plan in plan time tau: the absolute frame swings about its start (by lin [m] along u and ang [rad]
+/// about k, O2 axes, sin(w tau)), the grasp (the relative pose) stays.
+struct DualPlan {
+  DualTaskMotion<double> start;
+  Vector3<double> u, k;
+  double lin{0}, ang{0}, w{1};
+  /// The command at tau, run at the steady scale s (tau_dot = s).
+  DualTaskMotion<double> at(double tau, double s = 1) const {
+    DualTaskMotion<double> c = start;
+    const double sn = std::sin(w * tau), cs = std::cos(w * tau);
+    c.absolute.pose.translation() = start.absolute.pose.translation() + lin * sn * u;
+    c.absolute.pose.linear() = Eigen::AngleAxisd(ang * sn, k).toRotationMatrix() * start.absolute.pose.linear();
+    c.absolute.twist << s * lin * w * cs * u, s * ang * w * cs * k;
+    c.absolute.acceleration << -s * s * lin * w * w * sn * u, -s * s * ang * w * w * sn * k;
+    c.relative.twist.setZero();
+    c.relative.acceleration.setZero();
+    return c;
+  }
+};
+
+/// A UR5e and a 7-joint arm holding one part (13 joints, one redundant degree of freedom): the UR5e within 0.3 rad
+/// of an elbow-up pose (its mid-range is the stretched elbow), the 7-joint arm mid-range, one joint (five of the
+/// slave's, one of the master's, in turn) at 85 % of its half range; commanded by a DualPlan.
+struct DualScenario {
+  CooperativePair<double, 6, 7> pair;
+  V6 qm0;
+  V7 qs0;
+  DualPlan plan;
+  Matrix3<double> C;  ///< the alignment: the transpose of the grasp's rotation (the aligned angle starts at 0)
+};
+
+std::vector<DualScenario> dual_scenarios() {
+  const auto master = robots::ur5e<double>();
+  std::vector<DualScenario> out;
+  for (const Chain<double, 7>& slave : {robots::iiwa14<double>(), robots::panda<double>()}) {
+    std::mt19937_64 rng(2412);
+    for (int k = 0; k < 10; ++k) {
+      V6 qm = (V6() << 0.0, -1.2, 1.5, -1.9, -1.57, 0.0).finished();
+      for (int i = 0; i < 6; ++i) qm(i) += uniform(rng, -0.3, 0.3);
+      V7 qs = mid_range_q(slave, rng, 0.6);
+      const int j = k % 5 == 4 ? 1 : 6 + (2 * k + (slave.joint(0).limits().acceleration == INFINITY ? 0 : 1)) % 7;
+      const double side = k % 2 == 0 ? 1.0 : -1.0;
+      const JointLimits<double>& l = j < 6 ? master.joint(j).limits() : slave.joint(j - 6).limits();
+      (j < 6 ? qm(j) : qs(j - 6)) = 0.5 * (l.lower + l.upper) + side * 0.85 * 0.5 * (l.upper - l.lower);
+      Graspd g;
+      g.r = Vector3<double>(0, 0, 0.1);
+      const Pose<double> base = forward_kinematics(master, qm) * g.pose() * forward_kinematics(slave, qs).inverse();
+      const CooperativePair<double, 6, 7> pair(master, slave, base);
+      DualPlan p;
+      const Matrix3<double> C = g.rotation().transpose();
+      p.start = dual_task_motion(pair, ArmState<double, 6>(qm), ArmState<double, 7>(qs), aligned_options<double>(C));
+      p.u = Vector3<double>(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1)).normalized();
+      p.k = Vector3<double>(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1)).normalized();
+      p.lin = uniform(rng, 0.15, 0.3);
+      p.ang = uniform(rng, 0.3, 0.6);
+      p.w = uniform(rng, 0.8, 1.6);
+      out.push_back(DualScenario{pair, qm, qs, p, C});
+    }
+  }
+  return out;
+}
+
+/// Smallest distance of both arms' joints inside their limits (limit_margin of each).
+double dual_margin(const CooperativePair<double, 6, 7>& pair, const V6& qm, const V7& qs) {
+  return std::min(limit_margin(pair.master(), qm), limit_margin(pair.slave(), qs));
+}
+
+DualTaskOptions<double> dual_holding(double pose_gain = 40) {
+  DualTaskOptions<double> o;
+  o.pose_gain = pose_gain;
+  o.hold_limits = true;
+  return o;
+}
+
+/// The runner of `run` for the symmetric solve: the plan slowed by the reported task scale, both arms integrated.
+template <typename Check>
+RunStats run_dual(const DualScenario& sc, DualTaskOptions<double> o, double seconds, Check&& check) {
+  o.alignment = sc.C;
+  RunStats r;
+  V6 qm = sc.qm0, qdm = V6::Zero();
+  V7 qs = sc.qs0, qds = V7::Zero();
+  double s = 1;
+  const double dt = 2e-3;
+  for (int i = 0; i < static_cast<int>(seconds / dt); ++i) {
+    double s_try = std::min(1.0, s + 0.5 * dt);
+    const ArmState<double, 6> m(qm, qdm);
+    const ArmState<double, 7> sl(qs, qds);
+    auto res = dual_task_rates(sc.pair, m, sl, sc.plan.at(r.tau, s_try), o);
+    check(r.tau, s_try, m, sl, res);
+    for (int rep = 0; rep < 4 && usable(res.status) && res.diagnostics.task_scale < 1; ++rep) {
+      s_try *= res.diagnostics.task_scale;
+      res = dual_task_rates(sc.pair, m, sl, sc.plan.at(r.tau, s_try), o);
+    }
+    if (!usable(res.status)) {
+      r.usable = false;
+      return r;
+    }
+    s = s_try;
+    r.min_scale = std::min(r.min_scale, s);
+    const bool whole =
+        res.status == Status::ok && res.diagnostics.task_scale == 1 && res.diagnostics.acceleration_task_scale == 1;
+    if (res.master.limits.any() || res.slave.limits.any()) {
+      ++r.flagged_ticks;
+      if (whole && dual_margin(sc.pair, qm, qs) >= 0) ++r.flagged_ok_ticks;
+    }
+    const double a = res.diagnostics.acceleration_task_scale == 1 ? 0.5 * dt * dt : 0.0;
+    qm += dt * res.master.qdot + a * res.master.qddot;
+    qs += dt * res.slave.qdot + a * res.slave.qddot;
+    qdm = res.master.qdot;
+    qds = res.slave.qdot;
+    r.tau += s * dt;
+    r.min_margin = std::min(r.min_margin, dual_margin(sc.pair, qm, qs));
+    if (res.ok()) {
+      const DualTaskMotion<double> now = dual_task_motion(sc.pair, ArmState<double, 6>(qm), ArmState<double, 7>(qs), o);
+      const Pose<double> d = sc.plan.start.relative.pose.inverse() * now.relative.pose;
+      r.max_residual = std::max(r.max_residual, d.translation().norm() + Eigen::AngleAxisd(d.linear()).angle());
+    }
+  }
+  return r;
+}
+
+auto no_dual_check = [](double, double, const ArmState<double, 6>&, const ArmState<double, 7>&,
+                        const DualTaskRatesResult<double, 6, 7>&) {};
+
+/// The symmetric solve's measure: where the weighted minimum-norm rates drive a joint of either arm out of its
+/// range, holding the limits keeps both arms inside (slowing the plan where the task cannot be met), and an exact,
+/// full-task result never carries a flag; the grasp holds in the ok() ticks. A run ends early where the pair meets a
+/// singularity (status singular); its ticks up to there count.
+TEST(HoldLimitsDual, RunsStayInsideWhereTheWeightedSolveLeaves) {
+  int runs = 0, leaves = 0, held = 0, slowed = 0, full = 0, flagged_ok = 0;
+  double worst_plain = 1, worst_held = 1, worst_residual = 0, lowest = 1;
+  const std::vector<DualScenario> all = dual_scenarios();
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    if (kSanitized && k % 3 != 0) continue;
+    const DualScenario& sc = all[k];
+    DualTaskOptions<double> plain;
+    plain.pose_gain = 40;
+    const RunStats a = run_dual(sc, plain, 6, no_dual_check);
+    ++runs;
+    if (a.min_margin >= 0) continue;
+    ++leaves;
+    worst_plain = std::min(worst_plain, a.min_margin);
+    const RunStats b = run_dual(sc, dual_holding(), 6, no_dual_check);
+    const bool inside = b.min_margin > -1e-6;
+    EXPECT_TRUE(inside) << "scenario " << k << " margin " << b.min_margin;
+    held += inside;
+    flagged_ok += b.flagged_ok_ticks;
+    worst_held = std::min(worst_held, b.min_margin);
+    slowed += b.min_scale < 1;
+    full += b.tau >= 6 - 1e-9;
+    lowest = std::min(lowest, b.min_scale);
+    worst_residual = std::max(worst_residual, b.max_residual);
+  }
+  std::printf(
+      "[ hold limits, symmetric ] %d 6-s runs; the weighted solve left a joint range in %d (worst margin %.3f); "
+      "holding kept both arms inside in %d (worst margin %.1e); %d slowed the plan (lowest scale %.3f), %d ran "
+      "at full speed; exact full-task ticks flagged: %d; grasp error after ok() ticks %.2e\n",
+      runs, leaves, worst_plain, held, worst_held, slowed, lowest, full, flagged_ok, worst_residual);
+  EXPECT_GE(leaves, kSanitized ? 1 : 4) << "the scenario must make the weighted solve leave its limits";
+  EXPECT_EQ(held, leaves);
+  EXPECT_EQ(flagged_ok, 0);
+  EXPECT_GE(slowed, 1) << "some runs must need the plan slowed";
+  EXPECT_LT(worst_residual, 2e-3);  // Euler steps of 2 ms at up to 0.6 m/s, closed again by pose_gain
+}
+
+/// With 13 joints and 12 rows the rates meeting the whole command are x(lambda) = x_mn + lambda n: feasibility
+/// within both arms' velocity boxes (the test's own, from the documentation) is an interval test. Every feasible
+/// tick of the held runs must be solved at task scale 1 within the boxes, every infeasible one scaled.
+TEST(HoldLimitsDual, ScalesOnlyWhenNoJointSetMeetsTheTask) {
+  int feasible = 0, saturated = 0, infeasible = 0, wrong = 0;
+  double worst_box = 0;
+  const std::vector<DualScenario> all = dual_scenarios();
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    if (kSanitized && k % 3 != 0) continue;
+    const DualScenario& sc = all[k];
+    DualTaskOptions<double> o = dual_holding(0);
+    o.alignment = sc.C;
+    DualTaskOptions<double> mn = o;
+    mn.hold_limits = false;
+    mn.check_limits = false;
+    auto check = [&](double tau, double s, const ArmState<double, 6>& m, const ArmState<double, 7>& sl,
+                     const DualTaskRatesResult<double, 6, 7>& res) {
+      if (res.status != Status::ok || dual_margin(sc.pair, m.q, sl.q) < 0) return;
+      const auto u = dual_task_rates(sc.pair, m, sl, sc.plan.at(tau, s), mn);
+      if (u.status != Status::ok) return;
+      const M12x13 J = dual_task_jacobian(sc.pair, m, sl, o);
+      const Eigen::FullPivLU<M12x13> lu(J);
+      if (lu.rank() != 12) return;
+      const V13 n = lu.kernel().col(0).normalized();
+      V13 x0, x, lo, hi;
+      x0 << u.master.qdot, u.slave.qdot;
+      x << res.master.qdot, res.slave.qdot;
+      int out = 0;
+      for (int i = 0; i < 13; ++i) {
+        const JointLimits<double>& l =
+            i < 6 ? sc.pair.master().joint(i).limits() : sc.pair.slave().joint(i - 6).limits();
+        std::tie(lo(i), hi(i)) = velocity_box(l, i < 6 ? m.q(i) : sl.q(i - 6), o.limit_horizon);
+        out += x0(i) > hi(i) || x0(i) < lo(i);
+        worst_box = std::max({worst_box, x(i) - hi(i), lo(i) - x(i)});
+      }
+      double lam_lo = -1e300, lam_hi = 1e300;
+      for (int i = 0; i < 13; ++i) {
+        if (std::abs(n(i)) < 1e-12) {
+          if (x0(i) > hi(i) || x0(i) < lo(i)) lam_lo = 1e300;
+          continue;
+        }
+        const double a = (lo(i) - x0(i)) / n(i), b = (hi(i) - x0(i)) / n(i);
+        lam_lo = std::max(lam_lo, std::min(a, b));
+        lam_hi = std::min(lam_hi, std::max(a, b));
+      }
+      const double width = lam_hi - lam_lo;
+      if (width > 1e-9) {
+        ++feasible;
+        saturated += out > 0;
+        wrong += res.diagnostics.task_scale < 1;
+      } else if (width < -1e-9) {
+        ++infeasible;
+        wrong += res.diagnostics.task_scale == 1;
+      }
+    };
+    (void)run_dual(sc, o, 6, check);
+  }
+  std::printf(
+      "[ hold limits, symmetric ] %d ticks feasible (%d with the minimum-norm rates outside a box), %d "
+      "infeasible; %d disagree with the exact test; worst box excess %.1e\n",
+      feasible, saturated, infeasible, wrong, worst_box);
+  EXPECT_GE(saturated, kSanitized ? 20 : 100) << "the runs must exercise saturation";
+  EXPECT_GE(infeasible, kSanitized ? 2 : 10) << "the runs must reach infeasible ticks";
+  EXPECT_EQ(wrong, 0);
+  EXPECT_LE(worst_box, 1e-12);
+}
+
+/// qddot is the time derivative of qdot while joints of either arm saturate (as the master/slave test above): along
+/// q' = qdot(t, q) (RK4, 1 ms, no feedback, joint centering in the null space), the central difference of qdot over
+/// t +- 1e-6 s against qddot wherever the set of joints on a velocity box is the same at the three points.
+TEST(HoldLimitsDual, AccelerationIsTheDerivativeOfTheVelocityWhileJointsSaturate) {
+  int points = 0, active = 0;
+  double worst = 0, worst_active = 0;
+  const std::vector<DualScenario> all = dual_scenarios();
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    if (kSanitized && k % 3 != 0) continue;
+    const DualScenario& sc = all[k];
+    DualTaskOptions<double> o = dual_holding(0);
+    o.alignment = sc.C;
+    o.null_space.objective = NullSpaceObjective::joint_centering;
+    o.null_space.gain = 2;
+    o.check_limits = false;
+    auto rates = [&](double t, const V13& q, const V13& qd) {
+      return dual_task_rates(sc.pair, ArmState<double, 6>(V6(q.head<6>()), V6(qd.head<6>())),
+                             ArmState<double, 7>(V7(q.tail<7>()), V7(qd.tail<7>())), sc.plan.at(t), o);
+    };
+    auto velocity = [&](double t, const V13& q) {
+      const auto r = rates(t, q, V13::Zero());
+      V13 v;
+      v << r.master.qdot, r.slave.qdot;
+      return std::make_pair(r, v);
+    };
+    auto on_box = [&](const V13& q, const V13& v) {
+      unsigned set = 0;
+      for (int i = 0; i < 13; ++i) {
+        const JointLimits<double>& l =
+            i < 6 ? sc.pair.master().joint(i).limits() : sc.pair.slave().joint(i - 6).limits();
+        const auto [lo, hi] = velocity_box(l, q(i), o.limit_horizon);
+        if (std::abs(v(i) - hi) < 1e-9 || std::abs(v(i) - lo) < 1e-9) set |= 1u << i;
+      }
+      return set;
+    };
+    const double h = 1e-3, d = 1e-6;
+    V13 q;
+    q << sc.qm0, sc.qs0;
+    for (int step = 0; step < 3000; ++step) {
+      const double t = step * h;
+      const auto [r0, v0] = velocity(t, q);
+      if (r0.status != Status::ok || r0.diagnostics.task_scale < 1) break;
+      if (step % 10 == 0) {
+        const auto r = rates(t, q, v0);
+        const V13 qp = q + d * v0, qm = q - d * v0;
+        const auto [rp, vp] = velocity(t + d, qp);
+        const auto [rm, vm] = velocity(t - d, qm);
+        bool acc_bound = false;
+        for (int i = 0; i < 13; ++i) {
+          const JointLimits<double>& l =
+              i < 6 ? sc.pair.master().joint(i).limits() : sc.pair.slave().joint(i - 6).limits();
+          acc_bound |= std::abs(std::abs(i < 6 ? r.master.qddot(i) : r.slave.qddot(i - 6)) - l.acceleration) < 1e-9;
+        }
+        const unsigned set = on_box(q, v0);
+        if (r.status == Status::ok && rp.diagnostics.task_scale == 1 && rm.diagnostics.task_scale == 1 &&
+            r.diagnostics.acceleration_task_scale == 1 && !acc_bound && on_box(qp, vp) == set &&
+            on_box(qm, vm) == set) {
+          V13 a;
+          a << r.master.qddot, r.slave.qddot;
+          const double e = ((vp - vm) / (2 * d) - a).norm() / std::max(1.0, a.norm());
+          ++points;
+          worst = std::max(worst, e);
+          if (set != 0) {
+            ++active;
+            worst_active = std::max(worst_active, e);
+          }
+        }
+      }
+      const V13 k1 = v0, k2 = velocity(t + h / 2, q + h / 2 * k1).second,
+                k3 = velocity(t + h / 2, q + h / 2 * k2).second, k4 = velocity(t + h, q + h * k3).second;
+      q += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+  }
+  std::printf(
+      "[ hold limits, symmetric ] qddot against the central difference of qdot: %d points, %d with joints on "
+      "their velocity boxes: worst relative error %.1e (%.1e on the boxes)\n",
+      points, active, worst, worst_active);
+  EXPECT_GE(active, kSanitized ? 5 : 20);
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_LT(worst_active, 1e-6);
+}
+
+/// Sizes, weights and scalars: a 6+6 pair has no freedom and scales the whole command by the limiting joint's ratio;
+/// uneven arm weights still hold the boxes exactly; run-time sizes (free function and DualTaskSolver) answer as the
+/// fixed-size call; float holds the speed limits.
+TEST(HoldLimitsDual, SizesWeightsAndFloat) {
+  {  // 6 + 6: s = min_i side_i / qdot_i of the unconstrained rates, both arms
+    const auto cell = models::powercube_cell<double>();
+    const V6 qm = (V6() << -0.61, 1.82, -1.13, 0.83, -0.89, -0.61).finished();
+    const V6 qs = (V6() << 0.33, 1.29, -0.59, -0.49, -0.76, 0.37).finished();
+    const Graspd g = closing_grasp(cell, ArmState<double, 6>(qm), ArmState<double, 6>(qs));
+    DualTaskOptions<double> plain = aligned_options<double>(g.rotation().transpose()), hold = plain;
+    hold.hold_limits = true;
+    int scaled = 0;
+    for (double speed : {0.01, 0.5, 2.0, 8.0}) {
+      const ArmState<double, 6> m(qm, V6::Constant(speed)), s(qs);
+      const ArmState<double, 6> m0(qm), s0(qs);
+      DualTaskMotion<double> cmd = dual_task_motion(cell, m, ArmState<double, 6>(qs, V6::Constant(-speed)), plain);
+      cmd.relative = dual_task_motion(cell, m0, s0, plain).relative;
+      const auto a = dual_task_rates(cell, m0, s0, cmd, plain), b = dual_task_rates(cell, m0, s0, cmd, hold);
+      ASSERT_EQ(a.status, Status::ok);
+      ASSERT_EQ(b.status, Status::ok);
+      double sc = 1;
+      for (int i = 0; i < 12; ++i) {
+        const JointLimits<double>& l = i < 6 ? cell.master().joint(i).limits() : cell.slave().joint(i - 6).limits();
+        const double x = i < 6 ? a.master.qdot(i) : a.slave.qdot(i - 6);
+        const auto [lo, hi] = velocity_box(l, i < 6 ? qm(i) : qs(i - 6), hold.limit_horizon);
+        if (x > hi) sc = std::min(sc, hi / x);
+        if (x < lo) sc = std::min(sc, lo / x);
+      }
+      EXPECT_NEAR(b.diagnostics.task_scale, sc, 1e-12) << speed;
+      EXPECT_LT((b.master.qdot - sc * a.master.qdot).norm() + (b.slave.qdot - sc * a.slave.qdot).norm(),
+                1e-12 * (1 + a.master.qdot.norm() + a.slave.qdot.norm()))
+          << speed;
+      EXPECT_TRUE(b.master.limits.none() && b.slave.limits.none()) << speed;
+      EXPECT_EQ(b.ok(), sc == 1) << speed;
+      scaled += sc < 1;
+    }
+    EXPECT_GE(scaled, 2);
+  }
+  const std::vector<DualScenario> all = dual_scenarios();
+  {  // uneven arm weights: the boxes held in the weighted coordinates are the joints' own
+    DualTaskOptions<double> o = dual_holding();
+    o.weights.master = 3;
+    o.weights.relative_angular = 0.5;
+    int flagged_ok = 0, usable_runs = 0;
+    double margin = 1;
+    for (std::size_t k = 0; k < all.size(); k += 2) {
+      const RunStats r = run_dual(all[k], o, kSanitized ? 1 : 3, no_dual_check);
+      if (!r.usable) continue;  // a singularity of the pair on the way
+      ++usable_runs;
+      flagged_ok += r.flagged_ok_ticks;
+      margin = std::min(margin, r.min_margin);
+    }
+    EXPECT_GE(usable_runs, 3);
+    EXPECT_EQ(flagged_ok, 0);
+    EXPECT_GT(margin, -1e-6);
+  }
+  {  // run-time sizes
+    constexpr int X = Eigen::Dynamic;
+    auto dyn = [](const auto& c) {
+      return Chain<double, X>(typename Chain<double, X>::Joints(c.joints().begin(), c.joints().end()), c.tool());
+    };
+    const DualScenario& sc = all[1];
+    const CooperativePair<double, X, X> pair(dyn(sc.pair.master()), dyn(sc.pair.slave()), sc.pair.slave_base());
+    DualTaskSolver<double, X, X> solver(pair);
+    DualTaskOptions<double> o = dual_holding();
+    o.alignment = sc.C;
+    o.null_space.objective = NullSpaceObjective::joint_limit_avoidance;
+    o.null_space.gain = 2;
+    for (double s : {0.2, 1.0, 4.0}) {
+      const ArmState<double, 6> m6(sc.qm0, V6::Constant(0.1));
+      const ArmState<double, 7> s7(sc.qs0, V7::Constant(-0.1));
+      const ArmState<double, X> mx(Eigen::VectorXd(sc.qm0), Eigen::VectorXd::Constant(6, 0.1));
+      const ArmState<double, X> sx(Eigen::VectorXd(sc.qs0), Eigen::VectorXd::Constant(7, -0.1));
+      const DualTaskMotion<double> cmd = sc.plan.at(0.3, s);
+      const auto f = dual_task_rates(sc.pair, m6, s7, cmd, o);
+      const auto d = dual_task_rates(pair, mx, sx, cmd, o);
+      const auto& v = solver.rates(mx, sx, cmd, o);
+      for (const auto* r : {&d, &v}) {
+        EXPECT_EQ(r->status, f.status) << s;
+        EXPECT_EQ(r->diagnostics.task_scale, f.diagnostics.task_scale) << s;
+        EXPECT_LT((r->master.qdot - f.master.qdot).norm() + (r->slave.qdot - f.slave.qdot).norm(), 1e-12) << s;
+        EXPECT_LT((r->master.qddot - f.master.qddot).norm() + (r->slave.qddot - f.slave.qddot).norm(), 1e-10) << s;
+      }
+    }
+  }
+  {  // float: the Panda scenarios, 2 s each, the plan not slowed: every speed within its limit
+    int ticks = 0, scaled = 0, over = 0, flagged = 0;
+    for (std::size_t k = 10; k < all.size(); ++k) {
+      const DualScenario& sc = all[k];
+      const CooperativePair<float, 6, 7> pair(robots::ur5e<float>(), robots::panda<float>(),
+                                              sc.pair.slave_base().cast<float>());
+      DualTaskOptions<float> o;
+      o.hold_limits = true;
+      o.pose_gain = 40;
+      o.alignment = sc.C.cast<float>();
+      Eigen::Matrix<float, 6, 1> qm = sc.qm0.cast<float>(), qdm = Eigen::Matrix<float, 6, 1>::Zero();
+      Eigen::Matrix<float, 7, 1> qs = sc.qs0.cast<float>(), qds = Eigen::Matrix<float, 7, 1>::Zero();
+      for (int i = 0; i < 1000; ++i) {
+        const DualTaskMotion<double> c = sc.plan.at(i * 2e-3);
+        DualTaskMotion<float> cf;
+        cf.absolute.pose = c.absolute.pose.cast<float>();
+        cf.absolute.twist = c.absolute.twist.cast<float>();
+        cf.absolute.acceleration = c.absolute.acceleration.cast<float>();
+        cf.relative.pose = c.relative.pose.cast<float>();
+        const auto r = dual_task_rates(pair, ArmState<float, 6>(qm, qdm), ArmState<float, 7>(qs, qds), cf, o);
+        if (!usable(r.status)) break;
+        ++ticks;
+        scaled += r.diagnostics.task_scale < 1;
+        flagged += (r.master.limits.any() || r.slave.limits.any()) && r.status == Status::ok &&
+                   r.diagnostics.task_scale == 1 && r.diagnostics.acceleration_task_scale == 1;
+        for (int j = 0; j < 6; ++j) over += std::abs(r.master.qdot(j)) > pair.master().joint(j).limits().velocity;
+        for (int j = 0; j < 7; ++j) over += std::abs(r.slave.qdot(j)) > pair.slave().joint(j).limits().velocity;
+        qm += 2e-3f * r.master.qdot;
+        qs += 2e-3f * r.slave.qdot;
+        qdm = r.master.qdot;
+        qds = r.slave.qdot;
+      }
+    }
+    std::printf(
+        "[ hold limits, symmetric ] float, Panda, the plans not slowed: %d ticks, %d scaled, %d over a speed limit, "
+        "%d exact full-task ticks flagged\n",
+        ticks, scaled, over, flagged);
+    EXPECT_GE(ticks, 5000);
+    EXPECT_GE(scaled, 10) << "the runs must need the limits held";
+    EXPECT_EQ(over, 0);
+    EXPECT_EQ(flagged, 0);
+  }
 }
 
 }  // namespace
