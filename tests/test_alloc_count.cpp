@@ -295,6 +295,17 @@ void run_dynamic() {
   dopt.null_space = avoid.null_space;
   const DualTaskMotion<S> cmd = dual_task_motion(pair, ms, ss, dopt);
   count("DualTaskSolver::rates", [&] { sink += dual.rates(ms, ss, cmd, dopt).slave.qddot.sum(); });
+  // Limits held with joints saturating and the task scaled (a fast absolute twist).
+  DualTaskOptions<S> dhold = dopt;
+  dhold.hold_limits = true;
+  DualTaskMotion<S> fast_cmd = cmd;
+  fast_cmd.absolute.twist << S(0.5), S(-0.3), S(0.4), S(0.6), S(0.2), S(-0.5);
+  count("DualTaskSolver::rates, hold_limits", [&] { sink += dual.rates(ms, ss, fast_cmd, dhold).slave.qddot.sum(); });
+  if (!(dual.rates(ms, ss, fast_cmd, dhold).diagnostics.task_scale < S(1)) ||
+      !dual.rates(ms, ss, fast_cmd, dopt).slave.limits.any()) {
+    ++failures;
+    std::printf("FAILED the symmetric hold_limits case does not saturate <%s>\n", scalar);
+  }
   DualTaskOptions<S> dsvd = dopt;
   dsvd.damping = svd.damping;
   count("DualTaskSolver::rates, SVD path", [&] { sink += dual.rates(ms, ss, cmd, dsvd).master.qdot.sum(); });

@@ -103,6 +103,14 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
   o67p.priority = DualTaskPriority::relative_first;
   EXPECT_EQ(dual_task_rates(pair67, ums, iss, d67.command, o67p).status, Status::ok);
   EXPECT_EQ(dual_task_rates(pair67, umsing, iss, d67.command, o67p).relative_status, Status::ok);
+  // Limits held (hold_limits), the command fast enough to saturate joints and scale the task: both arms, 6+6 and 6+7.
+  DualTaskOptions<S> o66h = o66, o67h = o67n;
+  o66h.hold_limits = o67h.hold_limits = true;
+  DualInputs<S> f66 = d66, f67 = d67;
+  f66.command.absolute.twist *= S(40);
+  f67.command.absolute.twist *= S(40);
+  EXPECT_LT(dual_task_rates(pair, dms, dss, f66.command, o66h).diagnostics.task_scale, S(1));
+  EXPECT_LT(dual_task_rates(pair67, ums, iss, f67.command, o67h).diagnostics.task_scale, S(1));
   S sink = 0;
 
   Eigen::internal::set_is_malloc_allowed(false);
@@ -141,6 +149,9 @@ TYPED_TEST(NoMalloc, RealTimePaths) {
       sink += dual_task_rates(pair67, umsing, iss, d67.command, o67n).master.qdot.sum();   // singular: SVD
       sink += dual_task_rates(pair67, ums, iss, d67.command, o67p).slave.qddot.sum();      // relative first
       sink += dual_task_rates(pair67, umsing, iss, d67.command, o67p).master.qddot.sum();  // relative first, singular
+      sink += dual_task_rates(pair, dms, dss, f66.command, o66h).master.qddot.sum();       // limits held, task scaled
+      sink += dual_task_rates(pair67, ums, iss, f67.command, o67h).slave.qddot.sum();      // limits held, null space
+      sink += dual_task_rates(pair67, ums, iss, d67.command, o67h).slave.qdot.sum();       // limits held, none active
       const auto ts = dual_task_time_scaling(pair67, ArmState(qu), ArmState(qi), d67.command, S(0.7), o67);
       sink += ts.slave.qddot_nominal.sum() + ts.max_scale + S(ts.feasible);  // sdot bounds: +-inf, no accel limits
       sink += dual_task_time_scaling(pair67, ArmState(qusing), ArmState(qi), d67.command, S(0.7), o67)
