@@ -151,7 +151,9 @@ struct DualTaskRatesResult {
   /// residual_norm = ||J qdot - (b + k_p e)|| (unweighted) of the velocity solve: b the commanded twists, e the
   /// pose error, k_p = options.pose_gain (docs/math.md, "The symmetric formulation", the solve);
   /// acceleration_residual_norm = ||J qddot - (bdot - Jdot qdot + k_s e + k_d (b - J qdot))|| of the acceleration
-  /// solve (k_s, k_d = options.accel_stiffness, accel_damping; qdot the state's rates); the closure.
+  /// solve (k_s, k_d = options.accel_stiffness, accel_damping; qdot the state's rates); the closure. With
+  /// options.hold_limits, task_scale s and acceleration_task_scale s_a: the parts of the command delivered (the
+  /// residuals are then against s b and s_a s bdot, the damping's feed-forward s k_d b).
   Diagnostics<Scalar> diagnostics{};
   /// Angle phi of the aligned relative rotation R2^T R1 C [rad], in [0, pi] (0 when the inputs were refused before
   /// it was formed). Beyond max_aligned_angle() the solve refuses (invalid_input): re-seat the alignment.
@@ -561,6 +563,9 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
 /// docs/math.md, "Redundant slaves"). Master/slave is the special case in which the master's rates are given: the
 /// rates of slave_rates with the master's, turned into a command by dual_task_motion, are this solve's answer
 /// (uniquely for n = 12; for a 6-joint master and a redundant slave too: docs/math.md, "The symmetric formulation").
+/// With options.hold_limits (weighted priority) both arms' joints are held in the boxes of the master/slave solves
+/// (Saturation in the Null Space on the n joints and 12 rows: docs/math.md, "Limits held as constraints"), and where
+/// no joint set meets the command its demanded part is scaled (diagnostics.task_scale, acceleration_task_scale).
 /// No allocation for fixed sizes; run-time sizes allocate their work vectors on every call (DualTaskSolver sizes
 /// them once: no allocation per call). Eqs 8-13 in the cooperative task space.
 /// Frames: the command as DualTaskMotion (absolute in O2, relative in T2); the solve in O2.
@@ -577,7 +582,8 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
 ///         would be rank deficient on every tick), a command whose rotations are not orthonormal, an aligned
 ///         relative angle beyond max_aligned_angle() (`aligned_angle` says how far it is), or finite inputs so large
 ///         a term overflows: rates zero); non_finite_input (NaN/Inf in an input: rates zero). Independently, each
-///         arm's `limits` flags its joints as SlaveRatesResult does (never clamped).
+///         arm's `limits` flags its joints as SlaveRatesResult does (never clamped; with hold_limits held instead,
+///         the task scaled below 1 where no joint set meets it).
 template <typename Scalar, int NM, int NS>
 DualTaskRatesResult<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar, NM, NS>& pair,
                                                     const ArmState<Scalar, NM>& master,
