@@ -616,6 +616,45 @@ TEST(HoldLimits, AJointOnItsLimitDoesNotMoveFurtherOut) {
   }
 }
 
+/// A hostile review's open finding: at task scale 0 with no feedback a null-space objective drove a joint past its
+/// limit where zero motion fits every box (1 to 6 of 1,000 random 7-joint states, flagged). From a state inside its
+/// limits, q_dot = 0 is in every velocity box, so with pose_gain 0 a held velocity must never carry a speed or
+/// position flag, whatever the master's speed and the objective.
+TEST(HoldLimits, TheNullSpaceObjectiveNeverBreaksABoxZeroMotionFits) {
+  int answered = 0, flagged = 0, zero_scale = 0;
+  std::mt19937_64 rng(29);
+  for (const Chain<double, 7>& slave : {robots::iiwa14<double>(), robots::panda<double>()}) {
+    const CooperativePair<double, 6, 7> pair(robots::ur5e<double>(), slave, Pose<double>::Identity());
+    for (NullSpaceObjective obj : {NullSpaceObjective::joint_centering, NullSpaceObjective::joint_limit_avoidance}) {
+      CooperationOptions<double> o;
+      o.hold_limits = true;
+      o.null_space.objective = obj;
+      o.null_space.gain = 5;
+      for (int k = 0; k < (kSanitized ? 300 : 3000); ++k) {
+        V7 q = mid_range_q(slave, rng, 0.98);
+        for (int m = 0; m < 2; ++m) {  // two joints on a limit: the task gives way entirely in many directions
+          const int j = static_cast<int>(uniform(rng, 0, 6.999));
+          const auto& l = slave.joint(j).limits();
+          q(j) = uniform(rng, 0, 1) < 0.5 ? l.lower : l.upper;
+        }
+        const V6 qm = (V6() << 0.1, -1.2, 1.3, -0.5, 0.7, 0.2).finished();
+        V6 qdm;
+        for (int i = 0; i < 6; ++i) qdm(i) = uniform(rng, -1, 1) * (k % 2 == 0 ? 4.0 : 0.5);
+        const Graspd g = closing_grasp(pair, ArmState<double, 6>(qm), ArmState<double, 7>(q));
+        const auto r = slave_velocity(pair, ArmState<double, 6>(qm, qdm), ArmState<double, 7>(q), g, o);
+        if (!usable(r.status)) continue;
+        ++answered;
+        zero_scale += r.diagnostics.task_scale == 0;
+        flagged += r.limits.any();
+      }
+    }
+  }
+  std::printf("[ hold limits ] null-space objective: %d random states answered, %d at task scale 0, %d flagged\n",
+              answered, zero_scale, flagged);
+  EXPECT_GE(zero_scale, kSanitized ? 5 : 50) << "the states must reach task scale 0";
+  EXPECT_EQ(flagged, 0);
+}
+
 /// Float: the 7-joint scenario's first runs hold the boxes too.
 TEST(HoldLimits, FloatHoldsTheBoxes) {
   const auto master = robots::ur5e<float>();

@@ -130,9 +130,10 @@ void bind_solve(py::module_& m) {
           [](DO& o, const py::object& v) { o.alignment = to_matrix3(v, "alignment"); })
       .def("valid", &DO::valid)
       .def("__repr__", [](const py::object& o) {
-        return attrs_repr(o, "DualTaskOptions",
-                          {"weights", "alignment", "priority", "damping", "pose_gain", "accel_stiffness",
-                           "accel_damping", "check_limits", "limit_horizon", "null_space", "closure_tolerance"});
+        return attrs_repr(
+            o, "DualTaskOptions",
+            {"weights", "alignment", "priority", "damping", "pose_gain", "accel_stiffness", "accel_damping",
+             "check_limits", "limit_horizon", "hold_limits", "null_space", "closure_tolerance"});
       });
 
   // ---- results -----------------------------------------------------------------------------------------------------

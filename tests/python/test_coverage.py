@@ -251,3 +251,42 @@ def test_hold_limits_saturates_then_scales():
     assert 0 < b.diagnostics.task_scale < 1 and not b.ok
     assert b.diagnostics.task_scale <= np.min(v6 / np.maximum(np.abs(a.qdot), 1e-300)) * (1 + 1e-12)
     np.testing.assert_allclose(b.qdot, b.diagnostics.task_scale * a.qdot, atol=1e-12)
+
+
+def test_dual_task_hold_limits_keeps_both_arms_in_their_boxes():
+    """DualTaskOptions.hold_limits: the symmetric solve on a 6 + 7 cell holds both arms' speed limits; the twists it
+    delivers are task_scale times the unconstrained ones (numpy's own J); with relative_first it is refused."""
+    model = coopkin.load_urdf_model(str(ROBOTS / "two_arm_cell.urdf"))
+    pair = model.pair(("left_base_link", "left_flange"), ("right_link_0", "right_flange"))
+    m = coopkin.ArmState([0.3, -1.2, 1.4, -1.7, -1.6, 0.2], np.zeros(6))
+    s = coopkin.ArmState([0.4, 0.7, -0.3, -1.3, 0.2, 0.9, 0.1], np.zeros(7))
+    T2 = coopkin.forward_kinematics(pair.master, m.q)
+    T1 = pair.slave_base @ coopkin.forward_kinematics(pair.slave, s.q)
+    free_o = coopkin.DualTaskOptions(alignment=T1[:3, :3].T @ T2[:3, :3])
+    hold = coopkin.DualTaskOptions(alignment=free_o.alignment, hold_limits=True)
+    assert "hold_limits=True" in repr(hold)
+    J = coopkin.dual_task_jacobian(pair, m, s, free_o)
+    speeds = np.array([pair.master.joint(i).limits.velocity for i in range(6)] +
+                      [pair.slave.joint(i).limits.velocity for i in range(7)])
+    motion = coopkin.dual_task_motion(pair, m, s, free_o)
+    rng = np.random.default_rng(5)
+    held = scaled = 0
+    for k in range(400):
+        motion.absolute.twist = rng.uniform(-1, 1, 6) * (0.1, 0.3, 1.0, 3.0)[k % 4]
+        free = coopkin.dual_task_rates(pair, m, s, motion, free_o)
+        r = coopkin.dual_task_rates(pair, m, s, motion, hold)
+        assert r.status.usable, r
+        x = np.concatenate([r.master.qdot, r.slave.qdot])
+        x_free = np.concatenate([free.master.qdot, free.slave.qdot])
+        assert np.all(np.abs(x) <= speeds * (1 + 1e-12))
+        np.testing.assert_allclose(J @ x, r.diagnostics.task_scale * (J @ x_free), atol=1e-9)
+        broke = free.master.limits.any() or free.slave.limits.any()
+        if broke and r.diagnostics.task_scale == 1.0:
+            held += 1
+            assert r.ok, r
+        scaled += r.diagnostics.task_scale < 1
+        assert r.ok == (r.diagnostics.task_scale == 1.0 and r.diagnostics.acceleration_task_scale == 1.0
+                        and not r.master.limits.any() and not r.slave.limits.any())
+    assert held >= 3 and scaled >= 3, (held, scaled)
+    hold.priority = coopkin.DualTaskPriority.relative_first
+    assert coopkin.dual_task_rates(pair, m, s, motion, hold).status == coopkin.Status.invalid_input

@@ -300,10 +300,10 @@ struct HeldRates {
 /// J y = s (s_v a_task) + rest, the acceleration seeded with the velocity's saturated joints at their box side's
 /// time derivative so that qddot is the time derivative of qdot while the set holds. A redundant task (n > M) adds
 /// the null-space velocity z and its rate zd (solve coordinates; has_null) and the consistent acceleration term;
-/// when z costs task scale, the velocity is solved again without it and z is kept only if that is no better
-/// (has_null says which). st: the factorisation of J with every joint free on entry, the worst level's on return.
-/// qd_joint (the state's joint rates) is read by the acceleration level only. False when a solution is not finite
-/// (it is then zero). No allocation once ws is reserved.
+/// when z costs task scale, the velocity is solved again without it and z is kept only if that is no better, and
+/// where z still leaves a box it is dropped (has_null says which). st: the factorisation of J with every joint free on
+/// entry, the worst level's on return. qd_joint (the state's joint rates) is read by the acceleration level only. False
+/// when a solution is not finite (it is then zero). No allocation once ws is reserved.
 template <bool Vel, bool Acc, typename Scalar, int N, int M, typename LimitsOf, typename DQ, typename DV,
           typename Project>
 bool hold_levels(LimitsOf&& limits_of, const Eigen::MatrixBase<DQ>& q, const Eigen::MatrixBase<DV>& qd_joint,
@@ -367,6 +367,12 @@ bool hold_levels(LimitsOf&& limits_of, const Eigen::MatrixBase<DQ>& q, const Eig
         has_null = true;
         st_vel = solve_velocity(inv.compute(task.J, damping));
       }
+    }
+    // The limits rank above the objective too: where the null-space velocity still leaves a box (the task given way
+    // entirely, s = 0, and z driving a joint out where zero motion fits), it is dropped as well.
+    if (has_null && box_excess(w, out.qdot) > Scalar(0)) {
+      has_null = false;
+      st_vel = solve_velocity(inv.compute(task.J, damping));
     }
     st = st_vel;
     out.residual_norm = safe_norm(task.J.lazyProduct(out.qdot) - (out.task_scale * task.twist + rest));
