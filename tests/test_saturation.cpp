@@ -1017,6 +1017,44 @@ TEST(HoldLimitsDual, AccelerationIsTheDerivativeOfTheVelocityWhileJointsSaturate
   EXPECT_LT(worst_active, 1e-6);
 }
 
+/// A hostile review: a held result's residuals are against the command as scaled, at any scale. A command 1e20 times
+/// too fast is scaled by about 1e-20 and the rates meet s b to rounding; residual_norm read 1.5 (bv - (1 - s) b
+/// cancels), now the parts are kept apart. Both formulations.
+TEST(HoldLimits, ResidualsHoldAtAnyTaskScale) {
+  const std::vector<DualScenario> all = dual_scenarios();
+  const DualScenario& sc = all[1];
+  for (double mag : {1.0, 1e4, 1e20, 1e150}) {
+    DualTaskOptions<double> o = dual_holding();
+    o.alignment = sc.C;
+    o.accel_stiffness = 100;  // (accel_damping's feed-forward k_d s b would need more than the acceleration limits)
+    DualTaskMotion<double> cmd = sc.plan.at(0);  // at the state's pose: no feedback to give way
+    cmd.absolute.twist *= mag;
+    cmd.absolute.acceleration *= mag;
+    const auto r = dual_task_rates(sc.pair, ArmState<double, 6>(sc.qm0), ArmState<double, 7>(sc.qs0), cmd, o);
+    ASSERT_TRUE(usable(r.status)) << mag;
+    EXPECT_LE(r.diagnostics.task_scale, 1.0) << mag;
+    EXPECT_LT(r.diagnostics.residual_norm, 1e-9) << mag;
+    EXPECT_LT(r.diagnostics.acceleration_residual_norm, 1e-6) << mag;
+    EXPECT_LT(r.absolute_residual_norm + r.relative_residual_norm, 2e-9) << mag;
+    // The master/slave solve on the same pair, the master 1e20 times too fast.
+    CooperationOptions<double> c;
+    c.hold_limits = true;
+    c.pose_gain = 40;
+    c.accel_damping = 20;
+    const Graspd g = closing_grasp(sc.pair, ArmState<double, 6>(sc.qm0), ArmState<double, 7>(sc.qs0));
+    const V6 qdm = (V6() << 0.2, -0.1, 0.3, 0.1, -0.2, 0.25).finished() * mag;
+    const auto m = slave_rates(sc.pair, ArmState<double, 6>(sc.qm0, qdm, V6::Zero()),
+                               ArmState<double, 7>(sc.qs0, V7::Zero()), g, c);
+    ASSERT_TRUE(usable(m.status)) << mag;
+    EXPECT_LT(m.diagnostics.residual_norm, 1e-9) << mag;
+    std::printf(
+        "[ hold limits ] command x %.0e: symmetric scale %.2e, residual %.1e; master/slave scale %.2e, "
+        "residual %.1e\n",
+        mag, r.diagnostics.task_scale, r.diagnostics.residual_norm, m.diagnostics.task_scale,
+        m.diagnostics.residual_norm);
+  }
+}
+
 /// Sizes, weights and scalars: a 6+6 pair has no freedom and scales the whole command by the limiting joint's ratio;
 /// uneven arm weights still hold the boxes exactly; run-time sizes (free function and DualTaskSolver) answer as the
 /// fixed-size call; float holds the speed limits.

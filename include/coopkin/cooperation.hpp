@@ -345,12 +345,21 @@ Status solve_slave(const CooperativePair<Scalar, NM, NS>& pair, const Eigen::Ref
   if constexpr (acc) (vel ? out.diagnostics.acceleration_task_scale : out.diagnostics.task_scale) = Scalar(1);
   if (o.hold_limits) {
     // Saturation in the Null Space on the slave's joints (detail/saturation.hpp, docs/math.md "Limits held as
-    // constraints"): velocity J x = s twist1 + (bv - twist1), acceleration J x = s (s_v a_task) + rest.
+    // constraints"): velocity J x = s twist1 + feedback, acceleration J x = s (s_v a_task) + rest.
     const Chain<Scalar, NS>& chain = pair.slave();
     auto limits_of = [&](Eigen::Index i) -> const JointLimits<Scalar>& {
       return chain.joint(static_cast<int>(i)).limits();
     };
-    const HeldTask<Scalar, NS, 6> task{s.J, s.Jd, twist1, bv, a_task, ba};
+    Vector6<Scalar> rest_v = Vector6<Scalar>::Zero(), rest_a = Vector6<Scalar>::Zero();  // bv, ba but the task
+    if constexpr (vel) {
+      if (o.pose_gain != Scalar(0)) rest_v = o.pose_gain * to_slave_base<Scalar>(Rb, e);
+    }
+    if constexpr (acc) {
+      rest_a = -s.bias;
+      if (o.accel_stiffness != Scalar(0)) rest_a += o.accel_stiffness * to_slave_base<Scalar>(Rb, e);
+      if (o.accel_damping != Scalar(0)) rest_a.noalias() -= o.accel_damping * s.J.lazyProduct(qds);
+    }
+    const HeldTask<Scalar, NS, 6> task{s.J, s.Jd, twist1, rest_v, a_task, rest_a};
     finite = hold_levels<vel, acc>(
         limits_of, qs, qds, static_cast<const JointVector<Scalar, NS>*>(nullptr), o.limit_horizon, o.damping,
         o.accel_damping, task, inv, st, has_null, z, zd, project_out, ws.hold,

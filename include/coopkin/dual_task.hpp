@@ -677,15 +677,16 @@ Status dual_weighted_solve(const CooperativePair<Scalar, NM, NS>& pair, const Ar
 /// all n joints of the pair (detail/saturation.hpp hold_levels, in the weighted coordinates y = D^-1 qdot, each
 /// joint's boxes divided by its column weight d_i): velocity J_w y = s W b + W k_p e, acceleration
 /// J_w y = s_a (s W bdot) + rest, with the null-space objective and the consistent term of a redundant pair. b, bd:
-/// the commanded twists and their rate (O2). Writes ws.y, ws.ydd and res.diagnostics' task scales, sigma_min and
-/// damping (of J_w with every joint free); returns the worst factorisation status, and finite = false when a
-/// solution is not finite. Reads ws.Jw, ws.Jd, ws.dcol and ws.xs.
+/// the commanded twists and their rate (O2); rest_v, rest_a: the rest of the velocity and acceleration right sides
+/// (the feedback k_p e; k_s e - Jdot qdot - k_d J qdot, the damping's feed-forward k_d b added scaled). Writes ws.y,
+/// ws.ydd and res.diagnostics' task scales, sigma_min and damping (of J_w with every joint free); returns the worst
+/// factorisation status, and finite = false when a solution is not finite. Reads ws.Jw, ws.Jd, ws.dcol and ws.xs.
 template <typename Scalar, int NM, int NS>
 Status dual_held_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmState<Scalar, NM>& master,
                        const ArmState<Scalar, NS>& slave, const DualTaskOptions<Scalar>& options,
                        const Eigen::Matrix<Scalar, 12, 1>& wrow, const Eigen::Matrix<Scalar, 12, 1>& b,
-                       const Eigen::Matrix<Scalar, 12, 1>& bd, const Eigen::Matrix<Scalar, 12, 1>& bvw,
-                       const Eigen::Matrix<Scalar, 12, 1>& baw, DualTaskRatesResult<Scalar, NM, NS>& res,
+                       const Eigen::Matrix<Scalar, 12, 1>& bd, const Eigen::Matrix<Scalar, 12, 1>& rest_v,
+                       const Eigen::Matrix<Scalar, 12, 1>& rest_a, DualTaskRatesResult<Scalar, NM, NS>& res,
                        DualScratch<Scalar, NM, NS>& ws, bool& finite) noexcept {
   constexpr int N = dual_size<NM, NS>;
   using Vec12 = Eigen::Matrix<Scalar, 12, 1>;
@@ -701,7 +702,8 @@ Status dual_held_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
     if (n > 12) has_null = dual_null_velocity(pair, master, slave, options, ws);
   }
   const Vec12 tw = wrow.cwiseProduct(b), aw = wrow.cwiseProduct(bd);
-  const HeldTask<Scalar, N, 12> task{ws.Jw, ws.Jdw, tw, bvw, aw, baw};
+  const Vec12 rvw = wrow.cwiseProduct(rest_v), raw = wrow.cwiseProduct(rest_a);
+  const HeldTask<Scalar, N, 12> task{ws.Jw, ws.Jdw, tw, rvw, aw, raw};
   auto limits_of = [&](Eigen::Index i) -> const JointLimits<Scalar>& {
     return i < nm ? pair.master().joint(static_cast<int>(i)).limits()
                   : pair.slave().joint(static_cast<int>(i - nm)).limits();
@@ -809,6 +811,13 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
   const Vec12 bv = b + options.pose_gain * e;
   Vec12 ba = bd - Jd.lazyProduct(xs) + options.accel_stiffness * e;
   if (options.accel_damping != Scalar(0)) ba += options.accel_damping * (b - J.lazyProduct(xs));
+  // The parts of bv and ba beside the command, for hold_limits (which scales the command alone).
+  Vec12 rest_v = Vec12::Zero(), rest_a = Vec12::Zero();
+  if (options.hold_limits) {
+    rest_v = options.pose_gain * e;
+    rest_a = options.accel_stiffness * e - Jd.lazyProduct(xs);
+    if (options.accel_damping != Scalar(0)) rest_a.noalias() -= options.accel_damping * J.lazyProduct(xs);
+  }
 
   // Weights: J_w = W J D, b_w = W b; y = J_w^+ b_w (+ null space), x = D y.
   const DualTaskWeights<Scalar>& wt = options.weights;
@@ -832,7 +841,7 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
   Status st;
   bool finite = true;
   if (options.hold_limits) {
-    st = dual_held_solve(pair, master, slave, options, wrow, b, bd, bvw, baw, res, ws, finite);
+    st = dual_held_solve(pair, master, slave, options, wrow, b, bd, rest_v, rest_a, res, ws, finite);
     res.relative_status = st;
   } else if (options.priority == DualTaskPriority::relative_first) {
     st = dual_weighted_solve(pair, master, slave, options, wrow, bvw, baw, ws.prio, ws);
@@ -854,9 +863,9 @@ Status dual_task_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
   // and s_a (the velocity's s_v b, the acceleration's s_a s_v bdot and the damping's feed-forward s_v k_d b).
   const Scalar sv = res.diagnostics.task_scale, sa = res.diagnostics.acceleration_task_scale;
   Vec12 tv = bv, ta = ba;
-  if (sv != Scalar(1) || sa != Scalar(1)) {
-    tv -= (Scalar(1) - sv) * b;
-    ta -= (Scalar(1) - sa * sv) * bd + (Scalar(1) - sv) * options.accel_damping * b;
+  if (options.hold_limits) {  // from the parts: a tiny scale would cancel in bv - (1 - s) b
+    tv = sv * b + rest_v;
+    ta = (sa * sv) * bd + rest_a + (sv * options.accel_damping) * b;
   }
   const Vec12 r = J.lazyProduct(x) - tv;
   res.diagnostics.residual_norm = safe_norm(r);

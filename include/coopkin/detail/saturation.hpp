@@ -278,9 +278,12 @@ struct HeldTask {
   const Eigen::Matrix<Scalar, M, N>& J;       ///< the task matrix
   const Eigen::Matrix<Scalar, M, N>& Jd;      ///< its time derivative (read by a redundant acceleration level)
   const Eigen::Matrix<Scalar, M, 1>& twist;   ///< the demanded velocity task (the part task_scale scales)
-  const Eigen::Matrix<Scalar, M, 1>& bv;      ///< the velocity level's right side: twist + feedback
+  const Eigen::Matrix<Scalar, M, 1>& rest_v;  ///< the rest of the velocity level's right side (the feedback)
   const Eigen::Matrix<Scalar, M, 1>& a_task;  ///< the demanded acceleration task (the part scaled)
-  const Eigen::Matrix<Scalar, M, 1>& ba;      ///< the acceleration level's right side
+  /// The rest of the acceleration level's right side but the PD damping's feed-forward accel_damping * twist (added
+  /// here, scaled as the twist is): the bias -Jdot qdot, the stiffness and -accel_damping * J qdot. The parts are
+  /// given apart, not as right sides minus task, so that a tiny task scale keeps the residual exact.
+  const Eigen::Matrix<Scalar, M, 1>& rest_a;
 };
 
 /// What hold_levels() writes, in the solve's coordinates.
@@ -296,14 +299,14 @@ struct HeldRates {
 
 /// Limits held as constraints, both levels, for either formulation (docs/math.md "Limits held as constraints"):
 /// the boxes of each joint (limits_of(i): its JointLimits, in joint units; d: the column scale x = d y of a
-/// weighted solve, nullptr for 1), then SNS on the velocity J y = s twist + (bv - twist) and on the acceleration
-/// J y = s (s_v a_task) + rest, the acceleration seeded with the velocity's saturated joints at their box side's
-/// time derivative so that qddot is the time derivative of qdot while the set holds. A redundant task (n > M) adds
-/// the null-space velocity z and its rate zd (solve coordinates; has_null) and the consistent acceleration term;
-/// when z costs task scale, the velocity is solved again without it and z is kept only if that is no better, and
-/// where z still leaves a box it is dropped (has_null says which). st: the factorisation of J with every joint free on
-/// entry, the worst level's on return. qd_joint (the state's joint rates) is read by the acceleration level only. False
-/// when a solution is not finite (it is then zero). No allocation once ws is reserved.
+/// weighted solve, nullptr for 1), then SNS on the velocity J y = s twist + rest_v and on the acceleration
+/// J y = s (s_v a_task) + rest_a + s_v accel_damping twist, the acceleration seeded with the velocity's saturated
+/// joints at their box side's time derivative so that qddot is the time derivative of qdot while the set holds. A
+/// redundant task (n > M) adds the null-space velocity z and its rate zd (solve coordinates; has_null) and the
+/// consistent acceleration term; when z costs task scale, the velocity is solved again without it and z is kept only if
+/// that is no better, and where z still leaves a box it is dropped (has_null says which). st: the factorisation of J
+/// with every joint free on entry, the worst level's on return. qd_joint (the state's joint rates) is read by the
+/// acceleration level only. False when a solution is not finite (it is then zero). No allocation once ws is reserved.
 template <bool Vel, bool Acc, typename Scalar, int N, int M, typename LimitsOf, typename DQ, typename DV,
           typename Project>
 bool hold_levels(LimitsOf&& limits_of, const Eigen::MatrixBase<DQ>& q, const Eigen::MatrixBase<DV>& qd_joint,
@@ -343,7 +346,7 @@ bool hold_levels(LimitsOf&& limits_of, const Eigen::MatrixBase<DQ>& q, const Eig
         ws.dhi(i) = b.lo == b.hi ? Scalar(0) : rate(khi, b.hi) / di;
       }
     }
-    const Row rest = task.bv - task.twist;  // the feedback (pose_gain), not scaled
+    const Row& rest = task.rest_v;  // the feedback (pose_gain), not scaled
     auto null_velocity = [&](JointVector<Scalar, N>& u) {
       if constexpr (may_be_redundant) {
         if (has_null) {
@@ -409,9 +412,10 @@ bool hold_levels(LimitsOf&& limits_of, const Eigen::MatrixBase<DQ>& q, const Eig
       if (w.free(i) == Scalar(0)) w.fixed(i) = std::min(std::max(w.fixed(i), b.lo), b.hi);
     }
     const Row t = sv * task.a_task;
-    // ba = a_task + stiffness - bias + damping (twist - J qd); the damping's feed-forward is the scaled twist.
-    Row rest = task.ba - task.a_task;
-    if (sv != Scalar(1)) rest -= (Scalar(1) - sv) * accel_damping * task.twist;
+    // The right side a_task + stiffness - bias + damping (twist - J qd): the damping's feed-forward is the scaled
+    // twist.
+    Row rest = task.rest_a;
+    if (accel_damping != Scalar(0)) rest.noalias() += (sv * accel_damping) * task.twist;
     auto null_acceleration = [&](JointVector<Scalar, N>& u) {
       if constexpr (may_be_redundant) {
         if (n > M) {  // the consistent term of the free joints (docs/math.md, "Redundant slaves")
