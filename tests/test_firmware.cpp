@@ -89,8 +89,8 @@ TEST(Firmware, NoHeapNoExceptionsLinked) {
 
 TEST(Firmware, InstructionsPerSolve) {
   // Single-step trace: one "Trace" line per executed instruction. The program prints a marker (one semihosting
-  // call) before and after REPEAT = 10 calls of each solve; count instructions between markers. 50 semihosting
-  // calls come first: the header, four result vectors (9 each), the statuses (6) and the hard paths' statuses (7).
+  // call) before and after REPEAT = 10 calls of each solve; count instructions between markers. 51 semihosting
+  // calls come first: the header, four result vectors (9 each), the statuses (6) and the hard paths' statuses (8).
   const std::string nm = run(std::string(COOPKIN_ARM_NM) + " " + COOPKIN_FIRMWARE_ELF + " | grep ' T semihost$'");
   ASSERT_GE(nm.size(), 8u);
   const std::string pc = nm.substr(0, 8);
@@ -100,7 +100,7 @@ TEST(Firmware, InstructionsPerSolve) {
   ASSERT_EQ(status, 0);
   const std::string counts =
       run("awk '{split($4,a,\"/\"); if (a[2]==\"" + pc +
-          "\") { c++; line[c]=NR } } END { for (i=51;i<=60;i++) printf \"%d \", (line[i+1]-line[i])/10 }' " + log);
+          "\") { c++; line[c]=NR } } END { for (i=52;i<=62;i++) printf \"%d \", (line[i+1]-line[i])/10 }' " + log);
   std::remove(log.c_str());
   std::istringstream in(counts);
   // Each solve's count and a limit 1.5 times the count measured when docs/firmware.md's tables were written
@@ -114,7 +114,8 @@ TEST(Firmware, InstructionsPerSolve) {
                                                  {"slave_rates_hold_scaled_svd", 130000},
                                                  {"dual_task_rates", 63000},
                                                  {"dual_task_rates_svd", 455000},
-                                                 {"dual_task_rates_relative_first_svd", 160000}};
+                                                 {"dual_task_rates_relative_first_svd", 160000},
+                                                 {"dual_task_rates_hold_scaled_svd", 483000}};
   for (const auto& [n, limit] : solves) {
     long k = 0;
     ASSERT_TRUE(static_cast<bool>(in >> k)) << counts;

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Bare-metal Cortex-M4F program: a plain copy of include/coopkin, the PowerCube pair in float, and the real-time
 // solves (slave_velocity, slave_acceleration, slave_rates, the closed-form IK, rmrc_step) on fixed inputs, and the hard
-// paths of the worst-case tick (slave_rates on the SVD and with the limits held, dual_task_rates). Results are
+// paths of the worst-case tick (slave_rates on the SVD and with the limits held, dual_task_rates on the SVD, relative
+// first and with the limits held). Results are
 // printed over ARM semihosting as IEEE-754 bit patterns (exact, no printf/float formatting code on the target), then
 // the program exits with its status through SYS_EXIT_EXTENDED. Each solve also runs REPEAT times between two
 // markers, so a QEMU instruction trace can count instructions per solve.
@@ -63,22 +64,29 @@ extern "C" int fw_main() {
   // the SVD (damped or singular), the task scaled with the limits held.
   coopkin::CooperationOptions<float> hold;
   hold.hold_limits = true;
-  coopkin::DualTaskOptions<float> first = in.dual_options_wrist;
+  coopkin::DualTaskOptions<float> first = in.dual_options_wrist, dual_hold = in.dual_options_wrist;
   first.priority = coopkin::DualTaskPriority::relative_first;
+  dual_hold.hold_limits = true;
+  coopkin::DualTaskMotion<float> dual_fast = in.dual_command_wrist;  // fast enough to break both arms' speed limits
+  dual_fast.absolute.twist *= 40.0f;
   const coopkin::ArmState<float, 6> m0(in.qm, in.qdm, in.qddm), m_fast(in.qm, in.qdm_fast, in.qddm_fast),
       s0(in.qs, in.qds), s_wrist(in.qs_wrist, in.qds);
   const auto held = coopkin::slave_rates(cell, m_fast, s_wrist, in.grasp_wrist, hold);
-  const int hard[5] = {
-      int(coopkin::slave_rates(cell, m0, s_wrist, in.grasp_wrist).status), int(held.status),
+  const auto dual_held = coopkin::dual_task_rates(cell, m0, s_wrist, dual_fast, dual_hold);
+  const int hard[6] = {
+      int(coopkin::slave_rates(cell, m0, s_wrist, in.grasp_wrist).status),
+      int(held.status),
       int(coopkin::dual_task_rates(cell, m0, s0, in.dual_command, in.dual_options).status),
       int(coopkin::dual_task_rates(cell, m0, s_wrist, in.dual_command_wrist, in.dual_options_wrist).status),
-      int(coopkin::dual_task_rates(cell, m0, s_wrist, in.dual_command_wrist, first).status)};
+      int(coopkin::dual_task_rates(cell, m0, s_wrist, in.dual_command_wrist, first).status),
+      int(dual_held.status)};
   put("hard ");
   for (int s : hard) put_hex(std::uint32_t(s));
   put("\n");
   const auto svd = [](int s) { return s == int(coopkin::Status::damped) || s == int(coopkin::Status::singular); };
   const bool hard_ok = svd(hard[0]) && svd(hard[1]) && held.diagnostics.task_scale < 1.0f &&
-                       hard[2] == int(coopkin::Status::ok) && svd(hard[3]) && svd(hard[4]);
+                       hard[2] == int(coopkin::Status::ok) && svd(hard[3]) && svd(hard[4]) && svd(hard[5]) &&
+                       dual_held.diagnostics.task_scale < 1.0f;
   // Instruction-count sections: REPEAT calls of each solve between markers.
   put("mark slave_velocity\n");
   for (int i = 0; i < REPEAT; ++i)
@@ -113,6 +121,9 @@ extern "C" int fw_main() {
   put("mark dual_task_rates_relative_first_svd\n");
   for (int i = 0; i < REPEAT; ++i)
     g_sink = coopkin::dual_task_rates(cell, m0, s_wrist, in.dual_command_wrist, first).slave.qddot(0);
+  put("mark dual_task_rates_hold_scaled_svd\n");
+  for (int i = 0; i < REPEAT; ++i)
+    g_sink = coopkin::dual_task_rates(cell, m0, s_wrist, dual_fast, dual_hold).slave.qddot(0);
   put("mark end\n");
   bool ok = true;
   for (int s : r.status) ok = ok && s <= int(coopkin::Status::damped);
