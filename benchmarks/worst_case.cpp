@@ -3,7 +3,7 @@
 // search over hard inputs (docs/firmware.md, "The worst-case tick"): the largest count it finds, not a proof of a
 // bound. Each class is one path: ok (the fast path, or the SVD where its certificate fails), damped or singular near
 // a singularity (the SVD), limits held with joints saturating, the task scaled; the symmetric solve weighted and
-// relative first. For each class the program draws candidates, keeps those that take the class's path
+// relative first, the limits held. For each class the program draws candidates, keeps those that take the class's path
 // (their status and task scale say so), and runs the kept ones once more between callgrind's client requests
 // (CALLGRIND_ZERO_STATS before, CALLGRIND_DUMP_STATS_AT(class) after). benchmarks/worst_case runs it under callgrind
 // and prints the largest and the median count per class. Natively the requests do nothing, and the program fails
@@ -201,6 +201,39 @@ void dual_task_classes(const std::string& pair_name, const CooperativePair<S, NM
       const Tick t = tick(r, qs);
       return std::make_pair(damped_or_singular(dual_task_rates(pair, t.master, t.slave, t.command, t.options).status),
                             measure(t));
+    });
+    if (priority != DualTaskPriority::weighted) continue;
+    // The limits held (weighted priority only): commands lo to hi times as fast, so that joints of both arms saturate
+    // (1-4: often with a joint set that meets the task; 2-30: mostly scaled).
+    auto held_tick = [&](std::mt19937& r, const Eigen::Matrix<S, NS, 1>& qs, double lo = 2, double hi = 30) {
+      Tick t = tick(r, qs);
+      t.options.hold_limits = true;
+      t.command.absolute.twist *= S(std::uniform_real_distribution<double>(lo, hi)(r));
+      return t;
+    };
+    if constexpr (NM + NS > 12) {  // a 6+6 pair has no freedom: it scales at once
+      search(p + "hold_limits, joints saturated, whole task", want, rng, [&](std::mt19937& r) {
+        const Tick t = held_tick(r, uniform_q(s, r, 0.1), 1, 4);
+        DualTaskOptions<S> plain = t.options;
+        plain.hold_limits = false;
+        const auto held = dual_task_rates(pair, t.master, t.slave, t.command, t.options);
+        const auto free = dual_task_rates(pair, t.master, t.slave, t.command, plain);
+        const bool path = held.status == Status::ok && held.diagnostics.task_scale == S(1) &&
+                          (free.master.limits.any() || free.slave.limits.any());
+        return std::make_pair(path, measure(t));
+      });
+    }
+    search(p + "hold_limits, task scaled", want, rng, [&](std::mt19937& r) {
+      const Tick t = held_tick(r, uniform_q(s, r, 0.1));
+      const auto held = dual_task_rates(pair, t.master, t.slave, t.command, t.options);
+      return std::make_pair(held.status == Status::ok && held.diagnostics.task_scale < S(1), measure(t));
+    });
+    search(p + "hold_limits, task scaled, near a singularity", want, rng, [&](std::mt19937& r) {
+      Eigen::Matrix<S, NS, 1> qs = uniform_q(s, r, 0.1);
+      qs(wrist) = S(std::uniform_real_distribution<double>(-0.02, 0.02)(r));
+      const Tick t = held_tick(r, qs);
+      const auto held = dual_task_rates(pair, t.master, t.slave, t.command, t.options);
+      return std::make_pair(damped_or_singular(held.status) && held.diagnostics.task_scale < S(1), measure(t));
     });
   }
 }
