@@ -943,7 +943,6 @@ TEST(HoldLimitsDual, AccelerationIsTheDerivativeOfTheVelocityWhileJointsSaturate
   double worst = 0, worst_active = 0;
   const std::vector<DualScenario> all = dual_scenarios();
   for (std::size_t k = 0; k < all.size(); ++k) {
-    if (kSanitized && k % 3 != 0) continue;
     const DualScenario& sc = all[k];
     DualTaskOptions<double> o = dual_holding(0);
     o.alignment = sc.C;
@@ -1012,7 +1011,7 @@ TEST(HoldLimitsDual, AccelerationIsTheDerivativeOfTheVelocityWhileJointsSaturate
       "[ hold limits, symmetric ] qddot against the central difference of qdot: %d points, %d with joints on "
       "their velocity boxes: worst relative error %.1e (%.1e on the boxes)\n",
       points, active, worst, worst_active);
-  EXPECT_GE(active, kSanitized ? 5 : 20);
+  EXPECT_GE(active, 15);  // every scenario, also under the sanitizers: the points on the boxes come from a few
   EXPECT_LT(worst, 1e-6);
   EXPECT_LT(worst_active, 1e-6);
 }
