@@ -598,6 +598,14 @@ DualTaskRatesResult<Scalar, NM, NS> dual_task_rates(const CooperativePair<Scalar
 
 namespace detail {
 
+/// The limits of joint i of the pair's joint vector [master; slave].
+template <typename Scalar, int NM, int NS>
+const JointLimits<Scalar>& pair_joint_limits(const CooperativePair<Scalar, NM, NS>& pair, Eigen::Index i) noexcept {
+  const Eigen::Index nm = pair.master().size();
+  return i < nm ? pair.master().joint(static_cast<int>(i)).limits()
+                : pair.slave().joint(static_cast<int>(i - nm)).limits();
+}
+
 /// A redundant pair's (n > 12) null-space velocity z and its rate zd for each arm (options.null_space), in the
 /// weighted coordinates y = D^-1 qdot (z_y = D^-1 z) into ws.z and ws.zd; reads ws.dcol. True when either is not 0.
 template <typename Scalar, int NM, int NS>
@@ -704,10 +712,7 @@ Status dual_held_solve(const CooperativePair<Scalar, NM, NS>& pair, const ArmSta
   const Vec12 tw = wrow.cwiseProduct(b), aw = wrow.cwiseProduct(bd);
   const Vec12 rvw = wrow.cwiseProduct(rest_v), raw = wrow.cwiseProduct(rest_a);
   const HeldTask<Scalar, N, 12> task{ws.Jw, ws.Jdw, tw, rvw, aw, raw};
-  auto limits_of = [&](Eigen::Index i) -> const JointLimits<Scalar>& {
-    return i < nm ? pair.master().joint(static_cast<int>(i)).limits()
-                  : pair.slave().joint(static_cast<int>(i - nm)).limits();
-  };
+  auto limits_of = [&](Eigen::Index i) -> const JointLimits<Scalar>& { return pair_joint_limits(pair, i); };
   auto project_out = [&](JointVector<Scalar, N>& u) { project_out_twice(ws.Jw, ws.inv, u, ws.Pu); };
   ws.y.resize(n);
   ws.ydd.resize(n);
@@ -726,10 +731,8 @@ template <typename Scalar, int NM, int NS>
 void dual_held_rates(const CooperativePair<Scalar, NM, NS>& pair, const DualTaskOptions<Scalar>& options,
                      DualScratch<Scalar, NM, NS>& ws) noexcept {
   using std::abs;
-  const Eigen::Index nm = pair.master().size(), n = ws.x.size();
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const JointLimits<Scalar>& l = i < nm ? pair.master().joint(static_cast<int>(i)).limits()
-                                          : pair.slave().joint(static_cast<int>(i - nm)).limits();
+  for (Eigen::Index i = 0; i < ws.x.size(); ++i) {
+    const JointLimits<Scalar>& l = pair_joint_limits(pair, i);
     auto snap = [](Scalar& x, Scalar lo, Scalar hi) {
       const Scalar tol = Scalar(64) * Constants<Scalar>::epsilon() * std::max(Scalar(1), abs(x));
       if (x > hi && x <= hi + tol) x = hi;
